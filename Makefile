@@ -1,0 +1,138 @@
+# Mural: one plain GNU Makefile.  See README.md.
+#
+#   make              libraries and tools into build/
+#   make test         every unit test, fuzz-corpus replay and integration test
+#   make asan-test    unit tests under AddressSanitizer + UndefinedBehaviorSanitizer
+#   make fuzz         libFuzzer targets, each run for FUZZ_SECONDS (default 30)
+#   make bench        benchmarks (ratios against baselines measured in the same run)
+#   make demo         local cluster, built-in scene, PNGs
+#   make install PREFIX=/usr/local
+#
+# Sources are found by wildcard: a new core/x.c joins libmuralcore.a, a new tools/x.c becomes
+# build/bin/x, a new tests/test_x.c becomes a test driver.  Knobs: CC, OPT, WERROR=,
+# SANITIZER=address|undefined|thread|address,undefined, BUILD=dir, OSMESA=0.
+
+CC       ?= cc
+OPT      ?= -O2 -g
+WERROR   ?= -Werror
+BUILD    ?= build
+PREFIX   ?= /usr/local
+FUZZ_SECONDS ?= 30
+SANITIZER ?=
+
+WARN = -Wall -Wextra -Wpedantic $(WERROR) -Wshadow -Wundef -Wwrite-strings \
+       -Wstrict-prototypes -Wmissing-prototypes -Wold-style-definition
+CPPFLAGS += -D_POSIX_C_SOURCE=200809L -I.
+CFLAGS   += -std=c99 $(OPT) $(WARN) -MMD -MP $(EXTRA_CFLAGS)
+LDLIBS   += -lz -lpthread -lm
+
+ifneq ($(SANITIZER),)
+CFLAGS  += -fsanitize=$(SANITIZER) -fno-sanitize-recover=all -fno-omit-frame-pointer
+LDFLAGS += -fsanitize=$(SANITIZER)
+endif
+
+# OSMesa is optional: built when pkg-config finds it (OSMESA=0 turns it off).
+OSMESA ?= $(shell pkg-config --exists osmesa 2>/dev/null && echo 1 || echo 0)
+ifeq ($(OSMESA),1)
+CPPFLAGS += -DMURAL_HAVE_OSMESA=1 $(shell pkg-config --cflags osmesa)
+LDLIBS   := $(shell pkg-config --libs osmesa) $(LDLIBS)
+else
+CPPFLAGS += -DMURAL_HAVE_OSMESA=0
+endif
+
+rwildcard = $(foreach d,$(wildcard $(1:=/*)),$(call rwildcard,$d,$2) $(filter $(subst *,%,$2),$d))
+
+CORE_SRC   := $(sort $(call rwildcard,core,*.c))
+NET_SRC    := $(sort $(call rwildcard,net,*.c))
+RENDER_SRC := $(sort $(call rwildcard,render,*.c))
+TOOL_SRC   := $(sort $(wildcard tools/*.c))
+TEST_SRC   := $(sort $(wildcard tests/test_*.c))
+FUZZ_SRC   := $(sort $(wildcard tests/fuzz/fuzz_*.c))
+
+obj = $(patsubst %.c,$(BUILD)/obj/%.o,$(1))
+LIBCORE   := $(BUILD)/libmuralcore.a
+LIBNET    := $(BUILD)/libmuralnet.a
+LIBRENDER := $(BUILD)/libmuralrender.a
+LIBS      := $(LIBRENDER) $(LIBNET) $(LIBCORE)
+
+TOOLS  := $(patsubst tools/%.c,$(BUILD)/bin/%,$(TOOL_SRC))
+TESTS  := $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_SRC))
+REPLAY := $(patsubst tests/fuzz/%.c,$(BUILD)/replay/%,$(FUZZ_SRC))
+FUZZERS:= $(patsubst tests/fuzz/%.c,$(BUILD)/fuzz/%,$(FUZZ_SRC))
+
+.PHONY: all test unit-test asan-test fuzz bench demo install clean deps check
+all: $(LIBS) $(TOOLS)
+	@echo "mural: built in $(BUILD)/ (OSMesa backend: $(if $(filter 1,$(OSMESA)),yes,no))"
+
+$(BUILD)/obj/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
+
+define mklib
+$(1): $(call obj,$(2))
+	@mkdir -p $$(dir $$@)
+	rm -f $$@
+	$$(if $$^,ar rcs $$@ $$^,ar rcs $$@)
+endef
+$(eval $(call mklib,$(LIBCORE),$(CORE_SRC)))
+$(eval $(call mklib,$(LIBNET),$(NET_SRC)))
+$(eval $(call mklib,$(LIBRENDER),$(RENDER_SRC)))
+
+$(BUILD)/bin/%: $(BUILD)/obj/tools/%.o $(LIBS)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) -o $@ $< $(LIBS) $(LDLIBS)
+
+$(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(LIBS)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) -o $@ $< $(LIBS) -lcmocka $(LDLIBS)
+
+# Fuzz targets linked to a plain main() that replays files: part of `make test`.
+$(BUILD)/replay/%: $(BUILD)/obj/tests/fuzz/%.o $(BUILD)/obj/tests/fuzz/replay_main.o $(LIBS)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) -o $@ $^ $(LIBS) $(LDLIBS)
+
+$(BUILD)/obj/tests/fuzz/replay_main.o: tests/fuzz/replay_main.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
+
+deps:
+	@bash scripts/deps.sh
+
+unit-test: $(TESTS) $(REPLAY) $(TOOLS)
+	@bash scripts/run-tests.sh $(BUILD) unit
+
+test: deps
+	@$(MAKE) --no-print-directory all $(TESTS) $(REPLAY)
+	@bash scripts/run-tests.sh $(BUILD) all
+
+check: test
+
+asan-test: deps
+	@$(MAKE) --no-print-directory BUILD=build-asan SANITIZER=address,undefined OPT="-O1 -g" unit-test
+
+# libFuzzer needs clang; each target runs FUZZ_SECONDS on a copy of its corpus.
+fuzz: deps
+	@$(MAKE) --no-print-directory BUILD=build-fuzz CC=clang OPT="-O1 -g" \
+	  SANITIZER=address,undefined EXTRA_CFLAGS=-fsanitize=fuzzer-no-link $(patsubst tests/fuzz/%.c,build-fuzz/fuzz/%,$(FUZZ_SRC))
+	@bash scripts/fuzz.sh build-fuzz $(FUZZ_SECONDS)
+
+$(BUILD)/fuzz/%: $(BUILD)/obj/tests/fuzz/%.o $(LIBS)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) -fsanitize=fuzzer -o $@ $< $(LIBS) $(LDLIBS)
+
+bench: deps all
+	@bash scripts/bench.sh $(BUILD)
+
+demo: deps all
+	@bash scripts/demo.sh $(BUILD)
+
+install: all
+	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/lib $(DESTDIR)$(PREFIX)/share/mural
+	install -m 755 $(TOOLS) $(DESTDIR)$(PREFIX)/bin/
+	install -m 644 $(LIBS) $(DESTDIR)$(PREFIX)/lib/
+	cp -r doc $(DESTDIR)$(PREFIX)/share/mural/
+
+clean:
+	rm -rf build build-asan build-fuzz
+
+-include $(shell find $(BUILD) -name '*.d' 2>/dev/null)

@@ -1,0 +1,70 @@
+/* The scene: what one frame sequence renders.  Loaded from a small text file (format in
+ * doc/scene-format.md) or built in code (render/scenes.c has the built-in scenes).
+ *
+ * It names meshes and volumes by path (relative paths are relative to the scene file's
+ * folder) and does not load them: each node loads what it needs (all of a mesh for
+ * sort-first, its share for sort-last), through core/ply.h, core/obj.h, core/nrrd.h. */
+#ifndef MURAL_CORE_SCENE_H
+#define MURAL_CORE_SCENE_H
+
+#include "core/camera.h"
+#include "core/err.h"
+#include "core/tf.h"
+#include "core/vmath.h"
+
+#define SCENE_MAX_MESHES  16
+#define SCENE_MAX_VOLUMES 4
+#define SCENE_MAX_LIGHTS  8
+#define SCENE_PATH_MAX    512
+
+enum { SHADE_FLAT = 0, SHADE_GOURAUD = 1 };
+
+typedef struct scene_light {
+    vec3  dir;        /* direction TOWARDS the light, world space, unit length */
+    vec3  color;      /* intensity per channel */
+} scene_light;
+
+typedef struct scene_mesh {
+    char  path[SCENE_PATH_MAX];   /* .ply or .obj; or "builtin:NAME" for generated meshes */
+    mat4  xform;                  /* model -> world */
+    float color[4];               /* straight RGBA used when the mesh has no vertex colours */
+    int   shading;                /* SHADE_FLAT or SHADE_GOURAUD */
+    int   cull_back;              /* 1: drop back faces */
+} scene_mesh;
+
+typedef struct scene_volume {
+    char  path[SCENE_PATH_MAX];   /* .nrrd or .nhdr; or "builtin:NAME" */
+    tf1d  tf;
+    float step;                   /* sample distance in world units; 0 = half the min spacing */
+    int   shade;                  /* 1: gradient (Lambert) shading */
+} scene_volume;
+
+typedef struct scene {
+    int          width, height;         /* output image size */
+    float        background[4];         /* straight RGBA in [0,1] */
+    camera       cam;
+    camera_path  path;                  /* frames >= 1 */
+    float        ambient;               /* ambient light intensity, 0..1 */
+    int          nlights;
+    scene_light  light[SCENE_MAX_LIGHTS];
+    int          nmeshes;
+    scene_mesh   mesh[SCENE_MAX_MESHES];
+    int          nvolumes;
+    scene_volume vol[SCENE_MAX_VOLUMES];
+    char         dir[SCENE_PATH_MAX];   /* folder of the scene file ("" for built-in) */
+} scene;
+
+/* Fills defaults: 512x512, black opaque background, default camera, one frame, ambient 0.2,
+ * one white light from the viewer's upper left, no meshes or volumes. */
+void scene_default(scene *s);
+/* Parses scene text; `name` is used in messages ("NAME:LINE: ...").  Errors:
+ * MURAL_EFORMAT (with line and what was expected), MURAL_ERANGE, MURAL_EINVAL. */
+int  scene_parse(const char *text, size_t len, const char *name, scene *out, mural_error *e);
+/* Reads and parses a file; sets out->dir.  Errors as scene_parse plus MURAL_EIO. */
+int  scene_load(const char *path, scene *out, mural_error *e);
+/* Resolves a path named in the scene against s->dir into buf. 0 or MURAL_ERANGE. */
+int  scene_resolve(const scene *s, const char *path, char *buf, size_t bufsize);
+/* Camera of frame i. */
+camera scene_camera(const scene *s, int frame);
+
+#endif

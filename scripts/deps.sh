@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Checks for what Mural builds and tests with; apt-installs what is missing when run as root,
+# otherwise prints the exact apt command and fails.  Idempotent: does nothing when all is there.
+#   zlib (zlib1g-dev), cmocka (libcmocka-dev), OSMesa (libosmesa6-dev, optional backend),
+#   gnuplot (gnuplot-nox, charts), pkg-config, clang + libFuzzer (fuzz targets),
+#   iproute2 (network-namespace testbed).
+set -u
+missing=()
+have_pkg() { dpkg-query -W -f='${Status}' "$1" 2>/dev/null | grep -q 'install ok installed'; }
+for p in zlib1g-dev libcmocka-dev libosmesa6-dev gnuplot-nox pkg-config clang libclang-rt-14-dev iproute2 procps; do
+  have_pkg "$p" || missing+=("$p")
+done
+if command -v gnuplot >/dev/null 2>&1; then
+  # any gnuplot will do
+  missing=("${missing[@]/gnuplot-nox}")
+fi
+list=()
+for p in "${missing[@]}"; do [ -n "$p" ] && list+=("$p"); done
+[ ${#list[@]} -eq 0 ] && exit 0
+cmd="apt-get install -y --no-install-recommends ${list[*]}"
+if [ "$(id -u)" != 0 ]; then
+  echo "deps.sh: missing packages: ${list[*]}" >&2
+  echo "deps.sh: run as root:  apt-get update && $cmd" >&2
+  exit 1
+fi
+echo "deps.sh: installing ${list[*]}"
+export DEBIAN_FRONTEND=noninteractive
+if ! apt-get install -y -q --no-install-recommends "${list[@]}" >/tmp/mural-deps.log 2>&1; then
+  apt-get update -q >>/tmp/mural-deps.log 2>&1
+  apt-get install -y -q --no-install-recommends "${list[@]}" >>/tmp/mural-deps.log 2>&1 || {
+    echo "deps.sh: apt-get failed, see /tmp/mural-deps.log" >&2; tail -20 /tmp/mural-deps.log >&2; exit 1; }
+fi
