@@ -1,0 +1,52 @@
+/* Internal to render/raster/: the set-up triangle record and the setup/fill entry points. */
+#ifndef MURAL_RENDER_RASTER_INTERNAL_H
+#define MURAL_RENDER_RASTER_INTERNAL_H
+
+#include <stdint.h>
+
+#include "core/image.h"
+#include "core/vmath.h"
+
+#if defined(__GNUC__)
+#define RASTER_HIDDEN __attribute__((visibility("hidden")))
+#else
+#define RASTER_HIDDEN
+#endif
+
+/* A triangle ready to fill.  Invariants: vertices in fixed point (RASTER_SUBPIXEL_BITS) of the
+ * full frame, ordered so that area > 0 (edge functions positive inside); bx0..by1 is the
+ * inclusive pixel box of candidate pixel centres, already clipped to the tile. */
+typedef struct rtri {
+    int32_t x[3], y[3];
+    float   z[3];          /* window depth in [0,1] */
+    float   iw[3];         /* 1 / clip w */
+    float   c[3][3];       /* straight rgb in [0,1] */
+    int     flat;          /* 1: c[0] is the colour of every pixel */
+    int     bx0, by0, bx1, by1;
+    int64_t area;          /* twice the signed area in fixed units squared */
+} rtri;
+
+/* Clip-space vertex with its colour. */
+typedef struct rvert { double p[4]; float c[3]; } rvert;
+
+/* Fixed setup parameters of one render. */
+typedef struct rsetup {
+    viewport vp;           /* full frame, x0 = y0 = 0 */
+    double   gx, gy;       /* guard band as a multiple of w in clip x / y */
+    img_rect tile;         /* frame coordinates */
+    int      cull_back;
+    int      flat;
+} rsetup;
+
+/* Sink for set-up triangles: returns 0, or nonzero to report an allocation failure. */
+typedef int (*rtri_emit)(void *ctx, const rtri *t);
+
+/* Clips, projects, snaps and culls one clip-space triangle (v[3]); calls emit for every
+ * piece that covers at least one candidate pixel of the tile.  Returns emit's failure. */
+RASTER_HIDDEN int raster_setup_tri(const rsetup *su, const rvert v[3], rtri_emit emit,
+                                   void *ctx);
+/* Fills the pixels of t inside frame rectangle r (within the tile) of image im (placed at the
+ * tile); count_hits selects the debug mode.  Returns the number of fragments. */
+RASTER_HIDDEN long raster_fill(const rtri *t, img_rect r, image *im, int count_hits);
+
+#endif
