@@ -31,6 +31,8 @@
 #ifndef MURAL_RENDER_RENDERER_H
 #define MURAL_RENDER_RENDERER_H
 
+#include <stddef.h>   /* core/scene.h uses size_t */
+
 #include "core/camera.h"
 #include "core/err.h"
 #include "core/image.h"

@@ -1,0 +1,52 @@
+/* Mesh loading by path kind. */
+#include "render/load.h"
+#include "render/genmesh.h"
+#include "core/mem.h"
+
+#include <string.h>
+
+static int ends_with(const char *s, const char *suffix)
+{
+    size_t n = strlen(s), k = strlen(suffix);
+    if (n < k) return 0;
+    for (size_t i = 0; i < k; i++) {
+        char c = s[n - k + i];
+        if (c >= 'A' && c <= 'Z') c = (char)(c - 'A' + 'a');
+        if (c != suffix[i]) return 0;
+    }
+    return 1;
+}
+
+int load_mesh(const scene *s, int index, mesh *out, mural_error *e)
+{
+    memset(out, 0, sizeof *out);
+    if (!s || index < 0 || index >= s->nmeshes || index >= SCENE_MAX_MESHES)
+        return err_set(e, MURAL_EINVAL, "load: no mesh %d in the scene", index);
+    const char *path = s->mesh[index].path;
+    if (strncmp(path, "builtin:", 8) == 0) return genmesh_build(path + 8, out, e);
+    if (ends_with(path, ".ply") || ends_with(path, ".obj"))
+        return err_set(e, MURAL_EUNSUP, "%s: mesh files are not supported yet", path);
+    return err_set(e, MURAL_EUNSUP, "%s: unknown mesh type (expected .ply, .obj or builtin:)",
+                   path);
+}
+
+int load_meshes(const scene *s, mesh **out, mural_error *e)
+{
+    *out = NULL;
+    if (s->nmeshes <= 0) return 0;
+    mesh *m = mem_calloc((size_t)s->nmeshes, sizeof *m);
+    if (!m) return err_set(e, MURAL_ENOMEM, "load: out of memory");
+    for (int i = 0; i < s->nmeshes; i++) {
+        int rc = load_mesh(s, i, &m[i], e);
+        if (rc) { load_free_meshes(m, i); return rc; }
+    }
+    *out = m;
+    return 0;
+}
+
+void load_free_meshes(mesh *meshes, int n)
+{
+    if (!meshes) return;
+    for (int i = 0; i < n; i++) mesh_fini(&meshes[i]);
+    mem_free(meshes);
+}

@@ -1,0 +1,21 @@
+/* Loading the data a scene names: meshes from "builtin:NAME" (render/genmesh.h), .ply
+ * (core/ply.h) and .obj (core/obj.h), relative paths resolved against the scene's folder. */
+#ifndef MURAL_RENDER_LOAD_H
+#define MURAL_RENDER_LOAD_H
+
+#include <stddef.h>   /* core/scene.h uses size_t */
+
+#include "core/err.h"
+#include "core/mesh.h"
+#include "core/scene.h"
+
+/* Loads mesh `index` of s into *out (caller mesh_fini()s it).  Errors: MURAL_EINVAL (index),
+ * MURAL_ENOENT (unknown builtin), MURAL_EUNSUP (file type not supported), the loaders' codes;
+ * the message names the path. */
+int  load_mesh(const scene *s, int index, mesh *out, mural_error *e);
+/* Loads all s->nmeshes meshes into a new array *out (free with load_free_meshes).  On
+ * failure nothing is left allocated. */
+int  load_meshes(const scene *s, mesh **out, mural_error *e);
+void load_free_meshes(mesh *meshes, int n);   /* accepts NULL */
+
+#endif
