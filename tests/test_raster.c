@@ -142,7 +142,7 @@ static void test_grid_coverage(void **state)
                 double x = x0 + i * cell, y = y0 + j * cell;
                 if (i > 0 && i < n) x += (frand() - 0.5) * 2.4;
                 if (j > 0 && j < n) y += (frand() - 0.5) * 2.4;
-                if (round == 0) { x = x0 + i * cell; y = y0 + j * cell; }   /* exact grid */
+                if (round == 0) { x = -24.5 + i * cell; y = -24.5 + j * cell; } /* edges on centres */
                 float *p = m.pos + 3 * (j * (n + 1) + i);
                 p[0] = (float)x; p[1] = (float)y; p[2] = 0;
             }
