@@ -153,7 +153,7 @@ int genmesh_build(const char *name, mesh *out, mural_error *e)
     if (strcmp(name, "sphere") == 0) rc = build_grid(out, &g, 192, 96, 1, 0, 0);
     else if (strcmp(name, "big") == 0) rc = build_grid(out, &g, 2000, 1000, 1, 0, 0);
     else if (strcmp(name, "torus") == 0) { g.at = torus_at; rc = build_grid(out, &g, 128, 64, 1, 0, 0); }
-    else if (strcmp(name, "terrain") == 0) { g.at = terrain_at; rc = build_grid(out, &g, 128, 128, 0, 1, 1); }
+    else if (strcmp(name, "terrain") == 0) { g.at = terrain_at; rc = build_grid(out, &g, 128, 128, 0, 1, 0); }
     else if (strcmp(name, "cube") == 0) rc = build_cube(out);
     else if (strcmp(name, "skewed") == 0) rc = build_skewed(out);
     else

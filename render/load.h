@@ -7,6 +7,7 @@
 
 #include "core/err.h"
 #include "core/mesh.h"
+#include "core/volume.h"
 #include "core/scene.h"
 
 /* Loads mesh `index` of s into *out (caller mesh_fini()s it).  Errors: MURAL_EINVAL (index),
@@ -17,5 +18,9 @@ int  load_mesh(const scene *s, int index, mesh *out, mural_error *e);
  * failure nothing is left allocated. */
 int  load_meshes(const scene *s, mesh **out, mural_error *e);
 void load_free_meshes(mesh *meshes, int n);   /* accepts NULL */
+
+/* Loads volume `index` of s into *out (caller volume_fini()s it): "builtin:NAME" through
+ * render/genvol.h, .nhdr / .nrrd through core/nrrd.h.  Errors as load_mesh. */
+int  load_volume(const scene *s, int index, volume *out, mural_error *e);
 
 #endif

@@ -1,0 +1,16 @@
+/* Reading and writing image files by extension, for the tools: ".png" through core/png.h,
+ * ".ppm" / ".pnm" (binary P6, RGB) through core/ppm.h.  Reading gives an RGBA8 image. */
+#ifndef MURAL_RENDER_IMGFILE_H
+#define MURAL_RENDER_IMGFILE_H
+
+#include "core/err.h"
+#include "core/image.h"
+
+/* Writes im's RGBA8 plane to path.  Errors: MURAL_EUNSUP (unknown extension), MURAL_EIO,
+ * MURAL_EINVAL (no RGBA8 plane). */
+int imgfile_write(const char *path, const image *im, mural_error *e);
+/* Reads path into *out (RGBA8; caller image_fini()s it).  Errors: MURAL_EUNSUP, MURAL_EIO,
+ * MURAL_EFORMAT, MURAL_ETRUNC, MURAL_ERANGE, MURAL_ENOMEM. */
+int imgfile_read(const char *path, image *out, mural_error *e);
+
+#endif
