@@ -152,14 +152,18 @@ static int gl_render(void *state, const camera *cam, int width, int height, img_
         return err_set(e, MURAL_EUNSUP, "osmesa: tile %dx%d over the %dx%d limit", tile.w,
                        tile.h, maxw, maxh);
     size_t n = (size_t)tile.w * (size_t)tile.h;
-    if (n * 4 > g->bufcap) {
+    size_t nf = (size_t)width * (size_t)height;
+    if ((maxw > 0 && width > maxw) || (maxh > 0 && height > maxh))
+        return err_set(e, MURAL_EUNSUP, "osmesa: frame %dx%d over the %dx%d limit", width,
+                       height, maxw, maxh);
+    if (nf * 4 > g->bufcap) {
         mem_free(g->buf);
-        g->buf = mem_alloc(n * 4);
-        g->bufcap = g->buf ? n * 4 : 0;
+        g->buf = mem_alloc(nf * 4);
+        g->bufcap = g->buf ? nf * 4 : 0;
         if (!g->buf) return err_set(e, MURAL_ENOMEM, "osmesa: out of memory");
     }
-    if (!OSMesaMakeCurrent(g->ctx, g->buf, GL_UNSIGNED_BYTE, tile.w, tile.h))
-        return err_set(e, MURAL_EUNSUP, "osmesa: cannot bind a %dx%d buffer", tile.w, tile.h);
+    if (!OSMesaMakeCurrent(g->ctx, g->buf, GL_UNSIGNED_BYTE, width, height))
+        return err_set(e, MURAL_EUNSUP, "osmesa: cannot bind a %dx%d buffer", width, height);
     GLint vmax[2] = { 0, 0 };
     glGetIntegerv(GL_MAX_VIEWPORT_DIMS, vmax);
     if (width > vmax[0] || height > vmax[1])
@@ -173,8 +177,14 @@ static int gl_render(void *state, const camera *cam, int width, int height, img_
     out->x = tile.x;
     out->y = tile.y;
     /* GL's window y points up: the tile's bottom row is frame row y + h - 1, at GL y
-     * height - (y + h); shifting the full-frame viewport by that puts it at buffer row 0 */
-    glViewport(-tile.x, -(height - tile.y - tile.h), width, height);
+     * height - (y + h).  The full-frame viewport with a scissor to the tile (rather than a
+     * tile-sized buffer and a shifted viewport, which moves every vertex by an integer and
+     * lets llvmpipe's depth planes round differently in the last bit) keeps tiles
+     * bit-identical to the full frame; llvmpipe bins only inside the scissor. */
+    int gy = height - tile.y - tile.h;
+    glViewport(0, 0, width, height);
+    glEnable(GL_SCISSOR_TEST);
+    glScissor(tile.x, gy, tile.w, tile.h);
     glDepthRange(0.0, 1.0);
     glMatrixMode(GL_PROJECTION);
     glLoadIdentity();
@@ -203,10 +213,11 @@ static int gl_render(void *state, const camera *cam, int width, int height, img_
     }
     g->tmpcap = tcap;
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
-    glReadPixels(0, 0, tile.w, tile.h, GL_DEPTH_COMPONENT, GL_FLOAT, g->tmp);
+    glReadPixels(tile.x, gy, tile.w, tile.h, GL_DEPTH_COMPONENT, GL_FLOAT, g->tmp);
     for (int row = 0; row < tile.h; row++) {
         size_t src = (size_t)(tile.h - 1 - row) * (size_t)tile.w, dst = (size_t)row * (size_t)tile.w;
-        memcpy(out->rgba8 + 4 * dst, g->buf + 4 * src, (size_t)tile.w * 4);
+        size_t fsrc = (size_t)(gy + tile.h - 1 - row) * (size_t)width + (size_t)tile.x;
+        memcpy(out->rgba8 + 4 * dst, g->buf + 4 * fsrc, (size_t)tile.w * 4);
         memcpy(out->depth + dst, g->tmp + src, (size_t)tile.w * sizeof(float));
     }
     for (size_t i = 0; i < n; i++)       /* keep the clear pixel exact */

@@ -4,8 +4,10 @@
  * Both backends share render/shade.c, so GL receives the rasterizer's own clip coordinates
  * (identity matrices, glVertex4) and lit colours (GL lighting off): the images differ only
  * in rasterization and depth precision.  Depth is read back as float and rows are flipped to
- * top-down.  Tiles are drawn into a tile-sized buffer with the full-frame viewport shifted by
- * the tile offset, so GL samples the same window positions as for the full frame.
+ * top-down.  Tiles are drawn with the full-frame viewport into a full-frame-sized buffer
+ * with the scissor set to the tile (llvmpipe then bins and shades only the tile): a tile-sized
+ * buffer with a shifted viewport was tried first and made 31% of tile pixels differ from the
+ * full frame in the last bit of depth, the scissor makes them bit-identical.
  * Compiled when MURAL_HAVE_OSMESA is 1; otherwise the entry has available = 0 and prepare
  * returns MURAL_EUNSUP. */
 #ifndef MURAL_RENDER_OSMESA_H
