@@ -60,7 +60,7 @@ static void terrain_at(const grid_fn *g, double u, double v, float p[3], float n
 }
 
 /* Appends an nu x nv quad grid (wrapping handled by duplicated seam vertices) at vertex
- * *vb / triangle *tb.  flip reverses the winding (the terrain is parametrised the other way). */
+ * *vb / triangle *tb.  flip reverses the winding (the torus is parametrised the other way). */
 static void grid(mesh *m, size_t *vb, size_t *tb, const grid_fn *g, int nu, int nv, int flip)
 {
     size_t base = *vb;
@@ -152,7 +152,7 @@ int genmesh_build(const char *name, mesh *out, mural_error *e)
     if (!name) name = "";
     if (strcmp(name, "sphere") == 0) rc = build_grid(out, &g, 192, 96, 1, 0, 0);
     else if (strcmp(name, "big") == 0) rc = build_grid(out, &g, 2000, 1000, 1, 0, 0);
-    else if (strcmp(name, "torus") == 0) { g.at = torus_at; rc = build_grid(out, &g, 128, 64, 1, 0, 0); }
+    else if (strcmp(name, "torus") == 0) { g.at = torus_at; rc = build_grid(out, &g, 128, 64, 1, 0, 1); }
     else if (strcmp(name, "terrain") == 0) { g.at = terrain_at; rc = build_grid(out, &g, 128, 128, 0, 1, 0); }
     else if (strcmp(name, "cube") == 0) rc = build_cube(out);
     else if (strcmp(name, "skewed") == 0) rc = build_skewed(out);
