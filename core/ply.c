@@ -226,32 +226,35 @@ static int check_elements(ctx *c)
 
 /* ---- body values ------------------------------------------------------------------------ */
 
-static uint64_t load_be(const uint8_t *p, int n)
+static uint16_t ld16(const uint8_t *p, int be)
 {
-    uint64_t v = 0;
-    for (int i = 0; i < n; i++) v = v << 8 | p[i];
-    return v;
+    return be ? (uint16_t)(p[0] << 8 | p[1]) : (uint16_t)(p[1] << 8 | p[0]);
 }
 
-static uint64_t load_le(const uint8_t *p, int n)
+static uint32_t ld32(const uint8_t *p, int be)
 {
-    uint64_t v = 0;
-    for (int i = n - 1; i >= 0; i--) v = v << 8 | p[i];
-    return v;
+    return be ? (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 | p[3]
+              : (uint32_t)p[3] << 24 | (uint32_t)p[2] << 16 | (uint32_t)p[1] << 8 | p[0];
 }
 
+/* One binary scalar as a double (exact for every integer type). */
 static double bin_value(const uint8_t *p, int type, int be)
 {
-    uint64_t u = be ? load_be(p, types[type].size) : load_le(p, types[type].size);
     switch (type) {
-    case T_I8:  return (int8_t)u;
-    case T_U8:  return (double)u;
-    case T_I16: return (int16_t)u;
-    case T_U16: return (double)u;
-    case T_I32: return (int32_t)(uint32_t)u;
-    case T_U32: return (double)u;
-    case T_F32: { uint32_t w = (uint32_t)u; float f; memcpy(&f, &w, 4); return f; }
-    default:    { double d; memcpy(&d, &u, 8); return d; }
+    case T_I8:  return (int8_t)p[0];
+    case T_U8:  return p[0];
+    case T_I16: return (int16_t)ld16(p, be);
+    case T_U16: return ld16(p, be);
+    case T_I32: return (int32_t)ld32(p, be);
+    case T_U32: return ld32(p, be);
+    case T_F32: { uint32_t w = ld32(p, be); float f; memcpy(&f, &w, 4); return f; }
+    default: {
+        uint64_t u = be ? (uint64_t)ld32(p, 1) << 32 | ld32(p + 4, 1)
+                        : (uint64_t)ld32(p + 4, 0) << 32 | ld32(p, 0);
+        double d;
+        memcpy(&d, &u, 8);
+        return d;
+    }
     }
 }
 
@@ -341,23 +344,28 @@ static int value(ctx *c, int type, const elem *el, uint64_t rec, const prop *p, 
 
 typedef struct { mesh *m; size_t cap; int has_n, has_c; } out_t;
 
-static int push_tri(ctx *c, out_t *o, uint32_t a, uint32_t b, uint32_t d)
+/* Makes room for k more triangles (k is bounded by the bytes left, so no overflow). */
+static int reserve(ctx *c, out_t *o, uint64_t k)
 {
     mesh *m = o->m;
-    if (m->ntris == o->cap) {
-        size_t nc = o->cap < 1024 ? 1024 : o->cap * 2;
-        if (nc > MESH_MAX_TRIS) nc = MESH_MAX_TRIS;
-        if (nc <= m->ntris)
-            return err_set(c->e, MURAL_ERANGE, "%s: more than %u triangles", c->name,
-                           MESH_MAX_TRIS);
-        uint32_t *t = mem_realloc(m->tri, nc * 3 * sizeof *t);
-        if (!t) return err_set(c->e, MURAL_ENOMEM, "%s: out of memory for triangles", c->name);
-        m->tri = t;
-        o->cap = nc;
-    }
-    uint32_t *t = m->tri + 3 * m->ntris++;
-    t[0] = a; t[1] = b; t[2] = d;
+    if (o->cap - m->ntris >= k) return 0;
+    if (k > MESH_MAX_TRIS - m->ntris)
+        return err_set(c->e, MURAL_ERANGE, "%s: more than %u triangles", c->name, MESH_MAX_TRIS);
+    size_t nc = o->cap < 1024 ? 1024 : o->cap;
+    while (nc - m->ntris < k) nc *= 2;
+    if (nc > MESH_MAX_TRIS) nc = MESH_MAX_TRIS;
+    uint32_t *t = mem_realloc(m->tri, nc * 3 * sizeof *t);
+    if (!t) return err_set(c->e, MURAL_ENOMEM, "%s: out of memory for triangles", c->name);
+    m->tri = t;
+    o->cap = nc;
     return 0;
+}
+
+static int bad_index(ctx *c, const elem *el, uint64_t rec, const prop *p, double v, size_t nv)
+{
+    char what[96];
+    snprintf(what, sizeof what, "vertex index %.0f not in [0, %zu) in", v, nv);
+    return val_err(c, MURAL_EFORMAT, el, rec, p, what);
 }
 
 static int read_list(ctx *c, out_t *o, const elem *el, uint64_t rec, const prop *p)
@@ -372,67 +380,133 @@ static int read_list(ctx *c, out_t *o, const elem *el, uint64_t rec, const prop 
     if (n > (c->len - c->pos) / min + 1)
         return val_err(c, MURAL_ETRUNC, el, rec, p, "item count runs past the end in");
     int idx = p->role == R_IDX;
+    if (idx && n >= 3 && (rc = reserve(c, o, n - 2))) return rc;
     uint32_t first = 0, prev = 0;
     size_t nv = o->m->nverts;
     for (uint64_t k = 0; k < n; k++) {
         if ((rc = value(c, p->type, el, rec, p, &v))) return rc;
         if (!idx) continue;
-        if (!(v >= 0 && v < (double)nv && v == floor(v))) {
-            char what[80];
-            snprintf(what, sizeof what, "vertex index %.0f not in [0, %zu) in", v, nv);
-            return val_err(c, MURAL_EFORMAT, el, rec, p, what);
-        }
+        if (!(v >= 0 && v < (double)nv && v == floor(v))) return bad_index(c, el, rec, p, v, nv);
         uint32_t ix = (uint32_t)v;
         if (k == 0) first = ix;
-        else if (k >= 2 && (rc = push_tri(c, o, first, prev, ix))) return rc;
+        if (k >= 2) {
+            uint32_t *t = o->m->tri + 3 * o->m->ntris++;
+            t[0] = first; t[1] = prev; t[2] = ix;
+        }
         prev = ix;
     }
     return 0;
 }
 
-static float unit_col(double v, int type)
+static uint8_t unit_col(double v, int type)
 {
-    if (type == T_F32 || type == T_F64) v *= 255.0;
+    if (type == T_F32 || type == T_F64) v = v * 255.0 + 0.5;
     if (!(v > 0)) return 0;
-    return v > 255 ? 255 : (float)(v + (type >= T_F32 ? 0.5 : 0));
+    return v >= 255 ? 255 : (uint8_t)v;
+}
+
+/* Stores a vertex property value of record r. */
+static int store(ctx *c, out_t *o, const elem *el, uint64_t r, const prop *p, double v)
+{
+    mesh *m = o->m;
+    if (p->role <= R_Z) {
+        float f = (float)v;
+        if (!isfinite(f)) return val_err(c, MURAL_EFORMAT, el, r, p, "non-finite coordinate in");
+        m->pos[3 * r + (size_t)(p->role - R_X)] = f;
+    } else if (p->role <= R_NZ) {
+        if (o->has_n) m->nrm[3 * r + (size_t)(p->role - R_NX)] = (float)v;
+    } else if (o->has_c) {
+        m->col[4 * r + (size_t)(p->role - R_R)] = unit_col(v, p->type);
+    }
+    return 0;
+}
+
+/* The binary decoder for one element: a local cursor, one size check per value or list, and
+ * a dedicated loop for 32-bit face indices (the bulk of a big mesh). */
+static int read_binary(ctx *c, out_t *o, const elem *el, int isv)
+{
+    const int be = c->fmt == PLY_BINARY_BE;
+    const uint8_t *b = c->buf;
+    const size_t len = c->len, nv = o->m->nverts;
+    size_t pos = c->pos;
+    int rc = 0;
+    for (uint64_t r = 0; r < el->count; r++) {
+        for (int k = 0; k < el->nprops; k++) {
+            const prop *p = &el->p[k];
+            size_t sz = (size_t)types[p->ctype ? p->ctype : p->type].size;
+            if (len - pos < sz) { c->pos = pos; return val_err(c, MURAL_ETRUNC, el, r, p, "file ends inside"); }
+            double v = bin_value(b + pos, p->ctype ? p->ctype : p->type, be);
+            pos += sz;
+            if (!p->ctype) {
+                if (isv && p->role != R_SKIP && (c->pos = pos - sz, rc = store(c, o, el, r, p, v)))
+                    return rc;
+                continue;
+            }
+            c->pos = pos - sz;
+            if (!(v >= 0 && v == floor(v) && v <= UINT32_MAX))
+                return val_err(c, MURAL_EFORMAT, el, r, p, "bad item count for");
+            uint64_t n = (uint64_t)v;
+            sz = (size_t)types[p->type].size;
+            if (n > (len - pos) / sz)
+                return val_err(c, MURAL_ETRUNC, el, r, p, "item count runs past the end in");
+            if (p->role != R_IDX) { pos += (size_t)n * sz; continue; }
+            if (n >= 3 && (rc = reserve(c, o, n - 2))) return rc;
+            uint32_t first = 0, prev = 0, ix;
+            uint32_t *t = o->m->tri + 3 * o->m->ntris;
+            for (uint64_t q = 0; q < n; q++, pos += sz) {
+                if (p->type == T_I32 || p->type == T_U32) {   /* negative int32 wraps high */
+                    ix = ld32(b + pos, be);
+                    if (ix >= nv) {
+                        c->pos = pos;
+                        return bad_index(c, el, r, p, p->type == T_I32 ? (double)(int32_t)ix : ix, nv);
+                    }
+                } else {
+                    v = bin_value(b + pos, p->type, be);
+                    if (!(v >= 0 && v < (double)nv && v == floor(v))) {
+                        c->pos = pos;
+                        return bad_index(c, el, r, p, v, nv);
+                    }
+                    ix = (uint32_t)v;
+                }
+                if (q == 0) first = ix;
+                if (q >= 2) { t[0] = first; t[1] = prev; t[2] = ix; t += 3; }
+                prev = ix;
+            }
+            if (n >= 3) o->m->ntris += (size_t)n - 2;
+        }
+    }
+    c->pos = pos;
+    return 0;
 }
 
 static int read_body(ctx *c, out_t *o)
 {
-    mesh *m = o->m;
     for (int i = 0; i < c->nel; i++) {
         const elem *el = &c->el[i];
-        int isv = i == c->vel;
+        int isv = i == c->vel, rc;
+        if (c->fmt != PLY_ASCII) {
+            if ((rc = read_binary(c, o, el, isv))) return rc;
+            continue;
+        }
         for (uint64_t r = 0; r < el->count; r++) {
-            if (c->fmt == PLY_ASCII) skip_blank(c);   /* a record starts a line */
+            skip_blank(c);   /* a record starts a line */
             for (int k = 0; k < el->nprops; k++) {
                 const prop *p = &el->p[k];
-                int rc;
                 if (p->ctype) {
                     if ((rc = read_list(c, o, el, r, p))) return rc;
                     continue;
                 }
                 double v;
                 if ((rc = value(c, p->type, el, r, p, &v))) return rc;
-                if (!isv || p->role == R_SKIP) continue;
-                if (p->role <= R_Z) {
-                    float f = (float)v;
-                    if (!isfinite(f))
-                        return val_err(c, MURAL_EFORMAT, el, r, p, "non-finite coordinate before");
-                    m->pos[3 * r + (size_t)(p->role - R_X)] = f;
-                }
-                else if (p->role <= R_NZ) { if (o->has_n) m->nrm[3 * r + (size_t)(p->role - R_NX)] = (float)v; }
-                else if (o->has_c) m->col[4 * r + (size_t)(p->role - R_R)] = (uint8_t)unit_col(v, p->type);
+                if (isv && p->role != R_SKIP && (rc = store(c, o, el, r, p, v))) return rc;
             }
-            if (c->fmt == PLY_ASCII) {
-                const char *s;
-                size_t n = ascii_tok(c, &s);
-                if (n)
-                    return err_set(c->e, MURAL_EFORMAT, "%s:%lu: expected end of %s %llu, got "
-                                   "\"%.*s\"", c->name, c->line, el->name,
-                                   (unsigned long long)r, (int)(n > 40 ? 40 : n), s);
-                if (c->pos < c->len) { c->pos++; c->line++; }
-            }
+            const char *s;
+            size_t n = ascii_tok(c, &s);
+            if (n)
+                return err_set(c->e, MURAL_EFORMAT, "%s:%lu: expected end of %s %llu, got "
+                               "\"%.*s\"", c->name, c->line, el->name,
+                               (unsigned long long)r, (int)(n > 40 ? 40 : n), s);
+            if (c->pos < c->len) { c->pos++; c->line++; }
         }
     }
     return 0;
