@@ -132,6 +132,57 @@ static void test_three_encodings(void **state)
     }
 }
 
+/* Every sized type name, integer coordinates, lists skipped inside the vertex element and a
+ * face list with int8 count and uint16 items, in ascii and big-endian binary. */
+static void test_type_names(void **state)
+{
+    (void)state;
+    for (int fmt = 0; fmt < 3; fmt += 2) {
+        bld o;
+        o.n = 0;
+        o.fmt = fmt;
+        put_s(&o, fmt ? "ply\nformat binary_big_endian 1.0\n" : "ply\nformat ascii 1.0\n");
+        put_s(&o, "element vertex 3\nproperty int8 x\nproperty int16 y\nproperty uint16 skip1\n"
+                  "property list uint8 float64 skiplist\nproperty int32 z\nproperty uint32 skip2\n"
+                  "property float64 skip3\nelement face 1\n"
+                  "property list int8 uint16 vertex_indices\nend_header\n");
+        static const int xyz[3][3] = { { -5, -300, 70000 }, { 127, 32767, -2147483647 }, { 0, 1, 2 } };
+        for (int i = 0; i < 3; i++) {
+            put_v(&o, "char", xyz[i][0], 0);
+            put_v(&o, "short", xyz[i][1], 0);
+            put_v(&o, "ushort", 65535, 0);
+            put_v(&o, "uchar", 2, 0);
+            put_v(&o, "double", 1.5, 0);
+            put_v(&o, "double", -2.5, 0);
+            put_v(&o, "int", xyz[i][2], 0);
+            put_v(&o, "uint", 4000000000.0, 0);
+            put_v(&o, "double", 3.25, 1);
+        }
+        put_v(&o, "char", 3, 0);
+        put_v(&o, "ushort", 2, 0);
+        put_v(&o, "ushort", 0, 0);
+        put_v(&o, "ushort", 1, 1);
+        mesh m;
+        mural_error e = { 0 };
+        int rc = ply_parse(o.b, o.n, "types.ply", &m, &e);
+        if (rc) fprintf(stderr, "%s\n", e.msg);
+        assert_int_equal(rc, 0);
+        assert_int_equal(m.nverts, 3);
+        for (int i = 0; i < 3; i++)
+            for (int k = 0; k < 3; k++) assert_true(m.pos[3 * i + k] == (float)xyz[i][k]);
+        assert_int_equal(m.ntris, 1);
+        assert_int_equal(m.tri[0], 2); assert_int_equal(m.tri[1], 0); assert_int_equal(m.tri[2], 1);
+        mesh_fini(&m);
+        /* the same file with an index past the vertices */
+        o.b[o.n - 6] = fmt ? 0xff : '9';
+        if (fmt) o.b[o.n - 5] = 0xff;
+        rc = ply_parse(o.b, o.n, "types.ply", &m, &e);
+        assert_int_equal(rc, MURAL_EFORMAT);
+        assert_non_null(strstr(e.msg, fmt ? "vertex index 65535" : "vertex index 9"));
+        assert_non_null(strstr(e.msg, fmt ? "byte" : "types.ply:17: vertex index 9"));
+    }
+}
+
 static int parse_str(const char *s, mesh *m, mural_error *e)
 {
     err_clear(e);
@@ -369,6 +420,7 @@ int main(int argc, char **argv)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_three_encodings),
         cmocka_unit_test(test_float_colours_and_alpha),
+        cmocka_unit_test(test_type_names),
         cmocka_unit_test(test_bunny),
         cmocka_unit_test(test_write_roundtrip),
         cmocka_unit_test(test_truncated_everywhere),
