@@ -177,6 +177,8 @@ static int parse_header(ctx *c)
                                "(char .. double, int8 .. float64)", c->name, c->line);
             tok_copy(p->name, t[n - 1]);
             p->role = role_of(el->name, p->name, list);
+            for (int k = 0; k < el->nprops; k++)   /* the first of duplicates wins */
+                if (el->p[k].role == p->role) p->role = R_SKIP;
             el->nprops++;
         } else {
             return err_set(c->e, MURAL_EFORMAT, "%s:%lu: unknown header keyword \"%.*s\"",

@@ -211,6 +211,29 @@ static void test_float_colours_and_alpha(void **state)
     mesh_fini(&m);
 }
 
+/* Faces before vertices, degenerate faces skipped, a second index list ignored. */
+static void test_order_and_degenerate(void **state)
+{
+    (void)state;
+    mesh m;
+    mural_error e;
+    const char *s = "ply\nformat ascii 1.0\nelement face 5\nproperty list uchar int vertex_indices\n"
+                    "property list uchar int vertex_index\nelement vertex 4\nproperty float x\n"
+                    "property float y\nproperty float z\nproperty float x\nend_header\n"
+                    "0 0\n1 3 1 2\n2 0 1 3 9 9 9\n3 3 2 1 0\n4 0 1 2 3 1 0\n"
+                    "1 0 0 7\n2 0 0 7\n3 0 0 7\n4 0 0 7\n";
+    int rc = parse_str(s, &m, &e);
+    if (rc) fprintf(stderr, "%s\n", e.msg);
+    assert_int_equal(rc, 0);
+    assert_int_equal(m.nverts, 4);
+    static const uint32_t want[] = { 3, 2, 1, 0, 1, 2, 0, 2, 3 };
+    assert_int_equal(m.ntris, 3);
+    for (int i = 0; i < 9; i++) assert_int_equal(m.tri[i], want[i]);
+    /* the first "x" is the one used */
+    for (int i = 0; i < 4; i++) assert_true(m.pos[3 * i] == (float)(i + 1));
+    mesh_fini(&m);
+}
+
 static void test_bunny(void **state)
 {
     (void)state;
@@ -421,6 +444,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_three_encodings),
         cmocka_unit_test(test_float_colours_and_alpha),
         cmocka_unit_test(test_type_names),
+        cmocka_unit_test(test_order_and_degenerate),
         cmocka_unit_test(test_bunny),
         cmocka_unit_test(test_write_roundtrip),
         cmocka_unit_test(test_truncated_everywhere),
