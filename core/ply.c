@@ -326,7 +326,9 @@ static int value(ctx *c, int type, const elem *el, uint64_t rec, const prop *p, 
         const char *s;
         size_t n = ascii_tok(c, &s);
         if (n == 0)
-            return val_err(c, MURAL_EFORMAT, el, rec, p, "line ends, expected a value for");
+            return c->pos >= c->len
+                       ? val_err(c, MURAL_ETRUNC, el, rec, p, "file ends, expected a value for")
+                       : val_err(c, MURAL_EFORMAT, el, rec, p, "line ends, expected a value for");
         if (ascii_value(s, n, type, v) != 0)
             return err_set(c->e, MURAL_EFORMAT, "%s:%lu: expected %s for %s \"%s\" of %s %llu, "
                            "got \"%.*s\"", c->name, c->line, types[type].old,
