@@ -2,6 +2,10 @@
 #include "render/load.h"
 #include "render/genmesh.h"
 #include "core/mem.h"
+#include "core/obj.h"
+#include "core/ply.h"
+
+#include <stdio.h>
 
 #include <string.h>
 
@@ -24,8 +28,12 @@ int load_mesh(const scene *s, int index, mesh *out, mural_error *e)
         return err_set(e, MURAL_EINVAL, "load: no mesh %d in the scene", index);
     const char *path = s->mesh[index].path;
     if (strncmp(path, "builtin:", 8) == 0) return genmesh_build(path + 8, out, e);
-    if (ends_with(path, ".ply") || ends_with(path, ".obj"))
-        return err_set(e, MURAL_EUNSUP, "%s: mesh files are not supported yet", path);
+    char full[2 * SCENE_PATH_MAX + 2];
+    /* relative paths are relative to the scene file's folder (scene.h) */
+    if (path[0] == '/' || !s->dir[0]) snprintf(full, sizeof full, "%s", path);
+    else snprintf(full, sizeof full, "%s/%s", s->dir, path);
+    if (ends_with(path, ".ply")) return ply_load(full, out, e);
+    if (ends_with(path, ".obj")) return obj_load(full, out, e);
     return err_set(e, MURAL_EUNSUP, "%s: unknown mesh type (expected .ply, .obj or builtin:)",
                    path);
 }

@@ -141,6 +141,15 @@ static void test_load_errors(void **state)
     mesh *all;
     assert_int_equal(load_meshes(&s, &all, &e), MURAL_EUNSUP);
     assert_null(all);
+    /* files: relative to the scene's folder */
+    snprintf(s.dir, sizeof s.dir, "tests/data");
+    snprintf(s.mesh[0].path, sizeof s.mesh[0].path, "bunny.ply");
+    assert_int_equal(load_mesh(&s, 0, &m, &e), 0);
+    assert_true(m.ntris > 60000 && m.nverts > 30000);
+    mesh_fini(&m);
+    snprintf(s.mesh[0].path, sizeof s.mesh[0].path, "missing.obj");
+    int rc = load_mesh(&s, 0, &m, &e);
+    assert_true(rc == MURAL_ENOENT || rc == MURAL_EIO);
     volume v;
     assert_int_equal(load_volume(&s, 0, &v, &e), MURAL_EINVAL);
 }
