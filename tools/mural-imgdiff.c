@@ -12,12 +12,14 @@
 static void usage(FILE *f)
 {
     fprintf(f,
-            "usage: mural-imgdiff A B [--max-diff N] [--heatmap OUT.png]\n"
+            "usage: mural-imgdiff A B [--max-diff N] [--heatmap OUT.png] [--offset X,Y]\n"
             "Compares images A and B (.png or .ppm, same size) over R, G, B and A and prints\n"
             "RMSE, PSNR (dB), the largest absolute channel difference and the number of\n"
             "differing pixels.\n"
             "  --max-diff N     largest channel difference still accepted (0..255, default 0)\n"
             "  --heatmap FILE   write a heat map of the differences\n"
+            "  --offset X,Y     compare B with the B-sized rectangle of A at X,Y (a tile\n"
+            "                   against the full frame)\n"
             "Exit status: 0 if max difference <= N, 1 if over, 2 on error.\n");
 }
 
@@ -25,13 +27,23 @@ int main(int argc, char **argv)
 {
     const char *pa = NULL, *pb = NULL, *heat = NULL;
     long maxd = 0;
+    int have_off = 0, ox = 0, oy = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) { usage(stdout); return 0; }
-        if (!strcmp(a, "--max-diff") || !strcmp(a, "--heatmap")) {
+        if (!strcmp(a, "--max-diff") || !strcmp(a, "--heatmap") || !strcmp(a, "--offset")) {
             if (i + 1 >= argc) { fprintf(stderr, "mural-imgdiff: %s needs a value\n", a); return 2; }
             const char *v = argv[++i];
             if (!strcmp(a, "--heatmap")) { heat = v; continue; }
+            if (!strcmp(a, "--offset")) {
+                char extra;
+                if (sscanf(v, "%d,%d%c", &ox, &oy, &extra) != 2 || ox < 0 || oy < 0) {
+                    fprintf(stderr, "mural-imgdiff: bad --offset '%s' (expected X,Y)\n", v);
+                    return 2;
+                }
+                have_off = 1;
+                continue;
+            }
             char *end;
             errno = 0;
             maxd = strtol(v, &end, 10);
@@ -52,6 +64,18 @@ int main(int argc, char **argv)
     imgdiff_stats st;
     int rc = imgfile_read(pa, &a, &e);
     if (!rc) rc = imgfile_read(pb, &b, &e);
+    if (!rc && have_off) {
+        img_rect r = { ox, oy, b.width, b.height };
+        image c;
+        if (ox > a.width - b.width || oy > a.height - b.height)
+            rc = err_set(&e, MURAL_EINVAL, "--offset %d,%d: a %dx%d B does not fit in the %dx%d A",
+                         ox, oy, b.width, b.height, a.width, a.height);
+        else if ((rc = image_crop(&a, r, &c)) == 0) {
+            image_fini(&a);
+            a = c;
+            a.x = a.y = 0;
+        }
+    }
     if (!rc) rc = imgdiff_compare(&a, &b, (int)maxd, &st, &e);
     if (!rc && heat) {
         rc = imgdiff_heatmap(&a, &b, &h, &e);

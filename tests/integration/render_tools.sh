@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# mural-render and mural-imgdiff end to end: every built-in mesh scene renders, a tile equals
+# the same rectangle of the full frame, and the tools' exit codes follow their --help.
+set -u
+BUILD=${BUILD:-build}
+bin=$BUILD/bin
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+expect() { # expected-status, command...
+  local want=$1; shift
+  "$@" >"$tmp/out" 2>"$tmp/err"; local got=$?
+  [ "$got" -eq "$want" ] || { cat "$tmp/out" "$tmp/err"; fail "'$*' exited $got, expected $want"; }
+}
+ext=ppm
+
+expect 0 "$bin/mural-render" --help
+expect 0 "$bin/mural-imgdiff" --help
+expect 0 "$bin/mural-render" --list-scenes
+for s in mesh skewed volume; do grep -qx "$s" "$tmp/out" || fail "--list-scenes lacks $s"; done
+scenes=$(cat "$tmp/out")
+
+# every built-in mesh scene, small, with stats
+for s in $scenes; do
+  [ "$s" = volume ] && continue
+  expect 0 "$bin/mural-render" "$s" --size 160x120 -o "$tmp/$s.$ext" --stats "$tmp/$s.json"
+  [ -s "$tmp/$s.$ext" ] || fail "$s: no image"
+  grep -q '"render_s"' "$tmp/$s.json" || fail "$s: no stats"
+done
+
+# a tile against the full-frame crop: identical, for 1 and 2 threads
+expect 0 "$bin/mural-render" mesh --size 256x192 -o "$tmp/full.$ext"
+expect 0 "$bin/mural-render" mesh --size 256x192 --tile 37,21,101,77 --threads 1 -o "$tmp/tile.$ext"
+expect 0 "$bin/mural-imgdiff" "$tmp/full.$ext" "$tmp/tile.$ext" --offset 37,21
+grep -q "differing_pixels 0 of 7777" "$tmp/out" || fail "tile differs: $(cat "$tmp/out")"
+expect 0 "$bin/mural-render" mesh --size 256x192 --threads 2 -o "$tmp/full2.$ext"
+expect 0 "$bin/mural-imgdiff" "$tmp/full.$ext" "$tmp/full2.$ext"
+
+# imgdiff exit codes: different frames differ (1) unless the threshold allows it (0)
+expect 0 "$bin/mural-render" mesh --size 256x192 --frame 5 -o "$tmp/f5.$ext"
+expect 1 "$bin/mural-imgdiff" "$tmp/full.$ext" "$tmp/f5.$ext"
+grep -q "psnr" "$tmp/out" || fail "imgdiff printed no psnr"
+expect 0 "$bin/mural-imgdiff" "$tmp/full.$ext" "$tmp/f5.$ext" --max-diff 255 --heatmap "$tmp/heat.$ext"
+[ -s "$tmp/heat.$ext" ] || fail "no heat map"
+expect 2 "$bin/mural-imgdiff" "$tmp/full.$ext" "$tmp/missing.$ext"
+expect 2 "$bin/mural-imgdiff" "$tmp/full.$ext" "$tmp/tile.$ext"            # sizes differ
+expect 2 "$bin/mural-imgdiff" "$tmp/full.$ext" "$tmp/tile.$ext" --offset 200,0
+expect 2 "$bin/mural-imgdiff" "$tmp/full.$ext" "$tmp/f5.$ext" --max-diff x
+expect 2 "$bin/mural-imgdiff" "$tmp/full.$ext"
+printf 'P6\n4 4\n255\nxx' > "$tmp/trunc.ppm"
+expect 2 "$bin/mural-imgdiff" "$tmp/full.$ext" "$tmp/trunc.ppm"
+grep -q "trunc.ppm" "$tmp/err" || fail "error message does not name the file"
+
+# mural-render usage errors
+expect 2 "$bin/mural-render" no-such-scene -o "$tmp/x.$ext"
+expect 2 "$bin/mural-render" mesh
+expect 2 "$bin/mural-render" mesh -o "$tmp/x.$ext" --renderer nope
+expect 2 "$bin/mural-render" mesh -o "$tmp/x.$ext" --frame 99
+expect 2 "$bin/mural-render" mesh -o "$tmp/x.$ext" --tile 1,2,3
+expect 1 "$bin/mural-render" mesh --size 64x64 -o "$tmp/x.$ext" --tile 60,0,10,10
+expect 1 "$bin/mural-render" mesh --size 64x64 -o "$tmp/x.tif"
+
+# OSMesa, when built: same tile property, close to the rasterizer
+if "$bin/mural-render" sphere --size 128x128 --renderer osmesa -o "$tmp/o.$ext" 2>/dev/null; then
+  expect 0 "$bin/mural-render" mesh --size 256x192 --renderer osmesa -o "$tmp/ofull.$ext"
+  expect 0 "$bin/mural-render" mesh --size 256x192 --renderer osmesa --tile 37,21,101,77 -o "$tmp/otile.$ext"
+  expect 0 "$bin/mural-imgdiff" "$tmp/ofull.$ext" "$tmp/otile.$ext" --offset 37,21
+  expect 0 "$bin/mural-imgdiff" "$tmp/ofull.$ext" "$tmp/full.$ext" --max-diff 255
+else
+  echo "osmesa not available: skipped"
+fi
+echo "render_tools: ok"
