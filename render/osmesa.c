@@ -32,7 +32,10 @@ static void gl_destroy(void *state)
 {
     gl_state *g = state;
     if (!g) return;
-    if (g->ctx) OSMesaDestroyContext(g->ctx);
+    if (g->ctx) {
+        if (OSMesaGetCurrentContext() == g->ctx) OSMesaMakeCurrent(NULL, NULL, 0, 0, 0);
+        OSMesaDestroyContext(g->ctx);
+    }
     shade_fini(&g->ss);
     mem_free(g->buf);
     mem_free(g->clip);

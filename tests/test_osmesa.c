@@ -12,6 +12,12 @@
 
 #include "tests/test_main.h"
 
+/* Mesa's OSMesa keeps a few framebuffer objects alive past OSMesaDestroyContext (1.3 kB per
+ * process, inside libOSMesa); LeakSanitizer's documented hook tells it so, leaving every leak
+ * of our own code reported. */
+const char *__lsan_default_suppressions(void);
+const char *__lsan_default_suppressions(void) { return "leak:libOSMesa.so\n"; }
+
 static unsigned long rng = 777;
 static double frand(void)
 {
