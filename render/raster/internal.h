@@ -29,6 +29,11 @@ typedef struct rtri {
 /* Clip-space vertex with its colour. */
 typedef struct rvert { double p[4]; float c[3]; } rvert;
 
+/* A projected vertex: snapped window position, window depth, 1/w, colour. */
+typedef struct pvert { int32_t x, y; float z, iw; float c[3]; } pvert;
+
+#define RASTER_OUT_NONFINITE 0x80u   /* outcode bit: a coordinate is NaN or infinite */
+
 /* Fixed setup parameters of one render. */
 typedef struct rsetup {
     viewport vp;           /* full frame, x0 = y0 = 0 */
@@ -41,10 +46,18 @@ typedef struct rsetup {
 /* Sink for set-up triangles: returns 0, or nonzero to report an allocation failure. */
 typedef int (*rtri_emit)(void *ctx, const rtri *t);
 
-/* Clips, projects, snaps and culls one clip-space triangle (v[3]); calls emit for every
- * piece that covers at least one candidate pixel of the tile.  Returns emit's failure. */
-RASTER_HIDDEN int raster_setup_tri(const rsetup *su, const rvert v[3], rtri_emit emit,
-                                   void *ctx);
+/* Classifies clip-space vertex v: returns its outcode (bit k: outside clip plane k;
+ * RASTER_OUT_NONFINITE) and, when that is 0, its projection in *out.  Done once per vertex
+ * and shared by the triangles using it; a triangle that needs clipping projects its own
+ * vertices with the same code, so both paths give the same bits. */
+RASTER_HIDDEN unsigned raster_setup_vert(const rsetup *su, const rvert *v, pvert *out);
+/* Sets up one triangle: oc[3] are its vertices' outcodes; when all are 0, pv[3] are their
+ * projections and v is not read; otherwise v[3] are the clip-space vertices (clipped here).
+ * flatc, if not NULL, is the colour of the whole triangle.  Calls emit for every piece that
+ * covers at least one candidate pixel of the tile.  Returns emit's failure. */
+RASTER_HIDDEN int raster_setup_tri(const rsetup *su, const unsigned oc[3],
+                                   const pvert *const pv[3], const rvert *v,
+                                   const float *flatc, rtri_emit emit, void *ctx);
 /* Fills the pixels of t inside frame rectangle r (within the tile) of image im (placed at the
  * tile); count_hits selects the debug mode.  Returns the number of fragments. */
 RASTER_HIDDEN long raster_fill(const rtri *t, img_rect r, image *im, int count_hits);

@@ -32,6 +32,8 @@ struct raster {
     shade_set      ss;
     raster_opts    o;
     float         *clip, *col;
+    pvert         *pv;             /* per-vertex projections ... */
+    uint8_t       *oc;             /* ... valid where the outcode is 0 */
     size_t         vcap;
     rchunk         ch[BATCH_CHUNKS];
     int            binoff_cap;      /* nbins + 1 each chunk's binoff holds */
@@ -71,7 +73,14 @@ static void vertex_job(void *arg, int index, int worker)
     job *j = arg;
     const mesh *m = j->r->ss.mesh[j->mi].m;
     size_t v0 = (size_t)index * VBLOCK, v1 = v0 + VBLOCK < m->nverts ? v0 + VBLOCK : m->nverts;
-    shade_vertices(&j->r->ss, j->mi, j->viewproj, v0, v1, j->r->clip, j->r->col);
+    raster *r = j->r;
+    shade_vertices(&r->ss, j->mi, j->viewproj, v0, v1, r->clip, r->col);
+    for (size_t v = v0; v < v1; v++) {
+        rvert rv;
+        for (int q = 0; q < 4; q++) rv.p[q] = r->clip[4 * v + (size_t)q];
+        for (int q = 0; q < 3; q++) rv.c[q] = r->col[4 * v + (size_t)q];
+        r->oc[v] = (uint8_t)raster_setup_vert(&j->su, &rv, &r->pv[v]);
+    }
 }
 
 static void setup_job(void *arg, int index, int worker)
@@ -86,15 +95,22 @@ static void setup_job(void *arg, int index, int worker)
     c->n = 0;
     c->fail = 0;
     for (size_t t = t0; t < t1; t++) {
+        const uint32_t *ix = m->tri + 3 * t;
+        unsigned oc[3] = { r->oc[ix[0]], r->oc[ix[1]], r->oc[ix[2]] };
+        if (oc[0] & oc[1] & oc[2]) continue;          /* wholly outside one plane */
+        const pvert *pv[3] = { &r->pv[ix[0]], &r->pv[ix[1]], &r->pv[ix[2]] };
         rvert v[3];
         float fc[4];
         if (j->su.flat) shade_face(&r->ss, j->mi, t, fc);
-        for (int k = 0; k < 3; k++) {
-            uint32_t vi = m->tri[3 * t + (size_t)k];
-            for (int q = 0; q < 4; q++) v[k].p[q] = r->clip[4 * (size_t)vi + (size_t)q];
-            for (int q = 0; q < 3; q++) v[k].c[q] = j->su.flat ? fc[q] : r->col[4 * (size_t)vi + (size_t)q];
+        if (oc[0] | oc[1] | oc[2])
+            for (int k = 0; k < 3; k++) {
+                for (int q = 0; q < 4; q++) v[k].p[q] = r->clip[4 * (size_t)ix[k] + (size_t)q];
+                for (int q = 0; q < 3; q++) v[k].c[q] = r->col[4 * (size_t)ix[k] + (size_t)q];
+            }
+        if (raster_setup_tri(&j->su, oc, pv, v, j->su.flat ? fc : NULL, chunk_emit, c)) {
+            c->fail = 1;
+            return;
         }
-        if (raster_setup_tri(&j->su, v, chunk_emit, c)) { c->fail = 1; return; }
     }
     /* bin: count, prefix-sum, fill (stable, so lists keep submission order) */
     int bs = r->o.bin_size, tx = j->su.tile.x, ty = j->su.tile.y;
@@ -174,6 +190,8 @@ void raster_destroy(raster *r)
     shade_fini(&r->ss);
     mem_free(r->clip);
     mem_free(r->col);
+    mem_free(r->pv);
+    mem_free(r->oc);
     for (int i = 0; i < BATCH_CHUNKS; i++) {
         mem_free(r->ch[i].t);
         mem_free(r->ch[i].binoff);
@@ -190,9 +208,13 @@ static int reserve(raster *r, size_t nverts, int nbins)
     if (nverts > r->vcap) {
         mem_free(r->clip);
         mem_free(r->col);
+        mem_free(r->pv);
+        mem_free(r->oc);
         r->clip = mem_alloc_array(nverts * 4, sizeof(float));
         r->col = mem_alloc_array(nverts * 4, sizeof(float));
-        r->vcap = r->clip && r->col ? nverts : 0;
+        r->pv = mem_alloc_array(nverts, sizeof *r->pv);
+        r->oc = mem_alloc(nverts ? nverts : 1);
+        r->vcap = r->clip && r->col && r->pv && r->oc ? nverts : 0;
         if (!r->vcap) return MURAL_ENOMEM;
     }
     if (nbins + 1 > r->binoff_cap) {

@@ -74,8 +74,6 @@ static int clip_poly(const rsetup *su, rvert *poly, int n, unsigned planes)
     return n;
 }
 
-typedef struct pvert { int32_t x, y; float z, iw; float c[3]; } pvert;
-
 static int32_t snap(float w, double lo, double hi)
 {
     double v = (double)w * FIX;
@@ -106,7 +104,7 @@ static int32_t fdiv(int64_t a)
 }
 
 static int emit_tri(const rsetup *su, const pvert *a, const pvert *b, const pvert *c,
-                    rtri_emit emit, void *ctx)
+                    const float *flatc, rtri_emit emit, void *ctx)
 {
     int64_t area = (int64_t)(b->x - a->x) * (c->y - a->y) - (int64_t)(b->y - a->y) * (c->x - a->x);
     if (area == 0) return 0;
@@ -135,7 +133,7 @@ static int emit_tri(const rsetup *su, const pvert *a, const pvert *b, const pver
         t.y[i] = v[i]->y;
         t.z[i] = v[i]->z;
         t.iw[i] = v[i]->iw;
-        memcpy(t.c[i], v[i]->c, sizeof t.c[i]);
+        memcpy(t.c[i], flatc ? flatc : v[i]->c, sizeof t.c[i]);
     }
     t.flat = su->flat;
     t.bx0 = bx0; t.by0 = by0; t.bx1 = bx1; t.by1 = by1;
@@ -143,28 +141,37 @@ static int emit_tri(const rsetup *su, const pvert *a, const pvert *b, const pver
     return emit(ctx, &t);
 }
 
-int raster_setup_tri(const rsetup *su, const rvert v[3], rtri_emit emit, void *ctx)
+static unsigned outcode(const rsetup *su, const double *p)
 {
-    unsigned out[3], all = 0, any = 0;
-    for (int i = 0; i < 3; i++) {
-        for (int k = 0; k < 4; k++)
-            if (!isfinite(v[i].p[k])) return 0;
-        out[i] = 0;
-        for (int k = 0; k < NPLANES; k++)
-            if (!(plane_dist(su, k, v[i].p) >= 0)) out[i] |= 1u << k;
-    }
-    all = out[0] & out[1] & out[2];
-    any = out[0] | out[1] | out[2];
-    if (all) return 0;                         /* wholly outside one plane */
+    unsigned oc = 0;
+    for (int k = 0; k < 4; k++)
+        if (!isfinite(p[k])) return RASTER_OUT_NONFINITE;
+    for (int k = 0; k < NPLANES; k++)
+        if (!(plane_dist(su, k, p) >= 0)) oc |= 1u << k;
+    return oc;
+}
+
+unsigned raster_setup_vert(const rsetup *su, const rvert *v, pvert *out)
+{
+    unsigned oc = outcode(su, v->p);
+    if (!oc) project(su, v, out);
+    return oc;
+}
+
+int raster_setup_tri(const rsetup *su, const unsigned oc[3], const pvert *const pv[3],
+                     const rvert *v, const float *flatc, rtri_emit emit, void *ctx)
+{
+    unsigned any = oc[0] | oc[1] | oc[2];
+    if (!any) return emit_tri(su, pv[0], pv[1], pv[2], flatc, emit, ctx);
+    if ((oc[0] & oc[1] & oc[2]) || (any & RASTER_OUT_NONFINITE)) return 0;
     rvert poly[MAXPOLY];
     memcpy(poly, v, 3 * sizeof *poly);
-    int n = 3;
-    if (any) n = clip_poly(su, poly, n, any);
+    int n = clip_poly(su, poly, 3, any);
     if (n < 3) return 0;
-    pvert pv[MAXPOLY];
-    for (int i = 0; i < n; i++) project(su, &poly[i], &pv[i]);
+    pvert q[MAXPOLY];
+    for (int i = 0; i < n; i++) project(su, &poly[i], &q[i]);
     for (int i = 1; i + 1 < n; i++) {
-        int rc = emit_tri(su, &pv[0], &pv[i], &pv[i + 1], emit, ctx);
+        int rc = emit_tri(su, &q[0], &q[i], &q[i + 1], flatc, emit, ctx);
         if (rc) return rc;
     }
     return 0;
