@@ -73,7 +73,7 @@ static void scene_big(scene *s)
 
 static void scene_vol_demo(scene *s)
 {
-    s->cam.eye = v3(0.4f, 0.5f, 2.6f);
+    s->cam.eye = v3(0.8f, 0.9f, 3.6f);          /* the volume spans [-1,1]^3 */
     s->nvolumes = 1;
     scene_volume *v = &s->vol[0];
     snprintf(v->path, sizeof v->path, "%s", "builtin:blobs");
@@ -83,7 +83,7 @@ static void scene_vol_demo(scene *s)
                         { 0.40f, 1.0f, 0.5f, 0.1f, 0.05f },
                         { 0.70f, 1.0f, 0.8f, 0.5f, 0.30f },
                         { 1.00f, 1.0f, 1.0f, 1.0f, 0.80f } };
-    tf_from_points(&v->tf, pts, 5, 256, 0.01f);
+    tf_from_points(&v->tf, pts, 5, 256, 0.02f);
     v->step = 0.0f;
     v->shade = 1;
 }
