@@ -73,20 +73,41 @@ int rle_bound(int format, long w, long h, size_t *out)
 
 /* Each scanner returns the index one past the run of background (bg_*) or active (act_*)
  * pixels that starts at i. */
+/* A 64-bit word holds two RGBA8 pixels.  zero_lanes(v) has the top bit of a 32-bit lane set
+ * if that lane (pixel) is zero, and is nonzero exactly when some lane is: the usual
+ * "has a zero byte" trick applied to 32-bit lanes (a borrow only starts in a zero lane). */
+#define LANES_LO 0x0000000100000001ull
+#define LANES_HI 0x8000000080000000ull
+static uint64_t zero_lanes(uint64_t v) { return (v - LANES_LO) & ~v; }
+
 static size_t bg_rgba8(const uint8_t *c, size_t i, size_t n)
 {
+    while (i + 8 <= n) {           /* 8 pixels a step */
+        const uint8_t *p = c + 4 * i;
+        if (ld64(p) | ld64(p + 8) | ld64(p + 16) | ld64(p + 24)) break;
+        i += 8;
+    }
     while (i + 2 <= n && ld64(c + 4 * i) == 0) i += 2;
     while (i < n && ld32(c + 4 * i) == 0) i++;
     return i;
 }
-static size_t act_rgba8(const uint8_t *c, size_t i, size_t n)
+/* Scans the active run starting at i (stopping at lim) and copies it to out as it goes, so
+ * each pixel is read once: 8 pixels are loaded, checked for a zero lane and stored. */
+static size_t act_copy_rgba8(const uint8_t *c, size_t i, size_t lim, uint8_t *out)
 {
-    while (i + 2 <= n) {
-        uint64_t v = ld64(c + 4 * i);
-        if ((v & 0xFFFFFFFFu) == 0 || (v >> 32) == 0) break;
-        i += 2;
+    size_t start = i;
+    while (i + 8 <= lim) {
+        const uint8_t *p = c + 4 * i;
+        uint64_t v0 = ld64(p), v1 = ld64(p + 8), v2 = ld64(p + 16), v3 = ld64(p + 24);
+        if ((zero_lanes(v0) | zero_lanes(v1) | zero_lanes(v2) | zero_lanes(v3)) & LANES_HI) break;
+        uint8_t *q = out + 4 * (i - start);
+        memcpy(q, &v0, 8); memcpy(q + 8, &v1, 8); memcpy(q + 16, &v2, 8); memcpy(q + 24, &v3, 8);
+        i += 8;
     }
-    while (i < n && ld32(c + 4 * i) != 0) i++;
+    while (i < lim && ld32(c + 4 * i) != 0) {
+        memcpy(out + 4 * (i - start), c + 4 * i, 4);
+        i++;
+    }
     return i;
 }
 
@@ -147,18 +168,24 @@ int rle_encode(const image *im, int format, void *buf, size_t cap, size_t *out_l
     do {
         size_t b, a;
         switch (format) {
-        case RLE_RGBA8: b = bg_rgba8(c, i, n); a = act_rgba8(c, b, n); break;
+        case RLE_RGBA8: {
+            b = bg_rgba8(c, i, n);
+            if (room < 8) goto full;
+            size_t fit = (room - 8) / 4, lim = n - b < fit ? n : b + fit;
+            a = act_copy_rgba8(c, b, lim, o + 8);
+            if (a == lim && lim < n && ld32(c + 4 * lim) != 0) goto full;
+            break;
+        }
         case RLE_RGBA8_DEPTH: b = bg_cd(c, d, i, n); a = act_cd(c, d, b, n); break;
         default: b = bg_f(f, i, n); a = act_f(f, b, n); break;
         }
         size_t na = a - b, bytes = 8 + na * ps;
-        if (bytes > room)
-            return err_set(e, MURAL_ERANGE, "rle: output buffer of %zu bytes too small", cap);
+        if (bytes > room) goto full;
         put_be32(o, (uint32_t)(b - i));
         put_be32(o + 4, (uint32_t)na);
         o += 8;
         if (format == RLE_RGBA8) {
-            memcpy(o, c + 4 * b, 4 * na);
+            /* already copied by act_copy_rgba8 */
         } else if (format == RLE_RGBA8_DEPTH) {
             memcpy(o, c + 4 * b, 4 * na);
             put_floats(o + 4 * na, d + b, na);
@@ -183,6 +210,8 @@ int rle_encode(const image *im, int format, void *buf, size_t cap, size_t *out_l
     put_be32(out + 28, (uint32_t)payload);
     *out_len = (size_t)(o - out);
     return 0;
+full:
+    return err_set(e, MURAL_ERANGE, "rle: output buffer of %zu bytes too small", cap);
 }
 
 /* ---- header and iterator ------------------------------------------------------------ */

@@ -572,6 +572,29 @@ static void test_decode_out_of_memory(void **state)
     image_fini(&im);
 }
 
+/* Every output capacity below the stream length fails cleanly and writes nothing past it
+ * (each buffer is allocated at exactly that size, so ASan sees any overrun). */
+static void test_encode_every_cap(void **state)
+{
+    (void)state;
+    for (int f = 0; f < 3; f++) {
+        image im;
+        make_image(&im, 11, 5, FORMATS[f], 0.5);
+        for (size_t i = 20; i < 33; i++) set_active(&im, i);      /* one run of 13 */
+        size_t len, got;
+        uint8_t *ref = encode_checked(&im, FORMATS[f], &len);
+        for (size_t cap = 0; cap <= len; cap++) {
+            uint8_t *b = mem_alloc(cap ? cap : 1);
+            int rc = rle_encode(&im, FORMATS[f], b, cap, &got, NULL);
+            assert_int_equal(rc, cap == len ? 0 : MURAL_ERANGE);
+            if (!rc) assert_memory_equal(b, ref, len);
+            mem_free(b);
+        }
+        mem_free(ref);
+        image_fini(&im);
+    }
+}
+
 static void test_encode_bad_args(void **state)
 {
     (void)state;
@@ -746,6 +769,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_run_lies),
         cmocka_unit_test(test_decode_into),
         cmocka_unit_test(test_decode_out_of_memory),
+        cmocka_unit_test(test_encode_every_cap),
         cmocka_unit_test(test_encode_bad_args),
         cmocka_unit_test(test_byte_rle),
         cmocka_unit_test(test_zstage_roundtrip),

@@ -1,0 +1,203 @@
+/* mural-bench-codec: throughput and ratio of the image codecs against baselines measured in
+ * the same run (memcpy of the same bytes, zlib level 1 on the same raw bytes).
+ *
+ * Two 1024x1024 RGBA8 images: "sparse", about 70% background with shaded shapes the way a
+ * renderer leaves them (several disks with radial gradients, a gradient bar, a ring), and
+ * "dense", every pixel active with random colour.  Throughput is MB/s of raw image bytes
+ * (4 MiB per image) for both encoding and decoding; ratio is raw / encoded.  Each figure is
+ * the best of REPS repetitions, each repetition long enough to time (the machine is shared).
+ * Usage: mural-bench-codec [reps]  (default 7).  Not a test: it never fails on a slow figure. */
+#include "core/clock.h"
+#include "core/image.h"
+#include "core/mem.h"
+#include "core/rle.h"
+#include "core/zstage.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define W 1024
+#define H 1024
+#define RAW ((size_t)W * H * 4)
+
+static int reps = 7;
+static volatile uint8_t sink;
+
+static uint32_t rng = 2463534242u;
+static uint32_t rnd(void)
+{
+    rng ^= rng << 13; rng ^= rng >> 17; rng ^= rng << 5;
+    return rng;
+}
+
+static void put(image *im, int x, int y, double r, double g, double b)
+{
+    uint8_t *p = im->rgba8 + 4 * ((size_t)y * W + (size_t)x);
+    p[0] = (uint8_t)(255 * r); p[1] = (uint8_t)(255 * g); p[2] = (uint8_t)(255 * b); p[3] = 255;
+}
+
+static void disk(image *im, double cx, double cy, double rad, double r, double g, double b)
+{
+    for (int y = (int)(cy - rad); y <= (int)(cy + rad); y++)
+        for (int x = (int)(cx - rad); x <= (int)(cx + rad); x++) {
+            if (x < 0 || y < 0 || x >= W || y >= H) continue;
+            double d = hypot(x + 0.5 - cx, y + 0.5 - cy) / rad;
+            if (d > 1) continue;
+            double s = 0.35 + 0.65 * (1 - d * d);
+            put(im, x, y, r * s, g * s, b * s);
+        }
+}
+
+static void make_sparse(image *im)
+{
+    disk(im, 300, 280, 165, 0.9, 0.5, 0.2);
+    disk(im, 700, 620, 195, 0.2, 0.6, 0.9);
+    disk(im, 820, 200, 80, 0.7, 0.9, 0.3);
+    disk(im, 200, 800, 100, 0.9, 0.9, 0.9);
+    for (int y = 930; y < 990; y++)                          /* a horizontal gradient bar */
+        for (int x = 60; x < 960; x++) put(im, x, y, x / 1024.0, 0.3, 1 - x / 1024.0);
+    for (int y = 0; y < H; y++)                              /* a thin ring */
+        for (int x = 0; x < W; x++) {
+            double d = hypot(x - 512.0, y - 512.0);
+            if (d > 470 && d < 474) put(im, x, y, 1, 1, 0.2);
+        }
+}
+
+static void make_dense(image *im)
+{
+    for (size_t i = 0; i < (size_t)W * H; i++) {
+        uint32_t v = rnd();
+        uint8_t *p = im->rgba8 + 4 * i;
+        p[0] = (uint8_t)v; p[1] = (uint8_t)(v >> 8); p[2] = (uint8_t)(v >> 16); p[3] = 255;
+    }
+}
+
+/* Best seconds per call of fn over reps repetitions of at least 30 ms each. */
+typedef void (*bench_fn)(void *ctx);
+static double best_time(bench_fn fn, void *ctx)
+{
+    double best = 1e30;
+    for (int r = 0; r < reps; r++) {
+        int calls = 0;
+        double t0 = clock_now(), t;
+        do { fn(ctx); calls++; t = clock_now() - t0; } while (t < 0.03);
+        if (t / calls < best) best = t / calls;
+    }
+    return best;
+}
+
+typedef struct ctx {
+    image   *im, *dst;
+    uint8_t *src, *out, *back;
+    size_t   cap, len, zcap;
+} ctx;
+
+static void do_memcpy(void *p)    { ctx *c = p; memcpy(c->out, c->src, RAW); sink ^= c->out[RAW / 3]; }
+static void do_encode(void *p)
+{
+    ctx *c = p;
+    if (rle_encode(c->im, RLE_RGBA8, c->out, c->cap, &c->len, NULL)) abort();
+}
+static void do_decode(void *p)
+{
+    ctx *c = p;
+    if (rle_decode_into(c->dst, c->out, c->len, 0, NULL)) abort();
+}
+static void do_zlib1(void *p)
+{
+    ctx *c = p;
+    if (zstage_encode(c->src, RAW, 1, c->out, c->zcap, &c->len, NULL)) abort();
+}
+static void do_unzlib(void *p)
+{
+    ctx *c = p;
+    size_t n;
+    if (zstage_decode(c->out, c->len, c->back, RAW, &n, NULL)) abort();
+}
+static void do_bytes(void *p)
+{
+    ctx *c = p;
+    if (rle_bytes_encode(c->src, RAW, c->out, c->cap, &c->len)) abort();
+}
+static void do_unbytes(void *p)
+{
+    ctx *c = p;
+    size_t n;
+    if (rle_bytes_decode(c->out, c->len, c->back, RAW, &n, NULL)) abort();
+}
+
+static double mbs(double sec) { return (double)RAW / sec / 1e6; }
+
+static void run(const char *name, image *im)
+{
+    size_t n = (size_t)W * H, bg = 0;
+    for (size_t i = 0; i < n; i++) bg += !(im->rgba8[4 * i] | im->rgba8[4 * i + 1] |
+                                           im->rgba8[4 * i + 2] | im->rgba8[4 * i + 3]);
+    image dst;
+    if (image_init(&dst, W, H, IMG_RGBA8)) abort();
+    size_t bound;
+    rle_bound(RLE_RGBA8, W, H, &bound);
+    size_t cap = bound > rle_bytes_bound(RAW) ? bound : rle_bytes_bound(RAW);
+    ctx c = { im, &dst, im->rgba8, mem_alloc(cap > zstage_bound(RAW) ? cap : zstage_bound(RAW)),
+              mem_alloc(RAW), cap, 0, zstage_bound(RAW) };
+    if (!c.out || !c.back) abort();
+    c.cap = c.zcap = cap > zstage_bound(RAW) ? cap : zstage_bound(RAW);
+
+    double t_mem = best_time(do_memcpy, &c);
+    double t_enc = best_time(do_encode, &c);
+    size_t rle_len = c.len;
+    double t_dec = best_time(do_decode, &c);
+    if (memcmp(dst.rgba8, im->rgba8, RAW)) { fprintf(stderr, "rle round trip differs\n"); exit(1); }
+    /* zlib on top of the RLE stream, for the ratio only */
+    uint8_t *rz = mem_alloc(zstage_bound(rle_len));
+    size_t rz_len;
+    if (!rz || zstage_encode(c.out, rle_len, 1, rz, zstage_bound(rle_len), &rz_len, NULL)) abort();
+    double t_z1 = best_time(do_zlib1, &c);
+    size_t z_len = c.len;
+    double t_unz = best_time(do_unzlib, &c);
+    if (memcmp(c.back, im->rgba8, RAW)) { fprintf(stderr, "zlib round trip differs\n"); exit(1); }
+    double t_b = best_time(do_bytes, &c);
+    size_t b_len = c.len;
+    double t_unb = best_time(do_unbytes, &c);
+    if (memcmp(c.back, im->rgba8, RAW)) { fprintf(stderr, "byte rle round trip differs\n"); exit(1); }
+
+    printf("\n%s image: 1024x1024 RGBA8, %.1f%% background, best of %d\n", name,
+           100.0 * (double)bg / (double)n, reps);
+    printf("  %-22s %12s %12s %9s\n", "codec", "encode MB/s", "decode MB/s", "ratio");
+    printf("  %-22s %12.0f %12s %9s\n", "memcpy (baseline)", mbs(t_mem), "-", "1.00");
+    printf("  %-22s %12.0f %12.0f %9.2f\n", "active-pixel RLE", mbs(t_enc), mbs(t_dec),
+           (double)RAW / (double)rle_len);
+    printf("  %-22s %12s %12s %9.2f\n", "active RLE + zlib 1", "-", "-", (double)RAW / (double)rz_len);
+    printf("  %-22s %12.0f %12.0f %9.2f\n", "zlib level 1 (raw)", mbs(t_z1), mbs(t_unz),
+           (double)RAW / (double)z_len);
+    printf("  %-22s %12.0f %12.0f %9.2f\n", "byte RLE (PackBits)", mbs(t_b), mbs(t_unb),
+           (double)RAW / (double)b_len);
+    printf("  ratio RLE-encode / memcpy : %6.2fx   (goal on sparse >= 0.5)\n", t_mem / t_enc);
+    printf("  ratio RLE-encode / zlib1  : %6.2fx   (goal on sparse >= 10)\n", t_z1 / t_enc);
+    mem_free(rz);
+    mem_free(c.out);
+    mem_free(c.back);
+    image_fini(&dst);
+}
+
+int main(int argc, char **argv)
+{
+    if (argc > 1) {
+        reps = atoi(argv[1]);
+        if (reps < 1 || reps > 1000) { fprintf(stderr, "usage: %s [reps 1..1000]\n", argv[0]); return 2; }
+    }
+    image sparse, dense;
+    if (image_init(&sparse, W, H, IMG_RGBA8) || image_init(&dense, W, H, IMG_RGBA8)) {
+        fprintf(stderr, "out of memory\n");
+        return 1;
+    }
+    make_sparse(&sparse);
+    make_dense(&dense);
+    run("sparse", &sparse);
+    run("dense", &dense);
+    image_fini(&sparse);
+    image_fini(&dense);
+    return 0;
+}
