@@ -130,6 +130,46 @@ static void do_unbytes(void *p)
 
 static double mbs(double sec) { return (double)RAW / sec / 1e6; }
 
+/* The other two formats on the sparse image: depth and float planes derived from it. */
+typedef struct fctx { image *im, *dst; int format; uint8_t *out; size_t cap, len; } fctx;
+static void do_fenc(void *p)
+{
+    fctx *c = p;
+    if (rle_encode(c->im, c->format, c->out, c->cap, &c->len, NULL)) abort();
+}
+static void do_fdec(void *p)
+{
+    fctx *c = p;
+    if (rle_decode_into(c->dst, c->out, c->len, 0, NULL)) abort();
+}
+
+static void run_format(const image *src, int format, const char *label)
+{
+    size_t n = (size_t)W * H, ps = rle_pixel_size(format), bound;
+    image im, dst;
+    if (image_init(&im, W, H, rle_format_planes(format)) ||
+        image_init(&dst, W, H, rle_format_planes(format)))
+        abort();
+    for (size_t i = 0; i < n; i++) {
+        const uint8_t *p = src->rgba8 + 4 * i;
+        if (!(p[0] | p[1] | p[2] | p[3])) continue;
+        if (im.rgba8) memcpy(im.rgba8 + 4 * i, p, 4);
+        if (im.depth) im.depth[i] = 0.25f + p[0] / 512.0f;
+        if (im.rgbaf)
+            for (int k = 0; k < 4; k++) im.rgbaf[4 * i + k] = p[k] / 255.0f * p[3] / 255.0f;
+    }
+    rle_bound(format, W, H, &bound);
+    fctx c = { &im, &dst, format, mem_alloc(bound), bound, 0 };
+    if (!c.out) abort();
+    double te = best_time(do_fenc, &c), td = best_time(do_fdec, &c);
+    double raw = (double)(n * ps);
+    printf("  %-22s %12.0f %12.0f %9.2f   (raw %zu bytes/pixel)\n", label, raw / te / 1e6,
+           raw / td / 1e6, raw / (double)c.len, ps);
+    mem_free(c.out);
+    image_fini(&im);
+    image_fini(&dst);
+}
+
 static void run(const char *name, image *im)
 {
     size_t n = (size_t)W * H, bg = 0;
@@ -174,6 +214,10 @@ static void run(const char *name, image *im)
            (double)RAW / (double)z_len);
     printf("  %-22s %12.0f %12.0f %9.2f\n", "byte RLE (PackBits)", mbs(t_b), mbs(t_unb),
            (double)RAW / (double)b_len);
+    if (bg) {
+        run_format(im, RLE_RGBA8_DEPTH, "active RLE RGBA8+depth");
+        run_format(im, RLE_RGBAF, "active RLE RGBA float");
+    }
     printf("  ratio RLE-encode / memcpy : %6.2fx   (goal on sparse >= 0.5)\n", t_mem / t_enc);
     printf("  ratio RLE-encode / zlib1  : %6.2fx   (goal on sparse >= 10)\n", t_z1 / t_enc);
     mem_free(rz);
