@@ -11,6 +11,15 @@
 #include <limits.h>
 #include <string.h>
 
+/* On x86-64 (SSE2 is part of the base ISA) the RGBA8 scanners take 16 pixels a step with
+ * 128-bit compares; elsewhere the portable 64-bit word code below does the same job. */
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#define RLE_SSE2 1
+#else
+#define RLE_SSE2 0
+#endif
+
 #define DEPTH_ONE_BITS 0x3F800000u   /* IEEE-754 single 1.0f */
 
 static uint32_t ld32(const void *p) { uint32_t v; memcpy(&v, p, 4); return v; }
@@ -82,6 +91,17 @@ static uint64_t zero_lanes(uint64_t v) { return (v - LANES_LO) & ~v; }
 
 static size_t bg_rgba8(const uint8_t *c, size_t i, size_t n)
 {
+#if RLE_SSE2
+    while (i + 16 <= n) {
+        const uint8_t *p = c + 4 * i;
+        __m128i v = _mm_or_si128(_mm_or_si128(_mm_loadu_si128((const __m128i *)(const void *)p),
+                                              _mm_loadu_si128((const __m128i *)(const void *)(p + 16))),
+                                 _mm_or_si128(_mm_loadu_si128((const __m128i *)(const void *)(p + 32)),
+                                              _mm_loadu_si128((const __m128i *)(const void *)(p + 48))));
+        if (_mm_movemask_epi8(_mm_cmpeq_epi8(v, _mm_setzero_si128())) != 0xFFFF) break;
+        i += 16;
+    }
+#endif
     while (i + 8 <= n) {           /* 8 pixels a step */
         const uint8_t *p = c + 4 * i;
         if (ld64(p) | ld64(p + 8) | ld64(p + 16) | ld64(p + 24)) break;
@@ -96,6 +116,21 @@ static size_t bg_rgba8(const uint8_t *c, size_t i, size_t n)
 static size_t act_copy_rgba8(const uint8_t *c, size_t i, size_t lim, uint8_t *out)
 {
     size_t start = i;
+#if RLE_SSE2
+    const __m128i zero = _mm_setzero_si128();
+    while (i + 16 <= lim) {
+        const __m128i *p = (const __m128i *)(const void *)(c + 4 * i);
+        __m128i v0 = _mm_loadu_si128(p), v1 = _mm_loadu_si128(p + 1);
+        __m128i v2 = _mm_loadu_si128(p + 2), v3 = _mm_loadu_si128(p + 3);
+        __m128i z = _mm_or_si128(_mm_or_si128(_mm_cmpeq_epi32(v0, zero), _mm_cmpeq_epi32(v1, zero)),
+                                 _mm_or_si128(_mm_cmpeq_epi32(v2, zero), _mm_cmpeq_epi32(v3, zero)));
+        if (_mm_movemask_epi8(z)) break;
+        __m128i *q = (__m128i *)(void *)(out + 4 * (i - start));
+        _mm_storeu_si128(q, v0); _mm_storeu_si128(q + 1, v1);
+        _mm_storeu_si128(q + 2, v2); _mm_storeu_si128(q + 3, v3);
+        i += 16;
+    }
+#endif
     while (i + 8 <= lim) {
         const uint8_t *p = c + 4 * i;
         uint64_t v0 = ld64(p), v1 = ld64(p + 8), v2 = ld64(p + 16), v3 = ld64(p + 24);

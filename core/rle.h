@@ -92,8 +92,11 @@ int rle_iter_init(rle_iter *it, const void *buf, size_t len, mural_error *e);
 
 /* Next run pair into *run (OUT).  Returns 1 for a run, 0 when the stream ended cleanly (all
  * pixels covered, payload consumed), or MURAL_EFORMAT / MURAL_ETRUNC with the byte offset in
- * e: a count past the declared image size, active bytes past the payload, an empty pair,
- * bytes left after the last pixel.  After an error further calls keep failing. */
+ * e: a count past the declared image size, active bytes past the payload, a pair without
+ * background other than the first, a pair without active pixels other than the last, bytes
+ * left after the last pixel.  (These rules are what make the worst-case bound hold for every
+ * valid stream.)  After an error further calls keep failing with MURAL_EINVAL.
+ * A compositor walks a stream with rle_iter_init + rle_iter_next, no decoding needed. */
 int rle_iter_next(rle_iter *it, rle_run *run, mural_error *e);
 
 /* Checks the whole stream (header and every run) without writing anything. */

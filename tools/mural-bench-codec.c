@@ -74,24 +74,29 @@ static void make_dense(image *im)
     }
 }
 
-/* Best seconds per call of fn over reps repetitions of at least 30 ms each. */
+/* Times every job round-robin, reps rounds, each measurement at least 30 ms long, and keeps
+ * each job's best seconds per call.  Interleaving means a baseline and the codec compared
+ * with it see the same machine load. */
 typedef void (*bench_fn)(void *ctx);
-static double best_time(bench_fn fn, void *ctx)
+typedef struct job { bench_fn fn; void *ctx; double best; } job;
+static void best_times(job *jobs, int nj)
 {
-    double best = 1e30;
-    for (int r = 0; r < reps; r++) {
-        int calls = 0;
-        double t0 = clock_now(), t;
-        do { fn(ctx); calls++; t = clock_now() - t0; } while (t < 0.03);
-        if (t / calls < best) best = t / calls;
-    }
-    return best;
+    for (int j = 0; j < nj; j++) jobs[j].best = 1e30;
+    for (int r = 0; r < reps; r++)
+        for (int j = 0; j < nj; j++) {
+            int calls = 0;
+            double t0 = clock_now(), t;
+            do { jobs[j].fn(jobs[j].ctx); calls++; t = clock_now() - t0; } while (t < 0.03);
+            if (t / calls < jobs[j].best) jobs[j].best = t / calls;
+        }
 }
 
+/* One codec's buffers: src is the raw image, out its encoding (len bytes), back a decode. */
 typedef struct ctx {
-    image   *im, *dst;
-    uint8_t *src, *out, *back;
-    size_t   cap, len, zcap;
+    const image *im;
+    image       *dst;
+    uint8_t     *src, *out, *back;
+    size_t       cap, len;
 } ctx;
 
 static void do_memcpy(void *p)    { ctx *c = p; memcpy(c->out, c->src, RAW); sink ^= c->out[RAW / 3]; }
@@ -108,7 +113,7 @@ static void do_decode(void *p)
 static void do_zlib1(void *p)
 {
     ctx *c = p;
-    if (zstage_encode(c->src, RAW, 1, c->out, c->zcap, &c->len, NULL)) abort();
+    if (zstage_encode(c->src, RAW, 1, c->out, c->cap, &c->len, NULL)) abort();
 }
 static void do_unzlib(void *p)
 {
@@ -161,7 +166,10 @@ static void run_format(const image *src, int format, const char *label)
     rle_bound(format, W, H, &bound);
     fctx c = { &im, &dst, format, mem_alloc(bound), bound, 0 };
     if (!c.out) abort();
-    double te = best_time(do_fenc, &c), td = best_time(do_fdec, &c);
+    do_fenc(&c);
+    job jobs[2] = { { do_fenc, &c, 0 }, { do_fdec, &c, 0 } };
+    best_times(jobs, 2);
+    double te = jobs[0].best, td = jobs[1].best;
     double raw = (double)(n * ps);
     printf("  %-22s %12.0f %12.0f %9.2f   (raw %zu bytes/pixel)\n", label, raw / te / 1e6,
            raw / td / 1e6, raw / (double)c.len, ps);
@@ -179,29 +187,29 @@ static void run(const char *name, image *im)
     if (image_init(&dst, W, H, IMG_RGBA8)) abort();
     size_t bound;
     rle_bound(RLE_RGBA8, W, H, &bound);
-    size_t cap = bound > rle_bytes_bound(RAW) ? bound : rle_bytes_bound(RAW);
-    ctx c = { im, &dst, im->rgba8, mem_alloc(cap > zstage_bound(RAW) ? cap : zstage_bound(RAW)),
-              mem_alloc(RAW), cap, 0, zstage_bound(RAW) };
-    if (!c.out || !c.back) abort();
-    c.cap = c.zcap = cap > zstage_bound(RAW) ? cap : zstage_bound(RAW);
-
-    double t_mem = best_time(do_memcpy, &c);
-    double t_enc = best_time(do_encode, &c);
-    size_t rle_len = c.len;
-    double t_dec = best_time(do_decode, &c);
-    if (memcmp(dst.rgba8, im->rgba8, RAW)) { fprintf(stderr, "rle round trip differs\n"); exit(1); }
+    ctx cm = { im, NULL, im->rgba8, mem_alloc(RAW), NULL, RAW, 0 };
+    ctx cr = { im, &dst, im->rgba8, mem_alloc(bound), NULL, bound, 0 };
+    ctx cz = { im, NULL, im->rgba8, mem_alloc(zstage_bound(RAW)), mem_alloc(RAW), zstage_bound(RAW), 0 };
+    ctx cb = { im, NULL, im->rgba8, mem_alloc(rle_bytes_bound(RAW)), mem_alloc(RAW),
+               rle_bytes_bound(RAW), 0 };
+    if (!cm.out || !cr.out || !cz.out || !cz.back || !cb.out || !cb.back) abort();
+    do_encode(&cr); do_zlib1(&cz); do_bytes(&cb);     /* outputs the decoders start from */
+    job jobs[7] = { { do_memcpy, &cm, 0 }, { do_encode, &cr, 0 }, { do_decode, &cr, 0 },
+                    { do_zlib1, &cz, 0 },  { do_unzlib, &cz, 0 }, { do_bytes, &cb, 0 },
+                    { do_unbytes, &cb, 0 } };
+    best_times(jobs, 7);
+    double t_mem = jobs[0].best, t_enc = jobs[1].best, t_dec = jobs[2].best, t_z1 = jobs[3].best,
+           t_unz = jobs[4].best, t_b = jobs[5].best, t_unb = jobs[6].best;
+    size_t rle_len = cr.len, z_len = cz.len, b_len = cb.len;
+    if (memcmp(dst.rgba8, im->rgba8, RAW) || memcmp(cz.back, im->rgba8, RAW) ||
+        memcmp(cb.back, im->rgba8, RAW)) {
+        fprintf(stderr, "a round trip differs\n");
+        exit(1);
+    }
     /* zlib on top of the RLE stream, for the ratio only */
     uint8_t *rz = mem_alloc(zstage_bound(rle_len));
     size_t rz_len;
-    if (!rz || zstage_encode(c.out, rle_len, 1, rz, zstage_bound(rle_len), &rz_len, NULL)) abort();
-    double t_z1 = best_time(do_zlib1, &c);
-    size_t z_len = c.len;
-    double t_unz = best_time(do_unzlib, &c);
-    if (memcmp(c.back, im->rgba8, RAW)) { fprintf(stderr, "zlib round trip differs\n"); exit(1); }
-    double t_b = best_time(do_bytes, &c);
-    size_t b_len = c.len;
-    double t_unb = best_time(do_unbytes, &c);
-    if (memcmp(c.back, im->rgba8, RAW)) { fprintf(stderr, "byte rle round trip differs\n"); exit(1); }
+    if (!rz || zstage_encode(cr.out, rle_len, 1, rz, zstage_bound(rle_len), &rz_len, NULL)) abort();
 
     printf("\n%s image: 1024x1024 RGBA8, %.1f%% background, best of %d\n", name,
            100.0 * (double)bg / (double)n, reps);
@@ -221,8 +229,12 @@ static void run(const char *name, image *im)
     printf("  ratio RLE-encode / memcpy : %6.2fx   (goal on sparse >= 0.5)\n", t_mem / t_enc);
     printf("  ratio RLE-encode / zlib1  : %6.2fx   (goal on sparse >= 10)\n", t_z1 / t_enc);
     mem_free(rz);
-    mem_free(c.out);
-    mem_free(c.back);
+    mem_free(cm.out);
+    mem_free(cr.out);
+    mem_free(cz.out);
+    mem_free(cz.back);
+    mem_free(cb.out);
+    mem_free(cb.back);
     image_fini(&dst);
 }
 
