@@ -1,0 +1,266 @@
+/* Content-balanced kd tree for volumes (PVR's content-based load balancing): bricks are
+ * marked non-empty when the transfer function gives their value range some opacity, and
+ * every cut balances the non-empty counts of the two sides in proportion to the number of
+ * parts each side gets (floor(k/2) low, the rest high).
+ *
+ * Choices: cuts lie on brick boundaries (the counts are only known per brick).  All three
+ * axes are tried and the one whose best cut balances best wins; on a tie the longest axis
+ * in samples wins, which keeps pieces compact and so their screen rectangles small.  Among
+ * cut positions with the same balance the one closest to the spatially proportional
+ * position wins, so empty regions are split evenly rather than all given to one side. */
+#include "render/partition/partition_int.h"
+
+#include "core/mem.h"
+
+#include <math.h>
+#include <string.h>
+
+#define MAX_BRICKS (1L << 26)
+
+int part_bricks_init(part_bricks *b, const int dim[3], int brick)
+{
+    memset(b, 0, sizeof *b);
+    if (!dim || brick < 1) return MURAL_EINVAL;
+    long total = 1;
+    for (int a = 0; a < 3; a++) {
+        if (dim[a] < 1 || dim[a] > VOLUME_MAX_DIM) return MURAL_EINVAL;
+        int n = (dim[a] - 1 + brick - 1) / brick;
+        b->n[a] = n < 1 ? 1 : n;
+        b->dim[a] = dim[a];
+        total *= b->n[a];
+        if (total > MAX_BRICKS) return MURAL_ERANGE;
+    }
+    b->brick = brick;
+    b->vmin = mem_alloc_array((size_t)total, sizeof *b->vmin);
+    b->vmax = mem_alloc_array((size_t)total, sizeof *b->vmax);
+    if (!b->vmin || !b->vmax) {
+        part_bricks_fini(b);
+        return MURAL_ENOMEM;
+    }
+    for (long i = 0; i < total; i++) {
+        b->vmin[i] = INFINITY;
+        b->vmax[i] = -INFINITY;
+    }
+    return 0;
+}
+
+void part_bricks_fini(part_bricks *b)
+{
+    if (!b) return;
+    mem_free(b->vmin);
+    mem_free(b->vmax);
+    memset(b, 0, sizeof *b);
+}
+
+/* Bricks containing sample index s on an axis with n bricks of B cells: s/B, and also
+ * s/B - 1 when s sits on a boundary. */
+static void brick_span(int s, int B, int n, int *b0, int *b1)
+{
+    int hi = s / B, lo = (s % B == 0 && s > 0) ? hi - 1 : hi;
+    if (hi > n - 1) hi = n - 1;
+    if (lo > n - 1) lo = n - 1;
+    *b0 = lo;
+    *b1 = hi;
+}
+
+int part_bricks_add_volume(part_bricks *b, const volume *v)
+{
+    if (!b || !v || !b->vmin) return MURAL_EINVAL;
+    for (int a = 0; a < 3; a++)
+        if (v->dim[a] != b->dim[a] || v->lo[a] < 0 || v->hi[a] > v->dim[a]) return MURAL_EINVAL;
+    int B = b->brick;
+    for (int k = v->lo[2]; k < v->hi[2]; k++) {
+        int k0, k1;
+        brick_span(k, B, b->n[2], &k0, &k1);
+        for (int j = v->lo[1]; j < v->hi[1]; j++) {
+            int j0, j1;
+            brick_span(j, B, b->n[1], &j0, &j1);
+            for (int i = v->lo[0]; i < v->hi[0]; i++) {
+                int i0, i1;
+                brick_span(i, B, b->n[0], &i0, &i1);
+                float s = volume_get(v, i, j, k);
+                for (int bk = k0; bk <= k1; bk++)
+                    for (int bj = j0; bj <= j1; bj++)
+                        for (int bi = i0; bi <= i1; bi++) {
+                            size_t x = ((size_t)bk * (size_t)b->n[1] + (size_t)bj) *
+                                           (size_t)b->n[0] + (size_t)bi;
+                            if (s < b->vmin[x]) b->vmin[x] = s;
+                            if (s > b->vmax[x]) b->vmax[x] = s;
+                        }
+            }
+        }
+    }
+    return 0;
+}
+
+int part_brick_nonempty(const part_bricks *b, const tf1d *tf, int bi, int bj, int bk)
+{
+    size_t x = ((size_t)bk * (size_t)b->n[1] + (size_t)bj) * (size_t)b->n[0] + (size_t)bi;
+    if (!(b->vmin[x] <= b->vmax[x])) return 0;    /* no sample seen */
+    return tf_max_opacity(tf, b->vmin[x], b->vmax[x]) > 0.0f;
+}
+
+typedef struct build {
+    const part_bricks *b;
+    const uint8_t     *full;     /* non-empty flag per brick */
+    part_tree         *t;
+    int                next_leaf;
+    double            *slab;     /* scratch: weights per slab along an axis */
+    mural_error       *e;
+} build;
+
+static double box_weight(const build *c, const int lo[3], const int hi[3], int count_all)
+{
+    double w = 0;
+    const int *n = c->b->n;
+    for (int k = lo[2]; k < hi[2]; k++)
+        for (int j = lo[1]; j < hi[1]; j++)
+            for (int i = lo[0]; i < hi[0]; i++)
+                w += count_all ? 1 : c->full[((size_t)k * (size_t)n[1] + (size_t)j) *
+                                                 (size_t)n[0] + (size_t)i];
+    return w;
+}
+
+static int sample_lo(const part_bricks *b, int blo) { return blo * b->brick; }
+static int sample_hi(const part_bricks *b, int a, int bhi)
+{
+    return bhi >= b->n[a] ? b->dim[a] : bhi * b->brick;
+}
+
+/* Picks the cut (number of low-side slabs, 1..ext-1) for axis a that brings the low side's
+ * weight closest to its share; -1 if no cut leaves each side enough bricks for its parts.
+ * OUT: *score = |low weight - share| of the pick. */
+static int best_cut(build *c, const int lo[3], const int hi[3], int a, int pl, int parts,
+                    int count_all, double *score)
+{
+    int ext = hi[a] - lo[a];
+    long cross = 1;
+    for (int d = 0; d < 3; d++)
+        if (d != a) cross *= hi[d] - lo[d];
+    double total = 0;
+    for (int s = 0; s < ext; s++) {
+        int l2[3] = { lo[0], lo[1], lo[2] }, h2[3] = { hi[0], hi[1], hi[2] };
+        l2[a] = lo[a] + s;
+        h2[a] = lo[a] + s + 1;
+        c->slab[s] = box_weight(c, l2, h2, count_all);
+        total += c->slab[s];
+    }
+    double target = total * pl / parts, spatial = (double)ext * pl / parts;
+    double left = 0, best = INFINITY, best_d = INFINITY;
+    int pick = -1;
+    for (int s = 1; s < ext; s++) {
+        left += c->slab[s - 1];
+        if ((long)s * cross < pl || (long)(ext - s) * cross < parts - pl) continue;
+        double sc = fabs(left - target), d = fabs(s - spatial);
+        if (sc < best || (sc == best && d < best_d)) {
+            best = sc;
+            best_d = d;
+            pick = s;
+        }
+    }
+    *score = best;
+    return pick;
+}
+
+static int build_node(build *c, const int lo[3], const int hi[3], int parts, int *out)
+{
+    part_tree *t = c->t;
+    const part_bricks *b = c->b;
+    int me = part_tree_new_node(t);
+    part_node *n = &t->nodes[me];
+    n->parts = parts;
+    n->weight = box_weight(c, lo, hi, 0);
+    if (parts == 1) {
+        int leaf = c->next_leaf++;
+        n->leaf = leaf;
+        t->leaf_node[leaf] = me;
+        for (int a = 0; a < 3; a++) {
+            t->box[leaf][a] = sample_lo(b, lo[a]);
+            t->box[leaf][3 + a] = sample_hi(b, a, hi[a]);
+        }
+        *out = me;
+        return 0;
+    }
+    int count_all = n->weight == 0;
+    int pl = parts / 2;
+    /* axes by extent in samples, longest first, ties to the lower axis */
+    int axes[3] = { 0, 1, 2 };
+    for (int i = 0; i < 3; i++)
+        for (int j = i + 1; j < 3; j++) {
+            int ei = sample_hi(b, axes[i], hi[axes[i]]) - sample_lo(b, lo[axes[i]]);
+            int ej = sample_hi(b, axes[j], hi[axes[j]]) - sample_lo(b, lo[axes[j]]);
+            if (ej > ei || (ej == ei && axes[j] < axes[i])) {
+                int tmp = axes[i];
+                axes[i] = axes[j];
+                axes[j] = tmp;
+            }
+        }
+    /* the axis whose best cut balances best; ties to the longer axis */
+    int axis = -1, cut = -1;
+    double best = INFINITY;
+    for (int i = 0; i < 3; i++) {
+        if (hi[axes[i]] - lo[axes[i]] < 2) continue;
+        double score;
+        int s = best_cut(c, lo, hi, axes[i], pl, parts, count_all, &score);
+        if (s > 0 && score < best) {
+            best = score;
+            axis = axes[i];
+            cut = lo[axis] + s;
+        }
+    }
+    if (axis < 0)
+        return err_set(c->e, MURAL_ERANGE,
+                       "kd volume: %d parts cannot be cut from %dx%dx%d bricks of %d cells",
+                       parts, hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], b->brick);
+    n->axis = axis;
+    n->cut = (double)cut * b->brick;
+    int lo2[3] = { lo[0], lo[1], lo[2] }, hi2[3] = { hi[0], hi[1], hi[2] };
+    hi2[axis] = cut;
+    lo2[axis] = cut;
+    int c0, c1, rc = build_node(c, lo, hi2, pl, &c0);
+    if (rc) return rc;
+    rc = build_node(c, lo2, hi, parts - pl, &c1);
+    if (rc) return rc;
+    t->nodes[me].child[0] = c0;
+    t->nodes[me].child[1] = c1;
+    *out = me;
+    return 0;
+}
+
+int part_kd_volume(const part_bricks *b, const tf1d *tf, int parts, part_tree *out,
+                   mural_error *e)
+{
+    memset(out, 0, sizeof *out);
+    if (!b || !b->vmin || !tf || parts < 1 || parts > PART_MAX_PARTS)
+        return err_set(e, MURAL_EINVAL, "kd volume: bad arguments (parts %d)", parts);
+    size_t nb = (size_t)b->n[0] * (size_t)b->n[1] * (size_t)b->n[2];
+    if ((size_t)parts > nb)
+        return err_set(e, MURAL_ERANGE, "kd volume: %d parts but only %zu bricks", parts, nb);
+    int maxn = b->n[0] > b->n[1] ? b->n[0] : b->n[1];
+    if (b->n[2] > maxn) maxn = b->n[2];
+    build c = { b, NULL, out, 0, NULL, e };
+    uint8_t *full = mem_alloc(nb);
+    c.slab = mem_alloc_array((size_t)maxn, sizeof *c.slab);
+    int rc = part_tree_alloc(out, parts);
+    if (!rc) {
+        out->box = mem_calloc((size_t)parts, sizeof *out->box);
+        if (!out->box) rc = MURAL_ENOMEM;
+    }
+    if (!full || !c.slab || rc) {
+        rc = err_set(e, MURAL_ENOMEM, "kd volume: out of memory");
+        goto done;
+    }
+    for (int k = 0; k < b->n[2]; k++)
+        for (int j = 0; j < b->n[1]; j++)
+            for (int i = 0; i < b->n[0]; i++)
+                full[((size_t)k * (size_t)b->n[1] + (size_t)j) * (size_t)b->n[0] + (size_t)i] =
+                    (uint8_t)part_brick_nonempty(b, tf, i, j, k);
+    c.full = full;
+    int lo[3] = { 0, 0, 0 }, root;
+    rc = build_node(&c, lo, b->n, parts, &root);
+done:
+    mem_free(full);
+    mem_free(c.slab);
+    if (rc) part_tree_fini(out);
+    return rc;
+}
