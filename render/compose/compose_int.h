@@ -1,0 +1,53 @@
+/* Internal to render/compose/: the piece wire format, the blend operators and the helpers
+ * every strategy shares (accumulator reshaping, sending and receiving pieces, gathering
+ * the final frame at the root). */
+#ifndef MURAL_RENDER_COMPOSE_INT_H
+#define MURAL_RENDER_COMPOSE_INT_H
+
+#include "render/compose/compose.h"
+
+#include <stddef.h>
+
+/* Planes an operator works on: RGBA8|DEPTH or RGBAF; 0 for an unknown operator. */
+unsigned comp_planes(int op);
+
+img_rect comp_rect_union(img_rect a, img_rect b);
+int      comp_rect_inside(img_rect inner, img_rect outer);  /* empty inner: 1 */
+
+/* Reallocates acc to cover exactly r (keeping the pixels inside r, clearing the rest);
+ * an empty r leaves acc zeroed.  Errors: MURAL_ENOMEM (acc unchanged). */
+int  comp_acc_reshape(image *acc, img_rect r, unsigned planes);
+
+/* Blends piece into acc where they overlap (acc must cover the piece for a full blend):
+ * piece_in_front says which one is nearer in visibility order.  Returns pixels touched. */
+long comp_blend(image *acc, const image *piece, int op, int piece_in_front);
+
+/* acc := (acc restricted to keep) grown to hold piece, then piece blended in.  Errors:
+ * MURAL_ENOMEM. */
+int  comp_merge(image *acc, const image *piece, img_rect keep, int op, int piece_in_front,
+                comp_stats *st);
+
+/* Wire form of the part of acc inside r (empty if they do not meet), for operator op.
+ * OUT: *buf (mem_alloc'd), *len.  Errors: MURAL_ENOMEM. */
+int  comp_piece_encode(const image *acc, img_rect r, int op, void **buf, size_t *len);
+/* Parses a piece sent by rank `from`: checks magic, operator, planes, that its rectangle
+ * lies inside `allowed` and that the length is exact.  OUT: *out (zeroed for an empty
+ * piece).  Errors: MURAL_EPROTO, MURAL_ETRUNC, MURAL_ERANGE, MURAL_ENOMEM. */
+int  comp_piece_decode(const void *buf, size_t len, int op, img_rect allowed, int from,
+                       image *out, mural_error *e);
+
+int  comp_send_piece(comm *c, int dest, int tag, const image *acc, img_rect r, int op);
+/* Receives one piece from src (COMM_ANY allowed) and decodes it.  OUT: *out, *from. */
+int  comp_recv_piece(comm *c, int src, int tag, int op, img_rect allowed, image *out,
+                     int *from, mural_error *e);
+
+/* Final step of every strategy: rank r holds the finished pixels of regions[r] (disjoint
+ * rectangles, possibly empty) in acc; each sends them to p->root, which assembles *out.
+ * Uses tag `tag`. */
+int  comp_gather(comm *c, const comp_params *p, const image *acc, const img_rect *regions,
+                 int tag, image *out, comp_stats *st, mural_error *e);
+
+/* The visibility position of each render rank: pos[order[i]] = i.  pos has n entries. */
+void comp_positions(const comp_params *p, int n, int *pos);
+
+#endif
