@@ -39,6 +39,7 @@ int comm_recv(comm *c, int src, int tag, void **buf, size_t *len, int *from)
     if (rc) {
         *buf = NULL;
         *len = 0;
+        if (rc == MURAL_EPEER && from) *from = who;
         return rc;
     }
     c->bytes_recv += *len;
@@ -57,6 +58,13 @@ int comm_recv_exact(comm *c, int src, int tag, void *buf, size_t len, int *from)
     else if (n) memcpy(buf, m, n);
     mem_free(m);
     return rc;
+}
+
+int comm_peer_alive(comm *c, int rank)
+{
+    if (!c || rank < 0 || rank >= c->size) return 0;
+    if (rank == c->rank || !c->ops->alive) return 1;
+    return c->ops->alive(c, rank) != 0;
 }
 
 void comm_destroy(comm *c)

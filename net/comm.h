@@ -14,8 +14,10 @@
  *    outgoing data or keep making progress on it while blocked in recv.
  *  - recv blocks until a message with the given tag arrives from the given source (or from
  *    any source with COMM_ANY), the communicator's timeout passes (MURAL_ETIMEDOUT) or the
- *    source is known to be dead (MURAL_EPEER; for COMM_ANY: any peer dead and nothing
- *    matching queued).  Messages already delivered before a peer died are still received.
+ *    source is known to be dead (MURAL_EPEER).  For COMM_ANY each peer's death is reported
+ *    once (MURAL_EPEER with *from = the dead rank, when nothing matching is queued), like a
+ *    PVM notify; later any-source receives go on with the living.  Messages already
+ *    delivered before a peer died are still received.
  *  - Every call is made by the one thread that owns the communicator (rank).  Different
  *    ranks' communicators may be used from different threads at the same time.
  * Byte counts of everything sent are kept here, in the generic part, so every
@@ -44,6 +46,8 @@ typedef struct comm_ops {
      * buffer (mem_alloc; NULL when len is 0) that the caller frees with mem_free. */
     int  (*recv)(comm *c, int src, int tag, double timeout, void **buf, size_t *len, int *from);
     void (*destroy)(comm *c);
+    /* 1 if rank is believed alive, 0 if known dead.  May be NULL (always alive). */
+    int  (*alive)(comm *c, int rank);
 } comm_ops;
 
 /* The generic part every implementation embeds first.  Fields are read through the
@@ -67,13 +71,16 @@ int  comm_send(comm *c, int dest, int tag, const void *buf, size_t len);
 
 /* Receives the next message with tag from src (or COMM_ANY) into a new buffer.
  * OUT: *buf (mem_alloc'd, caller mem_free's it; NULL for an empty message), *len, *from
- * (may be NULL).  On error *buf is NULL and *len 0.  Errors: MURAL_EINVAL, MURAL_ETIMEDOUT,
+ * (may be NULL; on MURAL_EPEER it names the dead rank).  On error *buf is NULL and *len 0.  Errors: MURAL_EINVAL, MURAL_ETIMEDOUT,
  * MURAL_EPEER, MURAL_ENOMEM. */
 int  comm_recv(comm *c, int src, int tag, void **buf, size_t *len, int *from);
 
 /* Receives into a caller buffer of exactly len bytes: a message of any other length is
  * consumed and rejected with MURAL_EPROTO (buf untouched).  OUT: *from (may be NULL). */
 int  comm_recv_exact(comm *c, int src, int tag, void *buf, size_t len, int *from);
+
+/* 1 if rank is believed alive (always 1 when the implementation cannot tell), 0 if dead. */
+int  comm_peer_alive(comm *c, int rank);
 
 /* Sets the timeout of every later recv (seconds; < 0 waits forever). */
 void comm_set_timeout(comm *c, double seconds);

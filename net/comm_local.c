@@ -34,6 +34,7 @@ struct comm_local_world {
     pthread_cond_t  cv;
     uint64_t        seq;
     int            *dead;
+    unsigned char  *told;       /* told[me * size + s]: me's COMM_ANY recv reported s dead */
     lqueue         *q;          /* q[src * size + dst] */
     lcomm          *comms;
 };
@@ -100,12 +101,18 @@ static lmsg *take(comm_local_world *w, int me, int src, int tag, int *from)
     return best;
 }
 
+/* The dead source that makes a recv fail: src itself, or for COMM_ANY the first dead peer
+ * this rank has not been told about yet (each death is reported once to an any-source
+ * receiver, like a notify, so it can go on receiving from the living).  -1 if none. */
 static int source_dead(comm_local_world *w, int me, int src)
 {
-    if (src != COMM_ANY) return w->dead[src];
+    if (src != COMM_ANY) return w->dead[src] ? src : -1;
     for (int s = 0; s < w->size; s++)
-        if (s != me && w->dead[s]) return 1;
-    return 0;
+        if (s != me && w->dead[s] && !w->told[me * w->size + s]) {
+            w->told[me * w->size + s] = 1;
+            return s;
+        }
+    return -1;
 }
 
 static void deadline_after(double seconds, struct timespec *ts)
@@ -134,7 +141,8 @@ static int local_recv(comm *c, int src, int tag, double timeout, void **buf, siz
         if (w->dead[c->rank]) { rc = MURAL_EPEER; break; }
         m = take(w, c->rank, src, tag, from);
         if (m) break;
-        if (source_dead(w, c->rank, src)) { rc = MURAL_EPEER; break; }
+        int gone = source_dead(w, c->rank, src);
+        if (gone >= 0) { *from = gone; rc = MURAL_EPEER; break; }
         if (timeout < 0) {
             pthread_cond_wait(&w->cv, &w->mu);
         } else if (pthread_cond_timedwait(&w->cv, &w->mu, &until) == ETIMEDOUT) {
@@ -154,7 +162,13 @@ static int local_recv(comm *c, int src, int tag, double timeout, void **buf, siz
 
 static void local_destroy(comm *c) { (void)c; /* owned by the world */ }
 
-static const comm_ops local_ops = { "local", local_send, local_recv, local_destroy };
+static int local_alive(comm *c, int rank)
+{
+    return !comm_local_is_dead(((lcomm *)c)->w, rank);
+}
+
+static const comm_ops local_ops = { "local", local_send, local_recv, local_destroy,
+                                    local_alive };
 
 int comm_local_create(int size, double timeout, comm_local_world **out)
 {
@@ -164,9 +178,11 @@ int comm_local_create(int size, double timeout, comm_local_world **out)
     if (!w) return MURAL_ENOMEM;
     w->size = size;
     w->dead = mem_calloc((size_t)size, sizeof *w->dead);
+    w->told = mem_calloc((size_t)size * (size_t)size, 1);
     w->q = mem_calloc((size_t)size * (size_t)size, sizeof *w->q);
     w->comms = mem_calloc((size_t)size, sizeof *w->comms);
-    if (!w->dead || !w->q || !w->comms) {
+    if (!w->dead || !w->told || !w->q || !w->comms) {
+        mem_free(w->told);
         mem_free(w->dead);
         mem_free(w->q);
         mem_free(w->comms);
@@ -185,6 +201,7 @@ int comm_local_create(int size, double timeout, comm_local_world **out)
         ok = 0;
     }
     if (!ok) {
+        mem_free(w->told);
         mem_free(w->dead);
         mem_free(w->q);
         mem_free(w->comms);
@@ -213,6 +230,7 @@ void comm_local_destroy(comm_local_world *w)
         }
     pthread_mutex_destroy(&w->mu);
     pthread_cond_destroy(&w->cv);
+    mem_free(w->told);
     mem_free(w->dead);
     mem_free(w->q);
     mem_free(w->comms);

@@ -148,9 +148,15 @@ static int die_body(comm *c, void *arg)
     int rc = comm_recv_exact(c, 1, 1, &v, sizeof v, NULL);
     if (rc != MURAL_EPEER) return 2;
     if (clock_now() - t0 > 5.0) return 3;
-    rc = comm_recv_exact(c, COMM_ANY, 1, &v, sizeof v, NULL);
-    if (rc != MURAL_EPEER) return 4;
+    int from = -5;
+    rc = comm_recv_exact(c, COMM_ANY, 1, &v, sizeof v, &from);
+    if (rc != MURAL_EPEER || from != 1) return 4;
     if (comm_send(c, 1, 1, &v, sizeof v) != MURAL_EPEER) return 5;
+    if (comm_peer_alive(c, 1) || !comm_peer_alive(c, 0)) return 6;
+    /* a death is reported once to any-source receivers; then they just wait */
+    comm_set_timeout(c, 0.05);
+    if (comm_recv_exact(c, COMM_ANY, 1, &v, sizeof v, NULL) != MURAL_ETIMEDOUT) return 7;
+    if (comm_recv_exact(c, 1, 1, &v, sizeof v, NULL) != MURAL_EPEER) return 8;
     return 0;
 }
 

@@ -142,7 +142,7 @@ static int f_recv(comm *c, int src, int tag, double timeout, void **buf, size_t 
 }
 
 static void f_destroy(comm *c) { (void)c; }
-static const comm_ops fault_ops = { "fault", f_send, f_recv, f_destroy };
+static const comm_ops fault_ops = { "fault", f_send, f_recv, f_destroy, NULL };
 
 static job *cur;
 
