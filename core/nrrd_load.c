@@ -1,0 +1,403 @@
+/* NRRD sample loading (whole grid or a sub-box) and writing.
+ *
+ * Raw data is read with pread(2) in the largest contiguous runs the box allows: one read
+ * when the box spans whole slabs, one per slab when it spans whole rows, else one per row.
+ * Gzip data cannot be seeked into, so it is inflated front to back; samples outside the box
+ * go through a fixed 64 KiB scratch buffer and samples inside are inflated straight into the
+ * volume, so memory use is the box plus two 64 KiB buffers whatever the file size.  zlib
+ * allocates through core/mem.h so allocation-failure tests reach it too. */
+#include "core/nrrd.h"
+#include "core/err.h"
+#include "core/mem.h"
+#include "core/volume.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <zlib.h>
+
+#define CHUNK (64 * 1024)
+
+static int host_big_endian(void)
+{
+    const uint16_t one = 1;
+    unsigned char b[2];
+    memcpy(b, &one, 2);
+    return b[0] == 0;
+}
+
+static void swap_bytes(unsigned char *p, size_t count, size_t es)
+{
+    for (size_t i = 0; i < count; i++, p += es)
+        for (size_t a = 0, b = es - 1; a < b; a++, b--) {
+            unsigned char t = p[a];
+            p[a] = p[b];
+            p[b] = t;
+        }
+}
+
+static voidpf z_alloc(voidpf opaque, uInt items, uInt size)
+{
+    (void)opaque;
+    return mem_calloc(items, size);
+}
+
+static void z_free(voidpf opaque, voidpf p)
+{
+    (void)opaque;
+    mem_free(p);
+}
+
+/* pread exactly n bytes at off; MURAL_ETRUNC if the file ends first. */
+static int pread_full(int fd, void *buf, size_t n, off_t off, const char *name, mural_error *e)
+{
+    unsigned char *p = buf;
+    while (n > 0) {
+        ssize_t got = pread(fd, p, n, off);
+        if (got < 0 && errno == EINTR) continue;
+        if (got < 0) return err_set(e, MURAL_EIO, "%s: read at byte %lld failed: %s", name,
+                                    (long long)off, strerror(errno));
+        if (got == 0) return err_set(e, MURAL_ETRUNC, "%s: expected %zu more bytes at byte "
+                                     "%lld, got end of file", name, n, (long long)off);
+        p += got;
+        n -= (size_t)got;
+        off += got;
+    }
+    return 0;
+}
+
+/* Advances *off past `lines` newline characters (the "line skip"). */
+static int skip_lines(int fd, off_t *off, long long lines, const char *name, mural_error *e)
+{
+    unsigned char buf[4096];
+    while (lines > 0) {
+        ssize_t got = pread(fd, buf, sizeof buf, *off);
+        if (got < 0 && errno == EINTR) continue;
+        if (got < 0) return err_set(e, MURAL_EIO, "%s: read failed: %s", name, strerror(errno));
+        if (got == 0) return err_set(e, MURAL_ETRUNC, "%s: expected %lld more lines to skip "
+                                     "(line skip), got end of file", name, lines);
+        ssize_t i = 0;
+        for (; i < got && lines > 0; i++)
+            if (buf[i] == '\n') lines--;
+        *off += i;
+    }
+    return 0;
+}
+
+/* ---- gzip input stream ---- */
+
+typedef struct zin {
+    z_stream      z;
+    int           fd;
+    off_t         off;          /* next compressed byte to read */
+    int           eof, ended;   /* input exhausted; inflate reached a member's end */
+    unsigned long long out;     /* decompressed bytes produced so far */
+    const char   *name;
+    mural_error  *e;
+    unsigned char in[CHUNK];
+    unsigned char scratch[CHUNK];
+} zin;
+
+static int zin_refill(zin *s)
+{
+    for (;;) {
+        ssize_t got = pread(s->fd, s->in, sizeof s->in, s->off);
+        if (got < 0 && errno == EINTR) continue;
+        if (got < 0) return err_set(s->e, MURAL_EIO, "%s: read failed: %s", s->name,
+                                    strerror(errno));
+        if (got == 0) s->eof = 1;
+        s->off += got;
+        s->z.next_in = s->in;
+        s->z.avail_in = (uInt)got;
+        return 0;
+    }
+}
+
+static int zin_trunc(zin *s)
+{
+    return err_set(s->e, MURAL_ETRUNC, "%s: expected more gzip data after %llu decompressed "
+                   "bytes, got end of file", s->name, s->out);
+}
+
+/* Inflates exactly n bytes into dst. */
+static int zin_read(zin *s, unsigned char *dst, size_t n)
+{
+    while (n > 0) {
+        int r;
+        if (s->z.avail_in == 0 && !s->eof && (r = zin_refill(s)) != 0) return r;
+        if (s->ended) {   /* concatenated gzip members are one stream */
+            if (s->z.avail_in == 0) return zin_trunc(s);
+            if (inflateReset(&s->z) != Z_OK)
+                return err_set(s->e, MURAL_EFORMAT, "%s: inflateReset failed", s->name);
+            s->ended = 0;
+        }
+        uInt want = n > (1u << 30) ? (1u << 30) : (uInt)n;
+        s->z.next_out = dst;
+        s->z.avail_out = want;
+        int zr = inflate(&s->z, Z_NO_FLUSH);
+        size_t made = want - s->z.avail_out;
+        dst += made;
+        n -= made;
+        s->out += made;
+        if (zr == Z_STREAM_END) { s->ended = 1; continue; }
+        if (zr == Z_MEM_ERROR) return err_set(s->e, MURAL_ENOMEM, "%s: inflate out of memory",
+                                              s->name);
+        if (zr == Z_DATA_ERROR || zr == Z_NEED_DICT || zr == Z_STREAM_ERROR)
+            return err_set(s->e, MURAL_EFORMAT, "%s: expected gzip data, got corrupt input "
+                           "near compressed byte %lld (%s)", s->name,
+                           (long long)(s->off - s->z.avail_in), s->z.msg ? s->z.msg : "?");
+        if (made == 0 && s->eof && s->z.avail_in == 0) return zin_trunc(s);
+    }
+    return 0;
+}
+
+static int zin_skip(zin *s, unsigned long long n)
+{
+    while (n > 0) {
+        size_t k = n > CHUNK ? CHUNK : (size_t)n;
+        int r = zin_read(s, s->scratch, k);
+        if (r != 0) return r;
+        n -= k;
+    }
+    return 0;
+}
+
+static int load_gzip(int fd, off_t start, const nrrd_info *in, volume *v, const char *name,
+                     mural_error *e)
+{
+    zin *s = mem_calloc(1, sizeof *s);
+    if (!s) return err_set(e, MURAL_ENOMEM, "%s: out of memory", name);
+    s->fd = fd;
+    s->off = start;
+    s->name = name;
+    s->e = e;
+    s->z.zalloc = z_alloc;
+    s->z.zfree = z_free;
+    int r = 0;
+    if (inflateInit2(&s->z, 16 + MAX_WBITS) != Z_OK) {
+        mem_free(s);
+        return err_set(e, MURAL_ENOMEM, "%s: inflateInit2 failed", name);
+    }
+    const unsigned long long es = volume_type_size(v->type);
+    const unsigned long long nx = (unsigned long long)in->dim[0], ny = (unsigned long long)in->dim[1];
+    const unsigned long long row = nx * es, slab = ny * row;
+    const int full_x = v->lo[0] == 0 && v->hi[0] == in->dim[0];
+    const size_t bx = (size_t)(v->hi[0] - v->lo[0]) * es;
+    unsigned char *dst = v->data;
+    r = zin_skip(s, (unsigned long long)in->byte_skip + (unsigned long long)v->lo[2] * slab);
+    for (int k = v->lo[2]; r == 0 && k < v->hi[2]; k++) {
+        r = zin_skip(s, (unsigned long long)v->lo[1] * row);
+        for (int j = v->lo[1]; r == 0 && j < v->hi[1]; j++) {
+            if (full_x) {
+                r = zin_read(s, dst, bx);
+            } else if ((r = zin_skip(s, (unsigned long long)v->lo[0] * es)) == 0 &&
+                       (r = zin_read(s, dst, bx)) == 0) {
+                r = zin_skip(s, (nx - (unsigned long long)v->hi[0]) * es);
+            }
+            dst += bx;
+        }
+        /* Rows after the box in the last slab are never needed: stop there. */
+        if (r == 0 && k + 1 < v->hi[2])
+            r = zin_skip(s, (ny - (unsigned long long)v->hi[1]) * row);
+    }
+    inflateEnd(&s->z);
+    mem_free(s);
+    return r;
+}
+
+static int load_raw(int fd, off_t start, const nrrd_info *in, volume *v, const char *name,
+                    mural_error *e)
+{
+    struct stat st;
+    if (fstat(fd, &st) != 0)
+        return err_set(e, MURAL_EIO, "%s: fstat failed: %s", name, strerror(errno));
+    const long long es = (long long)volume_type_size(v->type);
+    const long long nx = in->dim[0], ny = in->dim[1];
+    const long long total = es * nx * ny * in->dim[2];
+    long long base = in->byte_skip < 0 ? (long long)st.st_size - total
+                                       : (long long)start + in->byte_skip;
+    if (base < (long long)start || (long long)st.st_size - base < total)
+        return err_set(e, MURAL_ETRUNC, "%s: expected %lld bytes of raw samples from byte %lld, "
+                       "got a file of %lld bytes", name, total,
+                       in->byte_skip < 0 ? (long long)start : base, (long long)st.st_size);
+    unsigned char *dst = v->data;
+    const long long bx = (v->hi[0] - v->lo[0]) * es, by = v->hi[1] - v->lo[1];
+    const int full_x = v->lo[0] == 0 && v->hi[0] == in->dim[0];
+    const int full_y = v->lo[1] == 0 && v->hi[1] == in->dim[1];
+    if (full_x && full_y)
+        return pread_full(fd, dst, volume_bytes(v), (off_t)(base + v->lo[2] * ny * nx * es),
+                          name, e);
+    for (long long k = v->lo[2]; k < v->hi[2]; k++) {
+        if (full_x) {
+            int r = pread_full(fd, dst, (size_t)(by * bx),
+                               (off_t)(base + (k * ny + v->lo[1]) * nx * es), name, e);
+            if (r != 0) return r;
+            dst += by * bx;
+            continue;
+        }
+        for (long long j = v->lo[1]; j < v->hi[1]; j++) {
+            int r = pread_full(fd, dst, (size_t)bx,
+                               (off_t)(base + ((k * ny + j) * nx + v->lo[0]) * es), name, e);
+            if (r != 0) return r;
+            dst += bx;
+        }
+    }
+    return 0;
+}
+
+/* Data path of a detached header: relative names are relative to the header's folder. */
+static int data_path(const char *hpath, const char *file, char *buf, size_t cap,
+                     mural_error *e)
+{
+    size_t dl = 0;
+    if (file[0] != '/') {
+        const char *slash = strrchr(hpath, '/');
+        dl = slash ? (size_t)(slash - hpath) + 1 : 0;
+    }
+    size_t fl = strlen(file);
+    if (dl + fl + 1 > cap)
+        return err_set(e, MURAL_ERANGE, "%s: expected a data file path under %zu bytes, got "
+                       "%zu", hpath, cap, dl + fl);
+    memcpy(buf, hpath, dl);
+    memcpy(buf + dl, file, fl + 1);
+    return 0;
+}
+
+int nrrd_load_box(const char *path, const int lo[3], const int hi[3], volume *out,
+                  mural_error *e)
+{
+    memset(out, 0, sizeof *out);
+    nrrd_info in;
+    int r = nrrd_read_header(path, &in, e);
+    if (r != 0) return r;
+    for (int a = 0; a < 3; a++)
+        if (lo[a] < 0 || hi[a] > in.dim[a] || lo[a] >= hi[a])
+            return err_set(e, MURAL_EINVAL, "%s: expected a box inside %d x %d x %d, got axis "
+                           "%d [%d, %d)", path, in.dim[0], in.dim[1], in.dim[2], a, lo[a],
+                           hi[a]);
+    char dpath[NRRD_PATH_MAX + 4096];
+    const char *name = path;
+    off_t start = (off_t)in.data_offset;
+    if (in.data_file[0]) {
+        if ((r = data_path(path, in.data_file, dpath, sizeof dpath, e)) != 0) return r;
+        name = dpath;
+        start = 0;
+    }
+    int fd = open(name, O_RDONLY);
+    if (fd < 0) return err_set(e, MURAL_EIO, "%s: cannot open data file %s: %s", path, name,
+                               strerror(errno));
+    if ((r = skip_lines(fd, &start, in.line_skip, name, e)) != 0) goto fail;
+    r = volume_init(out, in.dim, lo, hi, in.type);
+    if (r != 0) {
+        err_set(e, r, "%s: cannot hold box of %d x %d x %d samples (%s)", path, hi[0] - lo[0],
+                hi[1] - lo[1], hi[2] - lo[2], err_str(r));
+        goto fail;
+    }
+    for (int a = 0; a < 3; a++) {
+        out->spacing[a] = in.spacing[a];
+        out->origin[a] = in.origin[a];
+    }
+    r = in.gzip ? load_gzip(fd, start, &in, out, name, e) : load_raw(fd, start, &in, out, name, e);
+    if (r != 0) goto fail;
+    size_t es = volume_type_size(in.type);
+    if (es > 1 && in.big_endian != host_big_endian())
+        swap_bytes(out->data, volume_bytes(out) / es, es);
+    close(fd);
+    return 0;
+fail:
+    volume_fini(out);
+    close(fd);
+    return r;
+}
+
+int nrrd_load(const char *path, volume *out, mural_error *e)
+{
+    nrrd_info in;
+    int r = nrrd_read_header(path, &in, e);
+    if (r != 0) { memset(out, 0, sizeof *out); return r; }
+    const int lo[3] = { 0, 0, 0 };
+    return nrrd_load_box(path, lo, in.dim, out, e);
+}
+
+/* ---- writing ---- */
+
+static int write_all(FILE *f, const void *p, size_t n, const char *path, mural_error *e)
+{
+    if (n && fwrite(p, 1, n, f) != n)
+        return err_set(e, MURAL_EIO, "%s: write failed: %s", path, strerror(errno));
+    return 0;
+}
+
+int nrrd_write(const char *path, const volume *v, int gzip, mural_error *e)
+{
+    static const char *const tname[] = { "", "uint8", "uint16", "float" };
+    size_t es = v ? volume_type_size(v->type) : 0;
+    if (!v || !v->data || !es || !volume_bytes(v))
+        return err_set(e, MURAL_EINVAL, "%s: expected a volume holding samples", path);
+    FILE *f = fopen(path, "wb");
+    if (!f) return err_set(e, MURAL_EIO, "%s: cannot create: %s", path, strerror(errno));
+    int n[3], zero = 1;
+    double o[3];
+    for (int a = 0; a < 3; a++) {
+        n[a] = v->hi[a] - v->lo[a];
+        o[a] = v->origin[a] + v->lo[a] * v->spacing[a];
+        if (o[a] != 0.0) zero = 0;
+    }
+    fprintf(f, "NRRD0004\n# written by Mural\ntype: %s\ndimension: 3\nsizes: %d %d %d\n",
+            tname[v->type], n[0], n[1], n[2]);
+    if (zero)
+        fprintf(f, "spacings: %.17g %.17g %.17g\n", v->spacing[0], v->spacing[1], v->spacing[2]);
+    else
+        fprintf(f, "space dimension: 3\nspace directions: (%.17g,0,0) (0,%.17g,0) (0,0,%.17g)\n"
+                "space origin: (%.17g,%.17g,%.17g)\n", v->spacing[0], v->spacing[1],
+                v->spacing[2], o[0], o[1], o[2]);
+    fprintf(f, "endian: little\nencoding: %s\n\n", gzip ? "gzip" : "raw");
+
+    int r = 0, swap = es > 1 && host_big_endian();
+    unsigned char *tmp = mem_alloc(2 * CHUNK), *zout = tmp + CHUNK;
+    z_stream z;
+    memset(&z, 0, sizeof z);
+    z.zalloc = z_alloc;
+    z.zfree = z_free;
+    if (!tmp) { r = err_set(e, MURAL_ENOMEM, "%s: out of memory", path); goto done; }
+    if (gzip && deflateInit2(&z, 6, Z_DEFLATED, 16 + MAX_WBITS, 8, Z_DEFAULT_STRATEGY) != Z_OK) {
+        mem_free(tmp);
+        tmp = NULL;
+        r = err_set(e, MURAL_ENOMEM, "%s: deflateInit2 failed", path);
+        goto done;
+    }
+    const unsigned char *src = v->data;
+    size_t left = volume_bytes(v);
+    while (r == 0) {
+        size_t k = left > CHUNK ? CHUNK : left;   /* CHUNK is a multiple of es */
+        memcpy(tmp, src, k);
+        if (swap) swap_bytes(tmp, k / es, es);
+        src += k;
+        left -= k;
+        if (!gzip) {
+            r = write_all(f, tmp, k, path, e);
+            if (left == 0) break;
+            continue;
+        }
+        z.next_in = tmp;
+        z.avail_in = (uInt)k;
+        int flush = left == 0 ? Z_FINISH : Z_NO_FLUSH, zr;
+        do {
+            z.next_out = zout;
+            z.avail_out = CHUNK;
+            zr = deflate(&z, flush);
+            r = write_all(f, zout, CHUNK - z.avail_out, path, e);
+        } while (r == 0 && (z.avail_out == 0 || (flush == Z_FINISH && zr != Z_STREAM_END)));
+        if (left == 0) break;
+    }
+    if (gzip) deflateEnd(&z);
+    mem_free(tmp);
+done:
+    if (fclose(f) != 0 && r == 0)
+        r = err_set(e, MURAL_EIO, "%s: close failed: %s", path, strerror(errno));
+    return r;
+}
