@@ -7,6 +7,8 @@
 #ifndef MURAL_CORE_SCENE_H
 #define MURAL_CORE_SCENE_H
 
+#include <stddef.h>
+
 #include "core/camera.h"
 #include "core/err.h"
 #include "core/tf.h"
