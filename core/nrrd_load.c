@@ -267,44 +267,42 @@ static int data_path(const char *hpath, const char *file, char *buf, size_t cap,
     return 0;
 }
 
-int nrrd_load_box(const char *path, const int lo[3], const int hi[3], volume *out,
-                  mural_error *e)
+/* Loads box [lo, hi) of the file whose header is already parsed into *in. */
+static int load_box(const char *path, const nrrd_info *in, const int lo[3], const int hi[3],
+                    volume *out, mural_error *e)
 {
-    memset(out, 0, sizeof *out);
-    nrrd_info in;
-    int r = nrrd_read_header(path, &in, e);
-    if (r != 0) return r;
+    int r;
     for (int a = 0; a < 3; a++)
-        if (lo[a] < 0 || hi[a] > in.dim[a] || lo[a] >= hi[a])
+        if (lo[a] < 0 || hi[a] > in->dim[a] || lo[a] >= hi[a])
             return err_set(e, MURAL_EINVAL, "%s: expected a box inside %d x %d x %d, got axis "
-                           "%d [%d, %d)", path, in.dim[0], in.dim[1], in.dim[2], a, lo[a],
+                           "%d [%d, %d)", path, in->dim[0], in->dim[1], in->dim[2], a, lo[a],
                            hi[a]);
     char dpath[NRRD_PATH_MAX + 4096];
     const char *name = path;
-    off_t start = (off_t)in.data_offset;
-    if (in.data_file[0]) {
-        if ((r = data_path(path, in.data_file, dpath, sizeof dpath, e)) != 0) return r;
+    off_t start = (off_t)in->data_offset;
+    if (in->data_file[0]) {
+        if ((r = data_path(path, in->data_file, dpath, sizeof dpath, e)) != 0) return r;
         name = dpath;
         start = 0;
     }
     int fd = open(name, O_RDONLY);
     if (fd < 0) return err_set(e, MURAL_EIO, "%s: cannot open data file %s: %s", path, name,
                                strerror(errno));
-    if ((r = skip_lines(fd, &start, in.line_skip, name, e)) != 0) goto fail;
-    r = volume_init(out, in.dim, lo, hi, in.type);
+    if ((r = skip_lines(fd, &start, in->line_skip, name, e)) != 0) goto fail;
+    r = volume_init(out, in->dim, lo, hi, in->type);
     if (r != 0) {
         err_set(e, r, "%s: cannot hold box of %d x %d x %d samples (%s)", path, hi[0] - lo[0],
                 hi[1] - lo[1], hi[2] - lo[2], err_str(r));
         goto fail;
     }
     for (int a = 0; a < 3; a++) {
-        out->spacing[a] = in.spacing[a];
-        out->origin[a] = in.origin[a];
+        out->spacing[a] = in->spacing[a];
+        out->origin[a] = in->origin[a];
     }
-    r = in.gzip ? load_gzip(fd, start, &in, out, name, e) : load_raw(fd, start, &in, out, name, e);
+    r = in->gzip ? load_gzip(fd, start, in, out, name, e) : load_raw(fd, start, in, out, name, e);
     if (r != 0) goto fail;
-    size_t es = volume_type_size(in.type);
-    if (es > 1 && in.big_endian != host_big_endian())
+    size_t es = volume_type_size(in->type);
+    if (es > 1 && in->big_endian != host_big_endian())
         swap_bytes(out->data, volume_bytes(out) / es, es);
     close(fd);
     return 0;
@@ -314,13 +312,22 @@ fail:
     return r;
 }
 
-int nrrd_load(const char *path, volume *out, mural_error *e)
+int nrrd_load_box(const char *path, const int lo[3], const int hi[3], volume *out,
+                  mural_error *e)
 {
+    memset(out, 0, sizeof *out);
     nrrd_info in;
     int r = nrrd_read_header(path, &in, e);
-    if (r != 0) { memset(out, 0, sizeof *out); return r; }
+    return r != 0 ? r : load_box(path, &in, lo, hi, out, e);
+}
+
+int nrrd_load(const char *path, volume *out, mural_error *e)
+{
+    memset(out, 0, sizeof *out);
+    nrrd_info in;
+    int r = nrrd_read_header(path, &in, e);
     const int lo[3] = { 0, 0, 0 };
-    return nrrd_load_box(path, lo, in.dim, out, e);
+    return r != 0 ? r : load_box(path, &in, lo, in.dim, out, e);
 }
 
 /* ---- writing ---- */

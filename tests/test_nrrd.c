@@ -283,7 +283,25 @@ static void test_gzip_detached_u16(void **state)
                 assert_true(volume_get(&v, i, j, k) == (float)((unsigned)val(i, j, k) * 100u));
     volume_fini(&v);
 
+    /* A stream holding only slabs 0..2: a box inside them loads (decoding stops after the
+     * box's last row), the whole grid is ETRUNC. */
+    g = gzopen(tmp("d.raw.gz"), "wb");
+    assert_non_null(g);
+    assert_int_equal(gzwrite(g, "JUNK!", 5), 5);
+    assert_int_equal(gzwrite(g, data, NX * NY * 3 * 2), NX * NY * 3 * 2);
+    assert_int_equal(gzclose(g), Z_OK);
+    const int lo2[3] = { 0, 1, 0 }, hi2[3] = { 5, 7, 3 };
+    assert_int_equal(nrrd_load_box(tmp("d.nhdr"), lo2, hi2, &v, &e), 0);
+    assert_true(volume_get(&v, 4, 6, 2) == (float)((unsigned)val(4, 6, 2) * 100u));
+    volume_fini(&v);
+    assert_int_equal(nrrd_load(tmp("d.nhdr"), &v, &e), MURAL_ETRUNC);
+
     /* Truncated gzip stream: ETRUNC; garbage: EFORMAT. */
+    g = gzopen(tmp("d.raw.gz"), "wb");
+    assert_non_null(g);
+    assert_int_equal(gzwrite(g, "JUNK!", 5), 5);
+    assert_int_equal(gzwrite(g, data, sizeof data), (int)sizeof data);
+    assert_int_equal(gzclose(g), Z_OK);
     FILE *f = fopen(tmp("d.raw.gz"), "rb");
     assert_non_null(f);
     unsigned char gz[4096];
