@@ -9,8 +9,9 @@
  * checked for syntax and otherwise ignored.  doc/volume-format.md has the details.
  *
  * A node of a sort-last run loads only its box [lo, hi): raw data is read row run by row run
- * with pread(2); gzip data is streamed through zlib's inflate keeping only the box's rows,
- * so memory is the box plus fixed 64 KiB buffers.  Sizes are checked against
+ * with pread(2) (through a bounce buffer of at most 1 MiB); gzip data is streamed through
+ * zlib's inflate keeping only the box's rows, so memory is the box plus fixed 64 KiB
+ * buffers.  Sizes are checked against
  * VOLUME_MAX_DIM / VOLUME_MAX_BYTES before anything is allocated.
  *
  * Errors name the file, the header line (or byte offset) and what was expected.  All

@@ -1,7 +1,8 @@
 /* NRRD sample loading (whole grid or a sub-box) and writing.
  *
  * Raw data is read with pread(2) in the largest contiguous runs the box allows: one read
- * when the box spans whole slabs, one per slab when it spans whole rows, else one per row.
+ * when the box spans whole slabs, one per slab when it spans whole rows, else groups of rows
+ * through a bounce buffer (or one read per row when rows lie far apart).
  * Gzip data cannot be seeked into, so it is inflated front to back; samples outside the box
  * go through a fixed 64 KiB scratch buffer and samples inside are inflated straight into the
  * volume, so memory use is the box plus two 64 KiB buffers whatever the file size.  zlib
@@ -20,7 +21,9 @@
 #include <unistd.h>
 #include <zlib.h>
 
-#define CHUNK (64 * 1024)
+#define CHUNK   (64 * 1024)
+#define GAP_MAX (16 * 1024)     /* raw: read through gaps between rows up to this */
+#define RUN_MAX (1024 * 1024)   /* raw: bounce buffer for grouped rows */
 
 static int host_big_endian(void)
 {
@@ -231,22 +234,41 @@ static int load_raw(int fd, off_t start, const nrrd_info *in, volume *v, const c
     if (full_x && full_y)
         return pread_full(fd, dst, volume_bytes(v), (off_t)(base + v->lo[2] * ny * nx * es),
                           name, e);
-    for (long long k = v->lo[2]; k < v->hi[2]; k++) {
-        if (full_x) {
+    if (full_x) {
+        for (long long k = v->lo[2]; k < v->hi[2]; k++, dst += by * bx) {
             int r = pread_full(fd, dst, (size_t)(by * bx),
                                (off_t)(base + (k * ny + v->lo[1]) * nx * es), name, e);
             if (r != 0) return r;
-            dst += by * bx;
-            continue;
         }
-        for (long long j = v->lo[1]; j < v->hi[1]; j++) {
-            int r = pread_full(fd, dst, (size_t)bx,
-                               (off_t)(base + ((k * ny + j) * nx + v->lo[0]) * es), name, e);
-            if (r != 0) return r;
-            dst += bx;
+        return 0;
+    }
+    /* Rows narrower than the grid: when the gap between two rows is small, reading the gap
+     * costs less than a system call per row (and the kernel reads those pages anyway), so
+     * read groups of rows in one pread into a bounce buffer of at most RUN_MAX bytes. */
+    const long long stride = nx * es;
+    long long group = stride - bx <= GAP_MAX ? RUN_MAX / stride : 1;
+    if (group > by) group = by;
+    if (group < 1) group = 1;
+    unsigned char *bounce = NULL;
+    if (group > 1 && !(bounce = mem_alloc((size_t)((group - 1) * stride + bx))))
+        return err_set(e, MURAL_ENOMEM, "%s: out of memory", name);
+    int r = 0;
+    for (long long k = v->lo[2]; r == 0 && k < v->hi[2]; k++) {
+        for (long long j = v->lo[1]; r == 0 && j < v->hi[1]; j += group) {
+            long long g = v->hi[1] - j < group ? v->hi[1] - j : group;
+            off_t off = (off_t)(base + ((k * ny + j) * nx + v->lo[0]) * es);
+            if (g == 1 || !bounce) {
+                r = pread_full(fd, dst, (size_t)bx, off, name, e);
+                dst += bx;
+                continue;
+            }
+            r = pread_full(fd, bounce, (size_t)((g - 1) * stride + bx), off, name, e);
+            for (long long i = 0; r == 0 && i < g; i++, dst += bx)
+                memcpy(dst, bounce + i * stride, (size_t)bx);
         }
     }
-    return 0;
+    mem_free(bounce);
+    return r;
 }
 
 /* Data path of a detached header: relative names are relative to the header's folder. */

@@ -105,11 +105,12 @@ static void test_liver_whole(void **state)
     volume_fini(&v);
 }
 
-static void check_box(const volume *whole, const int lo[3], const int hi[3])
+static void check_box_of(const char *path, const volume *whole, const int lo[3],
+                         const int hi[3])
 {
     volume b;
     mural_error e = { 0 };
-    assert_int_equal(nrrd_load_box(LIVER, lo, hi, &b, &e), 0);
+    assert_int_equal(nrrd_load_box(path, lo, hi, &b, &e), 0);
     for (int a = 0; a < 3; a++) {
         assert_int_equal(b.lo[a], lo[a]);
         assert_int_equal(b.hi[a], hi[a]);
@@ -127,6 +128,11 @@ static void check_box(const volume *whole, const int lo[3], const int hi[3])
     volume_fini(&b);
 }
 
+static void check_box(const volume *whole, const int lo[3], const int hi[3])
+{
+    check_box_of(LIVER, whole, lo, hi);
+}
+
 static void test_liver_box(void **state)
 {
     (void)state;
@@ -140,6 +146,11 @@ static void test_liver_box(void **state)
     check_box(&w, lo1, hi1);
     check_box(&w, lo2, hi2);
     check_box(&w, lo3, hi3);
+    /* the same boxes from a raw copy (pread paths: grouped rows, whole rows, whole slabs) */
+    assert_int_equal(nrrd_write(tmp("liver.nrrd"), &w, 0, &e), 0);
+    check_box_of(tmp("liver.nrrd"), &w, lo1, hi1);
+    check_box_of(tmp("liver.nrrd"), &w, lo2, hi2);
+    check_box_of(tmp("liver.nrrd"), &w, lo3, hi3);
     volume b;
     assert_int_equal(nrrd_load_box(LIVER, lo4, hi4, &b, &e), 0);
     assert_true(volume_get(&b, 437, 352, 164) == volume_get(&w, 437, 352, 164));
@@ -355,6 +366,27 @@ static void roundtrip(vol_type t, int gzip)
     volume_fini(&v);
 }
 
+/* Rows far apart (gap over 16 KiB): one pread per row instead of grouped reads. */
+static void test_raw_wide_rows(void **state)
+{
+    (void)state;
+    const int dim[3] = { 6000, 3, 2 }, lo[3] = { 0, 0, 0 };
+    volume v, b;
+    mural_error e = { 0 };
+    assert_int_equal(volume_init(&v, dim, lo, dim, VOL_F32), 0);
+    for (int k = 0; k < 2; k++)
+        for (int j = 0; j < 3; j++)
+            for (int i = 0; i < 6000; i++) volume_set(&v, i, j, k, val(i, j, k));
+    assert_int_equal(nrrd_write(tmp("wide.nrrd"), &v, 0, &e), 0);
+    volume_fini(&v);
+    const int blo[3] = { 10, 0, 0 }, bhi[3] = { 20, 3, 2 };
+    assert_int_equal(nrrd_load_box(tmp("wide.nrrd"), blo, bhi, &b, &e), 0);
+    for (int k = 0; k < 2; k++)
+        for (int j = 0; j < 3; j++)
+            for (int i = 10; i < 20; i++) assert_true(volume_get(&b, i, j, k) == val(i, j, k));
+    volume_fini(&b);
+}
+
 static void test_write_roundtrip(void **state)
 {
     (void)state;
@@ -488,6 +520,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_bigendian_float_attached),
         cmocka_unit_test(test_gzip_detached_u16),
         cmocka_unit_test(test_write_roundtrip),
+        cmocka_unit_test(test_raw_wide_rows),
         cmocka_unit_test(test_malformed),
         cmocka_unit_test(test_raw_byteskip_end_and_alloc_failure),
     };
