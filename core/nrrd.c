@@ -28,6 +28,7 @@ typedef struct hdr {
     int         ndim;          /* 0 until "dimension" is seen */
     unsigned    seen;          /* bit per field, to catch duplicates */
     int         have_endian;
+    int         sizes_line;    /* where "sizes" was, for the grid-size message */
 } hdr;
 
 enum { F_TYPE = 1, F_DIM = 2, F_SIZES = 4, F_SPACINGS = 8, F_DIRS = 16, F_ORIGIN = 32,
@@ -153,6 +154,7 @@ static int field_sizes(hdr *h, const char *v)
                            h->line, VOLUME_MAX_DIM, s);
         h->out->dim[a] = (int)s;
     }
+    h->sizes_line = h->line;
     if (!at_end(p)) return bad(h, MURAL_EFORMAT, "exactly 3 sizes", v);
     return 0;
 }
@@ -309,9 +311,9 @@ static int finish(hdr *h)
                        "samples, got end of header", h->name, h->line, es);
     long long n = (long long)es * o->dim[0] * o->dim[1];
     if (n > VOLUME_MAX_BYTES || n * o->dim[2] > VOLUME_MAX_BYTES)
-        return err_set(h->e, MURAL_ERANGE, "%s: expected at most %lld bytes of samples, got "
-                       "%d x %d x %d x %zu", h->name, (long long)VOLUME_MAX_BYTES, o->dim[0],
-                       o->dim[1], o->dim[2], es);
+        return err_set(h->e, MURAL_ERANGE, "%s:%d: expected at most %lld bytes of samples, "
+                       "got %d x %d x %d samples of %zu bytes", h->name, h->sizes_line,
+                       (long long)VOLUME_MAX_BYTES, o->dim[0], o->dim[1], o->dim[2], es);
     if (o->gzip && o->byte_skip < 0)
         return err_set(h->e, MURAL_EFORMAT, "%s: expected byte skip >= 0 with gzip encoding, "
                        "got -1", h->name);
@@ -324,7 +326,7 @@ static int parse(const char *buf, size_t len, const char *name, nrrd_info *out,
 {
     memset(out, 0, sizeof *out);
     for (int a = 0; a < 3; a++) out->spacing[a] = 1.0;
-    hdr h = { name ? name : "nrrd", 0, out, e, 0, 0, 0 };
+    hdr h = { name ? name : "nrrd", 0, out, e, 0, 0, 0, 0 };
     char l[LINE_MAX_LEN];
     size_t pos = 0;
     *ended = 0;

@@ -444,7 +444,7 @@ static void test_malformed(void **state)
           "t.nhdr:4:" },
         { HDR("type: uint8\ndimension: 3\nsizes: 2 65537 2\n"), MURAL_ERANGE, "t.nhdr:4:" },
         { HDR("type: float\ndimension: 3\nsizes: 65536 65536 2\nendian: little\n"
-              "encoding: raw\n"), MURAL_ERANGE, "bytes" },
+              "encoding: raw\n"), MURAL_ERANGE, "t.nhdr:4: expected at most" },
         { HDR(GOOD "spacings: 1 0 1\n"), MURAL_EFORMAT, "t.nhdr:6:" },
         { HDR(GOOD "spacings: 1 inf 1\n"), MURAL_EFORMAT, "t.nhdr:6:" },
         { HDR(GOOD "space directions: (1,0,0) (0,1,0)\n"), MURAL_EFORMAT, "t.nhdr:6:" },
