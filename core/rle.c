@@ -192,6 +192,8 @@ int rle_encode(const image *im, int format, void *buf, size_t cap, size_t *out_l
         return err_set(e, MURAL_EINVAL, "rle: image lacks the planes of format %d", format);
     if (image_check_size(im->width, im->height))
         return err_set(e, MURAL_ERANGE, "rle: bad image size %dx%d", im->width, im->height);
+    if (im->x > INT_MAX - im->width || im->y > INT_MAX - im->height)
+        return err_set(e, MURAL_ERANGE, "rle: frame offset %d,%d overflows", im->x, im->y);
     if (cap < RLE_HEADER_SIZE + 8)
         return err_set(e, MURAL_ERANGE, "rle: output buffer of %zu bytes too small", cap);
 

@@ -75,7 +75,8 @@ int rle_bound(int format, long w, long h, size_t *out);
 /* Encodes image `im` (which must have the planes of `format`) into buf[0..cap).  The header
  * takes im's width, height, x and y.  *out_len (OUT) receives the stream length.  A cap of
  * at least rle_bound() never fails for lack of room.  Errors: MURAL_EINVAL (unknown format,
- * missing plane), MURAL_ERANGE (bad size, or cap too small: nothing useful is in buf). */
+ * missing plane), MURAL_ERANGE (bad size, x + width or y + height overflowing an int, or cap
+ * too small: nothing useful is in buf). */
 int rle_encode(const image *im, int format, void *buf, size_t cap, size_t *out_len,
                mural_error *e);
 

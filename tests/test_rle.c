@@ -609,6 +609,14 @@ static void test_encode_bad_args(void **state)
     assert_int_equal(rle_encode(&im, RLE_RGBA8, buf, 39, &len, &e), MURAL_ERANGE);
     assert_int_equal(rle_encode(&im, RLE_RGBA8, buf, 40, &len, &e), 0);
     assert_int_equal(len, 40);
+    im.x = INT_MAX - 3;            /* x + width would overflow: the decoder would refuse it */
+    assert_int_equal(rle_encode(&im, RLE_RGBA8, buf, sizeof buf, &len, &e), MURAL_ERANGE);
+    im.x = INT_MIN;                /* negative offsets are fine */
+    assert_int_equal(rle_encode(&im, RLE_RGBA8, buf, sizeof buf, &len, &e), 0);
+    image out;
+    assert_int_equal(rle_decode(buf, len, 0, &out, &e), 0);
+    assert_int_equal(out.x, INT_MIN);
+    image_fini(&out);
     image_fini(&im);
 }
 
