@@ -4,6 +4,9 @@
 set -u
 build=${1:-build}; what=${2:-all}
 pass=0; fail=0; failed=()
+# Sanitizer builds: leaks inside Mesa are suppressed (tests/lsan.supp), ours are not.
+export LSAN_OPTIONS="suppressions=$PWD/tests/lsan.supp:print_suppressions=0${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1${UBSAN_OPTIONS:+:$UBSAN_OPTIONS}"
 run() { # name, command...
   local name=$1; shift
   local log; log=$(mktemp)
