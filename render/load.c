@@ -5,7 +5,6 @@
 #include "core/obj.h"
 #include "core/ply.h"
 
-#include <stdio.h>
 
 #include <string.h>
 
@@ -29,9 +28,8 @@ int load_mesh(const scene *s, int index, mesh *out, mural_error *e)
     const char *path = s->mesh[index].path;
     if (strncmp(path, "builtin:", 8) == 0) return genmesh_build(path + 8, out, e);
     char full[2 * SCENE_PATH_MAX + 2];
-    /* relative paths are relative to the scene file's folder (scene.h) */
-    if (path[0] == '/' || !s->dir[0]) snprintf(full, sizeof full, "%s", path);
-    else snprintf(full, sizeof full, "%s/%s", s->dir, path);
+    if (scene_resolve(s, path, full, sizeof full))
+        return err_set(e, MURAL_ERANGE, "%s: path too long", path);
     if (ends_with(path, ".ply")) return ply_load(full, out, e);
     if (ends_with(path, ".obj")) return obj_load(full, out, e);
     return err_set(e, MURAL_EUNSUP, "%s: unknown mesh type (expected .ply, .obj or builtin:)",

@@ -1,23 +1,8 @@
-/* The built-in scenes.  Each starts from the defaults documented in core/scene.h (filled here
- * by hand, so this file does not depend on the scene-file parser) and adds objects. */
+/* The built-in scenes.  Each starts from scene_default() (core/scene.h) and adds objects. */
 #include "render/scenes.h"
 
 #include <stdio.h>
 #include <string.h>
-
-static void defaults(scene *s)
-{
-    memset(s, 0, sizeof *s);
-    s->width = s->height = 512;
-    s->background[3] = 1.0f;
-    camera_default(&s->cam);
-    s->path.axis = 1;
-    s->path.frames = 1;
-    s->ambient = 0.2f;
-    s->nlights = 1;
-    s->light[0].dir = v3_norm(v3(-0.5f, 0.6f, 0.6f));
-    s->light[0].color = v3(0.8f, 0.8f, 0.8f);
-}
 
 static scene_mesh *add_mesh(scene *s, const char *path, mat4 xform, float r, float g, float b,
                             int shading, int cull)
@@ -103,7 +88,7 @@ int scenes_get(const char *name, scene *out)
 {
     for (size_t i = 0; name && i < sizeof table / sizeof table[0]; i++)
         if (strcmp(table[i].name, name) == 0) {
-            defaults(out);
+            scene_default(out);
             table[i].fill(out);
             return 0;
         }

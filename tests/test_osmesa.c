@@ -12,12 +12,6 @@
 
 #include "tests/test_main.h"
 
-/* Mesa's OSMesa keeps a few framebuffer objects alive past OSMesaDestroyContext (1.3 kB per
- * process, inside libOSMesa); LeakSanitizer's documented hook tells it so, leaving every leak
- * of our own code reported. */
-const char *__lsan_default_suppressions(void);
-const char *__lsan_default_suppressions(void) { return "leak:libOSMesa.so\n"; }
-
 static unsigned long rng = 777;
 static double frand(void)
 {
@@ -30,7 +24,7 @@ typedef struct run { scene s; mesh *m; void *st; const renderer *r; } run;
 static void run_open(run *x, const char *rname, const char *scn, int w, int h)
 {
     mural_error e = { 0 };
-    assert_int_equal(scenes_get(scn, &x->s), 0);
+    if (scenes_get(scn, &x->s) != 0) assert_int_equal(scene_load(scn, &x->s, &e), 0);
     x->s.width = w;
     x->s.height = h;
     assert_int_equal(load_meshes(&x->s, &x->m, &e), 0);
@@ -169,6 +163,7 @@ static void test_agrees_with_raster(void **state)
     agree("sphere", 256, 256);
     agree("mesh", 320, 240);
     agree("skewed", 200, 200);
+    agree("scenes/bunny.scene", 320, 240);       /* real data: the Stanford bunny */
 }
 
 int main(int argc, char **argv)

@@ -30,7 +30,7 @@ static void usage(FILE *f)
             "  --stats FILE.json    write timings and counts\n"
             "  --list-scenes        print the built-in scene names, one a line\n"
             "  --help               this text\n"
-            "Exit status: 0 done, 1 rendering or I/O failed, 2 bad usage.\n");
+            "Exit status: 0 done, 1 a scene file, rendering or I/O failed, 2 bad usage.\n");
 }
 
 static int die(int code, const char *fmt, const char *a, const char *b)
@@ -97,8 +97,13 @@ int main(int argc, char **argv)
     if (!out_path) return die(2, "no output given (-o OUT.png)%s%s", "", "");
 
     static scene s;
-    if (scenes_get(scene_arg, &s) != 0)
-        return die(2, "no built-in scene '%s', and scene files are not supported yet%s", scene_arg, "");
+    mural_error e = { 0 };
+    if (scenes_get(scene_arg, &s) != 0) {
+        int src = scene_load(scene_arg, &s, &e);
+        if (src == MURAL_EIO && !strchr(scene_arg, '/') && !strchr(scene_arg, '.'))
+            return die(2, "no built-in scene or scene file '%s' (try --list-scenes)%s", scene_arg, "");
+        if (src) return die(1, "%s%s", err_text(&e, src), "");
+    }
     if (sw) { s.width = (int)sw; s.height = (int)sh; }
     if (frame >= s.path.frames) {
         char buf[32];
@@ -111,7 +116,6 @@ int main(int argc, char **argv)
     if (!r) return die(2, "unknown or unavailable renderer '%s'%s", rname, "");
     if (!r->available) return die(1, "renderer '%s' was not built%s", rname, "");
 
-    mural_error e = { 0 };
     int rc = 0, status = 1;
     mesh *meshes = NULL;
     volume *vols = NULL;

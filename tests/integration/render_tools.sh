@@ -12,7 +12,7 @@ expect() { # expected-status, command...
   "$@" >"$tmp/out" 2>"$tmp/err"; local got=$?
   [ "$got" -eq "$want" ] || { cat "$tmp/out" "$tmp/err"; fail "'$*' exited $got, expected $want"; }
 }
-ext=ppm
+ext=png
 
 expect 0 "$bin/mural-render" --help
 expect 0 "$bin/mural-imgdiff" --help
@@ -50,6 +50,28 @@ expect 2 "$bin/mural-imgdiff" "$tmp/full.$ext"
 printf 'P6\n4 4\n255\nxx' > "$tmp/trunc.ppm"
 expect 2 "$bin/mural-imgdiff" "$tmp/full.$ext" "$tmp/trunc.ppm"
 grep -q "trunc.ppm" "$tmp/err" || fail "error message does not name the file"
+
+# a scene file naming a built-in mesh and a PLY file relative to the scene's folder
+mkdir -p "$tmp/sc"
+cp tests/data/bunny.ply "$tmp/sc/"
+cat > "$tmp/sc/two.scene" <<'SCENE'
+image 96 80
+eye 0 0.1 0.4
+center 0 0.1 0
+mesh bunny.ply
+  color 0.9 0.8 0.6
+  cull back
+mesh builtin:cube
+  scale 0.05
+  translate 0.08 0.1 0
+  shading flat
+SCENE
+expect 0 "$bin/mural-render" "$tmp/sc/two.scene" -o "$tmp/two.$ext"
+expect 0 "$bin/mural-render" "$tmp/sc/two.scene" --tile 10,20,50,40 -o "$tmp/two_t.$ext"
+expect 0 "$bin/mural-imgdiff" "$tmp/two.$ext" "$tmp/two_t.$ext" --offset 10,20
+printf 'image 10 10\nfov 190\n' > "$tmp/sc/bad.scene"
+expect 1 "$bin/mural-render" "$tmp/sc/bad.scene" -o "$tmp/x.$ext"
+grep -q "bad.scene:2" "$tmp/err" || fail "scene error does not name file and line: $(cat "$tmp/err")"
 
 # mural-render usage errors
 expect 2 "$bin/mural-render" no-such-scene -o "$tmp/x.$ext"
