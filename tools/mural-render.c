@@ -41,6 +41,17 @@ static int die(int code, const char *fmt, const char *a, const char *b)
     return code;
 }
 
+/* s as the inside of a JSON string */
+static void json_str(FILE *f, const char *s)
+{
+    for (; *s; s++) {
+        unsigned char c = (unsigned char)*s;
+        if (c == '"' || c == '\\') fprintf(f, "\\%c", c);
+        else if (c < 0x20) fprintf(f, "\\u%04x", c);
+        else fputc(c, f);
+    }
+}
+
 static int parse_int(const char *s, long lo, long hi, long *out)
 {
     char *end;
@@ -158,12 +169,16 @@ int main(int argc, char **argv)
         for (int i = 0; meshes && i < s.nmeshes; i++) tris += (double)meshes[i].ntris;
         char drv[256] = "";
         if (!strcmp(r->name, "osmesa")) osmesa_driver(st, drv, sizeof drv);
-        fprintf(f, "{\"scene\": \"%s\", \"renderer\": \"%s\", \"width\": %d, \"height\": %d, "
+        fputs("{\"scene\": \"", f);
+        json_str(f, scene_arg);
+        fprintf(f, "\", \"renderer\": \"%s\", \"width\": %d, \"height\": %d, "
                    "\"tile\": [%d, %d, %d, %d], \"frame\": %ld, \"threads\": %d, "
                    "\"triangles\": %.0f, \"load_s\": %.6f, \"prepare_s\": %.6f, "
-                   "\"render_s\": %.6f, \"driver\": \"%s\"}\n",
-                scene_arg, r->name, s.width, s.height, tile.x, tile.y, tile.w, tile.h, frame,
-                pool_size(p), tris, t_load, t_prep, t_render, drv);
+                   "\"render_s\": %.6f, \"driver\": \"",
+                r->name, s.width, s.height, tile.x, tile.y, tile.w, tile.h, frame,
+                pool_size(p), tris, t_load, t_prep, t_render);
+        json_str(f, drv);
+        fputs("\"}\n", f);
         if (fclose(f) != 0) { rc = err_set(&e, MURAL_EIO, "%s: write failed", stats_path); goto done; }
     }
     status = 0;
