@@ -46,6 +46,8 @@ static void add(scene *s, int cull, int shading)
     m->shading = shading;
 }
 
+static raster_stats last_stats;
+
 static int draw(const scene *s, const mesh *m, const raster_opts *o, pool *p, img_rect tile,
                 image *out)
 {
@@ -55,6 +57,7 @@ static int draw(const scene *s, const mesh *m, const raster_opts *o, pool *p, im
     int rc = raster_create(&in, o, &r, &e);
     if (rc) return rc;
     rc = raster_render(r, &s->cam, s->width, s->height, tile, out, &e);
+    raster_get_stats(r, &last_stats);
     raster_destroy(r);
     return rc;
 }
@@ -300,6 +303,10 @@ static void test_depth(void **state)
         assert_true(fabs(im.depth[left] - dr) < 1e-6);
         assert_true(fabs(im.depth[right] - dg) < 1e-6);
         assert_int_equal(im.rgba8[4 * left + 3], 255);
+        /* the red quad covers columns 0..31 (its edge x = 0 maps to window x = 32, between
+         * pixel centres), the green one every pixel: 2048 + 4096 fragments */
+        assert_true(last_stats.tris_in == 4 && last_stats.tris_setup >= 4);
+        assert_true(last_stats.fragments == 2048 + 4096);
         image_fini(&im);
         mesh_fini(&m[0]);
         mesh_fini(&m[1]);
