@@ -6,6 +6,7 @@
 #include "render/load.h"
 #include "render/imgfile.h"
 #include "render/osmesa.h"
+#include "core/ppm.h"
 #include "core/clock.h"
 #include "core/mem.h"
 
@@ -27,6 +28,7 @@ static void usage(FILE *f)
             "  --size WxH           override the scene's image size\n"
             "  --threads N          threads (default: all CPUs)\n"
             "  --raw                write straight RGBA, do not flatten over the background\n"
+            "  --depth FILE.pgm     also write the depth plane (0 = near, 255 = far)\n"
             "  --stats FILE.json    write timings and counts\n"
             "  --list-scenes        print the built-in scene names, one a line\n"
             "  --help               this text\n"
@@ -65,6 +67,7 @@ static int parse_int(const char *s, long lo, long hi, long *out)
 int main(int argc, char **argv)
 {
     const char *scene_arg = NULL, *out_path = NULL, *rname = NULL, *stats_path = NULL;
+    const char *depth_path = NULL;
     long frame = 0, threads = 0, sw = 0, sh = 0;
     int have_tile = 0, raw = 0;
     img_rect tile = { 0, 0, 0, 0 };
@@ -81,6 +84,7 @@ int main(int argc, char **argv)
         if (!strcmp(a, "-o")) out_path = argv[++i];
         else if (!strcmp(a, "--renderer")) rname = argv[++i];
         else if (!strcmp(a, "--stats")) stats_path = argv[++i];
+        else if (!strcmp(a, "--depth")) depth_path = argv[++i];
         else if (!strcmp(a, "--frame")) {
             if (parse_int(argv[++i], 0, 1000000, &frame)) return die(2, "bad --frame '%s'", argv[i], "");
         } else if (!strcmp(a, "--threads")) {
@@ -162,6 +166,10 @@ int main(int argc, char **argv)
         image_flatten(&im, s.background);
     }
     if ((rc = imgfile_write(out_path, w, &e)) != 0) goto done;
+    if (depth_path) {
+        if (!im.depth) { rc = err_set(&e, MURAL_EUNSUP, "renderer '%s' gives no depth", r->name); goto done; }
+        if ((rc = pgm_write_depth(depth_path, &im, &e)) != 0) goto done;
+    }
     if (stats_path) {
         FILE *f = fopen(stats_path, "w");
         if (!f) { rc = err_set(&e, MURAL_EIO, "%s: %s", stats_path, strerror(errno)); goto done; }

@@ -29,7 +29,8 @@ for s in $scenes; do
 done
 
 # a tile against the full-frame crop: identical, for 1 and 2 threads
-expect 0 "$bin/mural-render" mesh --size 256x192 -o "$tmp/full.$ext"
+expect 0 "$bin/mural-render" mesh --size 256x192 -o "$tmp/full.$ext" --depth "$tmp/full.pgm"
+[ -s "$tmp/full.pgm" ] || fail "no depth image"
 expect 0 "$bin/mural-render" mesh --size 256x192 --tile 37,21,101,77 --threads 1 -o "$tmp/tile.$ext"
 expect 0 "$bin/mural-imgdiff" "$tmp/full.$ext" "$tmp/tile.$ext" --offset 37,21
 grep -q "differing_pixels 0 of 7777" "$tmp/out" || fail "tile differs: $(cat "$tmp/out")"
