@@ -1,0 +1,113 @@
+/* Procedural volumes.  Values are computed in double from the sample's world position, so a
+ * sub-box is exactly the corresponding part of the whole grid whatever the box. */
+#include "render/genvol.h"
+
+#include <math.h>
+#include <string.h>
+
+typedef enum field { FIELD_BLOBS, FIELD_ONE } field;
+
+typedef struct genvol_def {
+    const char *name;
+    int         dim[3];
+    vol_type    type;
+    double      spacing[3];
+    field       f;
+} genvol_def;
+
+static const genvol_def defs[] = {
+    { "blobs",   { 128, 128, 128 }, VOL_F32, { 2.0 / 127, 2.0 / 127, 2.0 / 127 }, FIELD_BLOBS },
+    { "blobs8",  { 128, 128, 128 }, VOL_U8,  { 2.0 / 127, 2.0 / 127, 2.0 / 127 }, FIELD_BLOBS },
+    { "blobs16", { 128, 128, 128 }, VOL_U16, { 2.0 / 127, 2.0 / 127, 2.0 / 127 }, FIELD_BLOBS },
+    { "slab",    { 16, 16, 9 },     VOL_F32, { 0.25, 0.25, 0.125 },               FIELD_ONE },
+};
+#define NDEFS ((int)(sizeof defs / sizeof defs[0]))
+
+/* Blob centres, widths (sigma) and weights, in world units inside [-1,1]^3. */
+static const double blob[][5] = {
+    { -0.35, -0.30, -0.20, 0.22, 0.90 },
+    {  0.40, -0.25,  0.10, 0.18, 0.80 },
+    {  0.05,  0.35,  0.30, 0.25, 0.70 },
+    { -0.30,  0.30, -0.45, 0.12, 1.00 },
+    {  0.30,  0.40, -0.40, 0.15, 0.60 },
+    {  0.00, -0.05,  0.00, 0.35, 0.35 },
+    { -0.50,  0.00,  0.45, 0.10, 0.95 },
+    {  0.45, -0.45, -0.50, 0.09, 1.00 },
+};
+#define NBLOBS ((int)(sizeof blob / sizeof blob[0]))
+
+static double field_at(field f, double x, double y, double z)
+{
+    if (f == FIELD_ONE) return 1.0;
+    double s = 0.0;
+    for (int b = 0; b < NBLOBS; b++) {
+        double dx = x - blob[b][0], dy = y - blob[b][1], dz = z - blob[b][2];
+        double r2 = dx * dx + dy * dy + dz * dz, sg = blob[b][3];
+        s += blob[b][4] * exp(-r2 / (2.0 * sg * sg));
+    }
+    return s > 1.0 ? 1.0 : s;
+}
+
+static const genvol_def *find(const char *name, mural_error *e)
+{
+    for (int i = 0; name && i < NDEFS; i++)
+        if (strcmp(defs[i].name, name) == 0) return &defs[i];
+    err_set(e, MURAL_ENOENT, "builtin:%s: no such built-in volume (blobs, blobs8, blobs16, slab)",
+            name ? name : "(null)");
+    return NULL;
+}
+
+const char *genvol_name(int i) { return i >= 0 && i < NDEFS ? defs[i].name : NULL; }
+
+int genvol_query(const char *name, genvol_info *out, mural_error *e)
+{
+    const genvol_def *d = find(name, e);
+    if (!d) return MURAL_ENOENT;
+    memset(out, 0, sizeof *out);
+    for (int a = 0; a < 3; a++) {
+        out->dim[a] = d->dim[a];
+        out->spacing[a] = d->spacing[a];
+        out->origin[a] = -0.5 * d->spacing[a] * (d->dim[a] - 1);
+    }
+    out->type = d->type;
+    return 0;
+}
+
+int genvol_build(const char *name, const int lo[3], const int hi[3], volume *out,
+                 mural_error *e)
+{
+    memset(out, 0, sizeof *out);
+    genvol_info in;
+    int rc = genvol_query(name, &in, e);
+    if (rc) return rc;
+    const genvol_def *d = find(name, NULL);
+    int l[3] = { 0, 0, 0 }, h[3];
+    memcpy(h, in.dim, sizeof h);
+    if ((lo == NULL) != (hi == NULL))
+        return err_set(e, MURAL_EINVAL, "builtin:%s: give both box corners or neither", name);
+    if (lo) {
+        memcpy(l, lo, sizeof l);
+        memcpy(h, hi, sizeof h);
+    }
+    for (int a = 0; a < 3; a++)
+        if (l[a] < 0 || h[a] > in.dim[a] || l[a] >= h[a])
+            return err_set(e, MURAL_EINVAL, "builtin:%s: box [%d,%d) on axis %d not inside 0..%d",
+                           name, l[a], h[a], a, in.dim[a]);
+    rc = volume_init(out, in.dim, l, h, in.type);
+    if (rc) return err_set(e, rc, "builtin:%s: cannot allocate the box", name);
+    for (int a = 0; a < 3; a++) {
+        out->spacing[a] = in.spacing[a];
+        out->origin[a] = in.origin[a];
+    }
+    double scale = in.type == VOL_U8 ? 255.0 : in.type == VOL_U16 ? 65535.0 : 1.0;
+    for (int k = l[2]; k < h[2]; k++)
+        for (int j = l[1]; j < h[1]; j++)
+            for (int i = l[0]; i < h[0]; i++) {
+                double v = field_at(d->f, in.origin[0] + i * in.spacing[0],
+                                    in.origin[1] + j * in.spacing[1],
+                                    in.origin[2] + k * in.spacing[2]) * scale;
+                if (in.type != VOL_F32) v = floor(v + 0.5);
+                volume_set(out, i, j, k, (float)v);
+            }
+    return 0;
+}
