@@ -1,0 +1,105 @@
+/* Internal interface between the files of the volume ray caster (the .c files of render/volume/):
+ * sampling, bricks, rays and the two marching loops (fast float and double reference).
+ * Nothing here is part of the public API (render/volume.h). */
+#ifndef MURAL_RENDER_VOLUME_VR_INTERNAL_H
+#define MURAL_RENDER_VOLUME_VR_INTERNAL_H
+
+#include "render/volume.h"
+
+#if defined(__GNUC__)
+#define VR_HIDDEN __attribute__((visibility("hidden")))
+#else
+#define VR_HIDDEN
+#endif
+
+#define VR_TAB_N 4096            /* entries of the step-corrected transfer table */
+
+/* A read-only view of the samples a volume holds, with its geometry in float and double. */
+typedef struct vr_grid {
+    const void *data;
+    vol_type    type;
+    int         dim[3];          /* full grid */
+    int         hlo[3], hhi[3];  /* held samples */
+    long        sy, sz;          /* strides of j and k in samples */
+    long        stride[3];       /* 1, sy, sz */
+    long        off[3];          /* offset of the +1 neighbour per axis; 0 on an axis
+                                    holding a single sample layer */
+    double      org[3], sp[3], inv[3];
+    float       orgf[3], invf[3];
+    float       maxu[3];         /* dim - 1, the largest voxel coordinate */
+} vr_grid;
+
+typedef float  (*vr_sample_f)(const vr_grid *g, float u, float v, float w);
+typedef double (*vr_sample_d)(const vr_grid *g, double u, double v, double w);
+
+/* sample.c: value at voxel coordinates (u,v,w) (clamped to the grid, cell clamped to the
+ * held box), one function per sample type. */
+VR_HIDDEN void        vr_grid_init(vr_grid *g, const volume *v);
+VR_HIDDEN vr_sample_f vr_sampler_f(vol_type t);
+VR_HIDDEN vr_sample_d vr_sampler_d(vol_type t);
+/* World-space gradient by central differences half a voxel apart. */
+VR_HIDDEN void vr_gradient_f(const vr_grid *g, vr_sample_f s, const float u[3], float out[3]);
+VR_HIDDEN void vr_gradient_d(const vr_grid *g, vr_sample_d s, const double u[3], double out[3]);
+
+/* bricks.c */
+struct vr_bricks {
+    int          b, shift;       /* cells per brick side, log2(b) */
+    int          nb[3];          /* bricks per axis */
+    int          hlo[3], hhi[3]; /* held box of the volume it was built for */
+    const void  *data;           /* ... and its data, to check it is used with that volume */
+    float       *mn, *mx;        /* per brick, x fastest */
+};
+/* Flags per brick: 1 = transparent under tf widened by `slop` on both ends of each range.
+ * *out allocated with mem_alloc (caller frees). */
+VR_HIDDEN int vr_bricks_empty(const vr_bricks *b, const tf1d *tf, float slop,
+                              unsigned char **out);
+
+/* rays.c: camera set up once per frame. */
+typedef struct vr_cam {
+    int    ortho;
+    double eye[3], s[3], u[3], f[3];   /* right, up, forward */
+    double sx, sy;                      /* half extents of the image plane (at distance 1 for
+                                           perspective, world units for ortho) */
+    double znear, zfar;
+    int    width, height;
+} vr_cam;
+
+typedef struct vr_ray {
+    double o[3], d[3];           /* origin and unit direction */
+    double tnear, tfar;          /* clip range along the ray */
+} vr_ray;
+
+VR_HIDDEN void vr_cam_init(vr_cam *c, const vr_view *view);
+VR_HIDDEN void vr_cam_ray(const vr_cam *c, int px, int py, vr_ray *r);
+/* Ray-box slab test in double: [*t0, *t1] inside box [lo,hi]; 0 if missed. */
+VR_HIDDEN int  vr_ray_box(const vr_ray *r, const double lo[3], const double hi[3], double *t0,
+                          double *t1);
+
+/* What both marching loops need for one render. */
+typedef struct vr_job {
+    vr_grid              g;
+    vr_sample_f          sf;
+    vr_sample_d          sd;
+    const tf1d          *tf;
+    const vr_view       *view;
+    vr_cam               cam;
+    double               dt;
+    float                dtf;
+    double               rlo[3], rhi[3];     /* owned region, double */
+    float                rlof[3], rhif[3];   /* ... and float */
+    float                ert;                /* > 1 when off */
+    int                  shade;
+    float                ambient;
+    const float         *tab;                /* VR_TAB_N x 4 premultiplied, step-corrected */
+    float                tab_scale;          /* (VR_TAB_N - 1) / (tf->hi - tf->lo) */
+    const vr_bricks     *br;                 /* NULL: no skipping */
+    const unsigned char *empty;              /* per brick */
+} vr_job;
+
+/* One pixel's premultiplied RGBA (caster.c: fast float; reference.c: double). */
+VR_HIDDEN void vr_march_fast(const vr_job *j, const vr_ray *r, float out[4], vr_stats *st);
+VR_HIDDEN void vr_march_ref(const vr_job *j, const vr_ray *r, float out[4], vr_stats *st);
+/* Lambert factor per channel for unit-or-zero normal n (shared by both loops). */
+VR_HIDDEN void vr_light(const vr_job *j, const double n[3], double out[3]);
+
+#endif
