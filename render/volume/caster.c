@@ -361,9 +361,10 @@ int vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
         j->tab_scale = (float)(VR_TAB_N - 1) / (tf->hi - tf->lo);
         if (opt->skip) {
             if (bricks) {
+                int same = bricks->data == v->data;
                 for (int a = 0; a < 3; a++)
-                    if (bricks->hlo[a] != v->lo[a] || bricks->hhi[a] != v->hi[a]) bricks = NULL;
-                if (!bricks || bricks->data != v->data) {
+                    same &= bricks->hlo[a] == v->lo[a] && bricks->hhi[a] == v->hi[a];
+                if (!same) {
                     rc = err_set(e, MURAL_EINVAL, "volume: brick grid built for another volume");
                     goto done;
                 }
