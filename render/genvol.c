@@ -111,3 +111,23 @@ int genvol_build(const char *name, const int lo[3], const int hi[3], volume *out
             }
     return 0;
 }
+
+int genvol_default_tf(const char *name, tf1d *out, mural_error *e)
+{
+    const genvol_def *d = find(name, e);
+    if (!d) return MURAL_ENOENT;
+    if (d->f == FIELD_ONE) {
+        tf_point p[] = { { 0, 0.8f, 0.4f, 0.2f, 0.05f }, { 2, 0.8f, 0.4f, 0.2f, 0.05f } };
+        return tf_from_points(out, p, 2, 16, 0.1f);
+    }
+    tf_point p[] = {
+        { 0.00f, 0.0f, 0.0f, 0.0f, 0.0f },
+        { 0.20f, 0.1f, 0.2f, 0.9f, 0.0f },
+        { 0.35f, 0.2f, 0.5f, 1.0f, 0.05f },
+        { 0.60f, 1.0f, 0.6f, 0.1f, 0.15f },
+        { 1.00f, 1.0f, 1.0f, 1.0f, 0.6f },
+    };
+    float scale = d->type == VOL_U8 ? 255.0f : d->type == VOL_U16 ? 65535.0f : 1.0f;
+    for (int i = 0; i < 5; i++) p[i].value *= scale;
+    return tf_from_points(out, p, 5, 256, 0.02f);
+}

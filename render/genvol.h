@@ -13,6 +13,7 @@
 #define MURAL_RENDER_GENVOL_H
 
 #include "core/err.h"
+#include "core/tf.h"
 #include "core/volume.h"
 
 /* Grid description of a procedural volume, without generating it. */
@@ -36,5 +37,10 @@ int genvol_query(const char *name, genvol_info *out, mural_error *e);
  * inside the grid or empty), MURAL_ENOMEM.  Thread-safe. */
 int genvol_build(const char *name, const int lo[3], const int hi[3], volume *out,
                  mural_error *e);
+
+/* A transfer function that shows volume `name` well (values scaled to its sample type):
+ * blobs*: transparent below 0.2, blue to orange to white with rising opacity, ref_step
+ * 0.02; slab: constant colour (0.8, 0.4, 0.2), opacity 0.05 per 0.1.  Errors: MURAL_ENOENT. */
+int genvol_default_tf(const char *name, tf1d *out, mural_error *e);
 
 #endif

@@ -327,9 +327,9 @@ int vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
         return err_set(e, MURAL_EINVAL, "volume: bad step %g", opt->step);
     }
     if (sqrt(diag2) / j->dt > (double)(1 << 24)) {
+        double dt = j->dt;
         mem_free(j);
-        return err_set(e, MURAL_ERANGE, "volume: step %g gives over 2^24 samples per ray",
-                       j->dt);
+        return err_set(e, MURAL_ERANGE, "volume: step %g gives over 2^24 samples per ray", dt);
     }
     for (int a = 0; a < 3; a++) {
         j->rlo[a] = vr_face(v, a, l[a]);
