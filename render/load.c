@@ -50,11 +50,3 @@ void load_free_meshes(mesh *meshes, int n)
     for (int i = 0; i < n; i++) mesh_fini(&meshes[i]);
     mem_free(meshes);
 }
-
-int load_volume(const scene *s, int index, volume *out, mural_error *e)
-{
-    memset(out, 0, sizeof *out);
-    if (!s || index < 0 || index >= s->nvolumes || index >= SCENE_MAX_VOLUMES)
-        return err_set(e, MURAL_EINVAL, "load: no volume %d in the scene", index);
-    return err_set(e, MURAL_EUNSUP, "%s: volume loading is not available yet", s->vol[index].path);
-}

@@ -19,8 +19,8 @@ int  load_mesh(const scene *s, int index, mesh *out, mural_error *e);
 int  load_meshes(const scene *s, mesh **out, mural_error *e);
 void load_free_meshes(mesh *meshes, int n);   /* accepts NULL */
 
-/* Loads volume `index` of s into *out (caller volume_fini()s it): "builtin:NAME" through
- * render/genvol.h, .nhdr / .nrrd through core/nrrd.h.  Errors as load_mesh. */
-int  load_volume(const scene *s, int index, volume *out, mural_error *e);
+/* Volumes: load_volume() and load_volume_info() live in render/loadvol.h (whole grid or one
+ * sub-box, "builtin:NAME" or .nhdr / .nrrd). */
+#include "render/loadvol.h"
 
 #endif

@@ -14,7 +14,7 @@ static int ends_with(const char *s, const char *suffix)
 
 static int check_index(const scene *s, int index, mural_error *e)
 {
-    if (!s || index < 0 || index >= s->nvolumes)
+    if (!s || index < 0 || index >= s->nvolumes || index >= SCENE_MAX_VOLUMES)
         return err_set(e, MURAL_EINVAL, "volume %d: scene has %d volume(s)", index,
                        s ? s->nvolumes : 0);
     return 0;

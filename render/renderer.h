@@ -74,5 +74,6 @@ int renderer_check_args(const camera *cam, int width, int height, img_rect tile,
 /* The entries, defined one per file (render/raster/raster.c, render/osmesa.c, ...). */
 extern const renderer renderer_raster;
 extern const renderer renderer_osmesa;
+extern const renderer renderer_volume;     /* render/volume/entry.c */
 
 #endif

@@ -7,7 +7,7 @@
 static const renderer *const table[] = {
     &renderer_raster,
     &renderer_osmesa,
-    /* the volume ray caster (render/volume/) adds its entry here */
+    &renderer_volume,
 };
 
 #define NTABLE ((int)(sizeof table / sizeof table[0]))

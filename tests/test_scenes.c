@@ -142,7 +142,7 @@ static void test_load_errors(void **state)
     assert_int_equal(load_meshes(&s, &all, &e), MURAL_EUNSUP);
     assert_null(all);
     volume v;
-    assert_int_equal(load_volume(&s, 0, &v, &e), MURAL_EINVAL);
+    assert_int_equal(load_volume(&s, 0, NULL, NULL, &v, &e), MURAL_EINVAL);
 }
 
 static void test_renderer_table(void **state)

@@ -124,7 +124,7 @@ int main(int argc, char **argv)
     } else if (s.nvolumes > 0) {
         vols = mem_calloc((size_t)s.nvolumes, sizeof *vols);
         if (!vols) rc = err_set(&e, MURAL_ENOMEM, "out of memory");
-        for (int i = 0; !rc && i < s.nvolumes; i++) rc = load_volume(&s, i, &vols[i], &e);
+        for (int i = 0; !rc && i < s.nvolumes; i++) rc = load_volume(&s, i, NULL, NULL, &vols[i], &e);
     }
     if (rc) goto done;
     t_load = clock_now() - t0;
