@@ -1,6 +1,7 @@
 /* Volume loading by scene path: dispatch on the "builtin:" prefix or the file extension. */
 #include "render/loadvol.h"
 #include "render/genvol.h"
+#include "core/nrrd.h"
 
 #include <string.h>
 
@@ -20,13 +21,14 @@ static int check_index(const scene *s, int index, mural_error *e)
     return 0;
 }
 
-static int file_kind(const char *path, mural_error *e)
+/* Resolves the scene path of a NRRD volume into buf; MURAL_EUNSUP for other extensions. */
+static int nrrd_path(const scene *s, const char *path, char *buf, size_t n, mural_error *e)
 {
-    if (ends_with(path, ".nrrd") || ends_with(path, ".nhdr")) {
-        /* core/nrrd.h is not in this tree yet */
-        return err_set(e, MURAL_EUNSUP, "%s: NRRD reading is not built in", path);
-    }
-    return err_set(e, MURAL_EUNSUP, "%s: not a builtin:NAME, .nrrd or .nhdr volume", path);
+    if (!ends_with(path, ".nrrd") && !ends_with(path, ".nhdr"))
+        return err_set(e, MURAL_EUNSUP, "%s: not a builtin:NAME, .nrrd or .nhdr volume", path);
+    if (scene_resolve(s, path, buf, n))
+        return err_set(e, MURAL_ERANGE, "%s: path too long with the scene folder", path);
+    return 0;
 }
 
 int load_volume_info(const scene *s, int index, volume *out, mural_error *e)
@@ -35,7 +37,21 @@ int load_volume_info(const scene *s, int index, volume *out, mural_error *e)
     int rc = check_index(s, index, e);
     if (rc) return rc;
     const char *path = s->vol[index].path;
-    if (strncmp(path, BUILTIN, strlen(BUILTIN)) != 0) return file_kind(path, e);
+    if (strncmp(path, BUILTIN, strlen(BUILTIN)) != 0) {
+        char full[SCENE_PATH_MAX * 2];
+        nrrd_info ni;
+        rc = nrrd_path(s, path, full, sizeof full, e);
+        if (!rc) rc = nrrd_read_header(full, &ni, e);
+        if (rc) return rc;
+        for (int a = 0; a < 3; a++) {
+            out->dim[a] = ni.dim[a];
+            out->hi[a] = ni.dim[a];
+            out->spacing[a] = ni.spacing[a];
+            out->origin[a] = ni.origin[a];
+        }
+        out->type = ni.type;
+        return 0;
+    }
     genvol_info gi;
     rc = genvol_query(path + strlen(BUILTIN), &gi, e);
     if (rc) return rc;
@@ -58,5 +74,10 @@ int load_volume(const scene *s, int index, const int lo[3], const int hi[3], vol
     const char *path = s->vol[index].path;
     if (strncmp(path, BUILTIN, strlen(BUILTIN)) == 0)
         return genvol_build(path + strlen(BUILTIN), lo, hi, out, e);
-    return file_kind(path, e);
+    char full[SCENE_PATH_MAX * 2];
+    rc = nrrd_path(s, path, full, sizeof full, e);
+    if (rc) return rc;
+    if ((lo == NULL) != (hi == NULL))
+        return err_set(e, MURAL_EINVAL, "%s: give both box corners or neither", path);
+    return lo ? nrrd_load_box(full, lo, hi, out, e) : nrrd_load(full, out, e);
 }

@@ -8,6 +8,8 @@
  * nothing. */
 #include "render/genvol.h"
 #include "render/loadvol.h"
+#include "render/renderer.h"
+#include "render/scenes.h"
 #include "render/volume.h"
 #include "core/mem.h"
 
@@ -769,6 +771,85 @@ static void test_loadvol(void **state)
     assert_int_equal(load_volume(&s, 0, NULL, NULL, &v, &e), MURAL_ENOENT);
 }
 
+static void test_loadvol_nrrd(void **state)
+{
+    (void)state;
+    static scene s;
+    mural_error e = { 0 };
+    int rc = scene_load("scenes/liver.scene", &s, &e);
+    if (rc) fprintf(stderr, "%s\n", e.msg);
+    assert_int_equal(rc, 0);
+    volume info;
+    assert_int_equal(load_volume_info(&s, 0, &info, &e), 0);
+    assert_int_equal(info.dim[0], 438);
+    assert_int_equal(info.dim[1], 353);
+    assert_int_equal(info.dim[2], 165);
+    assert_int_equal(info.type, VOL_U8);
+    assert_true(fabs(info.spacing[2] - 1.33333) < 1e-9);
+    assert_null(info.data);
+    /* a box (what a sort-last node loads) holds the same samples as the whole grid */
+    int lo[3] = { 150, 100, 50 }, hi[3] = { 170, 112, 58 };
+    volume part, whole;
+    assert_int_equal(load_volume(&s, 0, lo, hi, &part, &e), 0);
+    assert_int_equal(load_volume(&s, 0, NULL, NULL, &whole, &e), 0);
+    long labels[256] = { 0 };
+    for (int k = lo[2]; k < hi[2]; k++)
+        for (int j = lo[1]; j < hi[1]; j++)
+            for (int i = lo[0]; i < hi[0]; i++) {
+                float x = volume_get(&part, i, j, k);
+                assert_true(x == volume_get(&whole, i, j, k));
+                labels[(int)x]++;
+            }
+    for (int i = 0; i < 256; i++)   /* only the documented labels occur */
+        if (labels[i]) assert_true(i == 0 || i == 84 || i == 85 || i == 127 || i == 255);
+    volume_fini(&part);
+    volume_fini(&whole);
+    snprintf(s.vol[0].path, sizeof s.vol[0].path, "%s", "no-such-file.nhdr");
+    assert_int_equal(load_volume(&s, 0, NULL, NULL, &part, &e), MURAL_EIO);
+    assert_int_equal(load_volume_info(&s, 0, &part, &e), MURAL_EIO);
+}
+
+/* The renderer-table entry: the built-in "volume" scene through renderer_find("volume"). */
+static void test_renderer_entry(void **state)
+{
+    (void)state;
+    static scene s;
+    assert_int_equal(scenes_get("volume", &s), 0);
+    const renderer *r = renderer_find("volume");
+    assert_non_null(r);
+    assert_true(r->available && r->planes == IMG_RGBAF);
+    volume v;
+    mural_error e = { 0 };
+    assert_int_equal(load_volume(&s, 0, NULL, NULL, &v, &e), 0);
+    renderer_input in = { &s, NULL, &v, NULL };
+    void *st;
+    assert_int_equal(r->prepare(&in, &st, &e), 0);
+    img_rect full = { 0, 0, 64, 48 }, tile = { 20, 9, 30, 17 };
+    image a, b;
+    assert_int_equal(r->render(st, &s.cam, 64, 48, full, &a, &e), 0);
+    assert_int_equal(r->render(st, &s.cam, 64, 48, tile, &b, &e), 0);
+    assert_int_equal(a.width, 64);
+    assert_int_equal(b.x, 20);
+    assert_int_equal(b.width, 30);
+    double sum = 0;
+    for (int y = 0; y < b.height; y++)
+        for (int x = 0; x < b.width; x++) {
+            const float *p = a.rgbaf + 4 * ((size_t)(y + 9) * 64 + x + 20);
+            assert_memory_equal(p, b.rgbaf + 4 * ((size_t)y * b.width + x), 4 * sizeof(float));
+            sum += p[3];
+        }
+    assert_true(sum > 1.0);
+    image_fini(&b);
+    img_rect outside = { 60, 40, 8, 8 };
+    assert_int_equal(r->render(st, &s.cam, 64, 48, outside, &b, &e), MURAL_EINVAL);
+    assert_null(b.rgbaf);
+    image_fini(&a);
+    r->destroy(st);
+    volume_fini(&v);
+    renderer_input none = { &s, NULL, NULL, NULL };
+    assert_int_equal(r->prepare(&none, &st, &e), MURAL_EUNSUP);
+}
+
 static int teardown(void **state)
 {
     (void)state;
@@ -781,6 +862,8 @@ int main(int argc, char **argv)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_genvol),
         cmocka_unit_test(test_loadvol),
+        cmocka_unit_test(test_loadvol_nrrd),
+        cmocka_unit_test(test_renderer_entry),
         cmocka_unit_test(test_subbox_perspective_outside),
         cmocka_unit_test(test_subbox_eye_inside),
         cmocka_unit_test(test_subbox_ortho_u8),
