@@ -47,6 +47,10 @@ typedef struct renderer_input {
     const mesh   *meshes;     /* scn->nmeshes meshes, meshes[i] is scn->mesh[i]; NULL if none */
     const volume *vols;       /* scn->nvolumes volumes, vols[i] is scn->vol[i]; NULL if none */
     pool         *pool;       /* threads to use inside render(); NULL = the calling thread */
+    /* Sort-last share of volume 0: render only samples [box_lo, box_hi) of its full grid
+     * (vols[0] holds that box plus the ghost layer).  has_box 0 = the whole volume. */
+    int           has_box;
+    int           box_lo[3], box_hi[3];
 } renderer_input;
 
 typedef struct renderer {

@@ -30,7 +30,7 @@ static void run_open(run *x, const char *rname, const char *scn, int w, int h)
     assert_int_equal(load_meshes(&x->s, &x->m, &e), 0);
     x->r = renderer_find(rname);
     assert_non_null(x->r);
-    renderer_input in = { &x->s, x->m, NULL, NULL };
+    renderer_input in = { &x->s, x->m, NULL, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
     assert_int_equal(x->r->prepare(&in, &x->st, &e), 0);
 }
 
@@ -64,7 +64,7 @@ static void test_unavailable_or_driver(void **state)
     if (!r->available) {
         scene s;
         assert_int_equal(scenes_get("sphere", &s), 0);
-        renderer_input in = { &s, NULL, NULL, NULL };
+        renderer_input in = { &s, NULL, NULL, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
         void *st;
         mural_error e = { 0 };
         assert_int_equal(r->prepare(&in, &st, &e), MURAL_EUNSUP);

@@ -821,7 +821,7 @@ static void test_renderer_entry(void **state)
     volume v;
     mural_error e = { 0 };
     assert_int_equal(load_volume(&s, 0, NULL, NULL, &v, &e), 0);
-    renderer_input in = { &s, NULL, &v, NULL };
+    renderer_input in = { &s, NULL, &v, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
     void *st;
     assert_int_equal(r->prepare(&in, &st, &e), 0);
     img_rect full = { 0, 0, 64, 48 }, tile = { 20, 9, 30, 17 };
@@ -846,7 +846,7 @@ static void test_renderer_entry(void **state)
     image_fini(&a);
     r->destroy(st);
     volume_fini(&v);
-    renderer_input none = { &s, NULL, NULL, NULL };
+    renderer_input none = { &s, NULL, NULL, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
     assert_int_equal(r->prepare(&none, &st, &e), MURAL_EUNSUP);
 }
 

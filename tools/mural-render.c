@@ -129,7 +129,7 @@ int main(int argc, char **argv)
     if (rc) goto done;
     t_load = clock_now() - t0;
     if ((rc = pool_create((int)threads, &p)) != 0) { err_set(&e, rc, "cannot start threads"); goto done; }
-    renderer_input in = { &s, meshes, vols, p };
+    renderer_input in = { &s, meshes, vols, p, 0, { 0, 0, 0 }, { 0, 0, 0 } };
     t0 = clock_now();
     if ((rc = r->prepare(&in, &st, &e)) != 0) goto done;
     t_prep = clock_now() - t0;

@@ -57,7 +57,8 @@ static int vrender(void *state, const camera *cam, int width, int height, img_re
     o.shade = scn->vol[0].shade;
     o.pool = s->in->pool;
     image part;
-    rc = vr_render(&s->in->vols[0], NULL, NULL, &scn->vol[0].tf, &view, &o, s->bricks, &part, e);
+    rc = vr_render(&s->in->vols[0], s->in->has_box ? s->in->box_lo : NULL,
+                   s->in->has_box ? s->in->box_hi : NULL, &scn->vol[0].tf, &view, &o, s->bricks, &part, e);
     if (rc) return rc;
     rc = image_init(out, tile.w, tile.h, IMG_RGBAF);
     if (rc) {

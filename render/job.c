@@ -1,0 +1,190 @@
+/* Render jobs.  The job owns copies of everything the renderer keeps pointers into (the
+ * scene, the meshes, the volume, the pool), because renderer_input's contract says they must
+ * outlive the prepared state. */
+#include "render/job.h"
+#include "core/mem.h"
+#include "core/pool.h"
+#include "render/load.h"
+#include "render/loadvol.h"
+
+#include <string.h>
+
+struct job {
+    scene           scn;
+    const renderer *r;
+    mesh           *meshes;
+    int             nmeshes;
+    volume         *vols;
+    int             nvols;
+    pool           *pool;
+    renderer_input  in;
+    void           *state;
+};
+
+const char *job_default_renderer(const scene *s)
+{
+    return s->nvolumes > 0 && s->nmeshes == 0 ? "volume" : "raster";
+}
+
+/* Drops the triangles the share does not keep, and the vertices no kept triangle uses.
+ * Kept vertices are renumbered in ascending old order, so each moves to a slot at or below
+ * its own and the in-place compaction never overwrites a vertex not yet moved. */
+static int keep_share(mesh *m, size_t base, const unsigned char *keep, size_t nkeep)
+{
+    size_t nt = 0;
+    uint32_t *remap = mem_alloc_array(m->nverts ? m->nverts : 1, sizeof *remap);
+    if (!remap) return MURAL_ENOMEM;
+    for (size_t v = 0; v < m->nverts; v++) remap[v] = UINT32_MAX;
+    for (size_t t = 0; t < m->ntris; t++) {
+        size_t g = base + t;
+        if (g >= nkeep || !keep[g]) continue;
+        memmove(m->tri + 3 * nt, m->tri + 3 * t, 3 * sizeof *m->tri);
+        for (int k = 0; k < 3; k++) remap[m->tri[3 * nt + k]] = 0;    /* mark used */
+        nt++;
+    }
+    size_t nv = 0;
+    for (size_t v = 0; v < m->nverts; v++) {
+        if (remap[v] == UINT32_MAX) continue;
+        remap[v] = (uint32_t)nv;
+        memmove(m->pos + 3 * nv, m->pos + 3 * v, 3 * sizeof *m->pos);
+        if (m->nrm) memmove(m->nrm + 3 * nv, m->nrm + 3 * v, 3 * sizeof *m->nrm);
+        if (m->col) memmove(m->col + 4 * nv, m->col + 4 * v, 4);
+        nv++;
+    }
+    for (size_t i = 0; i < 3 * nt; i++) m->tri[i] = remap[m->tri[i]];
+    mem_free(remap);
+    m->ntris = nt;
+    m->nverts = nv;
+    return 0;
+}
+
+int job_open(const scene *s, const job_opts *o, job **out, mural_error *e)
+{
+    *out = NULL;
+    job_opts none;
+    if (!o) { memset(&none, 0, sizeof none); o = &none; }
+    const char *name = o->renderer ? o->renderer : job_default_renderer(s);
+    const renderer *r = renderer_find(name);
+    if (!r) return err_set(e, MURAL_ENOENT, "unknown renderer '%s'", name);
+    if (!r->available)
+        return err_set(e, MURAL_EUNSUP, "renderer '%s' is not built into this binary", name);
+    job *j = mem_calloc(1, sizeof *j);
+    if (!j) return err_set(e, MURAL_ENOMEM, "out of memory");
+    j->scn = *s;
+    j->r = r;
+    int rc = 0;
+    if (r->planes & IMG_RGBA8) {
+        if (j->scn.nmeshes < 1) { rc = err_set(e, MURAL_EUNSUP, "renderer '%s' draws meshes; the scene has none", name); goto fail; }
+        if ((rc = load_meshes(&j->scn, &j->meshes, e)) != 0) goto fail;
+        j->nmeshes = j->scn.nmeshes;
+        if (o->keep) {
+            size_t base = 0;
+            for (int i = 0; i < j->nmeshes; i++) {
+                size_t n = j->meshes[i].ntris;
+                if ((rc = keep_share(&j->meshes[i], base, o->keep, o->nkeep)) != 0) {
+                    err_set(e, rc, "out of memory");
+                    goto fail;
+                }
+                base += n;
+            }
+        }
+    } else {
+        if (j->scn.nvolumes < 1) { rc = err_set(e, MURAL_EUNSUP, "renderer '%s' draws volumes; the scene has none", name); goto fail; }
+        j->vols = mem_calloc((size_t)j->scn.nvolumes, sizeof *j->vols);
+        if (!j->vols) { rc = err_set(e, MURAL_ENOMEM, "out of memory"); goto fail; }
+        j->nvols = j->scn.nvolumes;
+        for (int i = 0; i < j->nvols; i++) {
+            const int *lo = NULL, *hi = NULL;
+            int glo[3], ghi[3];
+            if (o->has_box && i == 0) {
+                volume info;
+                if ((rc = load_volume_info(&j->scn, 0, &info, e)) != 0) goto fail;
+                for (int a = 0; a < 3; a++) {   /* one-voxel ghost layer, clipped to the grid */
+                    glo[a] = o->box_lo[a] > 0 ? o->box_lo[a] - 1 : 0;
+                    ghi[a] = o->box_hi[a] < info.dim[a] ? o->box_hi[a] + 1 : info.dim[a];
+                }
+                lo = glo; hi = ghi;
+            }
+            if ((rc = load_volume(&j->scn, i, lo, hi, &j->vols[i], e)) != 0) goto fail;
+        }
+    }
+    if ((rc = pool_create(o->threads, &j->pool)) != 0) {
+        err_set(e, rc, "cannot start %d render threads", o->threads);
+        goto fail;
+    }
+    j->in.scn = &j->scn;
+    j->in.meshes = j->meshes;
+    j->in.vols = j->vols;
+    j->in.pool = j->pool;
+    if (o->has_box) {
+        j->in.has_box = 1;
+        memcpy(j->in.box_lo, o->box_lo, sizeof j->in.box_lo);
+        memcpy(j->in.box_hi, o->box_hi, sizeof j->in.box_hi);
+    }
+    if ((rc = r->prepare(&j->in, &j->state, e)) != 0) goto fail;
+    *out = j;
+    return 0;
+fail:
+    job_close(j);
+    return rc;
+}
+
+void job_close(job *j)
+{
+    if (!j) return;
+    if (j->state) j->r->destroy(j->state);
+    pool_destroy(j->pool);
+    load_free_meshes(j->meshes, j->nmeshes);
+    for (int i = 0; j->vols && i < j->nvols; i++) volume_fini(&j->vols[i]);
+    mem_free(j->vols);
+    mem_free(j);
+}
+
+int job_render(job *j, int frame, img_rect tile, image *out, mural_error *e)
+{
+    camera cam = camera_at(&j->scn.cam, &j->scn.path, frame);
+    return j->r->render(j->state, &cam, j->scn.width, j->scn.height, tile, out, e);
+}
+
+const scene *job_scene(const job *j) { return &j->scn; }
+const renderer *job_renderer(const job *j) { return j->r; }
+unsigned job_planes(const job *j) { return j->r->planes; }
+int job_nmeshes(const job *j) { return j->nmeshes; }
+const mesh *job_meshes(const job *j) { return j->meshes; }
+
+size_t job_data_bytes(const job *j)
+{
+    size_t n = 0;
+    for (int i = 0; i < j->nmeshes; i++) n += mesh_bytes(&j->meshes[i]);
+    for (int i = 0; i < j->nvols; i++) n += volume_bytes(&j->vols[i]);
+    return n;
+}
+
+size_t job_triangles(const job *j)
+{
+    size_t n = 0;
+    for (int i = 0; i < j->nmeshes; i++) n += j->meshes[i].ntris;
+    return n;
+}
+
+int job_finish(const scene *s, const image *in, int raw, image *out, mural_error *e)
+{
+    memset(out, 0, sizeof *out);
+    static const float clear[4] = { 0, 0, 0, 0 };
+    int rc;
+    if (in->planes & IMG_RGBA8) {
+        if ((rc = image_init(out, in->width, in->height, IMG_RGBA8)) != 0)
+            return err_set(e, rc, "cannot allocate the output frame");
+        memcpy(out->rgba8, in->rgba8, (size_t)in->width * (size_t)in->height * 4);
+        if (!raw) image_flatten(out, s->background);
+    } else if (in->planes & IMG_RGBAF) {
+        if ((rc = image_init(out, in->width, in->height, IMG_RGBA8)) != 0)
+            return err_set(e, rc, "cannot allocate the output frame");
+        image_rgbaf_to_rgba8(in, raw ? clear : s->background, out);
+    } else {
+        return err_set(e, MURAL_EINVAL, "frame has no colour plane");
+    }
+    out->x = in->x;
+    out->y = in->y;
+    return 0;
+}

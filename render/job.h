@@ -1,0 +1,62 @@
+/* A render job: one node's renderer with the data it draws loaded and prepared.  This is
+ * what mural-render, the sort-first nodes and the sort-last nodes share: pick the renderer,
+ * load the scene's data (all of it, or a sort-last node's share), start the thread pool,
+ * prepare, then render tiles of frames; and the one way a finished frame becomes output
+ * pixels (job_finish), so every path writes exactly the same bytes.
+ *
+ * A job is used by one thread at a time. */
+#ifndef MURAL_RENDER_JOB_H
+#define MURAL_RENDER_JOB_H
+
+#include <stddef.h>
+
+#include "core/err.h"
+#include "core/image.h"
+#include "core/scene.h"
+#include "render/renderer.h"
+
+typedef struct job job;
+
+typedef struct job_opts {
+    const char *renderer;  /* "raster", "osmesa", "volume"; NULL: volume for scenes with a
+                            * volume and no mesh, raster otherwise */
+    int         threads;   /* threads inside the node; 0 = one per core */
+    /* Sort-last share of a volume scene: sample box [box_lo, box_hi) of volume 0 (the node
+     * loads it plus the ghost layer, and renders only it).  has_box 0 = whole volume. */
+    int         has_box;
+    int         box_lo[3], box_hi[3];
+    /* Sort-last share of a mesh scene: keep only triangles whose index i (counting through
+     * all meshes in order) has keep[i] != 0; NULL = all. */
+    const unsigned char *keep;
+    size_t      nkeep;
+} job_opts;
+
+/* Loads and prepares.  s is copied.  Errors: MURAL_ENOENT (unknown renderer), MURAL_EUNSUP
+ * (renderer not built or cannot draw the scene), the loaders' codes (message names the
+ * file), MURAL_ENOMEM. */
+int  job_open(const scene *s, const job_opts *o, job **out, mural_error *e);
+void job_close(job *j);                      /* accepts NULL */
+
+/* Renders `tile` (frame coordinates) of frame `frame` of the scene's camera path into *out
+ * (caller image_fini()s it), planes job_planes(j).  Errors: the renderer's. */
+int  job_render(job *j, int frame, img_rect tile, image *out, mural_error *e);
+
+const scene    *job_scene(const job *j);
+const renderer *job_renderer(const job *j);
+unsigned        job_planes(const job *j);     /* IMG_RGBA8|IMG_DEPTH or IMG_RGBAF */
+size_t          job_data_bytes(const job *j); /* bytes of scene data the node holds */
+size_t          job_triangles(const job *j);  /* triangles held (meshes) */
+/* The meshes held (job_nmeshes of them), for cost estimates. */
+int             job_nmeshes(const job *j);
+const mesh     *job_meshes(const job *j);
+
+/* Turns a full frame in renderer planes into the output RGBA8 image *out (new; caller
+ * image_fini()s it): RGBA8 planes are flattened over the scene background, premultiplied
+ * float is converted over it.  raw = 1 keeps straight RGBA with a transparent background.
+ * Errors: MURAL_EINVAL, MURAL_ENOMEM. */
+int  job_finish(const scene *s, const image *in, int raw, image *out, mural_error *e);
+
+/* The default renderer name for a scene (see job_opts.renderer). */
+const char *job_default_renderer(const scene *s);
+
+#endif
