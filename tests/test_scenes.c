@@ -151,7 +151,7 @@ static void test_load_errors(void **state)
     int rc = load_mesh(&s, 0, &m, &e);
     assert_true(rc == MURAL_ENOENT || rc == MURAL_EIO);
     volume v;
-    assert_int_equal(load_volume(&s, 0, &v, &e), MURAL_EINVAL);
+    assert_int_equal(load_volume(&s, 0, NULL, NULL, &v, &e), MURAL_EINVAL);
 }
 
 static void test_renderer_table(void **state)
