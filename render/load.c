@@ -20,7 +20,21 @@ static int ends_with(const char *s, const char *suffix)
     return 1;
 }
 
+static int load_any(const scene *s, int index, mesh *out, mural_error *e);
+
 int load_mesh(const scene *s, int index, mesh *out, mural_error *e)
+{
+    int rc = load_any(s, index, out, e);
+    if (rc || s->mesh[index].shading != SHADE_GOURAUD || out->nrm) return rc;
+    /* normals from the whole mesh, before any node keeps only its share of it */
+    if ((rc = mesh_compute_normals(out)) != 0) {
+        mesh_fini(out);
+        return err_set(e, rc, "%s: out of memory computing normals", s->mesh[index].path);
+    }
+    return 0;
+}
+
+static int load_any(const scene *s, int index, mesh *out, mural_error *e)
 {
     memset(out, 0, sizeof *out);
     if (!s || index < 0 || index >= s->nmeshes || index >= SCENE_MAX_MESHES)

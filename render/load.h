@@ -10,8 +10,10 @@
 #include "core/volume.h"
 #include "core/scene.h"
 
-/* Loads mesh `index` of s into *out (caller mesh_fini()s it).  Errors: MURAL_EINVAL (index),
- * MURAL_ENOENT (unknown builtin), MURAL_EUNSUP (file type not supported), the loaders' codes;
+/* Loads mesh `index` of s into *out (caller mesh_fini()s it).  A Gouraud-shaded mesh without
+ * normals gets area-weighted vertex normals here, from the whole mesh, so that a sort-last
+ * node that keeps only part of the triangles still lights every vertex as one node would.
+ * Errors: MURAL_EINVAL (index), MURAL_ENOENT (unknown builtin), MURAL_EUNSUP (file type not supported), the loaders' codes;
  * the message names the path. */
 int  load_mesh(const scene *s, int index, mesh *out, mural_error *e);
 /* Loads all s->nmeshes meshes into a new array *out (free with load_free_meshes).  On

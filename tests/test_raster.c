@@ -247,6 +247,59 @@ static void test_threads_identical(void **state)
     load_free_meshes(d.m, d.s.nmeshes);
 }
 
+/* Sort-last: the triangles split at random between two "nodes" that hold the whole vertex
+ * arrays, each rendered alone, then depth-composited (nearer wins, node 0 on ties) give the
+ * one-node image bit for bit.  The bunny (no normals in the file) checks that normals come
+ * from the whole mesh. */
+static void split_check(scene *s, mesh *m)
+{
+    mesh part[2][SCENE_MAX_MESHES];
+    for (int i = 0; i < s->nmeshes; i++)
+        for (int n = 0; n < 2; n++) {
+            part[n][i] = m[i];
+            part[n][i].tri = test_malloc(3 * m[i].ntris * sizeof(uint32_t) + 4);
+            part[n][i].ntris = 0;
+        }
+    for (int i = 0; i < s->nmeshes; i++)
+        for (size_t t = 0; t < m[i].ntris; t++) {
+            mesh *d = &part[frand() < 0.5 ? 0 : 1][i];
+            memcpy(d->tri + 3 * d->ntris++, m[i].tri + 3 * t, 3 * sizeof(uint32_t));
+        }
+    image one, im[2];
+    assert_int_equal(draw(s, m, NULL, NULL, full(s), &one), 0);
+    assert_int_equal(draw(s, part[0], NULL, NULL, full(s), &im[0]), 0);
+    assert_int_equal(draw(s, part[1], NULL, NULL, full(s), &im[1]), 0);
+    for (long i = 0; i < (long)s->width * s->height; i++) {
+        int w = im[1].depth[i] < im[0].depth[i];
+        assert_memory_equal(one.rgba8 + 4 * i, im[w].rgba8 + 4 * i, 4);
+        assert_true(one.depth[i] == im[w].depth[i]);
+    }
+    for (int n = 0; n < 2; n++) {
+        image_fini(&im[n]);
+        for (int i = 0; i < s->nmeshes; i++) test_free(part[n][i].tri);
+    }
+    image_fini(&one);
+}
+
+static void test_sort_last_split(void **state)
+{
+    (void)state;
+    demo d;
+    demo_load(&d, 192, 144);
+    split_check(&d.s, d.m);
+    load_free_meshes(d.m, d.s.nmeshes);
+    scene s;
+    mesh *m;
+    mural_error e = { 0 };
+    assert_int_equal(scene_load("scenes/bunny.scene", &s, &e), 0);
+    s.width = 160;
+    s.height = 120;
+    assert_int_equal(load_meshes(&s, &m, &e), 0);
+    assert_non_null(m[0].nrm);                      /* computed from the whole mesh */
+    split_check(&s, m);
+    load_free_meshes(m, s.nmeshes);
+}
+
 /* Perspective camera at the origin looking down -z, 90 degree fov, square frame. */
 static void persp_scene(scene *s, int size, float n, float f)
 {
@@ -530,6 +583,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_grid_coverage),
         cmocka_unit_test(test_tiles_match_full_frame),
         cmocka_unit_test(test_threads_identical),
+        cmocka_unit_test(test_sort_last_split),
         cmocka_unit_test(test_depth),
         cmocka_unit_test(test_perspective_interpolation),
         cmocka_unit_test(test_near_clipping),
