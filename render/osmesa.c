@@ -8,8 +8,13 @@
 #include "core/mem.h"
 
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <string.h>
+
+/* The driver string of the last context that rendered in this process, for osmesa_driver(NULL) */
+static pthread_mutex_t driver_lock = PTHREAD_MUTEX_INITIALIZER;
+static char last_driver[256];
 
 #if MURAL_HAVE_OSMESA
 #include <GL/osmesa.h>
@@ -172,9 +177,14 @@ static int gl_render(void *state, const camera *cam, int width, int height, img_
     if (width > vmax[0] || height > vmax[1])
         return err_set(e, MURAL_EUNSUP, "osmesa: frame %dx%d over the viewport limit %dx%d",
                        width, height, vmax[0], vmax[1]);
-    if (!g->driver[0])
-        snprintf(g->driver, sizeof g->driver, "%s | %s",
-                 (const char *)glGetString(GL_RENDERER), (const char *)glGetString(GL_VERSION));
+    if (!g->driver[0]) {
+        const char *rs = (const char *)glGetString(GL_RENDERER);
+        const char *vs = (const char *)glGetString(GL_VERSION);
+        snprintf(g->driver, sizeof g->driver, "%s | %s", rs ? rs : "?", vs ? vs : "?");
+        pthread_mutex_lock(&driver_lock);
+        memcpy(last_driver, g->driver, sizeof last_driver);
+        pthread_mutex_unlock(&driver_lock);
+    }
     rc = image_init(out, tile.w, tile.h, IMG_RGBA8 | IMG_DEPTH);
     if (rc) return err_set(e, rc, "osmesa: cannot allocate a %dx%d tile", tile.w, tile.h);
     out->x = tile.x;
@@ -234,7 +244,13 @@ static int gl_render(void *state, const camera *cam, int width, int height, img_
 const char *osmesa_driver(const void *state, char *buf, size_t bufsize)
 {
     const gl_state *g = state;
-    snprintf(buf, bufsize, "%s", g ? g->driver : "");
+    if (g) {
+        snprintf(buf, bufsize, "%s", g->driver);
+    } else {
+        pthread_mutex_lock(&driver_lock);
+        snprintf(buf, bufsize, "%s", last_driver);
+        pthread_mutex_unlock(&driver_lock);
+    }
     return buf;
 }
 

@@ -16,7 +16,8 @@
 #include <stddef.h>
 
 /* Copies the GL_RENDERER and GL_VERSION strings of a prepared OSMesa state into buf as
- * "RENDERER | VERSION" (after at least one render; "" before).  Returns buf. */
+ * "RENDERER | VERSION" (after at least one render; "" before).  state NULL: those of the last
+ * state that rendered in this process.  Thread-safe.  Returns buf. */
 const char *osmesa_driver(const void *state, char *buf, size_t bufsize);
 
 #endif

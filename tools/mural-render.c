@@ -1,19 +1,20 @@
 /* mural-render: one node, no network.  Renders a frame of a scene (a built-in scene name or a
  * scene file) with one renderer and writes it as an image: the reference every parallel
- * result is compared with.  Argument parsing and wiring only; the work is in render/. */
+ * result is compared with.  Argument parsing and wiring only; the work is in render/ (the
+ * same render/job.c path the cluster nodes use, so the bytes match theirs). */
 #include "render/renderer.h"
 #include "render/scenes.h"
-#include "render/load.h"
+#include "render/job.h"
 #include "render/imgfile.h"
 #include "render/osmesa.h"
 #include "core/ppm.h"
 #include "core/clock.h"
-#include "core/mem.h"
 
 #include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 static void usage(FILE *f)
 {
@@ -132,40 +133,20 @@ int main(int argc, char **argv)
     if (!r->available) return die(1, "renderer '%s' was not built%s", rname, "");
 
     int rc = 0, status = 1;
-    mesh *meshes = NULL;
-    volume *vols = NULL;
-    pool *p = NULL;
-    void *st = NULL;
+    job *jb = NULL;
     image im = { 0 }, out8 = { 0 };
-    double t0 = clock_now(), t_load = 0, t_prep = 0, t_render = 0;
-    if (r->planes & IMG_RGBA8) {
-        rc = load_meshes(&s, &meshes, &e);
-    } else if (s.nvolumes > 0) {
-        vols = mem_calloc((size_t)s.nvolumes, sizeof *vols);
-        if (!vols) rc = err_set(&e, MURAL_ENOMEM, "out of memory");
-        for (int i = 0; !rc && i < s.nvolumes; i++) rc = load_volume(&s, i, NULL, NULL, &vols[i], &e);
-    }
-    if (rc) goto done;
-    t_load = clock_now() - t0;
-    if ((rc = pool_create((int)threads, &p)) != 0) { err_set(&e, rc, "cannot start threads"); goto done; }
-    renderer_input in = { &s, meshes, vols, p, 0, { 0, 0, 0 }, { 0, 0, 0 } };
+    job_opts jo;
+    memset(&jo, 0, sizeof jo);
+    jo.renderer = rname;
+    jo.threads = (int)threads;
+    double t0 = clock_now(), t_open = 0, t_render = 0;
+    if ((rc = job_open(&s, &jo, &jb, &e)) != 0) goto done;
+    t_open = clock_now() - t0;
     t0 = clock_now();
-    if ((rc = r->prepare(&in, &st, &e)) != 0) goto done;
-    t_prep = clock_now() - t0;
-    camera cam = camera_at(&s.cam, &s.path, (int)frame);
-    t0 = clock_now();
-    if ((rc = r->render(st, &cam, s.width, s.height, tile, &im, &e)) != 0) goto done;
+    if ((rc = job_render(jb, (int)frame, tile, &im, &e)) != 0) goto done;
     t_render = clock_now() - t0;
-    image *w = &im;
-    if (!(im.planes & IMG_RGBA8)) {
-        if ((rc = image_init(&out8, im.width, im.height, IMG_RGBA8)) != 0) goto done;
-        float clear[4] = { 0, 0, 0, 0 };
-        image_rgbaf_to_rgba8(&im, raw ? clear : s.background, &out8);
-        w = &out8;
-    } else if (!raw) {
-        image_flatten(&im, s.background);
-    }
-    if ((rc = imgfile_write(out_path, w, &e)) != 0) goto done;
+    if ((rc = job_finish(&s, &im, raw, &out8, &e)) != 0) goto done;
+    if ((rc = imgfile_write(out_path, &out8, &e)) != 0) goto done;
     if (depth_path) {
         if (!im.depth) { rc = err_set(&e, MURAL_EUNSUP, "renderer '%s' gives no depth", r->name); goto done; }
         if ((rc = pgm_write_depth(depth_path, &im, &e)) != 0) goto done;
@@ -173,18 +154,17 @@ int main(int argc, char **argv)
     if (stats_path) {
         FILE *f = fopen(stats_path, "w");
         if (!f) { rc = err_set(&e, MURAL_EIO, "%s: %s", stats_path, strerror(errno)); goto done; }
-        double tris = 0;
-        for (int i = 0; meshes && i < s.nmeshes; i++) tris += (double)meshes[i].ntris;
         char drv[256] = "";
-        if (!strcmp(r->name, "osmesa")) osmesa_driver(st, drv, sizeof drv);
+        if (!strcmp(r->name, "osmesa")) osmesa_driver(NULL, drv, sizeof drv);
+        long nthr = threads ? threads : sysconf(_SC_NPROCESSORS_ONLN);
         fputs("{\"scene\": \"", f);
         json_str(f, scene_arg);
         fprintf(f, "\", \"renderer\": \"%s\", \"width\": %d, \"height\": %d, "
-                   "\"tile\": [%d, %d, %d, %d], \"frame\": %ld, \"threads\": %d, "
-                   "\"triangles\": %.0f, \"load_s\": %.6f, \"prepare_s\": %.6f, "
+                   "\"tile\": [%d, %d, %d, %d], \"frame\": %ld, \"threads\": %ld, "
+                   "\"triangles\": %zu, \"data_bytes\": %zu, \"open_s\": %.6f, "
                    "\"render_s\": %.6f, \"driver\": \"",
-                r->name, s.width, s.height, tile.x, tile.y, tile.w, tile.h, frame,
-                pool_size(p), tris, t_load, t_prep, t_render);
+                r->name, s.width, s.height, tile.x, tile.y, tile.w, tile.h, frame, nthr,
+                job_triangles(jb), job_data_bytes(jb), t_open, t_render);
         json_str(f, drv);
         fputs("\"}\n", f);
         if (fclose(f) != 0) { rc = err_set(&e, MURAL_EIO, "%s: write failed", stats_path); goto done; }
@@ -194,10 +174,6 @@ done:
     if (rc) fprintf(stderr, "mural-render: %s\n", err_text(&e, rc));
     image_fini(&im);
     image_fini(&out8);
-    if (st) r->destroy(st);
-    pool_destroy(p);
-    load_free_meshes(meshes, s.nmeshes);
-    for (int i = 0; vols && i < s.nvolumes; i++) volume_fini(&vols[i]);
-    mem_free(vols);
+    job_close(jb);
     return status;
 }

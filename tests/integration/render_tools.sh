@@ -52,6 +52,13 @@ printf 'P6\n4 4\n255\nxx' > "$tmp/trunc.ppm"
 expect 2 "$bin/mural-imgdiff" "$tmp/full.$ext" "$tmp/trunc.ppm"
 grep -q "trunc.ppm" "$tmp/err" || fail "error message does not name the file"
 
+# the built-in volume scene with the default renderer (the ray caster), tile = crop
+expect 0 "$bin/mural-render" volume --size 96x80 -o "$tmp/vol.$ext"
+expect 0 "$bin/mural-render" volume --size 96x80 --tile 13,9,50,41 -o "$tmp/volt.$ext"
+expect 0 "$bin/mural-imgdiff" "$tmp/vol.$ext" "$tmp/volt.$ext" --offset 13,9
+expect 1 "$bin/mural-render" volume --size 96x80 --renderer raster -o "$tmp/x.$ext"
+grep -q "has none" "$tmp/err" || fail "no reason given for a mesh renderer on a volume scene"
+
 # a scene file naming a built-in mesh and a PLY file relative to the scene's folder
 mkdir -p "$tmp/sc"
 cp tests/data/bunny.ply "$tmp/sc/"
