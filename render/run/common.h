@@ -1,0 +1,51 @@
+/* Internal pieces shared by the run layer's roles (render/run/). */
+#ifndef MURAL_RENDER_RUN_COMMON_H
+#define MURAL_RENDER_RUN_COMMON_H
+
+#include <stddef.h>
+
+#include "core/scene.h"
+#include "render/run/proto.h"
+
+/* The scene a source names (built-in or parsed text).  Errors: MURAL_ENOENT, the parser's. */
+int  run_load_scene(const run_source *src, scene *s, mural_error *e);
+/* Frames [first, first + count) the params select from the scene's path, clamped; OUT. */
+void run_frame_range(const run_params *p, const scene *s, int *first, int *count);
+/* Image planes of the pieces nodes send for params/scene: IMG_RGBA8 or IMG_RGBAF. */
+unsigned run_piece_planes(const run_params *p, const scene *s);
+/* Receives one run message from src (or COMM_ANY) into *buf; like comm_recv. */
+int  run_recv(comm *c, int src, void **buf, size_t *len, int *from);
+
+/* Roles. */
+int  run_collector_main(comm *c, const run_params *p, const scene *s, mural_error *e);
+int  run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e);
+int  run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e);
+
+/* The master's shared state for one run. */
+typedef struct run_master_ctx {
+    comm             *c;
+    const run_params *p;
+    const run_sink   *sink;
+    run_result       *res;
+    scene             s;
+    int               first, count;   /* frame range */
+    int               nranks;
+    unsigned char    *alive;          /* per rank */
+    double            last_progress;  /* clock_now() of the last useful message */
+    mural_error      *e;
+} run_master_ctx;
+
+int  run_master_sf(run_master_ctx *m);
+int  run_master_sl(run_master_ctx *m);
+/* Decodes an M_FRAME payload (after the type) and hands it to the sink.  OUT: *frame. */
+int  run_master_frame(run_master_ctx *m, wire_reader *r, int *frame);
+/* Turns an M_ERROR from rank `from` into the run's error. */
+int  run_master_node_error(run_master_ctx *m, wire_reader *r, int from);
+/* Tells the sink about something. */
+void run_event(run_master_ctx *m, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+#endif

@@ -1,0 +1,67 @@
+/* Cost estimate: project every triangle with the frame's camera, take its screen bounding
+ * box, and add it to the cost map.  Triangles with a vertex at or behind the eye plane are
+ * charged to the whole screen (rare, and the safe side).  Volumes get a uniform map. */
+#include "render/run/estimate.h"
+#include "core/camera.h"
+#include "render/load.h"
+
+#include <math.h>
+#include <string.h>
+
+int est_open(const scene *s, mesh **meshes, int *n, lb_costmap *m, mural_error *e)
+{
+    *meshes = NULL;
+    *n = 0;
+    int rc = lb_costmap_init(m, s->width, s->height, EST_CELL);
+    if (rc) return err_set(e, rc, "cannot make the cost map");
+    if (s->nmeshes > 0) {
+        rc = load_meshes(s, meshes, e);
+        if (rc) { lb_costmap_fini(m); return rc; }
+        *n = s->nmeshes;
+    }
+    return 0;
+}
+
+void est_close(mesh *meshes, int n, lb_costmap *m)
+{
+    load_free_meshes(meshes, n);
+    lb_costmap_fini(m);
+}
+
+int est_costmap(const scene *s, const mesh *meshes, int n, int frame, lb_costmap *m)
+{
+    lb_costmap_clear(m);
+    img_rect all = { 0, 0, s->width, s->height };
+    lb_costmap_add(m, all, 0.0, EST_BACKGROUND);
+    camera cam = camera_at(&s->cam, &s->path, frame);
+    mat4 vp = mat4_mul(camera_proj(&cam, s->width, s->height), camera_view(&cam));
+    for (int i = 0; i < n; i++) {
+        const mesh *me = &meshes[i];
+        mat4 mvp = mat4_mul(vp, s->mesh[i].xform);
+        for (size_t t = 0; t < me->ntris; t++) {
+            float x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
+            int behind = 0;
+            for (int k = 0; k < 3; k++) {
+                const float *p = me->pos + 3 * (size_t)me->tri[3 * t + k];
+                vec4 c = mat4_mul_v4(mvp, v4(p[0], p[1], p[2], 1.0f));
+                if (!(c.w > 1e-6f)) { behind = 1; break; }
+                float sx = (c.x / c.w + 1.0f) * 0.5f * (float)s->width;
+                float sy = (1.0f - c.y / c.w) * 0.5f * (float)s->height;
+                x0 = fminf(x0, sx); x1 = fmaxf(x1, sx);
+                y0 = fminf(y0, sy); y1 = fmaxf(y1, sy);
+            }
+            img_rect r = all;
+            if (!behind) {
+                if (!(x1 >= 0 && y1 >= 0 && x0 < (float)s->width && y0 < (float)s->height))
+                    continue;                             /* off screen (also NaN) */
+                r.x = (int)floorf(fmaxf(x0, 0));
+                r.y = (int)floorf(fmaxf(y0, 0));
+                r.w = (int)floorf(fminf(x1, (float)s->width - 1)) - r.x + 1;
+                r.h = (int)floorf(fminf(y1, (float)s->height - 1)) - r.y + 1;
+            }
+            lb_costmap_add(m, r, EST_PRIM, EST_PIXEL);
+        }
+    }
+    lb_costmap_finish(m);
+    return 0;
+}

@@ -1,0 +1,205 @@
+/* The master's common part: parameters, setup and readiness of every worker, decoding of
+ * finished frames, errors, and the final stop.  The per-mode frame loops are sf_master.c
+ * and sl_master.c. */
+#include "render/run/common.h"
+#include "core/clock.h"
+#include "core/mem.h"
+#include "render/balance/balance.h"
+#include "render/compose/compose.h"
+#include "render/job.h"
+#include "render/scenes.h"
+
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+void run_params_default(run_params *p)
+{
+    memset(p, 0, sizeof *p);
+    p->mode = RUN_SORT_FIRST;
+    snprintf(p->balance, sizeof p->balance, "dynamic");
+    snprintf(p->compose, sizeof p->compose, "bswap");
+    p->in_flight = 2;
+    p->zlib = -1;
+    p->threads = 1;
+    p->timeout = 60.0;
+    p->fail_rank = -1;
+}
+
+int run_check_params(const run_params *p, mural_error *e)
+{
+    if (p->mode != RUN_SORT_FIRST && p->mode != RUN_SORT_LAST)
+        return err_set(e, MURAL_EINVAL, "mode must be sort-first or sort-last");
+    if (p->renderer[0] && !renderer_find(p->renderer))
+        return err_set(e, MURAL_EINVAL, "unknown renderer '%s' (raster, osmesa, volume)", p->renderer);
+    if (p->mode == RUN_SORT_FIRST && !lb_strategy_find(p->balance))
+        return err_set(e, MURAL_EINVAL, "unknown balance '%s' (static, dynamic, adaptive, reactive)", p->balance);
+    if (p->mode == RUN_SORT_LAST && !comp_strategy_find(p->compose))
+        return err_set(e, MURAL_EINVAL, "unknown compose '%s' (direct, bswap, tree)", p->compose);
+    if (p->tile_w < 0 || p->tile_h < 0 || (p->tile_w > 0) != (p->tile_h > 0))
+        return err_set(e, MURAL_EINVAL, "tiles must be WxH with both positive");
+    if (p->granularity < 0 || p->granularity > 4096)
+        return err_set(e, MURAL_EINVAL, "granularity must be in 0..4096");
+    if (p->in_flight < 1 || p->in_flight > 64)
+        return err_set(e, MURAL_EINVAL, "frames in flight must be 1..64");
+    if (p->zlib < -1 || p->zlib > 9) return err_set(e, MURAL_EINVAL, "zlib level must be -1..9");
+    if (p->threads < 0 || p->threads > 256) return err_set(e, MURAL_EINVAL, "threads must be 0..256");
+    if (p->first < 0 || p->count < 0) return err_set(e, MURAL_EINVAL, "bad frame range");
+    if (!(p->timeout > 0)) return err_set(e, MURAL_EINVAL, "timeout must be > 0");
+    return 0;
+}
+
+int run_load_scene(const run_source *src, scene *s, mural_error *e)
+{
+    if (src->builtin[0]) {
+        if (scenes_get(src->builtin, s) != 0)
+            return err_set(e, MURAL_ENOENT, "no built-in scene '%s'", src->builtin);
+        return 0;
+    }
+    int rc = scene_parse(src->text ? src->text : "", src->text ? src->len : 0, src->name, s, e);
+    if (rc) return rc;
+    snprintf(s->dir, sizeof s->dir, "%s", src->dir);
+    return 0;
+}
+
+void run_frame_range(const run_params *p, const scene *s, int *first, int *count)
+{
+    int total = s->path.frames > 0 ? s->path.frames : 1;
+    int f = p->first < total ? p->first : total - 1;
+    int n = p->count > 0 ? p->count : total - f;
+    if (n > total - f) n = total - f;
+    *first = f;
+    *count = n;
+}
+
+unsigned run_piece_planes(const run_params *p, const scene *s)
+{
+    const renderer *r = renderer_find(p->renderer[0] ? p->renderer : job_default_renderer(s));
+    return r && (r->planes & IMG_RGBAF) ? IMG_RGBAF : IMG_RGBA8;
+}
+
+int run_recv(comm *c, int src, void **buf, size_t *len, int *from)
+{
+    return comm_recv(c, src, RUN_TAG, buf, len, from);
+}
+
+void run_event(run_master_ctx *m, const char *fmt, ...)
+{
+    char text[512];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(text, sizeof text, fmt, ap);
+    va_end(ap);
+    if (m->sink && m->sink->event) m->sink->event(m->sink->ud, text);
+}
+
+int run_master_node_error(run_master_ctx *m, wire_reader *r, int from)
+{
+    int32_t code = MURAL_EPROTO;
+    char text[300] = "";
+    wire_get_i32(r, &code, NULL);
+    wire_get_str(r, text, sizeof text, NULL);
+    if (code >= 0) code = MURAL_EPROTO;
+    return err_set(m->e, code, "%s %d: %s", from == RUN_COLLECTOR ? "collector" : "node", from,
+                   text[0] ? text : err_str(code));
+}
+
+int run_master_frame(run_master_ctx *m, wire_reader *r, int *frame)
+{
+    int32_t f;
+    if (wire_get_i32(r, &f, m->e)) return MURAL_EPROTO;
+    *frame = f;
+    image im;
+    int rc = proto_get_image(r, (long)m->s.width * m->s.height, &im, m->e);
+    if (rc) { err_prefix(m->e, "collector sent a bad frame"); return rc; }
+    if (im.width != m->s.width || im.height != m->s.height || im.x || im.y || !im.rgba8) {
+        image_fini(&im);
+        return err_set(m->e, MURAL_EPROTO, "collector sent frame %d of the wrong size", f);
+    }
+    if (m->sink && m->sink->frame) rc = m->sink->frame(m->sink->ud, f, &im, m->e);
+    image_fini(&im);
+    if (rc) return rc;
+    m->res->frames++;
+    m->last_progress = clock_now();
+    return 0;
+}
+
+/* Waits until every worker reported M_READY.  A worker's M_ERROR or death fails the run. */
+static int wait_ready(run_master_ctx *m)
+{
+    int need = m->nranks - 1;
+    unsigned char *ready = mem_calloc((size_t)m->nranks, 1);
+    if (!ready) return err_set(m->e, MURAL_ENOMEM, "out of memory");
+    int rc = 0;
+    double t0 = clock_now();
+    while (need > 0 && !rc) {
+        void *buf;
+        size_t len;
+        int from = -1;
+        rc = run_recv(m->c, COMM_ANY, &buf, &len, &from);
+        if (rc == MURAL_ETIMEDOUT) {
+            rc = clock_now() - t0 > m->p->timeout
+                     ? err_set(m->e, MURAL_ETIMEDOUT, "%d workers not ready after %.0f s", need, m->p->timeout)
+                     : 0;
+            continue;
+        }
+        if (rc == MURAL_EPEER) {
+            rc = err_set(m->e, MURAL_EPEER, "%s %d died during setup",
+                         from == RUN_COLLECTOR ? "collector" : "node", from);
+            break;
+        }
+        if (rc) { err_set(m->e, rc, "receiving: %s", err_str(rc)); break; }
+        wire_reader r;
+        int type = 0;
+        if (proto_open(buf, len, &r, &type) == 0) {
+            if (type == M_READY && !ready[from]) {
+                ready[from] = 1;
+                need--;
+            } else if (type == M_ERROR) {
+                rc = run_master_node_error(m, &r, from);
+            }
+        }
+        mem_free(buf);
+    }
+    mem_free(ready);
+    return rc;
+}
+
+int run_master(comm *c, const run_params *p, const run_source *src, const run_sink *sink,
+               run_result *res, mural_error *e)
+{
+    run_result dummy;
+    if (!res) res = &dummy;
+    memset(res, 0, sizeof *res);
+    int rc = run_check_params(p, e);
+    if (rc) return rc;
+    if (comm_size(c) < 3 || comm_rank(c) != RUN_MASTER)
+        return err_set(e, MURAL_EINVAL, "a run needs a master, a collector and at least one node");
+    run_master_ctx m;
+    memset(&m, 0, sizeof m);
+    m.c = c; m.p = p; m.sink = sink; m.res = res; m.e = e;
+    m.nranks = comm_size(c);
+    if ((rc = run_load_scene(src, &m.s, e)) != 0) return rc;
+    run_frame_range(p, &m.s, &m.first, &m.count);
+    m.alive = mem_alloc((size_t)m.nranks);
+    if (!m.alive) return err_set(e, MURAL_ENOMEM, "out of memory");
+    memset(m.alive, 1, (size_t)m.nranks);
+    double saved_timeout = c->timeout;
+    comm_set_timeout(c, 0.25);          /* the loops poll so they can check for no progress */
+    wire_buf b;
+    wire_buf_init(&b);
+    if ((rc = proto_pack_setup(&b, p, src)) != 0) err_set(e, rc, "cannot pack the setup");
+    for (int r = 1; !rc && r < m.nranks; r++)
+        if ((rc = proto_send(c, r, &b)) != 0) err_set(e, rc, "cannot reach rank %d", r);
+    wire_buf_fini(&b);
+    double t0 = clock_now();
+    if (!rc) rc = wait_ready(&m);
+    m.last_progress = clock_now();
+    if (!rc) rc = p->mode == RUN_SORT_FIRST ? run_master_sf(&m) : run_master_sl(&m);
+    res->seconds = clock_now() - t0;
+    for (int r = 1; r < m.nranks; r++)
+        if (m.alive[r]) proto_send_type(c, r, M_QUIT);
+    comm_set_timeout(c, saved_timeout);
+    mem_free(m.alive);
+    return rc;
+}

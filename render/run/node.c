@@ -1,0 +1,123 @@
+/* The worker side: every rank but the master starts in run_worker, takes the setup, and
+ * becomes the collector (rank 1) or a render node.  The sort-first node loop is here:
+ * render each assigned task, encode it, stream it to the collector, report to the master. */
+#include "render/run/common.h"
+#include "core/clock.h"
+#include "core/mem.h"
+#include "render/job.h"
+
+#include <string.h>
+
+static double cpu_now(const run_params *p)
+{
+    /* With one render thread the calling thread's clock is exact and unaffected by other
+     * nodes sharing the process (in-process runs); with more, the process clock. */
+    return p->threads == 1 ? clock_thread_cpu() : clock_process_cpu();
+}
+
+int run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e)
+{
+    job_opts o;
+    memset(&o, 0, sizeof o);
+    o.renderer = p->renderer[0] ? p->renderer : NULL;
+    o.threads = p->threads;
+    job *j;
+    int rc = job_open(s, &o, &j, e);
+    if (rc) { proto_send_error(c, RUN_MASTER, rc, e); return rc; }
+    wire_buf b, piece;
+    wire_buf_init(&b);
+    wire_buf_init(&piece);
+    proto_begin(&b, M_READY);
+    wire_put_i64(&b, (int64_t)job_data_bytes(j));
+    wire_put_i64(&b, (int64_t)job_triangles(j));
+    rc = proto_send(c, RUN_MASTER, &b);
+    int done_tasks = 0;
+    double idle_since = clock_now();
+    while (!rc) {
+        void *buf;
+        size_t len;
+        rc = run_recv(c, RUN_MASTER, &buf, &len, NULL);
+        if (rc == MURAL_ETIMEDOUT) {
+            rc = clock_now() - idle_since > p->timeout ? err_set(e, rc, "no word from the master") : 0;
+            continue;
+        }
+        if (rc) break;
+        idle_since = clock_now();
+        wire_reader r;
+        int type = 0;
+        if (proto_open(buf, len, &r, &type) || type == M_QUIT) { mem_free(buf); break; }
+        int32_t frame = 0, n = 0;
+        if (type != M_ASSIGN || wire_get_i32(&r, &frame, e) || wire_get_i32(&r, &n, e)) {
+            mem_free(buf);
+            continue;                                  /* not for us: ignore */
+        }
+        for (int32_t i = 0; i < n && !rc; i++) {
+            int32_t task;
+            img_rect rect;
+            if (wire_get_i32(&r, &task, e) || proto_get_rect(&r, &rect, e)) break;
+            double c0 = cpu_now(p);
+            image im;
+            rc = job_render(j, frame, rect, &im, e);
+            double c1 = cpu_now(p);
+            if (rc) { proto_send_error(c, RUN_MASTER, rc, e); break; }
+            proto_begin(&piece, M_PIECE);
+            wire_put_i32(&piece, frame);
+            wire_put_i32(&piece, task);
+            rc = proto_put_image(&piece, &im, p->zlib, e);
+            image_fini(&im);
+            double c2 = cpu_now(p);
+            if (rc) { proto_send_error(c, RUN_MASTER, rc, e); break; }
+            int inject = ++done_tasks == p->fail_after && comm_rank(c) == p->fail_rank;
+            if (inject && p->fail_mode == 1) piece.len -= (piece.len - 9) / 2;   /* truncate */
+            rc = proto_send(c, RUN_COLLECTOR, &piece);
+            if (rc) { err_set(e, rc, "cannot reach the collector"); break; }
+            proto_begin(&b, M_TDONE);
+            wire_put_i32(&b, frame);
+            wire_put_i32(&b, task);
+            wire_put_double(&b, c1 - c0);
+            wire_put_double(&b, c2 - c1);
+            wire_put_i64(&b, (int64_t)piece.len);
+            rc = proto_send(c, RUN_MASTER, &b);
+            if (inject && p->fail_mode == 0)
+                rc = err_set(e, MURAL_EPEER, "node %d: injected failure after %d tasks",
+                             comm_rank(c), done_tasks);
+        }
+        mem_free(buf);
+    }
+    wire_buf_fini(&b);
+    wire_buf_fini(&piece);
+    job_close(j);
+    return rc;
+}
+
+int run_worker(comm *c, mural_error *e)
+{
+    if (comm_rank(c) == RUN_MASTER) return err_set(e, MURAL_EINVAL, "rank 0 is the master");
+    void *buf;
+    size_t len;
+    int rc;
+    for (;;) {                                         /* wait for the setup */
+        rc = run_recv(c, RUN_MASTER, &buf, &len, NULL);
+        if (rc != MURAL_ETIMEDOUT) break;
+    }
+    if (rc) return err_set(e, rc, "no setup from the master: %s", err_str(rc));
+    wire_reader r;
+    int type = 0;
+    run_params p;
+    run_source src;
+    scene s;
+    rc = proto_open(buf, len, &r, &type);
+    if (!rc && type != M_SETUP) rc = MURAL_EPROTO;
+    if (!rc) rc = proto_unpack_setup(&r, &p, &src, e);
+    if (!rc) rc = run_load_scene(&src, &s, e);
+    if (rc) {
+        if (!e || !e->msg[0]) err_set(e, rc, "bad setup from the master");
+        proto_send_error(c, RUN_MASTER, rc, e);
+        mem_free(buf);
+        return rc;
+    }
+    mem_free(buf);               /* src.text pointed into it: the scene is parsed already */
+    if (comm_rank(c) == RUN_COLLECTOR) return run_collector_main(c, &p, &s, e);
+    if (p.mode == RUN_SORT_LAST) return run_node_sl(c, &p, &s, e);
+    return run_node_sf(c, &p, &s, e);
+}

@@ -1,0 +1,105 @@
+/* A parallel run: the frame loop of sort-first and sort-last rendering, written against the
+ * communicator (net/comm.h) only, so it runs the same over TCP between hosts and over
+ * net/comm_local between threads (which is how the unit tests run whole clusters).
+ *
+ * Ranks: RUN_MASTER (0) is the launcher: it sends the setup, plans the frames, receives the
+ * finished frames and writes them through a sink.  RUN_COLLECTOR (1) assembles frames from
+ * the pieces the render nodes stream to it (render/collect.h) and hands each finished frame,
+ * RLE + zlib encoded, to the master.  Ranks 2.. are render nodes.  Every non-master rank
+ * calls run_worker(); the master calls run_master().  See doc/architecture.md.
+ *
+ * Sort-first: the master cuts each frame into tasks with a load balancer (render/balance/),
+ * sends each node its tasks (or, for on-demand strategies, hands tasks to whichever node
+ * reports it is idle), and keeps several frames in flight.  Nodes render, RLE-encode and
+ * stream each task to the collector as soon as it is done.  If a node dies, the tasks the
+ * collector has not received from it are handed to the survivors, so every frame is still
+ * written, bit-identical.
+ *
+ * Sort-last: each node holds only its kd-tree share of the data and renders the sub-image
+ * of its screen bounding rectangle; the nodes composite (render/compose/) in visibility
+ * order; the result goes to the collector.  A node that dies stops the run with an error
+ * naming it: no frame is written wrong (doc/sort-last.md). */
+#ifndef MURAL_RENDER_RUN_RUN_H
+#define MURAL_RENDER_RUN_RUN_H
+
+#include <stddef.h>
+
+#include "core/err.h"
+#include "core/image.h"
+#include "net/comm.h"
+
+#define RUN_MASTER     0
+#define RUN_COLLECTOR  1
+#define RUN_FIRST_NODE 2
+#define RUN_TAG        1          /* every run-layer message; its first byte says which */
+#define RUN_NAME_MAX   32
+
+enum { RUN_SORT_FIRST = 1, RUN_SORT_LAST = 2 };
+
+typedef struct run_params {
+    int    mode;                   /* RUN_SORT_FIRST or RUN_SORT_LAST */
+    char   renderer[RUN_NAME_MAX]; /* "" = the scene's default (render/job.h) */
+    char   balance[RUN_NAME_MAX];  /* sort-first: static|dynamic|adaptive|reactive */
+    char   compose[RUN_NAME_MAX];  /* sort-last: direct|bswap|tree */
+    int    tile_w, tile_h;         /* sort-first tile size; 0 = from granularity */
+    double granularity;            /* tiles per node; 0 = the strategy's default */
+    int    in_flight;              /* frames in flight (sort-first), >= 1 */
+    int    zlib;                   /* zlib level on pieces and frames, -1 = none */
+    int    precision;              /* sort-last RGBAF wire precision, 0 = float */
+    int    threads;                /* render threads per node, 0 = one per core */
+    int    first, count;           /* frames [first, first + count); count 0 = whole path */
+    int    compositors;            /* sort-last tree: extra compositing ranks (unused yet) */
+    double timeout;                /* seconds without any progress before the run fails */
+    /* Fault injection for tests: node rank `fail_rank`, at its `fail_after`-th task
+     * (0 = never), stops dead (fail_mode 0) or sends that piece truncated (fail_mode 1). */
+    int    fail_rank, fail_after, fail_mode;
+} run_params;
+
+/* Where the nodes get the scene: a built-in name, or the text of a scene file (relative
+ * data paths resolve against `dir`; data files must be readable at the same paths on every
+ * host). */
+typedef struct run_source {
+    char        builtin[64];       /* "" when text is used */
+    const char *text;
+    size_t      len;
+    char        name[256];         /* for messages (the file name) */
+    char        dir[512];
+} run_source;
+
+/* What the master does with results.  Called on the master's thread. */
+typedef struct run_sink {
+    void *ud;
+    /* A finished frame (RGBA8, flattened over the background).  Non-zero stops the run. */
+    int  (*frame)(void *ud, int frame, const image *rgba8, mural_error *e);
+    /* One JSON object per frame (no newline), for --stats. */
+    void (*stats)(void *ud, const char *json);
+    /* Something the user should hear about (a node died and its work moved, ...). */
+    void (*event)(void *ud, const char *text);
+} run_sink;
+
+typedef struct run_result {
+    int    frames;        /* frames written */
+    int    nodes_lost;
+    double lb_mean;       /* mean per-frame load balance (CPU time, fastest / slowest) */
+    double lb_min;
+    double seconds;       /* wall time of the frame loop */
+    unsigned long long bytes; /* bytes of pieces sent by the nodes */
+} run_result;
+
+void run_params_default(run_params *p);
+
+/* Runs the whole job as the master (rank 0 of c; c must have at least 3 ranks).  Returns 0
+ * when every frame was written.  Errors: MURAL_EINVAL (params), MURAL_EPEER (the collector
+ * or, in sort-last, a node died; e names it), MURAL_ETIMEDOUT, the nodes' errors (e has
+ * their text), the sink's.  On error the workers are told to stop. */
+int  run_master(comm *c, const run_params *p, const run_source *src, const run_sink *sink,
+                run_result *res, mural_error *e);
+
+/* The body of every other rank: waits for the setup, then works as collector (rank 1) or
+ * render node until the master says stop.  0 on a clean stop. */
+int  run_worker(comm *c, mural_error *e);
+
+/* Names accepted by the params (for --help and checks). */
+int  run_check_params(const run_params *p, mural_error *e);
+
+#endif

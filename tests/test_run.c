@@ -1,0 +1,320 @@
+/* Whole runs in one process: the master, the collector and P render nodes as threads over
+ * net/comm_local, checked against the single-node reference (render/job.h) frame by frame.
+ * Sort-first frames must be bit-identical for every balancer and P, also when a node dies
+ * mid-run; bad pieces are rejected without harming a frame. */
+#include "net/comm_local.h"
+#include "render/job.h"
+#include "render/run/run.h"
+#include "render/scenes.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "tests/test_main.h"
+
+#define MAXF 8
+
+static const char mesh_scene[] =
+    "image 96 72\n"
+    "background 0.1 0.2 0.3\n"
+    "eye 0 0.3 3.2\nfov 40\nnear 0.5\nfar 10\n"
+    "orbit y 0 60 3\n"
+    "mesh builtin:sphere\n  translate -0.6 0 0\n  scale 0.5\n  color 0.9 0.3 0.2\n"
+    "mesh builtin:torus\n  translate 0.6 0.1 0\n  scale 0.45\n  shading flat\n"
+    "mesh builtin:cube\n  translate 0 -0.7 0.2\n  scale 0.3\n  cull back\n";
+
+/* All geometry in one corner, and it moves across the screen as the camera turns. */
+static const char skew_scene[] =
+    "image 128 96\n"
+    "eye 0 0 4\nfov 40\nnear 0.5\nfar 10\n"
+    "orbit y -12 12 4\n"
+    "mesh builtin:sphere\n  translate 0.9 0.6 0\n  scale 0.25\n";
+
+typedef struct capture {
+    image frames[MAXF];
+    int   got[MAXF];
+    int   events;
+    char  last_event[512];
+    double lb_sum;
+    int    nstats;
+} capture;
+
+static int cap_frame(void *ud, int frame, const image *im, mural_error *e)
+{
+    capture *c = ud;
+    (void)e;
+    if (frame < 0 || frame >= MAXF || c->got[frame]) return MURAL_EINVAL;
+    if (image_init(&c->frames[frame], im->width, im->height, IMG_RGBA8)) return MURAL_ENOMEM;
+    memcpy(c->frames[frame].rgba8, im->rgba8, (size_t)im->width * im->height * 4);
+    c->got[frame] = 1;
+    return 0;
+}
+
+static void cap_stats(void *ud, const char *js)
+{
+    capture *c = ud;
+    const char *p = strstr(js, "\"lb\": ");
+    if (p) { c->lb_sum += atof(p + 6); c->nstats++; }
+}
+
+static void cap_event(void *ud, const char *text)
+{
+    capture *c = ud;
+    c->events++;
+    snprintf(c->last_event, sizeof c->last_event, "%s", text);
+}
+
+static void cap_free(capture *c)
+{
+    for (int i = 0; i < MAXF; i++) image_fini(&c->frames[i]);
+}
+
+typedef struct job_args {
+    const run_params *p;
+    const run_source *src;
+    capture          *cap;
+    run_result       *res;
+    mural_error       e;
+} job_args;
+
+static int body(comm *c, void *arg)
+{
+    job_args *a = arg;
+    if (comm_rank(c) == RUN_MASTER) {
+        run_sink sink = { a->cap, cap_frame, cap_stats, cap_event };
+        return run_master(c, a->p, a->src, &sink, a->res, &a->e);
+    }
+    return run_worker(c, &a->e);
+}
+
+/* Runs nodes render nodes; returns the master's code. */
+static int run_cluster(int nodes, const run_params *p, const run_source *src, capture *cap,
+                       run_result *res, char *err, size_t errlen)
+{
+    int n = nodes + 2;
+    comm_local_world *w;
+    assert_int_equal(comm_local_create(n, 30.0, &w), 0);
+    job_args *args = calloc((size_t)n, sizeof *args);
+    void **argv = calloc((size_t)n, sizeof *argv);
+    int *rcs = calloc((size_t)n, sizeof *rcs);
+    for (int i = 0; i < n; i++) {
+        args[i].p = p; args[i].src = src; args[i].cap = cap; args[i].res = res;
+        argv[i] = &args[i];
+    }
+    assert_int_equal(comm_local_run(w, body, argv, rcs), 0);
+    int rc = rcs[0];
+    if (err) snprintf(err, errlen, "%s", args[0].e.msg);
+    comm_local_destroy(w);
+    free(args); free(argv); free(rcs);
+    return rc;
+}
+
+static void text_source(run_source *s, const char *text)
+{
+    memset(s, 0, sizeof *s);
+    s->text = text;
+    s->len = strlen(text);
+    snprintf(s->name, sizeof s->name, "test.scene");
+}
+
+/* The reference frames: one node, full frame, same finish. */
+static void reference(const char *text, const char *rname, image *ref, int *nframes)
+{
+    scene s;
+    mural_error e = { 0 };
+    assert_int_equal(scene_parse(text, strlen(text), "ref", &s, &e), 0);
+    job_opts o;
+    memset(&o, 0, sizeof o);
+    o.renderer = rname;
+    o.threads = 1;
+    job *j;
+    assert_int_equal(job_open(&s, &o, &j, &e), 0);
+    *nframes = s.path.frames;
+    img_rect all = { 0, 0, s.width, s.height };
+    for (int f = 0; f < s.path.frames; f++) {
+        image im;
+        assert_int_equal(job_render(j, f, all, &im, &e), 0);
+        assert_int_equal(job_finish(&s, &im, 0, &ref[f], &e), 0);
+        image_fini(&im);
+    }
+    job_close(j);
+}
+
+static void assert_frames_equal(const capture *c, const image *ref, int nframes, const char *what)
+{
+    for (int f = 0; f < nframes; f++) {
+        if (!c->got[f]) fail_msg("%s: frame %d missing", what, f);
+        size_t n = (size_t)ref[f].width * ref[f].height * 4;
+        if (memcmp(c->frames[f].rgba8, ref[f].rgba8, n) != 0) {
+            size_t diff = 0;
+            for (size_t i = 0; i < n; i++) diff += c->frames[f].rgba8[i] != ref[f].rgba8[i];
+            fail_msg("%s: frame %d differs from the reference in %zu bytes", what, f, diff);
+        }
+    }
+}
+
+static void test_sort_first_exact(void **state)
+{
+    (void)state;
+    image ref[MAXF];
+    int nf;
+    reference(mesh_scene, NULL, ref, &nf);
+    const char *bal[] = { "static", "dynamic", "adaptive", "reactive" };
+    int ps[] = { 1, 2, 3, 4, 7 };
+    run_source src;
+    text_source(&src, mesh_scene);
+    for (int b = 0; b < 4; b++)
+        for (int k = 0; k < 5; k++) {
+            run_params p;
+            run_params_default(&p);
+            snprintf(p.balance, sizeof p.balance, "%s", bal[b]);
+            p.in_flight = 2;
+            p.zlib = (k % 2) ? 1 : -1;
+            capture cap;
+            memset(&cap, 0, sizeof cap);
+            run_result res;
+            char err[400];
+            char what[64];
+            snprintf(what, sizeof what, "%s P=%d", bal[b], ps[k]);
+            int rc = run_cluster(ps[k], &p, &src, &cap, &res, err, sizeof err);
+            if (rc) fail_msg("%s: run failed: %s", what, err);
+            assert_int_equal(res.frames, nf);
+            assert_frames_equal(&cap, ref, nf, what);
+            assert_int_equal(cap.nstats, nf);
+            cap_free(&cap);
+        }
+    for (int f = 0; f < nf; f++) image_fini(&ref[f]);
+}
+
+/* A node stops dead after two tasks: its unfinished work moves, every frame is still
+ * written and bit-identical, and the run says what happened. */
+static void test_sort_first_node_dies(void **state)
+{
+    (void)state;
+    image ref[MAXF];
+    int nf;
+    reference(mesh_scene, NULL, ref, &nf);
+    run_source src;
+    text_source(&src, mesh_scene);
+    const char *bal[] = { "static", "dynamic", "adaptive", "reactive" };
+    for (int b = 0; b < 4; b++) {
+        run_params p;
+        run_params_default(&p);
+        snprintf(p.balance, sizeof p.balance, "%s", bal[b]);
+        p.fail_rank = RUN_FIRST_NODE + 1;
+        p.fail_after = 2;
+        p.in_flight = 3;
+        capture cap;
+        memset(&cap, 0, sizeof cap);
+        run_result res;
+        char err[400];
+        int rc = run_cluster(3, &p, &src, &cap, &res, err, sizeof err);
+        if (rc) fail_msg("%s: run failed: %s", bal[b], err);
+        assert_int_equal(res.nodes_lost, 1);
+        assert_true(cap.events >= 1);
+        assert_non_null(strstr(cap.last_event, "node 3 died"));
+        assert_frames_equal(&cap, ref, nf, bal[b]);
+        cap_free(&cap);
+    }
+    for (int f = 0; f < nf; f++) image_fini(&ref[f]);
+}
+
+/* A truncated piece is rejected by the collector and rendered again: frames stay exact. */
+static void test_sort_first_bad_piece(void **state)
+{
+    (void)state;
+    image ref[MAXF];
+    int nf;
+    reference(mesh_scene, NULL, ref, &nf);
+    run_source src;
+    text_source(&src, mesh_scene);
+    for (int z = -1; z <= 1; z += 2) {
+        run_params p;
+        run_params_default(&p);
+        p.fail_rank = RUN_FIRST_NODE;
+        p.fail_after = 3;
+        p.fail_mode = 1;
+        p.zlib = z;
+        capture cap;
+        memset(&cap, 0, sizeof cap);
+        run_result res;
+        char err[400];
+        int rc = run_cluster(2, &p, &src, &cap, &res, err, sizeof err);
+        if (rc) fail_msg("run failed: %s", err);
+        assert_int_equal(res.nodes_lost, 0);
+        assert_non_null(strstr(cap.last_event, "collector rejected"));
+        assert_frames_equal(&cap, ref, nf, "bad piece");
+        cap_free(&cap);
+    }
+    for (int f = 0; f < nf; f++) image_fini(&ref[f]);
+}
+
+/* Bad parameters and a scene that does not parse fail cleanly with a message. */
+static void test_run_bad_input(void **state)
+{
+    (void)state;
+    run_source src;
+    text_source(&src, "image 10 10\nfov 400\n");
+    run_params p;
+    run_params_default(&p);
+    capture cap;
+    memset(&cap, 0, sizeof cap);
+    run_result res;
+    char err[400];
+    assert_int_not_equal(run_cluster(1, &p, &src, &cap, &res, err, sizeof err), 0);
+    assert_non_null(strstr(err, "test.scene:2"));
+    text_source(&src, mesh_scene);
+    snprintf(p.balance, sizeof p.balance, "psychic");
+    assert_int_equal(run_cluster(1, &p, &src, &cap, &res, err, sizeof err), MURAL_EINVAL);
+    assert_non_null(strstr(err, "psychic"));
+    run_params_default(&p);
+    snprintf(p.renderer, sizeof p.renderer, "volume");          /* a mesh scene */
+    assert_int_not_equal(run_cluster(2, &p, &src, &cap, &res, err, sizeof err), 0);
+    assert_non_null(strstr(err, "volume"));
+    cap_free(&cap);
+}
+
+/* The skewed scene: all geometry in one corner, moving as the camera turns.  Measured by
+ * per-node CPU time: static balances worse than dynamic and adaptive, which reach 0.85. */
+static void test_sort_first_skewed_balance(void **state)
+{
+    (void)state;
+    run_source src;
+    text_source(&src, skew_scene);
+    const char *bal[] = { "static", "dynamic", "adaptive" };
+    double lb[3];
+    for (int b = 0; b < 3; b++) {
+        run_params p;
+        run_params_default(&p);
+        snprintf(p.balance, sizeof p.balance, "%s", bal[b]);
+        if (b == 1) p.granularity = 16;
+        capture cap;
+        memset(&cap, 0, sizeof cap);
+        run_result res;
+        char err[400];
+        int rc = run_cluster(4, &p, &src, &cap, &res, err, sizeof err);
+        if (rc) fail_msg("%s: run failed: %s", bal[b], err);
+        lb[b] = res.lb_mean;
+        print_message("skewed scene, 4 nodes, %s: LB mean %.3f min %.3f\n", bal[b], res.lb_mean,
+                      res.lb_min);
+        cap_free(&cap);
+    }
+    assert_true(lb[0] < lb[1]);
+    assert_true(lb[0] < lb[2]);
+    assert_true(lb[1] >= 0.85);
+    assert_true(lb[2] >= 0.85);
+}
+
+int main(int argc, char **argv)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_sort_first_exact),
+        cmocka_unit_test(test_sort_first_node_dies),
+        cmocka_unit_test(test_sort_first_bad_piece),
+        cmocka_unit_test(test_run_bad_input),
+        cmocka_unit_test(test_sort_first_skewed_balance),
+    };
+    if (argc > 1) cmocka_set_test_filter(argv[1]);
+    return cmocka_run_group_tests_name("run", tests, NULL, NULL);
+}
