@@ -25,31 +25,29 @@ static inline float bits_float(uint32_t u)
     return f;
 }
 
-/* float -> binary16, round to nearest even, on the bit pattern.  Float exponent e (bias 127)
- * becomes half exponent e - 112 (bias 15); the 23-bit mantissa loses its low 13 bits.
- * Rounding adds just under half an output unit plus the output's low bit (ties go to even)
- * and lets a carry ripple into the exponent, which also turns 65520 and above into Inf. */
+/* float -> binary16, round to nearest even, on the bit pattern and without branches, so the
+ * compiler can run four channels in one vector.  Three candidates are computed and one is
+ * selected:
+ *  - normal: float exponent e (bias 127) becomes e - 112 (bias 15) and the 23-bit mantissa
+ *    loses its low 13 bits; adding just under half an output unit plus the output's low bit
+ *    rounds ties to even, and a carry ripples into the exponent, which also turns 65520 and
+ *    above into Inf (clamped there so huge floats stay Inf);
+ *  - subnormal (|f| < 2^-14): |f| + 0.5f is computed in float, whose ulp at 0.5 is 2^-24,
+ *    the half subnormal unit, so the FPU's round-to-nearest-even (the C default rounding
+ *    mode) does the rounding; the bits above those of 0.5f count units of 2^-24;
+ *  - NaN: the top 10 payload bits, or the quiet bit if those are all zero (never Inf). */
 static inline uint16_t f2h(float f)
 {
     uint32_t x = float_bits(f);
     uint32_t sign = (x >> 16) & 0x8000u;
     uint32_t ax = x & 0x7fffffffu;
-    if (ax >= 0x7f800000u) {                   /* Inf or NaN */
-        uint32_t m = (ax >> 13) & 0x3ffu;
-        if (ax > 0x7f800000u && m == 0) m = 0x200u;   /* a NaN must not become Inf */
-        return (uint16_t)(sign | 0x7c00u | m);
-    }
-    if (ax >= 0x38800000u) {                   /* |f| >= 2^-14: a normal half or Inf */
-        uint32_t r = ax - 0x38000000u;
-        r += 0x0fffu + ((r >> 13) & 1u);
-        r >>= 13;
-        return (uint16_t)(sign | (r > 0x7c00u ? 0x7c00u : r));
-    }
-    if (ax <= 0x33000000u) return (uint16_t)sign;   /* |f| <= 2^-25: rounds to zero */
-    /* Subnormal half: value = m * 2^(e-150) with the implicit bit in m; in units of 2^-24
-     * that is m >> (126 - e), shift 14..24. */
-    uint32_t e = ax >> 23, m = (ax & 0x7fffffu) | 0x800000u, s = 126u - e;
-    uint32_t h = (m + ((1u << (s - 1)) - 1u) + ((m >> s) & 1u)) >> s;
+    uint32_t r = ax - 0x38000000u;
+    r = (r + 0x0fffu + ((r >> 13) & 1u)) >> 13;
+    r = r > 0x7c00u ? 0x7c00u : r;
+    uint32_t sub = float_bits(bits_float(ax) + 0.5f) - 0x3f000000u;
+    uint32_t m = (ax >> 13) & 0x3ffu;
+    uint32_t nan = 0x7c00u | m | (m ? 0u : 0x200u);
+    uint32_t h = ax < 0x38800000u ? sub : ax > 0x7f800000u ? nan : r;
     return (uint16_t)(sign | h);
 }
 
@@ -102,28 +100,52 @@ const char *prec_name(int prec)
     return prec >= PREC_FLOAT && prec <= PREC_U8 ? NAMES[prec] : "unknown";
 }
 
+/* Host-to-big-endian swaps.  The host test folds to a constant; the shift forms compile to
+ * bswap (or vector shifts) on little-endian machines. */
+static inline int host_is_le(void)
+{
+    const uint16_t one = 1;
+    uint8_t b;
+    memcpy(&b, &one, 1);
+    return b;
+}
+static inline uint32_t be32(uint32_t x)
+{
+    if (!host_is_le()) return x;
+    return x << 24 | (x << 8 & 0xff0000u) | (x >> 8 & 0xff00u) | x >> 24;
+}
+static inline uint16_t be16(uint16_t x)
+{
+    if (!host_is_le()) return x;
+    return (uint16_t)(x << 8 | x >> 8);
+}
+
+/* Each loop handles one pixel (four channels) per iteration, the channels written out one by
+ * one (EACH4): a shape the compiler's basic-block vectoriser can turn into one 16-byte
+ * vector per pixel even at -O2, where it does not unroll a 4-trip inner loop itself. */
+#define EACH4(k, stmt) do { { const int k = 0; stmt; } { const int k = 1; stmt; } \
+                            { const int k = 2; stmt; } { const int k = 3; stmt; } } while (0)
 int prec_encode(int prec, const float *restrict rgba, size_t npixels, uint8_t *restrict out)
 {
-    size_t n = 4 * npixels;
     switch (prec) {
     case PREC_FLOAT:
-        for (size_t i = 0; i < n; i++) {
-            uint32_t u = float_bits(rgba[i]);
-            out[4 * i]     = (uint8_t)(u >> 24);
-            out[4 * i + 1] = (uint8_t)(u >> 16);
-            out[4 * i + 2] = (uint8_t)(u >> 8);
-            out[4 * i + 3] = (uint8_t)u;
+        for (size_t i = 0; i < npixels; i++) {
+            uint32_t w[4];
+            memcpy(w, rgba + 4 * i, sizeof w);
+            EACH4(k, w[k] = be32(w[k]));
+            memcpy(out + 16 * i, w, sizeof w);
         }
         return 0;
     case PREC_HALF:
-        for (size_t i = 0; i < n; i++) {
-            uint16_t h = f2h(rgba[i]);
-            out[2 * i]     = (uint8_t)(h >> 8);
-            out[2 * i + 1] = (uint8_t)h;
+        for (size_t i = 0; i < npixels; i++) {
+            uint16_t h[4];
+            EACH4(k, h[k] = be16(f2h(rgba[4 * i + k])));
+            memcpy(out + 8 * i, h, sizeof h);
         }
         return 0;
     case PREC_U8:
-        for (size_t i = 0; i < n; i++) out[i] = f2u8(rgba[i]);
+        for (size_t i = 0; i < npixels; i++)
+            EACH4(k, out[4 * i + k] = f2u8(rgba[4 * i + k]));
         return 0;
     default:
         return MURAL_EINVAL;
@@ -132,19 +154,25 @@ int prec_encode(int prec, const float *restrict rgba, size_t npixels, uint8_t *r
 
 int prec_decode(int prec, const uint8_t *restrict in, size_t npixels, float *restrict rgba)
 {
-    size_t n = 4 * npixels;
     switch (prec) {
     case PREC_FLOAT:
-        for (size_t i = 0; i < n; i++)
-            rgba[i] = bits_float((uint32_t)in[4 * i] << 24 | (uint32_t)in[4 * i + 1] << 16 |
-                                 (uint32_t)in[4 * i + 2] << 8 | in[4 * i + 3]);
+        for (size_t i = 0; i < npixels; i++) {
+            uint32_t w[4];
+            memcpy(w, in + 16 * i, sizeof w);
+            EACH4(k, w[k] = be32(w[k]));
+            memcpy(rgba + 4 * i, w, sizeof w);
+        }
         return 0;
     case PREC_HALF:
-        for (size_t i = 0; i < n; i++)
-            rgba[i] = h2f((uint16_t)(in[2 * i] << 8 | in[2 * i + 1]));
+        for (size_t i = 0; i < npixels; i++) {
+            uint16_t h[4];
+            memcpy(h, in + 8 * i, sizeof h);
+            EACH4(k, rgba[4 * i + k] = h2f(be16(h[k])));
+        }
         return 0;
     case PREC_U8:
-        for (size_t i = 0; i < n; i++) rgba[i] = (float)in[i] / 255.0f;
+        for (size_t i = 0; i < npixels; i++)
+            EACH4(k, rgba[4 * i + k] = (float)in[4 * i + k] / 255.0f);
         return 0;
     default:
         return MURAL_EINVAL;
