@@ -51,16 +51,20 @@ static inline uint16_t f2h(float f)
     return (uint16_t)(sign | h);
 }
 
-/* binary16 -> float, exact.  A subnormal half m * 2^-24 is formed by a float multiply, exact
+/* binary16 -> float, exact, without branches.  Shifting exponent and mantissa up by 13 and
+ * adding 112 << 23 rebiases a normal half; a second 112 << 23 turns exponent 31 into 255
+ * (Inf/NaN, payload kept).  A subnormal half m * 2^-24 comes from a float multiply, exact
  * because m < 2^10 and the product is a normal float. */
 static inline float h2f(uint16_t h)
 {
     uint32_t sign = (uint32_t)(h & 0x8000u) << 16;
-    uint32_t e = (h >> 10) & 0x1fu, m = h & 0x3ffu;
-    if (e == 0x1fu) return bits_float(sign | 0x7f800000u | (m << 13));
-    if (e != 0) return bits_float(sign | ((e + 112u) << 23) | (m << 13));
-    float v = (float)m * 0x1p-24f;
-    return sign ? -v : v;
+    uint32_t em = (uint32_t)(h & 0x7fffu);
+    uint32_t norm = (em << 13) + 0x38000000u;
+    uint32_t is_inf = 0u - (uint32_t)(em >= 0x7c00u);
+    uint32_t is_sub = 0u - (uint32_t)(em < 0x0400u);
+    uint32_t sub = float_bits((float)em * 0x1p-24f);
+    norm += 0x38000000u & is_inf;
+    return bits_float(sign | (sub & is_sub) | (norm & ~is_sub));
 }
 
 /* round(clamp(v,0,1) * 255).  The product of a float by 255 is exact in double, so adding
