@@ -25,9 +25,9 @@ static inline float bits_float(uint32_t u)
     return f;
 }
 
-/* float -> binary16, round to nearest even, on the bit pattern and without branches, so the
- * compiler can run four channels in one vector.  Three candidates are computed and one is
- * selected:
+/* float -> binary16, round to nearest even, on the bit pattern, as three candidates and a
+ * select (gcc turns the select into well-predicted branches; doc/precision.md says why not
+ * masks).  The candidates:
  *  - normal: float exponent e (bias 127) becomes e - 112 (bias 15) and the 23-bit mantissa
  *    loses its low 13 bits; adding just under half an output unit plus the output's low bit
  *    rounds ties to even, and a carry ripples into the exponent, which also turns 65520 and
