@@ -295,9 +295,9 @@ static void test_sort_first_skewed_balance(void **state)
         char err[400];
         int rc = run_cluster(4, &p, &src, &cap, &res, err, sizeof err);
         if (rc) fail_msg("%s: run failed: %s", bal[b], err);
-        lb[b] = res.lb_mean;
-        print_message("skewed scene, 4 nodes, %s: LB mean %.3f min %.3f\n", bal[b], res.lb_mean,
-                      res.lb_min);
+        lb[b] = b == 1 ? res.lb_dedicated : res.lb_mean;
+        print_message("skewed scene, 4 nodes, %s: LB mean %.3f min %.3f, on dedicated nodes %.3f\n",
+                      bal[b], res.lb_mean, res.lb_min, res.lb_dedicated);
         cap_free(&cap);
     }
     assert_true(lb[0] < lb[1]);

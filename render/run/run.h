@@ -82,6 +82,7 @@ typedef struct run_result {
     int    nodes_lost;
     double lb_mean;       /* mean per-frame load balance (CPU time, fastest / slowest) */
     double lb_min;
+    double lb_dedicated;  /* mean LB the plans would have on dedicated nodes (sort-first) */
     double seconds;       /* wall time of the frame loop */
     unsigned long long bytes; /* bytes of pieces sent by the nodes */
 } run_result;

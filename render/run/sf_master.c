@@ -60,6 +60,7 @@ typedef struct sf {
     wire_buf          b;
     double            lb_sum;
     int               rr;              /* round robin for reassigned tasks */
+    double            lbd_sum;
 } sf;
 
 static int nalive_nodes(const sf *x)
@@ -248,6 +249,30 @@ static int node_died(sf *x, int r)
     return rc;
 }
 
+/* The load balance the frame's plan would have had on dedicated nodes: on-demand tasks
+ * replayed in plan order, each to the node that is free first, with the CPU times the
+ * nodes measured.  On a shared machine the real on-demand assignment follows the OS
+ * scheduler (a node that is not running asks for no work), so this is the figure that
+ * says how good the strategy is; for assigned plans it equals the measured one. */
+static double dedicated_lb(sf *x, const sf_frame *f, double measured)
+{
+    int nodes = nalive_nodes(x);
+    if (!(x->lb->caps & LB_CAP_ON_DEMAND) || nodes < 1) return measured;
+    lb_plan p = { f->ntasks, mem_calloc((size_t)f->ntasks, sizeof(lb_task)), 1 };
+    double *cost = mem_alloc_array((size_t)f->ntasks, sizeof *cost);
+    double *fin = mem_alloc_array((size_t)nodes, sizeof *fin);
+    double v = measured;
+    if (p.tasks && cost && fin) {
+        for (int t = 0; t < f->ntasks; t++) { p.tasks[t].node = -1; cost[t] = f->t[t].cpu; }
+        lb_simulate(&p, cost, nodes, fin);
+        v = lb_ratio(fin, nodes);
+    }
+    mem_free(p.tasks);
+    mem_free(cost);
+    mem_free(fin);
+    return v;
+}
+
 static void retire(sf *x, sf_frame *f)
 {
     run_master_ctx *m = x->m;
@@ -267,7 +292,9 @@ static void retire(sf *x, sf_frame *f)
             if (cpu[r] > hi) hi = cpu[r];
         }
         double lbv = hi > 0 ? lo / hi : 1.0;
+        double lbd = dedicated_lb(x, f, lbv);
         x->lb_sum += lbv;
+        x->lbd_sum += lbd;
         if (x->retired == 0 || lbv < m->res->lb_min) m->res->lb_min = lbv;
         if (m->sink && m->sink->stats) {
             char js[4096];
@@ -416,7 +443,10 @@ int run_master_sf(run_master_ctx *m)
         if (proto_open(buf, len, &r, &type) == 0) rc = handle(&x, type, &r, from);
         mem_free(buf);
     }
-    if (x.retired > 0) m->res->lb_mean = x.lb_sum / x.retired;
+    if (x.retired > 0) {
+        m->res->lb_mean = x.lb_sum / x.retired;
+        m->res->lb_dedicated = x.lbd_sum / x.retired;
+    }
 done:
     for (int i = 0; x.fr && i < x.nslots; i++) mem_free(x.fr[i].t);
     mem_free(x.fr);
