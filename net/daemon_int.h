@@ -1,0 +1,56 @@
+/* Internal to the daemon's files (daemon_sess.c, daemon_task.c): one session's state. */
+#ifndef MURAL_NET_DAEMON_INT_H
+#define MURAL_NET_DAEMON_INT_H
+
+#include <sys/types.h>
+
+#include "net/daemon.h"
+#include "net/ev.h"
+#include "net/frame.h"
+#include "net/wire.h"
+
+#define DSESS_MAX_PGIDS 64
+#define DSESS_OUT_HIGH  ((size_t)4 << 20)  /* stop reading task pipes above this backlog */
+
+typedef struct dtask {
+    uint32_t tid;
+    pid_t pid, pgid;
+    int fd[2];                      /* stdout, stderr pipe read ends; -1 once closed */
+    char line[2][DAEMON_LINE];      /* partial line per stream */
+    size_t nline[2];
+    int reaped;
+} dtask;
+
+typedef struct dsess {
+    const daemon_cfg *cfg;
+    int fd;                         /* the launcher's connection */
+    ev_loop *ev;
+    uint8_t hdr[FRAME_HDR];         /* incoming frame being assembled */
+    size_t nhdr;
+    frame_hdr h;
+    uint8_t *pay;
+    size_t npay;
+    wire_buf out;                   /* frames waiting to go to the launcher */
+    size_t out_off;
+    dtask *tasks;
+    int ntasks, cap, live, spawned;
+    pid_t pgids[DSESS_MAX_PGIDS];
+    int npgid, group_live;          /* live tasks in pgids[npgid-1] */
+    int paused;                     /* pipes not polled (output backlog) */
+    int ending;                     /* 0 running, else the reason code */
+} dsess;
+
+/* Queues one frame for the launcher. */
+int  dsess_queue(dsess *s, int type, int32_t tag, uint32_t src, const void *p, size_t n);
+/* Handles a SPAWN request payload; queues the SPAWNED reply. */
+void dtask_spawn(dsess *s, int32_t tag, const uint8_t *p, size_t n);
+/* Handles a KILL payload. */
+void dtask_kill(dsess *s, const uint8_t *p, size_t n);
+/* Reaps exited tasks, forwarding their last output and an EXIT for each. */
+void dtask_reap(dsess *s, int block);
+/* Registers the pipes of live tasks with the loop (or removes them when paused). */
+void dtask_watch(dsess *s, int on);
+/* Kills every process group of the session, reaps all tasks, closes their pipes. */
+void dtask_kill_all(dsess *s);
+
+#endif

@@ -1,0 +1,166 @@
+/* One session, inside its forked handler: the handshake (blocking, bounded by the handshake
+ * timeout), then an event loop over the launcher's socket and the tasks' output pipes.
+ * Frames from the launcher are parsed incrementally and validated before their payload is
+ * read; anything malformed ends the session (TCP has no way to resynchronise).  Output to the
+ * launcher is queued and flushed when the socket is writable, so a slow launcher never blocks
+ * the handler; above DSESS_OUT_HIGH the task pipes stop being read and the tasks block. */
+#include "net/daemon_int.h"
+
+#include <errno.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "core/clock.h"
+#include "core/log.h"
+#include "core/mem.h"
+#include "net/auth.h"
+#include "net/sock.h"
+
+int dsess_queue(dsess *s, int type, int32_t tag, uint32_t src, const void *p, size_t n)
+{
+    if (s->ending && type != FRAME_EXIT && type != FRAME_OUTPUT) return 0;
+    frame_hdr h;
+    uint8_t b[FRAME_HDR];
+    if (n > frame_max_len(type)) return MURAL_ERANGE;
+    frame_make(&h, type, tag, src, 0, (uint32_t)n);
+    frame_encode(&h, b);
+    wire_put_raw(&s->out, b, FRAME_HDR);
+    return wire_put_raw(&s->out, p, n);
+}
+
+static void flush(dsess *s)
+{
+    while (s->out_off < s->out.len) {
+        ssize_t w = send(s->fd, s->out.data + s->out_off, s->out.len - s->out_off,
+                         MSG_NOSIGNAL | MSG_DONTWAIT);
+        if (w > 0) { s->out_off += (size_t)w; continue; }
+        if (w < 0 && errno == EINTR) continue;
+        if (w < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) break;
+        if (!s->ending) s->ending = MURAL_ECLOSED;
+        s->out_off = s->out.len;
+    }
+    if (s->out_off == s->out.len) {
+        wire_buf_reset(&s->out);
+        s->out_off = 0;
+    }
+    size_t backlog = s->out.len - s->out_off;
+    if (!s->paused && backlog > DSESS_OUT_HIGH) { s->paused = 1; dtask_watch(s, 0); }
+    else if (s->paused && backlog < DSESS_OUT_HIGH / 4) { s->paused = 0; dtask_watch(s, 1); }
+}
+
+static void dispatch(dsess *s)
+{
+    switch (s->h.type) {
+    case FRAME_SPAWN: dtask_spawn(s, s->h.tag, s->pay, s->h.len); break;
+    case FRAME_KILL:  dtask_kill(s, s->pay, s->h.len); break;
+    case FRAME_BYE:   s->ending = MURAL_ECLOSED; break;
+    default:
+        log_warn("session: unexpected %s frame, ending session", frame_type_name(s->h.type));
+        s->ending = MURAL_EPROTO;
+    }
+}
+
+static void on_sock_read(ev_loop *l, int fd, void *ud, int mask)
+{
+    (void)l; (void)mask;
+    dsess *s = ud;
+    for (int rounds = 0; rounds < 64 && !s->ending; rounds++) {
+        ssize_t r;
+        if (s->nhdr < FRAME_HDR) r = read(fd, s->hdr + s->nhdr, FRAME_HDR - s->nhdr);
+        else r = read(fd, s->pay + s->npay, s->h.len - s->npay);
+        if (r == 0) { s->ending = MURAL_ECLOSED; return; }
+        if (r < 0) {
+            if (errno == EINTR) continue;
+            if (errno != EAGAIN && errno != EWOULDBLOCK) s->ending = MURAL_EIO;
+            return;
+        }
+        if (s->nhdr < FRAME_HDR) {
+            s->nhdr += (size_t)r;
+            if (s->nhdr < FRAME_HDR) continue;
+            mural_error e = { 0 };
+            int rc = frame_decode(s->hdr, &s->h, &e);
+            if (rc == 0 && s->h.len > FRAME_MAX_CTL) rc = err_set(&e, MURAL_ERANGE, "oversize");
+            if (rc) {
+                log_warn("session: bad frame from launcher: %s", err_text(&e, rc));
+                s->ending = rc;
+                return;
+            }
+            s->npay = 0;
+            s->pay = mem_alloc(s->h.len);
+            if (!s->pay) { s->ending = MURAL_ENOMEM; return; }
+        } else {
+            s->npay += (size_t)r;
+        }
+        if (s->npay == s->h.len) {
+            dispatch(s);
+            mem_free(s->pay);
+            s->pay = NULL;
+            s->nhdr = 0;
+        }
+    }
+}
+
+static void on_sock_write(ev_loop *l, int fd, void *ud, int mask)
+{
+    (void)l; (void)fd; (void)mask;
+    flush(ud);
+}
+
+static void before_sleep(ev_loop *l, void *ud)
+{
+    dsess *s = ud;
+    flush(s);
+    if (s->out.len > s->out_off) ev_add_file(l, s->fd, EV_WRITABLE, on_sock_write, s);
+    else ev_del_file(l, s->fd, EV_WRITABLE);
+}
+
+int daemon_session(const daemon_cfg *cfg, int fd)
+{
+    mural_error e = { 0 };
+    char client[128] = "";
+    sock_set_nonblock(fd, 0);
+    int rc = auth_server(fd, cfg->secret, cfg->secret_len, cfg->name, cfg->handshake_timeout,
+                         client, sizeof client, &e);
+    if (rc) {
+        log_warn("handshake failed: %s", err_text(&e, rc));
+        close(fd);
+        return rc;
+    }
+    log_info("session authenticated (client %s)", client);
+    dsess s;
+    memset(&s, 0, sizeof s);
+    s.cfg = cfg;
+    s.fd = fd;
+    wire_buf_init(&s.out);
+    s.ev = ev_create(4096);
+    if (!s.ev) { close(fd); return MURAL_ENOMEM; }
+    sock_set_nonblock(fd, 1);
+    ev_add_file(s.ev, fd, EV_READABLE, on_sock_read, &s);
+    ev_set_before_sleep(s.ev, before_sleep, &s);
+    while (!s.ending && !*cfg->stop) {
+        ev_run_once(s.ev, 100);
+        if (*cfg->child) {
+            *cfg->child = 0;
+            dtask_reap(&s, 0);
+        }
+    }
+    if (!s.ending) s.ending = MURAL_ECLOSED;
+    log_info("session ending (%s), killing %d live task(s)", err_str(s.ending), s.live);
+    dtask_kill_all(&s);
+    /* Give the launcher the last exit reports if it is still there (bounded). */
+    double end = clock_now() + 1.0;
+    sock_set_nonblock(fd, 1);
+    while (s.out.len > s.out_off && clock_now() < end) {
+        size_t before = s.out_off;
+        flush(&s);
+        if (s.out_off == before) sock_wait(fd, POLLOUT, 0.1, NULL);
+    }
+    mem_free(s.pay);
+    wire_buf_fini(&s.out);
+    mem_free(s.tasks);
+    ev_destroy(s.ev);
+    close(fd);
+    return s.ending;
+}

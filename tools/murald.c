@@ -1,0 +1,182 @@
+/* murald: the Mural daemon, one per node.  Parses the command line, checks the secret file,
+ * installs signal handlers that only set flags, optionally daemonizes and writes a pidfile,
+ * then hands over to daemon_run (net/daemon.h).  `murald --stop` signals the daemon named by
+ * the pidfile and waits for it to finish.  See doc/murald.md. */
+#include <errno.h>
+#include <fcntl.h>
+#include <limits.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "core/clock.h"
+#include "core/log.h"
+#include "net/auth.h"
+#include "net/daemon.h"
+#include "net/sock.h"
+
+static volatile sig_atomic_t stop_flag, child_flag;
+
+static void on_stop(int sig) { (void)sig; stop_flag = 1; }
+static void on_child(int sig) { (void)sig; child_flag = 1; }
+
+static void usage(FILE *f)
+{
+    fprintf(f, "usage: murald [--port P] [--bind ADDR] [--secret FILE] [--programs DIR]\n"
+               "              [--foreground] [--log FILE] [--pidfile FILE] [--max-sessions N]\n"
+               "              [--handshake-timeout S] [--log-level L]\n"
+               "       murald --stop [--pidfile FILE]\n"
+               "default port %d, secret $HOME/.mural/secret, programs: murald's own directory\n",
+            DAEMON_PORT);
+}
+
+static int stop_daemon(const char *pidfile)
+{
+    FILE *f = fopen(pidfile, "r");
+    long pid = 0;
+    if (!f || fscanf(f, "%ld", &pid) != 1 || pid <= 1) {
+        fprintf(stderr, "murald: cannot read a pid from %s\n", pidfile);
+        if (f) fclose(f);
+        return 1;
+    }
+    fclose(f);
+    if (kill((pid_t)pid, SIGTERM) != 0) {
+        fprintf(stderr, "murald: pid %ld: %s\n", pid, strerror(errno));
+        return 1;
+    }
+    for (int i = 0; i < 200; i++) {
+        if (kill((pid_t)pid, 0) != 0) return 0;
+        clock_sleep(0.05);
+    }
+    fprintf(stderr, "murald: pid %ld still running after 10 s\n", pid);
+    return 1;
+}
+
+static char *absolute(const char *p)
+{
+    char cwd[PATH_MAX], buf[2 * PATH_MAX + 2];
+    if (!p) return NULL;
+    if (p[0] == '/' || !getcwd(cwd, sizeof cwd)) return strdup(p);
+    snprintf(buf, sizeof buf, "%s/%s", cwd, p);
+    return strdup(buf);
+}
+
+static int daemonize(void)
+{
+    pid_t p = fork();
+    if (p < 0) return -1;
+    if (p > 0) _exit(0);
+    setsid();
+    p = fork();
+    if (p < 0) return -1;
+    if (p > 0) _exit(0);
+    if (chdir("/") != 0) return -1;
+    int nul = open("/dev/null", O_RDWR);
+    if (nul >= 0) { dup2(nul, 0); dup2(nul, 1); dup2(nul, 2); if (nul > 2) close(nul); }
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    int port = DAEMON_PORT, fg = 0, do_stop = 0, max_sessions = DAEMON_MAX_SESSIONS;
+    const char *bind = "0.0.0.0", *secret = NULL, *programs = NULL, *logfile = NULL;
+    const char *pidfile = NULL, *level = "info";
+    double hs_timeout = 5.0;
+    char defsecret[PATH_MAX];
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        int takes = 1;
+        if (!strcmp(a, "--port") && v) port = atoi(v);
+        else if (!strcmp(a, "--bind") && v) bind = v;
+        else if (!strcmp(a, "--secret") && v) secret = v;
+        else if (!strcmp(a, "--programs") && v) programs = v;
+        else if (!strcmp(a, "--log") && v) logfile = v;
+        else if (!strcmp(a, "--pidfile") && v) pidfile = v;
+        else if (!strcmp(a, "--log-level") && v) level = v;
+        else if (!strcmp(a, "--max-sessions") && v) max_sessions = atoi(v);
+        else if (!strcmp(a, "--handshake-timeout") && v) hs_timeout = atof(v);
+        else {
+            takes = 0;
+            if (!strcmp(a, "--foreground")) fg = 1;
+            else if (!strcmp(a, "--stop")) do_stop = 1;
+            else if (!strcmp(a, "--help") || !strcmp(a, "-h")) { usage(stdout); return 0; }
+            else { usage(stderr); return 2; }
+        }
+        i += takes;
+    }
+    if (do_stop) {
+        if (!pidfile) { fprintf(stderr, "murald: --stop needs --pidfile\n"); return 2; }
+        return stop_daemon(pidfile);
+    }
+    if (port <= 0 || port > 65535 || max_sessions <= 0 || hs_timeout <= 0) {
+        usage(stderr);
+        return 2;
+    }
+    if (!secret) {
+        const char *home = getenv("HOME");
+        snprintf(defsecret, sizeof defsecret, "%s/.mural/secret", home ? home : ".");
+        secret = defsecret;
+    }
+    uint8_t key[AUTH_SECRET_MAX];
+    size_t klen = 0;
+    mural_error e = { 0 };
+    int rc = auth_load_secret(secret, key, sizeof key, &klen, &e);
+    if (rc) { fprintf(stderr, "murald: %s\n", err_text(&e, rc)); return 1; }
+    char *progdir = NULL;
+    if (programs) progdir = absolute(programs);
+    else {
+        char *self = absolute(argv[0]);
+        char *slash = self ? strrchr(self, '/') : NULL;
+        if (slash) *slash = 0;
+        progdir = self;
+    }
+    struct stat st;
+    if (!progdir || stat(progdir, &st) != 0 || !S_ISDIR(st.st_mode)) {
+        fprintf(stderr, "murald: program directory %s not found\n", progdir ? progdir : "?");
+        return 1;
+    }
+    char *abs_pid = pidfile ? absolute(pidfile) : NULL;
+    int lfd;
+    if ((rc = sock_listen(bind, port, 64, &lfd, &e)) != 0) {
+        fprintf(stderr, "murald: %s\n", err_text(&e, rc));
+        return 1;
+    }
+    if (logfile) {
+        int lf = open(logfile, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0600);
+        if (lf < 0) { fprintf(stderr, "murald: %s: %s\n", logfile, strerror(errno)); return 1; }
+        log_set_fd(lf);
+    }
+    if (log_level_parse(level) >= 0) log_set_level(log_level_parse(level));
+    char host[256] = "localhost", prefix[300];
+    gethostname(host, sizeof host - 1);
+    snprintf(prefix, sizeof prefix, "murald@%s:%d", bind, port);
+    log_set_prefix(prefix);
+    if (!fg && daemonize() != 0) { fprintf(stderr, "murald: cannot daemonize\n"); return 1; }
+    if (pidfile) {
+        FILE *pf = fopen(abs_pid ? abs_pid : pidfile, "w");
+        if (pf) { fprintf(pf, "%ld\n", (long)getpid()); fclose(pf); }
+    }
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sigemptyset(&sa.sa_mask);
+    sa.sa_handler = on_stop;
+    sigaction(SIGTERM, &sa, NULL);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGHUP, &sa, NULL);
+    sa.sa_handler = on_child;
+    sa.sa_flags = SA_NOCLDSTOP;
+    sigaction(SIGCHLD, &sa, NULL);
+    signal(SIGPIPE, SIG_IGN);
+    daemon_cfg cfg = { progdir, key, klen, host, max_sessions, DAEMON_MAX_TASKS, hs_timeout,
+                       &stop_flag, &child_flag };
+    log_info("listening on %s:%d, programs in %s", bind, port, progdir);
+    rc = daemon_run(&cfg, lfd, &e);
+    if (rc == DAEMON_HANDLER_DONE) _exit(0);
+    log_info("stopped");
+    if (pidfile) unlink(abs_pid ? abs_pid : pidfile);
+    if (rc) { log_error("%s", err_text(&e, rc)); return 1; }
+    return 0;
+}
