@@ -1,0 +1,129 @@
+/* The task library: a PVM 3-like virtual machine over raw TCP (doc/protocol.md, doc/vm.md).
+ *
+ * A session is one launcher and the tasks it spawns.  The launcher is a task too (tid
+ * VM_LAUNCHER_TID): it holds authenticated connections to the murald of every host in the
+ * hostfile, serves as name server, group server and notify registry, and receives the tasks'
+ * forwarded output.  Tasks learn who they are from their environment (MURAL_TID etc.), connect
+ * to the launcher, and reach each other directly over TCP (one connection per pair, so
+ * messages from one sender to one receiver arrive in order).
+ *
+ * The library is single-threaded: one session per process, all calls from one thread.
+ * Everything, including a blocked receive, runs one poll loop that also reads incoming
+ * messages and serves the launcher's duties, so sends never deadlock against each other.  The
+ * launcher must keep calling into the library (any blocking call, or vm_serve) while tasks
+ * need it.  Errors: 0 or negative MURAL_* codes; vm_last_error() holds the detail. */
+#ifndef MURAL_NET_TASK_H
+#define MURAL_NET_TASK_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "core/err.h"
+#include "net/wire.h"
+
+#define VM_ANY            (-1)        /* wildcard source or tag */
+#define VM_LAUNCHER_TID   1           /* the launcher's task id */
+#define VM_NOTIFY_EXIT    1           /* vm_notify: these tasks exiting */
+#define VM_NOTIFY_HOST    2           /* vm_notify: these hosts (0-based indices) lost */
+#define VM_DEATH_EXIT     0           /* kinds in a notification and in DEAD */
+#define VM_DEATH_SIGNAL   1
+#define VM_DEATH_NOSTART  2
+#define VM_DEATH_HOST     3
+#define VM_MAX_ACTIONS    256         /* action ids 0..255 */
+
+/* A received message.  Unpack with the wire_get_* functions on &m->rd. */
+typedef struct vm_msg {
+    int src;                  /* sender tid */
+    int tag;                  /* message tag */
+    size_t len;               /* payload bytes */
+    wire_reader rd;           /* reader over the payload */
+    uint8_t *data;            /* private: payload storage */
+    struct vm_msg *next;      /* private */
+} vm_msg;
+
+typedef struct vm_host {
+    const char *name;         /* as in the hostfile */
+    int port, slots;
+    int alive;                /* 1 while its daemon session is up */
+} vm_host;
+
+/* Called (launcher only) for each line a task printed; stream 1 = stdout, 2 = stderr. */
+typedef void vm_output_fn(int tid, int stream, const char *line, size_t len, void *ud);
+/* An action handler: called by vm_dispatch for a message whose tag is the action id.  The
+ * message is freed after it returns; a non-zero return ends vm_dispatch_loop with that value. */
+typedef int vm_action_fn(vm_msg *m, void *ud);
+
+/* Starts a session as launcher: reads the hostfile and the secret file (owner-only), connects
+ * to and authenticates with every daemon (within timeout seconds each).  Hosts whose daemon
+ * cannot be reached make it fail (MURAL_ECLOSED, MURAL_EAUTH, ...). */
+int  vm_launch(const char *hostfile_path, const char *secret_file, double timeout);
+/* Joins the session as a spawned task, from the MURAL_* environment (MURAL_ENOENT if absent). */
+int  vm_attach(void);
+/* Ends the session for this process: a launcher tells every daemon BYE (which kills any task
+ * still running), a task closes its connections after flushing what it queued (bounded). */
+void vm_exit(void);
+/* Detail text of the last failure in this process. */
+const char *vm_last_error(void);
+
+int  vm_mytid(void);                 /* this task's tid, or MURAL_EINVAL before init */
+int  vm_parent(void);                /* spawner's tid; 0 for the launcher */
+/* Hosts of the session (the launcher's hostfile; tasks only know the count, names NULL). */
+int  vm_config(const vm_host **hosts, int *n);
+
+/* Launcher only: starts n copies of program (a name in the daemons' program directory) with
+ * argv (NULL-terminated, without argv[0]; may be NULL), on host index `host` or, with host < 0,
+ * spread over the hosts in proportion to their slots.  tids[i] gets each new tid or a negative
+ * code.  Returns how many started (>= 0) or a negative code.  MURAL_EUNSUP in a task. */
+int  vm_spawn(const char *program, char *const argv[], int host, int n, int *tids);
+/* Launcher only: sends sig (e.g. 9) to task tid through its daemon. */
+int  vm_kill(int tid, int sig);
+/* Asks for a message with `tag` when any of the n tasks exits (VM_NOTIFY_EXIT) or hosts is
+ * lost (VM_NOTIFY_HOST).  The message's src is the dead task (or 0 for a host) and it carries
+ * int32 tid (or host), int32 kind (VM_DEATH_*), int32 code.  Already-dead targets notify now. */
+int  vm_notify(int what, int tag, const int *list, int n);
+/* Launcher only: callback for forwarded output (NULL drops it). */
+void vm_set_output(vm_output_fn *fn, void *ud);
+
+/* The send buffer: vm_initsend empties it and returns it for wire_put_*. */
+wire_buf *vm_initsend(void);
+/* Sends the send buffer to tid with tag (tag >= 0).  Blocks until it is handed to the kernel
+ * while still reading incoming data.  MURAL_EPEER if tid is dead or unknown. */
+int  vm_send(int tid, int tag);
+/* As vm_send, with extra bytes appended to the payload straight from the caller's memory
+ * (scatter/gather, no copy): for images and other large blocks. */
+int  vm_sendv(int tid, int tag, const void *extra, size_t extra_len);
+/* Sends the send buffer to each of n tids (self skipped); returns the first error. */
+int  vm_mcast(const int *tids, int n, int tag);
+/* Receives the first queued message matching src and tag (VM_ANY for either), waiting up to
+ * timeout seconds (< 0: forever).  *out must be freed with vm_msg_free.  MURAL_ETIMEDOUT;
+ * MURAL_EPEER when src is a dead task and nothing of it is queued, or (tasks) the launcher is
+ * gone. */
+int  vm_recv(int src, int tag, double timeout, vm_msg **out);
+/* Non-blocking receive: MURAL_EAGAIN when nothing matches now. */
+int  vm_nrecv(int src, int tag, vm_msg **out);
+/* 1 if a matching message is queued (after reading what has arrived), else 0; never blocks. */
+int  vm_probe(int src, int tag);
+void vm_msg_free(vm_msg *m);
+/* Runs the poll loop for up to timeout seconds (launcher duties, reading ahead). */
+int  vm_serve(double timeout);
+
+/* Groups (served by the launcher).  join returns the instance number (>= 0). */
+int  vm_joingroup(const char *group);
+int  vm_lvgroup(const char *group);
+int  vm_gsize(const char *group);
+/* Returns when count members of group have called it; MURAL_EPEER if a member died. */
+int  vm_barrier(const char *group, int count);
+/* Sends the send buffer to every member of group except the caller. */
+int  vm_bcast(const char *group, int tag);
+/* Tids of the group's members into tids (cap entries); returns the member count. */
+int  vm_gmembers(const char *group, int *tids, int cap);
+
+/* Action tables (PVR-style active messages). */
+int  vm_action_set(int action, vm_action_fn *fn, void *ud);     /* fn NULL removes */
+/* Receives one message (up to timeout seconds) and runs the handler for its tag: returns the
+ * handler's value, MURAL_ENOENT (no handler; message dropped) or a receive error. */
+int  vm_dispatch(double timeout);
+/* Dispatches until a handler returns non-zero (returned) or a receive fails. */
+int  vm_dispatch_loop(void);
+
+#endif
