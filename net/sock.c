@@ -168,6 +168,12 @@ int sock_read_full(int fd, void *p, size_t n, double timeout, mural_error *e)
     double end = clock_now() + timeout;
     char *c = p;
     while (n) {
+        /* With a deadline, wait first: a blocking descriptor must not block in read(). */
+        if (timeout >= 0) {
+            double left = end - clock_now();
+            int rc = sock_wait(fd, POLLIN, left > 0 ? left : 0, e);
+            if (rc) return rc;
+        }
         ssize_t got = read(fd, c, n);
         if (got > 0) { c += got; n -= (size_t)got; continue; }
         if (got == 0) return err_set(e, MURAL_ECLOSED, "connection closed by peer");

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# The daemon against bad clients: a group-readable secret refused at start, a wrong secret
+# refused, a replayed handshake refused, garbage and oversize frames and a silent client
+# dropped, connections over the limit refused — and after each a real session still works.
+. "$(dirname "$0")/vm_common.inc"
+chmod 640 "$WORK/secret"
+if timeout 10 "$BIN/murald" --foreground --bind 127.0.0.1 --port "$PORT_BASE" \
+     --secret "$WORK/secret" --programs "$BIN" 2> "$WORK/err"; then
+  fail "murald started with a group-readable secret"
+fi
+grep -q 'readable by group' "$WORK/err" || fail "no reason given: $(cat "$WORK/err")"
+chmod 600 "$WORK/secret"
+start_daemon 127.0.0.1 --handshake-timeout 1 --max-sessions 3
+port=$LAST_PORT
+still_serves() { vmtest --n 3 ring > "$WORK/out" 2>&1 || { cat "$WORK/out"; fail "daemon stopped serving after $1"; }; }
+# Wrong secret (launcher side): refused, the launcher exits with status 3.
+(umask 077; echo "not-the-cluster-secret-0123456789" > "$WORK/wrong")
+timeout 60 "$BIN/mural-vmtest" --hosts "$WORK/hosts" --secret "$WORK/wrong" ring > "$WORK/out" 2>&1
+rc=$?
+[ "$rc" = 3 ] || { cat "$WORK/out"; fail "wrong secret: status $rc, want 3"; }
+grep -q 'cluster secret' "$WORK/out" || fail "wrong secret: no reason"
+grep -q 'handshake failed' "$WORK"/murald-*.log || fail "daemon did not log the failed handshake"
+still_serves "a wrong secret"
+for k in replay garbage oversize silent busy; do
+  timeout 60 "$BIN/mural-vmtest" --raw "$k" 127.0.0.1 "$port" "$WORK/secret" || fail "raw $k"
+  still_serves "$k"
+done
+no_leftovers /dev/null
+echo "vm_security: ok"

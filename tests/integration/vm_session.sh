@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Three daemons on 127.0.0.1/.2/.3, 8 tasks spread over them: ring pass (with forwarded
+# stdout/stderr lines), all-to-all 1 MiB messages with checksums, barrier and broadcast in a
+# group, refused spawns; after each session no task or handler process is left.
+. "$(dirname "$0")/vm_common.inc"
+start_daemon 127.0.0.1
+start_daemon 127.0.0.2
+start_daemon 127.0.0.3
+for t in ring alltoall group spawnbad; do
+  vmtest --pids "$WORK/pids-$t" "$t" > "$WORK/out-$t" 2>&1 || { cat "$WORK/out-$t"; fail "$t"; }
+  no_leftovers "$WORK/pids-$t"
+  grep -v '^\[t' "$WORK/out-$t"
+done
+# Output forwarding: one stdout and one stderr line per task, prefixed with its tid.
+n=$(grep -c '^\[t[0-9a-f]*\] ring ok index' "$WORK/out-ring")
+e=$(grep -c '^\[t[0-9a-f]* err\] stderr line from index' "$WORK/out-ring")
+[ "$n" = 8 ] && [ "$e" = 8 ] || { cat "$WORK/out-ring"; fail "forwarded $n stdout / $e stderr lines, want 8/8"; }
+grep -q 'started mural-vmtest' "$WORK"/murald-*.log || fail "daemon logs do not show spawns"
+echo "vm_session: ok"
