@@ -7,8 +7,9 @@
 #include "core/scene.h"
 #include "render/run/proto.h"
 
-/* The scene a source names (built-in or parsed text).  Errors: MURAL_ENOENT, the parser's. */
-int  run_load_scene(const run_source *src, scene *s, mural_error *e);
+/* The scene a source names (built-in or parsed text), with the params' camera path
+ * override applied.  Errors: MURAL_ENOENT, the parser's, MURAL_EINVAL (bad orbit). */
+int  run_load_scene(const run_source *src, const run_params *p, scene *s, mural_error *e);
 /* Frames [first, first + count) the params select from the scene's path, clamped; OUT. */
 void run_frame_range(const run_params *p, const scene *s, int *first, int *count);
 /* Image planes of the pieces nodes send for params/scene: IMG_RGBA8 or IMG_RGBAF. */

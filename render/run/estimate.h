@@ -9,10 +9,13 @@
 #include "core/scene.h"
 #include "render/balance/balance.h"
 
+/* Weights measured with mural-render --tile on this project's rasterizer (doc/sort-first.md):
+ * a triangle costs about 110 ns to set up and bin, any pixel about 35 ns to clear, encode and
+ * send, a covered pixel some 20 ns more to fill.  Only ratios matter. */
 #define EST_CELL       16       /* pixels per cost-map cell side */
-#define EST_PRIM       1.0      /* cost of one triangle's setup */
-#define EST_PIXEL      (1.0 / 64) /* cost of one pixel of a triangle's bounding box */
-#define EST_BACKGROUND (1.0 / 256) /* cost of any pixel (clear, encode) */
+#define EST_PRIM       1.0      /* one triangle */
+#define EST_PIXEL      0.2      /* one pixel of a triangle's bounding box */
+#define EST_BACKGROUND 0.3      /* any pixel of the screen */
 
 /* Loads the scene's meshes (none for a volume scene) and sets up the cost map.  OUT. */
 int  est_open(const scene *s, mesh **meshes, int *n, lb_costmap *m, mural_error *e);

@@ -49,16 +49,21 @@ int run_check_params(const run_params *p, mural_error *e)
     return 0;
 }
 
-int run_load_scene(const run_source *src, scene *s, mural_error *e)
+int run_load_scene(const run_source *src, const run_params *p, scene *s, mural_error *e)
 {
     if (src->builtin[0]) {
         if (scenes_get(src->builtin, s) != 0)
             return err_set(e, MURAL_ENOENT, "no built-in scene '%s'", src->builtin);
-        return 0;
+    } else {
+        int rc = scene_parse(src->text ? src->text : "", src->text ? src->len : 0, src->name, s, e);
+        if (rc) return rc;
+        snprintf(s->dir, sizeof s->dir, "%s", src->dir);
     }
-    int rc = scene_parse(src->text ? src->text : "", src->text ? src->len : 0, src->name, s, e);
-    if (rc) return rc;
-    snprintf(s->dir, sizeof s->dir, "%s", src->dir);
+    if (p->orbit_set) {
+        if (p->orbit.axis < 0 || p->orbit.axis > 2 || p->orbit.frames < 1 || p->orbit.frames > 100000)
+            return err_set(e, MURAL_EINVAL, "orbit: axis must be x, y or z and frames 1..100000");
+        s->path = p->orbit;
+    }
     return 0;
 }
 
@@ -179,7 +184,7 @@ int run_master(comm *c, const run_params *p, const run_source *src, const run_si
     memset(&m, 0, sizeof m);
     m.c = c; m.p = p; m.sink = sink; m.res = res; m.e = e;
     m.nranks = comm_size(c);
-    if ((rc = run_load_scene(src, &m.s, e)) != 0) return rc;
+    if ((rc = run_load_scene(src, p, &m.s, e)) != 0) return rc;
     run_frame_range(p, &m.s, &m.first, &m.count);
     m.alive = mem_alloc((size_t)m.nranks);
     if (!m.alive) return err_set(e, MURAL_ENOMEM, "out of memory");

@@ -75,6 +75,11 @@ int proto_pack_setup(wire_buf *b, const run_params *p, const run_source *s)
     wire_put_i32(b, p->fail_rank);
     wire_put_i32(b, p->fail_after);
     wire_put_i32(b, p->fail_mode);
+    wire_put_i32(b, p->orbit_set);
+    wire_put_i32(b, p->orbit.axis);
+    wire_put_float(b, p->orbit.start_deg);
+    wire_put_float(b, p->orbit.end_deg);
+    wire_put_i32(b, p->orbit.frames);
     put_name(b, s->builtin);
     put_name(b, s->name);
     put_name(b, s->dir);
@@ -100,6 +105,11 @@ int proto_unpack_setup(wire_reader *r, run_params *p, run_source *s, mural_error
     rc |= wire_get_i32(r, &v[11], e);
     rc |= wire_get_i32(r, &v[12], e);
     rc |= wire_get_i32(r, &v[13], e);
+    rc |= wire_get_i32(r, &v[14], e);
+    rc |= wire_get_i32(r, &v[15], e);
+    rc |= wire_get_float(r, &p->orbit.start_deg, e);
+    rc |= wire_get_float(r, &p->orbit.end_deg, e);
+    rc |= wire_get_i32(r, &p->orbit.frames, e);
     rc |= get_name(r, s->builtin, sizeof s->builtin, e);
     rc |= get_name(r, s->name, sizeof s->name, e);
     rc |= get_name(r, s->dir, sizeof s->dir, e);
@@ -111,6 +121,8 @@ int proto_unpack_setup(wire_reader *r, run_params *p, run_source *s, mural_error
     p->precision = v[5]; p->threads = v[6]; p->first = v[7]; p->count = v[8];
     p->compositors = v[9]; p->fail_rank = v[11]; p->fail_after = v[12];
     p->fail_mode = v[13];
+    p->orbit_set = v[14];
+    p->orbit.axis = v[15];
     s->text = text;
     s->len = n;
     return 0;

@@ -25,6 +25,7 @@
 #include <stddef.h>
 
 #include "core/err.h"
+#include "core/camera.h"
 #include "core/image.h"
 #include "net/comm.h"
 
@@ -50,6 +51,8 @@ typedef struct run_params {
     int    first, count;           /* frames [first, first + count); count 0 = whole path */
     int    compositors;            /* sort-last tree: extra compositing ranks (unused yet) */
     double timeout;                /* seconds without any progress before the run fails */
+    int    orbit_set;              /* 1: use `orbit` instead of the scene's camera path */
+    camera_path orbit;
     /* Fault injection for tests: node rank `fail_rank`, at its `fail_after`-th task
      * (0 = never), stops dead (fail_mode 0) or sends that piece truncated (fail_mode 1). */
     int    fail_rank, fail_after, fail_mode;

@@ -18,6 +18,7 @@
 #include "render/run/estimate.h"
 
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #define SF_PREFETCH 2
@@ -300,8 +301,9 @@ static void retire(sf *x, sf_frame *f)
             char js[4096];
             int k = snprintf(js, sizeof js,
                              "{\"frame\": %d, \"mode\": \"sort-first\", \"balance\": \"%s\", "
-                             "\"tasks\": %d, \"lb\": %.4f, \"wall_s\": %.6f, \"nodes\": [",
-                             f->frame, x->lb->name, f->ntasks, lbv, clock_now() - f->t_start);
+                             "\"tasks\": %d, \"lb\": %.4f, \"lb_dedicated\": %.4f, \"wall_s\": %.6f, "
+                             "\"nodes\": [",
+                             f->frame, x->lb->name, f->ntasks, lbv, lbd, clock_now() - f->t_start);
             int first = 1;
             for (int r = RUN_FIRST_NODE; r < n && k < (int)sizeof js - 100; r++) {
                 if (!m->alive[r]) continue;
@@ -322,6 +324,11 @@ static void retire(sf *x, sf_frame *f)
             }
         }
     }
+    if (getenv("MURAL_DEBUG_PLAN"))
+        for (int t = 0; t < f->ntasks; t++)
+            fprintf(stderr, "frame %d task %d rect %d,%d %dx%d owner %d cpu %.3f ms\n", f->frame, t,
+                    f->t[t].rect.x, f->t[t].rect.y, f->t[t].rect.w, f->t[t].rect.h, f->t[t].owner,
+                    f->t[t].cpu * 1e3);
     mem_free(cpu);
     mem_free(tiles);
     mem_free(f->t);

@@ -1,0 +1,61 @@
+/* Tests for frame file names (render/frameout.h). */
+#include "render/frameout.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "tests/test_main.h"
+
+static void test_patterns(void **state)
+{
+    (void)state;
+    char b[64];
+    mural_error e = { 0 };
+    assert_int_equal(frameout_path("f/%04d.png", 7, b, sizeof b, &e), 0);
+    assert_string_equal(b, "f/0007.png");
+    assert_int_equal(frameout_path("x%d-100%%.ppm", 123, b, sizeof b, &e), 0);
+    assert_string_equal(b, "x123-100%.ppm");
+    assert_int_equal(frameout_path("%5d", 42, b, sizeof b, &e), 0);
+    assert_string_equal(b, "   42");
+    assert_int_equal(frameout_check("plain.png", 1, &e), 0);
+    assert_int_equal(frameout_check("plain.png", 0, &e), MURAL_EINVAL);
+    assert_int_equal(frameout_check("%s.png", 0, &e), MURAL_EINVAL);
+    assert_int_equal(frameout_check("%d%d.png", 0, &e), MURAL_EINVAL);
+    assert_int_equal(frameout_check("%n.png", 0, &e), MURAL_EINVAL);
+    assert_int_equal(frameout_check("%099d.png", 0, &e), MURAL_EINVAL);
+    assert_int_equal(frameout_check("", 1, &e), MURAL_EINVAL);
+    assert_int_equal(frameout_path("%s", 1, b, sizeof b, &e), MURAL_EINVAL);
+    assert_int_equal(frameout_path("abcdefgh%019d", 1, b, 16, &e), MURAL_ERANGE);
+}
+
+static void test_mkdirs(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/mural-frameout-XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char path[256];
+    snprintf(path, sizeof path, "%s/a/b/0001.png", dir);
+    assert_int_equal(frameout_mkdirs(path, NULL), 0);
+    struct stat st;
+    snprintf(path, sizeof path, "%s/a/b", dir);
+    assert_int_equal(stat(path, &st), 0);
+    assert_true(S_ISDIR(st.st_mode));
+    assert_int_equal(frameout_mkdirs("nofolder.png", NULL), 0);
+    rmdir(path);
+    snprintf(path, sizeof path, "%s/a", dir);
+    rmdir(path);
+    rmdir(dir);
+}
+
+int main(int argc, char **argv)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_patterns),
+        cmocka_unit_test(test_mkdirs),
+    };
+    if (argc > 1) cmocka_set_test_filter(argv[1]);
+    return cmocka_run_group_tests_name("frameout", tests, NULL, NULL);
+}

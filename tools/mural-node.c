@@ -1,0 +1,44 @@
+/* mural-node: the task murald starts for every collector and render node of a run.  It joins
+ * the session (net/task.h), receives its rank table from the launcher, and runs the run
+ * layer's worker (render/run/run.h) until the launcher says stop.  Errors go to stderr, which
+ * murald forwards to the launcher line by line. */
+#include <stdio.h>
+#include <string.h>
+
+#include "core/log.h"
+#include "net/comm_vm.h"
+#include "net/task.h"
+#include "render/run/run.h"
+
+#define RANKS_TAG 100
+
+int main(int argc, char **argv)
+{
+    if (argc > 1 && (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h"))) {
+        printf("usage: mural-node\n"
+               "Started by murald for `mural render`; not meant to be run by hand.\n"
+               "It joins the session named by its MURAL_* environment, takes its rank, and\n"
+               "works as collector or render node until the launcher says stop.\n");
+        return 0;
+    }
+    int rc = vm_attach();
+    if (rc) {
+        fprintf(stderr, "mural-node: cannot join a session: %s (%s)\n", err_str(rc), vm_last_error());
+        return 1;
+    }
+    char prefix[64];
+    snprintf(prefix, sizeof prefix, "mural-node t%d", vm_mytid());
+    log_set_prefix(prefix);
+    comm *c = NULL;
+    mural_error e = { 0, "" };
+    rc = comm_vm_accept(RANKS_TAG, 60.0, &c);
+    if (rc) {
+        fprintf(stderr, "mural-node: no rank table from the launcher: %s\n", err_str(rc));
+    } else {
+        rc = run_worker(c, &e);
+        if (rc) fprintf(stderr, "mural-node rank %d: %s\n", comm_rank(c), err_text(&e, rc));
+        comm_destroy(c);
+    }
+    vm_exit();
+    return rc ? 1 : 0;
+}
