@@ -4,6 +4,7 @@
  * murald forwards to the launcher line by line. */
 #include <stdio.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "core/log.h"
 #include "net/comm_vm.h"
@@ -15,12 +16,14 @@
 int main(int argc, char **argv)
 {
     if (argc > 1 && (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h"))) {
-        printf("usage: mural-node\n"
+        printf("usage: mural-node [-v]\n"
                "Started by murald for `mural render`; not meant to be run by hand.\n"
                "It joins the session named by its MURAL_* environment, takes its rank, and\n"
-               "works as collector or render node until the launcher says stop.\n");
+               "works as collector or render node until the launcher says stop.\n"
+               "  -v   say which rank and pid this task is (mural render --verbose)\n");
         return 0;
     }
+    int verbose = argc > 1 && !strcmp(argv[1], "-v");
     int rc = vm_attach();
     if (rc) {
         fprintf(stderr, "mural-node: cannot join a session: %s (%s)\n", err_str(rc), vm_last_error());
@@ -35,6 +38,9 @@ int main(int argc, char **argv)
     if (rc) {
         fprintf(stderr, "mural-node: no rank table from the launcher: %s\n", err_str(rc));
     } else {
+        if (verbose)
+            fprintf(stderr, "mural-node: rank %d pid %ld %s\n", comm_rank(c), (long)getpid(),
+                    comm_rank(c) == RUN_COLLECTOR ? "collector" : "render");
         rc = run_worker(c, &e);
         if (rc) fprintf(stderr, "mural-node rank %d: %s\n", comm_rank(c), err_text(&e, rc));
         comm_destroy(c);

@@ -46,6 +46,7 @@ static void usage(FILE *f)
         "  -o PATTERN              output frames, e.g. 'frames/%%04d.png' (.png or .ppm)\n"
         "  --stats FILE            per-frame statistics as JSON lines\n"
         "  --quiet                 no progress line\n"
+        "  --verbose               node tasks say their rank and pid\n"
         "exit status: 0 all frames written, 1 the run failed, 2 bad usage, 3 cannot reach the cluster\n");
 }
 
@@ -191,13 +192,14 @@ static int cmd_render(int argc, char **argv)
     const char *secret = default_path("MURAL_SECRET", "secret", sb, sizeof sb);
     const char *scene_arg = NULL, *out = NULL, *stats = NULL;
     long nodes = 0, v;
-    int quiet = 0;
+    int quiet = 0, verbose = 0;
     for (int i = 2; i < argc; i++) {
         const char *a = argv[i];
         const char *val = i + 1 < argc ? argv[i + 1] : NULL;
         int bad = 0;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) { usage(stdout); return 0; }
         else if (!strcmp(a, "--quiet")) quiet = 1;
+        else if (!strcmp(a, "--verbose")) verbose = 1;
         else if (a[0] != '-') { if (scene_arg) bad = 1; scene_arg = a; }
         else if (!val) bad = 1;
         else {
@@ -306,7 +308,9 @@ static int cmd_render(int argc, char **argv)
     int status = 1;
     if (!tids) { fprintf(stderr, "mural: out of memory\n"); goto out; }
     tids[0] = vm_mytid();
-    int started = vm_spawn("mural-node", NULL, -1, n - 1, tids + 1);
+    char vflag[] = "-v";
+    char *nargv[] = { verbose ? vflag : NULL, NULL };
+    int started = vm_spawn("mural-node", nargv, -1, n - 1, tids + 1);
     if (started != n - 1) {
         fprintf(stderr, "mural: started %d of %d node tasks: %s\n", started < 0 ? 0 : started, n - 1,
                 vm_last_error());

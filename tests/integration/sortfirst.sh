@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# Sort-first across real daemons: three murald on 127.0.0.1-3, `mural render` with P = 1, 2,
+# 3, 4 and 7 render nodes and every balancer; every frame must be bit-identical to
+# mural-render's.  Then a render node is killed with SIGKILL mid-orbit: the run must still
+# write every frame bit-identical, say the node died, and leave no process behind.
+. "$(dirname "$0")/vm_common.inc"
+for a in 127.0.0.1 127.0.0.2 127.0.0.3; do start_daemon "$a"; done
+cat > "$WORK/s.scene" <<'SCENE'
+image 160 120
+background 0.1 0.1 0.2
+eye 0 0.4 3.4
+near 0.5
+far 10
+orbit y 0 40 3
+mesh builtin:sphere
+  scale 0.5
+  translate -0.6 0 0
+  color 0.9 0.3 0.2
+mesh builtin:torus
+  scale 0.45
+  translate 0.6 0.1 0
+  shading flat
+mesh builtin:cube
+  scale 0.3
+  translate 0 -0.7 0.2
+SCENE
+for f in 0 1 2; do
+  "$BIN/mural-render" "$WORK/s.scene" --frame $f -o "$WORK/ref$f.png" >/dev/null || fail "mural-render frame $f"
+done
+M() { timeout 120 "$BIN/mural" render "$@" --hostfile "$WORK/hosts" --secret "$WORK/secret" --quiet; }
+for p in 1 2 3 4 7; do
+  for b in static dynamic adaptive reactive; do
+    out="$WORK/p$p-$b"
+    M "$WORK/s.scene" --nodes $p --balance $b -o "$out/%04d.png" --stats "$out.jsonl" \
+      2> "$WORK/log" || { cat "$WORK/log" >&2; fail "P=$p $b: mural render failed"; }
+    for f in 0 1 2; do
+      "$BIN/mural-imgdiff" "$out/000$f.png" "$WORK/ref$f.png" >/dev/null ||
+        fail "P=$p $b: frame $f differs from mural-render"
+    done
+    [ "$(wc -l < "$out.jsonl")" = 3 ] || fail "P=$p $b: expected 3 stats lines"
+  done
+  echo "P=$p: all balancers bit-identical"
+done
+
+# kill -9 of a render node mid-orbit
+cat > "$WORK/k.scene" <<'SCENE'
+image 200 150
+eye 0 0.3 3.2
+near 0.5
+far 10
+orbit y 0 120 10
+mesh builtin:sphere
+  scale 0.6
+mesh builtin:torus
+  scale 0.4
+  translate 0.5 0.4 0.3
+SCENE
+M "$WORK/k.scene" --nodes 4 --balance dynamic --verbose --timeout 60 -o "$WORK/k/%04d.png" \
+  2> "$WORK/klog" &
+mpid=$!
+victim=""
+for _ in $(seq 200); do
+  victim=$(sed -n 's/.*mural-node: rank [2-9] pid \([0-9]*\) render.*/\1/p' "$WORK/klog" | head -1)
+  [ -n "$victim" ] && [ -f "$WORK/k/0001.png" ] && break
+  sleep 0.05
+done
+[ -n "$victim" ] || { cat "$WORK/klog" >&2; fail "no render node announced itself"; }
+kill -KILL "$victim" 2>/dev/null || fail "could not kill node pid $victim"
+wait $mpid || { cat "$WORK/klog" >&2; fail "the run failed after a node was killed"; }
+grep -q "died" "$WORK/klog" || { cat "$WORK/klog" >&2; fail "the run did not report the dead node"; }
+for f in $(seq 0 9); do
+  "$BIN/mural-render" "$WORK/k.scene" --frame $f -o "$WORK/kref.png" >/dev/null
+  "$BIN/mural-imgdiff" "$WORK/k/$(printf %04d $f).png" "$WORK/kref.png" >/dev/null ||
+    fail "after the kill: frame $f differs"
+done
+echo "kill -9 of node pid $victim mid-orbit: 10 frames bit-identical"
+no_leftovers /dev/null
+echo "sortfirst: ok"
