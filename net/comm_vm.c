@@ -12,7 +12,7 @@ typedef struct parked { vm_msg *m; int rank; struct parked *next; } parked;
 typedef struct vcomm {
     comm           base;
     int           *tids;
-    unsigned char *dead, *told;
+    unsigned char *dead, *told, *drained;
     parked        *head, *tail;
 } vcomm;
 
@@ -82,6 +82,28 @@ static int deliver(vm_msg *m, void **buf, size_t *len)
     return 0;
 }
 
+/* Reads and parks everything that arrives within a short grace period. */
+static void drain(vcomm *v)
+{
+    double until = clock_now() + 0.2;
+    for (;;) {
+        double left = until - clock_now();
+        vm_msg *m;
+        if (left <= 0 || vm_recv(VM_ANY, VM_ANY, left, &m) != 0) return;
+        if (m->tag == COMM_VM_NOTIFY_TAG) {
+            int32_t tid = 0;
+            wire_get_i32(&m->rd, &tid, NULL);
+            int r = rank_of(v, tid);
+            if (r >= 0) v->dead[r] = 1;
+            vm_msg_free(m);
+            continue;
+        }
+        int r = rank_of(v, m->src);
+        if (r < 0) { vm_msg_free(m); continue; }
+        if (park(v, m, r) != 0) return;
+    }
+}
+
 static int vrecv(comm *c, int src, int tag, double timeout, void **buf, size_t *len, int *from)
 {
     vcomm *v = (vcomm *)c;
@@ -90,6 +112,15 @@ static int vrecv(comm *c, int src, int tag, double timeout, void **buf, size_t *
         vm_msg *m = unpark(v, src, tag, from);
         if (m) return deliver(m, buf, len);
         int gone = dead_source(v, src);
+        if (gone >= 0 && !v->drained[gone]) {
+            /* The death notice comes through the daemon, the dead task's last messages over
+             * its own connection: read what is already there before reporting the death,
+             * so a task's final error message is not lost. */
+            v->drained[gone] = 1;
+            if (src == COMM_ANY) v->told[gone] = 0;
+            drain(v);
+            continue;
+        }
         if (gone >= 0) { *from = gone; return MURAL_EPEER; }
         double left = -1;
         if (timeout >= 0) {
@@ -126,6 +157,7 @@ static void vdestroy(comm *c)
     mem_free(v->tids);
     mem_free(v->dead);
     mem_free(v->told);
+    mem_free(v->drained);
     mem_free(v);
 }
 
@@ -140,7 +172,8 @@ int comm_vm_create(const int *tids, int n, int rank, double timeout, comm **out)
     v->tids = mem_alloc_array((size_t)n, sizeof *v->tids);
     v->dead = mem_calloc((size_t)n, 1);
     v->told = mem_calloc((size_t)n, 1);
-    if (!v->tids || !v->dead || !v->told) { vdestroy(&v->base); return MURAL_ENOMEM; }
+    v->drained = mem_calloc((size_t)n, 1);
+    if (!v->tids || !v->dead || !v->told || !v->drained) { vdestroy(&v->base); return MURAL_ENOMEM; }
     memcpy(v->tids, tids, (size_t)n * sizeof *tids);
     v->base.ops = &vm_ops;
     v->base.rank = rank;
