@@ -184,7 +184,7 @@ static void test_strategies_match_reference(void **state)
         for (size_t pi = 0; pi < sizeof ps / sizeof *ps; pi++) {
             int P = ps[pi];
             for (int op = COMP_DEPTH; op <= COMP_OVER; op++)
-                for (int variant = 0; variant < 4; variant++) {
+                for (int variant = 0; variant < 8; variant++) {
                     rng = (unsigned)(1000 * si + 100 * P + 10 * op + variant);
                     int order[MAXP];
                     for (int i = 0; i < P; i++) order[i] = i;
@@ -200,7 +200,8 @@ static void test_strategies_match_reference(void **state)
                     j.die = -1;
                     j.pieces = pieces;
                     j.p = (comp_params){ op, W, H, variant & 2 ? P - 1 : 0,
-                                         variant & 1 ? order : NULL, 100, 0, 0 };
+                                         variant & 1 ? order : NULL, 100, 0, 0,
+                                         variant & 4 ? COMP_WIRE_RAW : COMP_WIRE_RLE };
                     int rcs[MAXP];
                     run_job(&j, P, rcs);
                     for (int r = 0; r < P; r++) {
@@ -229,10 +230,26 @@ static void test_strategies_match_reference(void **state)
     }
 }
 
-/* Binary swap of P = 4 full-frame opaque images of 32 x 16: a non-root rank sends half,
- * then a quarter of the frame, then its quarter to the root, each with a 24-byte header:
- * 8 bytes a pixel * 512 * (1/2 + 1/4 + 1/4) + 3 * 24. */
-static void test_bswap_bytes(void **state)
+static void run_bytes(job *j, image *pieces, const char *name, int wire, int w, int h)
+{
+    memset(j, 0, sizeof *j);
+    j->s = comp_strategy_find(name);
+    assert_non_null(j->s);
+    j->die = -1;
+    j->pieces = pieces;
+    j->p = (comp_params){ COMP_DEPTH, w, h, 0, NULL, 0, 0, 0, wire };
+    int rcs[4];
+    run_job(j, 4, rcs);
+    for (int r = 0; r < 4; r++) assert_int_equal(rcs[r], 0);
+}
+
+/* Bytes sent, from the formulas.  Binary swap of P = 4 full-frame opaque 32 x 16 images: a
+ * non-root rank sends half, then a quarter of the frame, then its quarter to the root, 8
+ * bytes a pixel, each message with a 28-byte piece header: 8 * 512 * (1/2 + 1/4 + 1/4) +
+ * 3 * 28.  With RLE each message also carries the 32-byte stream header and one 8-byte run
+ * pair (every pixel is active).  Direct send: each rank sends 3 bands of 4 rows (128
+ * pixels) plus its own band to the root. */
+static void test_bytes_sent(void **state)
 {
     (void)state;
     static job j;
@@ -241,29 +258,44 @@ static void test_bswap_bytes(void **state)
         assert_int_equal(image_init(&pieces[r], 32, 16, IMG_RGBA8 | IMG_DEPTH), 0);
         for (int i = 0; i < 512; i++) pieces[r].depth[i] = 0.5f;
     }
-    memset(&j, 0, sizeof j);
-    j.s = comp_strategy_find("bswap");
-    assert_non_null(j.s);
-    j.die = -1;
-    j.pieces = pieces;
-    j.p = (comp_params){ COMP_DEPTH, 32, 16, 0, NULL, 0, 0, 0 };
-    int rcs[4];
-    run_job(&j, 4, rcs);
-    for (int r = 0; r < 4; r++) assert_int_equal(rcs[r], 0);
-    assert_int_equal(j.st[1].bytes_sent, 8 * 512 + 3 * 24);
-    assert_int_equal(j.st[0].bytes_sent, 8 * 512 * 3 / 4 + 2 * 24);   /* root keeps its quarter */
+    run_bytes(&j, pieces, "bswap", COMP_WIRE_RAW, 32, 16);
+    assert_int_equal(j.st[1].bytes_sent, 8 * 512 + 3 * 28);
+    assert_int_equal(j.st[0].bytes_sent, 8 * 512 * 3 / 4 + 2 * 28);   /* root keeps its quarter */
     assert_int_equal(j.st[1].msgs_sent, 3);
-    /* direct send: each rank sends 3 bands of 4 rows (512/4 pixels each) plus its own band */
     job_free(&j, 4);
-    memset(&j, 0, sizeof j);
-    j.s = comp_strategy_find("direct");
-    j.die = -1;
-    j.pieces = pieces;
-    j.p = (comp_params){ COMP_DEPTH, 32, 16, 0, NULL, 0, 0, 0 };
-    run_job(&j, 4, rcs);
-    for (int r = 0; r < 4; r++) assert_int_equal(rcs[r], 0);
-    assert_int_equal(j.st[2].bytes_sent, 4 * (8 * 128 + 24));
+    run_bytes(&j, pieces, "bswap", COMP_WIRE_RLE, 32, 16);
+    assert_int_equal(j.st[1].bytes_sent, 8 * 512 + 3 * (28 + 32 + 8));
     job_free(&j, 4);
+    run_bytes(&j, pieces, "direct", COMP_WIRE_RAW, 32, 16);
+    assert_int_equal(j.st[2].bytes_sent, 4 * (8 * 128 + 28));
+    job_free(&j, 4);
+    for (int r = 0; r < 4; r++) image_fini(&pieces[r]);
+
+    /* sparse images (1 pixel in 16 active): RLE sends far less than raw planes, same frame */
+    for (int r = 0; r < 4; r++) {
+        assert_int_equal(image_init(&pieces[r], 64, 64, IMG_RGBA8 | IMG_DEPTH), 0);
+        for (int i = r; i < 4096; i += 16) {
+            pieces[r].depth[i] = 0.25f;
+            pieces[r].rgba8[4 * i] = (uint8_t)(10 + r);
+        }
+    }
+    for (int si = 0; si < comp_strategy_count(); si++) {
+        const char *name = comp_strategy_at(si)->name;
+        uint64_t raw = 0, rle = 0;
+        image a;
+        run_bytes(&j, pieces, name, COMP_WIRE_RAW, 64, 64);
+        for (int r = 0; r < 4; r++) raw += j.st[r].bytes_sent;
+        a = j.out[0];
+        memset(&j.out[0], 0, sizeof a);
+        job_free(&j, 4);
+        run_bytes(&j, pieces, name, COMP_WIRE_RLE, 64, 64);
+        for (int r = 0; r < 4; r++) rle += j.st[r].bytes_sent;
+        assert_memory_equal(a.rgba8, j.out[0].rgba8, 4 * 4096);
+        assert_memory_equal(a.depth, j.out[0].depth, 4 * 4096);
+        assert_true(rle * 2 < raw);
+        image_fini(&a);
+        job_free(&j, 4);
+    }
     for (int r = 0; r < 4; r++) image_fini(&pieces[r]);
 }
 
@@ -287,7 +319,7 @@ static void test_bad_piece_rejected(void **state)
                 j.s = s;
                 j.die = -1;
                 j.pieces = pieces;
-                j.p = (comp_params){ COMP_OVER, W, H, 0, NULL, 0, 0, 0 };
+                j.p = (comp_params){ COMP_OVER, W, H, 0, NULL, 0, 0, 0, di % 2 };
                 j.faults[P - 1] = (fault){ 1, deltas[di] };  /* its first message */
                 int rcs[MAXP];
                 double t0 = clock_now();
@@ -322,7 +354,7 @@ static void test_dead_rank(void **state)
                 j.s = comp_strategy_at(si);
                 j.die = dead;
                 j.pieces = pieces;
-                j.p = (comp_params){ COMP_DEPTH, W, H, 0, NULL, 0, 0, 0 };
+                j.p = (comp_params){ COMP_DEPTH, W, H, 0, NULL, 0, 0, 0, 0 };
                 int rcs[MAXP];
                 double t0 = clock_now();
                 run_job(&j, P, rcs);
@@ -359,7 +391,7 @@ static void test_tree_compositors(void **state)
                     j.s = s;
                     j.die = -1;
                     j.pieces = pieces;
-                    j.p = (comp_params){ op, W, H, P - 1, order, 40, C, K };
+                    j.p = (comp_params){ op, W, H, P - 1, order, 40, C, K, K ? COMP_WIRE_RAW : COMP_WIRE_RLE };
                     int rcs[MAXP];
                     run_job(&j, P, rcs);
                     for (int r = 0; r < P; r++) assert_int_equal(rcs[r], 0);
@@ -378,7 +410,7 @@ static void test_tree_compositors(void **state)
     j.s = s;
     j.die = -1;
     j.pieces = pieces;
-    j.p = (comp_params){ COMP_DEPTH, W, H, 0, NULL, 0, 1, 2 };   /* R = 4: 3 ops > 1 x 2 */
+    j.p = (comp_params){ COMP_DEPTH, W, H, 0, NULL, 0, 1, 2, 0 };   /* R = 4: 3 ops > 1 x 2 */
     int rcs[MAXP];
     run_job(&j, 5, rcs);
     for (int r = 0; r < 5; r++) assert_int_equal(rcs[r], MURAL_EINVAL);
@@ -400,7 +432,7 @@ static void test_bad_arguments(void **state)
     mural_error e = { 0 };
     assert_int_equal(image_init(&in, 10, 10, IMG_RGBA8 | IMG_DEPTH), 0);
     in.x = 30;                                           /* sticks out of a 37-wide frame */
-    comp_params p = { COMP_DEPTH, W, H, 0, NULL, 0, 0, 0 };
+    comp_params p = { COMP_DEPTH, W, H, 0, NULL, 0, 0, 0, 0 };
     assert_int_equal(comp_run(s, c, &p, &in, &out, NULL, &e), MURAL_EINVAL);
     assert_int_equal(out.width, 0);
     in.x = 0;
@@ -428,7 +460,7 @@ static void test_bad_arguments(void **state)
 
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_strategies_match_reference),
-    cmocka_unit_test(test_bswap_bytes),
+    cmocka_unit_test(test_bytes_sent),
     cmocka_unit_test(test_bad_piece_rejected),
     cmocka_unit_test(test_dead_rank),
     cmocka_unit_test(test_tree_compositors),

@@ -90,7 +90,7 @@ int comp_bswap_run(comm *c, const comp_params *p, const image *in, image *out,
     if (v < 2 * extra) {
         int mate = p->order ? p->order[v ^ 1] : (v ^ 1);
         if (v & 1) {            /* folded: hand everything to the front neighbour */
-            rc = comp_send_piece(c, mate, p->tag, &acc, frame, p->op);
+            rc = comp_send_piece(c, mate, p->tag, &acc, frame, p);
             if (rc) {
                 err_set(e, rc, "bswap: rank %d folding into %d: %s", me, mate, err_str(rc));
                 goto done;
@@ -112,7 +112,7 @@ int comp_bswap_run(comm *c, const comp_params *p, const image *in, image *out,
         for (int s = 0; (1 << s) < n2; s++) {
             int bit = (w >> s) & 1, partner = rank_of_w[w ^ (1 << s)];
             halves(region, h);
-            rc = comp_send_piece(c, partner, p->tag + 1 + s, &acc, h[1 - bit], p->op);
+            rc = comp_send_piece(c, partner, p->tag + 1 + s, &acc, h[1 - bit], p);
             if (rc) {
                 err_set(e, rc, "bswap: rank %d sending to %d: %s", me, partner, err_str(rc));
                 goto done;

@@ -13,10 +13,11 @@
  *    params.order with `over`: c = c_front + (1 - a_front) * c_back.  Strategies group the
  *    pieces differently, so results differ from comp_reference by float rounding only.
  *
- * Pieces travel as sub-images of their bounding rectangle (raw planes, big-endian; see
- * piece.c); every received piece is checked (magic, operator, planes, rectangle inside
- * the region the receiver expects, exact length) and a bad one fails the call with
- * MURAL_EPROTO or MURAL_ETRUNC without touching the output.
+ * Pieces travel as sub-images of their bounding rectangle, active-pixel RLE encoded
+ * (core/rle.h) or as raw big-endian planes (see piece.c); every received piece is checked
+ * (magic, operator, codec, rectangle inside the region the receiver expects, exact length,
+ * the whole RLE stream) and a bad one fails the call with MURAL_EPROTO or MURAL_ETRUNC
+ * without touching the output.
  *
  * Threads: comp_run is called by every rank of the communicator at once (each on the
  * thread that owns its comm), with equal params; it is reentrant. */
@@ -54,7 +55,11 @@ typedef struct comp_params {
                                  * 0 for the other strategies. */
     int        ops_per_task;    /* tree with compositors: K operations per compositing task
                                  * (0: spread the R-1 operations evenly over them) */
+    int        wire;            /* how pieces travel: COMP_WIRE_RLE (0, the default) or
+                                 * COMP_WIRE_RAW; receivers accept either */
 } comp_params;
+
+enum { COMP_WIRE_RLE = 0, COMP_WIRE_RAW = 1 };
 
 typedef struct comp_stats {
     uint64_t bytes_sent;        /* payload bytes this rank sent during the call */

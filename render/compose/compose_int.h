@@ -27,16 +27,20 @@ long comp_blend(image *acc, const image *piece, int op, int piece_in_front);
 int  comp_merge(image *acc, const image *piece, img_rect keep, int op, int piece_in_front,
                 comp_stats *st);
 
-/* Wire form of the part of acc inside r (empty if they do not meet), for operator op.
- * OUT: *buf (mem_alloc'd), *len.  Errors: MURAL_ENOMEM. */
-int  comp_piece_encode(const image *acc, img_rect r, int op, void **buf, size_t *len);
+/* Wire form of the part of acc inside r (empty if they do not meet), for operator op, with
+ * codec COMP_WIRE_RLE or COMP_WIRE_RAW.  OUT: *buf (mem_alloc'd), *len.  Errors:
+ * MURAL_ENOMEM. */
+int  comp_piece_encode(const image *acc, img_rect r, int op, int codec, void **buf,
+                       size_t *len);
 /* Parses a piece sent by rank `from`: checks magic, operator, planes, that its rectangle
  * lies inside `allowed` and that the length is exact.  OUT: *out (zeroed for an empty
  * piece).  Errors: MURAL_EPROTO, MURAL_ETRUNC, MURAL_ERANGE, MURAL_ENOMEM. */
 int  comp_piece_decode(const void *buf, size_t len, int op, img_rect allowed, int from,
                        image *out, mural_error *e);
 
-int  comp_send_piece(comm *c, int dest, int tag, const image *acc, img_rect r, int op);
+/* Encodes the part of acc inside r with p's operator and codec and sends it. */
+int  comp_send_piece(comm *c, int dest, int tag, const image *acc, img_rect r,
+                     const comp_params *p);
 /* Receives one piece from src (COMM_ANY allowed) and decodes it.  OUT: *out, *from. */
 int  comp_recv_piece(comm *c, int src, int tag, int op, img_rect allowed, image *out,
                      int *from, mural_error *e);

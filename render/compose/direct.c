@@ -39,7 +39,7 @@ int comp_direct_run(comm *c, const comp_params *p, const image *in, image *out,
     for (int i = 0; i < P; i++) {
         regions[i] = band(p, P, i);
         if (i == me) continue;
-        rc = comp_send_piece(c, i, p->tag, in, regions[i], p->op);
+        rc = comp_send_piece(c, i, p->tag, in, regions[i], p);
         if (rc) {
             err_set(e, rc, "direct: rank %d sending to %d: %s", me, i, err_str(rc));
             goto done;

@@ -113,7 +113,7 @@ int comp_gather(comm *c, const comp_params *p, const image *acc, const img_rect 
     (void)st;
     if (me != p->root) {
         if (rect_empty(regions[me])) return 0;
-        int rc = comp_send_piece(c, p->root, tag, acc, regions[me], p->op);
+        int rc = comp_send_piece(c, p->root, tag, acc, regions[me], p);
         return rc ? err_set(e, rc, "rank %d: sending to root %d: %s", me, p->root,
                             err_str(rc))
                   : 0;

@@ -2,19 +2,22 @@
  *
  *   offset 0  "MCPc"            magic
  *          4  u32 op            COMP_DEPTH or COMP_OVER
- *          8  i32 x, y, w, h    rectangle in the frame (w = h = 0: empty piece)
- *         24  pixels            DEPTH: w*h RGBA8 quads then w*h depths (f32);
- *                               OVER:  w*h pixels of 4 f32
- * Every multi-byte field, floats included, is big-endian (doc/conventions.md).  Raw planes
- * of the bounding rectangle for now; the active-pixel RLE of core/rle.h can replace the
- * pixel block without changing any strategy. */
+ *          8  u32 codec         COMP_WIRE_RLE or COMP_WIRE_RAW
+ *         12  i32 x, y, w, h    rectangle in the frame (w = h = 0: empty piece, no pixels)
+ *         28  pixels            RLE: one core/rle.h stream of the rectangle (RGBA8_DEPTH or
+ *                               RGBAF) whose own header must repeat the rectangle;
+ *                               RAW, DEPTH: w*h RGBA8 quads then w*h depths (f32);
+ *                               RAW, OVER:  w*h pixels of 4 f32
+ * Every multi-byte field, floats included, is big-endian (doc/conventions.md).  The
+ * receiver validates the whole piece before it allocates or writes anything. */
 #include "render/compose/compose_int.h"
 
 #include "core/mem.h"
+#include "core/rle.h"
 
 #include <string.h>
 
-#define PIECE_HEADER 24
+#define PIECE_HEADER 28
 
 static void put32(uint8_t *p, uint32_t v)
 {
@@ -49,22 +52,52 @@ static size_t payload_bytes(int op, long w, long h)
     return (size_t)w * (size_t)h * (op == COMP_DEPTH ? 8u : 16u);
 }
 
-int comp_piece_encode(const image *acc, img_rect r, int op, void **buf, size_t *len)
+static int rle_format(int op) { return op == COMP_DEPTH ? RLE_RGBA8_DEPTH : RLE_RGBAF; }
+
+static void put_header(uint8_t *b, int op, int codec, img_rect r)
+{
+    memcpy(b, "MCPc", 4);
+    put32(b + 4, (uint32_t)op);
+    put32(b + 8, (uint32_t)codec);
+    put32(b + 12, (uint32_t)r.x);
+    put32(b + 16, (uint32_t)r.y);
+    put32(b + 20, (uint32_t)r.w);
+    put32(b + 24, (uint32_t)r.h);
+}
+
+static int encode_rle(const image *acc, img_rect r, int op, void **buf, size_t *len)
+{
+    image sub;
+    size_t bound, n;
+    int rc = image_crop(acc, r, &sub);
+    if (rc) return rc;
+    rc = rle_bound(rle_format(op), r.w, r.h, &bound);
+    uint8_t *b = rc ? NULL : mem_alloc(PIECE_HEADER + bound);
+    if (!rc && !b) rc = MURAL_ENOMEM;
+    if (!rc) rc = rle_encode(&sub, rle_format(op), b + PIECE_HEADER, bound, &n, NULL);
+    image_fini(&sub);
+    if (rc) {
+        mem_free(b);
+        return rc;
+    }
+    put_header(b, op, COMP_WIRE_RLE, r);
+    *buf = b;
+    *len = PIECE_HEADER + n;
+    return 0;
+}
+
+int comp_piece_encode(const image *acc, img_rect r, int op, int codec, void **buf, size_t *len)
 {
     *buf = NULL;
     *len = 0;
     if (acc->width > 0) r = rect_intersect(r, image_rect(acc));
     else r.w = r.h = 0;
     if (rect_empty(r)) r.x = r.y = r.w = r.h = 0;
+    if (codec == COMP_WIRE_RLE && !rect_empty(r)) return encode_rle(acc, r, op, buf, len);
     size_t n = PIECE_HEADER + payload_bytes(op, r.w, r.h);
     uint8_t *b = mem_alloc(n);
     if (!b) return MURAL_ENOMEM;
-    memcpy(b, "MCPc", 4);
-    put32(b + 4, (uint32_t)op);
-    put32(b + 8, (uint32_t)r.x);
-    put32(b + 12, (uint32_t)r.y);
-    put32(b + 16, (uint32_t)r.w);
-    put32(b + 20, (uint32_t)r.h);
+    put_header(b, op, COMP_WIRE_RAW, r);
     uint8_t *p = b + PIECE_HEADER;
     size_t npix = (size_t)r.w * (size_t)r.h;
     for (int row = 0; row < r.h; row++) {
@@ -83,6 +116,25 @@ int comp_piece_encode(const image *acc, img_rect r, int op, void **buf, size_t *
     return 0;
 }
 
+static int decode_rle(const uint8_t *b, size_t len, int op, img_rect r, int from, image *out,
+                      mural_error *e)
+{
+    mural_error inner = { 0 };
+    rle_header h;
+    int rc = rle_header_decode(b + PIECE_HEADER, len - PIECE_HEADER, &h, &inner);
+    if (rc == 0 && (h.format != rle_format(op) || h.x != r.x || h.y != r.y || h.width != r.w ||
+                    h.height != r.h))
+        return err_set(e, MURAL_EPROTO, "piece from rank %d: RLE stream does not match its piece",
+                       from);
+    if (rc == 0) rc = rle_decode(b + PIECE_HEADER, len - PIECE_HEADER, (long)r.w * r.h, out, &inner);
+    if (rc) {
+        memset(out, 0, sizeof *out);
+        if (rc == MURAL_EFORMAT) rc = MURAL_EPROTO;
+        return err_set(e, rc, "piece from rank %d: %s", from, err_text(&inner, rc));
+    }
+    return 0;
+}
+
 int comp_piece_decode(const void *buf, size_t len, int op, img_rect allowed, int from,
                       image *out, mural_error *e)
 {
@@ -96,8 +148,11 @@ int comp_piece_decode(const void *buf, size_t len, int op, img_rect allowed, int
     if ((int)get32(b + 4) != op)
         return err_set(e, MURAL_EPROTO, "piece from rank %d: operator %u, expected %d", from,
                        get32(b + 4), op);
-    img_rect r = { (int32_t)get32(b + 8), (int32_t)get32(b + 12), (int32_t)get32(b + 16),
-                   (int32_t)get32(b + 20) };
+    uint32_t codec = get32(b + 8);
+    if (codec != COMP_WIRE_RLE && codec != COMP_WIRE_RAW)
+        return err_set(e, MURAL_EPROTO, "piece from rank %d: unknown codec %u", from, codec);
+    img_rect r = { (int32_t)get32(b + 12), (int32_t)get32(b + 16), (int32_t)get32(b + 20),
+                   (int32_t)get32(b + 24) };
     if (r.w == 0 && r.h == 0) {
         if (len != PIECE_HEADER)
             return err_set(e, MURAL_EPROTO, "piece from rank %d: empty piece with %zu bytes",
@@ -108,6 +163,7 @@ int comp_piece_decode(const void *buf, size_t len, int op, img_rect allowed, int
         return err_set(e, MURAL_EPROTO,
                        "piece from rank %d: rectangle %d,%d %dx%d outside the expected %d,%d %dx%d",
                        from, r.x, r.y, r.w, r.h, allowed.x, allowed.y, allowed.w, allowed.h);
+    if (codec == COMP_WIRE_RLE) return decode_rle(b, len, op, r, from, out, e);
     size_t want = PIECE_HEADER + payload_bytes(op, r.w, r.h);
     if (len < want)
         return err_set(e, MURAL_ETRUNC, "piece from rank %d: %zu bytes, expected %zu", from,
@@ -130,11 +186,12 @@ int comp_piece_decode(const void *buf, size_t len, int op, img_rect allowed, int
     return 0;
 }
 
-int comp_send_piece(comm *c, int dest, int tag, const image *acc, img_rect r, int op)
+int comp_send_piece(comm *c, int dest, int tag, const image *acc, img_rect r,
+                    const comp_params *p)
 {
     void *buf;
     size_t len;
-    int rc = comp_piece_encode(acc, r, op, &buf, &len);
+    int rc = comp_piece_encode(acc, r, p->op, p->wire, &buf, &len);
     if (rc) return rc;
     rc = comm_send(c, dest, tag, buf, len);
     mem_free(buf);

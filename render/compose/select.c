@@ -61,6 +61,8 @@ static int check(const comp_strategy *s, comm *c, const comp_params *p, const im
         (p->compositors > 0 && !(s->caps & COMP_CAP_COMPOSITORS)) || p->ops_per_task < 0)
         return err_set(e, MURAL_EINVAL, "compose %s: %d compositors of %d ranks", s->name,
                        p->compositors, P);
+    if (p->wire != COMP_WIRE_RLE && p->wire != COMP_WIRE_RAW)
+        return err_set(e, MURAL_EINVAL, "compose: unknown wire codec %d", p->wire);
     int R = P - p->compositors;
     if (p->order) {
         int *seen = mem_calloc((size_t)R, sizeof *seen);

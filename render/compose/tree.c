@@ -57,7 +57,7 @@ static int send_node(comm *c, const comp_params *p, int dest, int node, const im
                      mural_error *e)
 {
     img_rect frame = { 0, 0, p->width, p->height };
-    int rc = comp_send_piece(c, dest, p->tag + 1 + node, im, frame, p->op);
+    int rc = comp_send_piece(c, dest, p->tag + 1 + node, im, frame, p);
     return rc ? err_set(e, rc, "tree: rank %d sending node %d to %d: %s", comm_rank(c), node,
                         dest, err_str(rc))
               : 0;
