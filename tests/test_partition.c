@@ -7,6 +7,7 @@
 #include "core/mem.h"
 #include "core/mesh.h"
 #include "core/tf.h"
+#include "core/nrrd.h"
 #include "core/volume.h"
 
 #include <math.h>
@@ -247,8 +248,8 @@ static void test_kd_volume_tiles_and_balances(void **state)
 }
 
 /* The published 16-slab example as a volume: a 16-brick-long grid whose slabs hold the
- * given numbers of non-empty bricks.  A binary kd split over 4 parts balances better than
- * equal-volume slabs (max 552). */
+ * given numbers of non-empty bricks.  The binary kd split over 4 parts must find the
+ * optimal contiguous split, not the equal-volume one (max 552). */
 static void test_kd_volume_slab_example(void **state)
 {
     (void)state;
@@ -276,7 +277,18 @@ static void test_kd_volume_slab_example(void **state)
     }
     assert_true(sum == 1570);
     assert_true(maxw < 552);
-    assert_true(maxw <= 1570 / 4.0 * 1.15);
+    /* By hand: the root's share is 1570 * 2/4 = 785, and the prefix sums of the slabs reach
+     * exactly 785 after 8 slabs; the left half's share 392.5 is nearest at 388 (5 slabs), the
+     * right half's at 106+139+156 = 401.  So the binary kd split lands on the published
+     * optimum 388/397/401/384, with cuts after slabs 5, 8 and 11 (samples 10, 16, 22). */
+    const double want[4] = { 388, 397, 401, 384 };
+    const int cut_at[5] = { 0, 10, 16, 22, 33 };
+    for (int l = 0; l < 4; l++) {
+        assert_true(t.nodes[t.leaf_node[l]].weight == want[l]);
+        assert_int_equal(t.box[l][0], cut_at[l]);
+        assert_int_equal(t.box[l][3], cut_at[l + 1]);
+        assert_true(t.box[l][1] == 0 && t.box[l][4] == dim[1] && t.box[l][2] == 0 && t.box[l][5] == dim[2]);
+    }
     part_tree_fini(&t);
     part_bricks_fini(&b);
 }
@@ -410,6 +422,67 @@ static void test_visibility_order(void **state)
     assert_true(idx[0] == 2 && idx[1] == 2 && idx[2] == 0);
 }
 
+/* The real liver labels (438 x 353 x 165, labels 0, 84, 85, 127, 255) with a transfer
+ * function that hides label 0: content-balanced leaves hold close to 1/P of the non-empty
+ * bricks each, tile the grid, and their tight boxes (what a node loads) hold every
+ * non-empty brick of the leaf. */
+static void test_liver_partition(void **state)
+{
+    (void)state;
+    volume v;
+    mural_error e = { 0 };
+    int rc = nrrd_load("tests/data/liver.nhdr", &v, &e);
+    if (rc) {
+        print_message("liver: %s\n", err_text(&e, rc));
+        skip();
+    }
+    tf_point pts[4] = { { 0, 0, 0, 0, 0 }, { 42, 0, 0, 0, 0 }, { 43, 1, 0.5f, 0.5f, 0.2f },
+                        { 255, 1, 1, 1, 0.8f } };
+    tf1d tf;
+    assert_int_equal(tf_from_points(&tf, pts, 4, 256, 1.0f), 0);
+    part_bricks b;
+    assert_int_equal(part_bricks_init(&b, v.dim, 8), 0);
+    assert_int_equal(part_bricks_add_volume(&b, &v), 0);
+    long total = 0, all = (long)b.n[0] * b.n[1] * b.n[2];
+    for (int k = 0; k < b.n[2]; k++)
+        for (int j = 0; j < b.n[1]; j++)
+            for (int i = 0; i < b.n[0]; i++) total += part_brick_nonempty(&b, &tf, i, j, k);
+    assert_true(total > all / 20 && total < all);
+    double vox = (double)v.dim[0] * v.dim[1] * v.dim[2];
+    for (int P = 4; P <= 8; P += 4) {
+        part_tree t;
+        assert_int_equal(part_kd_volume(&b, &tf, P, &t, &e), 0);
+        long sum = 0;
+        double maxw = 0, maxbox = 0, maxtight = 0;
+        for (int l = 0; l < P; l++) {
+            int tight[6], g[6];
+            long n = part_tight_box(&b, &tf, t.box[l], tight);
+            assert_true(n == (long)t.nodes[t.leaf_node[l]].weight);
+            sum += n;
+            if (n > maxw) maxw = (double)n;
+            for (int a = 0; a < 3; a++)
+                assert_true(tight[a] >= t.box[l][a] && tight[3 + a] <= t.box[l][3 + a]);
+            part_ghost_box(tight, v.dim, g);
+            double tb = (double)(g[3] - g[0]) * (g[4] - g[1]) * (g[5] - g[2]);
+            double bb = (double)(t.box[l][3] - t.box[l][0]) * (t.box[l][4] - t.box[l][1]) *
+                        (t.box[l][5] - t.box[l][2]);
+            if (tb > maxtight) maxtight = tb;
+            if (bb > maxbox) maxbox = bb;
+        }
+        assert_int_equal(sum, total);
+        assert_true(maxw <= 1.15 * total / P);
+        /* issue 6: a node's data (its tight box and ghost layer) within 1/P of the volume
+         * plus 10%; the whole kd boxes are not (content balance makes empty boxes large) */
+        assert_true(maxtight <= 1.1 * vox / P);
+        print_message("liver P=%d: %ld non-empty bricks of %ld; largest leaf %.0f (%.3f of 1/P); "
+                      "largest box %.3f of 1/P of the voxels, largest tight box + ghost %.3f\n",
+                      P, total, all, maxw, maxw * P / total, maxbox * P / vox, maxtight * P / vox);
+        part_tree_fini(&t);
+    }
+    part_bricks_fini(&b);
+    volume_fini(&v);
+}
+
 /* ---- meshes ---- */
 
 /* n small triangles: 80% packed near the origin, the rest spread over [0,10]^3. */
@@ -491,6 +564,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_brick_counts),
     cmocka_unit_test(test_kd_volume_tiles_and_balances),
     cmocka_unit_test(test_kd_volume_slab_example),
+    cmocka_unit_test(test_liver_partition),
     cmocka_unit_test(test_ghost_box),
     cmocka_unit_test(test_visibility_order),
     cmocka_unit_test(test_kd_mesh),

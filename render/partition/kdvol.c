@@ -264,3 +264,32 @@ done:
     if (rc) part_tree_fini(out);
     return rc;
 }
+
+long part_tight_box(const part_bricks *b, const tf1d *tf, const int box[6], int out[6])
+{
+    int B = b->brick, lo[3], hi[3], t[6] = { 0, 0, 0, 0, 0, 0 };
+    for (int a = 0; a < 3; a++) {
+        /* bricks whose first cell lies in [box lo, box hi) */
+        lo[a] = (box[a] + B - 1) / B;
+        hi[a] = (box[3 + a] + B - 1) / B;
+        if (hi[a] > b->n[a]) hi[a] = b->n[a];
+    }
+    long found = 0;
+    for (int k = lo[2]; k < hi[2]; k++)
+        for (int j = lo[1]; j < hi[1]; j++)
+            for (int i = lo[0]; i < hi[0]; i++) {
+                if (!part_brick_nonempty(b, tf, i, j, k)) continue;
+                int idx[3] = { i, j, k };
+                for (int a = 0; a < 3; a++) {
+                    /* brick idx covers samples idx*B .. (idx+1)*B inclusive */
+                    int s0 = idx[a] * B, s1 = (idx[a] + 1) * B + 1;
+                    if (s0 < box[a]) s0 = box[a];
+                    if (s1 > box[3 + a]) s1 = box[3 + a];
+                    if (!found || s0 < t[a]) t[a] = s0;
+                    if (!found || s1 > t[3 + a]) t[3 + a] = s1;
+                }
+                found++;
+            }
+    for (int a = 0; a < 6; a++) out[a] = t[a];
+    return found;
+}

@@ -109,6 +109,12 @@ int  part_kd_mesh(const mesh *m, const float *cost, int parts, part_tree *out,
  * valid because no ray from a point on the plane enters both sides.  OUT: order[nleaves]. */
 void part_order(const part_tree *t, const double eye[3], int *order);
 
+/* The part of sample box `box` a node really needs: the bounding box (in samples, half-open,
+ * clipped to box) of the non-empty bricks whose cells lie in box, so empty space is neither
+ * loaded nor rendered.  OUT: out[6] (lo[3], hi[3]); all zero if box holds no non-empty
+ * brick.  Returns the number of non-empty bricks found.  Load out's ghost box. */
+long part_tight_box(const part_bricks *b, const tf1d *tf, const int box[6], int out[6]);
+
 /* Voxel index coordinates of a world point for a grid with origin and spacing. */
 void part_world_to_index(const double origin[3], const double spacing[3], vec3 world,
                          double out[3]);
