@@ -299,6 +299,38 @@ static void test_bad_input(void **state)
     assert_null(lb_strategy_at(lb_strategy_count()));
 }
 
+/* Allocation failures in every strategy: MURAL_ENOMEM and a zeroed plan, then success. */
+static void test_out_of_memory(void **state)
+{
+    (void)state;
+    lb_costmap m;
+    skewed_map(&m, 8, 64, 48);
+    for (int si = 0; si < lb_strategy_count(); si++) {
+        int ok = 0;
+        for (long k = 0; k < 10 && !ok; k++) {
+            lb_input in = { 320, 240, 3, 0, 0, 0, &m, NULL, 0, 0 };
+            lb_state st = { 0 };
+            lb_plan p;
+            mem_fail_after(k);
+            int rc = lb_run(lb_strategy_at(si), &in, &st, &p, NULL);
+            mem_fail_after(-1);
+            if (rc == 0) ok = 1;
+            else {
+                assert_int_equal(rc, MURAL_ENOMEM);
+                assert_null(p.tasks);
+            }
+            lb_plan_fini(&p);
+            lb_state_fini(&st);
+        }
+        assert_true(ok);
+    }
+    lb_costmap_fini(&m);
+    mem_fail_after(0);
+    int rc = lb_costmap_init(&m, 10, 10, 2);
+    mem_fail_after(-1);
+    assert_int_equal(rc, MURAL_ENOMEM);
+}
+
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_costmap_values),
     cmocka_unit_test(test_costmap_sums),
@@ -307,5 +339,6 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_dynamic_and_adaptive_balance),
     cmocka_unit_test(test_reactive_packing_and_damping),
     cmocka_unit_test(test_bad_input),
+    cmocka_unit_test(test_out_of_memory),
 };
 MURAL_TEST_MAIN("balance", tests)

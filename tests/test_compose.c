@@ -418,6 +418,50 @@ static void test_tree_compositors(void **state)
     for (int r = 0; r < 5; r++) image_fini(&pieces[r]);
 }
 
+/* Allocation failures anywhere (strategy, codec, communicator): every rank returns, no
+ * crash, no hang, and a root that reports success has the right frame. */
+static void test_out_of_memory(void **state)
+{
+    (void)state;
+    static job j;
+    image pieces[MAXP];
+    const int P = 3;
+    for (int si = 0; si < comp_strategy_count(); si++)
+        for (int op = COMP_DEPTH; op <= COMP_OVER; op++) {
+            rng = (unsigned)(si * 10 + op);
+            for (int r = 0; r < P; r++) make_piece(&pieces[r], op, 0);
+            image want;
+            expected(op, pieces, P, NULL, &want);
+            int failures = 0;
+            for (long k = 0; k < 60; k++) {
+                memset(&j, 0, sizeof j);
+                j.s = comp_strategy_at(si);
+                j.die = -1;
+                j.pieces = pieces;
+                j.p = (comp_params){ op, W, H, 0, NULL, 0, 0, 0, (int)(k % 2) };
+                assert_int_equal(comm_local_create(P, 5.0, &j.w), 0);
+                cur = &j;
+                int rcs[MAXP];
+                mem_fail_after(k);
+                int rc = comm_local_run(j.w, body, NULL, rcs);
+                mem_fail_after(-1);
+                comm_local_destroy(j.w);
+                if (rc == 0) {
+                    if (rcs[0] == 0) {
+                        assert_true(max_diff(&j.out[0], &want, op) <= (op == COMP_DEPTH ? 0 : 1e-6));
+                    } else {
+                        failures++;
+                        assert_int_equal(j.out[0].width, 0);
+                    }
+                }
+                job_free(&j, P);
+            }
+            assert_true(failures > 0);
+            image_fini(&want);
+            for (int r = 0; r < P; r++) image_fini(&pieces[r]);
+        }
+}
+
 static void test_bad_arguments(void **state)
 {
     (void)state;
@@ -464,6 +508,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_bad_piece_rejected),
     cmocka_unit_test(test_dead_rank),
     cmocka_unit_test(test_tree_compositors),
+    cmocka_unit_test(test_out_of_memory),
     cmocka_unit_test(test_bad_arguments),
 };
 MURAL_TEST_MAIN("compose", tests)

@@ -558,6 +558,45 @@ static void test_kd_mesh(void **state)
     mesh_fini(&m);
 }
 
+/* Every allocation of the builders failing in turn: MURAL_ENOMEM, a zeroed tree, no leak
+ * (ASan), and success once enough allocations are allowed. */
+static void test_out_of_memory(void **state)
+{
+    (void)state;
+    tf1d tf;
+    make_tf(&tf);
+    part_bricks b;
+    make_bricks(&b, 0);
+    mesh m;
+    make_mesh(&m, 100);
+    int owner[100], cuts[5];
+    for (int which = 0; which < 3; which++) {
+        int ok = 0;
+        for (long k = 0; k < 20 && !ok; k++) {
+            part_tree t;
+            mem_fail_after(k);
+            int rc = which == 0 ? part_kd_volume(&b, &tf, 5, &t, NULL)
+                   : which == 1 ? part_kd_mesh(&m, NULL, 5, &t, owner, NULL)
+                                : part_split_1d_optimal(slabs16, 16, 4, cuts);
+            mem_fail_after(-1);
+            if (rc == 0) ok = 1;
+            else {
+                assert_int_equal(rc, MURAL_ENOMEM);
+                if (which < 2) assert_null(t.nodes);
+            }
+            if (which < 2) part_tree_fini(&t);
+        }
+        assert_true(ok);
+    }
+    mesh_fini(&m);
+    part_bricks_fini(&b);
+    int dim[3] = { 10, 10, 10 };
+    mem_fail_after(0);
+    int rc = part_bricks_init(&b, dim, 4);
+    mem_fail_after(-1);
+    assert_int_equal(rc, MURAL_ENOMEM);
+}
+
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_slab_example),
     cmocka_unit_test(test_split_vs_brute_force),
@@ -568,5 +607,6 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_ghost_box),
     cmocka_unit_test(test_visibility_order),
     cmocka_unit_test(test_kd_mesh),
+    cmocka_unit_test(test_out_of_memory),
 };
 MURAL_TEST_MAIN("partition", tests)

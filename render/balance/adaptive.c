@@ -65,9 +65,12 @@ static void split(actx *a, int i0, int j0, int i1, int j1, int parts)
             }
         }
     }
-    /* lb_run checked nodes <= cells, and a region with k parts has >= k cells, so a
-     * feasible cut always exists */
-    if (NEVER(best_axis < 0)) best_axis = i1 - i0 > 1 ? 0 : 1, best_cut = best_axis ? j0 + 1 : i0 + 1;
+    /* nodes <= cells was checked, and every region with k parts keeps >= k cells, so a
+     * feasible cut always exists; should it not, cut off one cell row or column */
+    if (NEVER(best_axis < 0)) {
+        best_axis = i1 - i0 > 1 ? 0 : 1;
+        best_cut = best_axis ? j0 + 1 : i0 + 1;
+    }
     if (best_axis == 0) {
         split(a, i0, j0, best_cut, j1, pl);
         split(a, best_cut, j0, i1, j1, parts - pl);
