@@ -418,6 +418,45 @@ static void test_tree_compositors(void **state)
     for (int r = 0; r < 5; r++) image_fini(&pieces[r]);
 }
 
+/* Frames smaller than the rank count: some bands and swap regions are empty. */
+static void test_tiny_frames(void **state)
+{
+    (void)state;
+    static job j;
+    image pieces[MAXP];
+    const int sizes[][2] = { { 1, 1 }, { 3, 2 }, { 1, 7 } };
+    for (int si = 0; si < comp_strategy_count(); si++)
+        for (size_t zi = 0; zi < 3; zi++)
+            for (int P = 5; P <= 8; P += 3) {
+                int w = sizes[zi][0], h = sizes[zi][1];
+                for (int r = 0; r < P; r++) {
+                    assert_int_equal(image_init(&pieces[r], w, h, IMG_RGBA8 | IMG_DEPTH), 0);
+                    for (int i = 0; i < w * h; i++) {
+                        pieces[r].depth[i] = (float)((r * 7 + i * 3) % 5) / 5.0f;
+                        pieces[r].rgba8[4 * i] = (uint8_t)(r + 1);
+                    }
+                }
+                memset(&j, 0, sizeof j);
+                j.s = comp_strategy_at(si);
+                j.die = -1;
+                j.pieces = pieces;
+                j.p = (comp_params){ COMP_DEPTH, w, h, P - 1, NULL, 0, 0, 0, 0 };
+                int rcs[MAXP];
+                run_job(&j, P, rcs);
+                for (int r = 0; r < P; r++) assert_int_equal(rcs[r], 0);
+                /* per pixel: the lowest rank with the smallest depth */
+                for (int i = 0; i < w * h; i++) {
+                    int best = 0;
+                    for (int r = 1; r < P; r++)
+                        if (pieces[r].depth[i] < pieces[best].depth[i]) best = r;
+                    assert_true(j.out[P - 1].depth[i] == pieces[best].depth[i]);
+                    assert_int_equal(j.out[P - 1].rgba8[4 * i], best + 1);
+                }
+                job_free(&j, P);
+                for (int r = 0; r < P; r++) image_fini(&pieces[r]);
+            }
+}
+
 /* Allocation failures anywhere (strategy, codec, communicator): every rank returns, no
  * crash, no hang, and a root that reports success has the right frame. */
 static void test_out_of_memory(void **state)
@@ -508,6 +547,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_bad_piece_rejected),
     cmocka_unit_test(test_dead_rank),
     cmocka_unit_test(test_tree_compositors),
+    cmocka_unit_test(test_tiny_frames),
     cmocka_unit_test(test_out_of_memory),
     cmocka_unit_test(test_bad_arguments),
 };
