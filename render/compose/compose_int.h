@@ -51,6 +51,23 @@ int  comp_recv_piece(comm *c, int src, int tag, int op, img_rect allowed, image 
 int  comp_gather(comm *c, const comp_params *p, const image *acc, const img_rect *regions,
                  int tag, image *out, comp_stats *st, mural_error *e);
 
+/* The compositing tree of tree.c and pipe.c.  Leaves 0..R-1 are visibility positions,
+ * inner nodes R..2R-2 are operations (front child `left` over back child `right`);
+ * exec[n] is the rank that produces node n's image: the render rank for a leaf; for an
+ * operation, the rank of its leftmost leaf (no compositors) or compositor R + i/K for the
+ * i-th operation in post-order (K operations per compositing task). */
+typedef struct comp_tplan {
+    int  R, nodes, npost, root_node;
+    int *left, *right, *lo, *parent, *post, *exec;
+} comp_tplan;
+
+/* Builds the tree for p over P ranks.  Errors: MURAL_EINVAL (too few compositors for
+ * ops_per_task), MURAL_ENOMEM. */
+int  comp_tplan_init(comp_tplan *t, const comp_params *p, int P, mural_error *e);
+void comp_tplan_fini(comp_tplan *t);
+/* The leaf (visibility position) of a render rank, -1 for a compositor. */
+int  comp_tplan_leaf_of(const comp_tplan *t, int rank);
+
 /* The visibility position of each render rank: pos[order[i]] = i.  pos has n entries. */
 void comp_positions(const comp_params *p, int n, int *pos);
 

@@ -29,30 +29,6 @@
 int comp_tree_run(comm *c, const comp_params *p, const image *in, image *out,
                   comp_stats *st, mural_error *e);
 
-typedef struct ctree {
-    int  R, nodes;          /* leaves 0..R-1 are visibility positions; inner R..2R-2 */
-    int *left, *right, *lo; /* children and leftmost position of each node */
-    int *post;              /* inner nodes in post-order */
-    int *exec;              /* rank that produces each node's image */
-    int  root_node;
-} ctree;
-
-static int build(ctree *t, int a, int b, int *next_inner, int *npost)
-{
-    if (b - a == 1) {
-        t->lo[a] = a;
-        return a;
-    }
-    int mid = a + (b - a) / 2;
-    int l = build(t, a, mid, next_inner, npost), r = build(t, mid, b, next_inner, npost);
-    int n = (*next_inner)++;
-    t->left[n] = l;
-    t->right[n] = r;
-    t->lo[n] = a;
-    t->post[(*npost)++] = n;
-    return n;
-}
-
 static int send_node(comm *c, const comp_params *p, int dest, int node, const image *im,
                      mural_error *e)
 {
@@ -66,49 +42,20 @@ static int send_node(comm *c, const comp_params *p, int dest, int node, const im
 int comp_tree_run(comm *c, const comp_params *p, const image *in, image *out,
                   comp_stats *st, mural_error *e)
 {
-    int P = comm_size(c), me = comm_rank(c), R = P - p->compositors, rc = 0;
-    ctree t = { R, 2 * R - 1, NULL, NULL, NULL, NULL, NULL, 0 };
-    image *res = NULL;
+    int me = comm_rank(c), R = comm_size(c) - p->compositors, rc;
+    comp_tplan t;
     img_rect frame = { 0, 0, p->width, p->height };
-    size_t nn = (size_t)t.nodes;
-    t.left = mem_alloc_array(nn, sizeof(int));
-    t.right = mem_alloc_array(nn, sizeof(int));
-    t.lo = mem_alloc_array(nn, sizeof(int));
-    t.post = mem_alloc_array(nn, sizeof(int));
-    t.exec = mem_alloc_array(nn, sizeof(int));
-    res = mem_calloc(nn, sizeof *res);
-    if (!t.left || !t.right || !t.lo || !t.post || !t.exec || !res) {
+    rc = comp_tplan_init(&t, p, comm_size(c), e);
+    if (rc) return rc;
+    const int npost = t.npost, *parent = t.parent;
+    image *res = mem_calloc((size_t)t.nodes, sizeof *res);
+    if (!res) {
         rc = err_set(e, MURAL_ENOMEM, "tree: out of memory");
         goto done;
     }
-    int next_inner = R, npost = 0;
-    t.root_node = build(&t, 0, R, &next_inner, &npost);
-    int K = 0;
-    if (p->compositors > 0) {
-        K = p->ops_per_task > 0 ? p->ops_per_task : (R - 1 + p->compositors - 1) / p->compositors;
-        if (K < 1) K = 1;
-        if ((long)K * p->compositors < R - 1) {
-            rc = err_set(e, MURAL_EINVAL, "tree: %d compositors x %d operations < %d", p->compositors,
-                         K, R - 1);
-            goto done;
-        }
-    }
-    for (int v = 0; v < R; v++) t.exec[v] = p->order ? p->order[v] : v;
-    for (int i = 0; i < npost; i++) {
-        int n = t.post[i];
-        t.exec[n] = p->compositors > 0 ? R + i / K : t.exec[t.lo[n]];
-    }
-    /* parent of each node, to know where a leaf's image goes */
-    int *parent = t.lo;     /* lo is no longer needed once exec is known: reuse it */
-    for (int n = 0; n < t.nodes; n++) parent[n] = -1;
-    for (int i = 0; i < npost; i++) {
-        parent[t.left[t.post[i]]] = t.post[i];
-        parent[t.right[t.post[i]]] = t.post[i];
-    }
     /* 1. a render rank hands its image to the operation above its leaf (or keeps it) */
     if (me < R) {
-        int pos = 0;
-        while (t.exec[pos] != me) pos++;
+        int pos = comp_tplan_leaf_of(&t, me);
         if (in->width > 0) {
             rc = image_crop(in, frame, &res[pos]);
             if (rc) {
@@ -174,10 +121,6 @@ done:
     if (res)
         for (int n = 0; n < t.nodes; n++) image_fini(&res[n]);
     mem_free(res);
-    mem_free(t.left);
-    mem_free(t.right);
-    mem_free(t.lo);
-    mem_free(t.post);
-    mem_free(t.exec);
+    comp_tplan_fini(&t);
     return rc;
 }
