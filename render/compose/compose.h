@@ -102,4 +102,43 @@ int  comp_run(const comp_strategy *s, comm *c, const comp_params *p, const image
  * back.  Used by tests and by single-process runs.  Errors: MURAL_EINVAL, MURAL_ENOMEM. */
 int  comp_reference(const comp_params *p, const image *pieces, int n, image *out);
 
+/* ---- the pipelined tree: several frames in flight (PVR) ----
+ *
+ * The tree of comp_run's "tree" strategy with separate compositing ranks (compositors >= 1),
+ * run as a pipeline: render ranks hand in frame after frame, compositors composite frame
+ * after frame, the root collects frame after frame, each at its own pace.  Flow is
+ * token-driven: an image of frame f goes from producer to consumer only after the consumer
+ * has sent a token for f; a consumer starts with `depth` tokens and sends the next one each
+ * time it takes an image, so at most `depth` frames are in flight on every edge and a fast
+ * renderer runs at most depth frames ahead of a slow compositor.  Every rank calls its
+ * role's functions for frames 0, 1, 2, ... in order (comp_pipe_roles says which); one call
+ * handles one frame.  The pipeline uses tags p->tag .. p->tag + COMP_PIPE_TAG_SPAN(P) - 1
+ * for its whole life. */
+typedef struct comp_pipe comp_pipe;
+
+#define COMP_PIPE_TAG_SPAN(P) (4 * (P) + 4)
+#define COMP_PIPE_MAX_DEPTH   64
+#define COMP_ROLE_RENDER  1u    /* call comp_pipe_submit for every frame */
+#define COMP_ROLE_COMPOSE 2u    /* call comp_pipe_compose for every frame */
+#define COMP_ROLE_ROOT    4u    /* call comp_pipe_collect for every frame */
+
+/* Collective: every rank of c creates its end with the same p (compositors >= 1; p->order
+ * is copied) and depth (1..COMP_PIPE_MAX_DEPTH), which sends the first tokens.  OUT: *out.
+ * Errors: MURAL_EINVAL, MURAL_ENOMEM, comm errors. */
+int  comp_pipe_create(comm *c, const comp_params *p, int depth, comp_pipe **out,
+                      mural_error *e);
+/* COMP_ROLE_* bits of this rank. */
+unsigned comp_pipe_roles(const comp_pipe *pp);
+/* Render rank: hands in its sub-image of `frame` (the next frame number in order; in as
+ * for comp_run).  Waits for the consumer's token.  Errors: MURAL_EINVAL (wrong role or
+ * frame), MURAL_ETIMEDOUT (no token: the consumer is depth frames behind), comm errors. */
+int  comp_pipe_submit(comp_pipe *pp, int frame, const image *in, mural_error *e);
+/* Compositing rank: runs its operations of `frame`.  Errors: as comp_run's. */
+int  comp_pipe_compose(comp_pipe *pp, int frame, mural_error *e);
+/* Root: the finished `frame` into a new full frame *out (image_fini it).  Errors: as
+ * comp_run's; *out is zeroed on error. */
+int  comp_pipe_collect(comp_pipe *pp, int frame, image *out, mural_error *e);
+/* Frees this rank's end (tokens still queued are the communicator's).  Accepts NULL. */
+void comp_pipe_destroy(comp_pipe *pp);
+
 #endif

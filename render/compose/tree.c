@@ -17,9 +17,8 @@
  * the same rank before it or on another rank that never waits for this one (its own inputs
  * lie inside the subtree being waited for).
  *
- * Token-driven flow control and several frames in flight (PVR's pipelining) are the frame
- * loop's job: each call composites one frame on its own tag range, so calls for frames i
- * and i+1 can be issued by different threads with disjoint tags. */
+ * This is the one-frame form behind comp_run; pipe.c runs the same tree as PVR's pipeline,
+ * token-driven with several frames in flight. */
 #include "render/compose/compose_int.h"
 
 #include "core/mem.h"
