@@ -71,8 +71,8 @@ int  comm_send(comm *c, int dest, int tag, const void *buf, size_t len);
 
 /* Receives the next message with tag from src (or COMM_ANY) into a new buffer.
  * OUT: *buf (mem_alloc'd, caller mem_free's it; NULL for an empty message), *len, *from
- * (may be NULL; on MURAL_EPEER it names the dead rank).  On error *buf is NULL and *len 0.  Errors: MURAL_EINVAL, MURAL_ETIMEDOUT,
- * MURAL_EPEER, MURAL_ENOMEM. */
+ * (may be NULL; on MURAL_EPEER it names the dead rank).  On error *buf is NULL and *len 0.
+ * Errors: MURAL_EINVAL, MURAL_ETIMEDOUT, MURAL_EPEER, MURAL_ENOMEM. */
 int  comm_recv(comm *c, int src, int tag, void **buf, size_t *len, int *from);
 
 /* Receives into a caller buffer of exactly len bytes: a message of any other length is

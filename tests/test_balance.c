@@ -51,7 +51,9 @@ static void test_costmap_sums(void **state)
     lb_costmap_finish(&m);
     for (int k = 0; k < 500; k++) {
         img_rect r;
-        if (k % 2) r = (img_rect){ (rand() % 13) * C, (rand() % 8) * C, (1 + rand() % 5) * C, (1 + rand() % 4) * C };
+        if (k % 2)
+            r = (img_rect){ (rand() % 13) * C, (rand() % 8) * C, (1 + rand() % 5) * C,
+                            (1 + rand() % 4) * C };
         else r = (img_rect){ rand() % Wd, rand() % Ht, 1 + rand() % 60, 1 + rand() % 50 };
         double want = 0;
         for (int y = r.y; y < r.y + r.h && y < Ht; y++)
@@ -72,8 +74,10 @@ static void skewed_map(lb_costmap *m, int cell, int hw, int hh)
 {
     assert_int_equal(lb_costmap_init(m, 320, 240, cell), 0);
     srand(5);
-    for (int k = 0; k < 4000; k++)
-        lb_costmap_add(m, (img_rect){ rand() % (hw - 4), rand() % (hh - 4), 1 + rand() % 4, 1 + rand() % 4 }, 1.0, 0.0);
+    for (int k = 0; k < 4000; k++) {
+        img_rect r = { rand() % (hw - 4), rand() % (hh - 4), 1 + rand() % 4, 1 + rand() % 4 };
+        lb_costmap_add(m, r, 1.0, 0.0);
+    }
     for (int k = 0; k < 100; k++)   /* a little everywhere */
         lb_costmap_add(m, (img_rect){ rand() % 310, rand() % 230, 8, 8 }, 1.0, 0.0);
     lb_costmap_finish(m);
@@ -172,7 +176,8 @@ static void test_dynamic_and_adaptive_balance(void **state)
         assert_true(dp.ntasks >= 12 * P && dp.ntasks <= 20 * P);
         for (int i = 1; i < dp.ntasks; i++) assert_true(dp.tasks[i - 1].est >= dp.tasks[i].est);
         double ls = simulated_lb(&sp, P), ld = simulated_lb(&dp, P), la = simulated_lb(&ap, P);
-        print_message("P=%d tiles=%d LB static %.3f dynamic %.3f adaptive %.3f maxtile %.1f total %.1f\n", P, dp.ntasks, ls, ld, la, dp.tasks[0].est, lb_costmap_sum(&m, (img_rect){ 0, 0, 320, 240 }));
+        print_message("P=%d tiles=%d LB static %.3f dynamic %.3f adaptive %.3f\n", P,
+                      dp.ntasks, ls, ld, la);
         assert_true(ld > ls);
         assert_true(la > ls);
         assert_true(ld >= 0.85);

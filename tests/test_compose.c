@@ -1,7 +1,8 @@
 /* Unit tests for render/compose/: every strategy, over the in-process communicator, for
- * P = 1, 2, 3, 4, 5, 8, both operators, rank and shuffled visibility orders and two root
- * ranks, against a per-pixel reference written here; bytes sent against the formula of
- * binary swap; malformed pieces and dead ranks. */
+ * P = 1, 2, 3, 4, 5, 8, both operators, rank and shuffled visibility orders, two root ranks
+ * and both wire codecs, against the per-pixel reference of tests/compose_fixture.h; bytes
+ * sent against the formulas; malformed pieces, dead ranks, tiny frames, allocation
+ * failures.  The pipelined tree has its own driver, test_compose_pipe.c. */
 #include "render/compose/compose.h"
 
 #include "core/clock.h"
@@ -16,90 +17,7 @@
 #include <string.h>
 
 #include "tests/test_main.h"
-
-#define W 37
-#define H 29
-#define MAXP 8
-
-static unsigned rng = 1;
-static unsigned next_rand(void)
-{
-    rng = rng * 1103515245u + 12345u;
-    return (rng >> 8) & 0xffffff;
-}
-
-/* A sub-image on a random rectangle (sometimes none, sometimes the whole frame), with
- * random pixels of which about a quarter are clear.  Depths take only 6 values so equal
- * depths from different ranks are common and the tie rule is exercised. */
-static void make_piece(image *im, int op, int r)
-{
-    memset(im, 0, sizeof *im);
-    unsigned k = next_rand() % 10;
-    if (k == 0 && r != 0) return;                       /* empty */
-    int x0 = (int)(next_rand() % W), y0 = (int)(next_rand() % H);
-    int x1 = x0 + 1 + (int)(next_rand() % (W - x0)), y1 = y0 + 1 + (int)(next_rand() % (H - y0));
-    if (k == 1) { x0 = y0 = 0; x1 = W; y1 = H; }
-    unsigned planes = op == COMP_DEPTH ? IMG_RGBA8 | IMG_DEPTH : IMG_RGBAF;
-    assert_int_equal(image_init(im, x1 - x0, y1 - y0, planes), 0);
-    im->x = x0;
-    im->y = y0;
-    size_t n = (size_t)im->width * im->height;
-    for (size_t i = 0; i < n; i++) {
-        if (next_rand() % 4 == 0) continue;             /* stays clear */
-        if (op == COMP_DEPTH) {
-            im->depth[i] = (float)(next_rand() % 6) / 6.0f;
-            for (int c = 0; c < 4; c++) im->rgba8[4 * i + c] = (uint8_t)next_rand();
-        } else {
-            float a = (float)(next_rand() % 1000) / 999.0f;
-            for (int c = 0; c < 3; c++) im->rgbaf[4 * i + c] = a * (float)(next_rand() % 1000) / 999.0f;
-            im->rgbaf[4 * i + 3] = a;
-        }
-    }
-}
-
-/* The per-pixel definition of the result: depth, the first piece in order with the
- * smallest depth below 1; over, front-to-back accumulation. */
-static void expected(int op, const image *pieces, int P, const int *order, image *out)
-{
-    unsigned planes = op == COMP_DEPTH ? IMG_RGBA8 | IMG_DEPTH : IMG_RGBAF;
-    assert_int_equal(image_init(out, W, H, planes), 0);
-    for (int y = 0; y < H; y++)
-        for (int x = 0; x < W; x++) {
-            size_t o = (size_t)y * W + x;
-            float best = 1.0f, acc[4] = { 0, 0, 0, 0 };
-            for (int v = 0; v < P; v++) {
-                const image *im = &pieces[order ? order[v] : v];
-                if (im->width == 0 || x < im->x || y < im->y || x >= im->x + im->width ||
-                    y >= im->y + im->height)
-                    continue;
-                size_t i = (size_t)(y - im->y) * im->width + (x - im->x);
-                if (op == COMP_DEPTH) {
-                    if (im->depth[i] < best) {
-                        best = im->depth[i];
-                        out->depth[o] = best;
-                        memcpy(out->rgba8 + 4 * o, im->rgba8 + 4 * i, 4);
-                    }
-                } else {
-                    float t = 1.0f - acc[3];
-                    for (int c = 0; c < 4; c++) acc[c] += t * im->rgbaf[4 * i + c];
-                }
-            }
-            if (op == COMP_OVER) memcpy(out->rgbaf + 4 * o, acc, sizeof acc);
-        }
-}
-
-static double max_diff(const image *a, const image *b, int op)
-{
-    size_t n = (size_t)W * H;
-    if (op == COMP_DEPTH)
-        return memcmp(a->rgba8, b->rgba8, 4 * n) || memcmp(a->depth, b->depth, 4 * n) ? 1.0 : 0.0;
-    double m = 0;
-    for (size_t i = 0; i < 4 * n; i++) {
-        double d = fabs((double)a->rgbaf[i] - b->rgbaf[i]);
-        if (!(d <= m)) m = d;
-    }
-    return m;
-}
+#include "tests/compose_fixture.h"
 
 /* ---- running a strategy on P threads ---- */
 
@@ -418,148 +336,6 @@ static void test_tree_compositors(void **state)
     for (int r = 0; r < 5; r++) image_fini(&pieces[r]);
 }
 
-/* ---- the pipelined tree ---- */
-
-#define FRAMES 6
-
-typedef struct pjob {
-    comp_params p;
-    int         depth, frames;
-    image       pieces[FRAMES][MAXP];
-    image       out[FRAMES];
-    mural_error err[MAXP];
-    int         submitted[MAXP];
-} pjob;
-
-static pjob *pcur;
-
-static int pipe_body(comm *c, void *arg)
-{
-    (void)arg;
-    pjob *j = pcur;
-    int r = comm_rank(c);
-    comp_pipe *pp;
-    int rc = comp_pipe_create(c, &j->p, j->depth, &pp, &j->err[r]);
-    if (rc) return rc;
-    unsigned roles = comp_pipe_roles(pp);
-    for (int f = 0; f < j->frames && !rc; f++) {
-        if (roles & COMP_ROLE_RENDER) {
-            rc = comp_pipe_submit(pp, f, &j->pieces[f][r], &j->err[r]);
-            if (!rc) j->submitted[r]++;
-        }
-        if (!rc && (roles & COMP_ROLE_COMPOSE)) rc = comp_pipe_compose(pp, f, &j->err[r]);
-        if (!rc && (roles & COMP_ROLE_ROOT)) rc = comp_pipe_collect(pp, f, &j->out[f], &j->err[r]);
-    }
-    comp_pipe_destroy(pp);
-    return rc;
-}
-
-static void test_pipeline(void **state)
-{
-    (void)state;
-    static pjob j;
-    /* P, compositors, K, root, depth */
-    const int cfg[][5] = { { 2, 1, 0, 1, 1 }, { 3, 1, 0, 2, 2 }, { 3, 1, 0, 0, 1 },
-                           { 6, 2, 0, 5, 2 }, { 8, 3, 2, 0, 3 }, { 8, 3, 2, 7, 1 } };
-    for (size_t ci = 0; ci < sizeof cfg / sizeof cfg[0]; ci++)
-        for (int op = COMP_DEPTH; op <= COMP_OVER; op++) {
-            int P = cfg[ci][0], R = P - cfg[ci][1];
-            memset(&j, 0, sizeof j);
-            int order[MAXP];
-            /* (3i + 1) mod R: a shuffled order when 3 does not divide R, else rank order */
-            for (int i = 0; i < R; i++) order[i] = (i * 3 + 1) % R;
-            int ok = 1, seen[MAXP] = { 0 };
-            for (int i = 0; i < R; i++) ok &= !seen[order[i]]++;
-            j.p = (comp_params){ op, W, H, cfg[ci][3], ok ? order : NULL, 10, cfg[ci][1],
-                                 cfg[ci][2], (int)(ci % 2) };
-            j.depth = cfg[ci][4];
-            j.frames = FRAMES;
-            rng = (unsigned)(ci * 17 + op);
-            for (int f = 0; f < FRAMES; f++)
-                for (int r = 0; r < P; r++) make_piece(&j.pieces[f][r], op, r);
-            comm_local_world *w;
-            assert_int_equal(comm_local_create(P, 10.0, &w), 0);
-            pcur = &j;
-            int rcs[MAXP];
-            assert_int_equal(comm_local_run(w, pipe_body, NULL, rcs), 0);
-            comm_local_destroy(w);
-            for (int r = 0; r < P; r++) {
-                if (rcs[r]) print_message("pipe cfg %zu rank %d: %s\n", ci, r, err_text(&j.err[r], rcs[r]));
-                assert_int_equal(rcs[r], 0);
-            }
-            for (int f = 0; f < FRAMES; f++) {
-                image want;
-                expected(op, j.pieces[f], R, j.p.order, &want);
-                assert_true(max_diff(&j.out[f], &want, op) <= (op == COMP_DEPTH ? 0 : 1e-6));
-                image_fini(&want);
-                image_fini(&j.out[f]);
-                for (int r = 0; r < P; r++) image_fini(&j.pieces[f][r]);
-            }
-        }
-}
-
-/* Flow control: with nobody compositing, a renderer gets exactly `depth` frames out, then
- * waits for a token (here until the 0.2 s timeout). */
-static int stall_body(comm *c, void *arg)
-{
-    (void)arg;
-    pjob *j = pcur;
-    int r = comm_rank(c);
-    comp_pipe *pp;
-    int rc = comp_pipe_create(c, &j->p, j->depth, &pp, &j->err[r]);
-    if (rc) return rc;
-    int render = (comp_pipe_roles(pp) & COMP_ROLE_RENDER) != 0;
-    for (int f = 0; render && f < 5 && !rc; f++) {
-        rc = comp_pipe_submit(pp, f, &j->pieces[0][r], &j->err[r]);
-        if (!rc) j->submitted[r]++;
-    }
-    comp_pipe_destroy(pp);
-    if (!render) return 0;                 /* the idle compositor */
-    return rc == MURAL_ETIMEDOUT ? 0 : (rc ? rc : -100);
-}
-
-static void test_pipeline_flow_control(void **state)
-{
-    (void)state;
-    static pjob j;
-    for (int depth = 1; depth <= 3; depth++) {
-        memset(&j, 0, sizeof j);
-        j.p = (comp_params){ COMP_DEPTH, W, H, 2, NULL, 0, 1, 0, 0 };
-        j.depth = depth;
-        rng = 99;
-        for (int r = 0; r < 3; r++) make_piece(&j.pieces[0][r], COMP_DEPTH, r);
-        comm_local_world *w;
-        assert_int_equal(comm_local_create(3, 0.2, &w), 0);
-        pcur = &j;
-        int rcs[3];
-        assert_int_equal(comm_local_run(w, stall_body, NULL, rcs), 0);
-        comm_local_destroy(w);
-        for (int r = 0; r < 3; r++) assert_int_equal(rcs[r], 0);
-        assert_int_equal(j.submitted[0], depth);
-        assert_int_equal(j.submitted[1], depth);
-        for (int r = 0; r < 3; r++) image_fini(&j.pieces[0][r]);
-    }
-    /* bad parameters: no compositors, frames out of order */
-    comm_local_world *w;
-    assert_int_equal(comm_local_create(2, 1.0, &w), 0);
-    comp_pipe *pp;
-    comp_params p = { COMP_DEPTH, W, H, 0, NULL, 0, 0, 0, 0 };
-    assert_int_equal(comp_pipe_create(comm_local_get(w, 0), &p, 1, &pp, NULL), MURAL_EINVAL);
-    p.compositors = 1;
-    assert_int_equal(comp_pipe_create(comm_local_get(w, 0), &p, 0, &pp, NULL), MURAL_EINVAL);
-    assert_int_equal(comp_pipe_create(comm_local_get(w, 0), &p, 1, &pp, NULL), 0);
-    image none = { 0 }, o;
-    assert_int_equal(comp_pipe_submit(pp, 1, &none, NULL), MURAL_EINVAL);   /* frame 0 first */
-    assert_int_equal(comp_pipe_compose(pp, 0, NULL), MURAL_EINVAL);        /* not its role */
-    assert_int_equal(comp_pipe_submit(pp, 0, &none, NULL), 0);              /* R = 1: kept at the root */
-    assert_int_equal(comp_pipe_submit(pp, 1, &none, NULL), MURAL_EINVAL);   /* collect 0 first */
-    assert_int_equal(comp_pipe_collect(pp, 0, &o, NULL), 0);
-    assert_int_equal(o.width, W);
-    image_fini(&o);
-    comp_pipe_destroy(pp);
-    comm_local_destroy(w);
-}
-
 /* Frames smaller than the rank count: some bands and swap regions are empty. */
 static void test_tiny_frames(void **state)
 {
@@ -689,8 +465,6 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_bad_piece_rejected),
     cmocka_unit_test(test_dead_rank),
     cmocka_unit_test(test_tree_compositors),
-    cmocka_unit_test(test_pipeline),
-    cmocka_unit_test(test_pipeline_flow_control),
     cmocka_unit_test(test_tiny_frames),
     cmocka_unit_test(test_out_of_memory),
     cmocka_unit_test(test_bad_arguments),

@@ -1,0 +1,162 @@
+/* Unit tests for the pipelined compositing tree (render/compose/pipe.c, comp_pipe_*): six
+ * frames through trees with 1..3 compositors, every frame against the per-pixel reference,
+ * and the token flow control (a renderer gets exactly `depth` frames ahead). */
+#include "render/compose/compose.h"
+
+#include "core/err.h"
+#include "core/image.h"
+#include "net/comm.h"
+#include "net/comm_local.h"
+
+#include <string.h>
+
+#include "tests/test_main.h"
+#include "tests/compose_fixture.h"
+
+/* ---- the pipelined tree ---- */
+
+#define FRAMES 6
+
+typedef struct pjob {
+    comp_params p;
+    int         depth, frames;
+    image       pieces[FRAMES][MAXP];
+    image       out[FRAMES];
+    mural_error err[MAXP];
+    int         submitted[MAXP];
+} pjob;
+
+static pjob *pcur;
+
+static int pipe_body(comm *c, void *arg)
+{
+    (void)arg;
+    pjob *j = pcur;
+    int r = comm_rank(c);
+    comp_pipe *pp;
+    int rc = comp_pipe_create(c, &j->p, j->depth, &pp, &j->err[r]);
+    if (rc) return rc;
+    unsigned roles = comp_pipe_roles(pp);
+    for (int f = 0; f < j->frames && !rc; f++) {
+        if (roles & COMP_ROLE_RENDER) {
+            rc = comp_pipe_submit(pp, f, &j->pieces[f][r], &j->err[r]);
+            if (!rc) j->submitted[r]++;
+        }
+        if (!rc && (roles & COMP_ROLE_COMPOSE)) rc = comp_pipe_compose(pp, f, &j->err[r]);
+        if (!rc && (roles & COMP_ROLE_ROOT)) rc = comp_pipe_collect(pp, f, &j->out[f], &j->err[r]);
+    }
+    comp_pipe_destroy(pp);
+    return rc;
+}
+
+static void test_pipeline(void **state)
+{
+    (void)state;
+    static pjob j;
+    /* P, compositors, K, root, depth */
+    const int cfg[][5] = { { 2, 1, 0, 1, 1 }, { 3, 1, 0, 2, 2 }, { 3, 1, 0, 0, 1 },
+                           { 6, 2, 0, 5, 2 }, { 8, 3, 2, 0, 3 }, { 8, 3, 2, 7, 1 } };
+    for (size_t ci = 0; ci < sizeof cfg / sizeof cfg[0]; ci++)
+        for (int op = COMP_DEPTH; op <= COMP_OVER; op++) {
+            int P = cfg[ci][0], R = P - cfg[ci][1];
+            memset(&j, 0, sizeof j);
+            int order[MAXP];
+            /* (3i + 1) mod R: a shuffled order when 3 does not divide R, else rank order */
+            for (int i = 0; i < R; i++) order[i] = (i * 3 + 1) % R;
+            int ok = 1, seen[MAXP] = { 0 };
+            for (int i = 0; i < R; i++) ok &= !seen[order[i]]++;
+            j.p = (comp_params){ op, W, H, cfg[ci][3], ok ? order : NULL, 10, cfg[ci][1],
+                                 cfg[ci][2], (int)(ci % 2) };
+            j.depth = cfg[ci][4];
+            j.frames = FRAMES;
+            rng = (unsigned)(ci * 17 + op);
+            for (int f = 0; f < FRAMES; f++)
+                for (int r = 0; r < P; r++) make_piece(&j.pieces[f][r], op, r);
+            comm_local_world *w;
+            assert_int_equal(comm_local_create(P, 10.0, &w), 0);
+            pcur = &j;
+            int rcs[MAXP];
+            assert_int_equal(comm_local_run(w, pipe_body, NULL, rcs), 0);
+            comm_local_destroy(w);
+            for (int r = 0; r < P; r++) {
+                if (rcs[r]) print_message("pipe cfg %zu rank %d: %s\n", ci, r, err_text(&j.err[r], rcs[r]));
+                assert_int_equal(rcs[r], 0);
+            }
+            for (int f = 0; f < FRAMES; f++) {
+                image want;
+                expected(op, j.pieces[f], R, j.p.order, &want);
+                assert_true(max_diff(&j.out[f], &want, op) <= (op == COMP_DEPTH ? 0 : 1e-6));
+                image_fini(&want);
+                image_fini(&j.out[f]);
+                for (int r = 0; r < P; r++) image_fini(&j.pieces[f][r]);
+            }
+        }
+}
+
+/* Flow control: with nobody compositing, a renderer gets exactly `depth` frames out, then
+ * waits for a token (here until the 0.2 s timeout). */
+static int stall_body(comm *c, void *arg)
+{
+    (void)arg;
+    pjob *j = pcur;
+    int r = comm_rank(c);
+    comp_pipe *pp;
+    int rc = comp_pipe_create(c, &j->p, j->depth, &pp, &j->err[r]);
+    if (rc) return rc;
+    int render = (comp_pipe_roles(pp) & COMP_ROLE_RENDER) != 0;
+    for (int f = 0; render && f < 5 && !rc; f++) {
+        rc = comp_pipe_submit(pp, f, &j->pieces[0][r], &j->err[r]);
+        if (!rc) j->submitted[r]++;
+    }
+    comp_pipe_destroy(pp);
+    if (!render) return 0;                 /* the idle compositor */
+    return rc == MURAL_ETIMEDOUT ? 0 : (rc ? rc : -100);
+}
+
+static void test_pipeline_flow_control(void **state)
+{
+    (void)state;
+    static pjob j;
+    for (int depth = 1; depth <= 3; depth++) {
+        memset(&j, 0, sizeof j);
+        j.p = (comp_params){ COMP_DEPTH, W, H, 2, NULL, 0, 1, 0, 0 };
+        j.depth = depth;
+        rng = 99;
+        for (int r = 0; r < 3; r++) make_piece(&j.pieces[0][r], COMP_DEPTH, r);
+        comm_local_world *w;
+        assert_int_equal(comm_local_create(3, 0.2, &w), 0);
+        pcur = &j;
+        int rcs[3];
+        assert_int_equal(comm_local_run(w, stall_body, NULL, rcs), 0);
+        comm_local_destroy(w);
+        for (int r = 0; r < 3; r++) assert_int_equal(rcs[r], 0);
+        assert_int_equal(j.submitted[0], depth);
+        assert_int_equal(j.submitted[1], depth);
+        for (int r = 0; r < 3; r++) image_fini(&j.pieces[0][r]);
+    }
+    /* bad parameters: no compositors, frames out of order */
+    comm_local_world *w;
+    assert_int_equal(comm_local_create(2, 1.0, &w), 0);
+    comp_pipe *pp;
+    comp_params p = { COMP_DEPTH, W, H, 0, NULL, 0, 0, 0, 0 };
+    assert_int_equal(comp_pipe_create(comm_local_get(w, 0), &p, 1, &pp, NULL), MURAL_EINVAL);
+    p.compositors = 1;
+    assert_int_equal(comp_pipe_create(comm_local_get(w, 0), &p, 0, &pp, NULL), MURAL_EINVAL);
+    assert_int_equal(comp_pipe_create(comm_local_get(w, 0), &p, 1, &pp, NULL), 0);
+    image none = { 0 }, o;
+    assert_int_equal(comp_pipe_submit(pp, 1, &none, NULL), MURAL_EINVAL);   /* frame 0 first */
+    assert_int_equal(comp_pipe_compose(pp, 0, NULL), MURAL_EINVAL);        /* not its role */
+    assert_int_equal(comp_pipe_submit(pp, 0, &none, NULL), 0);              /* R = 1: kept at the root */
+    assert_int_equal(comp_pipe_submit(pp, 1, &none, NULL), MURAL_EINVAL);   /* collect 0 first */
+    assert_int_equal(comp_pipe_collect(pp, 0, &o, NULL), 0);
+    assert_int_equal(o.width, W);
+    image_fini(&o);
+    comp_pipe_destroy(pp);
+    comm_local_destroy(w);
+}
+
+static const struct CMUnitTest tests[] = {
+    cmocka_unit_test(test_pipeline),
+    cmocka_unit_test(test_pipeline_flow_control),
+};
+MURAL_TEST_MAIN("compose_pipe", tests)
