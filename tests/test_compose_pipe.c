@@ -3,6 +3,7 @@
  * and the token flow control (a renderer gets exactly `depth` frames ahead). */
 #include "render/compose/compose.h"
 
+#include "core/clock.h"
 #include "core/err.h"
 #include "core/image.h"
 #include "net/comm.h"
@@ -155,8 +156,69 @@ static void test_pipeline_flow_control(void **state)
     comm_local_destroy(w);
 }
 
+/* A rank that dies, at the start or after two frames: nobody hangs, the root does not
+ * deliver the frames that cannot be complete. */
+static comm_local_world *dworld;
+static int dying, die_after;
+
+static int dying_body(comm *c, void *arg)
+{
+    if (comm_rank(c) == dying && die_after == 0) {
+        comm_local_kill(dworld, dying);
+        return 0;
+    }
+    if (comm_rank(c) != dying) return pipe_body(c, arg);
+    /* run two frames, then die */
+    pjob *j = pcur;
+    comp_pipe *pp;
+    int rc = comp_pipe_create(c, &j->p, j->depth, &pp, NULL);
+    unsigned roles = rc ? 0 : comp_pipe_roles(pp);
+    for (int f = 0; !rc && f < die_after; f++) {
+        if (roles & COMP_ROLE_RENDER)
+            rc = comp_pipe_submit(pp, f, &j->pieces[f][comm_rank(c)], NULL);
+        if (!rc && (roles & COMP_ROLE_COMPOSE)) rc = comp_pipe_compose(pp, f, NULL);
+        if (!rc && (roles & COMP_ROLE_ROOT)) rc = comp_pipe_collect(pp, f, &j->out[f], NULL);
+    }
+    comp_pipe_destroy(pp);
+    comm_local_kill(dworld, dying);
+    return 0;
+}
+
+static void test_pipeline_dead_rank(void **state)
+{
+    (void)state;
+    static pjob j;
+    const int P = 5, root = 4;
+    for (die_after = 0; die_after <= 2; die_after += 2)
+        for (dying = 0; dying < P; dying++) {
+            if (dying == root) continue;
+            memset(&j, 0, sizeof j);
+            j.p = (comp_params){ COMP_DEPTH, W, H, root, NULL, 0, 2, 0, 0 };
+            j.depth = 1;
+            j.frames = FRAMES;
+            rng = (unsigned)(dying + 1);
+            for (int f = 0; f < FRAMES; f++)
+                for (int r = 0; r < P; r++) make_piece(&j.pieces[f][r], COMP_DEPTH, r);
+            assert_int_equal(comm_local_create(P, 10.0, &dworld), 0);
+            pcur = &j;
+            int rcs[MAXP];
+            double t0 = clock_now();
+            assert_int_equal(comm_local_run(dworld, dying_body, NULL, rcs), 0);
+            assert_true(clock_now() - t0 < 8.0);
+            comm_local_destroy(dworld);
+            assert_int_not_equal(rcs[root], 0);
+            /* frames after the death never reach the root */
+            for (int f = die_after; f < FRAMES; f++) assert_int_equal(j.out[f].width, 0);
+            for (int f = 0; f < FRAMES; f++) {
+                image_fini(&j.out[f]);
+                for (int r = 0; r < P; r++) image_fini(&j.pieces[f][r]);
+            }
+        }
+}
+
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_pipeline),
     cmocka_unit_test(test_pipeline_flow_control),
+    cmocka_unit_test(test_pipeline_dead_rank),
 };
 MURAL_TEST_MAIN("compose_pipe", tests)
