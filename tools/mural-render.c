@@ -124,12 +124,12 @@ int main(int argc, char **argv)
     } else if (s.nvolumes > 0) {
         vols = mem_calloc((size_t)s.nvolumes, sizeof *vols);
         if (!vols) rc = err_set(&e, MURAL_ENOMEM, "out of memory");
-        for (int i = 0; !rc && i < s.nvolumes; i++) rc = load_volume(&s, i, &vols[i], &e);
+        for (int i = 0; !rc && i < s.nvolumes; i++) rc = load_volume(&s, i, NULL, NULL, &vols[i], &e);
     }
     if (rc) goto done;
     t_load = clock_now() - t0;
     if ((rc = pool_create((int)threads, &p)) != 0) { err_set(&e, rc, "cannot start threads"); goto done; }
-    renderer_input in = { &s, meshes, vols, p };
+    renderer_input in = { &s, meshes, vols, p, 0, { 0, 0, 0 }, { 0, 0, 0 } };
     t0 = clock_now();
     if ((rc = r->prepare(&in, &st, &e)) != 0) goto done;
     t_prep = clock_now() - t0;
