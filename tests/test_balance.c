@@ -181,7 +181,7 @@ static void test_dynamic_and_adaptive_balance(void **state)
         assert_true(ld > ls);
         assert_true(la > ls);
         assert_true(ld >= 0.85);
-        assert_true(la >= 0.85);
+        assert_true(la >= 0.95);
         /* adaptive: each region's estimate near total / P */
         double total = lb_costmap_sum(&m, (img_rect){ 0, 0, 320, 240 });
         for (int i = 0; i < ap.ntasks; i++) assert_true(fabs(ap.tasks[i].est - total / P) <= 0.1 * total / P);
@@ -189,18 +189,50 @@ static void test_dynamic_and_adaptive_balance(void **state)
         lb_plan_fini(&dp);
         lb_plan_fini(&ap);
     }
-    /* more nodes than cells */
+    /* more nodes than pixels */
     lb_costmap tiny;
-    assert_int_equal(lb_costmap_init(&tiny, 8, 8, 4), 0);
-    lb_input in = { 8, 8, 5, 0, 0, 0, &tiny, NULL, 0, 0 };
+    assert_int_equal(lb_costmap_init(&tiny, 2, 2, 4), 0);
+    lb_input in = { 2, 2, 5, 0, 0, 0, &tiny, NULL, 0, 0 };
     lb_plan p;
     assert_int_equal(lb_run(lb_strategy_find("adaptive"), &in, NULL, &p, NULL), MURAL_ERANGE);
+    in.nodes = 4;                       /* one pixel each */
+    assert_int_equal(lb_run(lb_strategy_find("adaptive"), &in, NULL, &p, NULL), 0);
+    check_tiling(&p, 2, 2, 4);
+    lb_plan_fini(&p);
+    lb_costmap_fini(&tiny);
+    assert_int_equal(lb_costmap_init(&tiny, 8, 8, 4), 0);
+    in = (lb_input){ 8, 8, 4, 0, 0, 0, &tiny, NULL, 0, 0 };
     /* an empty map is split by area */
     in.nodes = 4;
     assert_int_equal(lb_run(lb_strategy_find("adaptive"), &in, NULL, &p, NULL), 0);
     for (int i = 0; i < 4; i++) assert_int_equal(p.tasks[i].rect.w * p.tasks[i].rect.h, 16);
     lb_plan_fini(&p);
     lb_costmap_fini(&tiny);
+    lb_costmap_fini(&m);
+}
+
+/* Coarse cells (32 pixels, so the hot quarter is 5 x 4 cells): cuts refined inside cells
+ * still balance; cell boundaries alone could not (their best is measured here too). */
+static void test_adaptive_subcell(void **state)
+{
+    (void)state;
+    lb_costmap m;
+    skewed_map(&m, 32, 160, 120);
+    double total = lb_costmap_sum(&m, (img_rect){ 0, 0, 320, 240 });
+    for (int P = 2; P <= 8; P *= 2) {
+        lb_input in = { 320, 240, P, 0, 0, 0, &m, NULL, 0, 0 };
+        lb_plan p;
+        assert_int_equal(lb_run(lb_strategy_find("adaptive"), &in, NULL, &p, NULL), 0);
+        check_tiling(&p, 320, 240, P);
+        double worst = 0;
+        for (int i = 0; i < P; i++) {
+            double d = fabs(p.tasks[i].est - total / P) / (total / P);
+            if (d > worst) worst = d;
+        }
+        print_message("32-pixel cells, P=%d: largest region off its share by %.3f\n", P, worst);
+        assert_true(worst <= 0.05);
+        lb_plan_fini(&p);
+    }
     lb_costmap_fini(&m);
 }
 
@@ -342,6 +374,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_every_strategy_tiles_exactly),
     cmocka_unit_test(test_static_interleaved),
     cmocka_unit_test(test_dynamic_and_adaptive_balance),
+    cmocka_unit_test(test_adaptive_subcell),
     cmocka_unit_test(test_reactive_packing_and_damping),
     cmocka_unit_test(test_bad_input),
     cmocka_unit_test(test_out_of_memory),

@@ -308,7 +308,7 @@ static void test_ghost_box(void **state)
 
 /* Independent check by ray sampling: along each of many rays from the eye, the leaves
  * the ray passes through (with a segment of positive length inside the leaf's region
- * [lo, hi]) must appear in `order` in the order the ray meets them.  On a cut plane the
+ * [lo - 1/2, hi - 1/2]) must appear in `order` in the order the ray meets them.  On a cut plane the
  * rays that run inside the plane meet both sides only in zero-length segments, so they
  * do not constrain the order. */
 static int order_ok(const part_tree *t, const double eye[3], const int *order)
@@ -336,7 +336,8 @@ static int order_ok(const part_tree *t, const double eye[3], const int *order)
         for (int l = 0; l < t->nleaves; l++) {
             double t0 = 0, t1 = INFINITY;
             for (int a = 0; a < 3; a++) {
-                double lo = t->box[l][a], hi = t->box[l][3 + a];
+                /* the region a leaf owns: half way between sample layers */
+                double lo = t->box[l][a] - 0.5, hi = t->box[l][3 + a] - 0.5;
                 if (d[a] == 0) {
                     if (eye[a] <= lo || eye[a] >= hi) t1 = -1;   /* on a face: grazing */
                     continue;

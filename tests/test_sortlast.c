@@ -1,9 +1,12 @@
-/* Sort-last of a real scene inside one process: the built-in "mesh" scene's meshes are cut
- * by the kd tree (render/partition/), each rank rasterises only its triangles
- * (render/raster/), crops the result to its screen bounding rectangle, and every
- * compositing strategy over the in-process communicator must give a frame bit-identical
- * to the rasteriser drawing the whole scene, for P = 2, 3, 5 and 8.  This is the
- * network-free half of issue 6's mesh test. */
+/* Sort-last of real scenes inside one process, the network-free half of issue 6's tests.
+ * Meshes: the built-in "mesh" scene's meshes are cut by the kd tree (render/partition/),
+ * each rank rasterises only its triangles (render/raster/) and crops to its screen bounding
+ * rectangle; every compositing strategy must give a frame bit-identical to the rasteriser
+ * drawing the whole scene, P = 2, 3, 5, 8.  Volumes: the built-in "volume" scene is cut by
+ * the content-balanced kd tree, each rank ray-casts only its box (render/volume.h), and
+ * every strategy composites in the visibility order from the tree and the eye; the frame
+ * must match the whole-volume render to float rounding, with the eye outside the volume,
+ * inside it, and exactly on a cut plane. */
 #include "core/camera.h"
 #include "core/err.h"
 #include "core/image.h"
@@ -17,7 +20,10 @@
 #include "render/partition/partition.h"
 #include "render/renderer.h"
 #include "render/scenes.h"
+#include "render/loadvol.h"
+#include "render/volume.h"
 
+#include <math.h>
 #include <string.h>
 
 #include "tests/test_main.h"
@@ -33,7 +39,10 @@ static image   out[MAXP];
 static int render_meshes(const mesh *ms, img_rect tile, image *img)
 {
     const renderer *r = &renderer_raster;
-    renderer_input in = { &scn, ms, NULL, NULL };
+    renderer_input in;
+    memset(&in, 0, sizeof in);
+    in.scn = &scn;
+    in.meshes = ms;
     void *st;
     mural_error e = { 0 };
     int rc = r->prepare(&in, &st, &e);
@@ -44,11 +53,14 @@ static int render_meshes(const mesh *ms, img_rect tile, image *img)
     return rc;
 }
 
+static int body_op = COMP_DEPTH;
+static const int *body_order;
+
 static int body(comm *c, void *arg)
 {
     (void)arg;
     int r = comm_rank(c);
-    comp_params p = { COMP_DEPTH, scn.width, scn.height, 0, NULL, 0, 0, 0, COMP_WIRE_RLE };
+    comp_params p = { body_op, scn.width, scn.height, 0, body_order, 0, 0, 0, COMP_WIRE_RLE };
     return comp_run(strat, c, &p, &pieces[r], &out[r], NULL, NULL);
 }
 
@@ -127,7 +139,105 @@ static void test_mesh_scene_bit_identical(void **state)
     load_free_meshes(full, scn.nmeshes);
 }
 
+static void test_volume_scene_matches(void **state)
+{
+    (void)state;
+    assert_int_equal(scenes_get("volume", &scn), 0);
+    scn.width = 120;
+    scn.height = 100;
+    mural_error e = { 0 };
+    volume vol;
+    assert_int_equal(load_volume(&scn, 0, NULL, NULL, &vol, &e), 0);
+    const tf1d *tf = &scn.vol[0].tf;
+    vr_options opt;
+    vr_options_default(&opt);
+    opt.ert = 1.0f;          /* early termination would stop a front box's rays only */
+    opt.threads = 1;
+    part_bricks bricks;
+    assert_int_equal(part_bricks_init(&bricks, vol.dim, 8), 0);
+    assert_int_equal(part_bricks_add_volume(&bricks, &vol), 0);
+    const int ps[] = { 2, 3, 5, 8 };
+    double worst = 0;
+    for (size_t pi = 0; pi < sizeof ps / sizeof *ps; pi++) {
+        int P = ps[pi];
+        part_tree t;
+        assert_int_equal(part_kd_volume(&bricks, tf, P, &t, &e), 0);
+        for (int eye_case = 0; eye_case < 4; eye_case++) {
+            vr_view view;
+            vr_view_from_scene(&scn, 0, &view);
+            vec3 centre = v3((float)(vol.origin[0] + 0.5 * (vol.dim[0] - 1) * vol.spacing[0]),
+                             (float)(vol.origin[1] + 0.5 * (vol.dim[1] - 1) * vol.spacing[1]),
+                             (float)(vol.origin[2] + 0.5 * (vol.dim[2] - 1) * vol.spacing[2]));
+            if (eye_case >= 1) {
+                /* inside the volume, looking across it; case 2 exactly on the root's cut
+                 * plane (index cut -> world origin + cut * spacing); case 3 a quarter voxel
+                 * past it, between the plane and the next sample layer, where only the
+                 * half-way plane convention gives the right order */
+                vec3 eye = v3_add(centre, v3(0.13f, -0.21f, 0.17f));
+                if (eye_case >= 2) {
+                    int a = t.nodes[0].axis;
+                    double at = t.nodes[0].cut + (eye_case == 3 ? 0.25 : 0.0);
+                    v3_set(&eye, a, (float)(vol.origin[a] + at * vol.spacing[a]));
+                }
+                view.cam.eye = eye;
+                view.cam.center = v3_add(eye, v3(-0.6f, 0.3f, -0.7f));
+            }
+            double eye_idx[3];
+            part_world_to_index(vol.origin, vol.spacing, view.cam.eye, eye_idx);
+            /* the float eye sits within rounding of the plane; give the order the plane
+             * itself, the tie case of part_order */
+            if (eye_case == 2) {
+                assert_true(fabs(eye_idx[t.nodes[0].axis] - t.nodes[0].cut) < 1e-3);
+                eye_idx[t.nodes[0].axis] = t.nodes[0].cut;
+            }
+            int order[MAXP];
+            part_order(&t, eye_idx, order);
+            image ref;
+            assert_int_equal(vr_render(&vol, NULL, NULL, tf, &view, &opt, NULL, &ref, &e), 0);
+            image full_ref;
+            assert_int_equal(image_init(&full_ref, scn.width, scn.height, IMG_RGBAF), 0);
+            if (ref.width > 0) image_blit(&full_ref, &ref);
+            for (int r = 0; r < P; r++) {
+                const int *bx = t.box[r];
+                assert_int_equal(vr_render(&vol, bx, bx + 3, tf, &view, &opt, NULL, &pieces[r], &e), 0);
+            }
+            for (int si = 0; si < comp_strategy_count(); si++) {
+                strat = comp_strategy_at(si);
+                body_op = COMP_OVER;
+                body_order = order;
+                comm_local_world *w;
+                assert_int_equal(comm_local_create(P, 10.0, &w), 0);
+                int rcs[MAXP];
+                memset(out, 0, sizeof out);
+                assert_int_equal(comm_local_run(w, body, NULL, rcs), 0);
+                comm_local_destroy(w);
+                for (int r = 0; r < P; r++) assert_int_equal(rcs[r], 0);
+                double d = 0;
+                for (size_t i = 0; i < 4 * (size_t)scn.width * scn.height; i++) {
+                    double x = fabs((double)out[0].rgbaf[i] - full_ref.rgbaf[i]);
+                    if (!(x <= d)) d = x;
+                }
+                if (d > worst) worst = d;
+                if (d > 1e-5)
+                    print_message("%s P=%d eye case %d: max diff %g\n", strat->name, P, eye_case, d);
+                assert_true(d <= 1e-5);
+                for (int r = 0; r < P; r++) image_fini(&out[r]);
+            }
+            body_order = NULL;
+            body_op = COMP_DEPTH;
+            for (int r = 0; r < P; r++) image_fini(&pieces[r]);
+            image_fini(&ref);
+            image_fini(&full_ref);
+        }
+        part_tree_fini(&t);
+    }
+    print_message("volume sort-last: largest difference from the whole render %g\n", worst);
+    part_bricks_fini(&bricks);
+    volume_fini(&vol);
+}
+
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_mesh_scene_bit_identical),
+    cmocka_unit_test(test_volume_scene_matches),
 };
 MURAL_TEST_MAIN("sortlast", tests)

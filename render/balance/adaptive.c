@@ -1,10 +1,12 @@
 /* Adaptive sort-first balancing: one screen region per node from a kd split of the cost
- * map.  A region with k nodes is cut on a cell boundary so its low side's estimated cost
- * is as close as possible to floor(k/2)/k of the region's (each side must keep at least
- * as many cells as nodes); both axes are tried and the better balance wins, ties to the
- * longer side, then to the cut nearest the spatially proportional position.  Sums come
- * from the summed-area table, O(1) each, so a split costs O(cells along the side).
- * Regions without any estimated cost are split by pixel area instead. */
+ * map.  A region with k nodes is cut so its low side's estimated cost is as close as
+ * possible to floor(k/2)/k of the region's; both axes are tried and the better balance
+ * wins, ties to the longer side, then to the cut nearest the spatially proportional
+ * position.  Cuts are first chosen among cell boundaries (sums from the summed-area table)
+ * and then refined to the pixel within one cell either side, taking each cell's cost as
+ * spread evenly over its pixels: with 16-pixel cells a hot spot a few cells wide would
+ * otherwise be split only in 16-pixel steps.  Each side keeps at least as many pixels as
+ * nodes.  Regions without any estimated cost are split by pixel area instead. */
 #include "render/balance/balance_int.h"
 
 #include "core/mem.h"
@@ -18,80 +20,110 @@ typedef struct actx {
     int             next;
 } actx;
 
-static img_rect px_rect(const lb_costmap *m, int i0, int j0, int i1, int j1)
+static double weight(const lb_costmap *m, img_rect r, int by_area)
 {
-    int c = m->cell;
-    int x1 = i1 * c < m->width ? i1 * c : m->width, y1 = j1 * c < m->height ? j1 * c : m->height;
-    return (img_rect){ i0 * c, j0 * c, x1 - i0 * c, y1 - j0 * c };
-}
-
-static double weight(const lb_costmap *m, int i0, int j0, int i1, int j1, int by_area)
-{
-    img_rect r = px_rect(m, i0, j0, i1, j1);
     return by_area ? (double)r.w * r.h : lb_costmap_sum(m, r);
 }
 
-static void split(actx *a, int i0, int j0, int i1, int j1, int parts)
+/* The two sides of r cut at coordinate c on axis (0: x, 1: y). */
+static void sides(img_rect r, int axis, int c, img_rect *lo, img_rect *hi)
+{
+    *lo = *hi = r;
+    if (axis == 0) {
+        lo->w = c - r.x;
+        hi->x = c;
+        hi->w = r.x + r.w - c;
+    } else {
+        lo->h = c - r.y;
+        hi->y = c;
+        hi->h = r.y + r.h - c;
+    }
+}
+
+typedef struct best { int axis, cut; double score, d, len; } best;
+
+static void consider(const lb_costmap *m, img_rect r, int axis, int c, int pl, int parts,
+                     double target, double spatial, int by_area, best *b)
+{
+    img_rect lo, hi;
+    sides(r, axis, c, &lo, &hi);
+    if ((long)lo.w * lo.h < pl || (long)hi.w * hi.h < parts - pl) return;
+    double sc = fabs(weight(m, lo, by_area) - target), d = fabs(c - spatial);
+    double len = axis ? r.h : r.w;
+    if (sc < b->score || (sc == b->score && (len > b->len || (len == b->len && d < b->d)))) {
+        b->axis = axis;
+        b->cut = c;
+        b->score = sc;
+        b->d = d;
+        b->len = len;
+    }
+}
+
+static void split(actx *a, img_rect r, int parts)
 {
     const lb_costmap *m = a->in->cost;
     if (parts == 1) {
         lb_task *t = &a->plan->tasks[a->next];
-        t->rect = px_rect(m, i0, j0, i1, j1);
+        t->rect = r;
         t->node = a->next++;
-        t->est = lb_costmap_sum(m, t->rect);
+        t->est = lb_costmap_sum(m, r);
         return;
     }
-    int pl = parts / 2, by_area = !(weight(m, i0, j0, i1, j1, 0) > 0);
-    double total = weight(m, i0, j0, i1, j1, by_area), target = total * pl / parts;
-    int best_axis = -1, best_cut = 0;
-    double best = INFINITY, best_d = INFINITY, best_len = -1;
+    int pl = parts / 2, by_area = !(weight(m, r, 0) > 0), cell = m->cell;
+    double target = weight(m, r, by_area) * pl / parts;
+    best b = { -1, 0, INFINITY, INFINITY, -1 };
     for (int axis = 0; axis < 2; axis++) {
-        int lo = axis ? j0 : i0, hi = axis ? j1 : i1;
-        long cross = axis ? i1 - i0 : j1 - j0;
-        img_rect whole = px_rect(m, i0, j0, i1, j1);
-        double len = axis ? whole.h : whole.w, spatial = lo + (double)(hi - lo) * pl / parts;
-        for (int c = lo + 1; c < hi; c++) {
-            if ((long)(c - lo) * cross < pl || (long)(hi - c) * cross < parts - pl) continue;
-            double left = axis ? weight(m, i0, j0, i1, c, by_area) : weight(m, i0, j0, c, j1, by_area);
-            double sc = fabs(left - target), d = fabs(c - spatial);
-            int better = sc < best ||
-                         (sc == best && (len > best_len || (len == best_len && d < best_d)));
-            if (better) {
-                best = sc;
-                best_d = d;
-                best_len = len;
-                best_axis = axis;
-                best_cut = c;
+        int lo = axis ? r.y : r.x, hi = lo + (axis ? r.h : r.w);
+        double spatial = lo + (double)(hi - lo) * pl / parts;
+        for (int c = (lo / cell + 1) * cell; c < hi; c += cell)
+            consider(m, r, axis, c, pl, parts, target, spatial, by_area, &b);
+    }
+    if (b.axis >= 0) {
+        /* refine to the pixel within a cell either side; only strict gains move the cut */
+        int axis = b.axis, lo = axis ? r.y : r.x, hi = lo + (axis ? r.h : r.w);
+        double spatial = lo + (double)(hi - lo) * pl / parts;
+        int c0 = b.cut - cell + 1 > lo + 1 ? b.cut - cell + 1 : lo + 1;
+        int c1 = b.cut + cell - 1 < hi - 1 ? b.cut + cell - 1 : hi - 1;
+        best fine = b;
+        for (int c = c0; c <= c1; c++)
+            if (c != b.cut) {
+                best t = { -1, 0, b.score, INFINITY, -1 };
+                consider(m, r, axis, c, pl, parts, target, spatial, by_area, &t);
+                if (t.axis >= 0 && t.score < fine.score) fine = t;
             }
+        b = fine;
+    } else {
+        /* no cell boundary inside the region leaves both sides enough pixels: any pixel */
+        for (int axis = 0; axis < 2; axis++) {
+            int lo = axis ? r.y : r.x, hi = lo + (axis ? r.h : r.w);
+            double spatial = lo + (double)(hi - lo) * pl / parts;
+            for (int c = lo + 1; c < hi; c++)
+                consider(m, r, axis, c, pl, parts, target, spatial, by_area, &b);
         }
     }
-    /* nodes <= cells was checked, and every region with k parts keeps >= k cells, so a
-     * feasible cut always exists; should it not, cut off one cell row or column */
-    if (NEVER(best_axis < 0)) {
-        best_axis = i1 - i0 > 1 ? 0 : 1;
-        best_cut = best_axis ? j0 + 1 : i0 + 1;
+    /* lb_run checked nodes <= pixels and every side keeps >= its parts in pixels, so a
+     * feasible cut exists; should it not, cut off one pixel column or row */
+    if (NEVER(b.axis < 0)) {
+        b.axis = r.w > 1 ? 0 : 1;
+        b.cut = (b.axis ? r.y : r.x) + 1;
     }
-    if (best_axis == 0) {
-        split(a, i0, j0, best_cut, j1, pl);
-        split(a, best_cut, j0, i1, j1, parts - pl);
-    } else {
-        split(a, i0, j0, i1, best_cut, pl);
-        split(a, i0, best_cut, i1, j1, parts - pl);
-    }
+    img_rect lo, hi;
+    sides(r, b.axis, b.cut, &lo, &hi);
+    split(a, lo, pl);
+    split(a, hi, parts - pl);
 }
 
 int lb_adaptive_plan(const lb_input *in, lb_state *st, lb_plan *plan, mural_error *e)
 {
     (void)st;
     memset(plan, 0, sizeof *plan);
-    const lb_costmap *m = in->cost;
-    if ((long)m->cw * m->ch < in->nodes)
-        return err_set(e, MURAL_ERANGE, "adaptive: %d nodes but only %dx%d cells", in->nodes,
-                       m->cw, m->ch);
+    if ((long)in->width * in->height < in->nodes)
+        return err_set(e, MURAL_ERANGE, "adaptive: %d nodes but only %dx%d pixels", in->nodes,
+                       in->width, in->height);
     plan->tasks = mem_calloc((size_t)in->nodes, sizeof *plan->tasks);
     if (!plan->tasks) return err_set(e, MURAL_ENOMEM, "adaptive: out of memory");
     plan->ntasks = in->nodes;
     actx a = { in, plan, 0 };
-    split(&a, 0, 0, m->cw, m->ch, in->nodes);
+    split(&a, (img_rect){ 0, 0, in->width, in->height }, in->nodes);
     return 0;
 }

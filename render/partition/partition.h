@@ -11,9 +11,11 @@
  *
  * Coordinates: a volume tree works in voxel index space.  Brick b on an axis covers cells
  * [b*B, (b+1)*B) i.e. samples b*B .. (b+1)*B inclusive.  A leaf's box is the half-open
- * sample range [lo, hi) it owns; cuts sit at sample positions, so the region a leaf
- * renders is [lo, hi] (the last leaf on an axis: [lo, dim-1]) and it needs the ghost
- * layer (part_ghost_box) for interpolation and gradients.  A mesh tree works in the
+ * sample range [lo, hi) it owns; as in the volume renderer (render/volume.h) it owns the
+ * region between the planes half way between sample layers, [lo - 1/2, hi - 1/2) in index
+ * space (clipped to [0, dim-1]), so a cut between boxes [.., c) and [c, ..) is the plane
+ * at index c - 1/2 (part_node.cut).  Rendering that region reads samples lo-1 .. hi: the
+ * ghost layer (part_ghost_box).  A mesh tree works in the
  * mesh's own coordinates.  Leaves are numbered 0..P-1 left to right (low side first), so
  * leaf i is naturally rank i. */
 #ifndef MURAL_RENDER_PARTITION_H
