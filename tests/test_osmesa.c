@@ -24,7 +24,7 @@ typedef struct run { scene s; mesh *m; void *st; const renderer *r; } run;
 static void run_open(run *x, const char *rname, const char *scn, int w, int h)
 {
     mural_error e = { 0 };
-    assert_int_equal(scenes_get(scn, &x->s), 0);
+    if (scenes_get(scn, &x->s) != 0) assert_int_equal(scene_load(scn, &x->s, &e), 0);
     x->s.width = w;
     x->s.height = h;
     assert_int_equal(load_meshes(&x->s, &x->m, &e), 0);
@@ -163,6 +163,7 @@ static void test_agrees_with_raster(void **state)
     agree("sphere", 256, 256);
     agree("mesh", 320, 240);
     agree("skewed", 200, 200);
+    agree("scenes/bunny.scene", 320, 240);       /* real data: the Stanford bunny */
 }
 
 int main(int argc, char **argv)
