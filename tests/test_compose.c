@@ -1,7 +1,8 @@
 /* Unit tests for render/compose/: every strategy, over the in-process communicator, for
- * P = 1, 2, 3, 4, 5, 8, both operators, rank and shuffled visibility orders and two root
- * ranks, against a per-pixel reference written here; bytes sent against the formula of
- * binary swap; malformed pieces and dead ranks. */
+ * P = 1, 2, 3, 4, 5, 8, both operators, rank and shuffled visibility orders, two root ranks
+ * and both wire codecs, against the per-pixel reference of tests/compose_fixture.h; bytes
+ * sent against the formulas; malformed pieces, dead ranks, tiny frames, allocation
+ * failures.  The pipelined tree has its own driver, test_compose_pipe.c. */
 #include "render/compose/compose.h"
 
 #include "core/clock.h"
@@ -16,90 +17,7 @@
 #include <string.h>
 
 #include "tests/test_main.h"
-
-#define W 37
-#define H 29
-#define MAXP 8
-
-static unsigned rng = 1;
-static unsigned next_rand(void)
-{
-    rng = rng * 1103515245u + 12345u;
-    return (rng >> 8) & 0xffffff;
-}
-
-/* A sub-image on a random rectangle (sometimes none, sometimes the whole frame), with
- * random pixels of which about a quarter are clear.  Depths take only 6 values so equal
- * depths from different ranks are common and the tie rule is exercised. */
-static void make_piece(image *im, int op, int r)
-{
-    memset(im, 0, sizeof *im);
-    unsigned k = next_rand() % 10;
-    if (k == 0 && r != 0) return;                       /* empty */
-    int x0 = (int)(next_rand() % W), y0 = (int)(next_rand() % H);
-    int x1 = x0 + 1 + (int)(next_rand() % (W - x0)), y1 = y0 + 1 + (int)(next_rand() % (H - y0));
-    if (k == 1) { x0 = y0 = 0; x1 = W; y1 = H; }
-    unsigned planes = op == COMP_DEPTH ? IMG_RGBA8 | IMG_DEPTH : IMG_RGBAF;
-    assert_int_equal(image_init(im, x1 - x0, y1 - y0, planes), 0);
-    im->x = x0;
-    im->y = y0;
-    size_t n = (size_t)im->width * im->height;
-    for (size_t i = 0; i < n; i++) {
-        if (next_rand() % 4 == 0) continue;             /* stays clear */
-        if (op == COMP_DEPTH) {
-            im->depth[i] = (float)(next_rand() % 6) / 6.0f;
-            for (int c = 0; c < 4; c++) im->rgba8[4 * i + c] = (uint8_t)next_rand();
-        } else {
-            float a = (float)(next_rand() % 1000) / 999.0f;
-            for (int c = 0; c < 3; c++) im->rgbaf[4 * i + c] = a * (float)(next_rand() % 1000) / 999.0f;
-            im->rgbaf[4 * i + 3] = a;
-        }
-    }
-}
-
-/* The per-pixel definition of the result: depth, the first piece in order with the
- * smallest depth below 1; over, front-to-back accumulation. */
-static void expected(int op, const image *pieces, int P, const int *order, image *out)
-{
-    unsigned planes = op == COMP_DEPTH ? IMG_RGBA8 | IMG_DEPTH : IMG_RGBAF;
-    assert_int_equal(image_init(out, W, H, planes), 0);
-    for (int y = 0; y < H; y++)
-        for (int x = 0; x < W; x++) {
-            size_t o = (size_t)y * W + x;
-            float best = 1.0f, acc[4] = { 0, 0, 0, 0 };
-            for (int v = 0; v < P; v++) {
-                const image *im = &pieces[order ? order[v] : v];
-                if (im->width == 0 || x < im->x || y < im->y || x >= im->x + im->width ||
-                    y >= im->y + im->height)
-                    continue;
-                size_t i = (size_t)(y - im->y) * im->width + (x - im->x);
-                if (op == COMP_DEPTH) {
-                    if (im->depth[i] < best) {
-                        best = im->depth[i];
-                        out->depth[o] = best;
-                        memcpy(out->rgba8 + 4 * o, im->rgba8 + 4 * i, 4);
-                    }
-                } else {
-                    float t = 1.0f - acc[3];
-                    for (int c = 0; c < 4; c++) acc[c] += t * im->rgbaf[4 * i + c];
-                }
-            }
-            if (op == COMP_OVER) memcpy(out->rgbaf + 4 * o, acc, sizeof acc);
-        }
-}
-
-static double max_diff(const image *a, const image *b, int op)
-{
-    size_t n = (size_t)W * H;
-    if (op == COMP_DEPTH)
-        return memcmp(a->rgba8, b->rgba8, 4 * n) || memcmp(a->depth, b->depth, 4 * n) ? 1.0 : 0.0;
-    double m = 0;
-    for (size_t i = 0; i < 4 * n; i++) {
-        double d = fabs((double)a->rgbaf[i] - b->rgbaf[i]);
-        if (!(d <= m)) m = d;
-    }
-    return m;
-}
+#include "tests/compose_fixture.h"
 
 /* ---- running a strategy on P threads ---- */
 
@@ -184,7 +102,7 @@ static void test_strategies_match_reference(void **state)
         for (size_t pi = 0; pi < sizeof ps / sizeof *ps; pi++) {
             int P = ps[pi];
             for (int op = COMP_DEPTH; op <= COMP_OVER; op++)
-                for (int variant = 0; variant < 4; variant++) {
+                for (int variant = 0; variant < 8; variant++) {
                     rng = (unsigned)(1000 * si + 100 * P + 10 * op + variant);
                     int order[MAXP];
                     for (int i = 0; i < P; i++) order[i] = i;
@@ -200,7 +118,8 @@ static void test_strategies_match_reference(void **state)
                     j.die = -1;
                     j.pieces = pieces;
                     j.p = (comp_params){ op, W, H, variant & 2 ? P - 1 : 0,
-                                         variant & 1 ? order : NULL, 100, 0, 0 };
+                                         variant & 1 ? order : NULL, 100, 0, 0,
+                                         variant & 4 ? COMP_WIRE_RAW : COMP_WIRE_RLE };
                     int rcs[MAXP];
                     run_job(&j, P, rcs);
                     for (int r = 0; r < P; r++) {
@@ -229,10 +148,26 @@ static void test_strategies_match_reference(void **state)
     }
 }
 
-/* Binary swap of P = 4 full-frame opaque images of 32 x 16: a non-root rank sends half,
- * then a quarter of the frame, then its quarter to the root, each with a 24-byte header:
- * 8 bytes a pixel * 512 * (1/2 + 1/4 + 1/4) + 3 * 24. */
-static void test_bswap_bytes(void **state)
+static void run_bytes(job *j, image *pieces, const char *name, int wire, int w, int h)
+{
+    memset(j, 0, sizeof *j);
+    j->s = comp_strategy_find(name);
+    assert_non_null(j->s);
+    j->die = -1;
+    j->pieces = pieces;
+    j->p = (comp_params){ COMP_DEPTH, w, h, 0, NULL, 0, 0, 0, wire };
+    int rcs[4];
+    run_job(j, 4, rcs);
+    for (int r = 0; r < 4; r++) assert_int_equal(rcs[r], 0);
+}
+
+/* Bytes sent, from the formulas.  Binary swap of P = 4 full-frame opaque 32 x 16 images: a
+ * non-root rank sends half, then a quarter of the frame, then its quarter to the root, 8
+ * bytes a pixel, each message with a 28-byte piece header: 8 * 512 * (1/2 + 1/4 + 1/4) +
+ * 3 * 28.  With RLE each message also carries the 32-byte stream header and one 8-byte run
+ * pair (every pixel is active).  Direct send: each rank sends 3 bands of 4 rows (128
+ * pixels) plus its own band to the root. */
+static void test_bytes_sent(void **state)
 {
     (void)state;
     static job j;
@@ -241,29 +176,44 @@ static void test_bswap_bytes(void **state)
         assert_int_equal(image_init(&pieces[r], 32, 16, IMG_RGBA8 | IMG_DEPTH), 0);
         for (int i = 0; i < 512; i++) pieces[r].depth[i] = 0.5f;
     }
-    memset(&j, 0, sizeof j);
-    j.s = comp_strategy_find("bswap");
-    assert_non_null(j.s);
-    j.die = -1;
-    j.pieces = pieces;
-    j.p = (comp_params){ COMP_DEPTH, 32, 16, 0, NULL, 0, 0, 0 };
-    int rcs[4];
-    run_job(&j, 4, rcs);
-    for (int r = 0; r < 4; r++) assert_int_equal(rcs[r], 0);
-    assert_int_equal(j.st[1].bytes_sent, 8 * 512 + 3 * 24);
-    assert_int_equal(j.st[0].bytes_sent, 8 * 512 * 3 / 4 + 2 * 24);   /* root keeps its quarter */
+    run_bytes(&j, pieces, "bswap", COMP_WIRE_RAW, 32, 16);
+    assert_int_equal(j.st[1].bytes_sent, 8 * 512 + 3 * 28);
+    assert_int_equal(j.st[0].bytes_sent, 8 * 512 * 3 / 4 + 2 * 28);   /* root keeps its quarter */
     assert_int_equal(j.st[1].msgs_sent, 3);
-    /* direct send: each rank sends 3 bands of 4 rows (512/4 pixels each) plus its own band */
     job_free(&j, 4);
-    memset(&j, 0, sizeof j);
-    j.s = comp_strategy_find("direct");
-    j.die = -1;
-    j.pieces = pieces;
-    j.p = (comp_params){ COMP_DEPTH, 32, 16, 0, NULL, 0, 0, 0 };
-    run_job(&j, 4, rcs);
-    for (int r = 0; r < 4; r++) assert_int_equal(rcs[r], 0);
-    assert_int_equal(j.st[2].bytes_sent, 4 * (8 * 128 + 24));
+    run_bytes(&j, pieces, "bswap", COMP_WIRE_RLE, 32, 16);
+    assert_int_equal(j.st[1].bytes_sent, 8 * 512 + 3 * (28 + 32 + 8));
     job_free(&j, 4);
+    run_bytes(&j, pieces, "direct", COMP_WIRE_RAW, 32, 16);
+    assert_int_equal(j.st[2].bytes_sent, 4 * (8 * 128 + 28));
+    job_free(&j, 4);
+    for (int r = 0; r < 4; r++) image_fini(&pieces[r]);
+
+    /* sparse images (1 pixel in 16 active): RLE sends far less than raw planes, same frame */
+    for (int r = 0; r < 4; r++) {
+        assert_int_equal(image_init(&pieces[r], 64, 64, IMG_RGBA8 | IMG_DEPTH), 0);
+        for (int i = r; i < 4096; i += 16) {
+            pieces[r].depth[i] = 0.25f;
+            pieces[r].rgba8[4 * i] = (uint8_t)(10 + r);
+        }
+    }
+    for (int si = 0; si < comp_strategy_count(); si++) {
+        const char *name = comp_strategy_at(si)->name;
+        uint64_t raw = 0, rle = 0;
+        image a;
+        run_bytes(&j, pieces, name, COMP_WIRE_RAW, 64, 64);
+        for (int r = 0; r < 4; r++) raw += j.st[r].bytes_sent;
+        a = j.out[0];
+        memset(&j.out[0], 0, sizeof a);
+        job_free(&j, 4);
+        run_bytes(&j, pieces, name, COMP_WIRE_RLE, 64, 64);
+        for (int r = 0; r < 4; r++) rle += j.st[r].bytes_sent;
+        assert_memory_equal(a.rgba8, j.out[0].rgba8, 4 * 4096);
+        assert_memory_equal(a.depth, j.out[0].depth, 4 * 4096);
+        assert_true(rle * 2 < raw);
+        image_fini(&a);
+        job_free(&j, 4);
+    }
     for (int r = 0; r < 4; r++) image_fini(&pieces[r]);
 }
 
@@ -287,7 +237,7 @@ static void test_bad_piece_rejected(void **state)
                 j.s = s;
                 j.die = -1;
                 j.pieces = pieces;
-                j.p = (comp_params){ COMP_OVER, W, H, 0, NULL, 0, 0, 0 };
+                j.p = (comp_params){ COMP_OVER, W, H, 0, NULL, 0, 0, 0, di % 2 };
                 j.faults[P - 1] = (fault){ 1, deltas[di] };  /* its first message */
                 int rcs[MAXP];
                 double t0 = clock_now();
@@ -322,7 +272,7 @@ static void test_dead_rank(void **state)
                 j.s = comp_strategy_at(si);
                 j.die = dead;
                 j.pieces = pieces;
-                j.p = (comp_params){ COMP_DEPTH, W, H, 0, NULL, 0, 0, 0 };
+                j.p = (comp_params){ COMP_DEPTH, W, H, 0, NULL, 0, 0, 0, 0 };
                 int rcs[MAXP];
                 double t0 = clock_now();
                 run_job(&j, P, rcs);
@@ -359,7 +309,7 @@ static void test_tree_compositors(void **state)
                     j.s = s;
                     j.die = -1;
                     j.pieces = pieces;
-                    j.p = (comp_params){ op, W, H, P - 1, order, 40, C, K };
+                    j.p = (comp_params){ op, W, H, P - 1, order, 40, C, K, K ? COMP_WIRE_RAW : COMP_WIRE_RLE };
                     int rcs[MAXP];
                     run_job(&j, P, rcs);
                     for (int r = 0; r < P; r++) assert_int_equal(rcs[r], 0);
@@ -378,12 +328,95 @@ static void test_tree_compositors(void **state)
     j.s = s;
     j.die = -1;
     j.pieces = pieces;
-    j.p = (comp_params){ COMP_DEPTH, W, H, 0, NULL, 0, 1, 2 };   /* R = 4: 3 ops > 1 x 2 */
+    j.p = (comp_params){ COMP_DEPTH, W, H, 0, NULL, 0, 1, 2, 0 };   /* R = 4: 3 ops > 1 x 2 */
     int rcs[MAXP];
     run_job(&j, 5, rcs);
     for (int r = 0; r < 5; r++) assert_int_equal(rcs[r], MURAL_EINVAL);
     job_free(&j, 5);
     for (int r = 0; r < 5; r++) image_fini(&pieces[r]);
+}
+
+/* Frames smaller than the rank count: some bands and swap regions are empty. */
+static void test_tiny_frames(void **state)
+{
+    (void)state;
+    static job j;
+    image pieces[MAXP];
+    const int sizes[][2] = { { 1, 1 }, { 3, 2 }, { 1, 7 } };
+    for (int si = 0; si < comp_strategy_count(); si++)
+        for (size_t zi = 0; zi < 3; zi++)
+            for (int P = 5; P <= 8; P += 3) {
+                int w = sizes[zi][0], h = sizes[zi][1];
+                for (int r = 0; r < P; r++) {
+                    assert_int_equal(image_init(&pieces[r], w, h, IMG_RGBA8 | IMG_DEPTH), 0);
+                    for (int i = 0; i < w * h; i++) {
+                        pieces[r].depth[i] = (float)((r * 7 + i * 3) % 5) / 5.0f;
+                        pieces[r].rgba8[4 * i] = (uint8_t)(r + 1);
+                    }
+                }
+                memset(&j, 0, sizeof j);
+                j.s = comp_strategy_at(si);
+                j.die = -1;
+                j.pieces = pieces;
+                j.p = (comp_params){ COMP_DEPTH, w, h, P - 1, NULL, 0, 0, 0, 0 };
+                int rcs[MAXP];
+                run_job(&j, P, rcs);
+                for (int r = 0; r < P; r++) assert_int_equal(rcs[r], 0);
+                /* per pixel: the lowest rank with the smallest depth */
+                for (int i = 0; i < w * h; i++) {
+                    int best = 0;
+                    for (int r = 1; r < P; r++)
+                        if (pieces[r].depth[i] < pieces[best].depth[i]) best = r;
+                    assert_true(j.out[P - 1].depth[i] == pieces[best].depth[i]);
+                    assert_int_equal(j.out[P - 1].rgba8[4 * i], best + 1);
+                }
+                job_free(&j, P);
+                for (int r = 0; r < P; r++) image_fini(&pieces[r]);
+            }
+}
+
+/* Allocation failures anywhere (strategy, codec, communicator): every rank returns, no
+ * crash, no hang, and a root that reports success has the right frame. */
+static void test_out_of_memory(void **state)
+{
+    (void)state;
+    static job j;
+    image pieces[MAXP];
+    const int P = 3;
+    for (int si = 0; si < comp_strategy_count(); si++)
+        for (int op = COMP_DEPTH; op <= COMP_OVER; op++) {
+            rng = (unsigned)(si * 10 + op);
+            for (int r = 0; r < P; r++) make_piece(&pieces[r], op, 0);
+            image want;
+            expected(op, pieces, P, NULL, &want);
+            int failures = 0;
+            for (long k = 0; k < 60; k++) {
+                memset(&j, 0, sizeof j);
+                j.s = comp_strategy_at(si);
+                j.die = -1;
+                j.pieces = pieces;
+                j.p = (comp_params){ op, W, H, 0, NULL, 0, 0, 0, (int)(k % 2) };
+                assert_int_equal(comm_local_create(P, 5.0, &j.w), 0);
+                cur = &j;
+                int rcs[MAXP];
+                mem_fail_after(k);
+                int rc = comm_local_run(j.w, body, NULL, rcs);
+                mem_fail_after(-1);
+                comm_local_destroy(j.w);
+                if (rc == 0) {
+                    if (rcs[0] == 0) {
+                        assert_true(max_diff(&j.out[0], &want, op) <= (op == COMP_DEPTH ? 0 : 1e-6));
+                    } else {
+                        failures++;
+                        assert_int_equal(j.out[0].width, 0);
+                    }
+                }
+                job_free(&j, P);
+            }
+            assert_true(failures > 0);
+            image_fini(&want);
+            for (int r = 0; r < P; r++) image_fini(&pieces[r]);
+        }
 }
 
 static void test_bad_arguments(void **state)
@@ -400,7 +433,7 @@ static void test_bad_arguments(void **state)
     mural_error e = { 0 };
     assert_int_equal(image_init(&in, 10, 10, IMG_RGBA8 | IMG_DEPTH), 0);
     in.x = 30;                                           /* sticks out of a 37-wide frame */
-    comp_params p = { COMP_DEPTH, W, H, 0, NULL, 0, 0, 0 };
+    comp_params p = { COMP_DEPTH, W, H, 0, NULL, 0, 0, 0, 0 };
     assert_int_equal(comp_run(s, c, &p, &in, &out, NULL, &e), MURAL_EINVAL);
     assert_int_equal(out.width, 0);
     in.x = 0;
@@ -428,10 +461,12 @@ static void test_bad_arguments(void **state)
 
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_strategies_match_reference),
-    cmocka_unit_test(test_bswap_bytes),
+    cmocka_unit_test(test_bytes_sent),
     cmocka_unit_test(test_bad_piece_rejected),
     cmocka_unit_test(test_dead_rank),
     cmocka_unit_test(test_tree_compositors),
+    cmocka_unit_test(test_tiny_frames),
+    cmocka_unit_test(test_out_of_memory),
     cmocka_unit_test(test_bad_arguments),
 };
 MURAL_TEST_MAIN("compose", tests)
