@@ -102,7 +102,7 @@ box3 vr_box_region(const volume *v, const int lo[3], const int hi[3]);
 img_rect vr_box_rect(const volume *v, const int lo[3], const int hi[3], const vr_view *view);
 
 /* Builds the min/max grid of the samples v holds, bricks of `brick` cells per side (4, 8,
- * 16 or 32; 0 = 8).  *out is the caller's (vr_bricks_destroy).  It refers to v by its
+ * 16 or 32; 0 = 16).  *out is the caller's (vr_bricks_destroy).  It refers to v by its
  * box and data pointer and stays valid while v does.  Errors: MURAL_EINVAL, MURAL_ENOMEM. */
 int  vr_bricks_create(const volume *v, int brick, vr_bricks **out, mural_error *e);
 void vr_bricks_destroy(vr_bricks *b);     /* accepts NULL */

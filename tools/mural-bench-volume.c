@@ -6,10 +6,15 @@
  *                                      in the same run, and their PSNR against the reference
  *   mural-bench-volume --sweep [--data blobs,liver] [--liver PATH] [--size N] [--reps N]
  *                      [--steps 2,1,0.5,0.25] [--erts 1,0.98,0.9] [--ref-step 0.125]
+ *                      [--brick N] [--no-shade] [--ref-check STEP]
  *                      [--csv FILE] [--ppm-dir DIR]
  *                                      the sweep behind doc/volume-sweep.csv: every step
  *                                      (in voxels, i.e. times the smallest spacing) x
- *                                      termination threshold (1 = off) x skipping off/on
+ *                                      termination threshold (1 = off) x skipping off/on;
+ *                                      --brick sets the skipping grid's brick side (0 =
+ *                                      the caster's default), --ref-check also renders a
+ *                                      reference at STEP voxels and prints its PSNR
+ *                                      against the one used
  *
  * Time is process CPU time of one single-threaded render, best of --reps.  PSNR is
  * 10 log10(1 / MSE) over the premultiplied R, G, B, A of every pixel of the frame against
@@ -35,6 +40,7 @@ typedef struct dataset {
     tf1d        tf;
     vr_view     view;
     int         shade;
+    vr_bricks  *bricks;     /* built once, like the renderer's prepare() does */
 } dataset;
 
 static void die(const char *what, int rc, const mural_error *e)
@@ -77,6 +83,7 @@ static void setup_blobs(dataset *d, int size)
     d->view.width = d->view.height = size;
     lights(&d->view);
     d->shade = 1;
+    d->bricks = NULL;
 }
 
 /* Labels of the CGAL liver: 0 background, 85 (small, ~18k voxels), 127 (~314k), 255 the
@@ -114,7 +121,7 @@ static int setup_liver(dataset *d, const char *path, int size)
     camera_default(&d->view.cam);
     d->view.cam.center = v3((float)c[0], (float)c[1], (float)c[2]);
     vec3 dir = v3_norm(v3(0.35f, -0.85f, -0.45f));
-    float dist = (float)(sqrt(r2) / sin(20.0 * 3.14159265358979 / 180.0)) * 0.8f;
+    float dist = (float)(sqrt(r2) / sin(20.0 * 3.14159265358979 / 180.0)) * 0.62f;
     d->view.cam.eye = v3_add(d->view.cam.center, v3_scale(dir, dist));
     d->view.cam.up = v3(0, 0, -1);
     d->view.cam.znear = 1.0f;
@@ -122,6 +129,7 @@ static int setup_liver(dataset *d, const char *path, int size)
     d->view.width = d->view.height = size;
     lights(&d->view);
     d->shade = 1;
+    d->bricks = NULL;
     return 0;
 }
 
@@ -135,7 +143,7 @@ static double minspacing(const volume *v)
 static void render(const dataset *d, const vr_options *o, image *out)
 {
     mural_error e = { 0 };
-    int rc = vr_render(&d->v, NULL, NULL, &d->tf, &d->view, o, NULL, out, &e);
+    int rc = vr_render(&d->v, NULL, NULL, &d->tf, &d->view, o, d->bricks, out, &e);
     if (rc) die(d->name, rc, &e);
 }
 
@@ -210,6 +218,9 @@ static int quick(void)
 {
     dataset d;
     setup_blobs(&d, 128);
+    mural_error e = { 0 };
+    int rc = vr_bricks_create(&d.v, 0, &d.bricks, &e);
+    if (rc) die("bricks", rc, &e);
     image ref = { 0 };
     reference(&d, 0.125, &ref);
     vr_options base;
@@ -236,6 +247,7 @@ static int quick(void)
     }
     image_fini(&im);
     image_fini(&ref);
+    vr_bricks_destroy(d.bricks);
     volume_fini(&d.v);
     return 0;
 }
@@ -246,10 +258,12 @@ int main(int argc, char **argv)
     const char *data = "blobs,liver", *liver = "tests/data/liver.nhdr", *csv = NULL, *ppm = NULL;
     double steps[MAXLIST] = { 2, 1, 0.5, 0.25 }, erts[MAXLIST] = { 1, 0.98, 0.9 };
     int nsteps = 4, nerts = 3;
-    double ref_step = 0.125;
+    double ref_step = 0.125, ref_check = 0;
+    int brick = 0, noshade = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--sweep")) { sweep = 1; continue; }
+        if (!strcmp(a, "--no-shade")) { noshade = 1; continue; }
         if (!val) { fprintf(stderr, "mural-bench-volume: %s needs a value (see the source header)\n", a); return 2; }
         i++;
         if (!strcmp(a, "--data")) data = val;
@@ -259,6 +273,8 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--steps")) nsteps = parse_list(val, steps);
         else if (!strcmp(a, "--erts")) nerts = parse_list(val, erts);
         else if (!strcmp(a, "--ref-step")) ref_step = atof(val);
+        else if (!strcmp(a, "--ref-check")) ref_check = atof(val);
+        else if (!strcmp(a, "--brick")) brick = atoi(val);
         else if (!strcmp(a, "--csv")) csv = val;
         else if (!strcmp(a, "--ppm-dir")) ppm = val;
         else { fprintf(stderr, "mural-bench-volume: unknown option %s\n", a); return 2; }
@@ -283,11 +299,22 @@ int main(int argc, char **argv)
         else if (!strcmp(name, "liver")) { if (setup_liver(&d, liver, size)) continue; }
         else { fprintf(stderr, "mural-bench-volume: unknown data set %s\n", name); return 2; }
         nd++;
+        if (noshade) d.shade = 0;
+        mural_error e = { 0 };
+        int rc = vr_bricks_create(&d.v, brick, &d.bricks, &e);
+        if (rc) die("bricks", rc, &e);
         image ref = { 0 };
         double t0 = clock_now();
         reference(&d, ref_step, &ref);
         fprintf(stderr, "%s: reference (step %g voxel) in %.1f s wall\n", d.name, ref_step,
                 clock_now() - t0);
+        if (ref_check > 0) {
+            image r2 = { 0 };
+            reference(&d, ref_check, &r2);
+            fprintf(stderr, "%s: reference at step %g voxel vs %g voxel: PSNR %.1f dB\n", d.name,
+                    ref_step, ref_check, psnr(&ref, &r2, size, size));
+            image_fini(&r2);
+        }
         if (ppm) {
             char path[512];
             snprintf(path, sizeof path, "%s/%s-reference.ppm", ppm, d.name);
@@ -318,6 +345,7 @@ int main(int argc, char **argv)
                     image_fini(&im);
                 }
         image_fini(&ref);
+        vr_bricks_destroy(d.bricks);
         volume_fini(&d.v);
     }
     if (csv) fclose(out);

@@ -41,7 +41,7 @@ DEF_MINMAX(minmax_f32, float)
 int vr_bricks_create(const volume *v, int brick, vr_bricks **out, mural_error *e)
 {
     *out = NULL;
-    if (brick == 0) brick = 8;
+    if (brick == 0) brick = VR_BRICK_DEFAULT;
     int shift = brick == 4 ? 2 : brick == 8 ? 3 : brick == 16 ? 4 : brick == 32 ? 5 : -1;
     if (shift < 0) return err_set(e, MURAL_EINVAL, "bricks: side %d is not 4, 8, 16 or 32", brick);
     if (!v || !v->data || !volume_type_size(v->type))

@@ -13,6 +13,7 @@
 #include "render/volume/vr_internal.h"
 #include "core/mem.h"
 
+#include <limits.h>
 #include <math.h>
 #include <string.h>
 
@@ -81,11 +82,26 @@ static int lattice_range(const vr_job *j, const vr_ray *r, const fray *fr, long 
     return lo <= hi;
 }
 
-/* Returns the next k worth sampling when sample k lies in a skippable brick, else k. */
-static long skip_to(const vr_job *j, const vr_ray *r, const float u[3], long k)
+/* Brick stepping state of one ray: inverse direction for the exit test. */
+typedef struct bstep { double inv[3]; int pos[3]; } bstep;
+
+static void bstep_init(bstep *bs, const vr_ray *r)
+{
+    for (int a = 0; a < 3; a++) {
+        bs->pos[a] = r->d[a] >= 0;
+        bs->inv[a] = r->d[a] != 0 ? 1.0 / r->d[a] : INFINITY;
+    }
+}
+
+/* Sample k (voxel coordinates u) lies in brick bi.  Sets *next to the first lattice index
+ * at which the ray may have left the brick (one step early, so rounding never carries it
+ * past a brick boundary) and returns 1 if the brick is skippable. */
+static int brick_at(const vr_job *j, const vr_ray *r, const bstep *bs, const float u[3], long k,
+                    long *next)
 {
     const vr_bricks *b = j->br;
     int bi[3];
+    double texit = INFINITY;
     for (int a = 0; a < 3; a++) {
         float x = u[a];
         if (!(x > 0)) x = 0;
@@ -94,16 +110,14 @@ static long skip_to(const vr_job *j, const vr_ray *r, const float u[3], long k)
         if (c > j->g.hhi[a] - 2) c = j->g.hhi[a] - 2;
         if (c < j->g.hlo[a]) c = j->g.hlo[a];
         bi[a] = (c - b->hlo[a]) >> b->shift;
+        if (bs->inv[a] == INFINITY) continue;
+        double face = j->g.org[a] + (double)(b->hlo[a] + (bi[a] + bs->pos[a]) * b->b) * j->g.sp[a];
+        double t = (face - r->o[a]) * bs->inv[a];
+        if (t < texit) texit = t;
     }
-    if (!j->empty[((long)bi[2] * b->nb[1] + bi[1]) * b->nb[0] + bi[0]]) return k;
-    double lo[3], hi[3], t0, t1;
-    for (int a = 0; a < 3; a++) {
-        lo[a] = j->g.org[a] + (double)(b->hlo[a] + bi[a] * b->b) * j->g.sp[a];
-        hi[a] = lo[a] + (double)b->b * j->g.sp[a];
-    }
-    if (!vr_ray_box(r, lo, hi, &t0, &t1)) return k + 1;
-    double kn = floor(t1 / j->dt) - 1.0;
-    return kn > (double)k + 1 ? (long)kn : k + 1;
+    double kn = floor(texit / j->dt) - 1.0;
+    *next = kn > (double)k + 1 ? (kn < 9e18 ? (long)kn : LONG_MAX) : k + 1;
+    return j->empty[((long)bi[2] * b->nb[1] + bi[1]) * b->nb[0] + bi[0]];
 }
 
 void vr_march_fast(const vr_job *j, const vr_ray *r, float out[4], vr_stats *st)
@@ -120,15 +134,22 @@ void vr_march_fast(const vr_job *j, const vr_ray *r, float out[4], vr_stats *st)
     if (!lattice_range(j, r, &fr, &k0, &k1)) return;
     st->rays++;
     float C[3] = { 0, 0, 0 }, A = 0;
+    bstep bs;
+    long check = k0;           /* next k at which to look at the brick grid */
+    if (j->br) bstep_init(&bs, r);
     const float *tab = j->tab;
     const float tlo = j->tf->lo, scale = j->tab_scale, top = (float)(VR_TAB_N - 1);
     for (long k = k0; k <= k1; k++) {
         float p[3], u[3];
         sample_pos(&fr, (float)k * j->dtf, p);
         for (int a = 0; a < 3; a++) u[a] = (p[a] - j->g.orgf[a]) * j->g.invf[a];
-        if (j->br) {
-            long kn = skip_to(j, r, u, k);
-            if (kn > k) {
+        if (j->br && k >= check) {
+            long kn;
+            int skippable = brick_at(j, r, &bs, u, k, &kn);
+            check = kn;
+            if (skippable) {
+                /* samples k .. kn-1 lie in this empty brick (or, by rounding, in one of
+                 * its neighbours, which the dilation makes empty too): they add nothing */
                 long last = kn - 1 < k1 ? kn - 1 : k1;
                 st->skipped += last - k + 1;
                 k = last;
@@ -150,7 +171,7 @@ void vr_march_fast(const vr_job *j, const vr_ray *r, float out[4], vr_stats *st)
         for (int a = 0; a < 3; a++) c[a] = e0[a] + (e1[a] - e0[a]) * f;
         if (j->shade) {
             float gr[3];
-            vr_gradient_f(&j->g, j->sf, u, gr);
+            j->gf(&j->g, j->sf, u, gr);
             double n[3] = { gr[0], gr[1], gr[2] }, lf[3];
             double l = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
             for (int a = 0; a < 3; a++) n[a] = l > 1e-12 ? n[a] / l : 0.0;
@@ -311,6 +332,7 @@ int vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
     vr_grid_init(&j->g, v);
     j->sf = vr_sampler_f(v->type);
     j->sd = vr_sampler_d(v->type);
+    j->gf = vr_gradient_f(v->type);
     j->tf = tf;
     j->view = view;
     vr_cam_init(&j->cam, view);
@@ -369,7 +391,7 @@ int vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
                     goto done;
                 }
             } else {
-                rc = vr_bricks_create(v, 8, &own, e);
+                rc = vr_bricks_create(v, 0, &own, e);
                 if (rc) goto done;
                 bricks = own;
             }

@@ -24,7 +24,7 @@ static int vprepare(const renderer_input *in, void **state, mural_error *e)
     vstate *s = mem_calloc(1, sizeof *s);
     if (!s) return err_set(e, MURAL_ENOMEM, "volume renderer: out of memory");
     s->in = in;
-    int rc = vr_bricks_create(&in->vols[0], 8, &s->bricks, e);
+    int rc = vr_bricks_create(&in->vols[0], 0, &s->bricks, e);
     if (rc) {
         mem_free(s);
         return rc;

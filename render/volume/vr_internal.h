@@ -13,6 +13,7 @@
 #endif
 
 #define VR_TAB_N 4096            /* entries of the step-corrected transfer table */
+#define VR_BRICK_DEFAULT 16      /* cells per brick side (doc/volume.md: 16 beat 8 on the liver) */
 
 /* A read-only view of the samples a volume holds, with its geometry in float and double. */
 typedef struct vr_grid {
@@ -37,8 +38,10 @@ typedef double (*vr_sample_d)(const vr_grid *g, double u, double v, double w);
 VR_HIDDEN void        vr_grid_init(vr_grid *g, const volume *v);
 VR_HIDDEN vr_sample_f vr_sampler_f(vol_type t);
 VR_HIDDEN vr_sample_d vr_sampler_d(vol_type t);
-/* World-space gradient by central differences half a voxel apart. */
-VR_HIDDEN void vr_gradient_f(const vr_grid *g, vr_sample_f s, const float u[3], float out[3]);
+/* World-space gradient by central differences half a voxel apart (a fused float version
+ * per sample type, falling back to six lookups with s near the held box's edges). */
+typedef void (*vr_gradient_fn)(const vr_grid *g, vr_sample_f s, const float u[3], float out[3]);
+VR_HIDDEN vr_gradient_fn vr_gradient_f(vol_type t);
 VR_HIDDEN void vr_gradient_d(const vr_grid *g, vr_sample_d s, const double u[3], double out[3]);
 
 /* bricks.c */
@@ -80,6 +83,7 @@ typedef struct vr_job {
     vr_grid              g;
     vr_sample_f          sf;
     vr_sample_d          sd;
+    vr_gradient_fn       gf;
     const tf1d          *tf;
     const vr_view       *view;
     vr_cam               cam;
