@@ -1,11 +1,15 @@
 /* The min/max brick grid for empty-space skipping (presence acceleration).
  *
  * Brick (bx,by,bz) covers cells [hlo + b*B, hlo + (b+1)*B) of the held box on each axis (a
- * cell spans samples c..c+1), so its min and max are taken over samples
- * hlo + b*B .. hlo + (b+1)*B inclusive (clipped): every trilinear value inside the brick lies
- * in [min, max].  Per transfer function, a brick is empty when the function's largest opacity
- * over that range (tf_max_opacity, slightly widened against rounding) is zero; then every
- * sample in the brick contributes exactly nothing and the marcher may step over it. */
+ * cell spans samples c..c+1).  Its min and max are taken over samples
+ * hlo + b*B - 1 .. hlo + (b+1)*B + 1 (clipped): the brick's own samples plus an apron of one,
+ * so they bound every trilinear value in the brick's cells AND in the cells next to it.  The
+ * apron is what makes skipping exact: the marcher decides from the double-precision ray
+ * that a run of samples lies in the brick, but each sample's cell comes from its float
+ * position, which rounding can put one cell outside; that cell is still covered.  Per
+ * transfer function a brick is empty when the function's largest opacity over the range
+ * (tf_max_opacity, slightly widened against rounding) is zero; then every sample there
+ * contributes exactly nothing and the marcher may step over it. */
 #include "render/volume/vr_internal.h"
 #include "core/mem.h"
 
@@ -76,8 +80,9 @@ int vr_bricks_create(const volume *v, int brick, vr_bricks **out, mural_error *e
             for (int bx = 0; bx < b->nb[0]; bx++, ix++) {
                 int bi[3] = { bx, by, bz }, s0[3], s1[3];
                 for (int a = 0; a < 3; a++) {
-                    s0[a] = v->lo[a] + bi[a] * brick;
-                    s1[a] = s0[a] + brick;
+                    s0[a] = v->lo[a] + bi[a] * brick - 1;
+                    s1[a] = s0[a] + brick + 2;
+                    if (s0[a] < v->lo[a]) s0[a] = v->lo[a];
                     if (s1[a] > v->hi[a] - 1) s1[a] = v->hi[a] - 1;
                     if (s0[a] > s1[a]) s0[a] = s1[a];
                 }

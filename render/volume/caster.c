@@ -148,8 +148,8 @@ void vr_march_fast(const vr_job *j, const vr_ray *r, float out[4], vr_stats *st)
             int skippable = brick_at(j, r, &bs, u, k, &kn);
             check = kn;
             if (skippable) {
-                /* samples k .. kn-1 lie in this empty brick (or, by rounding, in one of
-                 * its neighbours, which the dilation makes empty too): they add nothing */
+                /* samples k .. kn-1 lie in this empty brick (or, by rounding, one cell
+                 * beyond it, which the brick's apron covers): they add nothing */
                 long last = kn - 1 < k1 ? kn - 1 : k1;
                 st->skipped += last - k + 1;
                 k = last;
@@ -280,31 +280,6 @@ static float *make_table(const tf1d *tf, double dt)
     return tab;
 }
 
-/* Brick flags dilated by one brick: a brick is skippable only if it and its 26 neighbours
- * are empty, so samples that rounding puts a hair outside the brick are still empty. */
-static unsigned char *dilate(const vr_bricks *b, const unsigned char *em)
-{
-    size_t n = (size_t)b->nb[0] * b->nb[1] * b->nb[2];
-    unsigned char *d = mem_alloc(n);
-    if (!d) return NULL;
-    for (int z = 0; z < b->nb[2]; z++)
-        for (int y = 0; y < b->nb[1]; y++)
-            for (int x = 0; x < b->nb[0]; x++) {
-                int ok = 1;
-                for (int dz = -1; dz <= 1 && ok; dz++)
-                    for (int dy = -1; dy <= 1 && ok; dy++)
-                        for (int dx = -1; dx <= 1 && ok; dx++) {
-                            int X = x + dx, Y = y + dy, Z = z + dz;
-                            if (X < 0 || Y < 0 || Z < 0 || X >= b->nb[0] || Y >= b->nb[1] ||
-                                Z >= b->nb[2])
-                                continue;
-                            ok = em[((size_t)Z * b->nb[1] + Y) * b->nb[0] + X];
-                        }
-                d[((size_t)z * b->nb[1] + y) * b->nb[0] + x] = (unsigned char)ok;
-            }
-    return d;
-}
-
 int vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
               const vr_view *view, const vr_options *opt, const vr_bricks *bricks,
               image *out, mural_error *e)
@@ -364,7 +339,7 @@ int vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
     j->ambient = view->ambient;
 
     vr_bricks *own = NULL;
-    unsigned char *em = NULL, *dil = NULL;
+    unsigned char *em = NULL;
     float *tab = NULL;
     pool *tmp_pool = NULL;
     tile_job t;
@@ -396,12 +371,12 @@ int vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
                 bricks = own;
             }
             float slop = 1.5f * (tf->hi - tf->lo) / (float)(VR_TAB_N - 1);
-            if (vr_bricks_empty(bricks, tf, slop, &em) || !(dil = dilate(bricks, em))) {
+            if (vr_bricks_empty(bricks, tf, slop, &em)) {
                 rc = err_set(e, MURAL_ENOMEM, "volume: out of memory");
                 goto done;
             }
             j->br = bricks;
-            j->empty = dil;
+            j->empty = em;
         }
     }
 
@@ -440,7 +415,6 @@ done:
     mem_free(t.st);
     mem_free(tab);
     mem_free(em);
-    mem_free(dil);
     vr_bricks_destroy(own);
     mem_free(j);
     return rc;
