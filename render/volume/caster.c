@@ -213,15 +213,16 @@ static void run_tile(void *arg, int index, int worker)
     int x0 = tx * t->ts, y0 = ty * t->ts;
     int x1 = x0 + t->ts < t->rect.w ? x0 + t->ts : t->rect.w;
     int y1 = y0 + t->ts < t->rect.h ? y0 + t->ts : t->rect.h;
-    vr_stats *st = &t->st[index];
+    vr_stats st = { 0, 0, 0, 0 };   /* local: tiles' counters share cache lines */
     for (int y = y0; y < y1; y++)
         for (int x = x0; x < x1; x++) {
             vr_ray r;
             vr_cam_ray(&t->j->cam, t->rect.x + x, t->rect.y + y, &r);
             float *px = t->out->rgbaf + 4 * ((size_t)y * (size_t)t->rect.w + (size_t)x);
-            if (t->reference) vr_march_ref(t->j, &r, px, st);
-            else vr_march_fast(t->j, &r, px, st);
+            if (t->reference) vr_march_ref(t->j, &r, px, &st);
+            else vr_march_fast(t->j, &r, px, &st);
         }
+    t->st[index] = st;
 }
 
 static int check_inputs(const volume *v, const int l[3], const int h[3], const tf1d *tf,
