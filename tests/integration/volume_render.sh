@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# mural-render with the volume ray caster, end to end: the built-in "volume" scene renders,
+# the image does not depend on the thread count, the stats name the renderer, and a scene
+# without a volume is refused with a message.  Run by `make test` with BUILD set.
+set -eu
+build=${BUILD:-build}
+bin="$build/bin/mural-render"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail() { echo "volume_render: $*" >&2; exit 1; }
+
+"$bin" volume --renderer volume --size 96x64 --threads 1 -o "$tmp/one.ppm" --stats "$tmp/s.json" \
+  || fail "render with 1 thread failed"
+"$bin" volume --renderer volume --size 96x64 --threads 2 -o "$tmp/two.ppm" || fail "render with 2 threads failed"
+cmp -s "$tmp/one.ppm" "$tmp/two.ppm" || fail "1 and 2 threads differ"
+head -c 2 "$tmp/one.ppm" | grep -q P6 || fail "not a PPM"
+[ "$(wc -c < "$tmp/one.ppm")" -ge $((96 * 64 * 3)) ] || fail "image too small"
+grep -q '"renderer": "volume"' "$tmp/s.json" || fail "stats do not name the volume renderer"
+# not all background: some pixel byte differs from the first one
+[ "$(tail -c $((96 * 64 * 3)) "$tmp/one.ppm" | od -An -v -tu1 | tr -s ' ' '\n' | sort -u | wc -l)" -gt 10 ] \
+  || fail "image is flat"
+if "$bin" sphere --renderer volume -o "$tmp/x.ppm" 2> "$tmp/err"; then fail "a mesh scene rendered as a volume"; fi
+grep -q "no volume" "$tmp/err" || fail "no message for a scene without a volume: $(cat "$tmp/err")"
+echo "volume_render: ok"
