@@ -334,10 +334,66 @@ static void test_renderer_entry(void **state)
     assert_int_equal(r->prepare(&none, &st, &e), MURAL_EUNSUP);
 }
 
+/* The entry's sort-last share (renderer_input.has_box): two halves split at x index 64,
+ * each from a volume holding the half plus its ghost layer, composite to the whole. */
+static void test_renderer_entry_boxes(void **state)
+{
+    (void)state;
+    static scene s;
+    assert_int_equal(scenes_get("volume", &s), 0);
+    const renderer *r = renderer_find("volume");
+    mural_error e = { 0 };
+    img_rect full = { 0, 0, 48, 40 };
+    volume whole;
+    assert_int_equal(load_volume(&s, 0, NULL, NULL, &whole, &e), 0);
+    renderer_input in = { &s, NULL, &whole, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
+    void *st;
+    image ref;
+    assert_int_equal(r->prepare(&in, &st, &e), 0);
+    assert_int_equal(r->render(st, &s.cam, 48, 40, full, &ref, &e), 0);
+    r->destroy(st);
+    /* the eye is on the high-x side of the plane, so the high half is in front */
+    assert_true(s.cam.eye.x > vr_face(&whole, 0, 64));
+    int los[2][3] = { { 64, 0, 0 }, { 0, 0, 0 } }, his[2][3] = { { 128, 128, 128 }, { 64, 128, 128 } };
+    static float acc[48 * 40 * 4];
+    memset(acc, 0, sizeof acc);
+    for (int b = 0; b < 2; b++) {
+        int glo[3], ghi[3];
+        for (int a = 0; a < 3; a++) {
+            glo[a] = los[b][a] > 0 ? los[b][a] - 1 : 0;
+            ghi[a] = his[b][a] < 128 ? his[b][a] + 1 : 128;
+        }
+        volume part;
+        assert_int_equal(load_volume(&s, 0, glo, ghi, &part, &e), 0);
+        renderer_input bin = { &s, NULL, &part, NULL, 1, { los[b][0], los[b][1], los[b][2] },
+                               { his[b][0], his[b][1], his[b][2] } };
+        image im;
+        assert_int_equal(r->prepare(&bin, &st, &e), 0);
+        assert_int_equal(r->render(st, &s.cam, 48, 40, full, &im, &e), 0);
+        for (int i = 0; i < 48 * 40; i++) {
+            float w = 1.0f - acc[4 * i + 3];
+            for (int k = 0; k < 4; k++) acc[4 * i + k] += w * im.rgbaf[4 * i + k];
+        }
+        image_fini(&im);
+        r->destroy(st);
+        volume_fini(&part);
+    }
+    double worst = 0, sum = 0;
+    for (int i = 0; i < 48 * 40 * 4; i++) {
+        worst = fmax(worst, fabs(acc[i] - ref.rgbaf[i]));
+        sum += ref.rgbaf[i];
+    }
+    assert_true(sum > 1.0);
+    assert_true(worst <= 1e-5);
+    image_fini(&ref);
+    volume_fini(&whole);
+}
+
 int main(int argc, char **argv)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_renderer_entry),
+        cmocka_unit_test(test_renderer_entry_boxes),
         cmocka_unit_test(test_subbox_perspective_outside),
         cmocka_unit_test(test_subbox_eye_inside),
         cmocka_unit_test(test_subbox_ortho_u8),

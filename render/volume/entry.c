@@ -1,7 +1,7 @@
 /* The volume ray caster as an entry of the renderer table (render/renderer.h): prepare()
  * builds the min/max brick grid of the scene's volume once, render() casts one tile with
- * the scene's transfer function, step, shading and lights and returns it as a tile-sized
- * premultiplied RGBA float image. */
+ * the scene's transfer function, step, shading and lights (skipping on, early termination
+ * off) and returns it as a tile-sized premultiplied RGBA float image. */
 #include "render/renderer.h"
 #include "render/volume.h"
 #include "core/mem.h"
@@ -56,6 +56,10 @@ static int vrender(void *state, const camera *cam, int width, int height, img_re
     o.step = scn->vol[0].step;
     o.shade = scn->vol[0].shade;
     o.pool = s->in->pool;
+    /* No early termination here: a sort-last box would stop on its own alpha, so its
+     * composite would differ from this single-node image by up to 1 - ert, while the design
+     * promises agreement up to float rounding.  Skipping is exact and stays on. */
+    o.ert = 1.0f;
     image part;
     rc = vr_render(&s->in->vols[0], s->in->has_box ? s->in->box_lo : NULL,
                    s->in->has_box ? s->in->box_hi : NULL, &scn->vol[0].tf, &view, &o, s->bricks, &part, e);
