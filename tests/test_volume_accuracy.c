@@ -288,6 +288,45 @@ static void test_degenerate(void **state)
     volume_fini(&v);
 }
 
+/* NaN and infinite samples neither crash nor break the skipping's exactness. */
+static void test_nonfinite_samples(void **state)
+{
+    (void)state;
+    volume v;
+    assert_int_equal(genvol_build("blobs", NULL, NULL, &v, NULL), 0);
+    /* a plane of NaNs through the blobs, a few infinities */
+    for (int k = 0; k < 128; k++)
+        for (int i = 0; i < 128; i++) volume_set(&v, i, 82, k, NAN);
+    volume_set(&v, 90, 40, 70, INFINITY);
+    volume_set(&v, 20, 20, 20, -INFINITY);
+    /* opaque at the low end (where a NaN looks up), clear over (0.02, 0.5) */
+    tf1d tf;
+    tf_point p[] = { { 0, 0.5f, 0.5f, 0.5f, 0.3f }, { 0.02f, 0, 0, 0, 0 }, { 0.5f, 0, 0, 0, 0 },
+                     { 0.6f, 1, 0.6f, 0.1f, 0.2f }, { 1, 1, 1, 1, 0.6f } };
+    assert_int_equal(tf_from_points(&tf, p, 5, 256, 0.02f), 0);
+    vr_view view;
+    view_init(&view, 48, 48, v3(1.2f, 0.8f, 2.4f), v3(0, 0, 0), 0);
+    for (int shade = 0; shade < 2; shade++) {
+        vr_options o;
+        opts(&o, shade, 0.98f);
+        image on, off;
+        render_ok(&v, NULL, NULL, &tf, &view, &o, &on);
+        o.skip = 0;
+        render_ok(&v, NULL, NULL, &tf, &view, &o, &off);
+        assert_memory_equal(on.rgbaf, off.rgbaf, sizeof(float) * 4 * on.width * on.height);
+        image_fini(&on);
+        image_fini(&off);
+    }
+    vr_options o;
+    opts(&o, 1, 1);
+    o.reference = 1;
+    o.step = 0.05;
+    image im;
+    render_ok(&v, NULL, NULL, &tf, &view, &o, &im);
+    image_fini(&im);
+    volume_fini(&v);
+}
+
 static void test_box_rect_covers(void **state)
 {
     (void)state;
@@ -332,6 +371,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_types_agree),
         cmocka_unit_test(test_reference_close_to_fast),
         cmocka_unit_test(test_degenerate),
+        cmocka_unit_test(test_nonfinite_samples),
         cmocka_unit_test(test_box_rect_covers),
     };
     if (argc > 1) cmocka_set_test_filter(argv[1]);

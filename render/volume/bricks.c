@@ -9,7 +9,9 @@
  * position, which rounding can put one cell outside; that cell is still covered.  Per
  * transfer function a brick is empty when the function's largest opacity over the range
  * (tf_max_opacity, slightly widened against rounding) is zero; then every sample there
- * contributes exactly nothing and the marcher may step over it. */
+ * contributes exactly nothing and the marcher may step over it.  A brick holding a NaN gets
+ * the range (-inf, inf), so it is never skipped (a NaN sample looks up the table's first
+ * entry). */
 #include "render/volume/vr_internal.h"
 #include "core/mem.h"
 
@@ -25,17 +27,19 @@
         const T *d = (const T *)v->data;                                                 \
         T lo = d[((long)(s0[2] - v->lo[2]) * ny + (s0[1] - v->lo[1])) * nx +             \
                  (s0[0] - v->lo[0])], hi = lo;                                           \
+        int bad = 0;                                                                     \
         for (int k = s0[2]; k <= s1[2]; k++)                                             \
             for (int j = s0[1]; j <= s1[1]; j++) {                                       \
                 const T *row = d + ((long)(k - v->lo[2]) * ny + (j - v->lo[1])) * nx;    \
                 for (int i = s0[0]; i <= s1[0]; i++) {                                   \
                     T x = row[i - v->lo[0]];                                             \
+                    bad |= x != x;                                                       \
                     if (x < lo) lo = x;                                                  \
                     if (x > hi) hi = x;                                                  \
                 }                                                                        \
             }                                                                            \
-        *mn = (float)lo;                                                                 \
-        *mx = (float)hi;                                                                 \
+        *mn = bad ? -INFINITY : (float)lo;                                               \
+        *mx = bad ? INFINITY : (float)hi;                                                \
     }
 
 DEF_MINMAX(minmax_u8, uint8_t)
@@ -111,6 +115,7 @@ int vr_bricks_empty(const vr_bricks *b, const tf1d *tf, float slop, unsigned cha
     for (size_t i = 0; i < n; i++) {
         float lo = b->mn[i], hi = b->mx[i];
         float s = slop + (fabsf(lo) > fabsf(hi) ? fabsf(lo) : fabsf(hi)) * 4 * FLT_EPSILON;
+        if (!isfinite(s)) s = 0;
         lo -= s;
         hi += s;
         /* values outside [tf->lo, tf->hi] look up the end entries: clamp the range into the
