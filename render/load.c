@@ -2,6 +2,9 @@
 #include "render/load.h"
 #include "render/genmesh.h"
 #include "core/mem.h"
+#include "core/obj.h"
+#include "core/ply.h"
+
 
 #include <string.h>
 
@@ -17,15 +20,32 @@ static int ends_with(const char *s, const char *suffix)
     return 1;
 }
 
+static int load_any(const scene *s, int index, mesh *out, mural_error *e);
+
 int load_mesh(const scene *s, int index, mesh *out, mural_error *e)
+{
+    int rc = load_any(s, index, out, e);
+    if (rc || s->mesh[index].shading != SHADE_GOURAUD || out->nrm) return rc;
+    /* normals from the whole mesh, before any node keeps only its share of it */
+    if ((rc = mesh_compute_normals(out)) != 0) {
+        mesh_fini(out);
+        return err_set(e, rc, "%s: out of memory computing normals", s->mesh[index].path);
+    }
+    return 0;
+}
+
+static int load_any(const scene *s, int index, mesh *out, mural_error *e)
 {
     memset(out, 0, sizeof *out);
     if (!s || index < 0 || index >= s->nmeshes || index >= SCENE_MAX_MESHES)
         return err_set(e, MURAL_EINVAL, "load: no mesh %d in the scene", index);
     const char *path = s->mesh[index].path;
     if (strncmp(path, "builtin:", 8) == 0) return genmesh_build(path + 8, out, e);
-    if (ends_with(path, ".ply") || ends_with(path, ".obj"))
-        return err_set(e, MURAL_EUNSUP, "%s: mesh files are not supported yet", path);
+    char full[2 * SCENE_PATH_MAX + 2];
+    if (scene_resolve(s, path, full, sizeof full))
+        return err_set(e, MURAL_ERANGE, "%s: path too long", path);
+    if (ends_with(path, ".ply")) return ply_load(full, out, e);
+    if (ends_with(path, ".obj")) return obj_load(full, out, e);
     return err_set(e, MURAL_EUNSUP, "%s: unknown mesh type (expected .ply, .obj or builtin:)",
                    path);
 }

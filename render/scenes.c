@@ -1,23 +1,8 @@
-/* The built-in scenes.  Each starts from the defaults documented in core/scene.h (filled here
- * by hand, so this file does not depend on the scene-file parser) and adds objects. */
+/* The built-in scenes.  Each starts from scene_default() (core/scene.h) and adds objects. */
 #include "render/scenes.h"
 
 #include <stdio.h>
 #include <string.h>
-
-static void defaults(scene *s)
-{
-    memset(s, 0, sizeof *s);
-    s->width = s->height = 512;
-    s->background[3] = 1.0f;
-    camera_default(&s->cam);
-    s->path.axis = 1;
-    s->path.frames = 1;
-    s->ambient = 0.2f;
-    s->nlights = 1;
-    s->light[0].dir = v3_norm(v3(-0.5f, 0.6f, 0.6f));
-    s->light[0].color = v3(0.8f, 0.8f, 0.8f);
-}
 
 static scene_mesh *add_mesh(scene *s, const char *path, mat4 xform, float r, float g, float b,
                             int shading, int cull)
@@ -73,7 +58,7 @@ static void scene_big(scene *s)
 
 static void scene_vol_demo(scene *s)
 {
-    s->cam.eye = v3(0.4f, 0.5f, 2.6f);
+    s->cam.eye = v3(0.8f, 0.9f, 3.6f);          /* the volume spans [-1,1]^3 */
     s->nvolumes = 1;
     scene_volume *v = &s->vol[0];
     snprintf(v->path, sizeof v->path, "%s", "builtin:blobs");
@@ -83,7 +68,7 @@ static void scene_vol_demo(scene *s)
                         { 0.40f, 1.0f, 0.5f, 0.1f, 0.05f },
                         { 0.70f, 1.0f, 0.8f, 0.5f, 0.30f },
                         { 1.00f, 1.0f, 1.0f, 1.0f, 0.80f } };
-    tf_from_points(&v->tf, pts, 5, 256, 0.01f);
+    tf_from_points(&v->tf, pts, 5, 256, 0.02f);
     v->step = 0.0f;
     v->shade = 1;
 }
@@ -103,7 +88,7 @@ int scenes_get(const char *name, scene *out)
 {
     for (size_t i = 0; name && i < sizeof table / sizeof table[0]; i++)
         if (strcmp(table[i].name, name) == 0) {
-            defaults(out);
+            scene_default(out);
             table[i].fill(out);
             return 0;
         }
