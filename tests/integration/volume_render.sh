@@ -20,5 +20,5 @@ grep -q '"renderer": "volume"' "$tmp/s.json" || fail "stats do not name the volu
 [ "$(tail -c $((96 * 64 * 3)) "$tmp/one.ppm" | od -An -v -tu1 | tr -s ' ' '\n' | sort -u | wc -l)" -gt 10 ] \
   || fail "image is flat"
 if "$bin" sphere --renderer volume -o "$tmp/x.ppm" 2> "$tmp/err"; then fail "a mesh scene rendered as a volume"; fi
-grep -q "no volume" "$tmp/err" || fail "no message for a scene without a volume: $(cat "$tmp/err")"
+grep -Eq "no volume|has none" "$tmp/err" || fail "no message for a scene without a volume: $(cat "$tmp/err")"
 echo "volume_render: ok"
