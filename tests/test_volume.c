@@ -54,11 +54,23 @@ static void kd(const volume *v, const split *s, int d, const int lo[3], const in
 
 /* Renders each box from a volume holding only the box plus its ghost layer, composites them
  * front to back and returns the largest channel difference from the whole-volume image. */
-static double composite_error(const char *name, const split *s, const vr_view *view,
-                              const vr_options *o, const tf1d *tf)
+/* The samples [lo, hi) of src (which must hold them) as a volume of their own. */
+static void crop(const volume *src, const int lo[3], const int hi[3], volume *out)
 {
-    volume whole;
-    assert_int_equal(genvol_build(name, NULL, NULL, &whole, NULL), 0);
+    assert_int_equal(volume_init(out, src->dim, lo, hi, src->type), 0);
+    memcpy(out->spacing, src->spacing, sizeof out->spacing);
+    memcpy(out->origin, src->origin, sizeof out->origin);
+    for (int k = lo[2]; k < hi[2]; k++)
+        for (int j = lo[1]; j < hi[1]; j++)
+            for (int i = lo[0]; i < hi[0]; i++) volume_set(out, i, j, k, volume_get(src, i, j, k));
+}
+
+/* As composite_error, on an existing whole volume; each box's volume is generated from
+ * `name` (as a node would) or, with name NULL, cropped from `whole`. */
+static double composite_on(const volume *wv, const char *name, const split *s,
+                           const vr_view *view, const vr_options *o, const tf1d *tf)
+{
+    const volume whole = *wv;
     image ref;
     render_ok(&whole, NULL, NULL, tf, view, o, &ref);
     boxes b = { 0 };
@@ -74,7 +86,8 @@ static double composite_error(const char *name, const split *s, const vr_view *v
             ghi[a] = b.hi[i][a] < whole.dim[a] ? b.hi[i][a] + 1 : whole.dim[a];
         }
         volume part;
-        assert_int_equal(genvol_build(name, glo, ghi, &part, NULL), 0);
+        if (name) assert_int_equal(genvol_build(name, glo, ghi, &part, NULL), 0);
+        else crop(&whole, glo, ghi, &part);
         image im;
         render_ok(&part, b.lo[i], b.hi[i], tf, view, o, &im);
         for (int y = 0; y < im.height; y++)
@@ -101,8 +114,17 @@ static double composite_error(const char *name, const split *s, const vr_view *v
     assert_true(sum > 10.0);       /* the image is not empty */
     mem_free(acc);
     image_fini(&ref);
-    volume_fini(&whole);
     return worst;
+}
+
+static double composite_error(const char *name, const split *s, const vr_view *view,
+                              const vr_options *o, const tf1d *tf)
+{
+    volume whole;
+    assert_int_equal(genvol_build(name, NULL, NULL, &whole, NULL), 0);
+    double err = composite_on(&whole, name, s, view, o, tf);
+    volume_fini(&whole);
+    return err;
 }
 
 static const float half[] = { 0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f };
@@ -199,6 +221,39 @@ static void test_subbox_eye_on_split_plane(void **state)
     /* depth 2 of the split is z, at index 64 with fraction 0.5 */
     split s = { f, 3, view.cam.eye, v3(0, 0, 0), 0 };
     assert_true(composite_error("blobs", &s, &view, &o, &tf) <= 1e-5);
+}
+
+/* Random eyes (inside and outside), targets, projections, shading and uneven kd splits of
+ * random depth, from a fixed seed. */
+static void test_subbox_random(void **state)
+{
+    (void)state;
+    const volume *v = get_blobs();
+    tf1d tf;
+    blobs_tf(&tf, 1, 2);
+    unsigned long seed = 12345;
+    for (int it = 0; it < 10; it++) {
+        float r[12];
+        for (int i = 0; i < 12; i++) {
+            seed = seed * 6364136223846793005UL + 1442695040888963407UL;
+            r[i] = (float)((seed >> 33) & 0xffffff) / (float)0x1000000;
+        }
+        float dist = it % 3 == 0 ? 0.3f + 0.4f * r[0] : 1.8f + 1.5f * r[0];
+        vec3 dir = v3_norm(v3(r[1] - 0.5f, r[2] - 0.5f, r[3] - 0.5f));
+        vec3 eye = v3_scale(dir, dist);
+        vec3 center = v3(0.4f * (r[4] - 0.5f), 0.4f * (r[5] - 0.5f), 0.4f * (r[6] - 0.5f));
+        int ortho = r[7] < 0.3f && dist > 1.0f;
+        vr_view view;
+        view_init(&view, 24, 20, eye, center, ortho);
+        view.cam.fovy_deg = dist < 1 ? 90 : 40;
+        vr_options o;
+        opts(&o, r[8] < 0.5f, 1.0f);
+        float fr[6];
+        for (int i = 0; i < 6; i++) fr[i] = 0.15f + 0.7f * r[(i + 9) % 12];
+        split s = { fr, 3 + (int)(r[11] * 3), eye, v3_sub(center, eye), ortho };
+        double err = composite_on(v, NULL, &s, &view, &o, &tf);
+        if (err > 1e-5) fail_msg("case %d: error %g", it, err);
+    }
 }
 
 /* ---- tiles and threads ------------------------------------------------------------------- */
@@ -399,6 +454,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_subbox_ortho_u8),
         cmocka_unit_test(test_subbox_eye_on_split_plane),
         cmocka_unit_test(test_subbox_samples_on_faces),
+        cmocka_unit_test(test_subbox_random),
         cmocka_unit_test(test_tiles_bit_exact),
         cmocka_unit_test(test_thread_count_independent),
     };
