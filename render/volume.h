@@ -56,7 +56,7 @@ typedef struct vr_stats {
 
 typedef struct vr_options {
     double    step;        /* world distance between samples; <= 0: half the smallest
-                              spacing (an eighth in reference mode) */
+                              spacing (an eighth in reference mode); NaN/inf: EINVAL */
     float     ert;         /* stop a ray once its alpha >= ert; >= 1 (or <= 0) turns it off */
     int       skip;        /* 1: empty-space skipping with a min/max brick grid */
     int       shade;       /* 1: gradient Lambert shading with the view's lights */
@@ -118,8 +118,9 @@ void vr_bricks_destroy(vr_bricks *b);     /* accepts NULL */
  * the call.
  * Errors: MURAL_EINVAL (bad camera, frame or tile, box not inside the grid, ghost layer
  * missing, spacing not > 0 and finite, bad step, tf or bricks not for v), MURAL_ERANGE
- * (frame too big, far too many samples per ray), MURAL_ENOMEM, MURAL_ESYS (threads); e
- * says which. */
+ * (frame too big, over 2^24 samples per ray, or the volume so many steps from the eye -
+ * 2^24, 2^50 in reference mode - that lattice indices would not be exact), MURAL_ENOMEM,
+ * MURAL_ESYS (threads); e says which. */
 int  vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
                const vr_view *view, const vr_options *opt, const vr_bricks *bricks,
                image *out, mural_error *e);

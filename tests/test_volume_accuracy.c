@@ -259,7 +259,26 @@ static void test_degenerate(void **state)
     opts(&o, 0, 1);
     o.step = 1e-9;
     assert_int_equal(vr_render(&v, NULL, NULL, &tf, &view, &o, NULL, &im, &e), MURAL_ERANGE);
+    /* the eye so far away that float lattice indices would not be exact */
+    opts(&o, 0, 1);
+    o.step = 1.0 / 64;
+    bv = view;
+    bv.cam.eye = v3(0, 0, 4e6f);
+    bv.cam.zfar = 1e7f;
+    assert_int_equal(vr_render(&v, NULL, NULL, &tf, &bv, &o, NULL, &im, &e), MURAL_ERANGE);
+    assert_non_null(strstr(e.msg, "too far"));
+    o.reference = 1;
+    assert_int_equal(vr_render(&v, NULL, NULL, &tf, &bv, &o, NULL, &im, &e), 0);
+    image_fini(&im);
+    /* a 1-pixel tile size on a big frame is coarsened, not allocated per pixel */
+    opts(&o, 0, 1);
+    o.tile = 1;
+    bv = view;
+    bv.width = bv.height = 2048;
+    assert_int_equal(vr_render(&v, NULL, NULL, &tf, &bv, &o, NULL, &im, &e), 0);
+    image_fini(&im);
     o.step = NAN;
+    assert_int_equal(vr_render(&v, NULL, NULL, &tf, &view, &o, NULL, &im, &e), MURAL_EINVAL);
     vr_options_default(&o);
     tf1d btf = tf;
     btf.ref_step = 0;

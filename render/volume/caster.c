@@ -320,7 +320,7 @@ int vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
     }
     j->dt = opt->step > 0 ? opt->step : minsp * (opt->reference ? 0.125 : 0.5);
     j->dtf = (float)j->dt;
-    if (!isfinite(j->dt) || !(j->dtf > 0)) {
+    if (!isfinite(opt->step) || !isfinite(j->dt) || !(j->dtf > 0)) {
         mem_free(j);
         return err_set(e, MURAL_EINVAL, "volume: bad step %g", opt->step);
     }
@@ -328,6 +328,24 @@ int vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
         double dt = j->dt;
         mem_free(j);
         return err_set(e, MURAL_ERANGE, "volume: step %g gives over 2^24 samples per ray", dt);
+    }
+    /* the lattice index of the farthest domain corner must stay exact: below 2^24 in the
+     * float path (distinct float t_k), 2^50 in the double one */
+    double far2 = 0;
+    for (int c = 0; c < 8; c++) {
+        double q = 0;
+        for (int a = 0; a < 3; a++) {
+            double x = vr_face(v, a, (c >> a) & 1 ? v->dim[a] : 0) - j->cam.eye[a];
+            q += x * x;
+        }
+        if (q > far2) far2 = q;
+    }
+    double kmax = (sqrt(far2) + (j->cam.ortho ? j->cam.sx + j->cam.sy : 0.0)) / j->dt;
+    if (!(kmax < (opt->reference ? 0x1p50 : 0x1p24))) {
+        double dt = j->dt;
+        mem_free(j);
+        return err_set(e, MURAL_ERANGE, "volume: the volume is %.3g steps of %g from the eye, "
+                       "too far for exact lattice indices", kmax, dt);
     }
     for (int a = 0; a < 3; a++) {
         j->rlo[a] = vr_face(v, a, l[a]);
@@ -390,6 +408,10 @@ int vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
     t.reference = opt->reference != 0;
     t.rect = rect;
     t.ts = opt->tile > 0 ? opt->tile : 32;
+    /* at most about 2^20 tiles (the counters cost 32 bytes each); the tile size never
+     * changes a pixel */
+    while ((long)((rect.w + t.ts - 1) / t.ts) * (long)((rect.h + t.ts - 1) / t.ts) > (1L << 20))
+        t.ts *= 2;
     t.ntx = (rect.w + t.ts - 1) / t.ts;
     int ntiles = t.ntx * ((rect.h + t.ts - 1) / t.ts);
     t.out = out;
