@@ -56,7 +56,7 @@ typedef struct vr_stats {
 
 typedef struct vr_options {
     double    step;        /* world distance between samples; <= 0: half the smallest
-                              spacing (an eighth in reference mode) */
+                              spacing (an eighth in reference mode); NaN/inf: EINVAL */
     float     ert;         /* stop a ray once its alpha >= ert; >= 1 (or <= 0) turns it off */
     int       skip;        /* 1: empty-space skipping with a min/max brick grid */
     int       shade;       /* 1: gradient Lambert shading with the view's lights */
@@ -102,7 +102,7 @@ box3 vr_box_region(const volume *v, const int lo[3], const int hi[3]);
 img_rect vr_box_rect(const volume *v, const int lo[3], const int hi[3], const vr_view *view);
 
 /* Builds the min/max grid of the samples v holds, bricks of `brick` cells per side (4, 8,
- * 16 or 32; 0 = 8).  *out is the caller's (vr_bricks_destroy).  It refers to v by its
+ * 16 or 32; 0 = 16).  *out is the caller's (vr_bricks_destroy).  It refers to v by its
  * box and data pointer and stays valid while v does.  Errors: MURAL_EINVAL, MURAL_ENOMEM. */
 int  vr_bricks_create(const volume *v, int brick, vr_bricks **out, mural_error *e);
 void vr_bricks_destroy(vr_bricks *b);     /* accepts NULL */
@@ -118,8 +118,9 @@ void vr_bricks_destroy(vr_bricks *b);     /* accepts NULL */
  * the call.
  * Errors: MURAL_EINVAL (bad camera, frame or tile, box not inside the grid, ghost layer
  * missing, spacing not > 0 and finite, bad step, tf or bricks not for v), MURAL_ERANGE
- * (frame too big, far too many samples per ray), MURAL_ENOMEM, MURAL_ESYS (threads); e
- * says which. */
+ * (frame too big, over 2^24 samples per ray, or the volume so many steps from the eye -
+ * 2^24, 2^50 in reference mode - that lattice indices would not be exact), MURAL_ENOMEM,
+ * MURAL_ESYS (threads); e says which. */
 int  vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
                const vr_view *view, const vr_options *opt, const vr_bricks *bricks,
                image *out, mural_error *e);

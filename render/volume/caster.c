@@ -13,6 +13,7 @@
 #include "render/volume/vr_internal.h"
 #include "core/mem.h"
 
+#include <limits.h>
 #include <math.h>
 #include <string.h>
 
@@ -81,11 +82,26 @@ static int lattice_range(const vr_job *j, const vr_ray *r, const fray *fr, long 
     return lo <= hi;
 }
 
-/* Returns the next k worth sampling when sample k lies in a skippable brick, else k. */
-static long skip_to(const vr_job *j, const vr_ray *r, const float u[3], long k)
+/* Brick stepping state of one ray: inverse direction for the exit test. */
+typedef struct bstep { double inv[3]; int pos[3]; } bstep;
+
+static void bstep_init(bstep *bs, const vr_ray *r)
+{
+    for (int a = 0; a < 3; a++) {
+        bs->pos[a] = r->d[a] >= 0;
+        bs->inv[a] = r->d[a] != 0 ? 1.0 / r->d[a] : INFINITY;
+    }
+}
+
+/* Sample k (voxel coordinates u) lies in brick bi.  Sets *next to the first lattice index
+ * at which the ray may have left the brick (one step early, so rounding never carries it
+ * past a brick boundary) and returns 1 if the brick is skippable. */
+static int brick_at(const vr_job *j, const vr_ray *r, const bstep *bs, const float u[3], long k,
+                    long *next)
 {
     const vr_bricks *b = j->br;
     int bi[3];
+    double texit = INFINITY;
     for (int a = 0; a < 3; a++) {
         float x = u[a];
         if (!(x > 0)) x = 0;
@@ -94,16 +110,14 @@ static long skip_to(const vr_job *j, const vr_ray *r, const float u[3], long k)
         if (c > j->g.hhi[a] - 2) c = j->g.hhi[a] - 2;
         if (c < j->g.hlo[a]) c = j->g.hlo[a];
         bi[a] = (c - b->hlo[a]) >> b->shift;
+        if (bs->inv[a] == INFINITY) continue;
+        double face = j->g.org[a] + (double)(b->hlo[a] + (bi[a] + bs->pos[a]) * b->b) * j->g.sp[a];
+        double t = (face - r->o[a]) * bs->inv[a];
+        if (t < texit) texit = t;
     }
-    if (!j->empty[((long)bi[2] * b->nb[1] + bi[1]) * b->nb[0] + bi[0]]) return k;
-    double lo[3], hi[3], t0, t1;
-    for (int a = 0; a < 3; a++) {
-        lo[a] = j->g.org[a] + (double)(b->hlo[a] + bi[a] * b->b) * j->g.sp[a];
-        hi[a] = lo[a] + (double)b->b * j->g.sp[a];
-    }
-    if (!vr_ray_box(r, lo, hi, &t0, &t1)) return k + 1;
-    double kn = floor(t1 / j->dt) - 1.0;
-    return kn > (double)k + 1 ? (long)kn : k + 1;
+    double kn = floor(texit / j->dt) - 1.0;
+    *next = kn > (double)k + 1 ? (kn < 9e18 ? (long)kn : LONG_MAX) : k + 1;
+    return j->empty[((long)bi[2] * b->nb[1] + bi[1]) * b->nb[0] + bi[0]];
 }
 
 void vr_march_fast(const vr_job *j, const vr_ray *r, float out[4], vr_stats *st)
@@ -120,15 +134,22 @@ void vr_march_fast(const vr_job *j, const vr_ray *r, float out[4], vr_stats *st)
     if (!lattice_range(j, r, &fr, &k0, &k1)) return;
     st->rays++;
     float C[3] = { 0, 0, 0 }, A = 0;
+    bstep bs;
+    long check = k0;           /* next k at which to look at the brick grid */
+    if (j->br) bstep_init(&bs, r);
     const float *tab = j->tab;
     const float tlo = j->tf->lo, scale = j->tab_scale, top = (float)(VR_TAB_N - 1);
     for (long k = k0; k <= k1; k++) {
         float p[3], u[3];
         sample_pos(&fr, (float)k * j->dtf, p);
         for (int a = 0; a < 3; a++) u[a] = (p[a] - j->g.orgf[a]) * j->g.invf[a];
-        if (j->br) {
-            long kn = skip_to(j, r, u, k);
-            if (kn > k) {
+        if (j->br && k >= check) {
+            long kn;
+            int skippable = brick_at(j, r, &bs, u, k, &kn);
+            check = kn;
+            if (skippable) {
+                /* samples k .. kn-1 lie in this empty brick (or, by rounding, one cell
+                 * beyond it, which the brick's apron covers): they add nothing */
                 long last = kn - 1 < k1 ? kn - 1 : k1;
                 st->skipped += last - k + 1;
                 k = last;
@@ -150,7 +171,7 @@ void vr_march_fast(const vr_job *j, const vr_ray *r, float out[4], vr_stats *st)
         for (int a = 0; a < 3; a++) c[a] = e0[a] + (e1[a] - e0[a]) * f;
         if (j->shade) {
             float gr[3];
-            vr_gradient_f(&j->g, j->sf, u, gr);
+            j->gf(&j->g, j->sf, u, gr);
             double n[3] = { gr[0], gr[1], gr[2] }, lf[3];
             double l = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
             for (int a = 0; a < 3; a++) n[a] = l > 1e-12 ? n[a] / l : 0.0;
@@ -192,15 +213,16 @@ static void run_tile(void *arg, int index, int worker)
     int x0 = tx * t->ts, y0 = ty * t->ts;
     int x1 = x0 + t->ts < t->rect.w ? x0 + t->ts : t->rect.w;
     int y1 = y0 + t->ts < t->rect.h ? y0 + t->ts : t->rect.h;
-    vr_stats *st = &t->st[index];
+    vr_stats st = { 0, 0, 0, 0 };   /* local: tiles' counters share cache lines */
     for (int y = y0; y < y1; y++)
         for (int x = x0; x < x1; x++) {
             vr_ray r;
             vr_cam_ray(&t->j->cam, t->rect.x + x, t->rect.y + y, &r);
             float *px = t->out->rgbaf + 4 * ((size_t)y * (size_t)t->rect.w + (size_t)x);
-            if (t->reference) vr_march_ref(t->j, &r, px, st);
-            else vr_march_fast(t->j, &r, px, st);
+            if (t->reference) vr_march_ref(t->j, &r, px, &st);
+            else vr_march_fast(t->j, &r, px, &st);
         }
+    t->st[index] = st;
 }
 
 static int check_inputs(const volume *v, const int l[3], const int h[3], const tf1d *tf,
@@ -259,31 +281,6 @@ static float *make_table(const tf1d *tf, double dt)
     return tab;
 }
 
-/* Brick flags dilated by one brick: a brick is skippable only if it and its 26 neighbours
- * are empty, so samples that rounding puts a hair outside the brick are still empty. */
-static unsigned char *dilate(const vr_bricks *b, const unsigned char *em)
-{
-    size_t n = (size_t)b->nb[0] * b->nb[1] * b->nb[2];
-    unsigned char *d = mem_alloc(n);
-    if (!d) return NULL;
-    for (int z = 0; z < b->nb[2]; z++)
-        for (int y = 0; y < b->nb[1]; y++)
-            for (int x = 0; x < b->nb[0]; x++) {
-                int ok = 1;
-                for (int dz = -1; dz <= 1 && ok; dz++)
-                    for (int dy = -1; dy <= 1 && ok; dy++)
-                        for (int dx = -1; dx <= 1 && ok; dx++) {
-                            int X = x + dx, Y = y + dy, Z = z + dz;
-                            if (X < 0 || Y < 0 || Z < 0 || X >= b->nb[0] || Y >= b->nb[1] ||
-                                Z >= b->nb[2])
-                                continue;
-                            ok = em[((size_t)Z * b->nb[1] + Y) * b->nb[0] + X];
-                        }
-                d[((size_t)z * b->nb[1] + y) * b->nb[0] + x] = (unsigned char)ok;
-            }
-    return d;
-}
-
 int vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
               const vr_view *view, const vr_options *opt, const vr_bricks *bricks,
               image *out, mural_error *e)
@@ -311,6 +308,7 @@ int vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
     vr_grid_init(&j->g, v);
     j->sf = vr_sampler_f(v->type);
     j->sd = vr_sampler_d(v->type);
+    j->gf = vr_gradient_f(v->type);
     j->tf = tf;
     j->view = view;
     vr_cam_init(&j->cam, view);
@@ -322,7 +320,7 @@ int vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
     }
     j->dt = opt->step > 0 ? opt->step : minsp * (opt->reference ? 0.125 : 0.5);
     j->dtf = (float)j->dt;
-    if (!isfinite(j->dt) || !(j->dtf > 0)) {
+    if (!isfinite(opt->step) || !isfinite(j->dt) || !(j->dtf > 0)) {
         mem_free(j);
         return err_set(e, MURAL_EINVAL, "volume: bad step %g", opt->step);
     }
@@ -330,6 +328,24 @@ int vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
         double dt = j->dt;
         mem_free(j);
         return err_set(e, MURAL_ERANGE, "volume: step %g gives over 2^24 samples per ray", dt);
+    }
+    /* the lattice index of the farthest domain corner must stay exact: below 2^24 in the
+     * float path (distinct float t_k), 2^50 in the double one */
+    double far2 = 0;
+    for (int c = 0; c < 8; c++) {
+        double q = 0;
+        for (int a = 0; a < 3; a++) {
+            double x = vr_face(v, a, (c >> a) & 1 ? v->dim[a] : 0) - j->cam.eye[a];
+            q += x * x;
+        }
+        if (q > far2) far2 = q;
+    }
+    double kmax = (sqrt(far2) + (j->cam.ortho ? j->cam.sx + j->cam.sy : 0.0)) / j->dt;
+    if (!(kmax < (opt->reference ? 0x1p50 : 0x1p24))) {
+        double dt = j->dt;
+        mem_free(j);
+        return err_set(e, MURAL_ERANGE, "volume: the volume is %.3g steps of %g from the eye, "
+                       "too far for exact lattice indices", kmax, dt);
     }
     for (int a = 0; a < 3; a++) {
         j->rlo[a] = vr_face(v, a, l[a]);
@@ -342,7 +358,7 @@ int vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
     j->ambient = view->ambient;
 
     vr_bricks *own = NULL;
-    unsigned char *em = NULL, *dil = NULL;
+    unsigned char *em = NULL;
     float *tab = NULL;
     pool *tmp_pool = NULL;
     tile_job t;
@@ -369,17 +385,17 @@ int vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
                     goto done;
                 }
             } else {
-                rc = vr_bricks_create(v, 8, &own, e);
+                rc = vr_bricks_create(v, 0, &own, e);
                 if (rc) goto done;
                 bricks = own;
             }
             float slop = 1.5f * (tf->hi - tf->lo) / (float)(VR_TAB_N - 1);
-            if (vr_bricks_empty(bricks, tf, slop, &em) || !(dil = dilate(bricks, em))) {
+            if (vr_bricks_empty(bricks, tf, slop, &em)) {
                 rc = err_set(e, MURAL_ENOMEM, "volume: out of memory");
                 goto done;
             }
             j->br = bricks;
-            j->empty = dil;
+            j->empty = em;
         }
     }
 
@@ -392,6 +408,10 @@ int vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
     t.reference = opt->reference != 0;
     t.rect = rect;
     t.ts = opt->tile > 0 ? opt->tile : 32;
+    /* at most about 2^20 tiles (the counters cost 32 bytes each); the tile size never
+     * changes a pixel */
+    while ((long)((rect.w + t.ts - 1) / t.ts) * (long)((rect.h + t.ts - 1) / t.ts) > (1L << 20))
+        t.ts *= 2;
     t.ntx = (rect.w + t.ts - 1) / t.ts;
     int ntiles = t.ntx * ((rect.h + t.ts - 1) / t.ts);
     t.out = out;
@@ -418,7 +438,6 @@ done:
     mem_free(t.st);
     mem_free(tab);
     mem_free(em);
-    mem_free(dil);
     vr_bricks_destroy(own);
     mem_free(j);
     return rc;
