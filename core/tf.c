@@ -51,8 +51,12 @@ float tf_max_opacity(const tf1d *t, float vmin, float vmax)
 {
     float s = (float)(t->n - 1) / (t->hi - t->lo);
     float x0 = (vmin - t->lo) * s, x1 = (vmax - t->lo) * s;
+    float top = (float)(t->n - 1);
+    /* values outside [lo, hi] look up the end entries, so clamp both ends of the range */
     if (!(x0 > 0.0f)) x0 = 0.0f;
-    if (x1 > (float)(t->n - 1)) x1 = (float)(t->n - 1);
+    if (x0 > top) x0 = top;
+    if (!(x1 > 0.0f)) x1 = 0.0f;
+    if (x1 > top) x1 = top;
     if (x1 < x0) x1 = x0;
     /* the interpolated curve's maximum over [x0,x1] is at an endpoint or a table entry */
     int i0 = (int)floorf(x0), i1 = (int)ceilf(x1);

@@ -193,6 +193,9 @@ static void test_tf(void **state)
     assert_true(tf_max_opacity(&t, 0, 0) == 0.0f);
     assert_true(tf_max_opacity(&t, 0, 10) > 0.0f);
     assert_true(tf_max_opacity(&t, 90, 150) >= 0.75f - 1e-5f);
+    /* a range wholly outside [lo, hi] sees the end entry, as lookups there do */
+    assert_true(tf_max_opacity(&t, 500, 900) == 1.0f);
+    assert_true(tf_max_opacity(&t, -900, -500) == 0.0f);
     tf_point bad[2] = { { 10, 0, 0, 0, 0 }, { 5, 0, 0, 0, 1 } };
     assert_int_equal(tf_from_points(&t, bad, 2, 16, 1.0f), MURAL_EINVAL);
     tf_point bad2[2] = { { 0, 0, 0, 0, 0 }, { 5, 0, 0, 0, 1.5f } };
