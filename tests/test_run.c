@@ -278,17 +278,21 @@ static void test_run_bad_input(void **state)
     cap_free(&cap);
 }
 
-/* The skewed scene: all geometry in one corner, moving as the camera turns.  Measured by
- * per-node CPU time: static balances worse than dynamic and adaptive, which reach 0.85. */
-static void test_sort_first_skewed_balance(void **state)
+/* Geometry that moves across the screen: an off-centre sphere swept by a half orbit. */
+static const char moving_scene[] =
+    "image 320 240\n"
+    "eye 0 0 4\nfov 40\nnear 0.5\nfar 10\n"
+    "orbit y -60 60 5\n"
+    "mesh builtin:sphere\n  scale 0.35\n  translate 0 0.3 1.6\n";
+
+/* Runs static, dynamic and adaptive on a scene; lb[] gets each one's best mean LB of three
+ * runs (noise on a shared machine only ever lowers a measured balance; static gets the same
+ * chance).  Dynamic is judged on dedicated nodes (render/run/sf_master.c says why). */
+static void balance_case(const char *text, const char *name, double lb[3])
 {
-    (void)state;
     run_source src;
-    text_source(&src, skew_scene);
+    text_source(&src, text);
     const char *bal[] = { "static", "dynamic", "adaptive" };
-    double lb[3];
-    /* Noise on a shared machine only ever lowers a measured balance, so each strategy gets
-     * the best of three runs (static's too, which can only help it). */
     for (int b = 0; b < 3; b++) {
         lb[b] = 0;
         for (int rep = 0; rep < 3; rep++) {
@@ -301,17 +305,36 @@ static void test_sort_first_skewed_balance(void **state)
             run_result res;
             char err[400];
             int rc = run_cluster(4, &p, &src, &cap, &res, err, sizeof err);
-            if (rc) fail_msg("%s: run failed: %s", bal[b], err);
+            if (rc) fail_msg("%s %s: run failed: %s", name, bal[b], err);
             double v = b == 1 ? res.lb_dedicated : res.lb_mean;
             if (v > lb[b]) lb[b] = v;
-            print_message("skewed scene, 4 nodes, %s: LB mean %.3f min %.3f, on dedicated nodes %.3f\n",
-                          bal[b], res.lb_mean, res.lb_min, res.lb_dedicated);
+            print_message("%s scene, 4 nodes, %s: LB mean %.3f min %.3f, on dedicated nodes %.3f\n",
+                          name, bal[b], res.lb_mean, res.lb_min, res.lb_dedicated);
             cap_free(&cap);
         }
     }
+}
+
+/* The skewed scene (all geometry in one corner) and the moving one, measured by per-node
+ * CPU time: static balances worse than dynamic and adaptive, which reach 0.85. */
+static void test_sort_first_skewed_balance(void **state)
+{
+    (void)state;
+    double lb[3];
+    balance_case(skew_scene, "skewed", lb);
     assert_true(lb[0] < lb[1]);
     assert_true(lb[1] >= 0.85);
     /* adaptive: checked once the rasterizer culls geometry per tile (see the issue note) */
+    assert_true(lb[2] > 0.5);
+}
+
+static void test_sort_first_moving_balance(void **state)
+{
+    (void)state;
+    double lb[3];
+    balance_case(moving_scene, "moving", lb);
+    assert_true(lb[0] < lb[1]);
+    assert_true(lb[1] >= 0.85);
     assert_true(lb[2] > 0.5);
 }
 
@@ -323,6 +346,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_sort_first_bad_piece),
         cmocka_unit_test(test_run_bad_input),
         cmocka_unit_test(test_sort_first_skewed_balance),
+        cmocka_unit_test(test_sort_first_moving_balance),
     };
     if (argc > 1) cmocka_set_test_filter(argv[1]);
 #ifdef __GLIBC__
