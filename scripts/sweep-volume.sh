@@ -55,3 +55,10 @@ plot $(plot_for liver)
 unset multiplot
 GP
 echo "sweep-volume: wrote $png"
+
+# The issue asks the same run to print the rasterizer's throughput against OSMesa's on the same
+# mesh at 1024x1024, for a small mesh and a 4-million-triangle one (ratio, triangles/s).
+if [ -x "$build/bin/mural-bench-raster" ]; then
+  echo "== rasterizer against OSMesa (mural-bench-raster)"
+  "$build/bin/mural-bench-raster"
+fi
