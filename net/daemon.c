@@ -18,6 +18,8 @@
 #include "net/sock.h"
 #include "net/wire.h"
 
+pid_t daemon_parent_pid;
+
 int daemon_program_ok(const char *name)
 {
     size_t n = name ? strlen(name) : 0;
@@ -98,6 +100,7 @@ int daemon_run(const daemon_cfg *cfg, int lfd, mural_error *e)
             continue;
         }
         if (pid == 0) {
+            daemon_parent_pid = getppid();
             close(lfd);
             mem_free(kids);
             *cfg->child = 0;

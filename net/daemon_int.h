@@ -53,4 +53,7 @@ void dtask_watch(dsess *s, int on);
 /* Kills every process group of the session, reaps all tasks, closes their pipes. */
 void dtask_kill_all(dsess *s);
 
+/* The daemon's own pid, recorded in a session handler right after fork (HALT signals it). */
+extern pid_t daemon_parent_pid;
+
 #endif

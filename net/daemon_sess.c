@@ -8,6 +8,7 @@
 
 #include <errno.h>
 #include <poll.h>
+#include <signal.h>
 #include <sys/socket.h>
 #include <string.h>
 #include <unistd.h>
@@ -56,6 +57,13 @@ static void dispatch(dsess *s)
     case FRAME_SPAWN: dtask_spawn(s, s->h.tag, s->pay, s->h.len); break;
     case FRAME_KILL:  dtask_kill(s, s->pay, s->h.len); break;
     case FRAME_BYE:   s->ending = MURAL_ECLOSED; break;
+    case FRAME_HALT:
+        /* an authenticated launcher asks the whole daemon to stop (mural halt): signal the
+         * daemon process that forked us, and only if it is still our parent */
+        log_info("session: halt requested, stopping the daemon");
+        if (daemon_parent_pid > 1 && getppid() == daemon_parent_pid) kill(daemon_parent_pid, SIGTERM);
+        s->ending = MURAL_ECLOSED;
+        break;
     default:
         log_warn("session: unexpected %s frame, ending session", frame_type_name(s->h.type));
         s->ending = MURAL_EPROTO;

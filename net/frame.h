@@ -32,7 +32,7 @@ enum {
     FRAME_HELLO = 1, FRAME_CHALLENGE = 2, FRAME_AUTH = 3, FRAME_WELCOME = 4, FRAME_REFUSE = 5,
     /* session control, launcher <-> daemon */
     FRAME_SPAWN = 16, FRAME_SPAWNED = 17, FRAME_KILL = 18, FRAME_EXIT = 19, FRAME_OUTPUT = 20,
-    FRAME_BYE = 21,
+    FRAME_BYE = 21, FRAME_HALT = 22,
     /* task <-> task and task <-> launcher */
     FRAME_PCHAL = 32, FRAME_PAUTH = 33, FRAME_MSG = 34, FRAME_LOOKUP = 35, FRAME_ADDR = 36,
     FRAME_DEAD = 37, FRAME_NOTIFY = 38, FRAME_GROUP = 39, FRAME_GREPLY = 40

@@ -62,6 +62,9 @@ int  vm_attach(void);
 /* Ends the session for this process: a launcher tells every daemon BYE (which kills any task
  * still running), a task closes its connections after flushing what it queued (bounded). */
 void vm_exit(void);
+/* Launcher only: asks every daemon of the session to stop (each kills its sessions and exits,
+ * as on SIGTERM), then ends the session as vm_exit.  MURAL_EUNSUP in a task. */
+int  vm_halt(void);
 /* Detail text of the last failure in this process. */
 const char *vm_last_error(void);
 

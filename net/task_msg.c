@@ -109,6 +109,17 @@ void vm_exit(void)
     vm_g.launcher_conn = -1;
 }
 
+int vm_halt(void)
+{
+    if (!vm_g.up) return vm_set_err(MURAL_EINVAL, "no session");
+    if (!vm_g.launcher) return vm_set_err(MURAL_EUNSUP, "only the launcher can halt the daemons");
+    for (int h = 0; h < vm_g.nhosts; h++)
+        if (vm_g.daemon_conn[h] >= 0)
+            vmc_queue(vm_g.daemon_conn[h], FRAME_HALT, 0, vm_g.tid, 0, NULL, 0, NULL, 0, 1, NULL);
+    vm_exit();
+    return 0;
+}
+
 wire_buf *vm_initsend(void)
 {
     wire_buf_reset(&vm_g.sbuf);

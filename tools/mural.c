@@ -24,6 +24,7 @@ static void usage(FILE *f)
     fprintf(f,
         "usage: mural render SCENE [options]    render frames across the cluster\n"
         "       mural hosts [--hostfile F] [--secret F]   list the hosts and whether they are up\n"
+        "       mural halt [--hostfile F] [--secret F]    stop the daemons of the hostfile\n"
         "SCENE is a scene file or a built-in scene (mural-render --list-scenes).\n"
         "render options:\n"
         "  --hostfile FILE         hosts, one 'name[:port] [slots=N]' a line\n"
@@ -180,6 +181,31 @@ static int cmd_hosts(int argc, char **argv)
     }
     printf("%d hosts, %d slots\n", n, slots);
     vm_exit();
+    return 0;
+}
+
+static int cmd_halt(int argc, char **argv)
+{
+    char hb[1024], sb[1024];
+    const char *hostfile = default_path("MURAL_HOSTS", "hosts", hb, sizeof hb);
+    const char *secret = default_path("MURAL_SECRET", "secret", sb, sizeof sb);
+    for (int i = 2; i < argc; i++) {
+        if (!strcmp(argv[i], "--hostfile") && i + 1 < argc) hostfile = argv[++i];
+        else if (!strcmp(argv[i], "--secret") && i + 1 < argc) secret = argv[++i];
+        else if (!strcmp(argv[i], "--help")) { usage(stdout); return 0; }
+        else { fprintf(stderr, "mural halt: unknown option %s\n", argv[i]); return 2; }
+    }
+    int rc = vm_launch(hostfile, secret, 5.0);
+    if (rc) {
+        fprintf(stderr, "mural: cannot open a session on %s: %s\n", hostfile, vm_last_error());
+        return 3;
+    }
+    const vm_host *h;
+    int n;
+    vm_config(&h, &n);
+    rc = vm_halt();
+    if (rc) { fprintf(stderr, "mural halt: %s\n", vm_last_error()); return 1; }
+    printf("asked %d daemons to stop\n", n);
     return 0;
 }
 
@@ -357,6 +383,7 @@ int main(int argc, char **argv)
     }
     if (!strcmp(argv[1], "render")) return cmd_render(argc, argv);
     if (!strcmp(argv[1], "hosts")) return cmd_hosts(argc, argv);
-    fprintf(stderr, "mural: unknown command '%s' (render, hosts; see --help)\n", argv[1]);
+    if (!strcmp(argv[1], "halt")) return cmd_halt(argc, argv);
+    fprintf(stderr, "mural: unknown command '%s' (render, hosts, halt; see --help)\n", argv[1]);
     return 2;
 }
