@@ -10,6 +10,7 @@
 
 #define MESH_MAX_VERTS (1u << 28)
 #define MESH_MAX_TRIS  (1u << 28)
+#define MESH_FILE_MAX  ((size_t)1 << 36)   /* mesh files over 64 GiB are refused */
 
 typedef struct mesh {
     size_t    nverts, ntris;

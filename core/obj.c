@@ -6,6 +6,7 @@
  * for further pairs, so the common case (smooth meshes where each position has one normal)
  * costs two arrays of nverts words and no hashing. */
 #include "core/obj.h"
+#include "core/fileio.h"
 #include "core/mem.h"
 
 #include <errno.h>
@@ -384,26 +385,11 @@ int obj_load(const char *path, mesh *out, mural_error *e)
 {
     if (!out || !path) return err_set(e, MURAL_EINVAL, "obj_load: NULL argument");
     memset(out, 0, sizeof *out);
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return err_set(e, errno == ENOENT ? MURAL_ENOENT : MURAL_EIO, "%s: %s", path,
-                       strerror(errno));
-    struct stat st;
-    int rc;
-    uint8_t *buf = NULL;
-    if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode)) {
-        rc = err_set(e, MURAL_EIO, "%s: not a regular file", path);
-    } else if ((off_t)(size_t)st.st_size != st.st_size) {
-        rc = err_set(e, MURAL_ERANGE, "%s: file too large", path);
-    } else if (!(buf = mem_alloc((size_t)st.st_size))) {
-        rc = err_set(e, MURAL_ENOMEM, "%s: out of memory for %lld bytes", path,
-                     (long long)st.st_size);
-    } else if (fread(buf, 1, (size_t)st.st_size, f) != (size_t)st.st_size) {
-        rc = err_set(e, MURAL_EIO, "%s: read failed", path);
-    } else {
-        rc = obj_parse(buf, (size_t)st.st_size, path, out, e);
-    }
+    uint8_t *buf;
+    size_t n;
+    int rc = file_read_all(path, MESH_FILE_MAX, &buf, &n, e);
+    if (rc) return rc;
+    rc = obj_parse(buf, n, path, out, e);
     mem_free(buf);
-    fclose(f);
     return rc;
 }

@@ -9,6 +9,7 @@
  * switch on the scalar type (cheap next to the memory traffic), ascii tokens through a
  * strict per-line tokenizer so errors can name a line. */
 #include "core/ply.h"
+#include "core/fileio.h"
 #include "core/mem.h"
 
 #include <errno.h>
@@ -571,28 +572,11 @@ int ply_load(const char *path, mesh *out, mural_error *e)
 {
     if (!out || !path) return err_set(e, MURAL_EINVAL, "ply_load: NULL argument");
     memset(out, 0, sizeof *out);
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return err_set(e, errno == ENOENT ? MURAL_ENOENT : MURAL_EIO, "%s: %s", path,
-                       strerror(errno));
-    struct stat st;
-    int rc = 0;
-    uint8_t *buf = NULL;
-    if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode)) {
-        rc = err_set(e, MURAL_EIO, "%s: not a regular file", path);
-        goto done;
-    }
-    size_t n = (size_t)st.st_size;
-    if ((off_t)n != st.st_size) { rc = err_set(e, MURAL_ERANGE, "%s: file too large", path); goto done; }
-    buf = mem_alloc(n ? n : 1);
-    if (!buf) { rc = err_set(e, MURAL_ENOMEM, "%s: out of memory for %zu bytes", path, n); goto done; }
-    if (fread(buf, 1, n, f) != n) {
-        rc = err_set(e, MURAL_EIO, "%s: read failed", path);
-        goto done;
-    }
+    uint8_t *buf;
+    size_t n;
+    int rc = file_read_all(path, MESH_FILE_MAX, &buf, &n, e);
+    if (rc) return rc;
     rc = ply_parse(buf, n, path, out, e);
-done:
     mem_free(buf);
-    fclose(f);
     return rc;
 }

@@ -11,6 +11,7 @@
  * size IHDR implies, so a stream that would produce more (or fewer) bytes is rejected
  * instead of grown into.  zlib allocates through core/mem.h so mem_fail_after reaches it. */
 #include "core/png.h"
+#include "core/fileio.h"
 #include "core/mem.h"
 
 #include <errno.h>
@@ -521,48 +522,13 @@ done:
     return rc;
 }
 
-/* Reads a whole file through core/mem.h; refuses files larger than `max` bytes. */
-static int slurp(const char *path, size_t max, uint8_t **out, size_t *outlen, mural_error *e)
-{
-    *out = NULL;
-    *outlen = 0;
-    FILE *f = fopen(path, "rb");
-    if (!f) return err_set(e, MURAL_EIO, "%s: %s", path, strerror(errno));
-    size_t cap = 1 << 16, n = 0;
-    uint8_t *b = mem_alloc(cap);
-    int rc = 0;
-    if (!b) { rc = err_set(e, MURAL_ENOMEM, "%s: out of memory", path); goto done; }
-    for (;;) {
-        if (n == cap) {
-            if (cap >= max) { rc = err_set(e, MURAL_ERANGE, "%s: larger than %zu bytes", path,
-                                           max); goto done; }
-            uint8_t *nb = mem_realloc(b, cap * 2);
-            if (!nb) { rc = err_set(e, MURAL_ENOMEM, "%s: out of memory", path); goto done; }
-            b = nb;
-            cap *= 2;
-        }
-        size_t got = fread(b + n, 1, cap - n, f);
-        n += got;
-        if (got == 0) {
-            if (ferror(f)) rc = err_set(e, MURAL_EIO, "%s: read failed: %s", path,
-                                        strerror(errno));
-            break;
-        }
-    }
-done:
-    fclose(f);
-    if (rc) { mem_free(b); return rc; }
-    *out = b;
-    *outlen = n;
-    return 0;
-}
-
 int png_read(const char *path, image *out, mural_error *e)
 {
     uint8_t *buf;
     size_t n;
     memset(out, 0, sizeof *out);
-    int rc = slurp(path, PNG_FILE_MAX, &buf, &n, e);
+    int rc = file_read_all(path, PNG_FILE_MAX, &buf, &n, e);
+    if (rc == MURAL_ENOENT) rc = MURAL_EIO;
     if (rc) return rc;
     rc = png_decode(buf, n, out, e);
     if (rc) err_prefix(e, path);

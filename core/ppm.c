@@ -8,6 +8,7 @@
  * size goes through image_check_size before anything is allocated, and each sample is
  * checked against maxval. */
 #include "core/ppm.h"
+#include "core/fileio.h"
 #include "core/mem.h"
 
 #include <errno.h>
@@ -217,37 +218,12 @@ int pgm_write_depth(const char *path, const image *im, mural_error *e)
 int ppm_read(const char *path, image *out, mural_error *e)
 {
     memset(out, 0, sizeof *out);
-    FILE *f = fopen(path, "rb");
-    if (!f) return err_set(e, MURAL_EIO, "%s: %s", path, strerror(errno));
-    size_t cap = 1 << 16, n = 0;
-    uint8_t *b = mem_alloc(cap);
-    int rc = 0;
-    if (!b) { rc = err_set(e, MURAL_ENOMEM, "%s: out of memory", path); goto done; }
-    for (;;) {
-        if (n == cap) {
-            if (cap >= PPM_FILE_MAX) {
-                rc = err_set(e, MURAL_ERANGE, "%s: larger than %zu bytes", path, PPM_FILE_MAX);
-                goto done;
-            }
-            uint8_t *nb = mem_realloc(b, cap * 2);
-            if (!nb) { rc = err_set(e, MURAL_ENOMEM, "%s: out of memory", path); goto done; }
-            b = nb;
-            cap *= 2;
-        }
-        size_t got = fread(b + n, 1, cap - n, f);
-        n += got;
-        if (got == 0) {
-            if (ferror(f)) rc = err_set(e, MURAL_EIO, "%s: read failed: %s", path,
-                                        strerror(errno));
-            break;
-        }
-    }
-    if (!rc) {
-        rc = ppm_decode(b, n, out, e);
-        if (rc) err_prefix(e, path);
-    }
-done:
-    fclose(f);
+    uint8_t *b;
+    size_t n;
+    int rc = file_read_all(path, PPM_FILE_MAX, &b, &n, e);
+    if (rc) return rc == MURAL_ENOENT ? MURAL_EIO : rc;
+    rc = ppm_decode(b, n, out, e);
+    if (rc) err_prefix(e, path);
     mem_free(b);
     return rc;
 }

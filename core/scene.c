@@ -20,11 +20,12 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "core/fileio.h"
 #include "core/mem.h"
 
 #define LINE_CAP        2048
 #define MAX_TOK         16
-#define SCENE_FILE_MAX  (1024 * 1024)
+
 #define MAX_FRAMES      100000
 #define MAX_TF_POINTS   64
 
@@ -482,24 +483,12 @@ int scene_load(const char *path, scene *out, mural_error *e)
     if (dl >= SCENE_PATH_MAX)
         return err_set(e, MURAL_ERANGE, "%s: expected a folder name under %d bytes", path,
                        SCENE_PATH_MAX);
-    int fd = open(path, O_RDONLY);
-    if (fd < 0) return err_set(e, MURAL_EIO, "%s: cannot open: %s", path, strerror(errno));
-    char *buf = mem_alloc(SCENE_FILE_MAX + 1);
-    if (!buf) { close(fd); return err_set(e, MURAL_ENOMEM, "%s: out of memory", path); }
-    size_t n = 0;
-    int r = 0;
-    while (n <= SCENE_FILE_MAX) {
-        ssize_t got = read(fd, buf + n, SCENE_FILE_MAX + 1 - n);
-        if (got < 0 && errno == EINTR) continue;
-        if (got < 0) { r = err_set(e, MURAL_EIO, "%s: read: %s", path, strerror(errno)); break; }
-        if (got == 0) break;
-        n += (size_t)got;
-    }
-    close(fd);
-    if (r == 0 && n > SCENE_FILE_MAX)
-        r = err_set(e, MURAL_ERANGE, "%s: expected a scene file under %d bytes, got more", path,
-                    SCENE_FILE_MAX);
-    if (r == 0) r = scene_parse(buf, n, path, out, e);
+    uint8_t *buf;
+    size_t n;
+    int r = file_read_all(path, SCENE_FILE_MAX, &buf, &n, e);
+    if (r == MURAL_ENOENT) r = MURAL_EIO;
+    if (r) return r;
+    r = scene_parse((const char *)buf, n, path, out, e);
     mem_free(buf);
     if (r != 0) return r;
     if (!slash) memcpy(out->dir, ".", 2);

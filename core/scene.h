@@ -18,6 +18,7 @@
 #define SCENE_MAX_VOLUMES 4
 #define SCENE_MAX_LIGHTS  8
 #define SCENE_PATH_MAX    512
+#define SCENE_FILE_MAX    (1024 * 1024)   /* larger scene files are refused */
 
 enum { SHADE_FLAT = 0, SHADE_GOURAUD = 1 };
 

@@ -82,6 +82,23 @@ static int deliver(vm_msg *m, void **buf, size_t *len)
     return 0;
 }
 
+/* Handles one message from the task library: a death notice marks its rank dead; a message
+ * from one of our ranks is parked; anything else is dropped.  0 or MURAL_ENOMEM. */
+static int take(vcomm *v, vm_msg *m)
+{
+    if (m->tag == COMM_VM_NOTIFY_TAG) {
+        int32_t tid = 0;
+        wire_get_i32(&m->rd, &tid, NULL);
+        int r = rank_of(v, tid);
+        if (r >= 0) v->dead[r] = 1;
+        vm_msg_free(m);
+        return 0;
+    }
+    int r = rank_of(v, m->src);
+    if (r < 0) { vm_msg_free(m); return 0; }            /* not one of ours */
+    return park(v, m, r);
+}
+
 /* Reads and parks everything that arrives within a short grace period. */
 static void drain(vcomm *v)
 {
@@ -90,17 +107,7 @@ static void drain(vcomm *v)
         double left = until - clock_now();
         vm_msg *m;
         if (left <= 0 || vm_recv(VM_ANY, VM_ANY, left, &m) != 0) return;
-        if (m->tag == COMM_VM_NOTIFY_TAG) {
-            int32_t tid = 0;
-            wire_get_i32(&m->rd, &tid, NULL);
-            int r = rank_of(v, tid);
-            if (r >= 0) v->dead[r] = 1;
-            vm_msg_free(m);
-            continue;
-        }
-        int r = rank_of(v, m->src);
-        if (r < 0) { vm_msg_free(m); continue; }
-        if (park(v, m, r) != 0) return;
+        if (take(v, m) != 0) return;
     }
 }
 
@@ -130,17 +137,7 @@ static int vrecv(comm *c, int src, int tag, double timeout, void **buf, size_t *
         int rc = vm_recv(VM_ANY, VM_ANY, left, &m);
         if (rc == MURAL_ETIMEDOUT) return rc;
         if (rc) return rc;            /* the launcher is gone, or worse */
-        if (m->tag == COMM_VM_NOTIFY_TAG) {
-            int32_t tid = 0;
-            wire_get_i32(&m->rd, &tid, NULL);
-            int r = rank_of(v, tid);
-            if (r >= 0) v->dead[r] = 1;
-            vm_msg_free(m);
-            continue;
-        }
-        int r = rank_of(v, m->src);
-        if (r < 0) { vm_msg_free(m); continue; }          /* not one of ours */
-        if ((rc = park(v, m, r)) != 0) return rc;
+        if ((rc = take(v, m)) != 0) return rc;
     }
 }
 

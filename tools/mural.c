@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "core/clock.h"
+#include "core/fileio.h"
 #include "core/mem.h"
 #include "net/comm_vm.h"
 #include "net/task.h"
@@ -132,30 +133,9 @@ static int parse_orbit(const char *s, camera_path *p)
     return 0;
 }
 
-/* Reads a scene file whole into *text. */
-static int read_file(const char *path, char **text, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return -1;
-    size_t cap = 1 << 16, n = 0;
-    char *b = malloc(cap);
-    while (b) {
-        size_t got = fread(b + n, 1, cap - n, f);
-        n += got;
-        if (n < cap) break;
-        if (cap >= (8u << 20)) { free(b); b = NULL; break; }
-        char *nb = realloc(b, cap * 2);
-        if (!nb) { free(b); b = NULL; break; }
-        b = nb; cap *= 2;
-    }
-    fclose(f);
-    if (!b) return -1;
-    *text = b;
-    *len = n;
-    return 0;
-}
-
-static int cmd_hosts(int argc, char **argv)
+/* The options of the commands that only talk to the daemons: --hostfile, --secret.  Opens
+ * the session.  Returns 0, or the exit status to end with. */
+static int open_cluster(const char *cmd, int argc, char **argv)
 {
     char hb[1024], sb[1024];
     const char *hostfile = default_path("MURAL_HOSTS", "hosts", hb, sizeof hb);
@@ -163,14 +143,19 @@ static int cmd_hosts(int argc, char **argv)
     for (int i = 2; i < argc; i++) {
         if (!strcmp(argv[i], "--hostfile") && i + 1 < argc) hostfile = argv[++i];
         else if (!strcmp(argv[i], "--secret") && i + 1 < argc) secret = argv[++i];
-        else if (!strcmp(argv[i], "--help")) { usage(stdout); return 0; }
-        else { fprintf(stderr, "mural hosts: unknown option %s\n", argv[i]); return 2; }
+        else { fprintf(stderr, "mural %s: unknown option %s (see --help)\n", cmd, argv[i]); return 2; }
     }
-    int rc = vm_launch(hostfile, secret, 5.0);
-    if (rc) {
+    if (vm_launch(hostfile, secret, 5.0) != 0) {
         fprintf(stderr, "mural: cannot open a session on %s: %s\n", hostfile, vm_last_error());
         return 3;
     }
+    return 0;
+}
+
+static int cmd_hosts(int argc, char **argv)
+{
+    int rc = open_cluster("hosts", argc, argv);
+    if (rc) return rc;
     const vm_host *h;
     int n;
     vm_config(&h, &n);
@@ -186,25 +171,12 @@ static int cmd_hosts(int argc, char **argv)
 
 static int cmd_halt(int argc, char **argv)
 {
-    char hb[1024], sb[1024];
-    const char *hostfile = default_path("MURAL_HOSTS", "hosts", hb, sizeof hb);
-    const char *secret = default_path("MURAL_SECRET", "secret", sb, sizeof sb);
-    for (int i = 2; i < argc; i++) {
-        if (!strcmp(argv[i], "--hostfile") && i + 1 < argc) hostfile = argv[++i];
-        else if (!strcmp(argv[i], "--secret") && i + 1 < argc) secret = argv[++i];
-        else if (!strcmp(argv[i], "--help")) { usage(stdout); return 0; }
-        else { fprintf(stderr, "mural halt: unknown option %s\n", argv[i]); return 2; }
-    }
-    int rc = vm_launch(hostfile, secret, 5.0);
-    if (rc) {
-        fprintf(stderr, "mural: cannot open a session on %s: %s\n", hostfile, vm_last_error());
-        return 3;
-    }
+    int rc = open_cluster("halt", argc, argv);
+    if (rc) return rc;
     const vm_host *h;
     int n;
     vm_config(&h, &n);
-    rc = vm_halt();
-    if (rc) { fprintf(stderr, "mural halt: %s\n", vm_last_error()); return 1; }
+    if (vm_halt() != 0) { fprintf(stderr, "mural halt: %s\n", vm_last_error()); return 1; }
     printf("asked %d daemons to stop\n", n);
     return 0;
 }
@@ -290,11 +262,12 @@ static int cmd_render(int argc, char **argv)
         snprintf(src.builtin, sizeof src.builtin, "%s", scene_arg);
     } else {
         size_t len;
-        if (read_file(scene_arg, &text, &len) != 0) {
-            fprintf(stderr, "mural render: %s: not a built-in scene and cannot read it: %s\n",
-                    scene_arg, strerror(errno));
+        uint8_t *bytes;
+        if (file_read_all(scene_arg, SCENE_FILE_MAX, &bytes, &len, &e) != 0) {
+            fprintf(stderr, "mural render: not a built-in scene, and %s\n", e.msg);
             return 2;
         }
+        text = (char *)bytes;
         src.text = text;
         src.len = len;
         snprintf(src.name, sizeof src.name, "%s", scene_arg);
@@ -309,7 +282,7 @@ static int cmd_render(int argc, char **argv)
         else dir[0] = '\0';
         if (strlen(dir) >= sizeof src.dir) {
             fprintf(stderr, "mural render: %s: path too long\n", scene_arg);
-            free(text);
+            mem_free(text);
             return 2;
         }
         memcpy(src.dir, dir, strlen(dir) + 1);
@@ -317,7 +290,7 @@ static int cmd_render(int argc, char **argv)
     int rc = vm_launch(hostfile, secret, 10.0);
     if (rc) {
         fprintf(stderr, "mural: cannot open a session on the hosts of %s: %s\n", hostfile, vm_last_error());
-        free(text);
+        mem_free(text);
         return 3;
     }
     vm_set_output(show_output, NULL);
@@ -371,15 +344,17 @@ out:
     comm_destroy(c);
     mem_free(tids);
     vm_exit();
-    free(text);
+    mem_free(text);
     return status;
 }
 
 int main(int argc, char **argv)
 {
-    if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
-        usage(argc < 2 ? stderr : stdout);
-        return argc < 2 ? 2 : 0;
+    for (int i = 1; i < argc; i++)
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { usage(stdout); return 0; }
+    if (argc < 2) {
+        usage(stderr);
+        return 2;
     }
     if (!strcmp(argv[1], "render")) return cmd_render(argc, argv);
     if (!strcmp(argv[1], "hosts")) return cmd_hosts(argc, argv);
