@@ -4,6 +4,9 @@
  * murald forwards to the launcher line by line. */
 #include <stdio.h>
 #include <string.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #include "core/log.h"
 #include "net/comm_vm.h"
@@ -14,6 +17,12 @@
 
 int main(int argc, char **argv)
 {
+#ifdef __GLIBC__
+    /* platform tuning: keep freed frame and tile buffers in the heap rather than unmapping
+     * them, so each render does not pay fresh page faults (expensive on VMs) */
+    mallopt(M_MMAP_THRESHOLD, 256 << 20);
+    mallopt(M_TRIM_THRESHOLD, 512 << 20);
+#endif
     if (argc > 1 && (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h"))) {
         printf("usage: mural-node\n"
                "Started by murald for `mural render`; not meant to be run by hand.\n"

@@ -6,7 +6,7 @@
 
 static const lb_strategy strategies[] = {
     { LB_STATIC, "static", 0u, lb_static_plan },
-    { LB_DYNAMIC, "dynamic", LB_CAP_ON_DEMAND, lb_dynamic_plan },
+    { LB_DYNAMIC, "dynamic", LB_CAP_ON_DEMAND | LB_CAP_COST, lb_dynamic_plan },
     { LB_ADAPTIVE, "adaptive", LB_CAP_COST, lb_adaptive_plan },
     { LB_REACTIVE, "reactive", LB_CAP_FEEDBACK, lb_reactive_plan },
 };

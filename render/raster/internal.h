@@ -1,10 +1,13 @@
-/* Internal to render/raster/: the set-up triangle record and the setup/fill entry points. */
+/* Internal to render/raster/: the set-up triangle record, the setup/fill entry points and the
+ * triangle groups of render/raster/cull.c. */
 #ifndef MURAL_RENDER_RASTER_INTERNAL_H
 #define MURAL_RENDER_RASTER_INTERNAL_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "core/image.h"
+#include "core/mesh.h"
 #include "core/vmath.h"
 
 #if defined(__GNUC__)
@@ -61,5 +64,32 @@ RASTER_HIDDEN int raster_setup_tri(const rsetup *su, const unsigned oc[3],
 /* Fills the pixels of t inside frame rectangle r (within the tile) of image im (placed at the
  * tile); count_hits selects the debug mode.  Returns the number of fragments. */
 RASTER_HIDDEN long raster_fill(const rtri *t, img_rect r, image *im, int count_hits);
+
+#define RASTER_GROUP_TRIS 256    /* triangles per culling group */
+#define RASTER_VBLOCK     64     /* vertices per shading block */
+
+/* A group: triangles [i * RASTER_GROUP_TRIS, ...) of a mesh in stored order, the bounding box
+ * of the positions they use (finite = 0 when one is NaN or infinite), and the vertex blocks
+ * they index, blk[blk0 .. blk0 + nblk) of the mesh's rcull (each listed once). */
+typedef struct rgroup {
+    float  lo[3], hi[3];
+    int    finite;
+    size_t blk0, nblk;
+} rgroup;
+
+typedef struct rcull {
+    size_t    ngroups, nblocks;  /* nblocks = vertex blocks of the mesh */
+    rgroup   *g;
+    uint32_t *blk;
+} rcull;
+
+/* Builds the groups of m (indices already checked in range).  0 or MURAL_ENOMEM; *c is
+ * finalisable either way. */
+RASTER_HIDDEN int  raster_cull_build(const mesh *m, rcull *c);
+RASTER_HIDDEN void raster_cull_fini(rcull *c);            /* accepts a zeroed rcull */
+/* 1 when no triangle of g can produce a fragment in su->tile under the mesh's model-view-
+ * projection mvp (the same matrix render/shade.c uses), so the group may be skipped; 0 when
+ * it may (the proof is in cull.c). */
+RASTER_HIDDEN int  raster_cull_group(const rgroup *g, mat4 mvp, const rsetup *su);
 
 #endif

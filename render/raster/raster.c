@@ -1,13 +1,21 @@
-/* The rasterizer's driver: vertex stage, chunked setup and binning, parallel bin filling, and
- * the renderer_raster entry.
+/* The rasterizer's driver: group culling, the vertex stage and its cache, chunked setup and
+ * binning, parallel bin filling, and the renderer_raster entry.
+ *
+ * Cost per call follows the tile: groups of triangles that cannot touch the tile are skipped
+ * before anything else (render/raster/cull.c says why that is exact), only the vertex blocks
+ * the surviving groups index are shaded, and shaded blocks are kept for the next call while
+ * the camera matrices (bit for bit) and the frame size stay the same, as when a node renders
+ * several tiles of one frame in a row.  A vertex's shaded value depends only on the camera,
+ * the frame size and the data, so reusing it changes no bit.
  *
  * Determinism: work is cut into pieces whose boundaries depend only on the data and options
  * (vertex blocks, chunks of chunk_tris triangles, bins of bin_size pixels), never on the
- * number of threads; each job writes only what its index owns (its chunk's records and bin
- * lists, its bin's pixels), and a bin visits chunks in order and each chunk's list in order,
- * so every pixel sees its triangles in submission order whatever thread ran what.
- * Memory stays bounded: triangles are processed in batches of BATCH_CHUNKS chunks (set up,
- * then filled), so a 4-million-triangle mesh never has all its records at once. */
+ * number of threads; each job writes only what its index owns (its blocks' vertices, its
+ * chunk's records and bin lists, its bin's pixels), and a bin visits chunks in order and each
+ * chunk's list in order, so every pixel sees its triangles in submission order whatever
+ * thread ran what.  Memory stays bounded: triangles are processed in batches of BATCH_CHUNKS
+ * chunks (set up, then filled), so a 4-million-triangle mesh never has all its records at
+ * once. */
 #include "render/raster/raster.h"
 #include "render/raster/internal.h"
 #include "render/shade.h"
@@ -15,8 +23,8 @@
 
 #include <string.h>
 
-#define VBLOCK       16384
 #define BATCH_CHUNKS 64
+#define VJOB_BLOCKS  32      /* vertex blocks per vertex job */
 
 typedef struct rchunk {
     rtri   *t;
@@ -27,14 +35,25 @@ typedef struct rchunk {
     int     fail;
 } rchunk;
 
+/* Per mesh: its groups, its shaded vertices and what this call needs of them. */
+typedef struct rmesh {
+    rcull     cull;
+    float    *clip, *col;      /* per vertex, 4 floats each */
+    pvert    *pv;              /* projections ... */
+    uint8_t  *oc;              /* ... valid where the outcode is 0 */
+    uint32_t *stamp;           /* per vertex block: == raster.gen when shaded for the key */
+    uint8_t  *alive;           /* per group, this call: 1 = not culled */
+    uint32_t *todo;            /* vertex blocks to shade in this call */
+} rmesh;
+
 struct raster {
     renderer_input in;
     shade_set      ss;
     raster_opts    o;
-    float         *clip, *col;
-    pvert         *pv;             /* per-vertex projections ... */
-    uint8_t       *oc;             /* ... valid where the outcode is 0 */
-    size_t         vcap;
+    rmesh          rm[SCENE_MAX_MESHES];
+    mat4           key_vp;         /* the cached vertices' view-projection ... */
+    int            key_w, key_h;   /* ... and frame size */
+    uint32_t       gen;            /* 0: nothing cached */
     rchunk         ch[BATCH_CHUNKS];
     int            binoff_cap;      /* nbins + 1 each chunk's binoff holds */
     long          *frag;            /* per bin */
@@ -46,6 +65,8 @@ typedef struct job {
     raster       *r;
     rsetup        su;
     int           mi;
+    rmesh        *rm;
+    size_t        ntodo;
     size_t        t0, t1;          /* triangle range of this batch */
     int           nch;
     image        *out;
@@ -71,15 +92,21 @@ static void vertex_job(void *arg, int index, int worker)
 {
     (void)worker;
     job *j = arg;
-    const mesh *m = j->r->ss.mesh[j->mi].m;
-    size_t v0 = (size_t)index * VBLOCK, v1 = v0 + VBLOCK < m->nverts ? v0 + VBLOCK : m->nverts;
     raster *r = j->r;
-    shade_vertices(&r->ss, j->mi, j->viewproj, v0, v1, r->clip, r->col);
-    for (size_t v = v0; v < v1; v++) {
-        rvert rv;
-        for (int q = 0; q < 4; q++) rv.p[q] = r->clip[4 * v + (size_t)q];
-        for (int q = 0; q < 3; q++) rv.c[q] = r->col[4 * v + (size_t)q];
-        r->oc[v] = (uint8_t)raster_setup_vert(&j->su, &rv, &r->pv[v]);
+    rmesh *rm = j->rm;
+    size_t nv = r->ss.mesh[j->mi].m->nverts;
+    size_t k0 = (size_t)index * VJOB_BLOCKS;
+    size_t k1 = k0 + VJOB_BLOCKS < j->ntodo ? k0 + VJOB_BLOCKS : j->ntodo;
+    for (size_t k = k0; k < k1; k++) {
+        size_t v0 = (size_t)rm->todo[k] * RASTER_VBLOCK;
+        size_t v1 = v0 + RASTER_VBLOCK < nv ? v0 + RASTER_VBLOCK : nv;
+        shade_vertices(&r->ss, j->mi, j->viewproj, v0, v1, rm->clip, rm->col);
+        for (size_t v = v0; v < v1; v++) {
+            rvert rv;
+            for (int q = 0; q < 4; q++) rv.p[q] = rm->clip[4 * v + (size_t)q];
+            for (int q = 0; q < 3; q++) rv.c[q] = rm->col[4 * v + (size_t)q];
+            rm->oc[v] = (uint8_t)raster_setup_vert(&j->su, &rv, &rm->pv[v]);
+        }
     }
 }
 
@@ -89,23 +116,29 @@ static void setup_job(void *arg, int index, int worker)
     job *j = arg;
     raster *r = j->r;
     rchunk *c = &r->ch[index];
+    const rmesh *rm = j->rm;
     const mesh *m = r->ss.mesh[j->mi].m;
     size_t t0 = j->t0 + (size_t)index * (size_t)r->o.chunk_tris;
     size_t t1 = t0 + (size_t)r->o.chunk_tris < j->t1 ? t0 + (size_t)r->o.chunk_tris : j->t1;
     c->n = 0;
     c->fail = 0;
     for (size_t t = t0; t < t1; t++) {
+        size_t g = t / RASTER_GROUP_TRIS;
+        if (!rm->alive[g]) {                          /* culled: on to the next group */
+            t = (g + 1) * RASTER_GROUP_TRIS - 1;
+            continue;
+        }
         const uint32_t *ix = m->tri + 3 * t;
-        unsigned oc[3] = { r->oc[ix[0]], r->oc[ix[1]], r->oc[ix[2]] };
+        unsigned oc[3] = { rm->oc[ix[0]], rm->oc[ix[1]], rm->oc[ix[2]] };
         if (oc[0] & oc[1] & oc[2]) continue;          /* wholly outside one plane */
-        const pvert *pv[3] = { &r->pv[ix[0]], &r->pv[ix[1]], &r->pv[ix[2]] };
+        const pvert *pv[3] = { &rm->pv[ix[0]], &rm->pv[ix[1]], &rm->pv[ix[2]] };
         rvert v[3];
         float fc[4];
         if (j->su.flat) shade_face(&r->ss, j->mi, t, fc);
         if (oc[0] | oc[1] | oc[2])
             for (int k = 0; k < 3; k++) {
-                for (int q = 0; q < 4; q++) v[k].p[q] = r->clip[4 * (size_t)ix[k] + (size_t)q];
-                for (int q = 0; q < 3; q++) v[k].c[q] = r->col[4 * (size_t)ix[k] + (size_t)q];
+                for (int q = 0; q < 4; q++) v[k].p[q] = rm->clip[4 * (size_t)ix[k] + (size_t)q];
+                for (int q = 0; q < 3; q++) v[k].c[q] = rm->col[4 * (size_t)ix[k] + (size_t)q];
             }
         if (raster_setup_tri(&j->su, oc, pv, v, j->su.flat ? fc : NULL, chunk_emit, c)) {
             c->fail = 1;
@@ -180,18 +213,44 @@ int raster_create(const renderer_input *in, const raster_opts *opts, raster **ou
     r->o = o;
     int rc = shade_init(&r->ss, in->scn, in->meshes, e);
     if (rc) { raster_destroy(r); return rc; }
+    for (int i = 0; i < r->ss.n; i++) {
+        const mesh *m = r->ss.mesh[i].m;
+        rmesh *rm = &r->rm[i];
+        size_t nv = m->nverts ? m->nverts : 1;
+        if (raster_cull_build(m, &rm->cull)) goto nomem;
+        size_t nb = rm->cull.nblocks ? rm->cull.nblocks : 1;
+        rm->clip = mem_alloc_array(nv * 4, sizeof(float));
+        rm->col = mem_alloc_array(nv * 4, sizeof(float));
+        rm->pv = mem_alloc_array(nv, sizeof *rm->pv);
+        rm->oc = mem_alloc(nv);
+        rm->stamp = mem_calloc(nb, sizeof *rm->stamp);
+        rm->todo = mem_alloc_array(nb, sizeof *rm->todo);
+        rm->alive = mem_alloc(rm->cull.ngroups ? rm->cull.ngroups : 1);
+        if (!rm->clip || !rm->col || !rm->pv || !rm->oc || !rm->stamp || !rm->todo || !rm->alive)
+            goto nomem;
+    }
     *out = r;
     return 0;
+nomem:
+    raster_destroy(r);
+    return err_set(e, MURAL_ENOMEM, "raster: out of memory");
 }
 
 void raster_destroy(raster *r)
 {
     if (!r) return;
+    for (int i = 0; i < SCENE_MAX_MESHES; i++) {
+        rmesh *rm = &r->rm[i];
+        raster_cull_fini(&rm->cull);
+        mem_free(rm->clip);
+        mem_free(rm->col);
+        mem_free(rm->pv);
+        mem_free(rm->oc);
+        mem_free(rm->stamp);
+        mem_free(rm->alive);
+        mem_free(rm->todo);
+    }
     shade_fini(&r->ss);
-    mem_free(r->clip);
-    mem_free(r->col);
-    mem_free(r->pv);
-    mem_free(r->oc);
     for (int i = 0; i < BATCH_CHUNKS; i++) {
         mem_free(r->ch[i].t);
         mem_free(r->ch[i].binoff);
@@ -203,20 +262,8 @@ void raster_destroy(raster *r)
 
 void raster_get_stats(const raster *r, raster_stats *out) { *out = r->st; }
 
-static int reserve(raster *r, size_t nverts, int nbins)
+static int reserve(raster *r, int nbins)
 {
-    if (nverts > r->vcap) {
-        mem_free(r->clip);
-        mem_free(r->col);
-        mem_free(r->pv);
-        mem_free(r->oc);
-        r->clip = mem_alloc_array(nverts * 4, sizeof(float));
-        r->col = mem_alloc_array(nverts * 4, sizeof(float));
-        r->pv = mem_alloc_array(nverts, sizeof *r->pv);
-        r->oc = mem_alloc(nverts ? nverts : 1);
-        r->vcap = r->clip && r->col && r->pv && r->oc ? nverts : 0;
-        if (!r->vcap) return MURAL_ENOMEM;
-    }
     if (nbins + 1 > r->binoff_cap) {
         for (int i = 0; i < BATCH_CHUNKS; i++) {
             int *nb = mem_realloc(r->ch[i].binoff, (size_t)(nbins + 1) * sizeof *nb);
@@ -257,25 +304,63 @@ int raster_render(raster *r, const camera *cam, int width, int height, img_rect 
     j.nbx = (tile.w + bs - 1) / bs;
     j.nby = (tile.h + bs - 1) / bs;
     j.nbins = j.nbx * j.nby;
-    size_t maxv = 0;
-    for (int i = 0; i < r->ss.n; i++)
-        if (r->ss.mesh[i].m->nverts > maxv) maxv = r->ss.mesh[i].m->nverts;
-    if (reserve(r, maxv, j.nbins)) {
+    if (reserve(r, j.nbins)) {
         image_fini(out);
         return err_set(e, MURAL_ENOMEM, "raster: out of memory");
     }
     memset(r->frag, 0, (size_t)j.nbins * sizeof *r->frag);
+    /* the vertex cache: valid while view-projection bits and frame size stay the same */
+    if (!r->gen || memcmp(&r->key_vp, &j.viewproj, sizeof j.viewproj) || r->key_w != width ||
+        r->key_h != height) {
+        if (++r->gen == 0) {                           /* wrapped: forget every stamp */
+            for (int i = 0; i < r->ss.n; i++)
+                memset(r->rm[i].stamp, 0, r->rm[i].cull.nblocks * sizeof *r->rm[i].stamp);
+            r->gen = 1;
+        }
+        r->key_vp = j.viewproj;
+        r->key_w = width;
+        r->key_h = height;
+    }
     size_t batch = (size_t)r->o.chunk_tris * BATCH_CHUNKS;
     for (int mi = 0; mi < r->ss.n; mi++) {
         const mesh *m = r->ss.mesh[mi].m;
+        rmesh *rm = &r->rm[mi];
         if (!m->ntris) continue;
+        r->st.tris_in += (double)m->ntris;
         j.mi = mi;
+        j.rm = rm;
         j.su.cull_back = r->ss.mesh[mi].sm->cull_back != 0;
         j.su.flat = r->ss.mesh[mi].sm->shading != SHADE_GOURAUD;
-        pool_for(r->in.pool, (int)((m->nverts + VBLOCK - 1) / VBLOCK), vertex_job, &j);
+        /* cull groups; collect the vertex blocks the survivors need and the cache lacks */
+        mat4 mvp = mat4_mul(j.viewproj, r->ss.mesh[mi].model);  /* as shade_vertices */
+        size_t live = 0;
+        j.ntodo = 0;
+        for (size_t g = 0; g < rm->cull.ngroups; g++) {
+            const rgroup *gr = &rm->cull.g[g];
+            rm->alive[g] = (uint8_t)!raster_cull_group(gr, mvp, &j.su);
+            if (!rm->alive[g]) continue;
+            size_t t1 = (g + 1) * RASTER_GROUP_TRIS;
+            live += (t1 < m->ntris ? t1 : m->ntris) - g * RASTER_GROUP_TRIS;
+            for (size_t k = gr->blk0; k < gr->blk0 + gr->nblk; k++) {
+                uint32_t vb = rm->cull.blk[k];
+                if (rm->stamp[vb] == r->gen) continue;
+                rm->stamp[vb] = r->gen;
+                rm->todo[j.ntodo++] = vb;
+                size_t v0 = (size_t)vb * RASTER_VBLOCK;
+                r->st.verts_shaded += (double)(v0 + RASTER_VBLOCK < m->nverts ? RASTER_VBLOCK
+                                                                               : m->nverts - v0);
+            }
+        }
+        r->st.tris_culled += (double)(m->ntris - live);
+        if (!live) continue;
+        pool_for(r->in.pool, (int)((j.ntodo + VJOB_BLOCKS - 1) / VJOB_BLOCKS), vertex_job, &j);
         for (size_t t0 = 0; t0 < m->ntris; t0 += batch) {
             j.t0 = t0;
             j.t1 = t0 + batch < m->ntris ? t0 + batch : m->ntris;
+            int any = 0;
+            for (size_t g = t0 / RASTER_GROUP_TRIS; g <= (j.t1 - 1) / RASTER_GROUP_TRIS; g++)
+                if (rm->alive[g]) { any = 1; break; }
+            if (!any) continue;
             j.nch = (int)((j.t1 - t0 + (size_t)r->o.chunk_tris - 1) / (size_t)r->o.chunk_tris);
             pool_for(r->in.pool, j.nch, setup_job, &j);
             for (int c = 0; c < j.nch; c++) {
@@ -287,7 +372,6 @@ int raster_render(raster *r, const camera *cam, int width, int height, img_rect 
             }
             pool_for(r->in.pool, j.nbins, fill_job, &j);
         }
-        r->st.tris_in += (double)m->ntris;
     }
     for (int b = 0; b < j.nbins; b++) r->st.fragments += (double)r->frag[b];
     return 0;

@@ -2,7 +2,11 @@
  *
  * Pipeline per render (each stage's output depends only on the full-frame camera and data,
  * so tiles and thread counts never change a bit):
- *   1. vertices: render/shade.c transforms every vertex to clip space and lights it;
+ *   0. culling: groups of triangles whose transformed bounding box proves they cannot touch
+ *      the tile are skipped (render/raster/cull.c);
+ *   1. vertices: render/shade.c transforms to clip space and lights the vertices the
+ *      surviving groups use, unless the previous call with the same camera matrices and
+ *      frame size already did (a per-state vertex cache);
  *   2. setup, in fixed chunks of triangles (in parallel): clip in homogeneous space against
  *      near, far, w > 0 and a guard band in x/y, project with the full-frame viewport, snap
  *      to 1/256 pixel, cull, and bin the result to square screen bins of the tile;
@@ -33,6 +37,8 @@ typedef struct raster_stats {
     double tris_in;        /* triangles submitted */
     double tris_setup;     /* triangles after clipping/culling that reached a bin */
     double fragments;      /* fragments that passed the coverage test */
+    double tris_culled;    /* triangles skipped by group culling (cannot touch the tile) */
+    double verts_shaded;   /* vertices transformed and lit (not found in the vertex cache) */
 } raster_stats;
 
 typedef struct raster raster;
