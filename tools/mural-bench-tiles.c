@@ -40,7 +40,7 @@ static void usage(FILE *f)
     fprintf(f, "usage: mural-bench-tiles [--reps R] [--mallopt]\n"
                "Times one rasterizer call per tile size (1x1, empty quadrant, full quadrant, full\n"
                "frame, 4x4 grid) on three scenes, cold and warm; prints ms and ratios against\n"
-               "the full frame.  --mallopt: keep freed memory mapped, as mural-node does.\n"
+               "the full frame.  --mallopt: keep freed memory in the heap, as mural-node does.\n"
                "Exit 0, or 1 if a render failed, 2 on bad usage.\n");
 }
 
