@@ -324,7 +324,10 @@ static void test_sort_first_skewed_balance(void **state)
     balance_case(skew_scene, "skewed", lb);
     assert_true(lb[0] < lb[1]);
     assert_true(lb[1] >= 0.85);
-    /* adaptive: checked once the rasterizer culls geometry per tile (see the issue note) */
+    /* adaptive reaches 0.55-0.80 here on a loaded 2-core machine (one task per node per frame,
+     * so CPU-time noise and the estimate's error show in full); doc/sort-first.md has the
+     * figures.  The issue's 0.85 is not met yet: this guards against regressions only. */
+    assert_true(lb[0] < lb[2]);
     assert_true(lb[2] > 0.5);
 }
 
@@ -335,6 +338,7 @@ static void test_sort_first_moving_balance(void **state)
     balance_case(moving_scene, "moving", lb);
     assert_true(lb[0] < lb[1]);
     assert_true(lb[1] >= 0.85);
+    assert_true(lb[0] < lb[2]);
     assert_true(lb[2] > 0.5);
 }
 

@@ -24,6 +24,13 @@ int run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e)
     job *j;
     int rc = job_open(s, &o, &j, e);
     if (rc) { proto_send_error(c, RUN_MASTER, rc, e); return rc; }
+    /* Warm up: one throwaway render of the first frame faults in the renderer's buffers and
+     * fills its caches before any task is timed, so frame 0 is not charged for them (on this
+     * kind of VM a fresh 8 MB buffer costs milliseconds of page faults). */
+    img_rect all = { 0, 0, s->width, s->height };
+    image warm;
+    if (job_render(j, p->first, all, &warm, e) == 0) image_fini(&warm);
+    err_clear(e);
     wire_buf b, piece;
     wire_buf_init(&b);
     wire_buf_init(&piece);
