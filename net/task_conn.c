@@ -121,6 +121,7 @@ int vmc_queue(int ci, int type, int32_t tag, uint32_t src, uint32_t dst, const v
     }
     it->cur = it->iov;
     it->ncur = k;
+    it->autofree = copy;
     if (c->qtail) c->qtail->next = it; else c->qhead = it;
     c->qtail = it;
     if (out) *out = it;
@@ -147,7 +148,7 @@ static void conn_close(int ci, const char *why)
     c->pay = NULL;
     for (outitem *it = c->qhead, *nx; it; it = nx) {
         nx = it->next;
-        if (it->owned) free_item(it); else it->done = MURAL_ECLOSED;   /* waiter frees it */
+        if (it->autofree) free_item(it); else it->done = MURAL_ECLOSED;   /* waiter frees it */
     }
     c->qhead = c->qtail = NULL;
     if (c->kind == CK_DAEMON) {
@@ -324,7 +325,7 @@ static void on_writable(int ci)
         if (rc) { conn_close(ci, err_str(rc)); return; }
         c->qhead = it->next;
         if (!c->qhead) c->qtail = NULL;
-        if (it->owned) free_item(it); else it->done = 1;
+        if (it->autofree) free_item(it); else it->done = 1;
     }
 }
 

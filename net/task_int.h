@@ -28,6 +28,7 @@ typedef struct outitem {
     struct iovec iov[3], *cur;
     int ncur;
     uint8_t *owned;               /* payload copy to free, or NULL */
+    int autofree;                 /* copied frame: freed once written (nobody waits) */
     int done;                     /* 1 written, <0 failed */
 } outitem;
 

@@ -177,6 +177,8 @@ int main(int argc, char **argv)
     if (rc == DAEMON_HANDLER_DONE) _exit(0);
     log_info("stopped");
     if (pidfile) unlink(abs_pid ? abs_pid : pidfile);
+    free(abs_pid);
+    free(progdir);
     if (rc) { log_error("%s", err_text(&e, rc)); return 1; }
     return 0;
 }
