@@ -38,6 +38,7 @@ typedef struct vm_msg {
     size_t len;               /* payload bytes */
     wire_reader rd;           /* reader over the payload */
     uint8_t *data;            /* private: payload storage */
+    size_t cap;               /* private: bytes allocated at data */
     struct vm_msg *next;      /* private */
 } vm_msg;
 

@@ -60,14 +60,59 @@ int vm_peer_dead(uint32_t tid)
     return p && p->announced && p->nopen == 0;
 }
 
-void vm_enqueue_msg(uint32_t src, int32_t tag, uint8_t *data, size_t len)
+/* Large receive buffers are recycled: on some hosts (virtual machines especially) faulting
+ * in fresh pages for every big message costs more than the copy from the socket. */
+#define BUF_CACHE      4
+#define BUF_CACHE_MIN  ((size_t)64 << 10)
+#define BUF_CACHE_MAX  ((size_t)160 << 20)
+static struct { uint8_t *p; size_t cap; } bcache[BUF_CACHE];
+
+uint8_t *vm_buf_get(size_t len, size_t *cap)
+{
+    int best = -1;
+    if (len >= BUF_CACHE_MIN)
+        for (int i = 0; i < BUF_CACHE; i++)
+            if (bcache[i].p && bcache[i].cap >= len && bcache[i].cap / 2 <= len &&
+                (best < 0 || bcache[i].cap < bcache[best].cap))
+                best = i;
+    if (best >= 0) {
+        uint8_t *p = bcache[best].p;
+        *cap = bcache[best].cap;
+        bcache[best].p = NULL;
+        return p;
+    }
+    *cap = len;
+    return mem_alloc(len);
+}
+
+void vm_buf_put(uint8_t *p, size_t cap)
+{
+    if (!p) return;
+    size_t total = cap;
+    int slot = -1;
+    for (int i = 0; i < BUF_CACHE; i++) {
+        if (bcache[i].p) total += bcache[i].cap;
+        else if (slot < 0) slot = i;
+    }
+    if (cap < BUF_CACHE_MIN || slot < 0 || total > BUF_CACHE_MAX) { mem_free(p); return; }
+    bcache[slot].p = p;
+    bcache[slot].cap = cap;
+}
+
+void vm_buf_drop_all(void)
+{
+    for (int i = 0; i < BUF_CACHE; i++) { mem_free(bcache[i].p); bcache[i].p = NULL; }
+}
+
+void vm_enqueue_msg(uint32_t src, int32_t tag, uint8_t *data, size_t len, size_t cap)
 {
     vm_msg *m = mem_calloc(1, sizeof *m);
-    if (!m) { mem_free(data); return; }   /* out of memory: the message is lost, logged */
+    if (!m) { vm_buf_put(data, cap); return; }   /* out of memory: the message is lost */
     m->src = (int)src;
     m->tag = tag;
     m->len = len;
     m->data = data;
+    m->cap = cap;
     wire_reader_init(&m->rd, data, len);
     if (vm_g.qtail) vm_g.qtail->next = m; else vm_g.qhead = m;
     vm_g.qtail = m;
@@ -144,7 +189,7 @@ static void conn_close(int ci, const char *why)
     close(c->fd);
     c->fd = -1;
     c->closed = 1;
-    mem_free(c->pay);
+    vm_buf_put(c->pay, c->paycap);
     c->pay = NULL;
     for (outitem *it = c->qhead, *nx; it; it = nx) {
         nx = it->next;
@@ -250,7 +295,7 @@ static int on_frame(int ci, uint8_t *p)
     switch (h.type) {
     case FRAME_MSG:
         if (h.dst != vm_g.tid || h.tag < 0) { mem_free(p); return MURAL_EPROTO; }
-        vm_enqueue_msg(h.src, h.tag, p, h.len);
+        vm_enqueue_msg(h.src, h.tag, p, h.len, c->paycap);
         return 0;
     case FRAME_ADDR: case FRAME_GREPLY: case FRAME_SPAWNED:
         vm_store_reply(h.tag, h.type, p, h.len);
@@ -299,7 +344,7 @@ static void on_readable(int ci)
             if (!rc && c->state != CS_READY && c->h.len > FRAME_MAX_AUTH) rc = MURAL_ERANGE;
             if (rc) { conn_close(ci, err_text(&e, rc)); return; }
             c->npay = 0;
-            c->pay = mem_alloc(c->h.len);
+            c->pay = vm_buf_get(c->h.len, &c->paycap);
             if (!c->pay) { conn_close(ci, "out of memory"); return; }
         } else {
             c->npay += (size_t)r;
@@ -308,8 +353,12 @@ static void on_readable(int ci)
             uint8_t *p = c->pay;
             c->pay = NULL;
             c->nhdr = 0;
+            size_t len = c->h.len;
             int rc = on_frame(ci, p);
             if (rc) { conn_close(ci, err_str(rc)); return; }
+            /* After a big frame let the receiver consume it, so its buffer is recycled
+             * instead of the next big one needing fresh memory. */
+            if (len >= BUF_CACHE_MIN) return;
         }
     }
 }

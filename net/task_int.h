@@ -37,7 +37,7 @@ typedef struct vconn {
     uint32_t peer;                /* tid (CK_PEER) or host index (CK_DAEMON) */
     uint8_t nonce[16];            /* acceptor: the challenge sent */
     uint8_t hdr[FRAME_HDR];
-    size_t nhdr, npay;
+    size_t nhdr, npay, paycap;
     frame_hdr h;
     uint8_t *pay;
     outitem *qhead, *qtail;
@@ -102,7 +102,10 @@ int     vmc_pump(double timeout);
 int     vmc_wait_item(int c, outitem *it);
 vpeer  *vm_peer(uint32_t tid, int create);
 int     vm_peer_dead(uint32_t tid);
-void    vm_enqueue_msg(uint32_t src, int32_t tag, uint8_t *data, size_t len);
+void    vm_enqueue_msg(uint32_t src, int32_t tag, uint8_t *data, size_t len, size_t cap);
+uint8_t *vm_buf_get(size_t len, size_t *cap);
+void    vm_buf_put(uint8_t *p, size_t cap);
+void    vm_buf_drop_all(void);
 void    vm_close_all(double flush_timeout);
 int     vm_request(int c, int type, const void *p, size_t n, int reply_type, double timeout,
                    vreply **out);

@@ -97,6 +97,7 @@ void vm_exit(void)
     for (vm_msg *m = vm_g.qhead, *nx; m; m = nx) { nx = m->next; vm_msg_free(m); }
     for (vreply *r = vm_g.replies, *nx; r; r = nx) { nx = r->next; vm_reply_free(r); }
     vms_free();
+    vm_buf_drop_all();
     mem_free(vm_g.peers);
     wire_buf_fini(&vm_g.sbuf);
     hostfile_free(&vm_g.hf);
@@ -173,7 +174,7 @@ static int send_to(uint32_t tid, int tag, const void *extra, size_t extra_len)
         if (!d) return MURAL_ENOMEM;
         if (vm_g.sbuf.len) memcpy(d, vm_g.sbuf.data, vm_g.sbuf.len);
         if (extra_len) memcpy(d + vm_g.sbuf.len, extra, extra_len);
-        vm_enqueue_msg(tid, tag, d, n);
+        vm_enqueue_msg(tid, tag, d, n, n);
         return 0;
     }
     int ci = -1, rc = conn_for(tid, &ci);
@@ -257,7 +258,7 @@ int vm_probe(int src, int tag)
 void vm_msg_free(vm_msg *m)
 {
     if (!m) return;
-    mem_free(m->data);
+    vm_buf_put(m->data, m->cap);
     mem_free(m);
 }
 

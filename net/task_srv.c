@@ -83,7 +83,7 @@ static void deliver(uint32_t watcher, int tag, uint32_t src, int32_t who, int ki
     if (!b.err) {
         if (watcher == vm_g.tid) {
             uint8_t *d = mem_alloc(b.len);
-            if (d) { memcpy(d, b.data, b.len); vm_enqueue_msg(src, tag, d, b.len); }
+            if (d) { memcpy(d, b.data, b.len); vm_enqueue_msg(src, tag, d, b.len, b.len); }
         } else {
             to_task(watcher, FRAME_MSG, tag, src, b.data, b.len);
         }

@@ -1,0 +1,290 @@
+/* mural-bench-net: the virtual machine against a raw TCP socket pair doing the same work, in
+ * one run on the same machine (the baseline is measured right before Mural).
+ *   round trip of 8 B and 1 KiB messages, bandwidth for 64 KiB .. 64 MiB messages,
+ *   spawn latency (spawn until the task's first message) for 1 and 16 tasks.
+ * It starts its own murald on 127.0.0.1 (a free port, a generated secret) from the directory
+ * it was run from and stops it at the end.  Not a test: it prints figures and ratios.
+ * Usage: mural-bench-net [--quick] */
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "core/clock.h"
+#include "core/mem.h"
+#include "net/sock.h"
+#include "net/task.h"
+
+#define T_GO 1
+#define T_PING 2
+#define T_DATA 3
+#define T_ACK 4
+#define T_RES 5
+#define T_HI 6
+
+static const size_t bw_sizes[] = { 64u << 10, 1u << 20, 16u << 20, 64u << 20 };
+#define NBW 4
+static int quick;
+
+static int reps_for(size_t size)
+{
+    size_t budget = quick ? (64u << 20) : (512u << 20);
+    int r = (int)(budget / size);
+    return r < 4 ? 4 : r > 2000 ? 2000 : r;
+}
+
+/* ---- raw TCP baseline (parent sends, forked child echoes / acks) ---- */
+
+static void raw_child(int fd)
+{
+    char *buf = malloc(64u << 20);
+    if (!buf) _exit(1);
+    memset(buf, 1, 64u << 20);   /* pre-fault, as the Mural side recycles its buffers */
+    for (;;) {
+        uint32_t hdr[2];
+        if (sock_read_full(fd, hdr, 8, -1, NULL)) break;
+        size_t n = hdr[1];
+        if (n > (64u << 20) || sock_read_full(fd, buf, n, -1, NULL)) break;
+        if (hdr[0] == 1) sock_write_full(fd, hdr, 8, -1, NULL), sock_write_full(fd, buf, n, -1, NULL);
+        if (hdr[0] == 3) sock_write_full(fd, "k", 1, -1, NULL);
+    }
+    free(buf);
+    _exit(0);
+}
+
+static void raw_bench(double *rtt, double *bw)
+{
+    int lfd, port, cfd, sfd;
+    sock_listen("127.0.0.1", 0, 1, &lfd, NULL);
+    sock_local(lfd, NULL, 0, &port, NULL);
+    pid_t pid = fork();
+    if (pid == 0) {
+        sock_accept(lfd, &sfd, NULL, 0, NULL);
+        raw_child(sfd);
+    }
+    sock_connect("127.0.0.1", port, 5, &cfd, NULL);
+    close(lfd);
+    char *buf = calloc(1, 64u << 20);
+    if (!buf) return;
+    memset(buf, 1, 64u << 20);
+    size_t sizes[2] = { 8, 1024 };
+    for (int s = 0; s < 2; s++) {
+        int n = quick ? 500 : 3000;
+        double t0 = clock_now();
+        for (int i = 0; i < n; i++) {
+            uint32_t hdr[2] = { 1, (uint32_t)sizes[s] };
+            struct iovec v[2] = { { hdr, 8 }, { buf, sizes[s] } };
+            sock_writev_full(cfd, v, 2, -1, NULL);
+            sock_read_full(cfd, hdr, 8, -1, NULL);
+            sock_read_full(cfd, buf, sizes[s], -1, NULL);
+        }
+        rtt[s] = (clock_now() - t0) / n;
+    }
+    for (int s = 0; s < NBW; s++) {
+        int r = reps_for(bw_sizes[s]);
+        double t0 = clock_now();
+        for (int i = 0; i < r; i++) {
+            uint32_t hdr[2] = { i == r - 1 ? 3 : 2, (uint32_t)bw_sizes[s] };
+            struct iovec v[2] = { { hdr, 8 }, { buf, bw_sizes[s] } };
+            sock_writev_full(cfd, v, 2, -1, NULL);
+        }
+        char k;
+        sock_read_full(cfd, &k, 1, -1, NULL);
+        bw[s] = (double)bw_sizes[s] * r / (clock_now() - t0);
+    }
+    close(cfd);
+    waitpid(pid, NULL, 0);
+    free(buf);
+}
+
+/* ---- tasks ---- */
+
+static int task_main(int argc, char **argv)
+{
+    if (vm_attach()) { fprintf(stderr, "attach: %s\n", vm_last_error()); return 1; }
+    const char *role = argc > 1 ? argv[1] : "hi";
+    vm_initsend();
+    vm_send(VM_LAUNCHER_TID, T_HI);
+    vm_msg *m;
+    if (!strcmp(role, "hi")) { vm_recv(VM_LAUNCHER_TID, T_GO, 60, &m); vm_msg_free(m); vm_exit(); return 0; }
+    if (vm_recv(VM_LAUNCHER_TID, T_GO, 60, &m)) return 2;
+    int32_t peer;
+    wire_get_i32(&m->rd, &peer, NULL);
+    vm_msg_free(m);
+    char *buf = mem_calloc(1, 64u << 20);
+    if (!buf) return 5;
+    memset(buf, 1, 64u << 20);
+    if (!strcmp(role, "echo")) {
+        for (;;) {
+            if (vm_recv(peer, VM_ANY, -1, &m)) break;
+            int tag = m->tag;
+            if (tag == T_PING) { vm_initsend(); vm_sendv(peer, T_PING, m->rd.p, m->len); }
+            vm_msg_free(m);
+            if (tag == T_ACK) { vm_initsend(); vm_send(peer, T_ACK); }
+            if (tag == T_GO) break;
+        }
+    } else {   /* "lead": measures and reports to the launcher */
+        double res[2 + NBW];
+        size_t sizes[2] = { 8, 1024 };
+        for (int s = 0; s < 2; s++) {
+            int n = quick ? 500 : 3000;
+            double t0 = clock_now();
+            for (int i = 0; i < n; i++) {
+                vm_initsend();
+                vm_sendv(peer, T_PING, buf, sizes[s]);
+                if (vm_recv(peer, T_PING, 30, &m)) return 3;
+                vm_msg_free(m);
+            }
+            res[s] = (clock_now() - t0) / n;
+        }
+        for (int s = 0; s < NBW; s++) {
+            int r = reps_for(bw_sizes[s]);
+            double t0 = clock_now();
+            for (int i = 0; i < r; i++) { vm_initsend(); vm_sendv(peer, T_DATA, buf, bw_sizes[s]); }
+            vm_initsend();
+            vm_send(peer, T_ACK);
+            if (vm_recv(peer, T_ACK, 120, &m)) return 4;
+            vm_msg_free(m);
+            res[2 + s] = (double)bw_sizes[s] * r / (clock_now() - t0);
+        }
+        vm_initsend();
+        vm_send(peer, T_GO);
+        wire_buf *b = vm_initsend();
+        for (int i = 0; i < 2 + NBW; i++) wire_put_double(b, res[i]);
+        vm_send(VM_LAUNCHER_TID, T_RES);
+    }
+    mem_free(buf);
+    vm_exit();
+    return 0;
+}
+
+/* ---- launcher ---- */
+
+static pid_t daemon_pid;
+static char dir[64] = "/tmp/mural-bench-XXXXXX";
+
+static int start_daemon(const char *bindir, char *hosts, char *secret)
+{
+    if (!mkdtemp(dir)) return -1;
+    snprintf(secret, 128, "%s/secret", dir);
+    snprintf(hosts, 128, "%s/hosts", dir);
+    FILE *f = fopen(secret, "w");
+    if (!f) return -1;
+    fprintf(f, "bench-secret-%ld-%f\n", (long)getpid(), clock_now());
+    fclose(f);
+    chmod(secret, 0600);
+    int lfd, port;
+    sock_listen("127.0.0.1", 0, 1, &lfd, NULL);   /* find a free port */
+    sock_local(lfd, NULL, 0, &port, NULL);
+    close(lfd);
+    f = fopen(hosts, "w");
+    fprintf(f, "127.0.0.1:%d slots=16\n", port);
+    fclose(f);
+    char exe[4200], ps[16];
+    snprintf(exe, sizeof exe, "%s/murald", bindir);
+    snprintf(ps, sizeof ps, "%d", port);
+    daemon_pid = fork();
+    if (daemon_pid == 0) {
+        execl(exe, "murald", "--foreground", "--bind", "127.0.0.1", "--port", ps, "--secret",
+              secret, "--programs", bindir, "--log-level", "warn", (char *)NULL);
+        _exit(127);
+    }
+    clock_sleep(0.3);
+    return 0;
+}
+
+static void stop_daemon(void)
+{
+    if (daemon_pid > 0) { kill(daemon_pid, SIGTERM); waitpid(daemon_pid, NULL, 0); }
+    char p[200];
+    snprintf(p, sizeof p, "%s/secret", dir); unlink(p);
+    snprintf(p, sizeof p, "%s/hosts", dir); unlink(p);
+    rmdir(dir);
+}
+
+static double spawn_latency(int n)
+{
+    int tids[16];
+    char *args[] = { (char *)"hi", NULL };
+    double t0 = clock_now();
+    if (vm_spawn("mural-bench-net", args, 0, n, tids) != n) return -1;
+    for (int i = 0; i < n; i++) {
+        vm_msg *m;
+        if (vm_recv(VM_ANY, T_HI, 30, &m)) return -1;
+        vm_msg_free(m);
+    }
+    double t = clock_now() - t0;
+    vm_initsend();
+    vm_mcast(tids, n, T_GO);
+    int dead = 0;
+    vm_notify(VM_NOTIFY_EXIT, 99, tids, n);
+    while (dead < n) { vm_msg *m; if (vm_recv(VM_ANY, 99, 30, &m)) break; vm_msg_free(m); dead++; }
+    return t;
+}
+
+int main(int argc, char **argv)
+{
+    if (getenv("MURAL_TID")) return task_main(argc, argv);
+    quick = argc > 1 && !strcmp(argv[1], "--quick");
+    signal(SIGPIPE, SIG_IGN);
+    char bindir[4096] = ".", hosts[128], secret[128];
+    const char *slash = strrchr(argv[0], '/');
+    if (slash) snprintf(bindir, sizeof bindir, "%.*s", (int)(slash - argv[0]), argv[0]);
+    char cwd[4000];
+    if (bindir[0] != '/' && getcwd(cwd, sizeof cwd)) {
+        char tmp[4096];
+        snprintf(tmp, sizeof tmp, "%s/%s", cwd, bindir);
+        snprintf(bindir, sizeof bindir, "%s", tmp);
+    }
+    double rrtt[2], rbw[NBW], res[2 + NBW];
+    raw_bench(rrtt, rbw);
+    if (start_daemon(bindir, hosts, secret) || vm_launch(hosts, secret, 10)) {
+        fprintf(stderr, "mural-bench-net: cannot start a session: %s\n", vm_last_error());
+        stop_daemon();
+        return 1;
+    }
+    int t[2];
+    char *lead[] = { (char *)"lead", NULL }, *echo[] = { (char *)"echo", NULL };
+    int ok = vm_spawn("mural-bench-net", lead, 0, 1, &t[0]) == 1 &&
+             vm_spawn("mural-bench-net", echo, 0, 1, &t[1]) == 1;
+    for (int i = 0; ok && i < 2; i++) {
+        vm_msg *m;
+        ok = vm_recv(VM_ANY, T_HI, 30, &m) == 0;
+        if (ok) vm_msg_free(m);
+    }
+    for (int i = 0; ok && i < 2; i++) {
+        wire_buf *b = vm_initsend();
+        wire_put_i32(b, t[1 - i]);
+        vm_send(t[i], T_GO);
+    }
+    vm_msg *m;
+    if (!ok || vm_recv(t[0], T_RES, 600, &m)) {
+        fprintf(stderr, "mural-bench-net: tasks failed: %s\n", vm_last_error());
+        vm_exit();
+        stop_daemon();
+        return 1;
+    }
+    for (int i = 0; i < 2 + NBW; i++) wire_get_double(&m->rd, &res[i], NULL);
+    vm_msg_free(m);
+    double s1 = spawn_latency(1), s16 = spawn_latency(16);
+    vm_exit();
+    stop_daemon();
+    printf("mural-bench-net%s: task to task on 127.0.0.1, baseline raw TCP in the same run\n",
+           quick ? " --quick" : "");
+    printf("  %-22s %12s %12s %8s\n", "measure", "raw TCP", "mural", "ratio");
+    const char *rn[2] = { "round trip 8 B", "round trip 1 KiB" };
+    for (int s = 0; s < 2; s++)
+        printf("  %-22s %9.1f us %9.1f us %7.2fx\n", rn[s], rrtt[s] * 1e6, res[s] * 1e6, res[s] / rrtt[s]);
+    for (int s = 0; s < NBW; s++) {
+        char name[40];
+        snprintf(name, sizeof name, "bandwidth %zu KiB", bw_sizes[s] >> 10);
+        printf("  %-22s %7.0f MB/s %7.0f MB/s %7.2fx\n", name, rbw[s] / 1e6, res[2 + s] / 1e6,
+               res[2 + s] / rbw[s]);
+    }
+    printf("  %-22s %12s %9.1f ms\n", "spawn 1 task", "-", s1 * 1e3);
+    printf("  %-22s %12s %9.1f ms\n", "spawn 16 tasks", "-", s16 * 1e3);
+    return 0;
+}
