@@ -55,24 +55,32 @@ static void raw_child(int fd)
     _exit(0);
 }
 
-static void raw_bench(double *rtt, double *bw)
+static pid_t raw_pid;
+static char *raw_buf;
+
+static int raw_setup(void)
 {
     int lfd, port, cfd, sfd;
-    sock_listen("127.0.0.1", 0, 1, &lfd, NULL);
-    sock_local(lfd, NULL, 0, &port, NULL);
-    pid_t pid = fork();
-    if (pid == 0) {
-        sock_accept(lfd, &sfd, NULL, 0, NULL);
-        raw_child(sfd);
+    if (sock_listen("127.0.0.1", 0, 1, &lfd, NULL) || sock_local(lfd, NULL, 0, &port, NULL)) return -1;
+    raw_pid = fork();
+    if (raw_pid == 0) {
+        if (sock_accept(lfd, &sfd, NULL, 0, NULL) == 0) raw_child(sfd);
+        _exit(1);
     }
-    sock_connect("127.0.0.1", port, 5, &cfd, NULL);
+    if (sock_connect("127.0.0.1", port, 5, &cfd, NULL)) return -1;
     close(lfd);
-    char *buf = calloc(1, 64u << 20);
-    if (!buf) return;
-    memset(buf, 1, 64u << 20);
+    raw_buf = calloc(1, 64u << 20);
+    if (!raw_buf) return -1;
+    memset(raw_buf, 1, 64u << 20);
+    return cfd;
+}
+
+static void raw_round(int cfd, double *rtt, double *bw)
+{
+    char *buf = raw_buf;
     size_t sizes[2] = { 8, 1024 };
     for (int s = 0; s < 2; s++) {
-        int n = quick ? 500 : 3000;
+        int n = quick ? 500 : 2000;
         double t0 = clock_now();
         for (int i = 0; i < n; i++) {
             uint32_t hdr[2] = { 1, (uint32_t)sizes[s] };
@@ -95,9 +103,6 @@ static void raw_bench(double *rtt, double *bw)
         sock_read_full(cfd, &k, 1, -1, NULL);
         bw[s] = (double)bw_sizes[s] * r / (clock_now() - t0);
     }
-    close(cfd);
-    waitpid(pid, NULL, 0);
-    free(buf);
 }
 
 /* ---- tasks ---- */
@@ -126,35 +131,42 @@ static int task_main(int argc, char **argv)
             if (tag == T_ACK) { vm_initsend(); vm_send(peer, T_ACK); }
             if (tag == T_GO) break;
         }
-    } else {   /* "lead": measures and reports to the launcher */
-        double res[2 + NBW];
-        size_t sizes[2] = { 8, 1024 };
-        for (int s = 0; s < 2; s++) {
-            int n = quick ? 500 : 3000;
-            double t0 = clock_now();
-            for (int i = 0; i < n; i++) {
-                vm_initsend();
-                vm_sendv(peer, T_PING, buf, sizes[s]);
-                if (vm_recv(peer, T_PING, 30, &m)) return 3;
-                vm_msg_free(m);
-            }
-            res[s] = (clock_now() - t0) / n;
-        }
-        for (int s = 0; s < NBW; s++) {
-            int r = reps_for(bw_sizes[s]);
-            double t0 = clock_now();
-            for (int i = 0; i < r; i++) { vm_initsend(); vm_sendv(peer, T_DATA, buf, bw_sizes[s]); }
-            vm_initsend();
-            vm_send(peer, T_ACK);
-            if (vm_recv(peer, T_ACK, 120, &m)) return 4;
+    } else {   /* "lead": measures on each T_GO from the launcher and reports */
+        for (;;) {
+            if (vm_recv(VM_LAUNCHER_TID, T_GO, 600, &m)) return 6;
+            int32_t cmd = 0;
+            wire_get_i32(&m->rd, &cmd, NULL);
             vm_msg_free(m);
-            res[2 + s] = (double)bw_sizes[s] * r / (clock_now() - t0);
+            if (!cmd) break;
+            double res[2 + NBW];
+            size_t sizes[2] = { 8, 1024 };
+            for (int s = 0; s < 2; s++) {
+                int n = quick ? 500 : 2000;
+                double t0 = clock_now();
+                for (int i = 0; i < n; i++) {
+                    vm_initsend();
+                    vm_sendv(peer, T_PING, buf, sizes[s]);
+                    if (vm_recv(peer, T_PING, 30, &m)) return 3;
+                    vm_msg_free(m);
+                }
+                res[s] = (clock_now() - t0) / n;
+            }
+            for (int s = 0; s < NBW; s++) {
+                int r = reps_for(bw_sizes[s]);
+                double t0 = clock_now();
+                for (int i = 0; i < r; i++) { vm_initsend(); vm_sendv(peer, T_DATA, buf, bw_sizes[s]); }
+                vm_initsend();
+                vm_send(peer, T_ACK);
+                if (vm_recv(peer, T_ACK, 120, &m)) return 4;
+                vm_msg_free(m);
+                res[2 + s] = (double)bw_sizes[s] * r / (clock_now() - t0);
+            }
+            wire_buf *b = vm_initsend();
+            for (int i = 0; i < 2 + NBW; i++) wire_put_double(b, res[i]);
+            vm_send(VM_LAUNCHER_TID, T_RES);
         }
         vm_initsend();
         vm_send(peer, T_GO);
-        wire_buf *b = vm_initsend();
-        for (int i = 0; i < 2 + NBW; i++) wire_put_double(b, res[i]);
-        vm_send(VM_LAUNCHER_TID, T_RES);
     }
     mem_free(buf);
     vm_exit();
@@ -239,8 +251,9 @@ int main(int argc, char **argv)
         snprintf(tmp, sizeof tmp, "%s/%s", cwd, bindir);
         snprintf(bindir, sizeof bindir, "%s", tmp);
     }
-    double rrtt[2], rbw[NBW], res[2 + NBW];
-    raw_bench(rrtt, rbw);
+    double rrtt[2] = { 1e9, 1e9 }, rbw[NBW] = { 0 }, res[2 + NBW], best[2 + NBW] = { 1e9, 1e9 };
+    int cfd = raw_setup();
+    if (cfd < 0) { fprintf(stderr, "mural-bench-net: raw baseline failed\n"); return 1; }
     if (start_daemon(bindir, hosts, secret) || vm_launch(hosts, secret, 10)) {
         fprintf(stderr, "mural-bench-net: cannot start a session: %s\n", vm_last_error());
         stop_daemon();
@@ -260,20 +273,41 @@ int main(int argc, char **argv)
         wire_put_i32(b, t[1 - i]);
         vm_send(t[i], T_GO);
     }
-    vm_msg *m;
-    if (!ok || vm_recv(t[0], T_RES, 600, &m)) {
+    /* Rounds alternate raw and Mural so both see the same machine load; best of each kept. */
+    int rounds = quick ? 2 : 5;
+    for (int k = 0; ok && k < rounds; k++) {
+        double rt[2], bw[NBW];
+        raw_round(cfd, rt, bw);
+        for (int s = 0; s < 2; s++) if (rt[s] < rrtt[s]) rrtt[s] = rt[s];
+        for (int s = 0; s < NBW; s++) if (bw[s] > rbw[s]) rbw[s] = bw[s];
+        wire_buf *b = vm_initsend();
+        wire_put_i32(b, 1);
+        vm_send(t[0], T_GO);
+        vm_msg *m;
+        if (vm_recv(t[0], T_RES, 600, &m)) { ok = 0; break; }
+        for (int i = 0; i < 2 + NBW; i++) wire_get_double(&m->rd, &res[i], NULL);
+        vm_msg_free(m);
+        for (int s = 0; s < 2; s++) if (res[s] < best[s]) best[s] = res[s];
+        for (int s = 2; s < 2 + NBW; s++) if (res[s] > best[s]) best[s] = res[s];
+    }
+    close(cfd);
+    waitpid(raw_pid, NULL, 0);
+    free(raw_buf);
+    if (!ok) {
         fprintf(stderr, "mural-bench-net: tasks failed: %s\n", vm_last_error());
         vm_exit();
         stop_daemon();
         return 1;
     }
-    for (int i = 0; i < 2 + NBW; i++) wire_get_double(&m->rd, &res[i], NULL);
-    vm_msg_free(m);
+    wire_buf *qb = vm_initsend();
+    wire_put_i32(qb, 0);
+    vm_send(t[0], T_GO);
+    memcpy(res, best, sizeof res);
     double s1 = spawn_latency(1), s16 = spawn_latency(16);
     vm_exit();
     stop_daemon();
-    printf("mural-bench-net%s: task to task on 127.0.0.1, baseline raw TCP in the same run\n",
-           quick ? " --quick" : "");
+    printf("mural-bench-net%s: task to task on 127.0.0.1, baseline raw TCP in the same run\n"
+           "  (best of %d alternating rounds each)\n", quick ? " --quick" : "", rounds);
     printf("  %-22s %12s %12s %8s\n", "measure", "raw TCP", "mural", "ratio");
     const char *rn[2] = { "round trip 8 B", "round trip 1 KiB" };
     for (int s = 0; s < 2; s++)
