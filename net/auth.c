@@ -3,6 +3,8 @@
 #include "net/auth.h"
 
 #include <errno.h>
+
+#include "core/clock.h"
 #include <fcntl.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -157,7 +159,10 @@ int auth_server(int fd, const uint8_t *key, size_t klen, const char *name, doubl
 {
     uint8_t buf[FRAME_MAX_AUTH], ns[AUTH_NONCE], nc[AUTH_NONCE], out[2 * AUTH_NONCE];
     frame_hdr h;
-    int rc = link_recv(fd, &h, buf, sizeof buf, timeout, e);
+    /* One deadline for the whole exchange, so a client trickling bytes cannot stretch it. */
+    double end = clock_now() + timeout;
+#define LEFT() (end - clock_now() > 0 ? end - clock_now() : 0)
+    int rc = link_recv(fd, &h, buf, sizeof buf, LEFT(), e);
     if (rc) return rc;
     if (h.type != FRAME_HELLO) return refuse(fd, "expected HELLO", MURAL_EPROTO, e);
     wire_reader r;
@@ -170,8 +175,8 @@ int auth_server(int fd, const uint8_t *key, size_t klen, const char *name, doubl
     if ((rc = auth_random(ns, sizeof ns, e)) != 0) return rc;
     memcpy(out, ns, AUTH_NONCE);
     mac2(key, klen, "mural-server", nc, ns, out + AUTH_NONCE);
-    if ((rc = link_send(fd, FRAME_CHALLENGE, 0, 0, 0, out, sizeof out, timeout, e)) != 0) return rc;
-    if ((rc = link_recv(fd, &h, buf, sizeof buf, timeout, e)) != 0) return rc;
+    if ((rc = link_send(fd, FRAME_CHALLENGE, 0, 0, 0, out, sizeof out, LEFT(), e)) != 0) return rc;
+    if ((rc = link_recv(fd, &h, buf, sizeof buf, LEFT(), e)) != 0) return rc;
     if (h.type != FRAME_AUTH || h.len != 32) return refuse(fd, "expected AUTH", MURAL_EPROTO, e);
     uint8_t want[32];
     mac2(key, klen, "mural-client", ns, nc, want);
@@ -179,7 +184,8 @@ int auth_server(int fd, const uint8_t *key, size_t klen, const char *name, doubl
     wire_buf b;
     wire_buf_init(&b);
     wire_put_str(&b, name ? name : "");
-    rc = b.err ? b.err : link_send(fd, FRAME_WELCOME, 0, 0, 0, b.data, b.len, timeout, e);
+    rc = b.err ? b.err : link_send(fd, FRAME_WELCOME, 0, 0, 0, b.data, b.len, LEFT(), e);
     wire_buf_fini(&b);
     return rc;
+#undef LEFT
 }

@@ -18,6 +18,8 @@
 #include "net/hmac.h"
 #include "net/sock.h"
 
+#define VM_AUTH_TIMEOUT 10.0   /* seconds an accepted peer has to send its PAUTH */
+
 vm_state vm_g = { .lfd = -1, .launcher_conn = -1 };
 
 int vm_set_err(int code, const char *fmt, ...)
@@ -385,6 +387,7 @@ static void on_accept(void)
     int ci = vmc_add(fd, CK_PEER, CS_WAIT_AUTH, 0);
     if (ci < 0) { close(fd); return; }
     vconn *c = &vm_g.conns[ci];
+    c->since = clock_now();
     if (auth_random(c->nonce, sizeof c->nonce, NULL) != 0 ||
         vmc_queue(ci, FRAME_PCHAL, 0, vm_g.tid, 0, c->nonce, sizeof c->nonce, NULL, 0, 1, NULL))
         conn_close(ci, "cannot challenge");
@@ -397,14 +400,18 @@ int vmc_pump(double timeout)
     int *idx = mem_alloc_array((size_t)n, sizeof *idx);
     if (!pf || !idx) { mem_free(pf); mem_free(idx); return MURAL_ENOMEM; }
     if (vm_g.lfd >= 0) { pf[np].fd = vm_g.lfd; pf[np].events = POLLIN; idx[np++] = -1; }
+    double now = clock_now();
     for (int i = 0; i < vm_g.nconn; i++) {
         vconn *c = &vm_g.conns[i];
+        if (!c->closed && c->state == CS_WAIT_AUTH && now - c->since > VM_AUTH_TIMEOUT)
+            conn_close(i, "no authentication in time");
         if (c->closed) continue;
         pf[np].fd = c->fd;
         pf[np].events = (short)(POLLIN | (c->qhead && c->state != CS_WAIT_CHAL ? POLLOUT : 0));
         idx[np++] = i;
     }
-    int ms = timeout < 0 ? -1 : (int)(timeout * 1000 + 0.999);
+    if (timeout < 0 || timeout > 1.0) timeout = 1.0;   /* wake to enforce VM_AUTH_TIMEOUT */
+    int ms = (int)(timeout * 1000 + 0.999);
     int r = poll(pf, (nfds_t)np, ms);
     if (r < 0 && errno != EINTR) { mem_free(pf); mem_free(idx); return MURAL_ESYS; }
     for (int k = 0; r > 0 && k < np; k++) {

@@ -34,6 +34,7 @@ typedef struct outitem {
 
 typedef struct vconn {
     int fd, kind, state, closed;
+    double since;                 /* clock_now() when accepted (drop if never authenticated) */
     uint32_t peer;                /* tid (CK_PEER) or host index (CK_DAEMON) */
     uint8_t nonce[16];            /* acceptor: the challenge sent */
     uint8_t hdr[FRAME_HDR];
