@@ -1,0 +1,179 @@
+/* mural-render: one node, no network.  Renders a frame of a scene (a built-in scene name or a
+ * scene file) with one renderer and writes it as an image: the reference every parallel
+ * result is compared with.  Argument parsing and wiring only; the work is in render/ (the
+ * same render/job.c path the cluster nodes use, so the bytes match theirs). */
+#include "render/renderer.h"
+#include "render/scenes.h"
+#include "render/job.h"
+#include "render/imgfile.h"
+#include "render/osmesa.h"
+#include "core/ppm.h"
+#include "core/clock.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: mural-render SCENE -o OUT.png [options]\n"
+            "       mural-render --list-scenes\n"
+            "SCENE is a scene file or the name of a built-in scene.\n"
+            "  -o FILE              output image (.png or .ppm)\n"
+            "  --renderer NAME      raster (default for meshes), osmesa, volume\n"
+            "  --frame N            frame of the scene's camera path (default 0)\n"
+            "  --tile X,Y,W,H       render only this rectangle of the frame\n"
+            "  --size WxH           override the scene's image size\n"
+            "  --threads N          threads (default: all CPUs)\n"
+            "  --raw                write straight RGBA, do not flatten over the background\n"
+            "  --depth FILE.pgm     also write the depth plane (0 = near, 255 = far)\n"
+            "  --stats FILE.json    write timings and counts\n"
+            "  --list-scenes        print the built-in scene names, one a line\n"
+            "  --help               this text\n"
+            "Exit status: 0 done, 1 a scene file, rendering or I/O failed, 2 bad usage.\n");
+}
+
+static int die(int code, const char *fmt, const char *a, const char *b)
+{
+    fprintf(stderr, "mural-render: ");
+    fprintf(stderr, fmt, a, b);
+    fputc('\n', stderr);
+    return code;
+}
+
+/* s as the inside of a JSON string */
+static void json_str(FILE *f, const char *s)
+{
+    for (; *s; s++) {
+        unsigned char c = (unsigned char)*s;
+        if (c == '"' || c == '\\') fprintf(f, "\\%c", c);
+        else if (c < 0x20) fprintf(f, "\\u%04x", c);
+        else fputc(c, f);
+    }
+}
+
+static int parse_int(const char *s, long lo, long hi, long *out)
+{
+    char *end;
+    errno = 0;
+    long v = strtol(s, &end, 10);
+    if (errno || end == s || *end || v < lo || v > hi) return -1;
+    *out = v;
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    const char *scene_arg = NULL, *out_path = NULL, *rname = NULL, *stats_path = NULL;
+    const char *depth_path = NULL;
+    long frame = 0, threads = 0, sw = 0, sh = 0;
+    int have_tile = 0, raw = 0;
+    img_rect tile = { 0, 0, 0, 0 };
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        int more = i + 1 < argc;
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) { usage(stdout); return 0; }
+        if (!strcmp(a, "--list-scenes")) {
+            for (const char *const *n = scenes_list(); *n; n++) printf("%s\n", *n);
+            return 0;
+        }
+        if (!strcmp(a, "--raw")) { raw = 1; continue; }
+        if (a[0] == '-' && a[1] && !more) return die(2, "%s needs a value (see --help)", a, "");
+        if (!strcmp(a, "-o")) out_path = argv[++i];
+        else if (!strcmp(a, "--renderer")) rname = argv[++i];
+        else if (!strcmp(a, "--stats")) stats_path = argv[++i];
+        else if (!strcmp(a, "--depth")) depth_path = argv[++i];
+        else if (!strcmp(a, "--frame")) {
+            if (parse_int(argv[++i], 0, 1000000, &frame)) return die(2, "bad --frame '%s'", argv[i], "");
+        } else if (!strcmp(a, "--threads")) {
+            if (parse_int(argv[++i], 0, 1024, &threads)) return die(2, "bad --threads '%s'", argv[i], "");
+        } else if (!strcmp(a, "--tile")) {
+            char extra;
+            if (sscanf(argv[++i], "%d,%d,%d,%d%c", &tile.x, &tile.y, &tile.w, &tile.h, &extra) != 4)
+                return die(2, "bad --tile '%s' (expected X,Y,W,H)", argv[i], "");
+            have_tile = 1;
+        } else if (!strcmp(a, "--size")) {
+            char extra;
+            int w, h;
+            if (sscanf(argv[++i], "%dx%d%c", &w, &h, &extra) != 2 || image_check_size(w, h))
+                return die(2, "bad --size '%s' (expected WxH)", argv[i], "");
+            sw = w; sh = h;
+        } else if (a[0] == '-' && a[1]) {
+            return die(2, "unknown option %s (see --help)", a, "");
+        } else if (!scene_arg) {
+            scene_arg = a;
+        } else {
+            return die(2, "more than one scene given ('%s', '%s')", scene_arg, a);
+        }
+    }
+    if (!scene_arg) { usage(stderr); return 2; }
+    if (!out_path) return die(2, "no output given (-o OUT.png)%s%s", "", "");
+
+    static scene s;
+    mural_error e = { 0 };
+    if (scenes_get(scene_arg, &s) != 0) {
+        int src = scene_load(scene_arg, &s, &e);
+        if (src == MURAL_EIO && !strchr(scene_arg, '/') && !strchr(scene_arg, '.'))
+            return die(2, "no built-in scene or scene file '%s' (try --list-scenes)%s", scene_arg, "");
+        if (src) return die(1, "%s%s", err_text(&e, src), "");
+    }
+    if (sw) { s.width = (int)sw; s.height = (int)sh; }
+    if (frame >= s.path.frames) {
+        char buf[32];
+        snprintf(buf, sizeof buf, "%d", s.path.frames);
+        return die(2, "--frame out of range: the scene has %s frame(s)%s", buf, "");
+    }
+    if (!have_tile) { tile.x = 0; tile.y = 0; tile.w = s.width; tile.h = s.height; }
+    if (!rname) rname = scenes_is_volume(&s) ? "volume" : "raster";
+    const renderer *r = renderer_find(rname);
+    if (!r) return die(2, "unknown or unavailable renderer '%s'%s", rname, "");
+    if (!r->available) return die(1, "renderer '%s' was not built%s", rname, "");
+
+    int rc = 0, status = 1;
+    job *jb = NULL;
+    image im = { 0 }, out8 = { 0 };
+    job_opts jo;
+    memset(&jo, 0, sizeof jo);
+    jo.renderer = rname;
+    jo.threads = (int)threads;
+    double t0 = clock_now(), t_open = 0, t_render = 0;
+    if ((rc = job_open(&s, &jo, &jb, &e)) != 0) goto done;
+    t_open = clock_now() - t0;
+    t0 = clock_now();
+    if ((rc = job_render(jb, (int)frame, tile, &im, &e)) != 0) goto done;
+    t_render = clock_now() - t0;
+    if ((rc = job_finish(&s, &im, raw, &out8, &e)) != 0) goto done;
+    if ((rc = imgfile_write(out_path, &out8, &e)) != 0) goto done;
+    if (depth_path) {
+        if (!im.depth) { rc = err_set(&e, MURAL_EUNSUP, "renderer '%s' gives no depth", r->name); goto done; }
+        if ((rc = pgm_write_depth(depth_path, &im, &e)) != 0) goto done;
+    }
+    if (stats_path) {
+        FILE *f = fopen(stats_path, "w");
+        if (!f) { rc = err_set(&e, MURAL_EIO, "%s: %s", stats_path, strerror(errno)); goto done; }
+        char drv[256] = "";
+        if (!strcmp(r->name, "osmesa")) osmesa_driver(NULL, drv, sizeof drv);
+        long nthr = threads ? threads : sysconf(_SC_NPROCESSORS_ONLN);
+        fputs("{\"scene\": \"", f);
+        json_str(f, scene_arg);
+        fprintf(f, "\", \"renderer\": \"%s\", \"width\": %d, \"height\": %d, "
+                   "\"tile\": [%d, %d, %d, %d], \"frame\": %ld, \"threads\": %ld, "
+                   "\"triangles\": %zu, \"data_bytes\": %zu, \"open_s\": %.6f, "
+                   "\"render_s\": %.6f, \"driver\": \"",
+                r->name, s.width, s.height, tile.x, tile.y, tile.w, tile.h, frame, nthr,
+                job_triangles(jb), job_data_bytes(jb), t_open, t_render);
+        json_str(f, drv);
+        fputs("\"}\n", f);
+        if (fclose(f) != 0) { rc = err_set(&e, MURAL_EIO, "%s: write failed", stats_path); goto done; }
+    }
+    status = 0;
+done:
+    if (rc) fprintf(stderr, "mural-render: %s\n", err_text(&e, rc));
+    image_fini(&im);
+    image_fini(&out8);
+    job_close(jb);
+    return status;
+}
