@@ -4,7 +4,7 @@
  *   spawn latency (spawn until the task's first message) for 1 and 16 tasks.
  * It starts its own murald on 127.0.0.1 (a free port, a generated secret) from the directory
  * it was run from and stops it at the end.  Not a test: it prints figures and ratios.
- * Usage: mural-bench-net [--quick] */
+ * Usage: mural-bench-net [--quick] [--kv]   (--kv adds "mural KEY VALUE" lines for scripts) */
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -240,7 +240,11 @@ static double spawn_latency(int n)
 int main(int argc, char **argv)
 {
     if (getenv("MURAL_TID")) return task_main(argc, argv);
-    quick = argc > 1 && !strcmp(argv[1], "--quick");
+    int kv = 0;
+    for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--quick")) quick = 1;
+        else if (!strcmp(argv[i], "--kv")) kv = 1;
+    }
     signal(SIGPIPE, SIG_IGN);
     char bindir[4096] = ".", hosts[128], secret[128];
     const char *slash = strrchr(argv[0], '/');
@@ -320,5 +324,10 @@ int main(int argc, char **argv)
     }
     printf("  %-22s %12s %9.1f ms\n", "spawn 1 task", "-", s1 * 1e3);
     printf("  %-22s %12s %9.1f ms\n", "spawn 16 tasks", "-", s16 * 1e3);
+    if (kv) {
+        printf("mural rtt8 %.2f\nmural rtt1k %.2f\n", res[0] * 1e6, res[1] * 1e6);
+        for (int s = 0; s < NBW; s++) printf("mural bw%zu %.0f\n", bw_sizes[s] >> 10, res[2 + s] / 1e6);
+        printf("mural spawn1 %.1f\nmural spawn16 %.1f\n", s1 * 1e3, s16 * 1e3);
+    }
     return 0;
 }
