@@ -249,11 +249,11 @@ int main(int argc, char **argv)
     char bindir[4096] = ".", hosts[128], secret[128];
     const char *slash = strrchr(argv[0], '/');
     if (slash) snprintf(bindir, sizeof bindir, "%.*s", (int)(slash - argv[0]), argv[0]);
-    char cwd[4000];
-    if (bindir[0] != '/' && getcwd(cwd, sizeof cwd)) {
+    char cwd[2000];
+    if (bindir[0] != '/' && strlen(bindir) < 2000 && getcwd(cwd, sizeof cwd)) {
         char tmp[4096];
-        snprintf(tmp, sizeof tmp, "%s/%s", cwd, bindir);
-        snprintf(bindir, sizeof bindir, "%s", tmp);
+        snprintf(tmp, sizeof tmp, "%.2000s/%.2000s", cwd, bindir);
+        memcpy(bindir, tmp, strlen(tmp) + 1);
     }
     double rrtt[2] = { 1e9, 1e9 }, rbw[NBW] = { 0 }, res[2 + NBW], best[2 + NBW] = { 1e9, 1e9 };
     int cfd = raw_setup();
