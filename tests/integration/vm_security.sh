@@ -23,6 +23,7 @@ grep -q 'handshake failed' "$WORK"/murald-*.log || fail "daemon did not log the 
 still_serves "a wrong secret"
 for k in replay garbage oversize silent busy; do
   timeout 60 "$BIN/mural-vmtest" --raw "$k" 127.0.0.1 "$port" "$WORK/secret" || fail "raw $k"
+  no_leftovers /dev/null   # the bad clients' handlers are gone (else the limit could bite)
   still_serves "$k"
 done
 no_leftovers /dev/null
