@@ -7,6 +7,7 @@
 #include <errno.h>
 #include <poll.h>
 #include <stdarg.h>
+#include <sys/socket.h>
 #include <stdio.h>
 #include <string.h>
 #include <unistd.h>
@@ -497,6 +498,36 @@ void vm_close_all(double flush_timeout)
             if (!vm_g.conns[i].closed && vm_g.conns[i].qhead) pending = 1;
         if (!pending || clock_now() >= end) break;
         vmc_pump(0.05);
+    }
+    /* Graceful close: send FIN, then read (and drop) until the peer closes too.  Closing a
+     * socket with unread data (a late DEAD notice, say) makes the kernel send RST, and an RST
+     * can destroy our last message still unread in the peer's receive queue. */
+    int open = 0;
+    for (int i = 0; i < vm_g.nconn; i++)
+        if (!vm_g.conns[i].closed) { shutdown(vm_g.conns[i].fd, SHUT_WR); open++; }
+    end = clock_now() + (vm_g.launcher ? 0.5 : 2.0);
+    while (open > 0 && clock_now() < end) {
+        struct pollfd pf[64];
+        int idx[64], np = 0;
+        for (int i = 0; i < vm_g.nconn && np < 64; i++)
+            if (!vm_g.conns[i].closed) { pf[np].fd = vm_g.conns[i].fd; pf[np].events = POLLIN; idx[np++] = i; }
+        if (poll(pf, (nfds_t)np, 50) < 0 && errno != EINTR) break;
+        for (int k = 0; k < np; k++) {
+            if (!pf[k].revents) continue;
+            char junk[65536];
+            ssize_t r = read(pf[k].fd, junk, sizeof junk);
+            if (r == 0 || (r < 0 && errno != EAGAIN && errno != EINTR)) {
+                vconn *c = &vm_g.conns[idx[k]];
+                close(c->fd);
+                c->fd = -1;
+                c->closed = 1;
+                mem_free(c->pay);
+                c->pay = NULL;
+                for (outitem *it = c->qhead, *nx; it; it = nx) { nx = it->next; free_item(it); }
+                c->qhead = c->qtail = NULL;
+                open--;
+            }
+        }
     }
     for (int i = 0; i < vm_g.nconn; i++) {
         vconn *c = &vm_g.conns[i];
