@@ -68,15 +68,18 @@ const char *vm_last_error(void);
 
 int  vm_mytid(void);                 /* this task's tid, or MURAL_EINVAL before init */
 int  vm_parent(void);                /* spawner's tid; 0 for the launcher */
-/* Hosts of the session (the launcher's hostfile; tasks only know the count, names NULL). */
+/* Hosts of the session: the launcher's hostfile; in a task an array of the same length whose
+ * names are NULL and ports/slots 0 (tasks are not told the hostfile). */
 int  vm_config(const vm_host **hosts, int *n);
 
-/* Launcher only: starts n copies of program (a name in the daemons' program directory) with
- * argv (NULL-terminated, without argv[0]; may be NULL), on host index `host` or, with host < 0,
+/* Starts n copies of program (a name in the daemons' program directory) with argv
+ * (NULL-terminated, without argv[0]; may be NULL), on host index `host` or, with host < 0,
  * spread over the hosts in proportion to their slots.  tids[i] gets each new tid or a negative
- * code.  Returns how many started (>= 0) or a negative code.  MURAL_EUNSUP in a task. */
+ * code.  Returns how many started (>= 0) or a negative code.  In a task the launcher spawns on
+ * its behalf (the new tasks' parent is the caller); the launcher must be in the library. */
 int  vm_spawn(const char *program, char *const argv[], int host, int n, int *tids);
-/* Launcher only: sends sig (e.g. 9) to task tid through its daemon. */
+/* Sends sig (e.g. 9) to task tid through its daemon (from a task: via the launcher).  The
+ * task's end is then reported like any other (notify, DEAD). */
 int  vm_kill(int tid, int sig);
 /* Asks for a message with `tag` when any of the n tasks exits (VM_NOTIFY_EXIT) or hosts is
  * lost (VM_NOTIFY_HOST).  The message's src is the dead task (or 0 for a host) and it carries

@@ -423,6 +423,7 @@ int vmc_pump(double timeout)
     }
     mem_free(pf);
     mem_free(idx);
+    if (vm_g.launcher && vm_g.srv) vms_idle();   /* spawns asked for by tasks */
     return 0;
 }
 

@@ -129,6 +129,9 @@ void    vms_death(uint32_t tid, int kind, int code);
 void    vms_host_lost(int host);
 void    vms_registered(uint32_t tid);
 int     vms_group_local(int op, const char *name, int count, int32_t id);
+int     vms_spawn_for(uint32_t parent, const char *program, char *const argv[], int host,
+                      int n, int *tids);
+void    vms_idle(void);
 int     vms_notify_local(uint32_t watcher, int what, int tag, const int *list, int n);
 
 #endif

@@ -109,14 +109,14 @@ static int pick_host(const int *placed)
     return best;
 }
 
-static int spawn_on(int h, const char *program, char *const argv[], const int *tids, int k,
-                    int *res)
+static int spawn_on(uint32_t parent, int h, const char *program, char *const argv[],
+                    const int *tids, int k, int *res)
 {
     char env[5][160];
     char hex[2 * sizeof vm_g.key + 1];
     for (size_t i = 0; i < vm_g.klen; i++) snprintf(hex + 2 * i, 3, "%02x", vm_g.key[i]);
     const char *ip = strcmp(vm_g.myip, "0.0.0.0") ? vm_g.myip : vm_g.seen_ip[h];
-    snprintf(env[0], sizeof env[0], "MURAL_PARENT=%u", (unsigned)vm_g.tid);
+    snprintf(env[0], sizeof env[0], "MURAL_PARENT=%u", (unsigned)parent);
     snprintf(env[1], sizeof env[1], "MURAL_SESSION=%s:%d", ip, vm_g.myport);
     snprintf(env[2], sizeof env[2], "MURAL_KEY=%s", hex);
     snprintf(env[3], sizeof env[3], "MURAL_NHOSTS=%d", vm_g.nhosts);
@@ -151,10 +151,50 @@ static int spawn_on(int h, const char *program, char *const argv[], const int *t
     return 0;
 }
 
+/* A task's spawn: the launcher does it on the task's behalf (task_srv.c, vms_idle). */
+static int spawn_remote(const char *program, char *const argv[], int host, int n, int *tids)
+{
+    if (vm_g.launcher_conn < 0) return vm_set_err(MURAL_EPEER, "the session ended");
+    if (n <= 0 || n > DAEMON_MAX_TASKS) return vm_set_err(MURAL_EINVAL, "bad count");
+    wire_buf b;
+    wire_buf_init(&b);
+    wire_put_str(&b, program);
+    wire_put_i32(&b, host);
+    wire_put_u32(&b, (uint32_t)n);
+    uint32_t argc = 0;
+    while (argv && argv[argc]) argc++;
+    wire_put_u32(&b, argc);
+    for (uint32_t i = 0; i < argc; i++) wire_put_str(&b, argv[i]);
+    vreply *r = NULL;
+    int rc = b.err ? b.err : vm_request(vm_g.launcher_conn, FRAME_SPAWN, b.data, b.len,
+                                        FRAME_SPAWNED, 120.0, &r);
+    wire_buf_fini(&b);
+    if (rc) return vm_set_err(rc, "spawn request failed: %s", err_str(rc));
+    wire_reader rd;
+    wire_reader_init(&rd, r->data, r->len);
+    int32_t count, v;
+    uint32_t k;
+    if (wire_get_i32(&rd, &count, NULL) || wire_get_u32(&rd, &k, NULL) || (count >= 0 && k != (uint32_t)n))
+        count = MURAL_EPROTO;
+    for (int i = 0; count >= 0 && i < n; i++) {
+        if (wire_get_i32(&rd, &v, NULL)) { count = MURAL_EPROTO; break; }
+        tids[i] = v;
+    }
+    vm_reply_free(r);
+    if (count < 0) return vm_set_err(count, "spawn of %s refused: %s", program, err_str(count));
+    return count;
+}
+
 int vm_spawn(const char *program, char *const argv[], int host, int n, int *tids)
 {
     if (!vm_g.up) return MURAL_EINVAL;
-    if (!vm_g.launcher) return vm_set_err(MURAL_EUNSUP, "only the launcher spawns");
+    if (!vm_g.launcher) return spawn_remote(program, argv, host, n, tids);
+    return vms_spawn_for(vm_g.tid, program, argv, host, n, tids);
+}
+
+int vms_spawn_for(uint32_t parent, const char *program, char *const argv[], int host, int n,
+                  int *tids)
+{
     if (n <= 0 || n > DAEMON_MAX_TASKS || !daemon_program_ok(program))
         return vm_set_err(MURAL_EINVAL, "bad program name or count");
     if (host >= vm_g.nhosts || (host >= 0 && !vm_g.hosts[host].alive))
@@ -178,7 +218,7 @@ int vm_spawn(const char *program, char *const argv[], int host, int n, int *tids
             vpeer *p = vm_peer((uint32_t)sub[i], 1);
             if (p) p->host = h;
         }
-        spawn_on(h, program, argv, sub, k, res);
+        spawn_on(parent, h, program, argv, sub, k, res);
         for (int i = 0, j = 0; i < n; i++) {
             if (where[i] != h) continue;
             if (res[j] == 0) started++;
@@ -196,7 +236,16 @@ int vm_spawn(const char *program, char *const argv[], int host, int n, int *tids
 int vm_kill(int tid, int sig)
 {
     if (!vm_g.up) return MURAL_EINVAL;
-    if (!vm_g.launcher) return vm_set_err(MURAL_EUNSUP, "only the launcher kills");
+    if (!vm_g.launcher) {
+        if (vm_g.launcher_conn < 0) return vm_set_err(MURAL_EPEER, "the session ended");
+        uint8_t d[8];
+        wire_be32_store(d, (uint32_t)tid);
+        wire_be32_store(d + 4, (uint32_t)sig);
+        int rc = vmc_queue(vm_g.launcher_conn, FRAME_KILL, 0, vm_g.tid, VM_LAUNCHER_TID, d,
+                           sizeof d, NULL, 0, 1, NULL);
+        if (!rc) vmc_pump(0);
+        return rc;
+    }
     vpeer *p = vm_peer((uint32_t)tid, 0);
     if (!p || p->host < 0) return vm_set_err(MURAL_ENOENT, "no task t%x", (unsigned)tid);
     if (p->announced) return 0;

@@ -52,6 +52,7 @@ int vm_attach(void)
     vm_g.tid = (uint32_t)strtoul(tid, NULL, 10);
     vm_g.parent = par ? (uint32_t)strtoul(par, NULL, 10) : VM_LAUNCHER_TID;
     vm_g.nhosts = nh ? atoi(nh) : 0;
+    if (vm_g.nhosts < 0 || vm_g.nhosts > HOSTFILE_MAX_HOSTS) vm_g.nhosts = 0;
     char host[64];
     const char *colon = strrchr(ses, ':');
     if (!colon || colon == ses || (size_t)(colon - ses) >= sizeof host || vm_g.tid == 0)
@@ -75,6 +76,12 @@ int vm_attach(void)
     vm_g.launcher_conn = ci;
     wire_buf_init(&vm_g.sbuf);
     vm_g.up = 1;
+    /* Tasks know how many hosts there are, not their names (vm_config). */
+    if (vm_g.nhosts && !(vm_g.hosts = mem_calloc((size_t)vm_g.nhosts, sizeof *vm_g.hosts))) {
+        vm_exit();
+        return vm_set_err(MURAL_ENOMEM, "out of memory");
+    }
+    for (int h = 0; h < vm_g.nhosts; h++) vm_g.hosts[h].alive = 1;
     double end = clock_now() + VM_CONNECT_TIMEOUT;
     while (vm_g.conns[ci].state != CS_READY) {
         if (vm_g.conns[ci].closed || clock_now() > end) {

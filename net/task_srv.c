@@ -26,7 +26,20 @@ typedef struct vgroup {
     int nwait;
 } vgroup;
 
+/* A spawn a task asked for, run later by vms_idle (it needs the loop, so not from a frame
+ * handler inside it). */
+typedef struct vspawn {
+    struct vspawn *next;
+    uint32_t tid;
+    int32_t id, host;
+    uint32_t n, argc;
+    char prog[256];
+    char *argv[DAEMON_MAX_ARGS + 1];
+} vspawn;
+
 typedef struct vsrv {
+    vspawn *sp, *sp_tail;
+    int busy;
     vlookup *lk; int nlk, clk;
     vnotify *nt; int nnt, cnt;
     vgroup **gr; int ngr;
@@ -56,6 +69,11 @@ void vms_free(void)
 {
     vsrv *s = vm_g.srv;
     if (!s) return;
+    for (vspawn *q = s->sp, *nx; q; q = nx) {
+        nx = q->next;
+        for (uint32_t i = 0; i < q->argc; i++) mem_free(q->argv[i]);
+        mem_free(q);
+    }
     for (int i = 0; i < s->ngr; i++) mem_free(s->gr[i]);
     mem_free(s->gr);
     mem_free(s->lk);
@@ -313,6 +331,23 @@ void vms_frame(int ci, const frame_hdr *h, const uint8_t *p)
         } else {
             answer_lookup(ci, h->tag, tid);
         }
+    } else if (c->kind == CK_PEER && h->type == FRAME_SPAWN) {
+        vspawn *q = mem_calloc(1, sizeof *q);
+        if (!q) return;
+        q->tid = c->peer;
+        q->id = h->tag;
+        int bad = wire_get_str(&r, q->prog, sizeof q->prog, NULL) || wire_get_i32(&r, &q->host, NULL) ||
+                  wire_get_u32(&r, &q->n, NULL) || wire_get_u32(&r, &q->argc, NULL) ||
+                  q->argc > DAEMON_MAX_ARGS || q->n == 0 || q->n > DAEMON_MAX_TASKS;
+        for (uint32_t i = 0; !bad && i < q->argc; i++) {
+            char tmp[4096];
+            bad = wire_get_str(&r, tmp, sizeof tmp, NULL) || !(q->argv[i] = mem_strdup(tmp));
+        }
+        if (bad) q->n = 0;   /* answered with MURAL_EFORMAT by vms_idle */
+        if (s->sp_tail) s->sp_tail->next = q; else s->sp = q;
+        s->sp_tail = q;
+    } else if (c->kind == CK_PEER && h->type == FRAME_KILL) {
+        if (!wire_get_u32(&r, &tid, NULL) && !wire_get_i32(&r, &a, NULL)) vm_kill((int)tid, a);
     } else if (c->kind == CK_PEER && h->type == FRAME_NOTIFY) {
         int list[256];
         if (wire_get_i32(&r, &a, NULL) || wire_get_i32(&r, &b, NULL) || wire_get_u32(&r, &n, NULL) || n > 256) return;
@@ -336,3 +371,28 @@ void vms_frame(int ci, const frame_hdr *h, const uint8_t *p)
 }
 
 int *vms_placed(void) { return vm_g.srv->placed; }
+
+void vms_idle(void)
+{
+    vsrv *s = vm_g.srv;
+    if (s->busy) return;
+    s->busy = 1;
+    while (s->sp) {
+        vspawn *q = s->sp;
+        s->sp = q->next;
+        if (!s->sp) s->sp_tail = NULL;
+        int tids[DAEMON_MAX_TASKS];
+        int count = q->n ? vms_spawn_for(q->tid, q->prog, q->argv, q->host, (int)q->n, tids)
+                         : MURAL_EFORMAT;
+        wire_buf b;
+        wire_buf_init(&b);
+        wire_put_i32(&b, count);
+        wire_put_u32(&b, count >= 0 ? q->n : 0);
+        for (uint32_t i = 0; count >= 0 && i < q->n; i++) wire_put_i32(&b, tids[i]);
+        if (!b.err) to_task(q->tid, FRAME_SPAWNED, q->id, vm_g.tid, b.data, b.len);
+        wire_buf_fini(&b);
+        for (uint32_t i = 0; i < q->argc; i++) mem_free(q->argv[i]);
+        mem_free(q);
+    }
+    s->busy = 0;
+}

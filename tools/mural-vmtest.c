@@ -1,7 +1,7 @@
 /* mural-vmtest: exercises the virtual machine for the integration tests (tests/integration).
  *
  * As launcher:  mural-vmtest --hosts FILE --secret FILE [--pids FILE] [--n N] TEST
- *   TEST = ring | alltoall | group | notify | linger | spawnbad
+ *   TEST = ring | alltoall | group | notify | linger | spawnbad | tree
  * Raw clients (no session): mural-vmtest --raw KIND HOST PORT [SECRET]
  *   KIND = garbage | oversize | silent | replay | busy
  * As a task (started by murald, MURAL_TID set) argv[1] names the role.
@@ -197,13 +197,63 @@ static int task_waiter(void)
     return report(T_DONE, rc, who == victim ? kind * 100 + code : -1) ? 2 : 0;
 }
 
+/* tree: a task spawns its own children (through the launcher) and kills one. */
+static int task_child(void)
+{
+    wire_buf *s = vm_initsend();
+    wire_put_i32(s, vm_parent());
+    if (vm_send(vm_parent(), T_DONE)) return 1;
+    vm_msg *m;
+    if (vm_recv(vm_parent(), T_WAKE, 60, &m)) return 2;
+    vm_msg_free(m);
+    return 0;
+}
+
+static int task_parent(void)
+{
+    int kids[3], ok = 1;
+    char *args[] = { (char *)"child", NULL };
+    const vm_host *hosts;
+    int nh = 0;
+    vm_config(&hosts, &nh);
+    if (nh < 1 || !hosts || hosts[0].name != NULL) ok = 0;
+    if (vm_spawn("mural-vmtest", args, -1, 3, kids) != 3) return 1;
+    for (int k = 0; k < 3; k++) {
+        vm_msg *m;
+        if (vm_recv(VM_ANY, T_DONE, 60, &m)) return 2;
+        int32_t par = 0, known = 0;
+        wire_get_i32(&m->rd, &par, NULL);
+        for (int i = 0; i < 3; i++) known |= m->src == kids[i];
+        if (par != vm_mytid() || !known) ok = 0;
+        vm_msg_free(m);
+    }
+    vm_notify(VM_NOTIFY_EXIT, T_NOTE, &kids[0], 1);
+    vm_kill(kids[0], 9);
+    vm_msg *m;
+    int32_t who = 0, kind = -1, code = -1;
+    if (vm_recv(kids[0], T_NOTE, 60, &m) == 0) {
+        wire_get_i32(&m->rd, &who, NULL);
+        wire_get_i32(&m->rd, &kind, NULL);
+        wire_get_i32(&m->rd, &code, NULL);
+        vm_msg_free(m);
+    }
+    if (who != kids[0] || kind != VM_DEATH_SIGNAL || code != 9) ok = 0;
+    vm_initsend();
+    vm_mcast(kids + 1, 2, T_WAKE);
+    char *bad[] = { NULL };
+    int t;
+    if (vm_spawn("../x", bad, 0, 1, &t) >= 0) ok = 0;   /* the launcher's checks apply */
+    return report(T_DONE, ok, 3) ? 3 : 0;
+}
+
 static int run_task(int argc, char **argv)
 {
     if (vm_attach() != 0) { fprintf(stderr, "attach: %s\n", vm_last_error()); return 10; }
     const char *role = argc > 1 ? argv[1] : "";
     int rc = !strcmp(role, "ring") ? task_ring() : !strcmp(role, "alltoall") ? task_alltoall()
            : !strcmp(role, "group") ? task_group() : !strcmp(role, "sleeper") ? task_sleeper()
-           : !strcmp(role, "waiter") ? task_waiter() : 11;
+           : !strcmp(role, "waiter") ? task_waiter() : !strcmp(role, "parent") ? task_parent()
+           : !strcmp(role, "child") ? task_child() : 11;
     if (rc) fprintf(stderr, "role %s failed (%d): %s\n", role, rc, vm_last_error());
     vm_exit();
     return rc;
@@ -326,6 +376,18 @@ static int launcher(const char *test, int n)
         CHECK(rc == 0, "no notify for the waiter's normal exit");
         if (!rc) vm_msg_free(m);
         printf("notify: ok\n");
+        return 0;
+    }
+    if (!strcmp(test, "tree")) {
+        if (!spawn_n("parent", 1, tids)) return 1;
+        int got = collect(tids, 1, T_DONE, a, b, 120);
+        CHECK(got == 1 && a[0] == 1 && b[0] == 3, "tree: parent reported %d", a[0]);
+        int nt = tids[0];
+        vm_notify(VM_NOTIFY_EXIT, T_NOTE, &nt, 1);
+        vm_msg *m;
+        CHECK(vm_recv(nt, T_NOTE, 30, &m) == 0, "tree: parent did not exit");
+        vm_msg_free(m);
+        printf("tree: ok\n");
         return 0;
     }
     if (!strcmp(test, "linger")) {
