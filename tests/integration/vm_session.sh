@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Three daemons on 127.0.0.1/.2/.3, 8 tasks spread over them: ring pass (with forwarded
 # stdout/stderr lines), all-to-all 1 MiB messages with checksums, barrier and broadcast in a
-# group, refused spawns, a task spawning and killing its own children; after each session no task or handler process is left.
+# group, refused spawns, a task spawning and killing its own children; after each session
+# no task or handler process is left.
 . "$(dirname "$0")/vm_common.inc"
 start_daemon 127.0.0.1
 start_daemon 127.0.0.2
