@@ -51,7 +51,9 @@ static void test_costmap_sums(void **state)
     lb_costmap_finish(&m);
     for (int k = 0; k < 500; k++) {
         img_rect r;
-        if (k % 2) r = (img_rect){ (rand() % 13) * C, (rand() % 8) * C, (1 + rand() % 5) * C, (1 + rand() % 4) * C };
+        if (k % 2)
+            r = (img_rect){ (rand() % 13) * C, (rand() % 8) * C, (1 + rand() % 5) * C,
+                            (1 + rand() % 4) * C };
         else r = (img_rect){ rand() % Wd, rand() % Ht, 1 + rand() % 60, 1 + rand() % 50 };
         double want = 0;
         for (int y = r.y; y < r.y + r.h && y < Ht; y++)
@@ -72,8 +74,10 @@ static void skewed_map(lb_costmap *m, int cell, int hw, int hh)
 {
     assert_int_equal(lb_costmap_init(m, 320, 240, cell), 0);
     srand(5);
-    for (int k = 0; k < 4000; k++)
-        lb_costmap_add(m, (img_rect){ rand() % (hw - 4), rand() % (hh - 4), 1 + rand() % 4, 1 + rand() % 4 }, 1.0, 0.0);
+    for (int k = 0; k < 4000; k++) {
+        img_rect r = { rand() % (hw - 4), rand() % (hh - 4), 1 + rand() % 4, 1 + rand() % 4 };
+        lb_costmap_add(m, r, 1.0, 0.0);
+    }
     for (int k = 0; k < 100; k++)   /* a little everywhere */
         lb_costmap_add(m, (img_rect){ rand() % 310, rand() % 230, 8, 8 }, 1.0, 0.0);
     lb_costmap_finish(m);
@@ -172,11 +176,12 @@ static void test_dynamic_and_adaptive_balance(void **state)
         assert_true(dp.ntasks >= 12 * P && dp.ntasks <= 20 * P);
         for (int i = 1; i < dp.ntasks; i++) assert_true(dp.tasks[i - 1].est >= dp.tasks[i].est);
         double ls = simulated_lb(&sp, P), ld = simulated_lb(&dp, P), la = simulated_lb(&ap, P);
-        print_message("P=%d tiles=%d LB static %.3f dynamic %.3f adaptive %.3f maxtile %.1f total %.1f\n", P, dp.ntasks, ls, ld, la, dp.tasks[0].est, lb_costmap_sum(&m, (img_rect){ 0, 0, 320, 240 }));
+        print_message("P=%d tiles=%d LB static %.3f dynamic %.3f adaptive %.3f\n", P,
+                      dp.ntasks, ls, ld, la);
         assert_true(ld > ls);
         assert_true(la > ls);
         assert_true(ld >= 0.85);
-        assert_true(la >= 0.85);
+        assert_true(la >= 0.95);
         /* adaptive: each region's estimate near total / P */
         double total = lb_costmap_sum(&m, (img_rect){ 0, 0, 320, 240 });
         for (int i = 0; i < ap.ntasks; i++) assert_true(fabs(ap.tasks[i].est - total / P) <= 0.1 * total / P);
@@ -184,18 +189,50 @@ static void test_dynamic_and_adaptive_balance(void **state)
         lb_plan_fini(&dp);
         lb_plan_fini(&ap);
     }
-    /* more nodes than cells */
+    /* more nodes than pixels */
     lb_costmap tiny;
-    assert_int_equal(lb_costmap_init(&tiny, 8, 8, 4), 0);
-    lb_input in = { 8, 8, 5, 0, 0, 0, &tiny, NULL, 0, 0 };
+    assert_int_equal(lb_costmap_init(&tiny, 2, 2, 4), 0);
+    lb_input in = { 2, 2, 5, 0, 0, 0, &tiny, NULL, 0, 0 };
     lb_plan p;
     assert_int_equal(lb_run(lb_strategy_find("adaptive"), &in, NULL, &p, NULL), MURAL_ERANGE);
+    in.nodes = 4;                       /* one pixel each */
+    assert_int_equal(lb_run(lb_strategy_find("adaptive"), &in, NULL, &p, NULL), 0);
+    check_tiling(&p, 2, 2, 4);
+    lb_plan_fini(&p);
+    lb_costmap_fini(&tiny);
+    assert_int_equal(lb_costmap_init(&tiny, 8, 8, 4), 0);
+    in = (lb_input){ 8, 8, 4, 0, 0, 0, &tiny, NULL, 0, 0 };
     /* an empty map is split by area */
     in.nodes = 4;
     assert_int_equal(lb_run(lb_strategy_find("adaptive"), &in, NULL, &p, NULL), 0);
     for (int i = 0; i < 4; i++) assert_int_equal(p.tasks[i].rect.w * p.tasks[i].rect.h, 16);
     lb_plan_fini(&p);
     lb_costmap_fini(&tiny);
+    lb_costmap_fini(&m);
+}
+
+/* Coarse cells (32 pixels, so the hot quarter is 5 x 4 cells): cuts refined inside cells
+ * still balance; cell boundaries alone could not (their best is measured here too). */
+static void test_adaptive_subcell(void **state)
+{
+    (void)state;
+    lb_costmap m;
+    skewed_map(&m, 32, 160, 120);
+    double total = lb_costmap_sum(&m, (img_rect){ 0, 0, 320, 240 });
+    for (int P = 2; P <= 8; P *= 2) {
+        lb_input in = { 320, 240, P, 0, 0, 0, &m, NULL, 0, 0 };
+        lb_plan p;
+        assert_int_equal(lb_run(lb_strategy_find("adaptive"), &in, NULL, &p, NULL), 0);
+        check_tiling(&p, 320, 240, P);
+        double worst = 0;
+        for (int i = 0; i < P; i++) {
+            double d = fabs(p.tasks[i].est - total / P) / (total / P);
+            if (d > worst) worst = d;
+        }
+        print_message("32-pixel cells, P=%d: largest region off its share by %.3f\n", P, worst);
+        assert_true(worst <= 0.05);
+        lb_plan_fini(&p);
+    }
     lb_costmap_fini(&m);
 }
 
@@ -299,13 +336,47 @@ static void test_bad_input(void **state)
     assert_null(lb_strategy_at(lb_strategy_count()));
 }
 
+/* Allocation failures in every strategy: MURAL_ENOMEM and a zeroed plan, then success. */
+static void test_out_of_memory(void **state)
+{
+    (void)state;
+    lb_costmap m;
+    skewed_map(&m, 8, 64, 48);
+    for (int si = 0; si < lb_strategy_count(); si++) {
+        int ok = 0;
+        for (long k = 0; k < 10 && !ok; k++) {
+            lb_input in = { 320, 240, 3, 0, 0, 0, &m, NULL, 0, 0 };
+            lb_state st = { 0 };
+            lb_plan p;
+            mem_fail_after(k);
+            int rc = lb_run(lb_strategy_at(si), &in, &st, &p, NULL);
+            mem_fail_after(-1);
+            if (rc == 0) ok = 1;
+            else {
+                assert_int_equal(rc, MURAL_ENOMEM);
+                assert_null(p.tasks);
+            }
+            lb_plan_fini(&p);
+            lb_state_fini(&st);
+        }
+        assert_true(ok);
+    }
+    lb_costmap_fini(&m);
+    mem_fail_after(0);
+    int rc = lb_costmap_init(&m, 10, 10, 2);
+    mem_fail_after(-1);
+    assert_int_equal(rc, MURAL_ENOMEM);
+}
+
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_costmap_values),
     cmocka_unit_test(test_costmap_sums),
     cmocka_unit_test(test_every_strategy_tiles_exactly),
     cmocka_unit_test(test_static_interleaved),
     cmocka_unit_test(test_dynamic_and_adaptive_balance),
+    cmocka_unit_test(test_adaptive_subcell),
     cmocka_unit_test(test_reactive_packing_and_damping),
     cmocka_unit_test(test_bad_input),
+    cmocka_unit_test(test_out_of_memory),
 };
 MURAL_TEST_MAIN("balance", tests)

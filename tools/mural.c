@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "core/clock.h"
+#include "core/fileio.h"
 #include "core/mem.h"
 #include "net/comm_vm.h"
 #include "net/task.h"
@@ -24,6 +25,7 @@ static void usage(FILE *f)
     fprintf(f,
         "usage: mural render SCENE [options]    render frames across the cluster\n"
         "       mural hosts [--hostfile F] [--secret F]   list the hosts and whether they are up\n"
+        "       mural halt [--hostfile F] [--secret F]    stop the daemons of the hostfile\n"
         "SCENE is a scene file or a built-in scene (mural-render --list-scenes).\n"
         "render options:\n"
         "  --hostfile FILE         hosts, one 'name[:port] [slots=N]' a line\n"
@@ -46,6 +48,7 @@ static void usage(FILE *f)
         "  -o PATTERN              output frames, e.g. 'frames/%%04d.png' (.png or .ppm)\n"
         "  --stats FILE            per-frame statistics as JSON lines\n"
         "  --quiet                 no progress line\n"
+        "  --verbose               node tasks say their rank and pid\n"
         "exit status: 0 all frames written, 1 the run failed, 2 bad usage, 3 cannot reach the cluster\n");
 }
 
@@ -130,30 +133,9 @@ static int parse_orbit(const char *s, camera_path *p)
     return 0;
 }
 
-/* Reads a scene file whole into *text. */
-static int read_file(const char *path, char **text, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return -1;
-    size_t cap = 1 << 16, n = 0;
-    char *b = malloc(cap);
-    while (b) {
-        size_t got = fread(b + n, 1, cap - n, f);
-        n += got;
-        if (n < cap) break;
-        if (cap >= (8u << 20)) { free(b); b = NULL; break; }
-        char *nb = realloc(b, cap * 2);
-        if (!nb) { free(b); b = NULL; break; }
-        b = nb; cap *= 2;
-    }
-    fclose(f);
-    if (!b) return -1;
-    *text = b;
-    *len = n;
-    return 0;
-}
-
-static int cmd_hosts(int argc, char **argv)
+/* The options of the commands that only talk to the daemons: --hostfile, --secret.  Opens
+ * the session.  Returns 0, or the exit status to end with. */
+static int open_cluster(const char *cmd, int argc, char **argv)
 {
     char hb[1024], sb[1024];
     const char *hostfile = default_path("MURAL_HOSTS", "hosts", hb, sizeof hb);
@@ -161,14 +143,19 @@ static int cmd_hosts(int argc, char **argv)
     for (int i = 2; i < argc; i++) {
         if (!strcmp(argv[i], "--hostfile") && i + 1 < argc) hostfile = argv[++i];
         else if (!strcmp(argv[i], "--secret") && i + 1 < argc) secret = argv[++i];
-        else if (!strcmp(argv[i], "--help")) { usage(stdout); return 0; }
-        else { fprintf(stderr, "mural hosts: unknown option %s\n", argv[i]); return 2; }
+        else { fprintf(stderr, "mural %s: unknown option %s (see --help)\n", cmd, argv[i]); return 2; }
     }
-    int rc = vm_launch(hostfile, secret, 5.0);
-    if (rc) {
+    if (vm_launch(hostfile, secret, 5.0) != 0) {
         fprintf(stderr, "mural: cannot open a session on %s: %s\n", hostfile, vm_last_error());
         return 3;
     }
+    return 0;
+}
+
+static int cmd_hosts(int argc, char **argv)
+{
+    int rc = open_cluster("hosts", argc, argv);
+    if (rc) return rc;
     const vm_host *h;
     int n;
     vm_config(&h, &n);
@@ -182,6 +169,18 @@ static int cmd_hosts(int argc, char **argv)
     return 0;
 }
 
+static int cmd_halt(int argc, char **argv)
+{
+    int rc = open_cluster("halt", argc, argv);
+    if (rc) return rc;
+    const vm_host *h;
+    int n;
+    vm_config(&h, &n);
+    if (vm_halt() != 0) { fprintf(stderr, "mural halt: %s\n", vm_last_error()); return 1; }
+    printf("asked %d daemons to stop\n", n);
+    return 0;
+}
+
 static int cmd_render(int argc, char **argv)
 {
     run_params p;
@@ -191,13 +190,14 @@ static int cmd_render(int argc, char **argv)
     const char *secret = default_path("MURAL_SECRET", "secret", sb, sizeof sb);
     const char *scene_arg = NULL, *out = NULL, *stats = NULL;
     long nodes = 0, v;
-    int quiet = 0;
+    int quiet = 0, verbose = 0;
     for (int i = 2; i < argc; i++) {
         const char *a = argv[i];
         const char *val = i + 1 < argc ? argv[i + 1] : NULL;
         int bad = 0;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) { usage(stdout); return 0; }
         else if (!strcmp(a, "--quiet")) quiet = 1;
+        else if (!strcmp(a, "--verbose")) verbose = 1;
         else if (a[0] != '-') { if (scene_arg) bad = 1; scene_arg = a; }
         else if (!val) bad = 1;
         else {
@@ -262,11 +262,12 @@ static int cmd_render(int argc, char **argv)
         snprintf(src.builtin, sizeof src.builtin, "%s", scene_arg);
     } else {
         size_t len;
-        if (read_file(scene_arg, &text, &len) != 0) {
-            fprintf(stderr, "mural render: %s: not a built-in scene and cannot read it: %s\n",
-                    scene_arg, strerror(errno));
+        uint8_t *bytes;
+        if (file_read_all(scene_arg, SCENE_FILE_MAX, &bytes, &len, &e) != 0) {
+            fprintf(stderr, "mural render: not a built-in scene, and %s\n", e.msg);
             return 2;
         }
+        text = (char *)bytes;
         src.text = text;
         src.len = len;
         snprintf(src.name, sizeof src.name, "%s", scene_arg);
@@ -281,7 +282,7 @@ static int cmd_render(int argc, char **argv)
         else dir[0] = '\0';
         if (strlen(dir) >= sizeof src.dir) {
             fprintf(stderr, "mural render: %s: path too long\n", scene_arg);
-            free(text);
+            mem_free(text);
             return 2;
         }
         memcpy(src.dir, dir, strlen(dir) + 1);
@@ -289,7 +290,7 @@ static int cmd_render(int argc, char **argv)
     int rc = vm_launch(hostfile, secret, 10.0);
     if (rc) {
         fprintf(stderr, "mural: cannot open a session on the hosts of %s: %s\n", hostfile, vm_last_error());
-        free(text);
+        mem_free(text);
         return 3;
     }
     vm_set_output(show_output, NULL);
@@ -306,7 +307,9 @@ static int cmd_render(int argc, char **argv)
     int status = 1;
     if (!tids) { fprintf(stderr, "mural: out of memory\n"); goto out; }
     tids[0] = vm_mytid();
-    int started = vm_spawn("mural-node", NULL, -1, n - 1, tids + 1);
+    char vflag[] = "-v";
+    char *nargv[] = { verbose ? vflag : NULL, NULL };
+    int started = vm_spawn("mural-node", nargv, -1, n - 1, tids + 1);
     if (started != n - 1) {
         fprintf(stderr, "mural: started %d of %d node tasks: %s\n", started < 0 ? 0 : started, n - 1,
                 vm_last_error());
@@ -341,18 +344,21 @@ out:
     comm_destroy(c);
     mem_free(tids);
     vm_exit();
-    free(text);
+    mem_free(text);
     return status;
 }
 
 int main(int argc, char **argv)
 {
-    if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
-        usage(argc < 2 ? stderr : stdout);
-        return argc < 2 ? 2 : 0;
+    for (int i = 1; i < argc; i++)
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { usage(stdout); return 0; }
+    if (argc < 2) {
+        usage(stderr);
+        return 2;
     }
     if (!strcmp(argv[1], "render")) return cmd_render(argc, argv);
     if (!strcmp(argv[1], "hosts")) return cmd_hosts(argc, argv);
-    fprintf(stderr, "mural: unknown command '%s' (render, hosts; see --help)\n", argv[1]);
+    if (!strcmp(argv[1], "halt")) return cmd_halt(argc, argv);
+    fprintf(stderr, "mural: unknown command '%s' (render, hosts, halt; see --help)\n", argv[1]);
     return 2;
 }

@@ -27,16 +27,20 @@ long comp_blend(image *acc, const image *piece, int op, int piece_in_front);
 int  comp_merge(image *acc, const image *piece, img_rect keep, int op, int piece_in_front,
                 comp_stats *st);
 
-/* Wire form of the part of acc inside r (empty if they do not meet), for operator op.
- * OUT: *buf (mem_alloc'd), *len.  Errors: MURAL_ENOMEM. */
-int  comp_piece_encode(const image *acc, img_rect r, int op, void **buf, size_t *len);
+/* Wire form of the part of acc inside r (empty if they do not meet), for operator op, with
+ * codec COMP_WIRE_RLE or COMP_WIRE_RAW.  OUT: *buf (mem_alloc'd), *len.  Errors:
+ * MURAL_ENOMEM. */
+int  comp_piece_encode(const image *acc, img_rect r, int op, int codec, void **buf,
+                       size_t *len);
 /* Parses a piece sent by rank `from`: checks magic, operator, planes, that its rectangle
  * lies inside `allowed` and that the length is exact.  OUT: *out (zeroed for an empty
  * piece).  Errors: MURAL_EPROTO, MURAL_ETRUNC, MURAL_ERANGE, MURAL_ENOMEM. */
 int  comp_piece_decode(const void *buf, size_t len, int op, img_rect allowed, int from,
                        image *out, mural_error *e);
 
-int  comp_send_piece(comm *c, int dest, int tag, const image *acc, img_rect r, int op);
+/* Encodes the part of acc inside r with p's operator and codec and sends it. */
+int  comp_send_piece(comm *c, int dest, int tag, const image *acc, img_rect r,
+                     const comp_params *p);
 /* Receives one piece from src (COMM_ANY allowed) and decodes it.  OUT: *out, *from. */
 int  comp_recv_piece(comm *c, int src, int tag, int op, img_rect allowed, image *out,
                      int *from, mural_error *e);
@@ -46,6 +50,23 @@ int  comp_recv_piece(comm *c, int src, int tag, int op, img_rect allowed, image 
  * Uses tag `tag`. */
 int  comp_gather(comm *c, const comp_params *p, const image *acc, const img_rect *regions,
                  int tag, image *out, comp_stats *st, mural_error *e);
+
+/* The compositing tree of tree.c and pipe.c.  Leaves 0..R-1 are visibility positions,
+ * inner nodes R..2R-2 are operations (front child `left` over back child `right`);
+ * exec[n] is the rank that produces node n's image: the render rank for a leaf; for an
+ * operation, the rank of its leftmost leaf (no compositors) or compositor R + i/K for the
+ * i-th operation in post-order (K operations per compositing task). */
+typedef struct comp_tplan {
+    int  R, nodes, npost, root_node;
+    int *left, *right, *lo, *parent, *post, *exec;
+} comp_tplan;
+
+/* Builds the tree for p over P ranks.  Errors: MURAL_EINVAL (too few compositors for
+ * ops_per_task), MURAL_ENOMEM. */
+int  comp_tplan_init(comp_tplan *t, const comp_params *p, int P, mural_error *e);
+void comp_tplan_fini(comp_tplan *t);
+/* The leaf (visibility position) of a render rank, -1 for a compositor. */
+int  comp_tplan_leaf_of(const comp_tplan *t, int rank);
 
 /* The visibility position of each render rank: pos[order[i]] = i.  pos has n entries. */
 void comp_positions(const comp_params *p, int n, int *pos);
