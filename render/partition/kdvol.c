@@ -107,6 +107,7 @@ typedef struct build {
     int                next_leaf;
     double            *slab;     /* scratch: weights per slab along an axis */
     mural_error       *e;
+    double             budget;   /* most samples one part may own; 0 = no limit */
 } build;
 
 static double box_weight(const build *c, const int lo[3], const int hi[3], int count_all)
@@ -125,6 +126,21 @@ static int sample_lo(const part_bricks *b, int blo) { return blo * b->brick; }
 static int sample_hi(const part_bricks *b, int a, int bhi)
 {
     return bhi >= b->n[a] ? b->dim[a] : bhi * b->brick;
+}
+
+/* 1 if cutting brick box [lo,hi) on axis a after low-side brick `cut` leaves each side
+ * within the budget of its parts (always 1 without a budget). */
+static int within_budget(const build *c, const int lo[3], const int hi[3], int a, int cut,
+                         int pl, int parts)
+{
+    if (!(c->budget > 0)) return 1;
+    const part_bricks *b = c->b;
+    double cross = 1;
+    for (int d = 0; d < 3; d++)
+        if (d != a) cross *= sample_hi(b, d, hi[d]) - sample_lo(b, lo[d]);
+    double low = cross * (sample_lo(b, cut) - sample_lo(b, lo[a]));
+    double high = cross * (sample_hi(b, a, hi[a]) - sample_lo(b, cut));
+    return low <= pl * c->budget && high <= (parts - pl) * c->budget;
 }
 
 /* Picks the cut (number of low-side slabs, 1..ext-1) for axis a that brings the low side's
@@ -151,6 +167,7 @@ static int best_cut(build *c, const int lo[3], const int hi[3], int a, int pl, i
     for (int s = 1; s < ext; s++) {
         left += c->slab[s - 1];
         if ((long)s * cross < pl || (long)(ext - s) * cross < parts - pl) continue;
+        if (!within_budget(c, lo, hi, a, lo[a] + s, pl, parts)) continue;
         double sc = fabs(left - target), d = fabs(s - spatial);
         if (sc < best || (sc == best && d < best_d)) {
             best = sc;
@@ -208,6 +225,22 @@ static int build_node(build *c, const int lo[3], const int hi[3], int parts, int
             cut = lo[axis] + s;
         }
     }
+    if (axis < 0 && c->budget > 0) {
+        /* no cut keeps both sides within budget: cut this node without it */
+        double saved = c->budget;
+        c->budget = 0;
+        for (int i = 0; i < 3; i++) {
+            if (hi[axes[i]] - lo[axes[i]] < 2) continue;
+            double score;
+            int s = best_cut(c, lo, hi, axes[i], pl, parts, count_all, &score);
+            if (s > 0 && score < best) {
+                best = score;
+                axis = axes[i];
+                cut = lo[axis] + s;
+            }
+        }
+        c->budget = saved;
+    }
     if (axis < 0)
         return err_set(c->e, MURAL_ERANGE,
                        "kd volume: %d parts cannot be cut from %dx%dx%d bricks of %d cells",
@@ -230,15 +263,23 @@ static int build_node(build *c, const int lo[3], const int hi[3], int parts, int
 int part_kd_volume(const part_bricks *b, const tf1d *tf, int parts, part_tree *out,
                    mural_error *e)
 {
+    return part_kd_volume_budget(b, tf, parts, 0.0, out, e);
+}
+
+int part_kd_volume_budget(const part_bricks *b, const tf1d *tf, int parts, double slack,
+                          part_tree *out, mural_error *e)
+{
     memset(out, 0, sizeof *out);
-    if (!b || !b->vmin || !tf || parts < 1 || parts > PART_MAX_PARTS)
+    if (!b || !b->vmin || !tf || parts < 1 || parts > PART_MAX_PARTS || !(slack >= 0))
         return err_set(e, MURAL_EINVAL, "kd volume: bad arguments (parts %d)", parts);
     size_t nb = (size_t)b->n[0] * (size_t)b->n[1] * (size_t)b->n[2];
     if ((size_t)parts > nb)
         return err_set(e, MURAL_ERANGE, "kd volume: %d parts but only %zu bricks", parts, nb);
     int maxn = b->n[0] > b->n[1] ? b->n[0] : b->n[1];
     if (b->n[2] > maxn) maxn = b->n[2];
-    build c = { b, NULL, out, 0, NULL, e };
+    build c = { b, NULL, out, 0, NULL, e, 0.0 };
+    if (slack > 0)
+        c.budget = (1.0 + slack) * (double)b->dim[0] * (double)b->dim[1] * (double)b->dim[2] / parts;
     uint8_t *full = mem_alloc(nb);
     c.slab = mem_alloc_array((size_t)maxn, sizeof *c.slab);
     int rc = part_tree_alloc(out, parts);

@@ -94,6 +94,14 @@ void part_tree_fini(part_tree *t);           /* accepts a zeroed tree */
  * than bricks can give; detail in e), MURAL_ENOMEM. */
 int  part_kd_volume(const part_bricks *b, const tf1d *tf, int parts, part_tree *out,
                     mural_error *e);
+/* part_kd_volume under a memory budget: no part may own more than (1 + slack) / parts of
+ * the grid's samples, so a node's share stays near 1/P of the data however the content
+ * lies (the hard limit when the data does not fit one node).  Each cut balances content
+ * among the cuts that keep both sides within their parts' budget; a node where no cut
+ * does is cut as part_kd_volume would.  slack 0 = no budget (part_kd_volume).  Errors:
+ * as part_kd_volume (MURAL_EINVAL also for a negative or NaN slack). */
+int  part_kd_volume_budget(const part_bricks *b, const tf1d *tf, int parts, double slack,
+                           part_tree *out, mural_error *e);
 
 /* kd tree over triangle centroids balancing triangle counts, or cost[t] per triangle when
  * cost is not NULL; cuts on the longest axis of the centroids' bounds.  OUT: owner[t] =

@@ -5,6 +5,7 @@
 #include <stddef.h>
 
 #include "core/scene.h"
+#include "render/partition/partition.h"
 #include "render/run/proto.h"
 
 /* The scene a source names (built-in or parsed text), with the params' camera path
@@ -37,7 +38,22 @@ typedef struct run_master_ctx {
 } run_master_ctx;
 
 int  run_master_sf(run_master_ctx *m);
+/* Sort-last before the workers are ready: for a volume scene, the kd tree from the brick
+ * grid (read slab by slab) sent to every node as M_SLPART; nothing for meshes. */
+int  run_master_sl_setup(run_master_ctx *m);
 int  run_master_sl(run_master_ctx *m);
+
+/* Sort-last kd trees on the wire (sl_part.c): packs t after the type byte already in b;
+ * unpacks and checks a tree of exactly `parts` leaves with volume boxes inside dim (a
+ * well-formed binary tree whose children follow their parent, leaves 0..parts-1 once
+ * each).  OUT: *t (part_tree_fini).  Errors: MURAL_EPROTO, MURAL_ENOMEM. */
+int  run_sl_pack_tree(wire_buf *b, const part_tree *t);
+int  run_sl_unpack_tree(wire_reader *r, int parts, const int dim[3], part_tree *t,
+                        mural_error *e);
+/* Tags of sort-last compositing on the run's communicator start here (net/comm_sub.h). */
+#define RUN_SL_TAG_BASE 64
+/* Frames cycle through this many disjoint compositing tag ranges. */
+#define RUN_SL_TAG_RANGES 4
 /* Decodes an M_FRAME payload (after the type) and hands it to the sink.  OUT: *frame. */
 int  run_master_frame(run_master_ctx *m, wire_reader *r, int *frame);
 /* Turns an M_ERROR from rank `from` into the run's error. */

@@ -198,6 +198,7 @@ int run_master(comm *c, const run_params *p, const run_source *src, const run_si
         if ((rc = proto_send(c, r, &b)) != 0) err_set(e, rc, "cannot reach rank %d", r);
     wire_buf_fini(&b);
     double t0 = clock_now();
+    if (!rc && p->mode == RUN_SORT_LAST) rc = run_master_sl_setup(&m);
     if (!rc) rc = wait_ready(&m);
     m.last_progress = clock_now();
     if (!rc) rc = p->mode == RUN_SORT_FIRST ? run_master_sf(&m) : run_master_sl(&m);

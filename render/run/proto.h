@@ -19,7 +19,10 @@ enum {
     M_BAD = 9,     /* collector -> master: frame, piece, sender, reason */
     M_QUIT = 10,   /* master -> all */
     M_ERROR = 11,  /* any -> master: text */
-    M_SLDONE = 12  /* sort-last node -> master: frame, render cpu, compose cpu, bytes */
+    M_SLDONE = 12, /* sort-last node -> master: frame, render cpu, compose cpu, bytes sent,
+                    * data bytes held, pixels rendered */
+    M_SLPART = 13, /* master -> sort-last volume node: the kd tree (render/run/sl_part.c) */
+    M_SLGO = 14    /* master -> sort-last nodes: every worker is ready, start the frames */
 };
 
 /* Starts a message of `type` in b (reset first). */

@@ -1,15 +1,328 @@
-/* Sort-last on the master (being built; see doc/sort-last.md). */
+/* Sort-last on the master (doc/sort-last.md).
+ *
+ * Setup: for a volume scene the master builds the min/max brick grid by reading the volume
+ * slab by slab (each slab freed before the next is read, so it never holds more than a
+ * slab), marks the bricks the transfer function makes non-empty, builds the content-
+ * balanced kd tree under a memory budget (render/partition/) and sends the tree to every
+ * node (M_SLPART); node rank 2 + i renders leaf i.  For meshes the nodes partition alone.
+ *
+ * Frame loop: the nodes go through every frame by themselves (render, composite, the
+ * compositing root streams the finished frame to the collector as the one piece of the
+ * frame); the master only declares a one-piece layout per frame to the collector, a few
+ * frames ahead, writes the frames the collector finishes, and writes one stats line per
+ * frame once every node's M_SLDONE for it is in.
+ *
+ * Failure: a node that dies stops the run with "node R died during frame F" (F: the frame
+ * after the last one it reported done).  Nodes that lose a compositing partner report
+ * MURAL_EPEER errors of their own; those are only symptoms, so the master waits a moment
+ * for the death notice of the node that actually died before it gives up on them. */
 #include "render/run/common.h"
+#include "core/clock.h"
+#include "core/mem.h"
+#include "render/loadvol.h"
+
+#include <stdio.h>
+#include <string.h>
+
+#define SL_BRICK 8           /* cells per brick side, as the volume renderer's grid */
+#define SL_BUDGET_SLACK 0.10 /* a node owns at most 1.1 / P of the samples */
+#define SL_GRACE 2.0         /* seconds to wait for the death behind a peer error */
+
+int run_master_sl_setup(run_master_ctx *m)
+{
+    const scene *s = &m->s;
+    if (run_piece_planes(m->p, s) != IMG_RGBAF) return 0;           /* meshes */
+    int P = m->nranks - RUN_FIRST_NODE;
+    volume info;
+    int rc = load_volume_info(s, 0, &info, m->e);
+    if (rc) return rc;
+    part_bricks b;
+    if ((rc = part_bricks_init(&b, info.dim, SL_BRICK)) != 0)
+        return err_set(m->e, rc, "cannot make the brick grid of a %dx%dx%d volume", info.dim[0],
+                       info.dim[1], info.dim[2]);
+    /* slabs of whole bricks, about 1/(2P) of the volume each */
+    int thick = info.dim[2] / (2 * P);
+    thick -= thick % SL_BRICK;
+    if (thick < SL_BRICK) thick = SL_BRICK;
+    for (int z = 0; z < info.dim[2] && !rc; z += thick) {
+        int lo[3] = { 0, 0, z }, hi[3] = { info.dim[0], info.dim[1], z + thick };
+        if (hi[2] > info.dim[2]) hi[2] = info.dim[2];
+        volume v;
+        if ((rc = load_volume(s, 0, lo, hi, &v, m->e)) != 0) break;
+        rc = part_bricks_add_volume(&b, &v);
+        volume_fini(&v);
+        if (rc) err_set(m->e, rc, "brick grid: slab %d..%d", lo[2], hi[2]);
+    }
+    part_tree t;
+    memset(&t, 0, sizeof t);
+    if (!rc) rc = part_kd_volume_budget(&b, &s->vol[0].tf, P, SL_BUDGET_SLACK, &t, m->e);
+    part_bricks_fini(&b);
+    wire_buf w;
+    wire_buf_init(&w);
+    if (!rc) {
+        proto_begin(&w, M_SLPART);
+        rc = run_sl_pack_tree(&w, &t);
+        if (rc) err_set(m->e, rc, "cannot pack the kd tree");
+    }
+    for (int r = RUN_FIRST_NODE; !rc && r < m->nranks; r++)
+        if ((rc = proto_send(m->c, r, &w)) != 0) err_set(m->e, rc, "cannot reach node %d", r);
+    wire_buf_fini(&w);
+    part_tree_fini(&t);
+    return rc;
+}
+
+typedef struct sl_done {             /* one node's report of one frame */
+    int    have;
+    double render_cpu, compose_cpu;
+    long long bytes, data_bytes, pixels;
+} sl_done;
+
+typedef struct sl {
+    run_master_ctx *m;
+    int             P;
+    sl_done       **rec;         /* per frame of the range: P reports, NULL until one comes */
+    int            *ndone;       /* per frame: reports in */
+    unsigned char  *written;     /* per frame */
+    int            *last_done;   /* per rank: last frame reported done, -1 none */
+    unsigned char  *complained;  /* per rank: reported a MURAL_EPEER of its own */
+    int             declared, nwritten, emitted;
+    int             fail_frame;  /* >= 0: a node died during this frame */
+    double          fail_until;  /* then: frames before it may still come until this time */
+    char            fail_text[200];
+    double          grace_until; /* > 0: a peer error is pending */
+    int             grace_code;
+    char            grace_text[400];
+    wire_buf        b;
+} sl;
+
+static int declare(sl *x)
+{
+    run_master_ctx *m = x->m;
+    while (x->declared < m->count && x->declared - x->nwritten < m->p->in_flight + 1) {
+        proto_begin(&x->b, M_LAYOUT);
+        wire_put_i32(&x->b, m->first + x->declared);
+        wire_put_i32(&x->b, 1);
+        img_rect all = { 0, 0, m->s.width, m->s.height };
+        proto_put_rect(&x->b, all);
+        int rc = proto_send(m->c, RUN_COLLECTOR, &x->b);
+        if (rc) return err_set(m->e, rc, "cannot reach the collector");
+        x->declared++;
+    }
+    return 0;
+}
+
+static void emit(sl *x, int i)
+{
+    run_master_ctx *m = x->m;
+    sl_done *d = x->rec[i];
+    double rmax = 0, rmin = -1;
+    for (int k = 0; k < x->P; k++) {
+        if (d[k].render_cpu > rmax) rmax = d[k].render_cpu;
+        if (rmin < 0 || d[k].render_cpu < rmin) rmin = d[k].render_cpu;
+    }
+    double lb = rmax > 0 ? rmin / rmax : 1.0;
+    m->res->lb_mean += lb;
+    if (x->emitted == 0 || lb < m->res->lb_min) m->res->lb_min = lb;
+    if (m->sink && m->sink->stats) {
+        char js[8192];
+        int k = snprintf(js, sizeof js,
+                         "{\"frame\": %d, \"mode\": \"sort-last\", \"compose\": \"%s\", "
+                         "\"precision\": %d, \"lb\": %.4f, \"nodes\": [",
+                         m->first + i, m->p->compose, m->p->precision, lb);
+        for (int r = 0; r < x->P && k < (int)sizeof js - 200; r++)
+            k += snprintf(js + k, sizeof js - (size_t)k,
+                          "%s{\"rank\": %d, \"render_cpu_s\": %.6f, \"compose_cpu_s\": %.6f, "
+                          "\"bytes_sent\": %lld, \"data_bytes\": %lld, \"pixels\": %lld}",
+                          r ? ", " : "", RUN_FIRST_NODE + r, d[r].render_cpu, d[r].compose_cpu,
+                          d[r].bytes, d[r].data_bytes, d[r].pixels);
+        snprintf(js + k, sizeof js - (size_t)k, "]}");
+        m->sink->stats(m->sink->ud, js);
+    }
+    mem_free(x->rec[i]);
+    x->rec[i] = NULL;
+    x->emitted++;
+}
+
+static void try_emit(sl *x)
+{
+    while (x->emitted < x->m->count && x->written[x->emitted] && x->ndone[x->emitted] == x->P)
+        emit(x, x->emitted);
+}
+
+static int on_done(sl *x, wire_reader *r, int from)
+{
+    run_master_ctx *m = x->m;
+    int32_t f;
+    sl_done d;
+    memset(&d, 0, sizeof d);
+    int64_t bytes = 0, data = 0, pix = 0;
+    if (wire_get_i32(r, &f, NULL) || wire_get_double(r, &d.render_cpu, NULL) ||
+        wire_get_double(r, &d.compose_cpu, NULL) || wire_get_i64(r, &bytes, NULL) ||
+        wire_get_i64(r, &data, NULL) || wire_get_i64(r, &pix, NULL))
+        return err_set(m->e, MURAL_EPROTO, "node %d sent a bad frame report", from);
+    int i = f - m->first;
+    if (i < 0 || i >= m->count) return err_set(m->e, MURAL_EPROTO, "node %d reported frame %d", from, f);
+    if (!x->rec[i] && !(x->rec[i] = mem_calloc((size_t)x->P, sizeof(sl_done))))
+        return err_set(m->e, MURAL_ENOMEM, "out of memory");
+    sl_done *slot = &x->rec[i][from - RUN_FIRST_NODE];
+    if (slot->have) return err_set(m->e, MURAL_EPROTO, "node %d reported frame %d twice", from, f);
+    d.have = 1;
+    d.bytes = bytes;
+    d.data_bytes = data;
+    d.pixels = pix;
+    *slot = d;
+    x->ndone[i]++;
+    if (f > x->last_done[from]) x->last_done[from] = f;
+    m->res->bytes += (unsigned long long)bytes;
+    m->last_progress = clock_now();
+    try_emit(x);
+    return 0;
+}
+
+static int node_died(sl *x, int r)
+{
+    run_master_ctx *m = x->m;
+    m->alive[r] = 0;
+    m->res->nodes_lost++;
+    if (x->complained[r]) return 0;        /* it gave up after a peer died: a symptom */
+    if (x->fail_frame >= 0) return 0;        /* the first death is the one reported */
+    int f = x->last_done[r] >= 0 ? x->last_done[r] + 1 : m->first;
+    if (f >= m->first + m->count) f = m->first + m->count - 1;
+    run_event(m, "node %d died during frame %d; stopping the run", r, f);
+    /* frames before f may still be on their way from the collector: let them come */
+    x->fail_frame = f;
+    x->fail_until = clock_now() + SL_GRACE;
+    snprintf(x->fail_text, sizeof x->fail_text, "node %d died during frame %d", r, f);
+    return 0;
+}
+
+/* 1 once every frame before the failed one is written (or it is too late for them). */
+static int failure_settled(const sl *x)
+{
+    if (clock_now() > x->fail_until) return 1;
+    for (int i = 0; i < x->fail_frame - x->m->first; i++)
+        if (!x->written[i]) return 0;
+    return 1;
+}
+
+static int handle(sl *x, int type, wire_reader *r, int from)
+{
+    run_master_ctx *m = x->m;
+    if (type == M_ERROR) {
+        if (from >= RUN_FIRST_NODE) {
+            wire_reader peek = *r;
+            int32_t code = 0;
+            wire_get_i32(&peek, &code, NULL);
+            if (code == MURAL_EPEER) {          /* lost a partner: find out who died */
+                x->complained[from] = 1;
+                if (!(x->grace_until > 0)) {
+                    mural_error tmp = { 0, "" };
+                    mural_error *saved = m->e;
+                    m->e = &tmp;
+                    x->grace_code = run_master_node_error(m, r, from);
+                    m->e = saved;
+                    snprintf(x->grace_text, sizeof x->grace_text, "%s", tmp.msg);
+                    x->grace_until = clock_now() + SL_GRACE;
+                }
+                return 0;
+            }
+        }
+        return run_master_node_error(m, r, from);
+    }
+    if (type == M_FRAME && from == RUN_COLLECTOR) {
+        wire_reader peek = *r;
+        int32_t fno = -1;
+        wire_get_i32(&peek, &fno, NULL);
+        if (x->fail_frame >= 0 && fno >= x->fail_frame) return 0;   /* never after a death */
+        int frame;
+        int rc = run_master_frame(m, r, &frame);
+        if (rc) return rc;
+        int i = frame - m->first;
+        if (i >= 0 && i < m->count && !x->written[i]) {
+            x->written[i] = 1;
+            x->nwritten++;
+        }
+        try_emit(x);
+        return declare(x);
+    }
+    if (type == M_SLDONE && from >= RUN_FIRST_NODE) return on_done(x, r, from);
+    if (type == M_BAD && from == RUN_COLLECTOR) {
+        int32_t f = -1, pc = -1, sender = -1;
+        char why[300] = "";
+        wire_get_i32(r, &f, NULL);
+        wire_get_i32(r, &pc, NULL);
+        wire_get_i32(r, &sender, NULL);
+        wire_get_str(r, why, sizeof why, NULL);
+        return err_set(m->e, MURAL_EPROTO, "collector rejected frame %d from node %d: %s", f,
+                       sender, why);
+    }
+    return 0;                                   /* M_GOT and strays */
+}
 
 int run_master_sl(run_master_ctx *m)
 {
-    return err_set(m->e, MURAL_EUNSUP, "sort-last runs are not wired up yet");
-}
-
-int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
-{
-    (void)p; (void)s;
-    int rc = err_set(e, MURAL_EUNSUP, "sort-last runs are not wired up yet");
-    proto_send_error(c, RUN_MASTER, rc, e);
+    sl x;
+    memset(&x, 0, sizeof x);
+    x.m = m;
+    x.P = m->nranks - RUN_FIRST_NODE;
+    wire_buf_init(&x.b);
+    int rc = 0;
+    x.rec = mem_calloc((size_t)m->count, sizeof *x.rec);
+    x.ndone = mem_calloc((size_t)m->count, sizeof *x.ndone);
+    x.written = mem_calloc((size_t)m->count, 1);
+    x.last_done = mem_alloc_array((size_t)m->nranks, sizeof *x.last_done);
+    x.complained = mem_calloc((size_t)m->nranks, 1);
+    if (!x.rec || !x.ndone || !x.written || !x.last_done || !x.complained) {
+        rc = err_set(m->e, MURAL_ENOMEM, "out of memory");
+        goto done;
+    }
+    for (int r = 0; r < m->nranks; r++) x.last_done[r] = -1;
+    rc = declare(&x);
+    /* the nodes start together, so no report can come while the master still waits for
+     * the others' M_READY */
+    for (int r = RUN_FIRST_NODE; !rc && r < m->nranks; r++)
+        if ((rc = proto_send_type(m->c, r, M_SLGO)) != 0) err_set(m->e, rc, "cannot reach node %d", r);
+    x.fail_frame = -1;
+    while (!rc && x.emitted < m->count) {
+        if (x.fail_frame >= 0 && failure_settled(&x)) {
+            rc = err_set(m->e, MURAL_EPEER, "%s", x.fail_text);
+            break;
+        }
+        if (x.grace_until > 0 && x.fail_frame < 0 && clock_now() > x.grace_until) {
+            rc = err_set(m->e, x.grace_code, "%s", x.grace_text);
+            break;
+        }
+        void *buf;
+        size_t len;
+        int from = -1;
+        rc = run_recv(m->c, COMM_ANY, &buf, &len, &from);
+        if (rc == MURAL_ETIMEDOUT) {
+            rc = 0;
+            if (clock_now() - m->last_progress > m->p->timeout)
+                rc = err_set(m->e, MURAL_ETIMEDOUT, "no progress for %.0f s (%d of %d frames written)",
+                             m->p->timeout, x.nwritten, m->count);
+            continue;
+        }
+        if (rc == MURAL_EPEER) {
+            rc = 0;
+            if (from == RUN_COLLECTOR) rc = err_set(m->e, MURAL_EPEER, "the collector (rank 1) died");
+            else if (from >= RUN_FIRST_NODE && m->alive[from]) rc = node_died(&x, from);
+            continue;
+        }
+        if (rc) { err_set(m->e, rc, "receiving: %s", err_str(rc)); break; }
+        wire_reader r;
+        int type;
+        if (proto_open(buf, len, &r, &type) == 0) rc = handle(&x, type, &r, from);
+        mem_free(buf);
+    }
+    if (x.emitted > 0) m->res->lb_mean /= x.emitted;
+done:
+    for (int i = 0; x.rec && i < m->count; i++) mem_free(x.rec[i]);
+    mem_free(x.rec);
+    mem_free(x.ndone);
+    mem_free(x.written);
+    mem_free(x.last_done);
+    mem_free(x.complained);
+    wire_buf_fini(&x.b);
     return rc;
 }

@@ -1,0 +1,330 @@
+/* A sort-last render node (doc/sort-last.md).
+ *
+ * Share: for a volume scene the node waits for the master's kd tree (M_SLPART) and opens
+ * its job on its leaf's box (render/job.h loads the box plus the one-voxel ghost layer and
+ * nothing else).  For a mesh scene every node loads the meshes, builds the same kd tree
+ * over the world-space triangle centroids (deterministic: same input, same tree on every
+ * node), flags its own triangles and frees everything, then opens its job keeping only the
+ * flagged triangles; what it holds from then on is its share (M_READY reports the bytes).
+ *
+ * Frames: the node goes through every frame of the range by itself: it renders only the
+ * screen rectangle its share can cover (vr_box_rect for a box; the projected bounds of its
+ * triangles for a mesh), composites with the other nodes over a sub communicator of parent
+ * ranks 2.. (net/comm_sub.h, tags from RUN_SL_TAG_BASE, a different tag range for
+ * consecutive frames), in visibility order from the kd tree and the eye for volumes (depth
+ * for meshes needs none); sub rank 0 receives the frame and streams it to the collector as
+ * the frame's one piece; every node reports the frame to the master (M_SLDONE).  Between
+ * frames it checks for the master's M_QUIT, so a stopped run stops its nodes. */
+#include "render/run/common.h"
+#include "core/clock.h"
+#include "core/mem.h"
+#include "net/comm_sub.h"
+#include "render/compose/compose.h"
+#include "render/job.h"
+#include "render/load.h"
+#include "render/volume.h"
+
+#include <math.h>
+#include <string.h>
+
+typedef struct node {
+    comm             *c, *sub;
+    const run_params *p;
+    const scene      *s;
+    int               P, leaf, is_volume;
+    part_tree         tree;          /* volumes: the master's tree */
+    volume            info;          /* volumes: the grid (no samples) */
+    job              *j;
+    mural_error      *e;
+} node;
+
+static double cpu_now(const run_params *p)
+{
+    return p->threads == 1 ? clock_thread_cpu() : clock_process_cpu();
+}
+
+/* Waits for a message of `want` from the master.  1: M_QUIT came instead. */
+static int wait_master(node *n, int want, void **buf, size_t *len)
+{
+    double t0 = clock_now();
+    for (;;) {
+        int rc = run_recv(n->c, RUN_MASTER, buf, len, NULL);
+        if (rc == MURAL_ETIMEDOUT) {
+            if (clock_now() - t0 > n->p->timeout) return err_set(n->e, rc, "no word from the master");
+            continue;
+        }
+        if (rc) return err_set(n->e, rc, "waiting for the master: %s", err_str(rc));
+        wire_reader r;
+        int type = 0;
+        if (proto_open(*buf, *len, &r, &type) == 0 && type == M_QUIT) {
+            mem_free(*buf);
+            *buf = NULL;
+            return 1;
+        }
+        if (type == want) return 0;
+        mem_free(*buf);
+    }
+}
+
+/* Mesh share: the kd tree over every triangle's world-space centroid, numbered through all
+ * meshes in order.  OUT: *keep (nkeep flags, mem_free it). */
+static int mesh_share(node *n, unsigned char **keep, size_t *nkeep)
+{
+    mesh *ms = NULL;
+    int rc = load_meshes(n->s, &ms, n->e);
+    if (rc) return rc;
+    size_t nv = 0, nt = 0;
+    for (int i = 0; i < n->s->nmeshes; i++) {
+        nv += ms[i].nverts;
+        nt += ms[i].ntris;
+    }
+    mesh all;
+    memset(&all, 0, sizeof all);
+    int *owner = NULL;
+    part_tree t;
+    memset(&t, 0, sizeof t);
+    if ((rc = mesh_init(&all, nv, nt, 0, 0)) != 0) {
+        err_set(n->e, rc, "cannot hold the %zu triangles to partition", nt);
+        goto done;
+    }
+    size_t v0 = 0, t0 = 0;
+    for (int i = 0; i < n->s->nmeshes; i++) {
+        const mesh *m = &ms[i];
+        mat4 x = n->s->mesh[i].xform;
+        for (size_t v = 0; v < m->nverts; v++) {
+            vec3 w = mat4_mul_point(x, v3(m->pos[3 * v], m->pos[3 * v + 1], m->pos[3 * v + 2]));
+            all.pos[3 * (v0 + v)] = w.x;
+            all.pos[3 * (v0 + v) + 1] = w.y;
+            all.pos[3 * (v0 + v) + 2] = w.z;
+        }
+        for (size_t k = 0; k < 3 * m->ntris; k++) all.tri[3 * t0 + k] = (uint32_t)(m->tri[k] + v0);
+        v0 += m->nverts;
+        t0 += m->ntris;
+    }
+    load_free_meshes(ms, n->s->nmeshes);
+    ms = NULL;
+    owner = mem_alloc_array(nt ? nt : 1, sizeof *owner);
+    *keep = mem_alloc(nt ? nt : 1);
+    if (!owner || !*keep) {
+        rc = err_set(n->e, MURAL_ENOMEM, "out of memory");
+        goto done;
+    }
+    if ((rc = part_kd_mesh(&all, NULL, n->P, &t, owner, n->e)) != 0) goto done;
+    for (size_t i = 0; i < nt; i++) (*keep)[i] = owner[i] == n->leaf;
+    *nkeep = nt;
+done:
+    if (rc) {
+        mem_free(*keep);
+        *keep = NULL;
+    }
+    load_free_meshes(ms, n->s->nmeshes);
+    mesh_fini(&all);
+    mem_free(owner);
+    part_tree_fini(&t);
+    return rc;
+}
+
+static int open_share(node *n)
+{
+    job_opts o;
+    memset(&o, 0, sizeof o);
+    o.renderer = n->p->renderer[0] ? n->p->renderer : NULL;
+    o.threads = n->p->threads;
+    unsigned char *keep = NULL;
+    int rc;
+    if (n->is_volume) {
+        if ((rc = load_volume_info(n->s, 0, &n->info, n->e)) != 0) return rc;
+        void *buf;
+        size_t len;
+        if ((rc = wait_master(n, M_SLPART, &buf, &len)) != 0) return rc;
+        wire_reader r;
+        int type;
+        proto_open(buf, len, &r, &type);
+        rc = run_sl_unpack_tree(&r, n->P, n->info.dim, &n->tree, n->e);
+        mem_free(buf);
+        if (rc) return rc;
+        o.has_box = 1;
+        for (int a = 0; a < 3; a++) {
+            o.box_lo[a] = n->tree.box[n->leaf][a];
+            o.box_hi[a] = n->tree.box[n->leaf][3 + a];
+        }
+    } else {
+        if ((rc = mesh_share(n, &keep, &o.nkeep)) != 0) return rc;
+        o.keep = keep;
+    }
+    rc = job_open(n->s, &o, &n->j, n->e);
+    mem_free(keep);
+    return rc;
+}
+
+/* The frame rectangle this node's share can cover in frame f (empty: nothing). */
+static img_rect share_rect(node *n, int f)
+{
+    const scene *s = n->s;
+    img_rect none = { 0, 0, 0, 0 }, all = { 0, 0, s->width, s->height };
+    if (n->is_volume) {
+        vr_view view;
+        vr_view_from_scene(s, f, &view);
+        return vr_box_rect(&n->info, n->tree.box[n->leaf], n->tree.box[n->leaf] + 3, &view);
+    }
+    camera cam = scene_camera(s, f);
+    mat4 vp = mat4_mul(camera_proj(&cam, s->width, s->height), camera_view(&cam));
+    const mesh *ms = job_meshes(n->j);
+    float x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
+    for (int i = 0; i < job_nmeshes(n->j); i++) {
+        mat4 mvp = mat4_mul(vp, s->mesh[i].xform);
+        for (size_t v = 0; v < ms[i].nverts; v++) {
+            const float *p = ms[i].pos + 3 * v;
+            vec4 c = mat4_mul_v4(mvp, v4(p[0], p[1], p[2], 1.0f));
+            if (!(c.w > 1e-6f)) return all;        /* at or behind the eye: be safe */
+            float sx = (c.x / c.w + 1.0f) * 0.5f * (float)s->width;
+            float sy = (1.0f - c.y / c.w) * 0.5f * (float)s->height;
+            x0 = fminf(x0, sx); x1 = fmaxf(x1, sx);
+            y0 = fminf(y0, sy); y1 = fmaxf(y1, sy);
+        }
+    }
+    if (!(x1 >= -1.0f && y1 >= -1.0f && x0 <= (float)s->width + 1 && y0 <= (float)s->height + 1))
+        return none;                                 /* nothing, off screen or NaN */
+    /* pixels whose centres the triangles can cover, plus one for rounding */
+    float fx0 = floorf(x0) - 1, fy0 = floorf(y0) - 1, fx1 = floorf(x1) + 2, fy1 = floorf(y1) + 2;
+    img_rect r;
+    r.x = fx0 < 0 ? 0 : (int)fx0;
+    r.y = fy0 < 0 ? 0 : (int)fy0;
+    int xe = fx1 > (float)s->width ? s->width : (int)fx1;
+    int ye = fy1 > (float)s->height ? s->height : (int)fy1;
+    r.w = xe - r.x;
+    r.h = ye - r.y;
+    return rect_empty(r) ? none : r;
+}
+
+/* 1 if the master said stop (checked without waiting). */
+static int master_quit(node *n)
+{
+    double saved = n->c->timeout;
+    comm_set_timeout(n->c, 0);
+    void *buf;
+    size_t len;
+    int quit = 0;
+    while (!quit && run_recv(n->c, RUN_MASTER, &buf, &len, NULL) == 0) {
+        wire_reader r;
+        int type = 0;
+        if (proto_open(buf, len, &r, &type) == 0 && type == M_QUIT) quit = 1;
+        mem_free(buf);
+    }
+    comm_set_timeout(n->c, saved);
+    return quit || !comm_peer_alive(n->c, RUN_MASTER);
+}
+
+static int frame(node *n, int f, int nth, wire_buf *b)
+{
+    const run_params *p = n->p;
+    const comp_strategy *cs = comp_strategy_find(p->compose);
+    double c0 = cpu_now(p);
+    img_rect rect = share_rect(n, f);
+    image in = { 0 }, out = { 0 };
+    int rc = 0;
+    if (!rect_empty(rect)) rc = job_render(n->j, f, rect, &in, n->e);
+    double c1 = cpu_now(p);
+    if (rc) return rc;
+    if (nth == p->fail_after && comm_rank(n->c) == p->fail_rank) {
+        image_fini(&in);
+        return err_set(n->e, MURAL_EPEER, "node %d: injected failure in frame %d", comm_rank(n->c), f);
+    }
+    int order[PART_MAX_PARTS];
+    comp_params cp;
+    memset(&cp, 0, sizeof cp);
+    cp.op = n->is_volume ? COMP_OVER : COMP_DEPTH;
+    cp.width = n->s->width;
+    cp.height = n->s->height;
+    cp.root = 0;
+    cp.tag = (f % RUN_SL_TAG_RANGES) * COMP_TAG_SPAN(n->P);
+    if (n->is_volume) {
+        /* the eye in index space, shifted half a voxel: a cut at sample c is the boundary
+         * face(c) = c - 1/2 between the boxes (render/volume.h) */
+        camera cam = scene_camera(n->s, f);
+        double eye[3];
+        part_world_to_index(n->info.origin, n->info.spacing, cam.eye, eye);
+        for (int a = 0; a < 3; a++) eye[a] += 0.5;
+        part_order(&n->tree, eye, order);
+        cp.order = order;
+    }
+    comp_stats st;
+    uint64_t sent0 = comm_bytes_sent(n->c);
+    rc = comp_run(cs, n->sub, &cp, &in, &out, &st, n->e);
+    image_fini(&in);
+    if (!rc && comm_rank(n->sub) == 0) {
+        proto_begin(b, M_PIECE);
+        wire_put_i32(b, f);
+        wire_put_i32(b, 0);
+        rc = proto_put_image(b, &out, p->zlib, n->e);
+        if (!rc && (rc = proto_send(n->c, RUN_COLLECTOR, b)) != 0)
+            err_set(n->e, rc, "cannot reach the collector");
+    }
+    image_fini(&out);
+    double c2 = cpu_now(p);
+    if (rc) return rc;
+    proto_begin(b, M_SLDONE);
+    wire_put_i32(b, f);
+    wire_put_double(b, c1 - c0);
+    wire_put_double(b, c2 - c1);
+    wire_put_i64(b, (int64_t)(comm_bytes_sent(n->c) - sent0));
+    wire_put_i64(b, (int64_t)job_data_bytes(n->j));
+    wire_put_i64(b, (int64_t)rect.w * rect.h);
+    return proto_send(n->c, RUN_MASTER, b);
+}
+
+int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
+{
+    node n;
+    memset(&n, 0, sizeof n);
+    n.c = c; n.p = p; n.s = s; n.e = e;
+    n.P = comm_size(c) - RUN_FIRST_NODE;
+    n.leaf = comm_rank(c) - RUN_FIRST_NODE;
+    n.is_volume = run_piece_planes(p, s) == IMG_RGBAF;
+    int rc = open_share(&n);
+    if (rc == 1) goto done;                            /* stopped before it began */
+    wire_buf b;
+    wire_buf_init(&b);
+    int *map = mem_alloc_array((size_t)n.P, sizeof *map);
+    if (!rc && !map) rc = err_set(e, MURAL_ENOMEM, "out of memory");
+    for (int i = 0; !rc && i < n.P; i++) map[i] = RUN_FIRST_NODE + i;
+    if (!rc && (rc = comm_sub_create(c, map, n.P, RUN_SL_TAG_BASE, &n.sub)) != 0)
+        err_set(e, rc, "cannot make the nodes' communicator");
+    mem_free(map);
+    if (!rc) {
+        comm_set_timeout(n.sub, p->timeout);
+        proto_begin(&b, M_READY);
+        wire_put_i64(&b, (int64_t)job_data_bytes(n.j));
+        wire_put_i64(&b, (int64_t)job_triangles(n.j));
+        rc = proto_send(c, RUN_MASTER, &b);
+    }
+    if (rc) proto_send_error(c, RUN_MASTER, rc, e);
+    if (!rc) {
+        void *buf;
+        size_t len;
+        rc = wait_master(&n, M_SLGO, &buf, &len);
+        if (rc == 1) goto stopped;
+        if (rc == 0) mem_free(buf);
+    }
+    int first, count;
+    run_frame_range(p, s, &first, &count);
+    for (int i = 0; !rc && i < count; i++) {
+        if (master_quit(&n)) goto stopped;
+        rc = frame(&n, first + i, i + 1, &b);
+        if (rc && !(i + 1 == p->fail_after && comm_rank(c) == p->fail_rank))
+            proto_send_error(c, RUN_MASTER, rc, e);     /* an injected failure is silent */
+    }
+    if (!rc) {                                          /* wait for the master's stop */
+        void *buf;
+        size_t len;
+        rc = wait_master(&n, M_QUIT, &buf, &len);
+        if (rc == 1) rc = 0;
+    }
+stopped:
+    wire_buf_fini(&b);
+    comm_destroy(n.sub);
+done:
+    job_close(n.j);
+    part_tree_fini(&n.tree);
+    return rc == 1 ? 0 : rc;
+}

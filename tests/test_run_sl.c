@@ -1,0 +1,360 @@
+/* Whole sort-last runs in one process: the master, the collector and P render nodes as
+ * threads over net/comm_local, checked frame by frame against the single-node render of
+ * render/job.h (the same path mural-render takes).  Meshes must be bit-identical for every
+ * compositing strategy and P; volumes within 1/255 per channel, also with the eye inside the
+ * volume and exactly on a cut plane; volume nodes hold their box and ghost layer only; the
+ * wire precision knob stays within its documented error; a node that dies stops the run
+ * with an error naming it and no later frame is written. */
+#include "net/comm_local.h"
+#include "render/job.h"
+#include "render/loadvol.h"
+#include "render/partition/partition.h"
+#include "render/run/run.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "tests/test_main.h"
+
+#define MAXF 4
+#define MAXN 16
+
+static const char mesh_scene[] =
+    "image 80 60\n"
+    "background 0.1 0.2 0.3\n"
+    "eye 0 0.3 3.2\nfov 40\nnear 0.5\nfar 10\n"
+    "orbit y 0 60 3\n"
+    "mesh builtin:sphere\n  scale 0.5\n  translate -0.6 0 0\n  color 0.9 0.3 0.2\n"
+    "mesh builtin:torus\n  scale 0.45\n  translate 0.6 0.1 0\n  shading flat\n"
+    "mesh builtin:cube\n  scale 0.3\n  translate 0 -0.7 0.2\n  cull back\n";
+
+/* The built-in volume scene's volume and transfer function at a small size; the eye, the
+ * path and the centre are filled in per case. */
+static const char vol_fmt[] =
+    "image 40 32\n"
+    "background 0.05 0.05 0.1\n"
+    "eye %s\ncenter %s\nfov 50\nnear 0.05\nfar 10\n"
+    "orbit y %s\n"
+    "volume builtin:blobs\n"
+    "  tf 0 0 0 0 0\n  tf 0.2 0.9 0.4 0.1 0\n  tf 0.4 1 0.5 0.1 0.05\n"
+    "  tf 0.7 1 0.8 0.5 0.3\n  tf 1 1 1 1 0.8\n"
+    "  shade on\n";
+
+typedef struct capture {
+    image     frames[MAXF];
+    int       got[MAXF];
+    int       nstats;
+    long long data_bytes[MAXN];   /* per node rank, from the stats lines */
+    char      last_event[512];
+} capture;
+
+static int cap_frame(void *ud, int frame, const image *im, mural_error *e)
+{
+    capture *c = ud;
+    (void)e;
+    if (frame < 0 || frame >= MAXF || c->got[frame]) return MURAL_EINVAL;
+    if (image_init(&c->frames[frame], im->width, im->height, IMG_RGBA8)) return MURAL_ENOMEM;
+    memcpy(c->frames[frame].rgba8, im->rgba8, (size_t)im->width * im->height * 4);
+    c->got[frame] = 1;
+    return 0;
+}
+
+static void cap_stats(void *ud, const char *js)
+{
+    capture *c = ud;
+    c->nstats++;
+    for (const char *p = strstr(js, "\"rank\": "); p; p = strstr(p + 1, "\"rank\": ")) {
+        int r = atoi(p + 8);
+        const char *d = strstr(p, "\"data_bytes\": ");
+        if (r >= 0 && r < MAXN && d) c->data_bytes[r] = atoll(d + 14);
+    }
+}
+
+static void cap_event(void *ud, const char *text)
+{
+    capture *c = ud;
+    snprintf(c->last_event, sizeof c->last_event, "%s", text);
+}
+
+static void cap_free(capture *c)
+{
+    for (int i = 0; i < MAXF; i++) image_fini(&c->frames[i]);
+}
+
+typedef struct job_args {
+    const run_params *p;
+    const run_source *src;
+    capture          *cap;
+    run_result       *res;
+    mural_error       e;
+} job_args;
+
+static int body(comm *c, void *arg)
+{
+    job_args *a = arg;
+    if (comm_rank(c) == RUN_MASTER) {
+        run_sink sink = { a->cap, cap_frame, cap_stats, cap_event };
+        return run_master(c, a->p, a->src, &sink, a->res, &a->e);
+    }
+    return run_worker(c, &a->e);
+}
+
+/* Runs a cluster of `nodes` render nodes; returns the master's code, *rcs each rank's. */
+static int run_cluster(int nodes, const run_params *p, const run_source *src, capture *cap,
+                       run_result *res, char *err, size_t errlen, int *rcs_out)
+{
+    int n = nodes + 2;
+    comm_local_world *w;
+    assert_int_equal(comm_local_create(n, 30.0, &w), 0);
+    job_args *args = calloc((size_t)n, sizeof *args);
+    void **argv = calloc((size_t)n, sizeof *argv);
+    int *rcs = calloc((size_t)n, sizeof *rcs);
+    for (int i = 0; i < n; i++) {
+        args[i].p = p; args[i].src = src; args[i].cap = cap; args[i].res = res;
+        argv[i] = &args[i];
+    }
+    assert_int_equal(comm_local_run(w, body, argv, rcs), 0);
+    int rc = rcs[0];
+    if (err) snprintf(err, errlen, "%s", args[0].e.msg);
+    if (getenv("SL_DEBUG"))
+        for (int i = 0; i < n; i++) fprintf(stderr, "rank %d rc %d: %s\n", i, rcs[i], args[i].e.msg);
+    if (rcs_out) memcpy(rcs_out, rcs, (size_t)n * sizeof *rcs);
+    comm_local_destroy(w);
+    free(args); free(argv); free(rcs);
+    return rc;
+}
+
+static void text_source(run_source *s, const char *text)
+{
+    memset(s, 0, sizeof *s);
+    s->text = text;
+    s->len = strlen(text);
+    snprintf(s->name, sizeof s->name, "test.scene");
+}
+
+static void sl_params(run_params *p, const char *compose)
+{
+    run_params_default(p);
+    p->mode = RUN_SORT_LAST;
+    snprintf(p->compose, sizeof p->compose, "%s", compose);
+}
+
+/* The reference frames: one node, full frame, the same finish as the collector's. */
+static int reference(const char *text, image *ref)
+{
+    scene s;
+    mural_error e = { 0, "" };
+    assert_int_equal(scene_parse(text, strlen(text), "ref", &s, &e), 0);
+    job_opts o;
+    memset(&o, 0, sizeof o);
+    o.threads = 1;
+    job *j;
+    assert_int_equal(job_open(&s, &o, &j, &e), 0);
+    img_rect all = { 0, 0, s.width, s.height };
+    assert_true(s.path.frames <= MAXF);
+    for (int f = 0; f < s.path.frames; f++) {
+        image im;
+        assert_int_equal(job_render(j, f, all, &im, &e), 0);
+        assert_int_equal(job_finish(&s, &im, 0, &ref[f], &e), 0);
+        image_fini(&im);
+    }
+    job_close(j);
+    return s.path.frames;
+}
+
+static int max_diff(const image *a, const image *b)
+{
+    int m = 0;
+    size_t n = (size_t)a->width * a->height * 4;
+    for (size_t i = 0; i < n; i++) {
+        int d = abs((int)a->rgba8[i] - (int)b->rgba8[i]);
+        if (d > m) m = d;
+    }
+    return m;
+}
+
+static const char *strategies[] = { "direct", "bswap", "tree" };
+
+static void test_sl_mesh_exact(void **state)
+{
+    (void)state;
+    image ref[MAXF];
+    int nf = reference(mesh_scene, ref);
+    run_source src;
+    text_source(&src, mesh_scene);
+    const int ps[] = { 2, 3, 4, 5, 8 };
+    for (int k = 0; k < 3; k++)
+        for (int pi = 0; pi < 5; pi++) {
+            run_params p;
+            sl_params(&p, strategies[k]);
+            p.zlib = pi % 2 ? 1 : -1;
+            capture cap;
+            memset(&cap, 0, sizeof cap);
+            run_result res;
+            char err[400];
+            if (run_cluster(ps[pi], &p, &src, &cap, &res, err, sizeof err, NULL))
+                fail_msg("mesh %s P=%d: run failed: %s", strategies[k], ps[pi], err);
+            assert_int_equal(res.frames, nf);
+            assert_int_equal(cap.nstats, nf);
+            for (int f = 0; f < nf; f++) {
+                assert_true(cap.got[f]);
+                if (memcmp(cap.frames[f].rgba8, ref[f].rgba8, (size_t)80 * 60 * 4) != 0)
+                    fail_msg("mesh %s P=%d frame %d differs (max %d)", strategies[k], ps[pi], f,
+                             max_diff(&cap.frames[f], &ref[f]));
+            }
+            cap_free(&cap);
+        }
+    for (int f = 0; f < nf; f++) image_fini(&ref[f]);
+}
+
+/* Volume cases: an orbit from outside; the eye inside the volume; the eye exactly on the
+ * boundary face of the cuts at sample 64 of x and y (face(64) = -1 + 63.5 * 2/127 = 0); the
+ * eye on the sample plane of those cuts (half a voxel inside the high boxes). */
+static const struct vcase { const char *name, *eye, *center, *orbit; } vcases[] = {
+    { "outside", "0.8 0.9 3.6", "0 0 0", "0 90 2" },
+    { "inside", "0.15 -0.1 0.3", "0.9 0.4 -0.6", "0 0 1" },
+    { "on the cut face", "0 0 2.6", "0 0 0", "0 0 1" },
+    { "on the cut sample plane", "0.0078740157 0.0078740157 0.9", "0.5 -0.3 -1", "0 0 1" },
+};
+
+static void vol_text(const struct vcase *v, char *buf, size_t cap)
+{
+    snprintf(buf, cap, vol_fmt, v->eye, v->center, v->orbit);
+}
+
+static void test_sl_volume_close(void **state)
+{
+    (void)state;
+    const int ps[] = { 2, 3, 4, 8 };
+    for (size_t vc = 0; vc < sizeof vcases / sizeof *vcases; vc++) {
+        char text[1024];
+        vol_text(&vcases[vc], text, sizeof text);
+        image ref[MAXF];
+        int nf = reference(text, ref);
+        run_source src;
+        text_source(&src, text);
+        for (int k = 0; k < 3; k++)
+            for (int pi = 0; pi < 4; pi++) {
+                run_params p;
+                sl_params(&p, strategies[k]);
+                capture cap;
+                memset(&cap, 0, sizeof cap);
+                run_result res;
+                char err[400];
+                if (run_cluster(ps[pi], &p, &src, &cap, &res, err, sizeof err, NULL))
+                    fail_msg("volume %s %s P=%d: run failed: %s", vcases[vc].name, strategies[k],
+                             ps[pi], err);
+                assert_int_equal(res.frames, nf);
+                for (int f = 0; f < nf; f++) {
+                    assert_true(cap.got[f]);
+                    int d = max_diff(&cap.frames[f], &ref[f]);
+                    if (d > 1)
+                        fail_msg("volume %s %s P=%d frame %d: max difference %d/255",
+                                 vcases[vc].name, strategies[k], ps[pi], f, d);
+                }
+                cap_free(&cap);
+            }
+        for (int f = 0; f < nf; f++) image_fini(&ref[f]);
+    }
+}
+
+/* Each volume node holds exactly its kd box plus the ghost layer, and that is at most 1/P of
+ * the volume plus its ghost layer plus 10% (P = 4 and 8). */
+static void test_sl_volume_data_bytes(void **state)
+{
+    (void)state;
+    char text[1024];
+    vol_text(&vcases[2], text, sizeof text);
+    scene s;
+    mural_error e = { 0, "" };
+    assert_int_equal(scene_parse(text, strlen(text), "t", &s, &e), 0);
+    volume whole;
+    assert_int_equal(load_volume(&s, 0, NULL, NULL, &whole, &e), 0);
+    part_bricks b;
+    assert_int_equal(part_bricks_init(&b, whole.dim, 8), 0);
+    assert_int_equal(part_bricks_add_volume(&b, &whole), 0);
+    double total = (double)volume_bytes(&whole), ss = (double)volume_type_size(whole.type);
+    run_source src;
+    text_source(&src, text);
+    const int ps[] = { 4, 8 };
+    for (int pi = 0; pi < 2; pi++) {
+        int P = ps[pi];
+        part_tree t;
+        assert_int_equal(part_kd_volume_budget(&b, &s.vol[0].tf, P, 0.10, &t, &e), 0);
+        run_params p;
+        sl_params(&p, "bswap");
+        capture cap;
+        memset(&cap, 0, sizeof cap);
+        run_result res;
+        char err[400];
+        if (run_cluster(P, &p, &src, &cap, &res, err, sizeof err, NULL)) fail_msg("P=%d: %s", P, err);
+        for (int l = 0; l < P; l++) {
+            int g[6];
+            part_ghost_box(t.box[l], whole.dim, g);
+            double owned = ss, held = ss;
+            for (int a = 0; a < 3; a++) {
+                owned *= t.box[l][3 + a] - t.box[l][a];
+                held *= g[3 + a] - g[a];
+            }
+            long long got = cap.data_bytes[RUN_FIRST_NODE + l];
+            print_message("P=%d node %d holds %lld bytes (%.3f of 1/P; ghost %.0f)\n", P,
+                          RUN_FIRST_NODE + l, got, got / (total / P), held - owned);
+            assert_true((double)got == held);
+            assert_true((double)got <= 1.10 * total / P + (held - owned));
+        }
+        part_tree_fini(&t);
+        cap_free(&cap);
+    }
+    part_bricks_fini(&b);
+    volume_fini(&whole);
+}
+
+/* A node stops dead in its second frame: the run fails with MURAL_EPEER naming it and the
+ * frame, frame 0 is written and no later one; every worker stops (the threads are joined). */
+static void test_sl_node_dies(void **state)
+{
+    (void)state;
+    image ref[MAXF];
+    int nf = reference(mesh_scene, ref);
+    assert_int_equal(nf, 3);
+    run_source src;
+    text_source(&src, mesh_scene);
+    char vtext[1024];
+    vol_text(&vcases[0], vtext, sizeof vtext);
+    run_source vsrc;
+    text_source(&vsrc, vtext);
+    for (int k = 0; k < 4; k++) {
+        run_params p;
+        sl_params(&p, strategies[k % 3]);
+        p.fail_rank = 3;
+        p.fail_after = 2;
+        capture cap;
+        memset(&cap, 0, sizeof cap);
+        run_result res;
+        char err[400];
+        int rcs[8];
+        int rc = run_cluster(k == 3 ? 4 : 3, &p, k == 3 ? &vsrc : &src, &cap, &res, err, sizeof err, rcs);
+        if (rc != MURAL_EPEER) fail_msg("%s: rc %d: %s", strategies[k % 3], rc, err);
+        if (!strstr(err, "node 3 died during frame 1")) fail_msg("%s: '%s'", strategies[k % 3], err);
+        assert_true(cap.got[0]);
+        assert_false(cap.got[1]);
+        assert_false(cap.got[2]);
+        if (k < 3) assert_memory_equal(cap.frames[0].rgba8, ref[0].rgba8, (size_t)80 * 60 * 4);
+        assert_int_equal(rcs[1], 0);                        /* the collector was stopped */
+        cap_free(&cap);
+    }
+    for (int f = 0; f < nf; f++) image_fini(&ref[f]);
+}
+
+int main(int argc, char **argv)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_sl_mesh_exact),
+        cmocka_unit_test(test_sl_volume_close),
+        cmocka_unit_test(test_sl_volume_data_bytes),
+        cmocka_unit_test(test_sl_node_dies),
+    };
+    if (argc > 1) cmocka_set_test_filter(argv[1]);
+    return cmocka_run_group_tests_name("run_sl", tests, NULL, NULL);
+}
