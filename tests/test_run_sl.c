@@ -39,7 +39,7 @@ static const char vol_fmt[] =
     "volume builtin:blobs\n"
     "  tf 0 0 0 0 0\n  tf 0.2 0.9 0.4 0.1 0\n  tf 0.4 1 0.5 0.1 0.05\n"
     "  tf 0.7 1 0.8 0.5 0.3\n  tf 1 1 1 1 0.8\n"
-    "  shade on\n";
+    "  tf_unit 0.02\n  shade on\n";
 
 typedef struct capture {
     image     frames[MAXF];
@@ -259,6 +259,47 @@ static void test_sl_volume_close(void **state)
     }
 }
 
+/* Wire precision: half and u8 runs complete, send fewer bytes than float, and stay within
+ * the bounds doc/sort-last.md gives against the float run: half 1/255, u8 (S + 2)/255 for
+ * a strategy whose pixels are re-quantised at most S times on their way (direct 2, bswap
+ * log2 P + 2, tree log2 P + 1). */
+static void test_sl_precision(void **state)
+{
+    (void)state;
+    char text[1024];
+    vol_text(&vcases[0], text, sizeof text);
+    run_source src;
+    text_source(&src, text);
+    const int P = 4;
+    for (int k = 0; k < 3; k++) {
+        capture cap[3];
+        unsigned long long bytes[3];
+        for (int q = 0; q < 3; q++) {
+            run_params p;
+            sl_params(&p, strategies[k]);
+            p.precision = q == 0 ? 0 : q == 1 ? 2 : 3;
+            memset(&cap[q], 0, sizeof cap[q]);
+            run_result res;
+            char err[400];
+            if (run_cluster(P, &p, &src, &cap[q], &res, err, sizeof err, NULL))
+                fail_msg("%s precision %d: %s", strategies[k], p.precision, err);
+            bytes[q] = res.bytes;
+        }
+        int hops = k == 0 ? 2 : k == 1 ? 2 + 2 : 2 + 1;
+        for (int f = 0; f < 2; f++) {
+            int dh = max_diff(&cap[1].frames[f], &cap[0].frames[f]);
+            int du = max_diff(&cap[2].frames[f], &cap[0].frames[f]);
+            print_message("%s P=%d frame %d: bytes float %llu half %llu u8 %llu; max diff half %d u8 %d\n",
+                          strategies[k], P, f, bytes[0], bytes[1], bytes[2], dh, du);
+            assert_true(dh <= 1);
+            assert_true(du <= hops + 2);
+        }
+        assert_true(bytes[1] < bytes[0]);
+        assert_true(bytes[2] < bytes[1]);
+        for (int q = 0; q < 3; q++) cap_free(&cap[q]);
+    }
+}
+
 /* Each volume node holds exactly its kd box plus the ghost layer, and that is at most 1/P of
  * the volume plus its ghost layer plus 10% (P = 4 and 8). */
 static void test_sl_volume_data_bytes(void **state)
@@ -353,6 +394,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_sl_mesh_exact),
         cmocka_unit_test(test_sl_volume_close),
         cmocka_unit_test(test_sl_volume_data_bytes),
+        cmocka_unit_test(test_sl_precision),
         cmocka_unit_test(test_sl_node_dies),
     };
     if (argc > 1) cmocka_set_test_filter(argv[1]);

@@ -57,9 +57,15 @@ typedef struct comp_params {
                                  * (0: spread the R-1 operations evenly over them) */
     int        wire;            /* how pieces travel: COMP_WIRE_RLE (0, the default) or
                                  * COMP_WIRE_RAW; receivers accept either */
+    int        precision;       /* COMP_OVER pieces on the wire: 0 or PREC_FLOAT (the
+                                 * default, exact), PREC_HALF or PREC_U8 (core/prec.h): each
+                                 * piece's pixels are rounded to it, active pixels only, so
+                                 * pieces shrink to 1/2 or 1/4; ignored for COMP_DEPTH */
 } comp_params;
 
 enum { COMP_WIRE_RLE = 0, COMP_WIRE_RAW = 1 };
+/* On the wire only: a COMP_OVER piece at reduced precision has codec COMP_WIRE_PREC | prec. */
+#define COMP_WIRE_PREC 0x100
 
 typedef struct comp_stats {
     uint64_t bytes_sent;        /* payload bytes this rank sent during the call */

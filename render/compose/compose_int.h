@@ -32,6 +32,11 @@ int  comp_merge(image *acc, const image *piece, img_rect keep, int op, int piece
  * MURAL_ENOMEM. */
 int  comp_piece_encode(const image *acc, img_rect r, int op, int codec, void **buf,
                        size_t *len);
+/* comp_piece_encode at wire precision prec (comp_params.precision): COMP_OVER pieces at
+ * PREC_HALF or PREC_U8 travel as runs of reduced-precision pixels (piece.c); anything else
+ * as comp_piece_encode.  Errors: MURAL_ENOMEM, MURAL_EINVAL (unknown prec). */
+int  comp_piece_encode_prec(const image *acc, img_rect r, int op, int codec, int prec,
+                            void **buf, size_t *len);
 /* Parses a piece sent by rank `from`: checks magic, operator, planes, that its rectangle
  * lies inside `allowed` and that the length is exact.  OUT: *out (zeroed for an empty
  * piece).  Errors: MURAL_EPROTO, MURAL_ETRUNC, MURAL_ERANGE, MURAL_ENOMEM. */

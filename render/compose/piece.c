@@ -8,11 +8,18 @@
  *                               RGBAF) whose own header must repeat the rectangle;
  *                               RAW, DEPTH: w*h RGBA8 quads then w*h depths (f32);
  *                               RAW, OVER:  w*h pixels of 4 f32
+ *                               PREC (OVER at half or u8 wire precision, codec
+ *                               COMP_WIRE_PREC | precision): u32 pairs, then per pair
+ *                               u32 background, u32 active and the active pixels in
+ *                               core/prec.h form; pixels whose encoded bytes are all zero
+ *                               (which decode to the clear pixel exactly) are background;
+ *                               the pairs cover exactly w*h pixels
  * Every multi-byte field, floats included, is big-endian (doc/conventions.md).  The
  * receiver validates the whole piece before it allocates or writes anything. */
 #include "render/compose/compose_int.h"
 
 #include "core/mem.h"
+#include "core/prec.h"
 #include "core/rle.h"
 
 #include <string.h>
@@ -86,6 +93,114 @@ static int encode_rle(const image *acc, img_rect r, int op, void **buf, size_t *
     return 0;
 }
 
+/* OVER pixels of r at precision prec as active-pixel runs (format above). */
+static int encode_prec(const image *acc, img_rect r, int prec, void **buf, size_t *len)
+{
+    size_t ps = prec_pixel_size(prec), npix = (size_t)r.w * (size_t)r.h;
+    /* worst case: a pair per two pixels plus every pixel */
+    size_t cap = PIECE_HEADER + 4 + 8 * (npix / 2 + 1) + npix * ps;
+    uint8_t *b = mem_alloc(cap), px[16];
+    if (!b) return MURAL_ENOMEM;
+    static const uint8_t zero[16];
+    size_t at = PIECE_HEADER + 4, pair = 0;
+    uint32_t npairs = 0, bg = 0, act = 0;
+    for (int row = 0; row < r.h; row++) {
+        const float *src = acc->rgbaf + 4 * ((size_t)(r.y - acc->y + row) * (size_t)acc->width +
+                                             (size_t)(r.x - acc->x));
+        for (int x = 0; x < r.w; x++, src += 4) {
+            prec_encode(prec, src, 1, px);
+            int active = memcmp(px, zero, ps) != 0;
+            if (!active && act > 0) {        /* close the pair */
+                put32(b + pair, bg);
+                put32(b + pair + 4, act);
+                npairs++;
+                bg = act = 0;
+            }
+            if (!active) {
+                bg++;
+                continue;
+            }
+            if (act == 0) {                   /* open a pair: room for its counts */
+                pair = at;
+                at += 8;
+            }
+            memcpy(b + at, px, ps);
+            at += ps;
+            act++;
+        }
+    }
+    if (act > 0 || bg > 0) {
+        if (act == 0) {
+            pair = at;
+            at += 8;
+        }
+        put32(b + pair, bg);
+        put32(b + pair + 4, act);
+        npairs++;
+    }
+    put_header(b, COMP_OVER, COMP_WIRE_PREC | prec, r);
+    put32(b + PIECE_HEADER, npairs);
+    *buf = b;
+    *len = at;
+    return 0;
+}
+
+static int decode_prec(const uint8_t *b, size_t len, int prec, img_rect r, int from,
+                       image *out, mural_error *e)
+{
+    size_t ps = prec_pixel_size(prec), npix = (size_t)r.w * (size_t)r.h;
+    if (len < PIECE_HEADER + 4)
+        return err_set(e, MURAL_ETRUNC, "piece from rank %d: no run count", from);
+    uint32_t npairs = get32(b + PIECE_HEADER);
+    size_t at = PIECE_HEADER + 4, covered = 0;
+    /* validate everything before allocating */
+    for (uint32_t i = 0; i < npairs; i++) {
+        if (len - at < 8)
+            return err_set(e, MURAL_ETRUNC, "piece from rank %d: run %u cut short", from, i);
+        size_t bg = get32(b + at), act = get32(b + at + 4);
+        at += 8;
+        if (bg > npix - covered || act > npix - covered - bg)
+            return err_set(e, MURAL_EPROTO, "piece from rank %d: runs cover more than %zu pixels",
+                           from, npix);
+        covered += bg + act;
+        if ((len - at) / ps < act)
+            return err_set(e, MURAL_ETRUNC, "piece from rank %d: run %u cut short", from, i);
+        at += act * ps;
+    }
+    if (covered != npix || at != len)
+        return err_set(e, MURAL_EPROTO, "piece from rank %d: runs cover %zu of %zu pixels, %zu "
+                       "bytes left", from, covered, npix, len - at);
+    int rc = image_init(out, r.w, r.h, IMG_RGBAF);
+    if (rc) return err_set(e, rc, "piece from rank %d: %s", from, err_str(rc));
+    out->x = r.x;
+    out->y = r.y;
+    at = PIECE_HEADER + 4;
+    size_t pos = 0;
+    for (uint32_t i = 0; i < npairs; i++) {
+        size_t bg = get32(b + at), act = get32(b + at + 4);
+        at += 8;
+        pos += bg;                            /* image_init cleared them */
+        prec_decode(prec, b + at, act, out->rgbaf + 4 * pos);
+        pos += act;
+        at += act * ps;
+    }
+    return 0;
+}
+
+int comp_piece_encode_prec(const image *acc, img_rect r, int op, int codec, int prec,
+                           void **buf, size_t *len)
+{
+    if (op != COMP_OVER || prec == 0 || prec == PREC_FLOAT)
+        return comp_piece_encode(acc, r, op, codec, buf, len);
+    *buf = NULL;
+    *len = 0;
+    if (prec_pixel_size(prec) == 0) return MURAL_EINVAL;
+    if (acc->width > 0) r = rect_intersect(r, image_rect(acc));
+    else r.w = r.h = 0;
+    if (rect_empty(r)) return comp_piece_encode(acc, r, op, codec, buf, len);
+    return encode_prec(acc, r, prec, buf, len);
+}
+
 int comp_piece_encode(const image *acc, img_rect r, int op, int codec, void **buf, size_t *len)
 {
     *buf = NULL;
@@ -149,7 +264,11 @@ int comp_piece_decode(const void *buf, size_t len, int op, img_rect allowed, int
         return err_set(e, MURAL_EPROTO, "piece from rank %d: operator %u, expected %d", from,
                        get32(b + 4), op);
     uint32_t codec = get32(b + 8);
-    if (codec != COMP_WIRE_RLE && codec != COMP_WIRE_RAW)
+    int prec = (codec & ~(uint32_t)0xff) == COMP_WIRE_PREC && op == COMP_OVER &&
+                       ((codec & 0xff) == PREC_HALF || (codec & 0xff) == PREC_U8)
+                   ? (int)(codec & 0xff)
+                   : 0;
+    if (codec != COMP_WIRE_RLE && codec != COMP_WIRE_RAW && !prec)
         return err_set(e, MURAL_EPROTO, "piece from rank %d: unknown codec %u", from, codec);
     img_rect r = { (int32_t)get32(b + 12), (int32_t)get32(b + 16), (int32_t)get32(b + 20),
                    (int32_t)get32(b + 24) };
@@ -164,6 +283,7 @@ int comp_piece_decode(const void *buf, size_t len, int op, img_rect allowed, int
                        "piece from rank %d: rectangle %d,%d %dx%d outside the expected %d,%d %dx%d",
                        from, r.x, r.y, r.w, r.h, allowed.x, allowed.y, allowed.w, allowed.h);
     if (codec == COMP_WIRE_RLE) return decode_rle(b, len, op, r, from, out, e);
+    if (prec) return decode_prec(b, len, prec, r, from, out, e);
     size_t want = PIECE_HEADER + payload_bytes(op, r.w, r.h);
     if (len < want)
         return err_set(e, MURAL_ETRUNC, "piece from rank %d: %zu bytes, expected %zu", from,
@@ -191,7 +311,7 @@ int comp_send_piece(comm *c, int dest, int tag, const image *acc, img_rect r,
 {
     void *buf;
     size_t len;
-    int rc = comp_piece_encode(acc, r, p->op, p->wire, &buf, &len);
+    int rc = comp_piece_encode_prec(acc, r, p->op, p->wire, p->precision, &buf, &len);
     if (rc) return rc;
     rc = comm_send(c, dest, tag, buf, len);
     mem_free(buf);

@@ -5,6 +5,7 @@
 
 #include "core/clock.h"
 #include "core/mem.h"
+#include "core/prec.h"
 
 #include <string.h>
 
@@ -63,6 +64,8 @@ static int check(const comp_strategy *s, comm *c, const comp_params *p, const im
                        p->compositors, P);
     if (p->wire != COMP_WIRE_RLE && p->wire != COMP_WIRE_RAW)
         return err_set(e, MURAL_EINVAL, "compose: unknown wire codec %d", p->wire);
+    if (p->precision < 0 || p->precision > PREC_U8)
+        return err_set(e, MURAL_EINVAL, "compose: unknown wire precision %d", p->precision);
     int R = P - p->compositors;
     if (p->order) {
         int *seen = mem_calloc((size_t)R, sizeof *seen);

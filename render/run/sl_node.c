@@ -18,6 +18,7 @@
 #include "render/run/common.h"
 #include "core/clock.h"
 #include "core/mem.h"
+#include "core/prec.h"
 #include "net/comm_sub.h"
 #include "render/compose/compose.h"
 #include "render/job.h"
@@ -238,6 +239,7 @@ static int frame(node *n, int f, int nth, wire_buf *b)
     cp.height = n->s->height;
     cp.root = 0;
     cp.tag = (f % RUN_SL_TAG_RANGES) * COMP_TAG_SPAN(n->P);
+    cp.precision = p->precision == 2 ? PREC_HALF : p->precision == 3 ? PREC_U8 : PREC_FLOAT;
     if (n->is_volume) {
         /* the eye in index space, shifted half a voxel: a cut at sample c is the boundary
          * face(c) = c - 1/2 between the boxes (render/volume.h) */
