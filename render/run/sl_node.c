@@ -26,6 +26,7 @@
 #include "render/volume.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 typedef struct node {
@@ -254,6 +255,12 @@ static int frame(node *n, int f, int nth, wire_buf *b)
     uint64_t sent0 = comm_bytes_sent(n->c);
     rc = comp_run(cs, n->sub, &cp, &in, &out, &st, n->e);
     image_fini(&in);
+    if (rc) {
+        char pre[96];
+        snprintf(pre, sizeof pre, "node %d compositing frame %d (compose rank = node - %d)",
+                 comm_rank(n->c), f, RUN_FIRST_NODE);
+        err_prefix(n->e, pre);
+    }
     if (!rc && comm_rank(n->sub) == 0) {
         proto_begin(b, M_PIECE);
         wire_put_i32(b, f);
