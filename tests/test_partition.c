@@ -250,6 +250,53 @@ static void test_kd_volume_tiles_and_balances(void **state)
 /* The published 16-slab example as a volume: a 16-brick-long grid whose slabs hold the
  * given numbers of non-empty bricks.  The binary kd split over 4 parts must find the
  * optimal contiguous split, not the equal-volume one (max 552). */
+/* The memory budget: with the ball in one corner the content-balanced tree gives the leaves
+ * on the empty side much more than 1/P of the grid; under a 10% budget every leaf owns at
+ * most 1.1/P of the samples, the boxes still tile the grid, slack 0 is the plain tree, and
+ * a negative slack is refused. */
+static void test_kd_volume_budget(void **state)
+{
+    (void)state;
+    tf1d tf;
+    make_tf(&tf);
+    part_bricks b;
+    make_bricks(&b, 0);
+    static unsigned char owner[VX * VY * VZ];
+    const int ps[] = { 2, 3, 4, 8 };
+    double total = (double)VX * VY * VZ, worst_plain = 0;
+    for (size_t pi = 0; pi < sizeof ps / sizeof *ps; pi++) {
+        int P = ps[pi];
+        part_tree t, plain, zero;
+        mural_error e = { 0 };
+        assert_int_equal(part_kd_volume_budget(&b, &tf, P, 0.10, &t, &e), 0);
+        assert_int_equal(part_kd_volume(&b, &tf, P, &plain, &e), 0);
+        assert_int_equal(part_kd_volume_budget(&b, &tf, P, 0.0, &zero, &e), 0);
+        memset(owner, 0, sizeof owner);
+        for (int l = 0; l < P; l++) {
+            const int *bx = t.box[l];
+            double n = 1, np = 1;
+            for (int a = 0; a < 3; a++) {
+                n *= bx[3 + a] - bx[a];
+                np *= plain.box[l][3 + a] - plain.box[l][a];
+            }
+            assert_true(n <= 1.10 * total / P);
+            if (np / (total / P) > worst_plain) worst_plain = np / (total / P);
+            for (int k = bx[2]; k < bx[5]; k++)
+                for (int j = bx[1]; j < bx[4]; j++)
+                    for (int i = bx[0]; i < bx[3]; i++) owner[(k * VY + j) * VX + i]++;
+            assert_memory_equal(zero.box[l], plain.box[l], sizeof zero.box[l]);
+        }
+        for (int i = 0; i < VX * VY * VZ; i++) assert_int_equal(owner[i], 1);
+        part_tree_fini(&t);
+        part_tree_fini(&plain);
+        part_tree_fini(&zero);
+    }
+    assert_true(worst_plain > 1.10);        /* without the budget some leaf is over it */
+    part_tree t;
+    assert_int_equal(part_kd_volume_budget(&b, &tf, 4, -0.5, &t, NULL), MURAL_EINVAL);
+    part_bricks_fini(&b);
+}
+
 static void test_kd_volume_slab_example(void **state)
 {
     (void)state;
@@ -603,6 +650,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_split_vs_brute_force),
     cmocka_unit_test(test_brick_counts),
     cmocka_unit_test(test_kd_volume_tiles_and_balances),
+    cmocka_unit_test(test_kd_volume_budget),
     cmocka_unit_test(test_kd_volume_slab_example),
     cmocka_unit_test(test_liver_partition),
     cmocka_unit_test(test_ghost_box),

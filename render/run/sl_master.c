@@ -14,8 +14,10 @@
  *
  * Failure: a node that dies stops the run with "node R died during frame F" (F: the frame
  * after the last one it reported done).  Nodes that lose a compositing partner report
- * MURAL_EPEER errors of their own; those are only symptoms, so the master waits a moment
- * for the death notice of the node that actually died before it gives up on them. */
+ * errors of their own (MURAL_EPEER, or a closed connection over TCP); those may be only
+ * symptoms, so after any node error the master waits a moment (SL_GRACE) for the death
+ * notice of a node that reported nothing, and names that one; if none comes it reports
+ * the first error. */
 #include "render/run/common.h"
 #include "core/clock.h"
 #include "core/mem.h"
@@ -210,22 +212,20 @@ static int handle(sl *x, int type, wire_reader *r, int from)
     run_master_ctx *m = x->m;
     if (type == M_ERROR) {
         if (from >= RUN_FIRST_NODE) {
-            wire_reader peek = *r;
-            int32_t code = 0;
-            wire_get_i32(&peek, &code, NULL);
-            if (code == MURAL_EPEER) {          /* lost a partner: find out who died */
-                x->complained[from] = 1;
-                if (!(x->grace_until > 0)) {
-                    mural_error tmp = { 0, "" };
-                    mural_error *saved = m->e;
-                    m->e = &tmp;
-                    x->grace_code = run_master_node_error(m, r, from);
-                    m->e = saved;
-                    snprintf(x->grace_text, sizeof x->grace_text, "%s", tmp.msg);
-                    x->grace_until = clock_now() + SL_GRACE;
-                }
-                return 0;
+            /* A node's error may only be the symptom of a partner's death (over TCP a send
+             * to a dead node can fail before its death notice arrives here): note it and
+             * give the real death a moment to be reported. */
+            x->complained[from] = 1;
+            if (!(x->grace_until > 0)) {
+                mural_error tmp = { 0, "" };
+                mural_error *saved = m->e;
+                m->e = &tmp;
+                x->grace_code = run_master_node_error(m, r, from);
+                m->e = saved;
+                snprintf(x->grace_text, sizeof x->grace_text, "%s", tmp.msg);
+                x->grace_until = clock_now() + SL_GRACE;
             }
+            return 0;
         }
         return run_master_node_error(m, r, from);
     }

@@ -1,0 +1,104 @@
+#!/usr/bin/env bash
+# Sort-last across real daemons: three murald on 127.0.0.1-3, `mural render --mode
+# sort-last` with every compositing strategy.  Meshes (P = 2, 3, 5) must be bit-identical to
+# mural-render's frames; the built-in volume at a small size (P = 3, 4) within 1/255, also at
+# half and u8 wire precision within their bounds.  Then a render node is killed with SIGKILL
+# mid-orbit: the run must fail naming the node, write no frame from the failed one on, and
+# leave no process behind.
+. "$(dirname "$0")/vm_common.inc"
+for a in 127.0.0.1 127.0.0.2 127.0.0.3; do start_daemon "$a"; done
+cat > "$WORK/m.scene" <<'SCENE'
+image 120 90
+background 0.1 0.1 0.2
+eye 0 0.4 3.4
+near 0.5
+far 10
+orbit y 0 40 2
+mesh builtin:sphere
+  scale 0.5
+  translate -0.6 0 0
+  color 0.9 0.3 0.2
+mesh builtin:torus
+  scale 0.45
+  translate 0.6 0.1 0
+  shading flat
+mesh builtin:cube
+  scale 0.3
+  translate 0 -0.7 0.2
+SCENE
+cat > "$WORK/v.scene" <<'SCENE'
+image 64 48
+eye 0.8 0.9 3.6
+near 0.1
+far 10
+orbit y 0 60 2
+volume builtin:blobs
+  tf 0 0 0 0 0
+  tf 0.2 0.9 0.4 0.1 0
+  tf 0.4 1 0.5 0.1 0.05
+  tf 0.7 1 0.8 0.5 0.3
+  tf 1 1 1 1 0.8
+  tf_unit 0.02
+  shade on
+SCENE
+for s in m v; do
+  for f in 0 1; do
+    "$BIN/mural-render" "$WORK/$s.scene" --frame $f -o "$WORK/$s-ref$f.png" >/dev/null ||
+      fail "mural-render $s frame $f"
+  done
+done
+M() { timeout 120 "$BIN/mural" render "$@" --mode sort-last --hostfile "$WORK/hosts" \
+        --secret "$WORK/secret" --quiet; }
+check() {   # check SCENE OUTDIR MAXDIFF WHAT
+  for f in 0 1; do
+    "$BIN/mural-imgdiff" "$2/000$f.png" "$WORK/$1-ref$f.png" --max-diff "$3" >/dev/null ||
+      fail "$4: frame $f differs from mural-render by more than $3"
+  done
+}
+for c in direct bswap tree; do
+  for p in 2 3 5; do
+    out="$WORK/m-$c-$p"
+    M "$WORK/m.scene" --nodes $p --compose $c -o "$out/%04d.png" --stats "$out.jsonl" \
+      2> "$WORK/log" || { cat "$WORK/log" >&2; fail "mesh $c P=$p: mural render failed"; }
+    check m "$out" 0 "mesh $c P=$p"
+    [ "$(wc -l < "$out.jsonl")" = 2 ] || fail "mesh $c P=$p: expected 2 stats lines"
+  done
+  for p in 3 4; do
+    out="$WORK/v-$c-$p"
+    M "$WORK/v.scene" --nodes $p --compose $c -o "$out/%04d.png" 2> "$WORK/log" ||
+      { cat "$WORK/log" >&2; fail "volume $c P=$p: mural render failed"; }
+    check v "$out" 1 "volume $c P=$p"
+  done
+  for q in half u8; do
+    out="$WORK/v-$c-$q"
+    M "$WORK/v.scene" --nodes 4 --compose $c --precision $q -o "$out/%04d.png" 2> "$WORK/log" ||
+      { cat "$WORK/log" >&2; fail "volume $c $q: mural render failed"; }
+    check v "$out" 6 "volume $c $q"
+  done
+  echo "$c: meshes bit-identical (P = 2, 3, 5), volume within 1/255 (P = 3, 4), half and u8 ok"
+done
+
+# kill -9 of a render node mid-orbit: the run stops and names it
+M "$WORK/v.scene" --nodes 4 --orbit y:0:360:200 --verbose --timeout 60 -o "$WORK/k/%04d.png" \
+  2> "$WORK/klog" &
+mpid=$!
+victim=""
+for _ in $(seq 400); do
+  victim=$(sed -n 's/.*mural-node: rank \([3-5]\) pid \([0-9]*\) render.*/\1 \2/p' "$WORK/klog" | head -1)
+  [ -n "$victim" ] && [ -f "$WORK/k/0002.png" ] && break
+  sleep 0.05
+done
+[ -n "$victim" ] || { cat "$WORK/klog" >&2; fail "no render node announced itself"; }
+set -- $victim
+kill -KILL "$2" 2>/dev/null || fail "could not kill node pid $2"
+if wait $mpid; then cat "$WORK/klog" >&2; fail "the run succeeded after a node was killed"; fi
+grep -q "node $1 died during frame" "$WORK/klog" || { cat "$WORK/klog" >&2; fail "the run did not name node $1"; }
+dead=$(sed -n "s/.*node $1 died during frame \([0-9]*\).*/\1/p" "$WORK/klog" | head -1)
+n=$(ls "$WORK/k" | wc -l)
+[ "$n" -le "$dead" ] || fail "frames written from the failed frame $dead on ($n files)"
+for f in $(seq 0 $((n - 1))); do
+  [ -f "$WORK/k/$(printf %04d $f).png" ] || fail "frame $f missing before the failure"
+done
+echo "kill -9 of node $1 (pid $2): run stopped at frame $dead, $n frames written before it"
+no_leftovers /dev/null
+echo "sortlast: ok"
