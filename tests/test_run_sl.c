@@ -378,9 +378,9 @@ static void test_sl_node_dies(void **state)
         int rc = run_cluster(k == 3 ? 4 : 3, &p, k == 3 ? &vsrc : &src, &cap, &res, err, sizeof err, rcs);
         if (rc != MURAL_EPEER) fail_msg("%s: rc %d: %s", strategies[k % 3], rc, err);
         if (!strstr(err, "node 3 died during frame 1")) fail_msg("%s: '%s'", strategies[k % 3], err);
-        assert_true(cap.got[0]);
-        assert_false(cap.got[1]);
-        assert_false(cap.got[2]);
+        if (!cap.got[0] || cap.got[1] || cap.got[2])
+            fail_msg("%s (%s): frames written %d %d %d, expected only frame 0", strategies[k % 3],
+                     k == 3 ? "volume" : "mesh", cap.got[0], cap.got[1], cap.got[2]);
         if (k < 3) assert_memory_equal(cap.frames[0].rgba8, ref[0].rgba8, (size_t)80 * 60 * 4);
         assert_int_equal(rcs[1], 0);                        /* the collector was stopped */
         cap_free(&cap);

@@ -29,6 +29,7 @@
 #define SL_BRICK 8           /* cells per brick side, as the volume renderer's grid */
 #define SL_BUDGET_SLACK 0.10 /* a node owns at most 1.1 / P of the samples */
 #define SL_GRACE 2.0         /* seconds to wait for the death behind a peer error */
+#define SL_FAIL_WAIT 10.0    /* at most this long for the frames before a failed one */
 
 int run_master_sl_setup(run_master_ctx *m)
 {
@@ -193,7 +194,7 @@ static int node_died(sl *x, int r)
     run_event(m, "node %d died during frame %d; stopping the run", r, f);
     /* frames before f may still be on their way from the collector: let them come */
     x->fail_frame = f;
-    x->fail_until = clock_now() + SL_GRACE;
+    x->fail_until = clock_now() + (m->p->timeout < SL_FAIL_WAIT ? m->p->timeout : SL_FAIL_WAIT);
     snprintf(x->fail_text, sizeof x->fail_text, "node %d died during frame %d", r, f);
     return 0;
 }
