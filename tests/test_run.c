@@ -300,6 +300,7 @@ static void balance_case(const char *text, const char *name, double lb[3])
             run_params_default(&p);
             snprintf(p.balance, sizeof p.balance, "%s", bal[b]);
             if (b == 1) p.granularity = 16;
+            p.exclusive = b != 1;    /* assigned plans: time each node without contention */
             capture cap;
             memset(&cap, 0, sizeof cap);
             run_result res;

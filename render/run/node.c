@@ -6,7 +6,10 @@
 #include "core/mem.h"
 #include "render/job.h"
 
+#include <pthread.h>
 #include <string.h>
+
+static pthread_mutex_t turn = PTHREAD_MUTEX_INITIALIZER;   /* run_params.exclusive */
 
 static double cpu_now(const run_params *p)
 {
@@ -62,17 +65,23 @@ int run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e)
             int32_t task;
             img_rect rect;
             if (wire_get_i32(&r, &task, e) || proto_get_rect(&r, &rect, e)) break;
+            if (p->exclusive) pthread_mutex_lock(&turn);
             double c0 = cpu_now(p);
             image im;
             rc = job_render(j, frame, rect, &im, e);
             double c1 = cpu_now(p);
-            if (rc) { proto_send_error(c, RUN_MASTER, rc, e); break; }
+            if (rc) {
+                if (p->exclusive) pthread_mutex_unlock(&turn);
+                proto_send_error(c, RUN_MASTER, rc, e);
+                break;
+            }
             proto_begin(&piece, M_PIECE);
             wire_put_i32(&piece, frame);
             wire_put_i32(&piece, task);
             rc = proto_put_image(&piece, &im, p->zlib, e);
             image_fini(&im);
             double c2 = cpu_now(p);
+            if (p->exclusive) pthread_mutex_unlock(&turn);
             if (rc) { proto_send_error(c, RUN_MASTER, rc, e); break; }
             int inject = ++done_tasks == p->fail_after && comm_rank(c) == p->fail_rank;
             if (inject && p->fail_mode == 1) piece.len -= (piece.len - 9) / 2;   /* truncate */

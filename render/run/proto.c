@@ -75,6 +75,7 @@ int proto_pack_setup(wire_buf *b, const run_params *p, const run_source *s)
     wire_put_i32(b, p->fail_rank);
     wire_put_i32(b, p->fail_after);
     wire_put_i32(b, p->fail_mode);
+    wire_put_i32(b, p->exclusive);
     wire_put_i32(b, p->orbit_set);
     wire_put_i32(b, p->orbit.axis);
     wire_put_float(b, p->orbit.start_deg);
@@ -105,6 +106,9 @@ int proto_unpack_setup(wire_reader *r, run_params *p, run_source *s, mural_error
     rc |= wire_get_i32(r, &v[11], e);
     rc |= wire_get_i32(r, &v[12], e);
     rc |= wire_get_i32(r, &v[13], e);
+    int32_t excl = 0;
+    rc |= wire_get_i32(r, &excl, e);
+    p->exclusive = excl;
     rc |= wire_get_i32(r, &v[14], e);
     rc |= wire_get_i32(r, &v[15], e);
     rc |= wire_get_float(r, &p->orbit.start_deg, e);

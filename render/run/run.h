@@ -56,6 +56,10 @@ typedef struct run_params {
     /* Fault injection for tests: node rank `fail_rank`, at its `fail_after`-th task
      * (0 = never), stops dead (fail_mode 0) or sends that piece truncated (fail_mode 1). */
     int    fail_rank, fail_after, fail_mode;
+    /* For measurements in one process (tests): render nodes take turns, one task at a time,
+     * so per-task CPU times are not disturbed by nodes sharing cores.  Meaningless across
+     * processes (each has its own lock). */
+    int    exclusive;
 } run_params;
 
 /* Where the nodes get the scene: a built-in name, or the text of a scene file (relative
