@@ -287,7 +287,10 @@ static const char moving_scene[] =
 
 /* Runs static, dynamic and adaptive on a scene; lb[] gets each one's best mean LB of three
  * runs (noise on a shared machine only ever lowers a measured balance; static gets the same
- * chance).  Dynamic is judged on dedicated nodes (render/run/sf_master.c says why). */
+ * chance).  Dynamic is judged on dedicated nodes (render/run/sf_master.c says why); the
+ * assigned plans are timed with the nodes taking turns and each task's CPU time the best of
+ * five renders (run_params.exclusive, measure_reps): one task per node per frame means one
+ * noisy sample would otherwise decide a frame's balance. */
 static void balance_case(const char *text, const char *name, double lb[3])
 {
     run_source src;
@@ -300,7 +303,10 @@ static void balance_case(const char *text, const char *name, double lb[3])
             run_params_default(&p);
             snprintf(p.balance, sizeof p.balance, "%s", bal[b]);
             if (b == 1) p.granularity = 16;
-            p.exclusive = b != 1;    /* assigned plans: time each node without contention */
+            /* assigned plans: time each node without contention, best of 5 renders per task
+             * (one task per node per frame, so one noisy sample would decide the frame) */
+            p.exclusive = b != 1;
+            p.measure_reps = b != 1 ? 5 : 1;
             capture cap;
             memset(&cap, 0, sizeof cap);
             run_result res;
@@ -325,11 +331,8 @@ static void test_sort_first_skewed_balance(void **state)
     balance_case(skew_scene, "skewed", lb);
     assert_true(lb[0] < lb[1]);
     assert_true(lb[1] >= 0.85);
-    /* adaptive reaches 0.55-0.80 here on a loaded 2-core machine (one task per node per frame,
-     * so CPU-time noise and the estimate's error show in full); doc/sort-first.md has the
-     * figures.  The issue's 0.85 is not met yet: this guards against regressions only. */
     assert_true(lb[0] < lb[2]);
-    assert_true(lb[2] > 0.5);
+    assert_true(lb[2] >= 0.85);
 }
 
 static void test_sort_first_moving_balance(void **state)
@@ -340,7 +343,7 @@ static void test_sort_first_moving_balance(void **state)
     assert_true(lb[0] < lb[1]);
     assert_true(lb[1] >= 0.85);
     assert_true(lb[0] < lb[2]);
-    assert_true(lb[2] > 0.5);
+    assert_true(lb[2] >= 0.85);
 }
 
 int main(int argc, char **argv)

@@ -1,5 +1,5 @@
 /* Cost estimate: project every triangle with the frame's camera, take its screen bounding
- * box, and add it to the cost map.  Triangles with a vertex at or behind the eye plane are
+ * box and area, and add it to the cost map.  Triangles with a vertex at or behind the eye plane are
  * charged to the whole screen (rare, and the safe side).  Volumes get a uniform map. */
 #include "render/run/estimate.h"
 #include "core/camera.h"
@@ -40,6 +40,7 @@ int est_costmap(const scene *s, const mesh *meshes, int n, int frame, lb_costmap
         mat4 mvp = mat4_mul(vp, s->mesh[i].xform);
         for (size_t t = 0; t < me->ntris; t++) {
             float x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
+            float px[3] = { 0, 0, 0 }, py[3] = { 0, 0, 0 };
             int behind = 0;
             for (int k = 0; k < 3; k++) {
                 const float *p = me->pos + 3 * (size_t)me->tri[3 * t + k];
@@ -49,6 +50,8 @@ int est_costmap(const scene *s, const mesh *meshes, int n, int frame, lb_costmap
                 float sy = (1.0f - c.y / c.w) * 0.5f * (float)s->height;
                 x0 = fminf(x0, sx); x1 = fmaxf(x1, sx);
                 y0 = fminf(y0, sy); y1 = fmaxf(y1, sy);
+                px[k] = sx;
+                py[k] = sy;
             }
             img_rect r = all;
             if (!behind) {
@@ -59,7 +62,15 @@ int est_costmap(const scene *s, const mesh *meshes, int n, int frame, lb_costmap
                 r.w = (int)floorf(fminf(x1, (float)s->width - 1)) - r.x + 1;
                 r.h = (int)floorf(fminf(y1, (float)s->height - 1)) - r.y + 1;
             }
-            lb_costmap_add(m, r, EST_PRIM, EST_PIXEL);
+            /* fill cost: the pixels the triangle covers, spread over its bounding box */
+            double fill = EST_PIXEL;
+            if (!behind) {
+                double area = 0.5 * fabs((double)(px[1] - px[0]) * (py[2] - py[0]) -
+                                         (double)(px[2] - px[0]) * (py[1] - py[0]));
+                double box = (double)r.w * (double)r.h;
+                if (box > 0 && area < box) fill = EST_PIXEL * area / box;
+            }
+            lb_costmap_add(m, r, EST_PRIM, fill);
         }
     }
     lb_costmap_finish(m);

@@ -9,15 +9,16 @@
 #include "core/scene.h"
 #include "render/balance/balance.h"
 
-/* Weights measured with the rasterizer's per-tile economies (group culling, vertex cache;
- * doc/renderers.md, "Per-tile cost", tools/mural-bench-tiles and render CPU of the test
- * suite's skewed scene): a triangle costs some 50-100 ns to shade, set up and bin, a covered
- * pixel some 20 ns more to fill, and a pixel with no geometry only about 0.5 ns (clear and
- * encode; a tile no group reaches skips all vertex and setup work).  The background weight
- * was 0.3 when every call shaded and set up the whole scene.  Only ratios matter. */
+/* Weights fitted to the rasterizer with its per-tile economies (group culling, vertex cache;
+ * doc/renderers.md, "Per-tile cost"): regions of adaptive plans rendered alone, best of 15
+ * CPU times, against their estimates (doc/sort-first-balance.md, "Calibration").  A triangle
+ * counts 1; its fill counts EST_PIXEL per pixel it really covers (its projected area, spread
+ * evenly over its bounding box: the box alone overcharges the slivers near a sphere's poles,
+ * which was the largest error); a pixel with no geometry only EST_BACKGROUND.  Only ratios
+ * matter. */
 #define EST_CELL       16       /* pixels per cost-map cell side */
 #define EST_PRIM       1.0      /* one triangle */
-#define EST_PIXEL      0.2      /* one pixel of a triangle's bounding box */
+#define EST_PIXEL      3.0      /* one covered pixel */
 #define EST_BACKGROUND 0.005    /* any pixel of the screen */
 
 /* Loads the scene's meshes (none for a volume scene) and sets up the cost map.  OUT. */

@@ -70,11 +70,20 @@ int run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e)
             image im;
             rc = job_render(j, frame, rect, &im, e);
             double c1 = cpu_now(p);
+            for (int k = 1; !rc && k < p->measure_reps; k++) {     /* measurement mode */
+                image again;
+                double a0 = cpu_now(p);
+                if (job_render(j, frame, rect, &again, e) != 0) break;
+                double a1 = cpu_now(p);
+                image_fini(&again);
+                if (a1 - a0 < c1 - c0) { c0 = a0; c1 = a1; }
+            }
             if (rc) {
                 if (p->exclusive) pthread_mutex_unlock(&turn);
                 proto_send_error(c, RUN_MASTER, rc, e);
                 break;
             }
+            double render_cpu = c1 - c0, c_enc = cpu_now(p);
             proto_begin(&piece, M_PIECE);
             wire_put_i32(&piece, frame);
             wire_put_i32(&piece, task);
@@ -90,8 +99,8 @@ int run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e)
             proto_begin(&b, M_TDONE);
             wire_put_i32(&b, frame);
             wire_put_i32(&b, task);
-            wire_put_double(&b, c1 - c0);
-            wire_put_double(&b, c2 - c1);
+            wire_put_double(&b, render_cpu);
+            wire_put_double(&b, c2 - c_enc);
             wire_put_i64(&b, (int64_t)piece.len);
             rc = proto_send(c, RUN_MASTER, &b);
             if (inject && p->fail_mode == 0)

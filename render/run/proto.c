@@ -76,6 +76,7 @@ int proto_pack_setup(wire_buf *b, const run_params *p, const run_source *s)
     wire_put_i32(b, p->fail_after);
     wire_put_i32(b, p->fail_mode);
     wire_put_i32(b, p->exclusive);
+    wire_put_i32(b, p->measure_reps);
     wire_put_i32(b, p->orbit_set);
     wire_put_i32(b, p->orbit.axis);
     wire_put_float(b, p->orbit.start_deg);
@@ -109,6 +110,9 @@ int proto_unpack_setup(wire_reader *r, run_params *p, run_source *s, mural_error
     int32_t excl = 0;
     rc |= wire_get_i32(r, &excl, e);
     p->exclusive = excl;
+    int32_t reps = 0;
+    rc |= wire_get_i32(r, &reps, e);
+    p->measure_reps = reps < 1 ? 1 : reps > 100 ? 100 : reps;
     rc |= wire_get_i32(r, &v[14], e);
     rc |= wire_get_i32(r, &v[15], e);
     rc |= wire_get_float(r, &p->orbit.start_deg, e);

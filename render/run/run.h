@@ -60,6 +60,9 @@ typedef struct run_params {
      * so per-task CPU times are not disturbed by nodes sharing cores.  Meaningless across
      * processes (each has its own lock). */
     int    exclusive;
+    /* Measurement mode for shared machines: a node renders each task this many times and
+     * reports the least CPU time (the output is the first render's).  0 or 1 = once. */
+    int    measure_reps;
 } run_params;
 
 /* Where the nodes get the scene: a built-in name, or the text of a scene file (relative
