@@ -37,6 +37,7 @@ typedef struct sf_frame {
     int       ntasks, ngot;
     sf_task  *t;
     double    t_start;
+    long long bytes;         /* piece bytes the nodes sent for this frame */
 } sf_frame;
 
 typedef struct qitem { int frame, task; } qitem;
@@ -302,8 +303,9 @@ static void retire(sf *x, sf_frame *f)
             int k = snprintf(js, sizeof js,
                              "{\"frame\": %d, \"mode\": \"sort-first\", \"balance\": \"%s\", "
                              "\"tasks\": %d, \"lb\": %.4f, \"lb_dedicated\": %.4f, \"wall_s\": %.6f, "
-                             "\"nodes\": [",
-                             f->frame, x->lb->name, f->ntasks, lbv, lbd, clock_now() - f->t_start);
+                             "\"bytes\": %lld, \"nodes\": [",
+                             f->frame, x->lb->name, f->ntasks, lbv, lbd, clock_now() - f->t_start,
+                             f->bytes);
             int first = 1;
             for (int r = RUN_FIRST_NODE; r < n && k < (int)sizeof js - 100; r++) {
                 if (!m->alive[r]) continue;
@@ -376,6 +378,7 @@ static int handle(sf *x, int type, wire_reader *r, int from)
         wire_get_i64(r, &bytes, NULL);
         if (t->owner == from) { t->done = 1; t->cpu = rcpu + ecpu; }
         m->res->bytes += (unsigned long long)bytes;
+        f->bytes += (long long)bytes;
         if (x->outstanding[from] > 0) x->outstanding[from]--;
         m->last_progress = clock_now();
         int rc = feed(x);
