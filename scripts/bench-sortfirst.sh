@@ -3,7 +3,8 @@
 # per frame (raw, RLE, RLE+zlib) and parallel overhead for P = 1, 2, 4, 8 render nodes, on
 # loopback and on a network-namespace testbed shaped to 1 Gbit/s, with the baselines measured
 # in the same run (raw TCP throughput on each path, the P = 1 run).  Writes
-# $OUT/sortfirst.csv (one row per configuration), $OUT/tcp.csv and, with gnuplot, the charts
+# $OUT/sortfirst.csv (one row per configuration), $OUT/tcp.csv, $OUT/sortfirst-tables.md
+# (the tables of doc/sort-first.md) and, with gnuplot, the charts
 # (scripts/plot-sortfirst.gp).  See doc/sort-first.md, "Benchmark".
 #
 #   scripts/bench-sortfirst.sh [BUILD]        (BUILD defaults to build)
@@ -268,10 +269,45 @@ with open(outf, "w", newline="") as f:
     w = csv.writer(f)
     w.writerow(cols)
     for r in rows: w.writerow([fmt(r.get(c, "")) for c in cols])
-print("wrote %s (%d rows) and %s" % (outf, len(rows), tcpout))
+# Markdown tables for doc/sort-first.md (sortfirst-tables.md next to the CSV).
+ok = {(r["net"], r["scene"], r["P"], r["balance"], r["zlib"]): r for r in rows if r["status"] == "ok"}
+Ps = sorted({r["P"] for r in rows})
+scenes = list(dict.fromkeys(r["scene"] for r in rows))
+strats = list(dict.fromkeys(r["balance"] for r in rows if r["zlib"] == 0))
+nets = list(dict.fromkeys(r["net"] for r in rows))
+zl = max([r["zlib"] for r in rows] + [0])
+def cell(k, col, f="%.2f"):
+    r = ok.get(k)
+    return f % r[col] if r and col in r else "-"
+md = []
+def table(title, head, lines):
+    md.append("**%s**\n" % title)
+    md.append("| " + " | ".join(head) + " |")
+    md.append("|" + "---|" * len(head))
+    md.extend("| " + " | ".join(l) + " |" for l in lines)
+    md.append("")
+for sc in scenes:
+    table("%s: frames per second (frame loop)" % sc, ["net", "balance"] + ["P=%d" % p for p in Ps],
+          [[n, b + (" + zlib %d" % z if z else "")] + [cell((n, sc, p, b, z), "fps", "%.1f") for p in Ps]
+           for n in nets for (b, z) in [(b, 0) for b in strats] + ([("dynamic", zl)] if zl else [])])
+    for n in nets:
+        table("%s, %s: LB measured / LB on dedicated nodes" % (sc, n), ["balance"] + ["P=%d" % p for p in Ps],
+              [[b] + ["%s / %s" % (cell((n, sc, p, b, 0), "lb"), cell((n, sc, p, b, 0), "lb_dedicated")) for p in Ps]
+               for b in strats])
+    table("%s: KiB of tiles per frame (dynamic; raw = W x H x 4)" % sc, ["net", "codec"] + ["P=%d" % p for p in Ps],
+          [[n, c] + [(lambda r: "%.0f" % (r[col] / 1024) if r else "-")(ok.get((n, sc, p, "dynamic", z))) for p in Ps]
+           for n in nets[:1] for (c, col, z) in [("raw", "raw_bytes_per_frame", 0), ("RLE", "bytes_per_frame", 0)] +
+           ([("RLE+zlib %d" % zl, "bytes_per_frame", zl)] if zl else [])])
+    table("%s: parallel overhead, CPU(P) / CPU(1): node render+encode / whole processes (%s)" % (sc, nets[0]),
+          ["balance"] + ["P=%d" % p for p in Ps],
+          [[b] + ["%s / %s" % (cell((nets[0], sc, p, b, 0), "task_overhead"), cell((nets[0], sc, p, b, 0), "proc_overhead"))
+                  for p in Ps] for b in strats])
+md.append("Raw TCP, host 2 to host 1: " + ", ".join("%s %s MB/s" % (k, v) for k, v in tcp.items()))
+open(outf.replace(".csv", "-tables.md"), "w").write("\n".join(md) + "\n")
+print("wrote %s (%d rows), %s and %s" % (outf, len(rows), tcpout, outf.replace(".csv", "-tables.md")))
 PY
 if command -v gnuplot >/dev/null; then
-  (cd "$out" && gnuplot -e "scenes='$scenes'" "$here/scripts/plot-sortfirst.gp") && echo "charts in $out/"
+  (cd "$out" && gnuplot -e "scenes='$scenes'; nets='$(cut -f1 "$WORK/tcp.tsv" | tr '\n' ' ')'" "$here/scripts/plot-sortfirst.gp") && echo "charts in $out/"
 fi
 echo "bench-sortfirst: $((SECONDS - t_start)) s"
 exit $failed

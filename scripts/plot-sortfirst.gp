@@ -11,6 +11,8 @@
 set datafile separator ","
 if (!exists("scenes")) scenes = "mesh skewed"   # gnuplot -e "scenes='mesh'" for fewer
 ns = words(scenes)
+if (!exists("nets")) nets = "loopback netns"     # the fps chart has one column per net
+nn = words(nets)
 T = (strstrt(GPVAL_TERMINALS, "pngcairo") > 0) ? "pngcairo font 'Sans,11' linewidth 1.5" : "png"
 set terminal @T size 1100,(ns > 1 ? 820 : 460)
 set logscale x 2
@@ -21,7 +23,6 @@ set grid ytics
 set key below horizontal samplen 2 spacing 1.0 width 1
 
 sel(net, scene, bal, z) = sprintf("< awk -F, '$1 == \"%s\" && $2 == \"%s\" && $4 == \"%s\" && $5 == %d && $6 == \"ok\"' sortfirst.csv | sort -t, -k3,3n", net, scene, bal, z)
-nets = "loopback netns"
 netname(n) = (n eq "netns") ? "netns, 1 Gbit/s" : "loopback"
 strats = "static dynamic adaptive reactive"
 zl = 6
@@ -35,7 +36,7 @@ set style line 6 lc rgb "#d68910" pt 6 ps 1.1 dt 3
 
 # --- frames per second --------------------------------------------------------------------
 set output "sortfirst-fps.png"
-set multiplot layout ns,2 title "Sort-first: frames per second (frame loop only; 2 shared cores)"
+set multiplot layout ns,nn title "Sort-first: frames per second (frame loop only; 2 shared cores)"
 set ylabel "frames / s"
 set yrange [0:*]
 do for [sc in scenes] {
