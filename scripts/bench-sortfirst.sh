@@ -132,6 +132,13 @@ stop_daemons() {
   DPIDS=()
 }
 
+# link_bytes NET: bytes the hub has sent host 1 over its shaped link so far (0 on loopback):
+# with the pieces' byte count this shows the tiles really crossed the 1 Gbit/s links.
+link_bytes() {
+  if [ "$1" = netns ]; then ip netns exec mural-hub cat /sys/class/net/mvh1/statistics/tx_bytes
+  else echo 0; fi
+}
+
 # in_net NET CMD...: runs CMD where the launcher lives (host 1 for netns).
 in_net() {
   local net=$1; shift
@@ -169,9 +176,10 @@ one_run() {
   : > "$hf"
   for i in $(seq 1 $((p + 1))); do echo "${ADDRS[$i]} slots=1" >> "$hf"; done
   local zopt=(); [ "$z" -gt 0 ] && zopt=(--zlib "$z")
-  local c0 c1 rc
+  local c0 c1 rc l0 l1
   settle
   c0=$(child_ticks)
+  l0=$(link_bytes "$net")
   in_net "$net" /usr/bin/time -f "launcher_cpu %U %S" -o "$WORK/$tag.time" \
     timeout 90 "$bin/mural" render "$scene" --hostfile "$hf" --secret "$WORK/secret" --nodes "$p" \
     --balance "$bal" "${zopt[@]}" --orbit "y:0:360:$frames" --timeout 30 --quiet \
@@ -179,6 +187,7 @@ one_run() {
   rc=$?
   settle
   c1=$(child_ticks)
+  l1=$(link_bytes "$net")
   local res; res=$(grep '^mural: .* frames in' "$WORK/$tag.log" | tail -1)
   if [ $rc != 0 ] || [ -z "$res" ]; then
     echo "  $tag: FAILED (exit $rc):" >&2; tail -5 "$WORK/$tag.log" >&2
@@ -188,8 +197,9 @@ one_run() {
   fi
   local lcpu; lcpu=$(awk '/^launcher_cpu/ {print $2 + $3}' "$WORK/$tag.time")
   local size; size=$(python3 -c 'import struct,sys; d=open(sys.argv[1],"rb").read(24); print("%dx%d" % struct.unpack(">II", d[16:24]))' "$WORK/$tag/0000.png")
-  printf '%s\t%s\t%s\t%s\t%s\tok\t%s\t%s\t%s\t%s\t%s\n' "$net" "$scene" "$p" "$bal" "$z" \
-    "$res" "$WORK/$tag.jsonl" "$(echo "($c1 - $c0) / $tck" | bc -l)" "$lcpu" "$size" >> "$runs"
+  printf '%s\t%s\t%s\t%s\t%s\tok\t%s\t%s\t%s\t%s\t%s\t%s\n' "$net" "$scene" "$p" "$bal" "$z" \
+    "$res" "$WORK/$tag.jsonl" "$(echo "($c1 - $c0) / $tck" | bc -l)" "$lcpu" "$size" \
+    "$((l1 - l0))" >> "$runs"
   echo "  $tag: ${res#mural: }"
   rm -rf "${WORK:?}/$tag"
 }
@@ -238,7 +248,7 @@ for line in open(runs):
     net, scene, p, bal, z, status = a[:6]
     r = dict(net=net, scene=scene, P=int(p), balance=bal, zlib=int(z), status=status, frames=frames)
     if status == "ok":
-        res, stats, proc, lcpu, size = a[6:11]
+        res, stats, proc, lcpu, size, link = a[6:12]
         m = re.search(r"(\d+) frames in ([\d.]+) s \(([\d.]+) fps\).*mean ([\d.]+) min ([\d.]+)", res)
         L = [json.loads(s) for s in open(stats) if s.strip()]
         w_, h_ = (int(v) for v in size.split("x"))
@@ -251,7 +261,7 @@ for line in open(runs):
                  bytes_per_frame=sum(l["bytes"] for l in L) / len(L),
                  raw_bytes_per_frame=w_ * h_ * 4, tiles_per_frame=sum(l["tasks"] for l in L) / len(L),
                  task_cpu_s=task, proc_cpu_s=float(proc) + float(lcpu),
-                 tcp_MBps=float(tcp.get(net, 0) or 0))
+                 tcp_MBps=float(tcp.get(net, 0) or 0), link_bytes_per_frame=int(link) / len(L))
         r["link_share"] = (r["bytes_per_frame"] * r["fps"] / 1e6 / r["tcp_MBps"]) if r["tcp_MBps"] else 0
     rows.append(r)
 base = {(r["net"], r["scene"], r["balance"], r["zlib"]): r for r in rows if r["P"] == 1 and r["status"] == "ok"}
@@ -263,7 +273,7 @@ for r in rows:
         r["speedup_fps"] = r["fps"] / b["fps"] if b["fps"] else 0
 cols = ["net", "scene", "P", "balance", "zlib", "status", "frames", "fps", "loop_s", "lb", "lb_min",
         "lb_dedicated", "tiles_per_frame", "raw_bytes_per_frame", "bytes_per_frame", "task_cpu_s",
-        "proc_cpu_s", "task_overhead", "proc_overhead", "speedup_fps", "tcp_MBps", "link_share"]
+        "proc_cpu_s", "task_overhead", "proc_overhead", "speedup_fps", "tcp_MBps", "link_share", "link_bytes_per_frame"]
 fmt = lambda v: ("%.4g" % v) if isinstance(v, float) else str(v)
 with open(outf, "w", newline="") as f:
     w = csv.writer(f)

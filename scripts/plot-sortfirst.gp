@@ -4,7 +4,7 @@
 # Columns of sortfirst.csv (1-based): 1 net, 2 scene, 3 P, 4 balance, 5 zlib, 6 status,
 # 7 frames, 8 fps, 9 loop_s, 10 lb, 11 lb_min, 12 lb_dedicated, 13 tiles_per_frame,
 # 14 raw_bytes_per_frame, 15 bytes_per_frame, 16 task_cpu_s, 17 proc_cpu_s, 18 task_overhead,
-# 19 proc_overhead, 20 speedup_fps, 21 tcp_MBps, 22 link_share.
+# 19 proc_overhead, 20 speedup_fps, 21 tcp_MBps, 22 link_share, 23 link_bytes_per_frame.
 # Rows of one series are not adjacent in the CSV, so every series is read through awk, which
 # keeps that series' rows (status ok) in P order.
 
