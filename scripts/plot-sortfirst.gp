@@ -14,13 +14,13 @@ ns = words(scenes)
 if (!exists("nets")) nets = "loopback netns"     # the fps chart has one column per net
 nn = words(nets)
 T = (strstrt(GPVAL_TERMINALS, "pngcairo") > 0) ? "pngcairo font 'Sans,11' linewidth 1.5" : "png"
-set terminal @T size 1100,(ns > 1 ? 820 : 460)
+set terminal @T size 1200,(ns > 1 ? 820 : 460)
 set logscale x 2
 set xrange [0.8:10]
 set xtics ("1" 1, "2" 2, "4" 4, "8" 8)
 set xlabel "render nodes P"
 set grid ytics
-set key below horizontal samplen 2 spacing 1.0 width 1
+set key outside right top vertical Left reverse samplen 2 spacing 1.1
 
 sel(net, scene, bal, z) = sprintf("< awk -F, '$1 == \"%s\" && $2 == \"%s\" && $4 == \"%s\" && $5 == %d && $6 == \"ok\"' sortfirst.csv | sort -t, -k3,3n", net, scene, bal, z)
 netname(n) = (n eq "netns") ? "netns, 1 Gbit/s" : "loopback"
@@ -66,10 +66,12 @@ do for [sc in scenes] {
 unset multiplot
 
 # --- bytes per frame ------------------------------------------------------------------------
-set terminal @T size 1100,480
+set terminal @T size 1200,480
 set output "sortfirst-bytes.png"
 set multiplot layout 1,ns title "Sort-first: tile bytes sent per frame (dynamic balancing, loopback)"
 set yrange [0:*]
+set offsets 0, 0, graph 0.2, 0
+set key inside top center horizontal
 set ylabel "KiB per frame"
 do for [sc in scenes] {
     set title sc
@@ -81,7 +83,9 @@ do for [sc in scenes] {
              with linespoints ls 3 title sprintf("RLE + zlib %d", zl)
 }
 unset multiplot
-set terminal @T size 1100,(ns > 1 ? 820 : 460)
+set terminal @T size 1200,(ns > 1 ? 820 : 460)
+set offsets 0, 0, 0, 0
+set key outside right top vertical
 
 # --- parallel overhead ----------------------------------------------------------------------
 set output "sortfirst-overhead.png"
