@@ -7,6 +7,7 @@
 #include <errno.h>
 #include <poll.h>
 #include <stdarg.h>
+#include <sys/socket.h>
 #include <stdio.h>
 #include <string.h>
 #include <unistd.h>
@@ -17,6 +18,8 @@
 #include "net/auth.h"
 #include "net/hmac.h"
 #include "net/sock.h"
+
+#define VM_AUTH_TIMEOUT 10.0   /* seconds an accepted peer has to send its PAUTH */
 
 vm_state vm_g = { .lfd = -1, .launcher_conn = -1 };
 
@@ -60,14 +63,59 @@ int vm_peer_dead(uint32_t tid)
     return p && p->announced && p->nopen == 0;
 }
 
-void vm_enqueue_msg(uint32_t src, int32_t tag, uint8_t *data, size_t len)
+/* Large receive buffers are recycled: on some hosts (virtual machines especially) faulting
+ * in fresh pages for every big message costs more than the copy from the socket. */
+#define BUF_CACHE      4
+#define BUF_CACHE_MIN  ((size_t)64 << 10)
+#define BUF_CACHE_MAX  ((size_t)160 << 20)
+static struct { uint8_t *p; size_t cap; } bcache[BUF_CACHE];
+
+uint8_t *vm_buf_get(size_t len, size_t *cap)
+{
+    int best = -1;
+    if (len >= BUF_CACHE_MIN)
+        for (int i = 0; i < BUF_CACHE; i++)
+            if (bcache[i].p && bcache[i].cap >= len && bcache[i].cap / 2 <= len &&
+                (best < 0 || bcache[i].cap < bcache[best].cap))
+                best = i;
+    if (best >= 0) {
+        uint8_t *p = bcache[best].p;
+        *cap = bcache[best].cap;
+        bcache[best].p = NULL;
+        return p;
+    }
+    *cap = len;
+    return mem_alloc(len);
+}
+
+void vm_buf_put(uint8_t *p, size_t cap)
+{
+    if (!p) return;
+    size_t total = cap;
+    int slot = -1;
+    for (int i = 0; i < BUF_CACHE; i++) {
+        if (bcache[i].p) total += bcache[i].cap;
+        else if (slot < 0) slot = i;
+    }
+    if (cap < BUF_CACHE_MIN || slot < 0 || total > BUF_CACHE_MAX) { mem_free(p); return; }
+    bcache[slot].p = p;
+    bcache[slot].cap = cap;
+}
+
+void vm_buf_drop_all(void)
+{
+    for (int i = 0; i < BUF_CACHE; i++) { mem_free(bcache[i].p); bcache[i].p = NULL; }
+}
+
+void vm_enqueue_msg(uint32_t src, int32_t tag, uint8_t *data, size_t len, size_t cap)
 {
     vm_msg *m = mem_calloc(1, sizeof *m);
-    if (!m) { mem_free(data); return; }   /* out of memory: the message is lost, logged */
+    if (!m) { vm_buf_put(data, cap); return; }   /* out of memory: the message is lost */
     m->src = (int)src;
     m->tag = tag;
     m->len = len;
     m->data = data;
+    m->cap = cap;
     wire_reader_init(&m->rd, data, len);
     if (vm_g.qtail) vm_g.qtail->next = m; else vm_g.qhead = m;
     vm_g.qtail = m;
@@ -121,6 +169,7 @@ int vmc_queue(int ci, int type, int32_t tag, uint32_t src, uint32_t dst, const v
     }
     it->cur = it->iov;
     it->ncur = k;
+    it->autofree = copy;
     if (c->qtail) c->qtail->next = it; else c->qhead = it;
     c->qtail = it;
     if (out) *out = it;
@@ -143,11 +192,11 @@ static void conn_close(int ci, const char *why)
     close(c->fd);
     c->fd = -1;
     c->closed = 1;
-    mem_free(c->pay);
+    vm_buf_put(c->pay, c->paycap);
     c->pay = NULL;
     for (outitem *it = c->qhead, *nx; it; it = nx) {
         nx = it->next;
-        if (it->owned) free_item(it); else it->done = MURAL_ECLOSED;   /* waiter frees it */
+        if (it->autofree) free_item(it); else it->done = MURAL_ECLOSED;   /* waiter frees it */
     }
     c->qhead = c->qtail = NULL;
     if (c->kind == CK_DAEMON) {
@@ -249,7 +298,7 @@ static int on_frame(int ci, uint8_t *p)
     switch (h.type) {
     case FRAME_MSG:
         if (h.dst != vm_g.tid || h.tag < 0) { mem_free(p); return MURAL_EPROTO; }
-        vm_enqueue_msg(h.src, h.tag, p, h.len);
+        vm_enqueue_msg(h.src, h.tag, p, h.len, c->paycap);
         return 0;
     case FRAME_ADDR: case FRAME_GREPLY: case FRAME_SPAWNED:
         vm_store_reply(h.tag, h.type, p, h.len);
@@ -298,7 +347,7 @@ static void on_readable(int ci)
             if (!rc && c->state != CS_READY && c->h.len > FRAME_MAX_AUTH) rc = MURAL_ERANGE;
             if (rc) { conn_close(ci, err_text(&e, rc)); return; }
             c->npay = 0;
-            c->pay = mem_alloc(c->h.len);
+            c->pay = vm_buf_get(c->h.len, &c->paycap);
             if (!c->pay) { conn_close(ci, "out of memory"); return; }
         } else {
             c->npay += (size_t)r;
@@ -307,8 +356,12 @@ static void on_readable(int ci)
             uint8_t *p = c->pay;
             c->pay = NULL;
             c->nhdr = 0;
+            size_t len = c->h.len;
             int rc = on_frame(ci, p);
             if (rc) { conn_close(ci, err_str(rc)); return; }
+            /* After a big frame let the receiver consume it, so its buffer is recycled
+             * instead of the next big one needing fresh memory. */
+            if (len >= BUF_CACHE_MIN) return;
         }
     }
 }
@@ -324,7 +377,7 @@ static void on_writable(int ci)
         if (rc) { conn_close(ci, err_str(rc)); return; }
         c->qhead = it->next;
         if (!c->qhead) c->qtail = NULL;
-        if (it->owned) free_item(it); else it->done = 1;
+        if (it->autofree) free_item(it); else it->done = 1;
     }
 }
 
@@ -335,6 +388,7 @@ static void on_accept(void)
     int ci = vmc_add(fd, CK_PEER, CS_WAIT_AUTH, 0);
     if (ci < 0) { close(fd); return; }
     vconn *c = &vm_g.conns[ci];
+    c->since = clock_now();
     if (auth_random(c->nonce, sizeof c->nonce, NULL) != 0 ||
         vmc_queue(ci, FRAME_PCHAL, 0, vm_g.tid, 0, c->nonce, sizeof c->nonce, NULL, 0, 1, NULL))
         conn_close(ci, "cannot challenge");
@@ -347,14 +401,18 @@ int vmc_pump(double timeout)
     int *idx = mem_alloc_array((size_t)n, sizeof *idx);
     if (!pf || !idx) { mem_free(pf); mem_free(idx); return MURAL_ENOMEM; }
     if (vm_g.lfd >= 0) { pf[np].fd = vm_g.lfd; pf[np].events = POLLIN; idx[np++] = -1; }
+    double now = clock_now();
     for (int i = 0; i < vm_g.nconn; i++) {
         vconn *c = &vm_g.conns[i];
+        if (!c->closed && c->state == CS_WAIT_AUTH && now - c->since > VM_AUTH_TIMEOUT)
+            conn_close(i, "no authentication in time");
         if (c->closed) continue;
         pf[np].fd = c->fd;
         pf[np].events = (short)(POLLIN | (c->qhead && c->state != CS_WAIT_CHAL ? POLLOUT : 0));
         idx[np++] = i;
     }
-    int ms = timeout < 0 ? -1 : (int)(timeout * 1000 + 0.999);
+    if (timeout < 0 || timeout > 1.0) timeout = 1.0;   /* wake to enforce VM_AUTH_TIMEOUT */
+    int ms = (int)(timeout * 1000 + 0.999);
     int r = poll(pf, (nfds_t)np, ms);
     if (r < 0 && errno != EINTR) { mem_free(pf); mem_free(idx); return MURAL_ESYS; }
     for (int k = 0; r > 0 && k < np; k++) {
@@ -365,6 +423,7 @@ int vmc_pump(double timeout)
     }
     mem_free(pf);
     mem_free(idx);
+    if (vm_g.launcher && vm_g.srv) vms_idle();   /* spawns asked for by tasks */
     return 0;
 }
 
@@ -440,6 +499,36 @@ void vm_close_all(double flush_timeout)
             if (!vm_g.conns[i].closed && vm_g.conns[i].qhead) pending = 1;
         if (!pending || clock_now() >= end) break;
         vmc_pump(0.05);
+    }
+    /* Graceful close: send FIN, then read (and drop) until the peer closes too.  Closing a
+     * socket with unread data (a late DEAD notice, say) makes the kernel send RST, and an RST
+     * can destroy our last message still unread in the peer's receive queue. */
+    int open = 0;
+    for (int i = 0; i < vm_g.nconn; i++)
+        if (!vm_g.conns[i].closed) { shutdown(vm_g.conns[i].fd, SHUT_WR); open++; }
+    end = clock_now() + (vm_g.launcher ? 0.5 : 2.0);
+    while (open > 0 && clock_now() < end) {
+        struct pollfd pf[64];
+        int idx[64], np = 0;
+        for (int i = 0; i < vm_g.nconn && np < 64; i++)
+            if (!vm_g.conns[i].closed) { pf[np].fd = vm_g.conns[i].fd; pf[np].events = POLLIN; idx[np++] = i; }
+        if (poll(pf, (nfds_t)np, 50) < 0 && errno != EINTR) break;
+        for (int k = 0; k < np; k++) {
+            if (!pf[k].revents) continue;
+            char junk[65536];
+            ssize_t r = read(pf[k].fd, junk, sizeof junk);
+            if (r == 0 || (r < 0 && errno != EAGAIN && errno != EINTR)) {
+                vconn *c = &vm_g.conns[idx[k]];
+                close(c->fd);
+                c->fd = -1;
+                c->closed = 1;
+                mem_free(c->pay);
+                c->pay = NULL;
+                for (outitem *it = c->qhead, *nx; it; it = nx) { nx = it->next; free_item(it); }
+                c->qhead = c->qtail = NULL;
+                open--;
+            }
+        }
     }
     for (int i = 0; i < vm_g.nconn; i++) {
         vconn *c = &vm_g.conns[i];

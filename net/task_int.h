@@ -28,15 +28,17 @@ typedef struct outitem {
     struct iovec iov[3], *cur;
     int ncur;
     uint8_t *owned;               /* payload copy to free, or NULL */
+    int autofree;                 /* copied frame: freed once written (nobody waits) */
     int done;                     /* 1 written, <0 failed */
 } outitem;
 
 typedef struct vconn {
     int fd, kind, state, closed;
+    double since;                 /* clock_now() when accepted (drop if never authenticated) */
     uint32_t peer;                /* tid (CK_PEER) or host index (CK_DAEMON) */
     uint8_t nonce[16];            /* acceptor: the challenge sent */
     uint8_t hdr[FRAME_HDR];
-    size_t nhdr, npay;
+    size_t nhdr, npay, paycap;
     frame_hdr h;
     uint8_t *pay;
     outitem *qhead, *qtail;
@@ -101,7 +103,10 @@ int     vmc_pump(double timeout);
 int     vmc_wait_item(int c, outitem *it);
 vpeer  *vm_peer(uint32_t tid, int create);
 int     vm_peer_dead(uint32_t tid);
-void    vm_enqueue_msg(uint32_t src, int32_t tag, uint8_t *data, size_t len);
+void    vm_enqueue_msg(uint32_t src, int32_t tag, uint8_t *data, size_t len, size_t cap);
+uint8_t *vm_buf_get(size_t len, size_t *cap);
+void    vm_buf_put(uint8_t *p, size_t cap);
+void    vm_buf_drop_all(void);
 void    vm_close_all(double flush_timeout);
 int     vm_request(int c, int type, const void *p, size_t n, int reply_type, double timeout,
                    vreply **out);
@@ -124,6 +129,9 @@ void    vms_death(uint32_t tid, int kind, int code);
 void    vms_host_lost(int host);
 void    vms_registered(uint32_t tid);
 int     vms_group_local(int op, const char *name, int count, int32_t id);
+int     vms_spawn_for(uint32_t parent, const char *program, char *const argv[], int host,
+                      int n, int *tids);
+void    vms_idle(void);
 int     vms_notify_local(uint32_t watcher, int what, int tag, const int *list, int n);
 
 #endif

@@ -52,6 +52,7 @@ int vm_attach(void)
     vm_g.tid = (uint32_t)strtoul(tid, NULL, 10);
     vm_g.parent = par ? (uint32_t)strtoul(par, NULL, 10) : VM_LAUNCHER_TID;
     vm_g.nhosts = nh ? atoi(nh) : 0;
+    if (vm_g.nhosts < 0 || vm_g.nhosts > HOSTFILE_MAX_HOSTS) vm_g.nhosts = 0;
     char host[64];
     const char *colon = strrchr(ses, ':');
     if (!colon || colon == ses || (size_t)(colon - ses) >= sizeof host || vm_g.tid == 0)
@@ -75,6 +76,12 @@ int vm_attach(void)
     vm_g.launcher_conn = ci;
     wire_buf_init(&vm_g.sbuf);
     vm_g.up = 1;
+    /* Tasks know how many hosts there are, not their names (vm_config). */
+    if (vm_g.nhosts && !(vm_g.hosts = mem_calloc((size_t)vm_g.nhosts, sizeof *vm_g.hosts))) {
+        vm_exit();
+        return vm_set_err(MURAL_ENOMEM, "out of memory");
+    }
+    for (int h = 0; h < vm_g.nhosts; h++) vm_g.hosts[h].alive = 1;
     double end = clock_now() + VM_CONNECT_TIMEOUT;
     while (vm_g.conns[ci].state != CS_READY) {
         if (vm_g.conns[ci].closed || clock_now() > end) {
@@ -97,6 +104,7 @@ void vm_exit(void)
     for (vm_msg *m = vm_g.qhead, *nx; m; m = nx) { nx = m->next; vm_msg_free(m); }
     for (vreply *r = vm_g.replies, *nx; r; r = nx) { nx = r->next; vm_reply_free(r); }
     vms_free();
+    vm_buf_drop_all();
     mem_free(vm_g.peers);
     wire_buf_fini(&vm_g.sbuf);
     hostfile_free(&vm_g.hf);
@@ -107,6 +115,17 @@ void vm_exit(void)
     memset(&vm_g, 0, sizeof vm_g);
     vm_g.lfd = -1;
     vm_g.launcher_conn = -1;
+}
+
+int vm_halt(void)
+{
+    if (!vm_g.up) return vm_set_err(MURAL_EINVAL, "no session");
+    if (!vm_g.launcher) return vm_set_err(MURAL_EUNSUP, "only the launcher can halt the daemons");
+    for (int h = 0; h < vm_g.nhosts; h++)
+        if (vm_g.daemon_conn[h] >= 0)
+            vmc_queue(vm_g.daemon_conn[h], FRAME_HALT, 0, vm_g.tid, 0, NULL, 0, NULL, 0, 1, NULL);
+    vm_exit();
+    return 0;
 }
 
 wire_buf *vm_initsend(void)
@@ -173,7 +192,7 @@ static int send_to(uint32_t tid, int tag, const void *extra, size_t extra_len)
         if (!d) return MURAL_ENOMEM;
         if (vm_g.sbuf.len) memcpy(d, vm_g.sbuf.data, vm_g.sbuf.len);
         if (extra_len) memcpy(d + vm_g.sbuf.len, extra, extra_len);
-        vm_enqueue_msg(tid, tag, d, n);
+        vm_enqueue_msg(tid, tag, d, n, n);
         return 0;
     }
     int ci = -1, rc = conn_for(tid, &ci);
@@ -257,7 +276,7 @@ int vm_probe(int src, int tag)
 void vm_msg_free(vm_msg *m)
 {
     if (!m) return;
-    mem_free(m->data);
+    vm_buf_put(m->data, m->cap);
     mem_free(m);
 }
 

@@ -1,11 +1,17 @@
 /* The min/max brick grid for empty-space skipping (presence acceleration).
  *
  * Brick (bx,by,bz) covers cells [hlo + b*B, hlo + (b+1)*B) of the held box on each axis (a
- * cell spans samples c..c+1), so its min and max are taken over samples
- * hlo + b*B .. hlo + (b+1)*B inclusive (clipped): every trilinear value inside the brick lies
- * in [min, max].  Per transfer function, a brick is empty when the function's largest opacity
- * over that range (tf_max_opacity, slightly widened against rounding) is zero; then every
- * sample in the brick contributes exactly nothing and the marcher may step over it. */
+ * cell spans samples c..c+1).  Its min and max are taken over samples
+ * hlo + b*B - 1 .. hlo + (b+1)*B + 1 (clipped): the brick's own samples plus an apron of one,
+ * so they bound every trilinear value in the brick's cells AND in the cells next to it.  The
+ * apron is what makes skipping exact: the marcher decides from the double-precision ray
+ * that a run of samples lies in the brick, but each sample's cell comes from its float
+ * position, which rounding can put one cell outside; that cell is still covered.  Per
+ * transfer function a brick is empty when the function's largest opacity over the range
+ * (tf_max_opacity, slightly widened against rounding) is zero; then every sample there
+ * contributes exactly nothing and the marcher may step over it.  A brick holding a NaN gets
+ * the range (-inf, inf), so it is never skipped (a NaN sample looks up the table's first
+ * entry). */
 #include "render/volume/vr_internal.h"
 #include "core/mem.h"
 
@@ -21,17 +27,19 @@
         const T *d = (const T *)v->data;                                                 \
         T lo = d[((long)(s0[2] - v->lo[2]) * ny + (s0[1] - v->lo[1])) * nx +             \
                  (s0[0] - v->lo[0])], hi = lo;                                           \
+        int bad = 0;                                                                     \
         for (int k = s0[2]; k <= s1[2]; k++)                                             \
             for (int j = s0[1]; j <= s1[1]; j++) {                                       \
                 const T *row = d + ((long)(k - v->lo[2]) * ny + (j - v->lo[1])) * nx;    \
                 for (int i = s0[0]; i <= s1[0]; i++) {                                   \
                     T x = row[i - v->lo[0]];                                             \
+                    bad |= x != x;                                                       \
                     if (x < lo) lo = x;                                                  \
                     if (x > hi) hi = x;                                                  \
                 }                                                                        \
             }                                                                            \
-        *mn = (float)lo;                                                                 \
-        *mx = (float)hi;                                                                 \
+        *mn = bad ? -INFINITY : (float)lo;                                               \
+        *mx = bad ? INFINITY : (float)hi;                                                \
     }
 
 DEF_MINMAX(minmax_u8, uint8_t)
@@ -41,7 +49,7 @@ DEF_MINMAX(minmax_f32, float)
 int vr_bricks_create(const volume *v, int brick, vr_bricks **out, mural_error *e)
 {
     *out = NULL;
-    if (brick == 0) brick = 8;
+    if (brick == 0) brick = VR_BRICK_DEFAULT;
     int shift = brick == 4 ? 2 : brick == 8 ? 3 : brick == 16 ? 4 : brick == 32 ? 5 : -1;
     if (shift < 0) return err_set(e, MURAL_EINVAL, "bricks: side %d is not 4, 8, 16 or 32", brick);
     if (!v || !v->data || !volume_type_size(v->type))
@@ -76,8 +84,9 @@ int vr_bricks_create(const volume *v, int brick, vr_bricks **out, mural_error *e
             for (int bx = 0; bx < b->nb[0]; bx++, ix++) {
                 int bi[3] = { bx, by, bz }, s0[3], s1[3];
                 for (int a = 0; a < 3; a++) {
-                    s0[a] = v->lo[a] + bi[a] * brick;
-                    s1[a] = s0[a] + brick;
+                    s0[a] = v->lo[a] + bi[a] * brick - 1;
+                    s1[a] = s0[a] + brick + 2;
+                    if (s0[a] < v->lo[a]) s0[a] = v->lo[a];
                     if (s1[a] > v->hi[a] - 1) s1[a] = v->hi[a] - 1;
                     if (s0[a] > s1[a]) s0[a] = s1[a];
                 }
@@ -106,6 +115,7 @@ int vr_bricks_empty(const vr_bricks *b, const tf1d *tf, float slop, unsigned cha
     for (size_t i = 0; i < n; i++) {
         float lo = b->mn[i], hi = b->mx[i];
         float s = slop + (fabsf(lo) > fabsf(hi) ? fabsf(lo) : fabsf(hi)) * 4 * FLT_EPSILON;
+        if (!isfinite(s)) s = 0;
         lo -= s;
         hi += s;
         /* values outside [tf->lo, tf->hi] look up the end entries: clamp the range into the
