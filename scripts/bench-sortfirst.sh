@@ -12,8 +12,9 @@
 # Environment (defaults in brackets): OUT [doc/bench], FRAMES [12] (orbit y:0:360:FRAMES),
 # PS ["1 2 4 8"], SCENES ["mesh skewed"], STRATS ["static dynamic adaptive reactive"],
 # NETS ["loopback netns"] (netns needs root and iproute2; skipped otherwise), ZLIB [6] (level
-# of the RLE+zlib runs, made with dynamic balancing), RATE [1gbit], BUDGET [540] seconds for
-# all runs (the rest are skipped and the CSV says so).
+# of the RLE+zlib runs, made with dynamic balancing), GRAN [16] (an extra dynamic series with
+# GRAN tiles per node instead of the default 4, labelled dynamic-gGRAN; 0 = none), RATE [1gbit],
+# BUDGET [540] seconds for all runs (the rest are skipped and the CSV says so).
 #
 # Layout: one murald per "host" with slots=1; for P nodes the hostfile lists hosts 1..P+1, so
 # the collector lands on host 1 (with the launcher) and render node k on host k+1.  Loopback:
@@ -38,6 +39,7 @@ nets=${NETS:-"loopback netns"}
 zlevel=${ZLIB:-6}
 rate=${RATE:-1gbit}
 budget=${BUDGET:-540}
+gran=${GRAN:-16}
 for t in python3 "$bin/mural" "$bin/murald" "$bin/mural-node" "$bin/mural-bench-tcp"; do
   command -v "$t" >/dev/null || { echo "bench-sortfirst: needs $t" >&2; exit 2; }
 done
@@ -176,13 +178,17 @@ one_run() {
   : > "$hf"
   for i in $(seq 1 $((p + 1))); do echo "${ADDRS[$i]} slots=1" >> "$hf"; done
   local zopt=(); [ "$z" -gt 0 ] && zopt=(--zlib "$z")
+  local mbal=$bal
+  case $bal in     # NAME-gR: strategy NAME with R tiles per node
+    *-g*) zopt+=(--granularity "${bal##*-g}"); mbal=${bal%-g*} ;;
+  esac
   local c0 c1 rc l0 l1
   settle
   c0=$(child_ticks)
   l0=$(link_bytes "$net")
   in_net "$net" /usr/bin/time -f "launcher_cpu %U %S" -o "$WORK/$tag.time" \
     timeout 90 "$bin/mural" render "$scene" --hostfile "$hf" --secret "$WORK/secret" --nodes "$p" \
-    --balance "$bal" "${zopt[@]}" --orbit "y:0:360:$frames" --timeout 30 --quiet \
+    --balance "$mbal" "${zopt[@]}" --orbit "y:0:360:$frames" --timeout 30 --quiet \
     -o "$WORK/$tag/%04d.png" --stats "$WORK/$tag.jsonl" 2> "$WORK/$tag.log"
   rc=$?
   settle
@@ -226,6 +232,7 @@ for net in $nets; do
     for p in $ps; do
       for bal in $strats; do one_run "$net" "$scene" "$p" "$bal" 0; done
       one_run "$net" "$scene" "$p" dynamic "$zlevel"
+      [ "$gran" -gt 0 ] && one_run "$net" "$scene" "$p" "dynamic-g$gran" 0
     done
   done
   stop_daemons

@@ -24,15 +24,16 @@ set key outside right top vertical Left reverse samplen 2 spacing 1.1
 
 sel(net, scene, bal, z) = sprintf("< awk -F, '$1 == \"%s\" && $2 == \"%s\" && $4 == \"%s\" && $5 == %d && $6 == \"ok\"' sortfirst.csv | sort -t, -k3,3n", net, scene, bal, z)
 netname(n) = (n eq "netns") ? "netns, 1 Gbit/s" : "loopback"
-strats = "static dynamic adaptive reactive"
+strats = "static dynamic adaptive reactive dynamic-g16"
+nst = words(strats)
 zl = 6
 
 set style line 1 lc rgb "#c0392b" pt 7 ps 1.1
 set style line 2 lc rgb "#2471a3" pt 5 ps 1.1
 set style line 3 lc rgb "#229954" pt 9 ps 1.3
 set style line 4 lc rgb "#8e44ad" pt 11 ps 1.3
-set style line 5 lc rgb "#555555" pt 13 ps 1.1 dt 2
-set style line 6 lc rgb "#d68910" pt 6 ps 1.1 dt 3
+set style line 5 lc rgb "#d68910" pt 6 ps 1.1
+set style line 6 lc rgb "#555555" pt 13 ps 1.1 dt 2
 
 # --- frames per second --------------------------------------------------------------------
 set output "sortfirst-fps.png"
@@ -42,10 +43,10 @@ set yrange [0:*]
 do for [sc in scenes] {
     do for [n in nets] {
         set title sprintf("%s, %s", sc, netname(n))
-        plot for [i=1:4] sel(n, sc, word(strats, i), 0) using 3:8 \
+        plot for [i=1:nst] sel(n, sc, word(strats, i), 0) using 3:8 \
                  with linespoints ls i title word(strats, i), \
              sel(n, sc, "dynamic", zl) using 3:8 \
-                 with linespoints ls 5 title "dynamic + zlib"
+                 with linespoints ls 6 title "dynamic + zlib"
     }
 }
 unset multiplot
@@ -57,10 +58,10 @@ set yrange [0:1.05]
 set ylabel "LB (1 = perfect)"
 do for [sc in scenes] {
     set title sprintf("%s: measured (shared cores)", sc)
-    plot for [i=1:4] sel("loopback", sc, word(strats, i), 0) using 3:10 \
+    plot for [i=1:nst] sel("loopback", sc, word(strats, i), 0) using 3:10 \
              with linespoints ls i title word(strats, i)
     set title sprintf("%s: plan replayed on dedicated nodes", sc)
-    plot for [i=1:4] sel("loopback", sc, word(strats, i), 0) using 3:12 \
+    plot for [i=1:nst] sel("loopback", sc, word(strats, i), 0) using 3:12 \
              with linespoints ls i title word(strats, i)
 }
 unset multiplot
@@ -76,7 +77,7 @@ set ylabel "KiB per frame"
 do for [sc in scenes] {
     set title sc
     plot sel("loopback", sc, "dynamic", 0) using 3:($14 / 1024) \
-             with linespoints ls 5 title "raw RGBA (W x H x 4)", \
+             with linespoints ls 6 title "raw RGBA (W x H x 4)", \
          sel("loopback", sc, "dynamic", 0) using 3:($15 / 1024) \
              with linespoints ls 2 title "RLE", \
          sel("loopback", sc, "dynamic", zl) using 3:($15 / 1024) \
@@ -94,11 +95,11 @@ set yrange [0:*]
 do for [sc in scenes] {
     set title sprintf("%s: render + encode CPU of the nodes", sc)
     set ylabel "CPU(P) / CPU(1)"
-    plot for [i=1:4] sel("loopback", sc, word(strats, i), 0) using 3:18 \
+    plot for [i=1:nst] sel("loopback", sc, word(strats, i), 0) using 3:18 \
              with linespoints ls i title word(strats, i), \
          1 with lines lc rgb "#999999" dt 2 notitle
     set title sprintf("%s: whole processes (nodes, collector, launcher)", sc)
-    plot for [i=1:4] sel("loopback", sc, word(strats, i), 0) using 3:19 \
+    plot for [i=1:nst] sel("loopback", sc, word(strats, i), 0) using 3:19 \
              with linespoints ls i title word(strats, i), \
          1 with lines lc rgb "#999999" dt 2 notitle
 }
