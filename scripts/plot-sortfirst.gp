@@ -70,10 +70,10 @@ unset multiplot
 set terminal @T size 1200,480
 set output "sortfirst-bytes.png"
 set multiplot layout 1,ns title "Sort-first: tile bytes sent per frame (dynamic balancing, loopback)"
-set yrange [0:*]
-set offsets 0, 0, graph 0.2, 0
+set logscale y
+set yrange [5:5000]
 set key inside top center horizontal
-set ylabel "KiB per frame"
+set ylabel "KiB per frame (log scale)"
 do for [sc in scenes] {
     set title sc
     plot sel("loopback", sc, "dynamic", 0) using 3:($14 / 1024) \
@@ -85,7 +85,7 @@ do for [sc in scenes] {
 }
 unset multiplot
 set terminal @T size 1200,(ns > 1 ? 820 : 460)
-set offsets 0, 0, 0, 0
+unset logscale y
 set key outside right top vertical
 
 # --- parallel overhead ----------------------------------------------------------------------
