@@ -19,12 +19,12 @@
 # Layout: one murald per "host" with slots=1; for P nodes the hostfile lists hosts 1..P+1, so
 # the collector lands on host 1 (with the launcher) and render node k on host k+1.  Loopback:
 # the hosts are daemons on 127.0.0.1 at different ports.  netns: host I is the namespace
-# mural-hI of scripts/netns-testbed.sh, its daemon bound to 10.250.0.I:7421; the launcher runs
-# in mural-h1, so every piece crosses two shaped links (node -> hub -> host 1).
+# muraltb-hI of scripts/netns-testbed.sh, its daemon bound to 10.250.0.I:7421; the launcher runs
+# in muraltb-h1, so every piece crosses two shaped links (node -> hub -> host 1).
 #
 # Cleanup: the EXIT trap stops exactly the daemons and listeners this script started (by pid,
 # then SIGKILL to their process groups) and deletes the namespaces it created, also when a
-# run fails or the script is interrupted.  It refuses to start the netns part if mural-*
+# run fails or the script is interrupted.  It refuses to start the netns part if muraltb-*
 # namespaces already exist (someone else's testbed).
 set -u
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -112,7 +112,7 @@ start_daemons() {
       ADDRS+=("127.0.0.1:$port")
     else
       port=7421
-      ip netns exec "mural-h$i" setsid "$bin/murald" --foreground --bind "10.250.0.$i" --port $port \
+      ip netns exec "muraltb-h$i" setsid "$bin/murald" --foreground --bind "10.250.0.$i" --port $port \
         --secret "$WORK/secret" --programs "$bin" --log "$WORK/$1-murald-$i.log" &
       pid=$!; sleep 0.15
       ADDRS+=("10.250.0.$i:$port")
@@ -137,14 +137,14 @@ stop_daemons() {
 # link_bytes NET: bytes the hub has sent host 1 over its shaped link so far (0 on loopback):
 # with the pieces' byte count this shows the tiles really crossed the 1 Gbit/s links.
 link_bytes() {
-  if [ "$1" = netns ]; then ip netns exec mural-hub cat /sys/class/net/mvh1/statistics/tx_bytes
+  if [ "$1" = netns ]; then ip netns exec muraltb-hub cat /sys/class/net/mvh1/statistics/tx_bytes
   else echo 0; fi
 }
 
 # in_net NET CMD...: runs CMD where the launcher lives (host 1 for netns).
 in_net() {
   local net=$1; shift
-  if [ "$net" = netns ]; then ip netns exec mural-h1 "$@"; else "$@"; fi
+  if [ "$net" = netns ]; then ip netns exec muraltb-h1 "$@"; else "$@"; fi
 }
 
 # tcp_baseline NET: raw TCP MB/s from host 2 to host 1 (the path a piece takes).
@@ -153,11 +153,11 @@ tcp_baseline() {
   if [ "$net" = loopback ]; then
     mbs=$("$bin/mural-bench-tcp" --mib 256 | sed -n 's/^tcp: .*: \([0-9.]*\) MB\/s$/\1/p')
   else
-    ip netns exec mural-h1 setsid timeout 30 "$bin/mural-bench-tcp" --listen 10.250.0.1:7499 \
+    ip netns exec muraltb-h1 setsid timeout 30 "$bin/mural-bench-tcp" --listen 10.250.0.1:7499 \
       > "$WORK/tcp-listen.out" &
     local lp=$!
     PIDS+=("$lp")
-    mbs=$(ip netns exec mural-h2 timeout 30 "$bin/mural-bench-tcp" --send 10.250.0.1:7499 --mib 64 |
+    mbs=$(ip netns exec muraltb-h2 timeout 30 "$bin/mural-bench-tcp" --send 10.250.0.1:7499 --mib 64 |
           sed -n 's/^tcp: .*: \([0-9.]*\) MB\/s$/\1/p')
     [ -n "$mbs" ] || kill -TERM -- "-$lp" 2>/dev/null
     wait "$lp" 2>/dev/null
@@ -217,8 +217,8 @@ for net in $nets; do
     if [ "$(id -u)" != 0 ] || ! command -v ip >/dev/null; then
       echo "== netns: skipped (needs root and iproute2)"; continue
     fi
-    if ip netns list | grep -qE '^mural-(hub|h[0-9]+)( |$)'; then
-      echo "== netns: skipped (mural-* namespaces already exist: someone else's testbed)"; continue
+    if ip netns list | grep -qE '^muraltb-(hub|h[0-9]+)( |$)'; then
+      echo "== netns: skipped (muraltb-* namespaces already exist: someone else's testbed)"; continue
     fi
     NETNS_UP=1
     bash "$here/scripts/netns-testbed.sh" up "$nhosts" "$rate" || { failed=1; continue; }

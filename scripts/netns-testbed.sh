@@ -4,12 +4,12 @@
 # Hosts get 10.250.0.1..N; those addresses exist only inside the namespaces this script makes
 # (nothing leaves the machine).  Needs root and iproute2.
 #
-#   netns-testbed.sh up N [RATE]     create mural-hub and mural-h1..hN (RATE e.g. 1gbit)
+#   netns-testbed.sh up N [RATE]     create muraltb-hub and muraltb-h1..hN (RATE e.g. 1gbit)
 #   netns-testbed.sh down            delete every namespace this script made
 #   netns-testbed.sh exec I CMD...   run CMD inside host I
 #   netns-testbed.sh addr I          print host I's address
 set -eu
-pfx=mural
+pfx=muraltb
 cmd=${1:-}; shift || true
 addr() { echo "10.250.0.$1"; }
 case "$cmd" in
