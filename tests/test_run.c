@@ -41,6 +41,7 @@ typedef struct capture {
     char  last_event[512];
     double lb_sum;
     int    nstats;
+    int    stats_ok;     /* stats lines that carry every per-node field */
 } capture;
 
 static int cap_frame(void *ud, int frame, const image *im, mural_error *e)
@@ -59,6 +60,9 @@ static void cap_stats(void *ud, const char *js)
     capture *c = ud;
     const char *p = strstr(js, "\"lb\": ");
     if (p) { c->lb_sum += atof(p + 6); c->nstats++; }
+    if (strstr(js, "\"nodes\": [{\"rank\": ") && strstr(js, "\"render_s\": ") &&
+        strstr(js, "\"encode_s\": ") && strstr(js, "\"tiles\": ") && strstr(js, "\"bytes\": "))
+        c->stats_ok++;
 }
 
 static void cap_event(void *ud, const char *text)
@@ -185,6 +189,7 @@ static void test_sort_first_exact(void **state)
             assert_int_equal(res.frames, nf);
             assert_frames_equal(&cap, ref, nf, what);
             assert_int_equal(cap.nstats, nf);
+            assert_int_equal(cap.stats_ok, nf);
             cap_free(&cap);
         }
     for (int f = 0; f < nf; f++) image_fini(&ref[f]);

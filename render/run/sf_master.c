@@ -30,6 +30,8 @@ typedef struct sf_task {
     unsigned char done, got;
     int      tries;          /* collector rejections */
     double   cpu;            /* measured by the node (render + encode) */
+    double   render, encode; /* the two parts */
+    long long bytes;         /* piece bytes sent */
 } sf_task;
 
 typedef struct sf_frame {
@@ -279,13 +281,21 @@ static void retire(sf *x, sf_frame *f)
 {
     run_master_ctx *m = x->m;
     int n = m->nranks;
-    double *cpu = mem_calloc((size_t)n, sizeof *cpu);
+    double *cpu = mem_calloc((size_t)n * 3, sizeof *cpu);   /* cpu, render, encode */
+    long long *bytes = mem_calloc((size_t)n, sizeof *bytes);
     int *tiles = mem_calloc((size_t)n, sizeof *tiles);
-    if (cpu && tiles) {
+    size_t jcap = 512 + (size_t)n * 192;
+    char *js = mem_alloc(jcap);
+    if (cpu && tiles && bytes && js) {
+        double *ren = cpu + n, *enc = cpu + 2 * n;
         for (int t = 0; t < f->ntasks; t++)
             if (f->t[t].owner >= 0 && f->t[t].done) {
-                cpu[f->t[t].owner] += f->t[t].cpu;
-                tiles[f->t[t].owner]++;
+                int o = f->t[t].owner;
+                cpu[o] += f->t[t].cpu;
+                ren[o] += f->t[t].render;
+                enc[o] += f->t[t].encode;
+                bytes[o] += f->t[t].bytes;
+                tiles[o]++;
             }
         double lo = -1, hi = 0;
         for (int r = RUN_FIRST_NODE; r < n; r++) {
@@ -299,21 +309,22 @@ static void retire(sf *x, sf_frame *f)
         x->lbd_sum += lbd;
         if (x->retired == 0 || lbv < m->res->lb_min) m->res->lb_min = lbv;
         if (m->sink && m->sink->stats) {
-            char js[4096];
-            int k = snprintf(js, sizeof js,
+            size_t k = (size_t)snprintf(js, jcap,
                              "{\"frame\": %d, \"mode\": \"sort-first\", \"balance\": \"%s\", "
                              "\"tasks\": %d, \"lb\": %.4f, \"lb_dedicated\": %.4f, \"wall_s\": %.6f, "
                              "\"bytes\": %lld, \"nodes\": [",
                              f->frame, x->lb->name, f->ntasks, lbv, lbd, clock_now() - f->t_start,
                              f->bytes);
             int first = 1;
-            for (int r = RUN_FIRST_NODE; r < n && k < (int)sizeof js - 100; r++) {
+            for (int r = RUN_FIRST_NODE; r < n && k + 192 < jcap; r++) {
                 if (!m->alive[r]) continue;
-                k += snprintf(js + k, sizeof js - (size_t)k, "%s{\"rank\": %d, \"tiles\": %d, \"cpu_s\": %.6f}",
-                              first ? "" : ", ", r, tiles[r], cpu[r]);
+                k += (size_t)snprintf(js + k, jcap - k,
+                                      "%s{\"rank\": %d, \"tiles\": %d, \"cpu_s\": %.6f, "
+                                      "\"render_s\": %.6f, \"encode_s\": %.6f, \"bytes\": %lld}",
+                                      first ? "" : ", ", r, tiles[r], cpu[r], ren[r], enc[r], bytes[r]);
                 first = 0;
             }
-            snprintf(js + k, sizeof js - (size_t)k, "]}");
+            snprintf(js + k, jcap - k, "]}");
             m->sink->stats(m->sink->ud, js);
         }
         /* reactive feedback: the times of this frame's tasks, in plan order */
@@ -332,6 +343,8 @@ static void retire(sf *x, sf_frame *f)
                     f->t[t].rect.x, f->t[t].rect.y, f->t[t].rect.w, f->t[t].rect.h, f->t[t].owner,
                     f->t[t].cpu * 1e3);
     mem_free(cpu);
+    mem_free(bytes);
+    mem_free(js);
     mem_free(tiles);
     mem_free(f->t);
     memset(f, 0, sizeof *f);
@@ -376,7 +389,13 @@ static int handle(sf *x, int type, wire_reader *r, int from)
         wire_get_double(r, &rcpu, NULL);
         wire_get_double(r, &ecpu, NULL);
         wire_get_i64(r, &bytes, NULL);
-        if (t->owner == from) { t->done = 1; t->cpu = rcpu + ecpu; }
+        if (t->owner == from) {
+            t->done = 1;
+            t->cpu = rcpu + ecpu;
+            t->render = rcpu;
+            t->encode = ecpu;
+            t->bytes = bytes;
+        }
         m->res->bytes += (unsigned long long)bytes;
         f->bytes += (long long)bytes;
         if (x->outstanding[from] > 0) x->outstanding[from]--;
