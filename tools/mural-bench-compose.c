@@ -9,8 +9,11 @@
  * (comp_reference, measured in the same run), the largest number of bytes one rank sent,
  * and that over the per-rank lower bound for dense full frames: every pixel of the final
  * frame needs the other P-1 contributions moved to one place and the result moved to the
- * root, (P-1)/P + 1/P = 1 frame of 8-byte pixels per rank.
- * Output: CSV on stdout (header first).  Usage: mural-bench-compose [-l] [reps]. */
+ * root, (P-1)/P + 1/P = 1 frame of 8-byte pixels per rank.  Then, from the same best
+ * repetition, the mean bytes per rank, and the largest and the summed thread CPU time of the
+ * ranks' calls (on a machine with fewer cores than P the wall time mostly measures waiting
+ * for a core; CPU time is the work).  -d: dense images only.
+ * Output: CSV on stdout (header first).  Usage: mural-bench-compose [-l] [-d] [reps]. */
 #include "core/clock.h"
 #include "core/image.h"
 #include "core/mem.h"
@@ -31,6 +34,7 @@ typedef struct bench {
     image               *in;
     image                out[MAXP];
     comp_stats           st[MAXP];
+    double               cpu[MAXP];     /* thread CPU seconds of each rank's call */
 } bench;
 
 static bench *cur;
@@ -39,7 +43,10 @@ static int body(comm *c, void *arg)
 {
     (void)arg;
     int r = comm_rank(c);
-    return comp_run(cur->s, c, &cur->p, &cur->in[r], &cur->out[r], &cur->st[r], NULL);
+    double t0 = clock_thread_cpu();
+    int rc = comp_run(cur->s, c, &cur->p, &cur->in[r], &cur->out[r], &cur->st[r], NULL);
+    cur->cpu[r] = clock_thread_cpu() - t0;
+    return rc;
 }
 
 static int make_inputs(image *in, int P, int n, int sparse)
@@ -74,22 +81,23 @@ static int make_inputs(image *in, int P, int n, int sparse)
 
 int main(int argc, char **argv)
 {
-    int reps = 3, large = 0;
+    int reps = 3, large = 0, dense_only = 0;
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "-l") == 0) large = 1;
+        else if (strcmp(argv[i], "-d") == 0) dense_only = 1;
         else if (atoi(argv[i]) > 0) reps = atoi(argv[i]);
         else {
-            fprintf(stderr, "usage: mural-bench-compose [-l] [reps]\n");
+            fprintf(stderr, "usage: mural-bench-compose [-l] [-d] [reps]\n");
             return 2;
         }
     }
     const int ps[] = { 2, 4, 8 }, sizes[] = { 512, 1024, 2048 };
     static bench b;
     image in[MAXP];
-    printf("P,size,images,strategy,wire,seconds,ratio_to_serial,max_bytes_per_rank,ratio_to_bound\n");
+    printf("P,size,images,strategy,wire,seconds,ratio_to_serial,max_bytes_per_rank,ratio_to_bound,mean_bytes_per_rank,cpu_max_s,cpu_total_s\n");
     for (size_t si = 0; si < (large ? 3u : 2u); si++)
         for (size_t pi = 0; pi < 3; pi++)
-            for (int sparse = 0; sparse < 2; sparse++) {
+            for (int sparse = 0; sparse < (dense_only ? 1 : 2); sparse++) {
                 int P = ps[pi], n = sizes[si];
                 if (make_inputs(in, P, n, sparse)) {
                     fprintf(stderr, "out of memory\n");
@@ -107,8 +115,8 @@ int main(int argc, char **argv)
                 }
                 for (int s = 0; s < comp_strategy_count(); s++)
                     for (int wire = COMP_WIRE_RLE; wire <= COMP_WIRE_RAW; wire++) {
-                        double best = INFINITY;
-                        uint64_t maxb = 0;
+                        double best = INFINITY, cmax = 0, csum = 0;
+                        uint64_t maxb = 0, sumb = 0;
                         for (int k = 0; k < reps; k++) {
                             comm_local_world *w;
                             if (comm_local_create(P, 60.0, &w)) return 1;
@@ -123,21 +131,33 @@ int main(int argc, char **argv)
                             comm_local_run(w, body, NULL, rcs);
                             double t = clock_now() - t0;
                             comm_local_destroy(w);
+                            uint64_t mb = 0, sb = 0;
+                            double cm = 0, cs = 0;
                             for (int r = 0; r < P; r++) {
                                 if (rcs[r]) {
                                     fprintf(stderr, "%s failed: %s\n", b.s->name, err_str(rcs[r]));
                                     return 1;
                                 }
-                                if (b.st[r].bytes_sent > maxb) maxb = b.st[r].bytes_sent;
+                                if (b.st[r].bytes_sent > mb) mb = b.st[r].bytes_sent;
+                                sb += b.st[r].bytes_sent;
+                                if (b.cpu[r] > cm) cm = b.cpu[r];
+                                cs += b.cpu[r];
                                 image_fini(&b.out[r]);
                             }
-                            if (t < best) best = t;
+                            if (t < best) {
+                                best = t;
+                                cmax = cm;
+                                csum = cs;
+                            }
+                            maxb = mb;  /* the same every repetition */
+                            sumb = sb;
                         }
                         double bound = 8.0 * n * n;
-                        printf("%d,%d,%s,%s,%s,%.5f,%.2f,%llu,%.3f\n", P, n,
+                        printf("%d,%d,%s,%s,%s,%.5f,%.2f,%llu,%.3f,%llu,%.5f,%.5f\n", P, n,
                                sparse ? "sparse" : "dense", comp_strategy_at(s)->name,
                                wire == COMP_WIRE_RLE ? "rle" : "raw", best, best / serial,
-                               (unsigned long long)maxb, maxb / bound);
+                               (unsigned long long)maxb, maxb / bound,
+                               (unsigned long long)(sumb / (uint64_t)P), cmax, csum);
                         fflush(stdout);
                     }
                 for (int r = 0; r < P; r++) image_fini(&in[r]);
