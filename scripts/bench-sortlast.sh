@@ -66,11 +66,13 @@ t_start=$(date +%s)
 # ---- (a) compositing in one process ----
 echo "(a) mural-bench-compose -l $reps" >&2
 flock "$lock" timeout 300 "$bin/mural-bench-compose" -l "$reps" > "$work/compose.csv"
-cp "$work/compose.csv" "$out/sortlast-compose.csv"
+# every CSV is written in $work and copied to $out only when the whole run has succeeded,
+# so a run stopped by the bound or a failure leaves the previous results intact
+cp "$work/compose.csv" "$work/sortlast-compose.csv"
 # theoretical minimum bytes per rank, in frames (S = W*H*8 bytes; dense full-frame images):
 #   direct, bswap (P a power of two): busiest rank (P-1)/P + 1/P = 1, mean (P-1)(P+1)/P^2
 #   tree (binary-tree compositing, no separate compositors): busiest 1, mean (P-1)/P
-python3 - "$work/compose.csv" > "$out/sortlast-bytes.csv" <<'EOF'
+python3 - "$work/compose.csv" > "$work/sortlast-bytes.csv" <<'EOF'
 import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
 print("P,size,images,strategy,wire,max_frac,mean_frac,min_max_frac,min_mean_frac")
@@ -140,7 +142,7 @@ if [ "$netns" = 1 ]; then
   ns_up=${ns_up# }
   nets="lo 1g 100m"
 fi
-e2e=$out/sortlast-e2e.csv
+e2e=$work/sortlast-e2e.csv
 echo "net,P,strategy,frame_s,render_cpu_node_s,compose_cpu_node_s,compose_cpu_frame_s,bytes_node,bytes_max_node,bytes_frame,data_bytes_max" > "$e2e"
 for net in $nets; do
   for p in 2 4 8; do
@@ -151,7 +153,7 @@ for net in $nets; do
     done
   done
 done
-prec=$out/sortlast-precision.csv
+prec=$work/sortlast-precision.csv
 echo "net,P,strategy,precision,zlib,frame_s,render_cpu_node_s,compose_cpu_node_s,compose_cpu_frame_s,bytes_node,bytes_max_node,bytes_frame,data_bytes_max,rmse,psnr,max_abs" > "$prec"
 for net in $nets; do
   for q in float half u8; do
@@ -165,8 +167,10 @@ for net in $nets; do
 done
 
 # ---- charts ----
+cp "$work"/sortlast-*.csv "$out/"
 if command -v gnuplot > /dev/null; then
-  gnuplot -e "dir='$out'" "$here/scripts/bench-sortlast.gp"
+  gnuplot -e "dir='$out'" "$here/scripts/bench-sortlast.gp" ||
+    echo "bench-sortlast: gnuplot failed (with --no-netns the netns panels have no data)" >&2
 else
   echo "bench-sortlast: no gnuplot, charts not drawn" >&2
 fi
