@@ -54,6 +54,14 @@ int  run_sl_unpack_tree(wire_reader *r, int parts, const int dim[3], part_tree *
 #define RUN_SL_TAG_BASE 64
 /* Frames cycle through this many disjoint compositing tag ranges. */
 #define RUN_SL_TAG_RANGES 4
+/* One step of a master's receive loop.  Returns 1 with a run message: *buf (mem_free it),
+ * a reader *r after its type byte, *type and *from.  Returns 0 when nothing came within the
+ * poll interval, or when a rank died: then *dead is that node's rank (-1 otherwise).
+ * Returns a negative error, with the text in m->e, when there has been no progress for
+ * p->timeout seconds (`written` frames so far, for the message), the collector died, or a
+ * receive failed. */
+int  run_master_poll(run_master_ctx *m, int written, void **buf, wire_reader *r, int *type,
+                     int *from, int *dead);
 /* Decodes an M_FRAME payload (after the type) and hands it to the sink.  OUT: *frame. */
 int  run_master_frame(run_master_ctx *m, wire_reader *r, int *frame);
 /* Turns an M_ERROR from rank `from` into the run's error. */

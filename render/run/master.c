@@ -129,6 +129,33 @@ int run_master_frame(run_master_ctx *m, wire_reader *r, int *frame)
     return 0;
 }
 
+int run_master_poll(run_master_ctx *m, int written, void **buf, wire_reader *r, int *type,
+                    int *from, int *dead)
+{
+    size_t len;
+    *dead = -1;
+    *from = -1;
+    int rc = run_recv(m->c, COMM_ANY, buf, &len, from);
+    if (rc == MURAL_ETIMEDOUT) {
+        if (clock_now() - m->last_progress > m->p->timeout)
+            return err_set(m->e, MURAL_ETIMEDOUT, "no progress for %.0f s (%d of %d frames written)",
+                           m->p->timeout, written, m->count);
+        return 0;
+    }
+    if (rc == MURAL_EPEER) {
+        if (*from == RUN_COLLECTOR) return err_set(m->e, MURAL_EPEER, "the collector (rank 1) died");
+        if (*from >= RUN_FIRST_NODE) *dead = *from;
+        return 0;
+    }
+    if (rc) return err_set(m->e, rc, "receiving: %s", err_str(rc));
+    if (proto_open(*buf, len, r, type) != 0) {      /* an empty message: ignore it */
+        mem_free(*buf);
+        *buf = NULL;
+        return 0;
+    }
+    return 1;
+}
+
 /* Waits until every worker reported M_READY.  A worker's M_ERROR or death fails the run. */
 static int wait_ready(run_master_ctx *m)
 {

@@ -446,30 +446,19 @@ int run_master_sf(run_master_ctx *m)
         while (!rc && x.next_issue < m->count && x.next_issue - x.written < m->p->in_flight) {
             int before = x.next_issue;
             rc = issue_frame(&x);
-                if (x.next_issue == before) break;         /* no free slot yet */
+            if (x.next_issue == before) break;             /* no free slot yet */
         }
         if (rc) break;
         void *buf;
-        size_t len;
-        int from = -1;
-        rc = run_recv(m->c, COMM_ANY, &buf, &len, &from);
-        if (rc == MURAL_ETIMEDOUT) {
-            rc = 0;
-            if (clock_now() - m->last_progress > m->p->timeout)
-                rc = err_set(m->e, MURAL_ETIMEDOUT, "no progress for %.0f s (%d of %d frames written)",
-                             m->p->timeout, x.written, m->count);
-            continue;
-        }
-        if (rc == MURAL_EPEER) {
-            rc = 0;
-            if (from == RUN_COLLECTOR) rc = err_set(m->e, MURAL_EPEER, "the collector (rank 1) died");
-            else if (from >= RUN_FIRST_NODE && m->alive[from]) rc = node_died(&x, from);
-            continue;
-        }
-        if (rc) { err_set(m->e, rc, "receiving: %s", err_str(rc)); break; }
         wire_reader r;
-        int type;
-        if (proto_open(buf, len, &r, &type) == 0) rc = handle(&x, type, &r, from);
+        int type, from, dead;
+        int got = run_master_poll(m, x.written, &buf, &r, &type, &from, &dead);
+        if (got < 0) { rc = got; break; }
+        if (got == 0) {
+            if (dead >= 0 && m->alive[dead]) rc = node_died(&x, dead);
+            continue;
+        }
+        rc = handle(&x, type, &r, from);
         mem_free(buf);
     }
     if (x.retired > 0) {
