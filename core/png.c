@@ -71,23 +71,27 @@ static int paeth(int a, int b, int c)
     return pb <= pc ? b : c;
 }
 
+/* The predictor of PNG filter type f from the left (a), upper (b) and upper-left (c) bytes;
+ * 0 for filter 0 (None).  Shared by the writer's filters and the reader's unfiltering. */
+static int predict(int f, int a, int b, int c)
+{
+    switch (f) {
+    case 1: return a;
+    case 2: return b;
+    case 3: return (a + b) / 2;
+    case 4: return paeth(a, b, c);
+    default: return 0;
+    }
+}
+
 /* Filters row `cur` (n bytes, bpp bytes per pixel; `prev` is the row above or NULL) with
  * filter type f into dst. */
 static void filter_row(int f, const uint8_t *cur, const uint8_t *prev, size_t n, size_t bpp,
                        uint8_t *dst)
 {
     for (size_t i = 0; i < n; i++) {
-        int a = i >= bpp ? cur[i - bpp] : 0;
-        int b = prev ? prev[i] : 0;
-        int c = prev && i >= bpp ? prev[i - bpp] : 0;
-        int pred = 0;
-        switch (f) {
-        case 1: pred = a; break;
-        case 2: pred = b; break;
-        case 3: pred = (a + b) / 2; break;
-        case 4: pred = paeth(a, b, c); break;
-        default: break;
-        }
+        int pred = predict(f, i >= bpp ? cur[i - bpp] : 0, prev ? prev[i] : 0,
+                           prev && i >= bpp ? prev[i - bpp] : 0);
         dst[i] = (uint8_t)(cur[i] - pred);
     }
 }
@@ -380,17 +384,8 @@ static int unfilter(png_dec *d, image *im, mural_error *e)
             return err_set(e, MURAL_EFORMAT, "png: row %lu: filter type %d (expected 0..4)",
                            (unsigned long)y, f);
         for (size_t i = 0; i < rowlen; i++) {
-            int a = i >= bpp ? row[i - bpp] : 0;
-            int b = prev ? prev[i] : 0;
-            int c = prev && i >= bpp ? prev[i - bpp] : 0;
-            int pred = 0;
-            switch (f) {
-            case 1: pred = a; break;
-            case 2: pred = b; break;
-            case 3: pred = (a + b) / 2; break;
-            case 4: pred = paeth(a, b, c); break;
-            default: break;
-            }
+            int pred = predict(f, i >= bpp ? row[i - bpp] : 0, prev ? prev[i] : 0,
+                               prev && i >= bpp ? prev[i - bpp] : 0);
             row[i] = (uint8_t)(row[i] + pred);
         }
         uint8_t *dst = im->rgba8 + (size_t)y * d->w * 4;

@@ -14,7 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "tests/test_main.h"
+#include "tests/run_harness.h"
 
 #define MAXF 8
 
@@ -77,52 +77,12 @@ static void cap_free(capture *c)
     for (int i = 0; i < MAXF; i++) image_fini(&c->frames[i]);
 }
 
-typedef struct job_args {
-    const run_params *p;
-    const run_source *src;
-    capture          *cap;
-    run_result       *res;
-    mural_error       e;
-} job_args;
-
-static int body(comm *c, void *arg)
-{
-    job_args *a = arg;
-    if (comm_rank(c) == RUN_MASTER) {
-        run_sink sink = { a->cap, cap_frame, cap_stats, cap_event };
-        return run_master(c, a->p, a->src, &sink, a->res, &a->e);
-    }
-    return run_worker(c, &a->e);
-}
-
-/* Runs nodes render nodes; returns the master's code. */
+/* A cluster of `nodes` render nodes whose results land in *cap (tests/run_harness.h). */
 static int run_cluster(int nodes, const run_params *p, const run_source *src, capture *cap,
                        run_result *res, char *err, size_t errlen)
 {
-    int n = nodes + 2;
-    comm_local_world *w;
-    assert_int_equal(comm_local_create(n, 30.0, &w), 0);
-    job_args *args = calloc((size_t)n, sizeof *args);
-    void **argv = calloc((size_t)n, sizeof *argv);
-    int *rcs = calloc((size_t)n, sizeof *rcs);
-    for (int i = 0; i < n; i++) {
-        args[i].p = p; args[i].src = src; args[i].cap = cap; args[i].res = res;
-        argv[i] = &args[i];
-    }
-    assert_int_equal(comm_local_run(w, body, argv, rcs), 0);
-    int rc = rcs[0];
-    if (err) snprintf(err, errlen, "%s", args[0].e.msg);
-    comm_local_destroy(w);
-    free(args); free(argv); free(rcs);
-    return rc;
-}
-
-static void text_source(run_source *s, const char *text)
-{
-    memset(s, 0, sizeof *s);
-    s->text = text;
-    s->len = strlen(text);
-    snprintf(s->name, sizeof s->name, "test.scene");
+    run_sink sink = { cap, cap_frame, cap_stats, cap_event };
+    return harness_run(nodes, p, src, &sink, res, err, errlen, NULL);
 }
 
 /* The reference frames: one node, full frame, same finish. */
