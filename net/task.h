@@ -104,7 +104,8 @@ int  vm_mcast(const int *tids, int n, int tag);
 /* Receives the first queued message matching src and tag (VM_ANY for either), waiting up to
  * timeout seconds (< 0: forever).  *out must be freed with vm_msg_free.  MURAL_ETIMEDOUT;
  * MURAL_EPEER when src is a dead task and nothing of it is queued, or (tasks) the launcher is
- * gone. */
+ * gone.  A notify about src's death is sent by the launcher and can arrive after the death is
+ * known here: wait for notifies with src VM_ANY. */
 int  vm_recv(int src, int tag, double timeout, vm_msg **out);
 /* Non-blocking receive: MURAL_EAGAIN when nothing matches now. */
 int  vm_nrecv(int src, int tag, vm_msg **out);

@@ -231,7 +231,10 @@ static int task_parent(void)
     vm_kill(kids[0], 9);
     vm_msg *m;
     int32_t who = 0, kind = -1, code = -1;
-    if (vm_recv(kids[0], T_NOTE, 60, &m) == 0) {
+    /* from any source: the notify comes through the launcher, while the child's death can
+     * reach us first over its own connection, and a receive from a dead tid with nothing of
+     * it queued returns MURAL_EPEER at once */
+    if (vm_recv(VM_ANY, T_NOTE, 60, &m) == 0) {
         wire_get_i32(&m->rd, &who, NULL);
         wire_get_i32(&m->rd, &kind, NULL);
         wire_get_i32(&m->rd, &code, NULL);
