@@ -1,6 +1,7 @@
-/* OBJ reader: one pass over the lines collects positions, colours, normals and triangulated
- * face corners (position index, normal index) into growable arrays; a second step turns the
- * corners into mesh vertices, splitting a position that is used with different normals.
+/* OBJ reader: one pass over the lines hands positions, colours, normals and triangulated
+ * face corners (position index, normal index) to a visitor (obj_visit).  The whole-mesh
+ * loader's visitor collects them into growable arrays; a second step turns the corners into
+ * mesh vertices, splitting a position that is used with different normals.
  *
  * The split uses, per position, the first (position, normal) pair seen, and a hash table only
  * for further pairs, so the common case (smooth meshes where each position has one normal)
@@ -43,9 +44,8 @@ typedef struct {
     const char *name;
     mural_error *e;
     unsigned long line;
-    vec pos3, col3, nrm3, cv, cn;   /* floats, floats, floats, corner v, corner vn */
-    size_t nvt;
-    int any_col, all_n;
+    const obj_visitor *vis;
+    size_t nv, nvn, nvt, ntri;      /* statements so far */
 } ctx;
 
 /* Skips blanks, including backslash-newline continuations. */
@@ -107,10 +107,6 @@ static int bad(ctx *c, const char *what, const char *s, size_t n)
                    what, (int)(n > 40 ? 40 : n), s);
 }
 
-static int nomem(ctx *c)
-{
-    return err_set(c->e, MURAL_ENOMEM, "%s:%lu: out of memory", c->name, c->line);
-}
 
 /* Reads up to max floats on the line; returns the count or a negative code. */
 static int floats(ctx *c, float *f, int max, const char *what)
@@ -133,15 +129,11 @@ static int stmt_v(ctx *c)
     if (k != 3 && k != 4 && k != 6)
         return err_set(c->e, MURAL_EFORMAT, "%s:%lu: expected 3, 4 or 6 numbers after v, got %d",
                        c->name, c->line, k);
-    if (c->pos3.n / 3 >= MESH_MAX_VERTS)
+    if (c->nv >= MESH_MAX_VERTS)
         return err_set(c->e, MURAL_ERANGE, "%s:%lu: more than %u vertices", c->name, c->line,
                        MESH_MAX_VERTS);
-    float *p = vec_push(&c->pos3, 3), *q = vec_push(&c->col3, 3);
-    if (!p || !q) return nomem(c);
-    memcpy(p, f, 3 * sizeof *f);
-    if (k == 6) { memcpy(q, f + 3, 3 * sizeof *f); c->any_col = 1; }
-    else q[0] = q[1] = q[2] = 1;
-    return 0;
+    size_t i = c->nv++;
+    return c->vis->vertex ? c->vis->vertex(c->vis->ud, c->line, i, f, k == 6 ? f + 3 : NULL) : 0;
 }
 
 /* Parses an index field [start, end) of a corner against count; 1-based or negative. */
@@ -175,23 +167,13 @@ static int corner(ctx *c, const char *s, size_t n, uint32_t *v, uint32_t *vn)
             if (nf == 3) return bad(c, "a face corner v, v/vt, v/vt/vn or v//vn", s, n);
             f[nf] = s + st; fl[nf++] = i - st; st = i + 1;
         }
-    int rc = index_of(c, f[0], fl[0], c->pos3.n / 3, "vertex", s, n, v);
+    int rc = index_of(c, f[0], fl[0], c->nv, "vertex", s, n, v);
     uint32_t dummy;
     if (!rc && nf >= 2 && fl[1]) rc = index_of(c, f[1], fl[1], c->nvt, "texture", s, n, &dummy);
     if (!rc && nf == 2 && fl[1] == 0) return bad(c, "a face corner v, v/vt, v/vt/vn or v//vn", s, n);
     *vn = NONE;
-    if (!rc && nf == 3) rc = index_of(c, f[2], fl[2], c->nrm3.n / 3, "normal", s, n, vn);
+    if (!rc && nf == 3) rc = index_of(c, f[2], fl[2], c->nvn, "normal", s, n, vn);
     return rc;
-}
-
-static int emit(ctx *c, uint32_t v, uint32_t vn)
-{
-    uint32_t *a = vec_push(&c->cv, 1), *b = vec_push(&c->cn, 1);
-    if (!a || !b) return nomem(c);
-    *a = v;
-    *b = vn;
-    if (vn == NONE) c->all_n = 0;
-    return 0;
 }
 
 static int stmt_f(ctx *c)
@@ -205,11 +187,12 @@ static int stmt_f(ctx *c)
         int rc = corner(c, s, n, &v, &vn);
         if (rc) return rc;
         if (k >= 2) {
-            if (c->cv.n / 3 >= MESH_MAX_TRIS)
+            if (c->ntri >= MESH_MAX_TRIS)
                 return err_set(c->e, MURAL_ERANGE, "%s:%lu: more than %u triangles", c->name,
                                c->line, MESH_MAX_TRIS);
-            if ((rc = emit(c, v0, n0)) || (rc = emit(c, vp, np)) || (rc = emit(c, v, vn)))
-                return rc;
+            c->ntri++;
+            uint32_t tv[3] = { v0, vp, v }, tn[3] = { n0, np, vn };
+            if (c->vis->tri && (rc = c->vis->tri(c->vis->ud, c->line, tv, tn)) != 0) return rc;
         }
         if (k == 0) { v0 = v; n0 = vn; }
         vp = v; np = vn;
@@ -239,10 +222,8 @@ static int statement(ctx *c)
         int k = floats(c, f, 3, "3 numbers after vn");
         if (k < 0) return k;
         if (k != 3) return bad(c, "3 numbers after vn", "", 0);
-        float *p = vec_push(&c->nrm3, 3);
-        if (!p) return nomem(c);
-        memcpy(p, f, sizeof f);
-        return 0;
+        size_t i = c->nvn++;
+        return c->vis->normal ? c->vis->normal(c->vis->ud, c->line, i, f) : 0;
     }
     if (n == 2 && s[0] == 'v' && s[1] == 't') {
         float f[3];
@@ -257,7 +238,21 @@ static int statement(ctx *c)
     return bad(c, "an OBJ statement (v, vn, vt, f, o, g, s, usemtl, ...)", s, n);
 }
 
-/* ---- corners to mesh -------------------------------------------------------------------- */
+/* ---- the whole-mesh loader: a visitor that collects, then corners to mesh ---------------- */
+
+typedef struct {
+    const char *name;
+    mural_error *e;
+    vec pos3, col3, nrm3, cv, cn;   /* floats, floats, floats, corner v, corner vn */
+    int any_col, all_n;
+} fill;
+
+static int fill_nomem(fill *f, unsigned long line)
+{
+    if (!line) return err_set(f->e, MURAL_ENOMEM, "%s: out of memory", f->name);
+    return err_set(f->e, MURAL_ENOMEM, "%s:%lu: out of memory", f->name, line);
+}
+
 
 typedef struct { uint64_t *key; uint32_t *val; size_t cap, n; } htab;
 
@@ -298,7 +293,7 @@ static uint8_t u8col(float f)
     return f > 0 ? (f < 1 ? (uint8_t)(f * 255 + 0.5f) : 255) : 0;
 }
 
-static int build(ctx *c, mesh *out)
+static int build(fill *c, mesh *out)
 {
     size_t np = c->pos3.n / 3, nc = c->cv.n;
     const float *P = c->pos3.p, *C = c->col3.p, *N = c->nrm3.p;
@@ -313,7 +308,7 @@ static int build(ctx *c, mesh *out)
         first_o = mem_alloc_array(np ? np : 1, sizeof *first_o);
         src = mem_alloc_array(nc, sizeof *src);
         srcn = mem_alloc_array(nc, sizeof *srcn);
-        if (!first_n || !first_o || !src || !srcn) { rc = nomem(c); goto done; }
+        if (!first_n || !first_o || !src || !srcn) { rc = fill_nomem(c, 0); goto done; }
         for (size_t i = 0; i < np; i++) first_n[i] = NONE;
         nv = 0;
         for (size_t i = 0; i < nc; i++) {
@@ -322,7 +317,7 @@ static int build(ctx *c, mesh *out)
             else if (first_n[v] == n) { cv[i] = first_o[v]; continue; }
             else {
                 int f = h_get(&h, (uint64_t)v << 32 | n, &o);
-                if (f < 0) { rc = nomem(c); goto done; }
+                if (f < 0) { rc = fill_nomem(c, 0); goto done; }
                 if (f) { cv[i] = o; continue; }
             }
             src[nv] = v; srcn[nv] = n; cv[i] = o; nv++;
@@ -330,7 +325,7 @@ static int build(ctx *c, mesh *out)
     }
     if ((rc = mesh_init(out, nv, nc / 3, split, c->any_col)) != 0) {
         rc = rc == MURAL_ERANGE ? err_set(c->e, rc, "%s: %zu vertices after splitting by normal "
-                                          "is over the limit", c->name, nv) : nomem(c);
+                                          "is over the limit", c->name, nv) : fill_nomem(c, 0);
         goto done;
     }
     for (size_t i = 0; i < nv; i++) {
@@ -350,18 +345,15 @@ done:
     return rc;
 }
 
-int obj_parse(const uint8_t *buf, size_t len, const char *name, mesh *out, mural_error *e)
+int obj_visit(const uint8_t *buf, size_t len, const char *name, const obj_visitor *v,
+              mural_error *e)
 {
-    if (!out) return err_set(e, MURAL_EINVAL, "obj_parse: NULL mesh");
-    memset(out, 0, sizeof *out);
+    if (!v) return err_set(e, MURAL_EINVAL, "obj_visit: NULL visitor");
     if (!buf && len) return err_set(e, MURAL_EINVAL, "obj_parse: NULL buffer");
     ctx c;
     memset(&c, 0, sizeof c);
-    c.b = (const char *)buf; c.len = len; c.e = e; c.line = 1;
+    c.b = (const char *)buf; c.len = len; c.e = e; c.line = 1; c.vis = v;
     c.name = name ? name : "<memory>";
-    c.pos3.size = c.col3.size = c.nrm3.size = sizeof(float);
-    c.cv.size = c.cn.size = sizeof(uint32_t);
-    c.all_n = 1;
     int rc = 0;
     while (c.pos < c.len) {
         rc = statement(&c);
@@ -374,6 +366,55 @@ int obj_parse(const uint8_t *buf, size_t len, const char *name, mesh *out, mural
         rc = 0;
         next_line(&c);
     }
+    return rc;
+}
+
+static int fill_v(void *ud, unsigned long line, size_t i, const float pos[3], const float *rgb)
+{
+    fill *f = ud;
+    (void)i;
+    float *p = vec_push(&f->pos3, 3), *q = vec_push(&f->col3, 3);
+    if (!p || !q) return fill_nomem(f, line);
+    memcpy(p, pos, 3 * sizeof *p);
+    if (rgb) { memcpy(q, rgb, 3 * sizeof *q); f->any_col = 1; }
+    else q[0] = q[1] = q[2] = 1;
+    return 0;
+}
+
+static int fill_vn(void *ud, unsigned long line, size_t i, const float nrm[3])
+{
+    fill *f = ud;
+    (void)i;
+    float *p = vec_push(&f->nrm3, 3);
+    if (!p) return fill_nomem(f, line);
+    memcpy(p, nrm, 3 * sizeof *p);
+    return 0;
+}
+
+static int fill_tri(void *ud, unsigned long line, const uint32_t v[3], const uint32_t vn[3])
+{
+    fill *f = ud;
+    uint32_t *a = vec_push(&f->cv, 3), *b = vec_push(&f->cn, 3);
+    if (!a || !b) return fill_nomem(f, line);
+    memcpy(a, v, 3 * sizeof *a);
+    memcpy(b, vn, 3 * sizeof *b);
+    if (vn[0] == NONE || vn[1] == NONE || vn[2] == NONE) f->all_n = 0;
+    return 0;
+}
+
+int obj_parse(const uint8_t *buf, size_t len, const char *name, mesh *out, mural_error *e)
+{
+    if (!out) return err_set(e, MURAL_EINVAL, "obj_parse: NULL mesh");
+    memset(out, 0, sizeof *out);
+    fill c;
+    memset(&c, 0, sizeof c);
+    c.e = e;
+    c.name = name ? name : "<memory>";
+    c.pos3.size = c.col3.size = c.nrm3.size = sizeof(float);
+    c.cv.size = c.cn.size = sizeof(uint32_t);
+    c.all_n = 1;
+    obj_visitor v = { &c, fill_v, fill_vn, fill_tri };
+    int rc = obj_visit(buf, len, name, &v, e);
     if (!rc) rc = build(&c, out);
     if (rc) mesh_fini(out);
     mem_free(c.pos3.p); mem_free(c.col3.p); mem_free(c.nrm3.p);

@@ -28,6 +28,24 @@
  * unknown statements), MURAL_ERANGE (over the mesh limits), MURAL_ENOMEM, MURAL_EINVAL. */
 int obj_parse(const uint8_t *buf, size_t len, const char *name, mesh *out, mural_error *e);
 
+/* The parser in callback form, for readers that must not hold the whole mesh (a sort-last
+ * node keeping its share, render/meshvisit.h).  Each callback gets the line of the statement,
+ * returns 0 to go on or an error code (having set e) to stop the parse with it; any may be
+ * NULL.  vertex: the i-th "v" statement (rgb NULL without the colour extension; floats as
+ * written); normal: the i-th "vn"; tri: one triangle of a face after the fan triangulation,
+ * v[k] the 0-based position index and vn[k] the normal index or OBJ_NONE, both checked
+ * against the statements so far.  The checks and error messages are obj_parse's.  Whether
+ * the mesh splits vertices by normal (every corner has one) is known only at the end. */
+#define OBJ_NONE UINT32_MAX
+typedef struct obj_visitor {
+    void *ud;
+    int (*vertex)(void *ud, unsigned long line, size_t i, const float pos[3], const float *rgb);
+    int (*normal)(void *ud, unsigned long line, size_t i, const float nrm[3]);
+    int (*tri)(void *ud, unsigned long line, const uint32_t v[3], const uint32_t vn[3]);
+} obj_visitor;
+int obj_visit(const uint8_t *buf, size_t len, const char *name, const obj_visitor *v,
+              mural_error *e);
+
 /* Reads the file at path and parses it as obj_parse does (errors also MURAL_EIO,
  * MURAL_ENOENT). */
 int obj_load(const char *path, mesh *out, mural_error *e);

@@ -45,6 +45,11 @@ typedef struct {
     unsigned long line;          /* current line (header and ascii body), 1-based */
     int nel, vel, fel;           /* element count, vertex and face element index or -1 */
     elem el[MAX_ELEMS];
+    const ply_visitor *vis;      /* where records go */
+    size_t nv;                   /* vertex count (indices must be below it) */
+    int has_n, has_c;
+    float rp[3], rn[3];          /* the vertex record being read */
+    uint8_t rcol[4];
 } ctx;
 
 /* ---- header ---------------------------------------------------------------------------- */
@@ -347,23 +352,21 @@ static int value(ctx *c, int type, const elem *el, uint64_t rec, const prop *p, 
 
 /* ---- body ------------------------------------------------------------------------------- */
 
-typedef struct { mesh *m; size_t cap; int has_n, has_c; } out_t;
-
-/* Makes room for k more triangles (k is bounded by the bytes left, so no overflow). */
-static int reserve(ctx *c, out_t *o, uint64_t k)
+/* Hands triangle (a, b, c) to the visitor. */
+static int emit_tri(ctx *c, uint32_t a, uint32_t b, uint32_t d)
 {
-    mesh *m = o->m;
-    if (o->cap - m->ntris >= k) return 0;
-    if (k > MESH_MAX_TRIS - m->ntris)
-        return err_set(c->e, MURAL_ERANGE, "%s: more than %u triangles", c->name, MESH_MAX_TRIS);
-    size_t nc = o->cap < 1024 ? 1024 : o->cap;
-    while (nc - m->ntris < k) nc *= 2;
-    if (nc > MESH_MAX_TRIS) nc = MESH_MAX_TRIS;
-    uint32_t *t = mem_realloc(m->tri, nc * 3 * sizeof *t);
-    if (!t) return err_set(c->e, MURAL_ENOMEM, "%s: out of memory for triangles", c->name);
-    m->tri = t;
-    o->cap = nc;
-    return 0;
+    if (!c->vis->tri) return 0;
+    uint32_t t[3] = { a, b, d };
+    return c->vis->tri(c->vis->ud, t);
+}
+
+/* Starts a vertex record (colours default to opaque white) / hands a finished one on. */
+static void vertex_begin(ctx *c) { memset(c->rcol, 255, sizeof c->rcol); }
+static int vertex_end(ctx *c, uint64_t r)
+{
+    if (!c->vis->vertex) return 0;
+    return c->vis->vertex(c->vis->ud, (size_t)r, c->rp, c->has_n ? c->rn : NULL,
+                          c->has_c ? c->rcol : NULL);
 }
 
 static int bad_index(ctx *c, const elem *el, uint64_t rec, const prop *p, double v, size_t nv)
@@ -373,7 +376,7 @@ static int bad_index(ctx *c, const elem *el, uint64_t rec, const prop *p, double
     return val_err(c, MURAL_EFORMAT, el, rec, p, what);
 }
 
-static int read_list(ctx *c, out_t *o, const elem *el, uint64_t rec, const prop *p)
+static int read_list(ctx *c, const elem *el, uint64_t rec, const prop *p)
 {
     double v;
     int rc = value(c, p->ctype, el, rec, p, &v);
@@ -385,19 +388,15 @@ static int read_list(ctx *c, out_t *o, const elem *el, uint64_t rec, const prop 
     if (n > (c->len - c->pos) / min + 1)
         return val_err(c, MURAL_ETRUNC, el, rec, p, "item count runs past the end in");
     int idx = p->role == R_IDX;
-    if (idx && n >= 3 && (rc = reserve(c, o, n - 2))) return rc;
     uint32_t first = 0, prev = 0;
-    size_t nv = o->m->nverts;
+    size_t nv = c->nv;
     for (uint64_t k = 0; k < n; k++) {
         if ((rc = value(c, p->type, el, rec, p, &v))) return rc;
         if (!idx) continue;
         if (!(v >= 0 && v < (double)nv && v == floor(v))) return bad_index(c, el, rec, p, v, nv);
         uint32_t ix = (uint32_t)v;
         if (k == 0) first = ix;
-        if (k >= 2) {
-            uint32_t *t = o->m->tri + 3 * o->m->ntris++;
-            t[0] = first; t[1] = prev; t[2] = ix;
-        }
+        if (k >= 2 && (rc = emit_tri(c, first, prev, ix))) return rc;
         prev = ix;
     }
     return 0;
@@ -411,31 +410,31 @@ static uint8_t unit_col(double v, int type)
 }
 
 /* Stores a vertex property value of record r. */
-static int store(ctx *c, out_t *o, const elem *el, uint64_t r, const prop *p, double v)
+static int store(ctx *c, const elem *el, uint64_t r, const prop *p, double v)
 {
-    mesh *m = o->m;
     if (p->role <= R_Z) {
         float f = (float)v;
         if (!isfinite(f)) return val_err(c, MURAL_EFORMAT, el, r, p, "non-finite coordinate in");
-        m->pos[3 * r + (size_t)(p->role - R_X)] = f;
+        c->rp[p->role - R_X] = f;
     } else if (p->role <= R_NZ) {
-        if (o->has_n) m->nrm[3 * r + (size_t)(p->role - R_NX)] = (float)v;
-    } else if (o->has_c) {
-        m->col[4 * r + (size_t)(p->role - R_R)] = unit_col(v, p->type);
+        c->rn[p->role - R_NX] = (float)v;
+    } else {
+        c->rcol[p->role - R_R] = unit_col(v, p->type);
     }
     return 0;
 }
 
 /* The binary decoder for one element: a local cursor, one size check per value or list, and
  * a dedicated loop for 32-bit face indices (the bulk of a big mesh). */
-static int read_binary(ctx *c, out_t *o, const elem *el, int isv)
+static int read_binary(ctx *c, const elem *el, int isv)
 {
     const int be = c->fmt == PLY_BINARY_BE;
     const uint8_t *b = c->buf;
-    const size_t len = c->len, nv = o->m->nverts;
+    const size_t len = c->len, nv = c->nv;
     size_t pos = c->pos;
     int rc = 0;
     for (uint64_t r = 0; r < el->count; r++) {
+        if (isv) vertex_begin(c);
         for (int k = 0; k < el->nprops; k++) {
             const prop *p = &el->p[k];
             size_t sz = (size_t)types[p->ctype ? p->ctype : p->type].size;
@@ -443,7 +442,7 @@ static int read_binary(ctx *c, out_t *o, const elem *el, int isv)
             double v = bin_value(b + pos, p->ctype ? p->ctype : p->type, be);
             pos += sz;
             if (!p->ctype) {
-                if (isv && p->role != R_SKIP && (c->pos = pos - sz, rc = store(c, o, el, r, p, v)))
+                if (isv && p->role != R_SKIP && (c->pos = pos - sz, rc = store(c, el, r, p, v)))
                     return rc;
                 continue;
             }
@@ -455,9 +454,7 @@ static int read_binary(ctx *c, out_t *o, const elem *el, int isv)
             if (n > (len - pos) / sz)
                 return val_err(c, MURAL_ETRUNC, el, r, p, "item count runs past the end in");
             if (p->role != R_IDX) { pos += (size_t)n * sz; continue; }
-            if (n >= 3 && (rc = reserve(c, o, n - 2))) return rc;
             uint32_t first = 0, prev = 0, ix;
-            uint32_t *t = o->m->tri + 3 * o->m->ntris;
             for (uint64_t q = 0; q < n; q++, pos += sz) {
                 if (p->type == T_I32 || p->type == T_U32) {   /* negative int32 wraps high */
                     ix = ld32(b + pos, be);
@@ -474,37 +471,39 @@ static int read_binary(ctx *c, out_t *o, const elem *el, int isv)
                     ix = (uint32_t)v;
                 }
                 if (q == 0) first = ix;
-                if (q >= 2) { t[0] = first; t[1] = prev; t[2] = ix; t += 3; }
+                if (q >= 2 && (rc = emit_tri(c, first, prev, ix))) { c->pos = pos; return rc; }
                 prev = ix;
             }
-            if (n >= 3) o->m->ntris += (size_t)n - 2;
         }
+        if (isv && (rc = vertex_end(c, r))) { c->pos = pos; return rc; }
     }
     c->pos = pos;
     return 0;
 }
 
-static int read_body(ctx *c, out_t *o)
+static int read_body(ctx *c)
 {
     for (int i = 0; i < c->nel; i++) {
         const elem *el = &c->el[i];
         int isv = i == c->vel, rc;
         if (c->fmt != PLY_ASCII) {
-            if ((rc = read_binary(c, o, el, isv))) return rc;
+            if ((rc = read_binary(c, el, isv))) return rc;
             continue;
         }
         for (uint64_t r = 0; r < el->count; r++) {
             skip_blank(c);   /* a record starts a line */
+            if (isv) vertex_begin(c);
             for (int k = 0; k < el->nprops; k++) {
                 const prop *p = &el->p[k];
                 if (p->ctype) {
-                    if ((rc = read_list(c, o, el, r, p))) return rc;
+                    if ((rc = read_list(c, el, r, p))) return rc;
                     continue;
                 }
                 double v;
                 if ((rc = value(c, p->type, el, r, p, &v))) return rc;
-                if (isv && p->role != R_SKIP && (rc = store(c, o, el, r, p, v))) return rc;
+                if (isv && p->role != R_SKIP && (rc = store(c, el, r, p, v))) return rc;
             }
+            if (isv && (rc = vertex_end(c, r))) return rc;
             const char *s;
             size_t n = ascii_tok(c, &s);
             if (n)
@@ -517,54 +516,104 @@ static int read_body(ctx *c, out_t *o)
     return 0;
 }
 
-int ply_parse(const uint8_t *buf, size_t len, const char *name, mesh *out, mural_error *e)
+int ply_visit(const uint8_t *buf, size_t len, const char *name, const ply_visitor *v,
+              mural_error *e)
 {
-    if (!out) return err_set(e, MURAL_EINVAL, "ply_parse: NULL mesh");
-    memset(out, 0, sizeof *out);
+    if (!v) return err_set(e, MURAL_EINVAL, "ply_visit: NULL visitor");
     if (!buf && len) return err_set(e, MURAL_EINVAL, "ply_parse: NULL buffer");
     ctx *c = mem_calloc(1, sizeof *c);
     if (!c) return err_set(e, MURAL_ENOMEM, "ply_parse: out of memory");
-    c->buf = buf; c->len = len; c->e = e;
+    c->buf = buf; c->len = len; c->e = e; c->vis = v;
     c->name = name ? name : "<memory>";
-    out_t o = { out, 0, 0, 0 };
     int rc = parse_header(c);
     if (!rc) rc = check_elements(c);
     if (rc) goto done;
     c->line++;   /* from here on: the line the cursor is on */
     if (c->vel >= 0) {
-        const elem *v = &c->el[c->vel];
+        const elem *ve = &c->el[c->vel];
         int have[R_IDX + 1] = { 0 };
-        for (int k = 0; k < v->nprops; k++) have[v->p[k].role] = 1;
-        o.has_n = have[R_NX] && have[R_NY] && have[R_NZ];
-        o.has_c = have[R_R] && have[R_G] && have[R_B];
-        if (mesh_init(out, (size_t)v->count, 0, o.has_n, o.has_c)) {
-            rc = err_set(e, MURAL_ENOMEM, "%s: out of memory for %llu vertices", c->name,
-                         (unsigned long long)v->count);
-            goto done;
-        }
-        if (o.has_c) memset(out->col, 255, out->nverts * 4);
-        mem_free(out->tri);   /* mesh_init gave a placeholder; faces are sized below */
-        out->tri = NULL;
+        for (int k = 0; k < ve->nprops; k++) have[ve->p[k].role] = 1;
+        c->has_n = have[R_NX] && have[R_NY] && have[R_NZ];
+        c->has_c = have[R_R] && have[R_G] && have[R_B];
+        c->nv = (size_t)ve->count;
     }
-    if (c->fel >= 0 && c->el[c->fel].count > 0) {
+    size_t nf = c->fel >= 0 ? (size_t)c->el[c->fel].count : 0;
+    if (v->begin && (rc = v->begin(v->ud, c->nv, nf, c->has_n, c->has_c)) != 0) goto done;
+    rc = read_body(c);
+done:
+    mem_free(c);
+    return rc;
+}
+
+/* ---- the whole-mesh loader: a visitor that fills a mesh --------------------------------- */
+
+typedef struct { mesh *m; size_t cap; const char *name; mural_error *e; } fill;
+
+static int fill_begin(void *ud, size_t nverts, size_t nfaces, int has_n, int has_c)
+{
+    fill *f = ud;
+    mesh *m = f->m;
+    if (nverts > 0) {
+        if (mesh_init(m, nverts, 0, has_n, has_c))
+            return err_set(f->e, MURAL_ENOMEM, "%s: out of memory for %zu vertices", f->name,
+                           nverts);
+        if (has_c) memset(m->col, 255, m->nverts * 4);
+        mem_free(m->tri);   /* mesh_init gave a placeholder; faces are sized below */
+        m->tri = NULL;
+    }
+    if (nfaces > 0) {
         /* one triangle per face to start with; polygons grow the array */
-        size_t n = (size_t)c->el[c->fel].count;
-        if (n > MESH_MAX_TRIS) n = MESH_MAX_TRIS;
-        out->tri = mem_alloc_array(n * 3, sizeof(uint32_t));
-        if (!out->tri) { rc = err_set(e, MURAL_ENOMEM, "%s: out of memory", c->name); goto done; }
-        o.cap = n;
+        size_t n = nfaces > MESH_MAX_TRIS ? MESH_MAX_TRIS : nfaces;
+        m->tri = mem_alloc_array(n * 3, sizeof(uint32_t));
+        if (!m->tri) return err_set(f->e, MURAL_ENOMEM, "%s: out of memory", f->name);
+        f->cap = n;
     }
-    rc = read_body(c, &o);
-    if (!rc && o.cap > out->ntris && out->ntris > 0) {   /* give back what skipped faces left */
+    return 0;
+}
+
+static int fill_vertex(void *ud, size_t i, const float pos[3], const float *nrm,
+                       const uint8_t *col)
+{
+    mesh *m = ((fill *)ud)->m;
+    memcpy(m->pos + 3 * i, pos, 3 * sizeof *pos);
+    if (m->nrm && nrm) memcpy(m->nrm + 3 * i, nrm, 3 * sizeof *nrm);
+    if (m->col && col) memcpy(m->col + 4 * i, col, 4);
+    return 0;
+}
+
+static int fill_tri(void *ud, const uint32_t t[3])
+{
+    fill *f = ud;
+    mesh *m = f->m;
+    if (m->ntris == f->cap) {
+        if (m->ntris >= MESH_MAX_TRIS)
+            return err_set(f->e, MURAL_ERANGE, "%s: more than %u triangles", f->name, MESH_MAX_TRIS);
+        size_t nc = f->cap < 1024 ? 1024 : 2 * f->cap;
+        if (nc > MESH_MAX_TRIS) nc = MESH_MAX_TRIS;
+        uint32_t *q = mem_realloc(m->tri, nc * 3 * sizeof *q);
+        if (!q) return err_set(f->e, MURAL_ENOMEM, "%s: out of memory for triangles", f->name);
+        m->tri = q;
+        f->cap = nc;
+    }
+    memcpy(m->tri + 3 * m->ntris++, t, 3 * sizeof *t);
+    return 0;
+}
+
+int ply_parse(const uint8_t *buf, size_t len, const char *name, mesh *out, mural_error *e)
+{
+    if (!out) return err_set(e, MURAL_EINVAL, "ply_parse: NULL mesh");
+    memset(out, 0, sizeof *out);
+    fill f = { out, 0, name ? name : "<memory>", e };
+    ply_visitor v = { &f, fill_begin, fill_vertex, fill_tri };
+    int rc = ply_visit(buf, len, name, &v, e);
+    if (!rc && f.cap > out->ntris && out->ntris > 0) {   /* give back what skipped faces left */
         uint32_t *t = mem_realloc(out->tri, out->ntris * 3 * sizeof *t);
         if (t) out->tri = t;
     } else if (!rc && out->ntris == 0) {
         mem_free(out->tri);
         out->tri = NULL;
     }
-done:
     if (rc) mesh_fini(out);
-    mem_free(c);
     return rc;
 }
 

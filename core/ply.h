@@ -29,6 +29,23 @@ enum { PLY_ASCII = 0, PLY_BINARY_LE = 1, PLY_BINARY_BE = 2 };
  * the mesh limits or that would overflow), MURAL_ENOMEM, MURAL_EINVAL (NULL out). */
 int ply_parse(const uint8_t *buf, size_t len, const char *name, mesh *out, mural_error *e);
 
+/* The parser in callback form, for readers that must not hold the whole mesh (a sort-last
+ * node keeping its share, render/meshvisit.h).  Each callback returns 0 to go on or an error
+ * code (having set e) to stop the parse with that code; any may be NULL.  begin comes once
+ * after the header: nverts vertex records, nfaces face records, whether the records carry
+ * normals and colours.  vertex comes once per vertex record in file order (nrm / col NULL
+ * when the file has none; colours as ply_parse stores them), tri once per triangle after the
+ * fan triangulation, in file order, every index checked < nverts.  The checks and error
+ * messages are ply_parse's. */
+typedef struct ply_visitor {
+    void *ud;
+    int (*begin)(void *ud, size_t nverts, size_t nfaces, int has_nrm, int has_col);
+    int (*vertex)(void *ud, size_t i, const float pos[3], const float *nrm, const uint8_t *col);
+    int (*tri)(void *ud, const uint32_t v[3]);
+} ply_visitor;
+int ply_visit(const uint8_t *buf, size_t len, const char *name, const ply_visitor *v,
+              mural_error *e);
+
 /* Reads the file at path and parses it as ply_parse does (errors also MURAL_EIO,
  * MURAL_ENOENT when the file does not exist). */
 int ply_load(const char *path, mesh *out, mural_error *e);

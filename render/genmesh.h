@@ -20,6 +20,19 @@
 /* Builds mesh `name` into *out (caller mesh_fini()s it).  Errors: MURAL_ENOENT for an unknown
  * name (the message lists the known ones), MURAL_ENOMEM. */
 int genmesh_build(const char *name, mesh *out, mural_error *e);
+/* Counts and attributes of mesh `name`, without generating it.  Errors: MURAL_ENOENT. */
+typedef struct genmesh_counts { size_t nverts, ntris; int normals, colors; } genmesh_counts;
+int genmesh_info(const char *name, genmesh_counts *out, mural_error *e);
+/* Generates mesh `name` without holding it: vertex(i, ...) for every vertex in order (nrm /
+ * col NULL when the shape has none), tri(v) for every triangle in order, exactly the data
+ * genmesh_build stores; a NULL callback skips that part's work.  A callback's non-zero
+ * return stops the walk and is returned.  Errors: MURAL_ENOENT. */
+typedef struct genmesh_visitor {
+    void *ud;
+    int (*vertex)(void *ud, size_t i, const float pos[3], const float *nrm, const uint8_t *col);
+    int (*tri)(void *ud, const uint32_t v[3]);
+} genmesh_visitor;
+int genmesh_visit(const char *name, const genmesh_visitor *v, mural_error *e);
 /* NULL-terminated list of the names. */
 const char *const *genmesh_names(void);
 
