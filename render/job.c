@@ -26,38 +26,6 @@ const char *job_default_renderer(const scene *s)
     return s->nvolumes > 0 && s->nmeshes == 0 ? "volume" : "raster";
 }
 
-/* Drops the triangles the share does not keep, and the vertices no kept triangle uses.
- * Kept vertices are renumbered in ascending old order, so each moves to a slot at or below
- * its own and the in-place compaction never overwrites a vertex not yet moved. */
-static int keep_share(mesh *m, size_t base, const unsigned char *keep, size_t nkeep)
-{
-    size_t nt = 0;
-    uint32_t *remap = mem_alloc_array(m->nverts ? m->nverts : 1, sizeof *remap);
-    if (!remap) return MURAL_ENOMEM;
-    for (size_t v = 0; v < m->nverts; v++) remap[v] = UINT32_MAX;
-    for (size_t t = 0; t < m->ntris; t++) {
-        size_t g = base + t;
-        if (g >= nkeep || !keep[g]) continue;
-        memmove(m->tri + 3 * nt, m->tri + 3 * t, 3 * sizeof *m->tri);
-        for (int k = 0; k < 3; k++) remap[m->tri[3 * nt + k]] = 0;    /* mark used */
-        nt++;
-    }
-    size_t nv = 0;
-    for (size_t v = 0; v < m->nverts; v++) {
-        if (remap[v] == UINT32_MAX) continue;
-        remap[v] = (uint32_t)nv;
-        memmove(m->pos + 3 * nv, m->pos + 3 * v, 3 * sizeof *m->pos);
-        if (m->nrm) memmove(m->nrm + 3 * nv, m->nrm + 3 * v, 3 * sizeof *m->nrm);
-        if (m->col) memmove(m->col + 4 * nv, m->col + 4 * v, 4);
-        nv++;
-    }
-    for (size_t i = 0; i < 3 * nt; i++) m->tri[i] = remap[m->tri[i]];
-    mem_free(remap);
-    m->ntris = nt;
-    m->nverts = nv;
-    return 0;
-}
-
 int job_open(const scene *s, const job_opts *o, job **out, mural_error *e)
 {
     *out = NULL;
@@ -65,29 +33,27 @@ int job_open(const scene *s, const job_opts *o, job **out, mural_error *e)
     if (!o) { memset(&none, 0, sizeof none); o = &none; }
     const char *name = o->renderer ? o->renderer : job_default_renderer(s);
     const renderer *r = renderer_find(name);
-    if (!r) return err_set(e, MURAL_ENOENT, "unknown renderer '%s'", name);
-    if (!r->available)
+    if (!r || !r->available) {
+        load_free_meshes(o->meshes, s->nmeshes);
+        if (!r) return err_set(e, MURAL_ENOENT, "unknown renderer '%s'", name);
         return err_set(e, MURAL_EUNSUP, "renderer '%s' is not built into this binary", name);
+    }
     job *j = mem_calloc(1, sizeof *j);
-    if (!j) return err_set(e, MURAL_ENOMEM, "out of memory");
+    if (!j) {
+        load_free_meshes(o->meshes, s->nmeshes);
+        return err_set(e, MURAL_ENOMEM, "out of memory");
+    }
     j->scn = *s;
     j->r = r;
     int rc = 0;
+    if (o->meshes) {                 /* taken over whatever happens next */
+        j->meshes = o->meshes;
+        j->nmeshes = s->nmeshes;
+    }
     if (r->planes & IMG_RGBA8) {
         if (j->scn.nmeshes < 1) { rc = err_set(e, MURAL_EUNSUP, "renderer '%s' draws meshes; the scene has none", name); goto fail; }
-        if ((rc = load_meshes(&j->scn, &j->meshes, e)) != 0) goto fail;
+        if (!j->meshes && (rc = load_meshes(&j->scn, &j->meshes, e)) != 0) goto fail;
         j->nmeshes = j->scn.nmeshes;
-        if (o->keep) {
-            size_t base = 0;
-            for (int i = 0; i < j->nmeshes; i++) {
-                size_t n = j->meshes[i].ntris;
-                if ((rc = keep_share(&j->meshes[i], base, o->keep, o->nkeep)) != 0) {
-                    err_set(e, rc, "out of memory");
-                    goto fail;
-                }
-                base += n;
-            }
-        }
     } else {
         if (j->scn.nvolumes < 1) { rc = err_set(e, MURAL_EUNSUP, "renderer '%s' draws volumes; the scene has none", name); goto fail; }
         j->vols = mem_calloc((size_t)j->scn.nvolumes, sizeof *j->vols);

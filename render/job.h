@@ -12,6 +12,7 @@
 
 #include "core/err.h"
 #include "core/image.h"
+#include "core/mesh.h"
 #include "core/scene.h"
 #include "render/renderer.h"
 
@@ -25,10 +26,10 @@ typedef struct job_opts {
      * loads it plus the ghost layer, and renders only it).  has_box 0 = whole volume. */
     int         has_box;
     int         box_lo[3], box_hi[3];
-    /* Sort-last share of a mesh scene: keep only triangles whose index i (counting through
-     * all meshes in order) has keep[i] != 0; NULL = all. */
-    const unsigned char *keep;
-    size_t      nkeep;
+    /* Sort-last share of a mesh scene, loaded already (render/meshshare.h): s->nmeshes
+     * meshes in an array from mem_alloc; job_open takes them over (frees them with the job,
+     * or at once when it fails).  NULL = load the scene's meshes whole. */
+    mesh       *meshes;
 } job_opts;
 
 /* Loads and prepares.  s is copied.  Errors: MURAL_ENOENT (unknown renderer), MURAL_EUNSUP

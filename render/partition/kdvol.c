@@ -17,6 +17,10 @@
 
 #define MAX_BRICKS (1L << 26)
 
+#if PART_MAX_CELLS > 1024
+#error "kd cells: the cell grid is meant to be small"
+#endif
+
 int part_bricks_init(part_bricks *b, const int dim[3], int brick)
 {
     memset(b, 0, sizeof *b);
@@ -108,6 +112,7 @@ typedef struct build {
     double            *slab;     /* scratch: weights per slab along an axis */
     mural_error       *e;
     double             budget;   /* most samples one part may own; 0 = no limit */
+    const double      *w;        /* part_kd_cells: weight per cell, instead of full */
 } build;
 
 static double box_weight(const build *c, const int lo[3], const int hi[3], int count_all)
@@ -117,8 +122,10 @@ static double box_weight(const build *c, const int lo[3], const int hi[3], int c
     for (int k = lo[2]; k < hi[2]; k++)
         for (int j = lo[1]; j < hi[1]; j++)
             for (int i = lo[0]; i < hi[0]; i++)
-                w += count_all ? 1 : c->full[((size_t)k * (size_t)n[1] + (size_t)j) *
-                                                 (size_t)n[0] + (size_t)i];
+            {
+                size_t x = ((size_t)k * (size_t)n[1] + (size_t)j) * (size_t)n[0] + (size_t)i;
+                w += count_all ? 1 : c->w ? c->w[x] : c->full[x];
+            }
     return w;
 }
 
@@ -279,7 +286,7 @@ int part_kd_volume_budget(const part_bricks *b, const tf1d *tf, int parts, doubl
         return err_set(e, MURAL_ERANGE, "kd volume: %d parts but only %zu bricks", parts, nb);
     int maxn = b->n[0] > b->n[1] ? b->n[0] : b->n[1];
     if (b->n[2] > maxn) maxn = b->n[2];
-    build c = { b, NULL, out, 0, NULL, e, 0.0 };
+    build c = { b, NULL, out, 0, NULL, e, 0.0, NULL };
     if (slack > 0)
         c.budget = (1.0 + slack) * (double)b->dim[0] * (double)b->dim[1] * (double)b->dim[2] / parts;
     uint8_t *full = mem_alloc(nb);
@@ -303,6 +310,49 @@ int part_kd_volume_budget(const part_bricks *b, const tf1d *tf, int parts, doubl
     rc = build_node(&c, lo, b->n, parts, &root);
 done:
     mem_free(full);
+    mem_free(c.slab);
+    if (rc) part_tree_fini(out);
+    return rc;
+}
+
+int part_kd_cells(const int n[3], const double *w, int parts, part_tree *out, mural_error *e)
+{
+    memset(out, 0, sizeof *out);
+    if (!n || !w || parts < 1 || parts > PART_MAX_PARTS)
+        return err_set(e, MURAL_EINVAL, "kd cells: bad arguments (parts %d)", parts);
+    size_t nc = 1;
+    for (int a = 0; a < 3; a++) {
+        if (n[a] < 1 || n[a] > PART_MAX_CELLS)
+            return err_set(e, MURAL_EINVAL, "kd cells: %d cells on axis %d", n[a], a);
+        nc *= (size_t)n[a];
+    }
+    for (size_t i = 0; i < nc; i++)
+        if (!(w[i] >= 0) || !isfinite(w[i]))
+            return err_set(e, MURAL_EINVAL, "kd cells: weight of cell %zu is %g", i, w[i]);
+    if ((size_t)parts > nc)
+        return err_set(e, MURAL_ERANGE, "kd cells: %d parts but only %zu cells", parts, nc);
+    /* a grid of 1-sample bricks whose samples are the cells: boxes come out in cells */
+    part_bricks g;
+    memset(&g, 0, sizeof g);
+    int maxn = 1;
+    for (int a = 0; a < 3; a++) {
+        g.dim[a] = g.n[a] = n[a];
+        if (n[a] > maxn) maxn = n[a];
+    }
+    g.brick = 1;
+    build c = { &g, NULL, out, 0, NULL, e, 0.0, w };
+    c.slab = mem_alloc_array((size_t)maxn, sizeof *c.slab);
+    int rc = part_tree_alloc(out, parts);
+    if (!rc) {
+        out->box = mem_calloc((size_t)parts, sizeof *out->box);
+        if (!out->box) rc = MURAL_ENOMEM;
+    }
+    if (!c.slab || rc) {
+        rc = err_set(e, MURAL_ENOMEM, "kd cells: out of memory");
+    } else {
+        int lo[3] = { 0, 0, 0 }, root;
+        rc = build_node(&c, lo, n, parts, &root);
+    }
     mem_free(c.slab);
     if (rc) part_tree_fini(out);
     return rc;

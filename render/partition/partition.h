@@ -105,6 +105,15 @@ int  part_kd_volume(const part_bricks *b, const tf1d *tf, int parts, part_tree *
 int  part_kd_volume_budget(const part_bricks *b, const tf1d *tf, int parts, double slack,
                            part_tree *out, mural_error *e);
 
+/* Content-balanced kd tree over a grid of n[0] x n[1] x n[2] cells (x fastest) with weight
+ * w[cell] >= 0 each (a mesh's vertex counts, render/meshshare.h): the cuts of
+ * part_kd_volume (same axis choice, balance and tie rules, no budget) on cell boundaries.
+ * OUT: *out, out->box per leaf in cells, half-open [lo, hi); a cut between cells c-1 and c
+ * has part_node.cut = c - 1/2.  Errors: MURAL_EINVAL (n outside 1..PART_MAX_CELLS, negative
+ * or non-finite weight), MURAL_ERANGE (more parts than cells), MURAL_ENOMEM. */
+#define PART_MAX_CELLS 256
+int  part_kd_cells(const int n[3], const double *w, int parts, part_tree *out, mural_error *e);
+
 /* kd tree over triangle centroids balancing triangle counts, or cost[t] per triangle when
  * cost is not NULL; cuts on the longest axis of the centroids' bounds.  OUT: owner[t] =
  * leaf of triangle t (m->ntris entries, caller-allocated), tree->bounds = bounds of each

@@ -5,6 +5,7 @@
 #include <stddef.h>
 
 #include "core/scene.h"
+#include "render/meshshare.h"
 #include "render/partition/partition.h"
 #include "render/run/proto.h"
 
@@ -38,8 +39,9 @@ typedef struct run_master_ctx {
 } run_master_ctx;
 
 int  run_master_sf(run_master_ctx *m);
-/* Sort-last before the workers are ready: for a volume scene, the kd tree from the brick
- * grid (read slab by slab) sent to every node as M_SLPART; nothing for meshes. */
+/* Sort-last before the workers are ready: the kd tree sent to every node as M_SLPART; for a
+ * volume scene from the brick grid (read slab by slab), for a mesh scene from the vertex
+ * histogram on a cell grid (render/meshshare.h, streamed). */
 int  run_master_sl_setup(run_master_ctx *m);
 int  run_master_sl(run_master_ctx *m);
 
@@ -50,6 +52,12 @@ int  run_master_sl(run_master_ctx *m);
 int  run_sl_pack_tree(wire_buf *b, const part_tree *t);
 int  run_sl_unpack_tree(wire_reader *r, int parts, const int dim[3], part_tree *t,
                         mural_error *e);
+/* Mesh partitions (M_SLPART of a mesh scene): the cell grid (f64 lo[3], hi[3], i32 n[3])
+ * then the tree over its cells, as above with dim = the grid's cells.  Unpacking checks the
+ * grid (ms_grid_check) and the tree.  Errors: as for trees. */
+int  run_sl_pack_mesh_part(wire_buf *b, const ms_grid *g, const part_tree *t);
+int  run_sl_unpack_mesh_part(wire_reader *r, int parts, ms_grid *g, part_tree *t,
+                             mural_error *e);
 /* Tags of sort-last compositing on the run's communicator start here (net/comm_sub.h). */
 #define RUN_SL_TAG_BASE 64
 /* Frames cycle through this many disjoint compositing tag ranges. */

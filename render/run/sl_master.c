@@ -4,7 +4,10 @@
  * slab by slab (each slab freed before the next is read, so it never holds more than a
  * slab), marks the bricks the transfer function makes non-empty, builds the content-
  * balanced kd tree under a memory budget (render/partition/) and sends the tree to every
- * node (M_SLPART); node rank 2 + i renders leaf i.  For meshes the nodes partition alone.
+ * node (M_SLPART); node rank 2 + i renders leaf i.  For a mesh scene it streams the meshes
+ * (render/meshshare.h: one vertex at a time, never a whole mesh) into a histogram of vertex
+ * counts on a cell grid over the world bounding box, builds the kd tree over the cells
+ * balancing those counts (part_kd_cells) and sends grid and tree (M_SLPART).
  *
  * Frame loop: the nodes go through every frame by themselves (render, composite, the
  * compositing root streams the finished frame to the collector as the one piece of the
@@ -31,14 +34,32 @@
 #define SL_GRACE 2.0         /* seconds to wait for the death behind a peer error */
 #define SL_FAIL_WAIT 10.0    /* at most this long for the frames before a failed one */
 
+/* Mesh scene: the vertex histogram on the cell grid, streamed (the master holds no mesh),
+ * and the kd tree over it.  OUT: *g, *t. */
+static int mesh_tree(run_master_ctx *m, int P, ms_grid *g, part_tree *t)
+{
+    double *w = NULL;
+    int rc = ms_scan(&m->s, MS_GRID_MAX, g, &w, m->e);
+    if (!rc) rc = part_kd_cells(g->n, w, P, t, m->e);
+    mem_free(w);
+    return rc;
+}
+
 int run_master_sl_setup(run_master_ctx *m)
 {
     const scene *s = &m->s;
-    if (run_piece_planes(m->p, s) != IMG_RGBAF) return 0;           /* meshes */
     int P = m->nranks - RUN_FIRST_NODE;
+    int is_mesh = run_piece_planes(m->p, s) != IMG_RGBAF;
+    part_tree t;
+    memset(&t, 0, sizeof t);
+    ms_grid g;
+    int rc = 0;
+    if (is_mesh) {
+        rc = mesh_tree(m, P, &g, &t);
+        goto send;
+    }
     volume info;
-    int rc = load_volume_info(s, 0, &info, m->e);
-    if (rc) return rc;
+    if ((rc = load_volume_info(s, 0, &info, m->e)) != 0) return rc;
     part_bricks b;
     if ((rc = part_bricks_init(&b, info.dim, SL_BRICK)) != 0)
         return err_set(m->e, rc, "cannot make the brick grid of a %dx%dx%d volume", info.dim[0],
@@ -56,15 +77,14 @@ int run_master_sl_setup(run_master_ctx *m)
         volume_fini(&v);
         if (rc) err_set(m->e, rc, "brick grid: slab %d..%d", lo[2], hi[2]);
     }
-    part_tree t;
-    memset(&t, 0, sizeof t);
     if (!rc) rc = part_kd_volume_budget(&b, &s->vol[0].tf, P, SL_BUDGET_SLACK, &t, m->e);
     part_bricks_fini(&b);
+send:;
     wire_buf w;
     wire_buf_init(&w);
     if (!rc) {
         proto_begin(&w, M_SLPART);
-        rc = run_sl_pack_tree(&w, &t);
+        rc = is_mesh ? run_sl_pack_mesh_part(&w, &g, &t) : run_sl_pack_tree(&w, &t);
         if (rc) err_set(m->e, rc, "cannot pack the kd tree");
     }
     for (int r = RUN_FIRST_NODE; !rc && r < m->nranks; r++)

@@ -2,10 +2,11 @@
  *
  * Share: for a volume scene the node waits for the master's kd tree (M_SLPART) and opens
  * its job on its leaf's box (render/job.h loads the box plus the one-voxel ghost layer and
- * nothing else).  For a mesh scene every node loads the meshes, builds the same kd tree
- * over the world-space triangle centroids (deterministic: same input, same tree on every
- * node), flags its own triangles and frees everything, then opens its job keeping only the
- * flagged triangles; what it holds from then on is its share (M_READY reports the bytes).
+ * nothing else).  For a mesh scene it waits for the master's cell grid and kd tree
+ * (M_SLPART) and streams the meshes keeping only the triangles whose first vertex lies in
+ * its leaf's cells (render/meshshare.h: bit sets over the vertices plus the share, never the
+ * whole mesh), then opens its job on those meshes; what it holds from then on is its share
+ * (M_READY reports the bytes).
  *
  * Frames: the node goes through every frame of the range by itself: it renders only the
  * screen rectangle its share can cover (vr_box_rect for a box; the projected bounds of its
@@ -17,6 +18,7 @@
  * frames it checks for the master's M_QUIT, so a stopped run stops its nodes. */
 #include "render/run/common.h"
 #include "core/clock.h"
+#include "core/log.h"
 #include "core/mem.h"
 #include "core/prec.h"
 #include "net/comm_sub.h"
@@ -68,62 +70,33 @@ static int wait_master(node *n, int want, void **buf, size_t *len)
     }
 }
 
-/* Mesh share: the kd tree over every triangle's world-space centroid, numbered through all
- * meshes in order.  OUT: *keep (nkeep flags, mem_free it). */
-static int mesh_share(node *n, unsigned char **keep, size_t *nkeep)
+/* Mesh share: the master's cell grid and kd tree, then the filtering load of the
+ * triangles whose first vertex lies in this node's cells (render/meshshare.h): the node
+ * never holds more than bit sets over the vertices plus its share.  OUT: *out, ready
+ * meshes for job_open. */
+static int mesh_share(node *n, mesh **out)
 {
-    mesh *ms = NULL;
-    int rc = load_meshes(n->s, &ms, n->e);
+    void *buf;
+    size_t len;
+    int rc = wait_master(n, M_SLPART, &buf, &len);
     if (rc) return rc;
-    size_t nv = 0, nt = 0;
-    for (int i = 0; i < n->s->nmeshes; i++) {
-        nv += ms[i].nverts;
-        nt += ms[i].ntris;
+    wire_reader r;
+    int type;
+    proto_open(buf, len, &r, &type);
+    ms_grid g;
+    rc = run_sl_unpack_mesh_part(&r, n->P, &g, &n->tree, n->e);
+    mem_free(buf);
+    if (rc) return rc;
+    ms_stats st;
+    if ((rc = ms_load_share(n->s, &g, n->tree.box[n->leaf], out, &st, n->e)) != 0) {
+        char pre[64];
+        snprintf(pre, sizeof pre, "node %d loading its share", RUN_FIRST_NODE + n->leaf);
+        err_prefix(n->e, pre);
+        return rc;
     }
-    mesh all;
-    memset(&all, 0, sizeof all);
-    int *owner = NULL;
-    part_tree t;
-    memset(&t, 0, sizeof t);
-    if ((rc = mesh_init(&all, nv, nt, 0, 0)) != 0) {
-        err_set(n->e, rc, "cannot hold the %zu triangles to partition", nt);
-        goto done;
-    }
-    size_t v0 = 0, t0 = 0;
-    for (int i = 0; i < n->s->nmeshes; i++) {
-        const mesh *m = &ms[i];
-        mat4 x = n->s->mesh[i].xform;
-        for (size_t v = 0; v < m->nverts; v++) {
-            vec3 w = mat4_mul_point(x, v3(m->pos[3 * v], m->pos[3 * v + 1], m->pos[3 * v + 2]));
-            all.pos[3 * (v0 + v)] = w.x;
-            all.pos[3 * (v0 + v) + 1] = w.y;
-            all.pos[3 * (v0 + v) + 2] = w.z;
-        }
-        for (size_t k = 0; k < 3 * m->ntris; k++) all.tri[3 * t0 + k] = (uint32_t)(m->tri[k] + v0);
-        v0 += m->nverts;
-        t0 += m->ntris;
-    }
-    load_free_meshes(ms, n->s->nmeshes);
-    ms = NULL;
-    owner = mem_alloc_array(nt ? nt : 1, sizeof *owner);
-    *keep = mem_alloc(nt ? nt : 1);
-    if (!owner || !*keep) {
-        rc = err_set(n->e, MURAL_ENOMEM, "out of memory");
-        goto done;
-    }
-    if ((rc = part_kd_mesh(&all, NULL, n->P, &t, owner, n->e)) != 0) goto done;
-    for (size_t i = 0; i < nt; i++) (*keep)[i] = owner[i] == n->leaf;
-    *nkeep = nt;
-done:
-    if (rc) {
-        mem_free(*keep);
-        *keep = NULL;
-    }
-    load_free_meshes(ms, n->s->nmeshes);
-    mesh_fini(&all);
-    mem_free(owner);
-    part_tree_fini(&t);
-    return rc;
+    log_debug("sort-last node %d: %zu triangles, %zu vertices (+%zu ring), peak transient "
+              "%zu bytes", RUN_FIRST_NODE + n->leaf, st.tris, st.verts, st.ring, st.peak_bytes);
+    return 0;
 }
 
 static int open_share(node *n)
@@ -132,7 +105,6 @@ static int open_share(node *n)
     memset(&o, 0, sizeof o);
     o.renderer = n->p->renderer[0] ? n->p->renderer : NULL;
     o.threads = n->p->threads;
-    unsigned char *keep = NULL;
     int rc;
     if (n->is_volume) {
         if ((rc = load_volume_info(n->s, 0, &n->info, n->e)) != 0) return rc;
@@ -150,13 +122,10 @@ static int open_share(node *n)
             o.box_lo[a] = n->tree.box[n->leaf][a];
             o.box_hi[a] = n->tree.box[n->leaf][3 + a];
         }
-    } else {
-        if ((rc = mesh_share(n, &keep, &o.nkeep)) != 0) return rc;
-        o.keep = keep;
+    } else if ((rc = mesh_share(n, &o.meshes)) != 0) {
+        return rc;
     }
-    rc = job_open(n->s, &o, &n->j, n->e);
-    mem_free(keep);
-    return rc;
+    return job_open(n->s, &o, &n->j, n->e);   /* takes o.meshes over */
 }
 
 /* The frame rectangle this node's share can cover in frame f (empty: nothing). */

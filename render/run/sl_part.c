@@ -5,7 +5,8 @@
  * The receiver checks it is a tree (so part_order cannot loop or overflow): node 0 is the
  * root, every child index is larger than its parent's and used once, inner nodes have an
  * axis 0..2 and two children, leaves are numbered 0..parts-1 once each, boxes are
- * non-empty and inside the grid. */
+ * non-empty and inside the grid.  A mesh scene's partition puts its cell grid first:
+ *   f64 lo[3], f64 hi[3], i32 n[3], then the tree over the n cells. */
 #include "render/run/common.h"
 #include "core/mem.h"
 
@@ -96,4 +97,30 @@ int run_sl_unpack_tree(wire_reader *r, int parts, const int dim[3], part_tree *t
     }
     mem_free(used);
     return why ? bad(t, e, why) : 0;
+}
+
+int run_sl_pack_mesh_part(wire_buf *b, const ms_grid *g, const part_tree *t)
+{
+    for (int a = 0; a < 3; a++) wire_put_double(b, g->lo[a]);
+    for (int a = 0; a < 3; a++) wire_put_double(b, g->hi[a]);
+    for (int a = 0; a < 3; a++) wire_put_i32(b, g->n[a]);
+    return run_sl_pack_tree(b, t);
+}
+
+int run_sl_unpack_mesh_part(wire_reader *r, int parts, ms_grid *g, part_tree *t,
+                            mural_error *e)
+{
+    memset(t, 0, sizeof *t);
+    memset(g, 0, sizeof *g);
+    int bad_read = 0;
+    for (int a = 0; a < 3; a++) bad_read |= wire_get_double(r, &g->lo[a], NULL) != 0;
+    for (int a = 0; a < 3; a++) bad_read |= wire_get_double(r, &g->hi[a], NULL) != 0;
+    for (int a = 0; a < 3; a++) {
+        int32_t n = 0;
+        bad_read |= wire_get_i32(r, &n, NULL) != 0;
+        g->n[a] = n;
+    }
+    if (bad_read) return bad(t, e, "truncated cell grid");
+    if (ms_grid_check(g)) return bad(t, e, "cell grid");
+    return run_sl_unpack_tree(r, parts, g->n, t, e);
 }

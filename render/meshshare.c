@@ -1,0 +1,424 @@
+/* Mesh shares: the master's grid scan and a node's filtering load (render/meshshare.h).
+ *
+ * Memory of the filtering load, per mesh of V vertex records: bit sets of V bits (in my
+ * cells, used by a kept triangle, in the ring) with a rank table of one 32-bit count per 64
+ * bits, so a record index turns into its slot in the share without a V-word map; the kept
+ * triangles; the ring vertices' positions (and normal sums); the kept vertices' data.  For
+ * OBJ meshes split by normal also a bit set over the normal records and a hash of the kept
+ * (v, vn) pairs.  Nothing is proportional to the whole mesh but the bit sets. */
+#include "render/meshshare.h"
+#include "core/mem.h"
+#include "render/meshvisit.h"
+
+#include <math.h>
+#include <string.h>
+
+/* ---- grid ------------------------------------------------------------------------------- */
+
+static int axis_cell(double lo, double hi, int n, float x)
+{
+    double t = hi > lo ? ((double)x - lo) / (hi - lo) * n : 0.0;
+    if (!(t >= 0)) return 0;
+    if (t >= n) return n - 1;
+    return (int)t;
+}
+
+void ms_cell(const ms_grid *g, mat4 xform, const float pos[3], int c[3])
+{
+    vec3 w = mat4_mul_point(xform, v3(pos[0], pos[1], pos[2]));
+    c[0] = axis_cell(g->lo[0], g->hi[0], g->n[0], w.x);
+    c[1] = axis_cell(g->lo[1], g->hi[1], g->n[1], w.y);
+    c[2] = axis_cell(g->lo[2], g->hi[2], g->n[2], w.z);
+}
+
+int ms_grid_check(const ms_grid *g)
+{
+    for (int a = 0; a < 3; a++)
+        if (!isfinite(g->lo[a]) || !isfinite(g->hi[a]) || !(g->lo[a] <= g->hi[a]) ||
+            g->n[a] < 1 || g->n[a] > MS_GRID_MAX)
+            return MURAL_EINVAL;
+    return 0;
+}
+
+typedef struct scan {
+    ms_grid *g;
+    mat4     x;
+    double  *w;        /* NULL: the bounding box pass */
+    size_t   nv;
+} scan;
+
+static int scan_vertex(void *ud, size_t i, const float pos[3], const float *nrm,
+                       const uint8_t *col)
+{
+    scan *c = ud;
+    (void)i; (void)nrm; (void)col;
+    if (!c->w) {
+        vec3 p = mat4_mul_point(c->x, v3(pos[0], pos[1], pos[2]));
+        double q[3] = { p.x, p.y, p.z };
+        for (int a = 0; a < 3; a++) {
+            if (q[a] < c->g->lo[a]) c->g->lo[a] = q[a];
+            if (q[a] > c->g->hi[a]) c->g->hi[a] = q[a];
+        }
+    } else {
+        int k[3];
+        ms_cell(c->g, c->x, pos, k);
+        c->w[((size_t)k[2] * (size_t)c->g->n[1] + (size_t)k[1]) * (size_t)c->g->n[0] + (size_t)k[0]] += 1;
+    }
+    c->nv++;
+    return 0;
+}
+
+int ms_scan(const scene *s, int max_cells, ms_grid *g, double **w, mural_error *e)
+{
+    *w = NULL;
+    memset(g, 0, sizeof *g);
+    if (!s || s->nmeshes < 1 || max_cells < 1 || max_cells > MS_GRID_MAX)
+        return err_set(e, MURAL_EINVAL, "mesh grid: no meshes or bad cell count %d", max_cells);
+    for (int a = 0; a < 3; a++) { g->lo[a] = INFINITY; g->hi[a] = -INFINITY; g->n[a] = 1; }
+    int rc = 0;
+    size_t nv = 0;
+    for (int pass = 0; pass < 2 && !rc; pass++) {
+        if (pass == 1) {
+            if (!(nv > 0))
+                return err_set(e, MURAL_ERANGE, "mesh grid: the scene's meshes have no vertices");
+            double ext[3], m = 0;
+            for (int a = 0; a < 3; a++) {
+                ext[a] = g->hi[a] - g->lo[a];
+                if (ext[a] > m) m = ext[a];
+            }
+            for (int a = 0; a < 3; a++) {
+                int n = m > 0 ? (int)ceil(max_cells * (ext[a] / m)) : 1;
+                g->n[a] = n < 1 ? 1 : n > max_cells ? max_cells : n;
+            }
+            *w = mem_calloc((size_t)g->n[0] * (size_t)g->n[1] * (size_t)g->n[2], sizeof **w);
+            if (!*w) return err_set(e, MURAL_ENOMEM, "mesh grid: out of memory");
+        }
+        for (int i = 0; i < s->nmeshes && !rc; i++) {
+            mv_src *src;
+            if ((rc = mv_open(s, i, &src, e)) != 0) break;
+            scan c = { g, s->mesh[i].xform, pass ? *w : NULL, 0 };
+            mv_visitor v = { &c, scan_vertex, NULL, NULL };
+            rc = mv_pass(src, &v, e);
+            mv_close(src);
+            nv += c.nv;
+        }
+    }
+    if (rc) { mem_free(*w); *w = NULL; }
+    return rc;
+}
+
+/* ---- bit sets with rank ----------------------------------------------------------------- */
+
+typedef struct bits { uint64_t *w; uint32_t *rank; size_t n, nw; } bits;
+
+static int bits_init(bits *b, size_t n)
+{
+    memset(b, 0, sizeof *b);
+    b->n = n;
+    b->nw = (n + 63) / 64;
+    b->w = mem_calloc(b->nw ? b->nw : 1, sizeof *b->w);
+    return b->w ? 0 : MURAL_ENOMEM;
+}
+
+static void bits_fini(bits *b) { mem_free(b->w); mem_free(b->rank); memset(b, 0, sizeof *b); }
+static size_t bits_bytes(const bits *b) { return b->nw * (sizeof *b->w + (b->rank ? sizeof *b->rank : 0)); }
+static void bits_set(bits *b, size_t i) { b->w[i >> 6] |= (uint64_t)1 << (i & 63); }
+static int bits_get(const bits *b, size_t i) { return (int)(b->w[i >> 6] >> (i & 63) & 1); }
+
+static unsigned pop64(uint64_t x)
+{
+    x = x - ((x >> 1) & 0x5555555555555555ULL);
+    x = (x & 0x3333333333333333ULL) + ((x >> 2) & 0x3333333333333333ULL);
+    x = (x + (x >> 4)) & 0x0f0f0f0f0f0f0f0fULL;
+    return (unsigned)((x * 0x0101010101010101ULL) >> 56);
+}
+
+/* Builds the rank table; returns the number of set bits, or (size_t)-1 without memory. */
+static size_t bits_rank_build(bits *b)
+{
+    b->rank = mem_alloc_array(b->nw ? b->nw : 1, sizeof *b->rank);
+    if (!b->rank) return (size_t)-1;
+    size_t r = 0;
+    for (size_t k = 0; k < b->nw; k++) { b->rank[k] = (uint32_t)r; r += pop64(b->w[k]); }
+    return r;
+}
+
+/* Set bits below i (i must be set for a slot number). */
+static size_t bits_rank(const bits *b, size_t i)
+{
+    uint64_t below = b->w[i >> 6] & (((uint64_t)1 << (i & 63)) - 1);
+    return b->rank[i >> 6] + pop64(below);
+}
+
+/* ---- the filtering load of one mesh ----------------------------------------------------- */
+
+typedef struct share {
+    const ms_grid *g;
+    const int     *box;
+    mat4           x;
+    const mv_info *in;
+    int            normals;          /* compute area-weighted normals */
+    bits           mine, need, ring, needn;
+    uint32_t      *kt, *kn;          /* kept triangles: record indices, normal indices */
+    size_t         nk, capk;
+    float         *rpos, *rnrm;      /* per ring slot (normal sums when computing) */
+    uint8_t       *rcol;
+    float         *nrec;             /* per needed normal record slot */
+    size_t         nring, nneed, nneedn;
+    size_t         bytes, peak;      /* transient bytes now / most */
+    const char    *name;
+    mural_error   *e;
+} share;
+
+static void held(share *c, size_t add) { c->bytes += add; if (c->bytes > c->peak) c->peak = c->bytes; }
+
+static int nomem(share *c) { return err_set(c->e, MURAL_ENOMEM, "%s: out of memory for the share", c->name); }
+
+static int in_box(const share *c, const float pos[3])
+{
+    int k[3];
+    ms_cell(c->g, c->x, pos, k);
+    for (int a = 0; a < 3; a++)
+        if (k[a] < c->box[a] || k[a] >= c->box[3 + a]) return 0;
+    return 1;
+}
+
+static int v_mine(void *ud, size_t i, const float pos[3], const float *nrm, const uint8_t *col)
+{
+    share *c = ud;
+    (void)nrm; (void)col;
+    if (in_box(c, pos)) bits_set(&c->mine, i);
+    return 0;
+}
+
+static int t_keep(void *ud, size_t t, const uint32_t v[3], const uint32_t *vn)
+{
+    share *c = ud;
+    (void)t;
+    if (!bits_get(&c->mine, v[0])) return 0;
+    if (c->nk == c->capk) {
+        size_t nc = c->capk < 1024 ? 1024 : 2 * c->capk;
+        uint32_t *a = mem_realloc(c->kt, nc * 3 * sizeof *a);
+        if (!a) return nomem(c);
+        c->kt = a;
+        if (vn) {
+            uint32_t *b = mem_realloc(c->kn, nc * 3 * sizeof *b);
+            if (!b) return nomem(c);
+            c->kn = b;
+        }
+        held(c, (nc - c->capk) * 3 * sizeof *a * (vn ? 2 : 1));
+        c->capk = nc;
+    }
+    for (int k = 0; k < 3; k++) {
+        c->kt[3 * c->nk + (size_t)k] = v[k];
+        bits_set(&c->need, v[k]);
+        if (vn) { c->kn[3 * c->nk + (size_t)k] = vn[k]; bits_set(&c->needn, vn[k]); }
+    }
+    c->nk++;
+    return 0;
+}
+
+static int touches(const share *c, const uint32_t v[3])
+{
+    return bits_get(&c->need, v[0]) || bits_get(&c->need, v[1]) || bits_get(&c->need, v[2]);
+}
+
+static int t_ring(void *ud, size_t t, const uint32_t v[3], const uint32_t *vn)
+{
+    share *c = ud;
+    (void)t; (void)vn;
+    if (touches(c, v))
+        for (int k = 0; k < 3; k++) bits_set(&c->ring, v[k]);
+    return 0;
+}
+
+static int v_data(void *ud, size_t i, const float pos[3], const float *nrm, const uint8_t *col)
+{
+    share *c = ud;
+    if (!bits_get(&c->ring, i)) return 0;
+    size_t r = bits_rank(&c->ring, i);
+    memcpy(c->rpos + 3 * r, pos, 3 * sizeof *pos);
+    if (c->rnrm && nrm) memcpy(c->rnrm + 3 * r, nrm, 3 * sizeof *nrm);
+    if (c->rcol && col) memcpy(c->rcol + 4 * r, col, 4);
+    return 0;
+}
+
+static int n_data(void *ud, size_t i, const float nrm[3])
+{
+    share *c = ud;
+    if (bits_get(&c->needn, i)) memcpy(c->nrec + 3 * bits_rank(&c->needn, i), nrm, 3 * sizeof *nrm);
+    return 0;
+}
+
+/* mesh_compute_normals' sums, restricted to the kept vertices: the same triangles in the
+ * same order, the same vector operations. */
+static int t_normals(void *ud, size_t t, const uint32_t ix[3], const uint32_t *vn)
+{
+    share *c = ud;
+    (void)t; (void)vn;
+    if (!touches(c, ix)) return 0;
+    vec3 p[3];
+    size_t r[3];
+    for (int k = 0; k < 3; k++) {
+        r[k] = bits_rank(&c->ring, ix[k]);
+        const float *q = c->rpos + 3 * r[k];
+        p[k] = v3(q[0], q[1], q[2]);
+    }
+    vec3 n = v3_cross(v3_sub(p[1], p[0]), v3_sub(p[2], p[0]));
+    for (int k = 0; k < 3; k++) {
+        if (!bits_get(&c->need, ix[k])) continue;
+        float *d = c->rnrm + 3 * r[k];
+        d[0] += n.x; d[1] += n.y; d[2] += n.z;
+    }
+    return 0;
+}
+
+/* OBJ split by normal: the kept corners' distinct (v, vn) pairs in order of first use. */
+static int build_split(share *c, mesh *out)
+{
+    size_t nc = 3 * c->nk, cap = 16;
+    while (cap < 2 * nc) cap *= 2;
+    uint64_t *key = mem_calloc(cap, sizeof *key);
+    uint32_t *val = mem_alloc_array(cap, sizeof *val);
+    uint32_t *pv = mem_alloc_array(nc ? nc : 1, sizeof *pv), *pn = mem_alloc_array(nc ? nc : 1, sizeof *pn);
+    int rc = 0;
+    if (!key || !val || !pv || !pn) { rc = nomem(c); goto done; }
+    held(c, cap * (sizeof *key + sizeof *val) + 2 * nc * sizeof *pv);
+    size_t np = 0;
+    for (size_t i = 0; i < nc; i++) {
+        uint64_t k = ((uint64_t)c->kt[i] << 32 | c->kn[i]) + 1;
+        uint64_t h = k * 0x9e3779b97f4a7c15ULL;
+        size_t j = (size_t)(h >> 20) & (cap - 1);
+        while (key[j] && key[j] != k) j = (j + 1) & (cap - 1);
+        if (!key[j]) { key[j] = k; val[j] = (uint32_t)np; pv[np] = c->kt[i]; pn[np] = c->kn[i]; np++; }
+        c->kt[i] = val[j];
+    }
+    if ((rc = mesh_init(out, np, c->nk, 1, c->in->has_col)) != 0) {
+        rc = err_set(c->e, rc, "%s: cannot hold a share of %zu vertices", c->name, np);
+        goto done;
+    }
+    for (size_t i = 0; i < np; i++) {
+        size_t r = bits_rank(&c->ring, pv[i]);
+        memcpy(out->pos + 3 * i, c->rpos + 3 * r, 3 * sizeof(float));
+        memcpy(out->nrm + 3 * i, c->nrec + 3 * bits_rank(&c->needn, pn[i]), 3 * sizeof(float));
+        if (out->col) memcpy(out->col + 4 * i, c->rcol + 4 * r, 4);
+    }
+    memcpy(out->tri, c->kt, nc * sizeof *c->kt);
+done:
+    mem_free(key); mem_free(val); mem_free(pv); mem_free(pn);
+    return rc;
+}
+
+static int build_plain(share *c, mesh *out)
+{
+    int rc = mesh_init(out, c->nneed, c->nk, c->in->has_nrm || c->normals, c->in->has_col);
+    if (rc) return err_set(c->e, rc, "%s: cannot hold a share of %zu vertices", c->name, c->nneed);
+    size_t j = 0;
+    for (size_t k = 0; k < c->ring.nw; k++)
+        for (uint64_t w = c->need.w[k]; w; w &= w - 1) {
+            size_t i = 64 * k + pop64((w & -w) - 1);
+            size_t r = bits_rank(&c->ring, i);
+            memcpy(out->pos + 3 * j, c->rpos + 3 * r, 3 * sizeof(float));
+            if (out->nrm) {
+                const float *s = c->rnrm + 3 * r;
+                vec3 n = c->normals ? v3_norm(v3(s[0], s[1], s[2])) : v3(s[0], s[1], s[2]);
+                out->nrm[3 * j] = n.x; out->nrm[3 * j + 1] = n.y; out->nrm[3 * j + 2] = n.z;
+            }
+            if (out->col) memcpy(out->col + 4 * j, c->rcol + 4 * r, 4);
+            j++;
+        }
+    for (size_t i = 0; i < 3 * c->nk; i++) out->tri[i] = (uint32_t)bits_rank(&c->need, c->kt[i]);
+    return 0;
+}
+
+static int share_one(const scene *s, int index, const ms_grid *g, const int box[6], mesh *out,
+                     ms_stats *st, mural_error *e)
+{
+    memset(out, 0, sizeof *out);
+    mv_src *src;
+    int rc = mv_open(s, index, &src, e);
+    if (rc) return rc;
+    share c;
+    memset(&c, 0, sizeof c);
+    c.g = g; c.box = box; c.x = s->mesh[index].xform; c.in = mv_get_info(src);
+    c.name = s->mesh[index].path; c.e = e;
+    int split = c.in->corner_nrm;
+    c.normals = !split && !c.in->has_nrm && s->mesh[index].shading == SHADE_GOURAUD;
+    size_t nv = c.in->nverts;
+    if (bits_init(&c.mine, nv) || bits_init(&c.need, nv) || bits_init(&c.needn, c.in->nnormals)) {
+        rc = nomem(&c);
+        goto done;
+    }
+    held(&c, bits_bytes(&c.mine) + bits_bytes(&c.need) + bits_bytes(&c.needn));
+    mv_visitor a = { &c, v_mine, NULL, NULL };
+    mv_visitor b = { &c, NULL, NULL, t_keep };
+    if ((rc = mv_pass(src, &a, e)) || (rc = mv_pass(src, &b, e))) goto done;
+    c.bytes -= bits_bytes(&c.mine);           /* ownership is in the kept list now */
+    bits_fini(&c.mine);
+    if ((rc = bits_init(&c.ring, nv))) { rc = nomem(&c); goto done; }
+    held(&c, bits_bytes(&c.ring));
+    memcpy(c.ring.w, c.need.w, c.need.nw * sizeof *c.need.w);
+    if (c.normals) {
+        mv_visitor r = { &c, NULL, NULL, t_ring };
+        if ((rc = mv_pass(src, &r, e))) goto done;
+    }
+    if ((c.nring = bits_rank_build(&c.ring)) == (size_t)-1 ||
+        (c.nneed = bits_rank_build(&c.need)) == (size_t)-1 ||
+        (c.nneedn = bits_rank_build(&c.needn)) == (size_t)-1) {
+        rc = nomem(&c);
+        goto done;
+    }
+    held(&c, (c.ring.nw + c.need.nw + c.needn.nw) * sizeof(uint32_t));
+    size_t nr = c.nring ? c.nring : 1;
+    c.rpos = mem_alloc_array(nr * 3, sizeof *c.rpos);
+    if (c.in->has_nrm || c.normals) c.rnrm = mem_calloc(nr * 3, sizeof *c.rnrm);
+    if (c.in->has_col) c.rcol = mem_alloc_array(nr, 4);
+    if (split) c.nrec = mem_alloc_array((c.nneedn ? c.nneedn : 1) * 3, sizeof *c.nrec);
+    if (!c.rpos || ((c.in->has_nrm || c.normals) && !c.rnrm) || (c.in->has_col && !c.rcol) ||
+        (split && !c.nrec)) {
+        rc = nomem(&c);
+        goto done;
+    }
+    held(&c, nr * (12 + (c.rnrm ? 12 : 0) + (c.rcol ? 4 : 0)) + (split ? 12 * c.nneedn : 0));
+    mv_visitor d = { &c, v_data, n_data, NULL };
+    if ((rc = mv_pass(src, &d, e))) goto done;
+    if (c.normals) {
+        mv_visitor n = { &c, NULL, NULL, t_normals };
+        if ((rc = mv_pass(src, &n, e))) goto done;
+    }
+    rc = split ? build_split(&c, out) : build_plain(&c, out);
+    if (!rc && st) {
+        st->tris += out->ntris;
+        st->verts += out->nverts;
+        st->ring += c.nring > c.nneed ? c.nring - c.nneed : 0;
+        if (c.peak > st->peak_bytes) st->peak_bytes = c.peak;
+    }
+done:
+    if (rc) mesh_fini(out);
+    bits_fini(&c.mine); bits_fini(&c.need); bits_fini(&c.ring); bits_fini(&c.needn);
+    mem_free(c.kt); mem_free(c.kn); mem_free(c.rpos); mem_free(c.rnrm); mem_free(c.rcol);
+    mem_free(c.nrec);
+    mv_close(src);
+    return rc;
+}
+
+int ms_load_share(const scene *s, const ms_grid *g, const int box[6], mesh **out,
+                  ms_stats *st, mural_error *e)
+{
+    *out = NULL;
+    if (st) memset(st, 0, sizeof *st);
+    if (!s || s->nmeshes < 1 || !g || !box || ms_grid_check(g))
+        return err_set(e, MURAL_EINVAL, "mesh share: bad arguments");
+    mesh *m = mem_calloc((size_t)s->nmeshes, sizeof *m);
+    if (!m) return err_set(e, MURAL_ENOMEM, "mesh share: out of memory");
+    for (int i = 0; i < s->nmeshes; i++) {
+        int rc = share_one(s, i, g, box, &m[i], st, e);
+        if (rc) {
+            for (int k = 0; k < i; k++) mesh_fini(&m[k]);
+            mem_free(m);
+            return rc;
+        }
+    }
+    *out = m;
+    return 0;
+}

@@ -1,0 +1,242 @@
+/* Mesh streams: one source per kind (builtin generator, PLY or OBJ parser over a read-only
+ * file mapping), each pass adapting the parser's callbacks to mv_visitor.
+ *
+ * Why a mapping and not chunks: the parsers work on a byte range and report line numbers
+ * and byte offsets from it; a mapping gives them the whole range without a private copy.
+ * Its pages are clean and file-backed: the kernel shares them with the page cache and can
+ * drop them under pressure, so they are not the node's memory (a node's RSS grows only by
+ * the pages touched, and those are reclaimable).  A file truncated by someone else while
+ * mapped would raise SIGBUS; scene files are not written during a run. */
+#include "render/meshvisit.h"
+#include "core/mem.h"
+#include "core/mesh.h"
+#include "core/obj.h"
+#include "core/ply.h"
+#include "render/genmesh.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+enum { K_BUILTIN, K_PLY, K_OBJ };
+
+struct mv_src {
+    int            kind;
+    char           path[2 * SCENE_PATH_MAX + 2];   /* the file, or the builtin's name */
+    const uint8_t *map;
+    size_t         len;
+    mv_info        info;
+};
+
+static int ends_with(const char *s, const char *suffix)
+{
+    size_t n = strlen(s), k = strlen(suffix);
+    if (n < k) return 0;
+    for (size_t i = 0; i < k; i++) {
+        char c = s[n - k + i];
+        if (c >= 'A' && c <= 'Z') c = (char)(c - 'A' + 'a');
+        if (c != suffix[i]) return 0;
+    }
+    return 1;
+}
+
+static int map_file(mv_src *m, mural_error *e)
+{
+    int fd = open(m->path, O_RDONLY);
+    if (fd < 0)
+        return err_set(e, errno == ENOENT ? MURAL_ENOENT : MURAL_EIO, "%s: %s", m->path,
+                       strerror(errno));
+    struct stat st;
+    int rc = 0;
+    if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+        rc = err_set(e, MURAL_EIO, "%s: not a readable regular file", m->path);
+    } else if (st.st_size < 0 || (unsigned long long)st.st_size > MESH_FILE_MAX) {
+        rc = err_set(e, MURAL_ERANGE, "%s: %lld bytes, expected at most %zu", m->path,
+                     (long long)st.st_size, MESH_FILE_MAX);
+    } else if (st.st_size > 0) {
+        void *p = mmap(NULL, (size_t)st.st_size, PROT_READ, MAP_PRIVATE, fd, 0);
+        if (p == MAP_FAILED) {
+            rc = err_set(e, MURAL_EIO, "%s: cannot map: %s", m->path, strerror(errno));
+        } else {
+            m->map = p;
+            m->len = (size_t)st.st_size;
+            posix_madvise(p, m->len, POSIX_MADV_SEQUENTIAL);
+        }
+    }
+    close(fd);
+    return rc;
+}
+
+/* ---- PLY -------------------------------------------------------------------------------- */
+
+typedef struct pass {
+    mv_src           *m;
+    const mv_visitor *v;
+    size_t            nt;            /* triangles so far */
+    int               any_col, all_n;   /* OBJ counting */
+    mural_error      *e;
+} pass;
+
+static int ply_begin(void *ud, size_t nverts, size_t nfaces, int has_n, int has_c)
+{
+    pass *p = ud;
+    (void)nfaces;
+    p->m->info.nverts = nverts;
+    p->m->info.has_nrm = has_n;
+    p->m->info.has_col = has_c;
+    return 0;
+}
+
+static int ply_vertex(void *ud, size_t i, const float pos[3], const float *nrm,
+                      const uint8_t *col)
+{
+    pass *p = ud;
+    return p->v->vertex ? p->v->vertex(p->v->ud, i, pos, nrm, col) : 0;
+}
+
+static int ply_tri(void *ud, const uint32_t t[3])
+{
+    pass *p = ud;
+    if (!p->v->tri) { p->nt++; return 0; }
+    return p->v->tri(p->v->ud, p->nt++, t, NULL);
+}
+
+/* ---- OBJ -------------------------------------------------------------------------------- */
+
+static uint8_t u8col(float f)   /* as core/obj.c stores "v x y z r g b" colours */
+{
+    return f > 0 ? (f < 1 ? (uint8_t)(f * 255 + 0.5f) : 255) : 0;
+}
+
+static int obj_v(void *ud, unsigned long line, size_t i, const float pos[3], const float *rgb)
+{
+    pass *p = ud;
+    (void)line;
+    if (!p->v) {                                  /* counting */
+        if (rgb) p->any_col = 1;
+        p->m->info.nverts++;
+        return 0;
+    }
+    if (!p->v->vertex) return 0;
+    uint8_t c[4] = { 255, 255, 255, 255 };
+    if (rgb)
+        for (int k = 0; k < 3; k++) c[k] = u8col(rgb[k]);
+    return p->v->vertex(p->v->ud, i, pos, NULL, p->m->info.has_col ? c : NULL);
+}
+
+static int obj_vn(void *ud, unsigned long line, size_t i, const float nrm[3])
+{
+    pass *p = ud;
+    (void)line;
+    if (!p->v) { p->m->info.nnormals++; return 0; }
+    if (!p->v->normal || !p->m->info.corner_nrm) return 0;
+    return p->v->normal(p->v->ud, i, nrm);
+}
+
+static int obj_tri(void *ud, unsigned long line, const uint32_t v[3], const uint32_t vn[3])
+{
+    pass *p = ud;
+    (void)line;
+    if (!p->v) {
+        if (vn[0] == OBJ_NONE || vn[1] == OBJ_NONE || vn[2] == OBJ_NONE) p->all_n = 0;
+        p->m->info.ntris++;
+        return 0;
+    }
+    if (!p->v->tri) { p->nt++; return 0; }
+    return p->v->tri(p->v->ud, p->nt++, v, p->m->info.corner_nrm ? vn : NULL);
+}
+
+/* ---- builtin ---------------------------------------------------------------------------- */
+
+static int gen_tri(void *ud, const uint32_t t[3])
+{
+    pass *p = ud;
+    return p->v->tri(p->v->ud, p->nt++, t, NULL);
+}
+
+static int gen_vertex(void *ud, size_t i, const float pos[3], const float *nrm,
+                      const uint8_t *col)
+{
+    pass *p = ud;
+    return p->v->vertex(p->v->ud, i, pos, nrm, col);
+}
+
+/* ---- sources ---------------------------------------------------------------------------- */
+
+static int run(mv_src *m, pass *p, mural_error *e)
+{
+    if (m->kind == K_PLY) {
+        ply_visitor v = { p, ply_begin, ply_vertex, ply_tri };
+        return ply_visit(m->map, m->len, m->path, &v, e);
+    }
+    obj_visitor v = { p, obj_v, obj_vn, obj_tri };
+    return obj_visit(m->map, m->len, m->path, &v, e);
+}
+
+int mv_open(const scene *s, int index, mv_src **out, mural_error *e)
+{
+    *out = NULL;
+    if (!s || index < 0 || index >= s->nmeshes || index >= SCENE_MAX_MESHES)
+        return err_set(e, MURAL_EINVAL, "load: no mesh %d in the scene", index);
+    const char *path = s->mesh[index].path;
+    mv_src *m = mem_calloc(1, sizeof *m);
+    if (!m) return err_set(e, MURAL_ENOMEM, "out of memory");
+    int rc = 0;
+    if (strncmp(path, "builtin:", 8) == 0) {
+        m->kind = K_BUILTIN;
+        snprintf(m->path, sizeof m->path, "%s", path + 8);
+        genmesh_counts n;
+        if ((rc = genmesh_info(m->path, &n, e)) == 0) {
+            m->info.nverts = n.nverts;
+            m->info.ntris = n.ntris;
+            m->info.has_nrm = n.normals;
+            m->info.has_col = n.colors;
+        }
+    } else if (scene_resolve(s, path, m->path, sizeof m->path)) {
+        rc = err_set(e, MURAL_ERANGE, "%s: path too long", path);
+    } else if (!ends_with(path, ".ply") && !ends_with(path, ".obj")) {
+        rc = err_set(e, MURAL_EUNSUP, "%s: unknown mesh type (expected .ply, .obj or builtin:)",
+                     path);
+    } else {
+        m->kind = ends_with(path, ".ply") ? K_PLY : K_OBJ;
+        if ((rc = map_file(m, e)) == 0) {
+            pass p = { m, NULL, 0, 0, 1, e };
+            mv_visitor none = { NULL, NULL, NULL, NULL };
+            if (m->kind == K_PLY) p.v = &none;
+            rc = run(m, &p, e);
+            if (m->kind == K_PLY) m->info.ntris = p.nt;
+            if (m->kind == K_OBJ) {
+                m->info.has_col = p.any_col;
+                m->info.corner_nrm = m->info.ntris > 0 && p.all_n;
+                if (!m->info.corner_nrm) m->info.nnormals = 0;
+            }
+            if (!rc && m->info.ntris > MESH_MAX_TRIS)
+                rc = err_set(e, MURAL_ERANGE, "%s: more than %u triangles", m->path, MESH_MAX_TRIS);
+        }
+    }
+    if (rc) { mv_close(m); return rc; }
+    *out = m;
+    return 0;
+}
+
+void mv_close(mv_src *m)
+{
+    if (!m) return;
+    if (m->map) munmap((void *)(uintptr_t)m->map, m->len);
+    mem_free(m);
+}
+
+const mv_info *mv_get_info(const mv_src *m) { return &m->info; }
+
+int mv_pass(mv_src *m, const mv_visitor *v, mural_error *e)
+{
+    if (!m || !v) return err_set(e, MURAL_EINVAL, "mv_pass: NULL argument");
+    pass p = { m, v, 0, 0, 1, e };
+    if (m->kind != K_BUILTIN) return run(m, &p, e);
+    genmesh_visitor g = { &p, v->vertex ? gen_vertex : NULL, v->tri ? gen_tri : NULL };
+    return genmesh_visit(m->path, &g, e);
+}
