@@ -158,13 +158,15 @@ typedef struct share {
     mat4           x;
     const mv_info *in;
     int            normals;          /* compute area-weighted normals */
-    bits           mine, need, ring, needn;
-    uint32_t      *kt, *kn;          /* kept triangles: record indices, normal indices */
-    size_t         nk, capk;
-    float         *rpos, *rnrm;      /* per ring slot (normal sums when computing) */
-    uint8_t       *rcol;
-    float         *nrec;             /* per needed normal record slot */
-    size_t         nring, nneed, nneedn;
+    int            split;            /* OBJ split by normal */
+    bits           mine, need, ro, needn;   /* ro: ring vertices not kept */
+    mesh          *out;              /* plain meshes: filled in place */
+    uint32_t      *kt, *kn;          /* kept corners: out->tri (plain) or lists (split) */
+    size_t         nk;               /* kept triangles counted / filled */
+    float         *rpos;             /* ro slots (plain) or kept-vertex slots (split) */
+    uint8_t       *rcol;             /* split: kept-vertex slots */
+    float         *nrec;             /* split: kept normal-record slots */
+    size_t         nneed, nro, nneedn;
     size_t         bytes, peak;      /* transient bytes now / most */
     const char    *name;
     mural_error   *e;
@@ -183,6 +185,7 @@ static int in_box(const share *c, const float pos[3])
     return 1;
 }
 
+/* pass 1, vertices: which lie in my cells */
 static int v_mine(void *ud, size_t i, const float pos[3], const float *nrm, const uint8_t *col)
 {
     share *c = ud;
@@ -191,28 +194,15 @@ static int v_mine(void *ud, size_t i, const float pos[3], const float *nrm, cons
     return 0;
 }
 
-static int t_keep(void *ud, size_t t, const uint32_t v[3], const uint32_t *vn)
+/* pass 2, triangles: count the kept ones, mark the vertices (and normal records) they use */
+static int t_count(void *ud, size_t t, const uint32_t v[3], const uint32_t *vn)
 {
     share *c = ud;
     (void)t;
     if (!bits_get(&c->mine, v[0])) return 0;
-    if (c->nk == c->capk) {
-        size_t nc = c->capk < 1024 ? 1024 : 2 * c->capk;
-        uint32_t *a = mem_realloc(c->kt, nc * 3 * sizeof *a);
-        if (!a) return nomem(c);
-        c->kt = a;
-        if (vn) {
-            uint32_t *b = mem_realloc(c->kn, nc * 3 * sizeof *b);
-            if (!b) return nomem(c);
-            c->kn = b;
-        }
-        held(c, (nc - c->capk) * 3 * sizeof *a * (vn ? 2 : 1));
-        c->capk = nc;
-    }
     for (int k = 0; k < 3; k++) {
-        c->kt[3 * c->nk + (size_t)k] = v[k];
         bits_set(&c->need, v[k]);
-        if (vn) { c->kn[3 * c->nk + (size_t)k] = vn[k]; bits_set(&c->needn, vn[k]); }
+        if (vn) bits_set(&c->needn, vn[k]);
     }
     c->nk++;
     return 0;
@@ -223,23 +213,47 @@ static int touches(const share *c, const uint32_t v[3])
     return bits_get(&c->need, v[0]) || bits_get(&c->need, v[1]) || bits_get(&c->need, v[2]);
 }
 
+/* pass 3 (normals only), triangles: the ring, vertices of triangles touching a kept vertex */
 static int t_ring(void *ud, size_t t, const uint32_t v[3], const uint32_t *vn)
 {
     share *c = ud;
     (void)t; (void)vn;
     if (touches(c, v))
-        for (int k = 0; k < 3; k++) bits_set(&c->ring, v[k]);
+        for (int k = 0; k < 3; k++)
+            if (!bits_get(&c->need, v[k])) bits_set(&c->ro, v[k]);
     return 0;
 }
 
+/* pass 4, triangles: the kept ones, record indices (renumbered at the end) */
+static int t_fill(void *ud, size_t t, const uint32_t v[3], const uint32_t *vn)
+{
+    share *c = ud;
+    (void)t;
+    if (!bits_get(&c->mine, v[0])) return 0;
+    memcpy(c->kt + 3 * c->nk, v, 3 * sizeof *v);
+    if (vn) memcpy(c->kn + 3 * c->nk, vn, 3 * sizeof *vn);
+    c->nk++;
+    return 0;
+}
+
+/* pass 5, vertices (and OBJ normal records): the data of the kept and ring vertices */
 static int v_data(void *ud, size_t i, const float pos[3], const float *nrm, const uint8_t *col)
 {
     share *c = ud;
-    if (!bits_get(&c->ring, i)) return 0;
-    size_t r = bits_rank(&c->ring, i);
-    memcpy(c->rpos + 3 * r, pos, 3 * sizeof *pos);
-    if (c->rnrm && nrm) memcpy(c->rnrm + 3 * r, nrm, 3 * sizeof *nrm);
-    if (c->rcol && col) memcpy(c->rcol + 4 * r, col, 4);
+    if (bits_get(&c->need, i)) {
+        size_t r = bits_rank(&c->need, i);
+        if (c->split) {
+            memcpy(c->rpos + 3 * r, pos, 3 * sizeof *pos);
+            if (c->rcol && col) memcpy(c->rcol + 4 * r, col, 4);
+            return 0;
+        }
+        mesh *m = c->out;
+        memcpy(m->pos + 3 * r, pos, 3 * sizeof *pos);
+        if (nrm && m->nrm) memcpy(m->nrm + 3 * r, nrm, 3 * sizeof *nrm);
+        if (col && m->col) memcpy(m->col + 4 * r, col, 4);
+    } else if (c->nro && bits_get(&c->ro, i)) {
+        memcpy(c->rpos + 3 * bits_rank(&c->ro, i), pos, 3 * sizeof *pos);
+    }
     return 0;
 }
 
@@ -250,24 +264,23 @@ static int n_data(void *ud, size_t i, const float nrm[3])
     return 0;
 }
 
-/* mesh_compute_normals' sums, restricted to the kept vertices: the same triangles in the
- * same order, the same vector operations. */
+/* pass 6 (normals only), triangles: mesh_compute_normals' sums restricted to the kept
+ * vertices: the same triangles in the same order, the same vector operations. */
 static int t_normals(void *ud, size_t t, const uint32_t ix[3], const uint32_t *vn)
 {
     share *c = ud;
     (void)t; (void)vn;
     if (!touches(c, ix)) return 0;
     vec3 p[3];
-    size_t r[3];
     for (int k = 0; k < 3; k++) {
-        r[k] = bits_rank(&c->ring, ix[k]);
-        const float *q = c->rpos + 3 * r[k];
+        const float *q = bits_get(&c->need, ix[k]) ? c->out->pos + 3 * bits_rank(&c->need, ix[k])
+                                                   : c->rpos + 3 * bits_rank(&c->ro, ix[k]);
         p[k] = v3(q[0], q[1], q[2]);
     }
     vec3 n = v3_cross(v3_sub(p[1], p[0]), v3_sub(p[2], p[0]));
     for (int k = 0; k < 3; k++) {
         if (!bits_get(&c->need, ix[k])) continue;
-        float *d = c->rnrm + 3 * r[k];
+        float *d = c->out->nrm + 3 * bits_rank(&c->need, ix[k]);
         d[0] += n.x; d[1] += n.y; d[2] += n.z;
     }
     return 0;
@@ -298,7 +311,7 @@ static int build_split(share *c, mesh *out)
         goto done;
     }
     for (size_t i = 0; i < np; i++) {
-        size_t r = bits_rank(&c->ring, pv[i]);
+        size_t r = bits_rank(&c->need, pv[i]);
         memcpy(out->pos + 3 * i, c->rpos + 3 * r, 3 * sizeof(float));
         memcpy(out->nrm + 3 * i, c->nrec + 3 * bits_rank(&c->needn, pn[i]), 3 * sizeof(float));
         if (out->col) memcpy(out->col + 4 * i, c->rcol + 4 * r, 4);
@@ -309,25 +322,20 @@ done:
     return rc;
 }
 
-static int build_plain(share *c, mesh *out)
+static int pass(mv_src *src, share *c, int (*vertex)(void *, size_t, const float *, const float *,
+                const uint8_t *), int (*normal)(void *, size_t, const float *),
+                int (*tri)(void *, size_t, const uint32_t *, const uint32_t *))
 {
-    int rc = mesh_init(out, c->nneed, c->nk, c->in->has_nrm || c->normals, c->in->has_col);
-    if (rc) return err_set(c->e, rc, "%s: cannot hold a share of %zu vertices", c->name, c->nneed);
-    size_t j = 0;
-    for (size_t k = 0; k < c->ring.nw; k++)
-        for (uint64_t w = c->need.w[k]; w; w &= w - 1) {
-            size_t i = 64 * k + pop64((w & -w) - 1);
-            size_t r = bits_rank(&c->ring, i);
-            memcpy(out->pos + 3 * j, c->rpos + 3 * r, 3 * sizeof(float));
-            if (out->nrm) {
-                const float *s = c->rnrm + 3 * r;
-                vec3 n = c->normals ? v3_norm(v3(s[0], s[1], s[2])) : v3(s[0], s[1], s[2]);
-                out->nrm[3 * j] = n.x; out->nrm[3 * j + 1] = n.y; out->nrm[3 * j + 2] = n.z;
-            }
-            if (out->col) memcpy(out->col + 4 * j, c->rcol + 4 * r, 4);
-            j++;
-        }
-    for (size_t i = 0; i < 3 * c->nk; i++) out->tri[i] = (uint32_t)bits_rank(&c->need, c->kt[i]);
+    mv_visitor v = { c, vertex, normal, tri };
+    return mv_pass(src, &v, c->e);
+}
+
+static size_t rank_all(share *c)
+{
+    if ((c->nneed = bits_rank_build(&c->need)) == (size_t)-1) return 1;
+    if ((c->nro = bits_rank_build(&c->ro)) == (size_t)-1) return 1;
+    if ((c->nneedn = bits_rank_build(&c->needn)) == (size_t)-1) return 1;
+    held(c, (c->need.nw + c->ro.nw + c->needn.nw) * sizeof(uint32_t));
     return 0;
 }
 
@@ -341,63 +349,68 @@ static int share_one(const scene *s, int index, const ms_grid *g, const int box[
     share c;
     memset(&c, 0, sizeof c);
     c.g = g; c.box = box; c.x = s->mesh[index].xform; c.in = mv_get_info(src);
-    c.name = s->mesh[index].path; c.e = e;
-    int split = c.in->corner_nrm;
-    c.normals = !split && !c.in->has_nrm && s->mesh[index].shading == SHADE_GOURAUD;
+    c.name = s->mesh[index].path; c.e = e; c.out = out;
+    c.split = c.in->corner_nrm;
+    c.normals = !c.split && !c.in->has_nrm && s->mesh[index].shading == SHADE_GOURAUD;
     size_t nv = c.in->nverts;
-    if (bits_init(&c.mine, nv) || bits_init(&c.need, nv) || bits_init(&c.needn, c.in->nnormals)) {
+    if (bits_init(&c.mine, nv) || bits_init(&c.need, nv) || bits_init(&c.ro, c.normals ? nv : 0) ||
+        bits_init(&c.needn, c.in->nnormals)) {
         rc = nomem(&c);
         goto done;
     }
-    held(&c, bits_bytes(&c.mine) + bits_bytes(&c.need) + bits_bytes(&c.needn));
-    mv_visitor a = { &c, v_mine, NULL, NULL };
-    mv_visitor b = { &c, NULL, NULL, t_keep };
-    if ((rc = mv_pass(src, &a, e)) || (rc = mv_pass(src, &b, e))) goto done;
-    c.bytes -= bits_bytes(&c.mine);           /* ownership is in the kept list now */
-    bits_fini(&c.mine);
-    if ((rc = bits_init(&c.ring, nv))) { rc = nomem(&c); goto done; }
-    held(&c, bits_bytes(&c.ring));
-    memcpy(c.ring.w, c.need.w, c.need.nw * sizeof *c.need.w);
-    if (c.normals) {
-        mv_visitor r = { &c, NULL, NULL, t_ring };
-        if ((rc = mv_pass(src, &r, e))) goto done;
-    }
-    if ((c.nring = bits_rank_build(&c.ring)) == (size_t)-1 ||
-        (c.nneed = bits_rank_build(&c.need)) == (size_t)-1 ||
-        (c.nneedn = bits_rank_build(&c.needn)) == (size_t)-1) {
-        rc = nomem(&c);
+    held(&c, bits_bytes(&c.mine) + bits_bytes(&c.need) + bits_bytes(&c.ro) + bits_bytes(&c.needn));
+    if ((rc = pass(src, &c, v_mine, NULL, NULL)) || (rc = pass(src, &c, NULL, NULL, t_count)))
         goto done;
+    if (c.normals && (rc = pass(src, &c, NULL, NULL, t_ring))) goto done;
+    if (rank_all(&c)) { rc = nomem(&c); goto done; }
+    size_t nk = c.nk;
+    if (c.split) {                          /* lists now, the mesh once the pairs are known */
+        c.kt = mem_alloc_array(3 * (nk ? nk : 1), sizeof *c.kt);
+        c.kn = mem_alloc_array(3 * (nk ? nk : 1), sizeof *c.kn);
+        c.rpos = mem_alloc_array(3 * (c.nneed ? c.nneed : 1), sizeof *c.rpos);
+        c.nrec = mem_alloc_array(3 * (c.nneedn ? c.nneedn : 1), sizeof *c.nrec);
+        if (c.in->has_col) c.rcol = mem_alloc_array(c.nneed ? c.nneed : 1, 4);
+        if (!c.kt || !c.kn || !c.rpos || !c.nrec || (c.in->has_col && !c.rcol)) { rc = nomem(&c); goto done; }
+        held(&c, 24 * nk + 12 * c.nneed + 12 * c.nneedn + (c.rcol ? 4 * c.nneed : 0));
+    } else {                                /* the mesh itself, filled in place */
+        if ((rc = mesh_init(out, c.nneed, nk, c.in->has_nrm || c.normals, c.in->has_col)) != 0) {
+            rc = err_set(e, rc, "%s: cannot hold a share of %zu vertices", c.name, c.nneed);
+            goto done;
+        }
+        if (c.normals) memset(out->nrm, 0, 3 * c.nneed * sizeof *out->nrm);
+        c.kt = out->tri;
+        if (c.nro) {
+            c.rpos = mem_alloc_array(3 * c.nro, sizeof *c.rpos);
+            if (!c.rpos) { rc = nomem(&c); goto done; }
+            held(&c, 12 * c.nro);
+        }
     }
-    held(&c, (c.ring.nw + c.need.nw + c.needn.nw) * sizeof(uint32_t));
-    size_t nr = c.nring ? c.nring : 1;
-    c.rpos = mem_alloc_array(nr * 3, sizeof *c.rpos);
-    if (c.in->has_nrm || c.normals) c.rnrm = mem_calloc(nr * 3, sizeof *c.rnrm);
-    if (c.in->has_col) c.rcol = mem_alloc_array(nr, 4);
-    if (split) c.nrec = mem_alloc_array((c.nneedn ? c.nneedn : 1) * 3, sizeof *c.nrec);
-    if (!c.rpos || ((c.in->has_nrm || c.normals) && !c.rnrm) || (c.in->has_col && !c.rcol) ||
-        (split && !c.nrec)) {
-        rc = nomem(&c);
+    c.nk = 0;
+    if ((rc = pass(src, &c, NULL, NULL, t_fill)) || (rc = pass(src, &c, v_data, n_data, NULL)))
         goto done;
+    if (c.nk != nk) { rc = err_set(e, MURAL_EIO, "%s: changed while being read", c.name); goto done; }
+    if (c.normals && (rc = pass(src, &c, NULL, NULL, t_normals))) goto done;
+    if (c.split) {
+        rc = build_split(&c, out);
+    } else {
+        for (size_t i = 0; i < 3 * nk; i++) out->tri[i] = (uint32_t)bits_rank(&c.need, out->tri[i]);
+        for (size_t i = 0; c.normals && i < c.nneed; i++) {
+            float *d = out->nrm + 3 * i;
+            vec3 n = v3_norm(v3(d[0], d[1], d[2]));
+            d[0] = n.x; d[1] = n.y; d[2] = n.z;
+        }
     }
-    held(&c, nr * (12 + (c.rnrm ? 12 : 0) + (c.rcol ? 4 : 0)) + (split ? 12 * c.nneedn : 0));
-    mv_visitor d = { &c, v_data, n_data, NULL };
-    if ((rc = mv_pass(src, &d, e))) goto done;
-    if (c.normals) {
-        mv_visitor n = { &c, NULL, NULL, t_normals };
-        if ((rc = mv_pass(src, &n, e))) goto done;
-    }
-    rc = split ? build_split(&c, out) : build_plain(&c, out);
     if (!rc && st) {
         st->tris += out->ntris;
         st->verts += out->nverts;
-        st->ring += c.nring > c.nneed ? c.nring - c.nneed : 0;
+        st->ring += c.nro;
         if (c.peak > st->peak_bytes) st->peak_bytes = c.peak;
     }
 done:
     if (rc) mesh_fini(out);
-    bits_fini(&c.mine); bits_fini(&c.need); bits_fini(&c.ring); bits_fini(&c.needn);
-    mem_free(c.kt); mem_free(c.kn); mem_free(c.rpos); mem_free(c.rnrm); mem_free(c.rcol);
-    mem_free(c.nrec);
+    bits_fini(&c.mine); bits_fini(&c.need); bits_fini(&c.ro); bits_fini(&c.needn);
+    if (c.split) { mem_free(c.kt); mem_free(c.kn); }
+    mem_free(c.rpos); mem_free(c.rcol); mem_free(c.nrec);
     mv_close(src);
     return rc;
 }
