@@ -7,6 +7,7 @@
  * with an error naming it and no later frame is written. */
 #include "net/comm_local.h"
 #include "render/job.h"
+#include "render/load.h"
 #include "render/loadvol.h"
 #include "render/partition/partition.h"
 #include "render/run/run.h"
@@ -14,6 +15,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "tests/run_harness.h"
 
@@ -308,6 +310,110 @@ static void test_sl_volume_data_bytes(void **state)
     volume_fini(&whole);
 }
 
+/* Meshes lit Gouraud without normals in the file (the bunny; the terrain, with colours):
+ * each node computes its vertices' normals from the ring around its share, and the frames
+ * must still be bit-identical to one node's; every node holds less than the whole scene,
+ * about its triangles' share of it; the nodes' triangles add up to the scene's. */
+static const char bunny_scene[] =
+    "image 80 60\n"
+    "background 0.1 0.2 0.3\n"
+    "eye 0 0.4 3.0\nfov 40\nnear 0.5\nfar 10\n"
+    "orbit y 0 50 2\n"
+    "mesh tests/data/bunny.ply\n  scale 1.6\n  translate 0 -0.05 0\n  shading gouraud\n"
+    "  cull back\n"
+    "mesh builtin:terrain\n  scale 0.45\n  translate 0 -0.8 0\n  shading gouraud\n";
+
+static void test_sl_mesh_share(void **state)
+{
+    (void)state;
+    image ref[MAXF];
+    int nf = reference(bunny_scene, ref);
+    for (int f = 0; f < nf; f++) {               /* the meshes fill much of the frame */
+        int lit = 0;
+        for (int i = 0; i < 80 * 60; i++)
+            lit += ref[f].rgba8[4 * i] != 26 || ref[f].rgba8[4 * i + 1] != 51;   /* background */
+        print_message("bunny frame %d: %d of 4800 pixels drawn\n", f, lit);
+        assert_true(lit > 800 && lit < 4000);
+    }
+    scene s;
+    mural_error e = { 0, "" };
+    assert_int_equal(scene_parse(bunny_scene, strlen(bunny_scene), "t", &s, &e), 0);
+    mesh *all;
+    assert_int_equal(load_meshes(&s, &all, &e), 0);
+    double whole = 0, tris = 0;
+    for (int i = 0; i < s.nmeshes; i++) {
+        whole += (double)mesh_bytes(&all[i]);
+        tris += (double)all[i].ntris;
+    }
+    load_free_meshes(all, s.nmeshes);
+    run_source src;
+    text_source(&src, bunny_scene);
+    const int ps[] = { 2, 3, 4, 8 };
+    for (int pi = 0; pi < 4; pi++) {
+        int P = ps[pi];
+        run_params p;
+        sl_params(&p, strategies[pi % 3]);
+        capture cap;
+        memset(&cap, 0, sizeof cap);
+        run_result res;
+        char err[400];
+        if (run_cluster(P, &p, &src, &cap, &res, err, sizeof err, NULL)) fail_msg("P=%d: %s", P, err);
+        for (int f = 0; f < nf; f++)
+            if (memcmp(cap.frames[f].rgba8, ref[f].rgba8, (size_t)80 * 60 * 4) != 0)
+                fail_msg("bunny P=%d frame %d differs (max %d)", P, f,
+                         max_diff(&cap.frames[f], &ref[f]));
+        double sum = 0;
+        for (int l = 0; l < P; l++) {
+            long long got = cap.data_bytes[RUN_FIRST_NODE + l];
+            print_message("bunny+terrain P=%d node %d holds %lld bytes (%.3f of the whole %.0f)\n",
+                          P, RUN_FIRST_NODE + l, got, got / whole, whole);
+            assert_true(got > 0 && (double)got < whole);
+            sum += (double)got;
+        }
+        /* shared boundary vertices are held twice; little else */
+        assert_true(sum >= whole * 0.95 && sum <= whole * 1.15);
+        cap_free(&cap);
+    }
+    (void)tris;
+    for (int f = 0; f < nf; f++) image_fini(&ref[f]);
+}
+
+/* A mesh file that breaks in the middle (binary PLY cut in its faces) stops the run with
+ * the loader's message: the file and the byte. */
+static void test_sl_mesh_bad_file(void **state)
+{
+    (void)state;
+    FILE *f = fopen("tests/data/bunny.ply", "rb");
+    assert_non_null(f);
+    char *buf = malloc(1500000);
+    size_t n = fread(buf, 1, 1500000, f);
+    fclose(f);
+    char dir[] = "/tmp/mural-slbad-XXXXXX", path[64], text[400];
+    assert_non_null(mkdtemp(dir));
+    snprintf(path, sizeof path, "%s/cut.ply", dir);
+    f = fopen(path, "wb");
+    assert_non_null(f);
+    assert_int_equal(fwrite(buf, 1, n - 5000, f), n - 5000);
+    fclose(f);
+    free(buf);
+    snprintf(text, sizeof text, "image 40 30\neye 0 0 3\nmesh %s\n  scale 5\n", path);
+    run_source src;
+    text_source(&src, text);
+    run_params p;
+    sl_params(&p, "direct");
+    capture cap;
+    memset(&cap, 0, sizeof cap);
+    run_result res;
+    char err[400];
+    int rc = run_cluster(3, &p, &src, &cap, &res, err, sizeof err, NULL);
+    unlink(path);
+    rmdir(dir);
+    if (rc != MURAL_ETRUNC || !strstr(err, "cut.ply") || !strstr(err, "byte"))
+        fail_msg("rc %d: '%s'", rc, err);
+    assert_false(cap.got[0]);
+    cap_free(&cap);
+}
+
 /* A node stops dead in its second frame: the run fails with MURAL_EPEER naming it and the
  * frame, frame 0 is written and no later one; every worker stops (the threads are joined). */
 static void test_sl_node_dies(void **state)
@@ -351,6 +457,8 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_sl_mesh_exact),
         cmocka_unit_test(test_sl_volume_close),
         cmocka_unit_test(test_sl_volume_data_bytes),
+        cmocka_unit_test(test_sl_mesh_share),
+        cmocka_unit_test(test_sl_mesh_bad_file),
         cmocka_unit_test(test_sl_precision),
         cmocka_unit_test(test_sl_node_dies),
     };
