@@ -213,22 +213,15 @@ static int touches(const share *c, const uint32_t v[3])
     return bits_get(&c->need, v[0]) || bits_get(&c->need, v[1]) || bits_get(&c->need, v[2]);
 }
 
-/* pass 3 (normals only), triangles: the ring, vertices of triangles touching a kept vertex */
-static int t_ring(void *ud, size_t t, const uint32_t v[3], const uint32_t *vn)
-{
-    share *c = ud;
-    (void)t; (void)vn;
-    if (touches(c, v))
-        for (int k = 0; k < 3; k++)
-            if (!bits_get(&c->need, v[k])) bits_set(&c->ro, v[k]);
-    return 0;
-}
-
-/* pass 4, triangles: the kept ones, record indices (renumbered at the end) */
+/* pass 3, triangles: the kept ones, record indices (renumbered at the end); and when
+ * computing normals the ring, the vertices of triangles touching a kept vertex */
 static int t_fill(void *ud, size_t t, const uint32_t v[3], const uint32_t *vn)
 {
     share *c = ud;
     (void)t;
+    if (c->normals && touches(c, v))
+        for (int k = 0; k < 3; k++)
+            if (!bits_get(&c->need, v[k])) bits_set(&c->ro, v[k]);
     if (!bits_get(&c->mine, v[0])) return 0;
     memcpy(c->kt + 3 * c->nk, v, 3 * sizeof *v);
     if (vn) memcpy(c->kn + 3 * c->nk, vn, 3 * sizeof *vn);
@@ -236,7 +229,7 @@ static int t_fill(void *ud, size_t t, const uint32_t v[3], const uint32_t *vn)
     return 0;
 }
 
-/* pass 5, vertices (and OBJ normal records): the data of the kept and ring vertices */
+/* pass 4, vertices (and OBJ normal records): the data of the kept and ring vertices */
 static int v_data(void *ud, size_t i, const float pos[3], const float *nrm, const uint8_t *col)
 {
     share *c = ud;
@@ -264,7 +257,7 @@ static int n_data(void *ud, size_t i, const float nrm[3])
     return 0;
 }
 
-/* pass 6 (normals only), triangles: mesh_compute_normals' sums restricted to the kept
+/* pass 5 (normals only), triangles: mesh_compute_normals' sums restricted to the kept
  * vertices: the same triangles in the same order, the same vector operations. */
 static int t_normals(void *ud, size_t t, const uint32_t ix[3], const uint32_t *vn)
 {
@@ -333,9 +326,8 @@ static int pass(mv_src *src, share *c, int (*vertex)(void *, size_t, const float
 static size_t rank_all(share *c)
 {
     if ((c->nneed = bits_rank_build(&c->need)) == (size_t)-1) return 1;
-    if ((c->nro = bits_rank_build(&c->ro)) == (size_t)-1) return 1;
     if ((c->nneedn = bits_rank_build(&c->needn)) == (size_t)-1) return 1;
-    held(c, (c->need.nw + c->ro.nw + c->needn.nw) * sizeof(uint32_t));
+    held(c, (c->need.nw + c->needn.nw) * sizeof(uint32_t));
     return 0;
 }
 
@@ -361,7 +353,6 @@ static int share_one(const scene *s, int index, const ms_grid *g, const int box[
     held(&c, bits_bytes(&c.mine) + bits_bytes(&c.need) + bits_bytes(&c.ro) + bits_bytes(&c.needn));
     if ((rc = pass(src, &c, v_mine, NULL, NULL)) || (rc = pass(src, &c, NULL, NULL, t_count)))
         goto done;
-    if (c.normals && (rc = pass(src, &c, NULL, NULL, t_ring))) goto done;
     if (rank_all(&c)) { rc = nomem(&c); goto done; }
     size_t nk = c.nk;
     if (c.split) {                          /* lists now, the mesh once the pairs are known */
@@ -379,15 +370,19 @@ static int share_one(const scene *s, int index, const ms_grid *g, const int box[
         }
         if (c.normals) memset(out->nrm, 0, 3 * c.nneed * sizeof *out->nrm);
         c.kt = out->tri;
+    }
+    c.nk = 0;
+    if ((rc = pass(src, &c, NULL, NULL, t_fill))) goto done;
+    if (c.normals) {
+        if ((c.nro = bits_rank_build(&c.ro)) == (size_t)-1) { rc = nomem(&c); goto done; }
+        held(&c, c.ro.nw * sizeof(uint32_t));
         if (c.nro) {
             c.rpos = mem_alloc_array(3 * c.nro, sizeof *c.rpos);
             if (!c.rpos) { rc = nomem(&c); goto done; }
             held(&c, 12 * c.nro);
         }
     }
-    c.nk = 0;
-    if ((rc = pass(src, &c, NULL, NULL, t_fill)) || (rc = pass(src, &c, v_data, n_data, NULL)))
-        goto done;
+    if ((rc = pass(src, &c, v_data, n_data, NULL))) goto done;
     if (c.nk != nk) { rc = err_set(e, MURAL_EIO, "%s: changed while being read", c.name); goto done; }
     if (c.normals && (rc = pass(src, &c, NULL, NULL, t_normals))) goto done;
     if (c.split) {
