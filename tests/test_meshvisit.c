@@ -432,6 +432,8 @@ static void test_shares_builtins_and_obj(void **state)
     one_mesh(&s, "builtin:torus", SHADE_FLAT);        /* normals */
     s.mesh[0].xform = mat4_rotate(40.0f, v3(1, 0.5f, 0));
     for (int P = 2; P <= 8; P += 3) check_shares(&s, P, NULL);
+    one_mesh(&s, "builtin:cube", SHADE_FLAT);         /* 8 corners: some leaves get nothing */
+    check_shares(&s, 8, NULL);
     /* OBJ split by normal, and OBJ without normals lit Gouraud (negative indices) */
     mural_error e = { 0, "" };
     mesh torus;                                       /* smaller than the bunny: OBJ is slow */
