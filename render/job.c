@@ -155,6 +155,7 @@ const mesh *job_meshes(const job *j) { return j->meshes; }
 size_t job_data_bytes(const job *j)
 {
     size_t n = 0;
+    if (!j) return 0;
     for (int i = 0; i < j->nmeshes; i++) n += mesh_bytes(&j->meshes[i]);
     for (int i = 0; i < j->nvols; i++) n += volume_bytes(&j->vols[i]);
     return n;
@@ -163,6 +164,7 @@ size_t job_data_bytes(const job *j)
 size_t job_triangles(const job *j)
 {
     size_t n = 0;
+    if (!j) return 0;
     for (int i = 0; i < j->nmeshes; i++) n += j->meshes[i].ntris;
     return n;
 }

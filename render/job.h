@@ -44,8 +44,8 @@ int  job_render(job *j, int frame, img_rect tile, image *out, mural_error *e);
 const scene    *job_scene(const job *j);
 const renderer *job_renderer(const job *j);
 unsigned        job_planes(const job *j);     /* IMG_RGBA8|IMG_DEPTH or IMG_RGBAF */
-size_t          job_data_bytes(const job *j); /* bytes of scene data the node holds */
-size_t          job_triangles(const job *j);  /* triangles held (meshes) */
+size_t          job_data_bytes(const job *j); /* bytes of scene data the node holds (NULL: 0) */
+size_t          job_triangles(const job *j);  /* triangles held (meshes; NULL: 0) */
 /* The meshes held (job_nmeshes of them), for cost estimates. */
 int             job_nmeshes(const job *j);
 const mesh     *job_meshes(const job *j);

@@ -96,10 +96,24 @@ static void test_split_vs_brute_force(void **state)
 #define BR 4
 
 /* A ball of value 200 around (8, 9, 6), radius 9, in a field of 10; the TF is transparent
- * below 100. */
+ * below 100.  With g_dust, single samples of 200 also sit at the grid's 8 corners and the
+ * middles of its 12 edges: few non-empty bricks, far apart, so a content-balanced leaf
+ * that gets several of them needs a large tight box. */
+static int g_dust;
+static int g_dim[3] = { VX, VY, VZ };     /* the grid field() describes */
+
 static float field(int i, int j, int k)
 {
     double dx = i - 8, dy = j - 9, dz = k - 6;
+    if (g_dust) {
+        int at[3] = { i, j, k }, edge = 0, corner = 1;
+        for (int a = 0; a < 3; a++) {
+            int end = at[a] == 0 || at[a] == g_dim[a] - 1, mid = at[a] == g_dim[a] / 2;
+            corner &= end;
+            edge += end ? 1 : mid ? 0 : -9;
+        }
+        if (corner || edge == 2) return 200.0f;
+    }
     return dx * dx + dy * dy + dz * dz <= 81 ? 200.0f : 10.0f;
 }
 
@@ -250,20 +264,34 @@ static void test_kd_volume_tiles_and_balances(void **state)
 /* The published 16-slab example as a volume: a 16-brick-long grid whose slabs hold the
  * given numbers of non-empty bricks.  The binary kd split over 4 parts must find the
  * optimal contiguous split, not the equal-volume one (max 552). */
-/* The memory budget: with the ball in one corner the content-balanced tree gives the leaves
- * on the empty side much more than 1/P of the grid; under a 10% budget every leaf owns at
- * most 1.1/P of the samples, the boxes still tile the grid, slack 0 is the plain tree, and
- * a negative slack is refused. */
+/* The memory budget: with the ball in one corner and dust far apart the content-balanced
+ * tree gives some leaf several specks of dust, so the tight box it must load spans much
+ * more than 1/P of the grid; under a 10% budget every leaf needs at most 1.1/P of the
+ * samples (need = part_tight_box of its box), the boxes still tile the grid, slack 0 is the
+ * plain tree, and a negative slack is refused. */
 static void test_kd_volume_budget(void **state)
 {
     (void)state;
     tf1d tf;
     make_tf(&tf);
+    /* a larger grid than the other tests': the budget counts the half-voxel fringe a
+     * tight box carries (one sample layer per axis), which a 40-sample grid cannot fit */
+    enum { BX = 128, BY = 96, BZ = 96 };
+    int dim[3] = { BX, BY, BZ }, lo0[3] = { 0, 0, 0 };
     part_bricks b;
-    make_bricks(&b, 0);
-    static unsigned char owner[VX * VY * VZ];
+    volume v;
+    assert_int_equal(part_bricks_init(&b, dim, BR), 0);
+    assert_int_equal(volume_init(&v, dim, lo0, dim, VOL_U8), 0);
+    g_dust = 1;
+    memcpy(g_dim, dim, sizeof dim);
+    fill(&v);
+    g_dust = 0;
+    g_dim[0] = VX; g_dim[1] = VY; g_dim[2] = VZ;
+    assert_int_equal(part_bricks_add_volume(&b, &v), 0);
+    volume_fini(&v);
+    static unsigned char owner[BX * BY * BZ];
     const int ps[] = { 2, 3, 4, 8 };
-    double total = (double)VX * VY * VZ, worst_plain = 0;
+    double total = (double)BX * BY * BZ, worst_plain = 0, worst_need = 0;
     for (size_t pi = 0; pi < sizeof ps / sizeof *ps; pi++) {
         int P = ps[pi];
         part_tree t, plain, zero;
@@ -277,20 +305,33 @@ static void test_kd_volume_budget(void **state)
             double n = 1, np = 1;
             for (int a = 0; a < 3; a++) {
                 n *= bx[3 + a] - bx[a];
-                np *= plain.box[l][3 + a] - plain.box[l][a];
             }
-            assert_true(n <= 1.10 * total / P);
+            /* what the leaf loads (its tight box) is within the budget, and it is exactly
+             * part_tight_box of the box */
+            int tight[6];
+            part_tight_box(&b, &tf, bx, tight);
+            assert_memory_equal(tight, t.need[l], sizeof tight);
+            double need = 1;
+            for (int a = 0; a < 3; a++) need *= t.need[l][3 + a] - t.need[l][a];
+            if (!(need <= 1.10 * total / P)) print_message("P=%d leaf %d needs %.3f of 1/P\n", P, l, need / (total / P));
+            assert_true(need <= 1.10 * total / P);
+            if (need / (total / P) > worst_need) worst_need = need / (total / P);
+            int ptight[6];
+            part_tight_box(&b, &tf, plain.box[l], ptight);
+            for (int a = 0; a < 3; a++) np *= ptight[3 + a] - ptight[a];
             if (np / (total / P) > worst_plain) worst_plain = np / (total / P);
             for (int k = bx[2]; k < bx[5]; k++)
                 for (int j = bx[1]; j < bx[4]; j++)
-                    for (int i = bx[0]; i < bx[3]; i++) owner[(k * VY + j) * VX + i]++;
+                    for (int i = bx[0]; i < bx[3]; i++) owner[(k * BY + j) * BX + i]++;
             assert_memory_equal(zero.box[l], plain.box[l], sizeof zero.box[l]);
         }
-        for (int i = 0; i < VX * VY * VZ; i++) assert_int_equal(owner[i], 1);
+        for (int i = 0; i < BX * BY * BZ; i++) assert_int_equal(owner[i], 1);
         part_tree_fini(&t);
         part_tree_fini(&plain);
         part_tree_fini(&zero);
     }
+    print_message("budget test: largest need %.3f of 1/P with the budget, %.3f without\n",
+                  worst_need, worst_plain);
     assert_true(worst_plain > 1.10);        /* without the budget some leaf is over it */
     part_tree t;
     assert_int_equal(part_kd_volume_budget(&b, &tf, 4, -0.5, &t, NULL), MURAL_EINVAL);
@@ -525,6 +566,20 @@ static void test_liver_partition(void **state)
         print_message("liver P=%d: %ld non-empty bricks of %ld; largest leaf %.0f (%.3f of 1/P); "
                       "largest box %.3f of 1/P of the voxels, largest tight box + ghost %.3f\n",
                       P, total, all, maxw, maxw * P / total, maxbox * P / vox, maxtight * P / vox);
+        part_tree_fini(&t);
+        /* under the 10% budget (what sort-last runs use) every leaf's need (tight box) is
+         * within 1.1/P of the voxels */
+        assert_int_equal(part_kd_volume_budget(&b, &tf, P, 0.10, &t, &e), 0);
+        double bmax = 0, bw = 0;
+        for (int l = 0; l < P; l++) {
+            const int *x = t.need[l];
+            double bb = (double)(x[3] - x[0]) * (x[4] - x[1]) * (x[5] - x[2]);
+            assert_true(bb <= 1.10 * vox / P);
+            if (bb > bmax) bmax = bb;
+            if (t.nodes[t.leaf_node[l]].weight > bw) bw = t.nodes[t.leaf_node[l]].weight;
+        }
+        print_message("liver P=%d, budget 10%%: largest need %.3f of 1/P, largest leaf %.3f of "
+                      "1/P of the non-empty bricks\n", P, bmax * P / vox, bw * P / total);
         part_tree_fini(&t);
     }
     part_bricks_fini(&b);

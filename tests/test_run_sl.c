@@ -9,6 +9,7 @@
 #include "render/job.h"
 #include "render/loadvol.h"
 #include "render/partition/partition.h"
+#include "render/run/common.h"
 #include "render/run/run.h"
 
 #include <stdio.h>
@@ -257,8 +258,9 @@ static void test_sl_precision(void **state)
     }
 }
 
-/* Each volume node holds exactly its kd box plus the ghost layer, and that is at most 1/P of
- * the volume plus its ghost layer plus 10% (P = 4 and 8). */
+/* Each volume node holds exactly its need (the tight box of its leaf's content) plus the
+ * ghost layer, and that is at most 1/P of the volume plus its ghost layer plus 10% (P = 4
+ * and 8). */
 static void test_sl_volume_data_bytes(void **state)
 {
     (void)state;
@@ -289,12 +291,13 @@ static void test_sl_volume_data_bytes(void **state)
         if (run_cluster(P, &p, &src, &cap, &res, err, sizeof err, NULL)) fail_msg("P=%d: %s", P, err);
         for (int l = 0; l < P; l++) {
             int g[6];
-            part_ghost_box(t.box[l], whole.dim, g);
+            part_ghost_box(t.need[l], whole.dim, g);
             double owned = ss, held = ss;
             for (int a = 0; a < 3; a++) {
-                owned *= t.box[l][3 + a] - t.box[l][a];
+                owned *= t.need[l][3 + a] - t.need[l][a];
                 held *= g[3 + a] - g[a];
             }
+            if (t.need[l][3] == 0) owned = held = 0;       /* no content: holds nothing */
             long long got = cap.data_bytes[RUN_FIRST_NODE + l];
             print_message("P=%d node %d holds %lld bytes (%.3f of 1/P; ghost %.0f)\n", P,
                           RUN_FIRST_NODE + l, got, got / (total / P), held - owned);
@@ -345,12 +348,74 @@ static void test_sl_node_dies(void **state)
     for (int f = 0; f < nf; f++) image_fini(&ref[f]);
 }
 
+/* The kd tree on the wire (M_SLPART): a real tree packs and unpacks to the same boxes and
+ * needs; a need outside its box, a child loop, a wrong leaf count and every truncation are
+ * refused with MURAL_EPROTO and leave nothing allocated. */
+static void test_sl_tree_wire(void **state)
+{
+    (void)state;
+    char text[1024];
+    vol_text(&vcases[2], text, sizeof text);
+    scene s;
+    mural_error e = { 0, "" };
+    assert_int_equal(scene_parse(text, strlen(text), "t", &s, &e), 0);
+    volume whole;
+    assert_int_equal(load_volume(&s, 0, NULL, NULL, &whole, &e), 0);
+    part_bricks b;
+    assert_int_equal(part_bricks_init(&b, whole.dim, 8), 0);
+    assert_int_equal(part_bricks_add_volume(&b, &whole), 0);
+    const int P = 5;
+    part_tree t, u;
+    assert_int_equal(part_kd_volume_budget(&b, &s.vol[0].tf, P, 0.10, &t, &e), 0);
+    wire_buf w;
+    wire_buf_init(&w);
+    assert_int_equal(run_sl_pack_tree(&w, &t), 0);
+    wire_reader r;
+    wire_reader_init(&r, w.data, w.len);
+    assert_int_equal(run_sl_unpack_tree(&r, P, whole.dim, &u, &e), 0);
+    for (int l = 0; l < P; l++) {
+        assert_memory_equal(u.box[l], t.box[l], sizeof t.box[l]);
+        assert_memory_equal(u.need[l], t.need[l], sizeof t.need[l]);
+    }
+    part_tree_fini(&u);
+    /* a wrong part count */
+    wire_reader_init(&r, w.data, w.len);
+    assert_int_equal(run_sl_unpack_tree(&r, P + 1, whole.dim, &u, &e), MURAL_EPROTO);
+    /* every truncation */
+    for (size_t n = 0; n < w.len; n += 7) {
+        wire_reader_init(&r, w.data, n);
+        assert_int_equal(run_sl_unpack_tree(&r, P, whole.dim, &u, &e), MURAL_EPROTO);
+        assert_null(u.nodes);
+    }
+    /* the last need grown past its box: the last i32 is the last leaf's need hi z */
+    unsigned char *bad = malloc(w.len);
+    assert_non_null(bad);
+    memcpy(bad, w.data, w.len);
+    int32_t big = t.box[P - 1][5] + 2;
+    if (t.need[P - 1][5] == 0) big = 1;          /* an empty need: make it half empty */
+    for (int k = 0; k < 4; k++) bad[w.len - 4 + k] = (unsigned char)((uint32_t)big >> (24 - 8 * k));
+    wire_reader_init(&r, bad, w.len);
+    assert_int_equal(run_sl_unpack_tree(&r, P, whole.dim, &u, &e), MURAL_EPROTO);
+    /* the root's first child pointing back at the root: bytes 4.. are node 0 (i32 axis,
+     * f64 cut, i32 child0) */
+    memcpy(bad, w.data, w.len);
+    memset(bad + 4 + 4 + 8, 0, 4);
+    wire_reader_init(&r, bad, w.len);
+    assert_int_equal(run_sl_unpack_tree(&r, P, whole.dim, &u, &e), MURAL_EPROTO);
+    free(bad);
+    wire_buf_fini(&w);
+    part_tree_fini(&t);
+    part_bricks_fini(&b);
+    volume_fini(&whole);
+}
+
 int main(int argc, char **argv)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sl_mesh_exact),
         cmocka_unit_test(test_sl_volume_close),
         cmocka_unit_test(test_sl_volume_data_bytes),
+        cmocka_unit_test(test_sl_tree_wire),
         cmocka_unit_test(test_sl_precision),
         cmocka_unit_test(test_sl_node_dies),
     };

@@ -106,6 +106,7 @@ typedef struct build {
     part_tree         *t;
     int                next_leaf;
     double            *slab;     /* scratch: weights per slab along an axis */
+    struct bounds     *pre, *suf; /* scratch: non-empty bounds of the slabs below / above */
     mural_error       *e;
     double             budget;   /* most samples one part may own; 0 = no limit */
 } build;
@@ -128,24 +129,105 @@ static int sample_hi(const part_bricks *b, int a, int bhi)
     return bhi >= b->n[a] ? b->dim[a] : bhi * b->brick;
 }
 
-/* 1 if cutting brick box [lo,hi) on axis a after low-side brick `cut` leaves each side
- * within the budget of its parts (always 1 without a budget). */
-static int within_budget(const build *c, const int lo[3], const int hi[3], int a, int cut,
-                         int pl, int parts)
+/* Samples a brick box's bricks touch, [lo*B, hi*B] inclusive, clipped to the grid: what a
+ * node loads for them (part_tight_box's rule), so budgets count what is really held. */
+static double box_samples(const part_bricks *b, const int lo[3], const int hi[3])
 {
-    if (!(c->budget > 0)) return 1;
-    const part_bricks *b = c->b;
-    double cross = 1;
-    for (int d = 0; d < 3; d++)
-        if (d != a) cross *= sample_hi(b, d, hi[d]) - sample_lo(b, lo[d]);
-    double low = cross * (sample_lo(b, cut) - sample_lo(b, lo[a]));
-    double high = cross * (sample_hi(b, a, hi[a]) - sample_lo(b, cut));
-    return low <= pl * c->budget && high <= (parts - pl) * c->budget;
+    double n = 1;
+    for (int d = 0; d < 3; d++) {
+        int h = hi[d] * b->brick + 1;
+        n *= (h > b->dim[d] ? b->dim[d] : h) - lo[d] * b->brick;
+    }
+    return n;
+}
+
+/* 1 if brick box [lo,hi) can be cut into k parts each holding at most `budget` samples
+ * (box_samples) by spatial cuts alone: the box fits and, for k > 1, the cut nearest the
+ * proportional position (floor or ceiling, on any axis; the one leaving the fuller side the
+ * most room) leaves both sides feasible.  Greedy, one candidate followed per level, so it
+ * costs O(k); it can say no where another cut sequence would succeed, never yes where none
+ * does. */
+static int spatially_feasible(const part_bricks *b, const int lo[3], const int hi[3], int k,
+                              double budget)
+{
+    if (box_samples(b, lo, hi) <= budget) return 1;
+    if (k == 1 || box_samples(b, lo, hi) > k * budget) return 0;
+    int pl = k / 2, best_a = -1, best_s = -1;
+    double best = INFINITY;
+    for (int a = 0; a < 3; a++) {
+        int ext = hi[a] - lo[a];
+        int s0 = (int)floor((double)ext * pl / k);
+        for (int s = s0; s <= s0 + 1; s++) {
+            if (s < 1 || s >= ext) continue;
+            int h2[3] = { hi[0], hi[1], hi[2] }, l2[3] = { lo[0], lo[1], lo[2] };
+            h2[a] = lo[a] + s;
+            l2[a] = lo[a] + s;
+            double low = box_samples(b, lo, h2) / pl, high = box_samples(b, l2, hi) / (k - pl);
+            double worst = low > high ? low : high;
+            if (worst < best) {
+                best = worst;
+                best_a = a;
+                best_s = s;
+            }
+        }
+    }
+    if (best_a < 0 || best > budget) return 0;
+    int h2[3] = { hi[0], hi[1], hi[2] }, l2[3] = { lo[0], lo[1], lo[2] };
+    h2[best_a] = lo[best_a] + best_s;
+    l2[best_a] = lo[best_a] + best_s;
+    return spatially_feasible(b, lo, h2, pl, budget) &&
+           spatially_feasible(b, l2, hi, k - pl, budget);
+}
+
+/* Bounds of the non-empty bricks of a set of slabs: lo[3], hi[3] (half-open), n = 0 none. */
+typedef struct bounds {
+    int lo[3], hi[3];
+    long n;
+} bounds;
+
+static void bounds_add(bounds *u, const bounds *v)
+{
+    if (!v->n) return;
+    for (int d = 0; d < 3; d++) {
+        if (!u->n || v->lo[d] < u->lo[d]) u->lo[d] = v->lo[d];
+        if (!u->n || v->hi[d] > u->hi[d]) u->hi[d] = v->hi[d];
+    }
+    u->n += v->n;
+}
+
+/* Weight and non-empty bounds of slab [l2, h2) (one brick thick on some axis). */
+static double slab_scan(const build *c, const int l2[3], const int h2[3], int count_all,
+                        bounds *bd)
+{
+    double w = 0;
+    const int *n = c->b->n;
+    memset(bd, 0, sizeof *bd);
+    for (int k = l2[2]; k < h2[2]; k++)
+        for (int j = l2[1]; j < h2[1]; j++)
+            for (int i = l2[0]; i < h2[0]; i++) {
+                int f = c->full[((size_t)k * (size_t)n[1] + (size_t)j) * (size_t)n[0] + (size_t)i];
+                w += count_all ? 1 : f;
+                if (!f) continue;
+                bounds one = { { i, j, k }, { i + 1, j + 1, k + 1 }, 1 };
+                bounds_add(bd, &one);
+            }
+    return w;
+}
+
+/* 1 if the non-empty part of one side (bounds u, what its nodes will load) can still be
+ * held by its `parts` nodes within the budget (always 1 without a budget or content).
+ * Checking only that the side fits parts budgets is not enough: a side filled to the brim
+ * must later be cut exactly in proportion, which brick granularity rarely allows. */
+static int side_ok(const build *c, const bounds *u, int parts)
+{
+    if (!(c->budget > 0) || !u->n) return 1;
+    return spatially_feasible(c->b, u->lo, u->hi, parts, c->budget);
 }
 
 /* Picks the cut (number of low-side slabs, 1..ext-1) for axis a that brings the low side's
- * weight closest to its share; -1 if no cut leaves each side enough bricks for its parts.
- * OUT: *score = |low weight - share| of the pick. */
+ * weight closest to its share, among the cuts whose sides stay within budget (side_ok); -1
+ * if no cut leaves each side enough bricks for its parts.  OUT: *score = |low weight -
+ * share| of the pick. */
 static int best_cut(build *c, const int lo[3], const int hi[3], int a, int pl, int parts,
                     int count_all, double *score)
 {
@@ -158,16 +240,20 @@ static int best_cut(build *c, const int lo[3], const int hi[3], int a, int pl, i
         int l2[3] = { lo[0], lo[1], lo[2] }, h2[3] = { hi[0], hi[1], hi[2] };
         l2[a] = lo[a] + s;
         h2[a] = lo[a] + s + 1;
-        c->slab[s] = box_weight(c, l2, h2, count_all);
+        c->slab[s] = slab_scan(c, l2, h2, count_all, &c->suf[s]);
         total += c->slab[s];
     }
+    /* pre[s]: bounds of slabs 0..s, suf[s]: of slabs s..ext-1 */
+    for (int s = 0; s < ext; s++) c->pre[s] = c->suf[s];
+    for (int s = 1; s < ext; s++) bounds_add(&c->pre[s], &c->pre[s - 1]);
+    for (int s = ext - 2; s >= 0; s--) bounds_add(&c->suf[s], &c->suf[s + 1]);
     double target = total * pl / parts, spatial = (double)ext * pl / parts;
     double left = 0, best = INFINITY, best_d = INFINITY;
     int pick = -1;
     for (int s = 1; s < ext; s++) {
         left += c->slab[s - 1];
         if ((long)s * cross < pl || (long)(ext - s) * cross < parts - pl) continue;
-        if (!within_budget(c, lo, hi, a, lo[a] + s, pl, parts)) continue;
+        if (!side_ok(c, &c->pre[s - 1], pl) || !side_ok(c, &c->suf[s], parts - pl)) continue;
         double sc = fabs(left - target), d = fabs(s - spatial);
         if (sc < best || (sc == best && d < best_d)) {
             best = sc;
@@ -279,17 +365,23 @@ int part_kd_volume_budget(const part_bricks *b, const tf1d *tf, int parts, doubl
         return err_set(e, MURAL_ERANGE, "kd volume: %d parts but only %zu bricks", parts, nb);
     int maxn = b->n[0] > b->n[1] ? b->n[0] : b->n[1];
     if (b->n[2] > maxn) maxn = b->n[2];
-    build c = { b, NULL, out, 0, NULL, e, 0.0 };
+    build c;
+    memset(&c, 0, sizeof c);
+    c.b = b;
+    c.t = out;
+    c.e = e;
     if (slack > 0)
         c.budget = (1.0 + slack) * (double)b->dim[0] * (double)b->dim[1] * (double)b->dim[2] / parts;
     uint8_t *full = mem_alloc(nb);
     c.slab = mem_alloc_array((size_t)maxn, sizeof *c.slab);
+    c.pre = mem_alloc_array((size_t)maxn, sizeof *c.pre);
+    c.suf = mem_alloc_array((size_t)maxn, sizeof *c.suf);
     int rc = part_tree_alloc(out, parts);
     if (!rc) {
         out->box = mem_calloc((size_t)parts, sizeof *out->box);
         if (!out->box) rc = MURAL_ENOMEM;
     }
-    if (!full || !c.slab || rc) {
+    if (!full || !c.slab || !c.pre || !c.suf || rc) {
         rc = err_set(e, MURAL_ENOMEM, "kd volume: out of memory");
         goto done;
     }
@@ -301,9 +393,14 @@ int part_kd_volume_budget(const part_bricks *b, const tf1d *tf, int parts, doubl
     c.full = full;
     int lo[3] = { 0, 0, 0 }, root;
     rc = build_node(&c, lo, b->n, parts, &root);
+    if (!rc && !(out->need = mem_calloc((size_t)parts, sizeof *out->need)))
+        rc = err_set(e, MURAL_ENOMEM, "kd volume: out of memory");
+    for (int l = 0; !rc && l < parts; l++) part_tight_box(b, tf, out->box[l], out->need[l]);
 done:
     mem_free(full);
     mem_free(c.slab);
+    mem_free(c.pre);
+    mem_free(c.suf);
     if (rc) part_tree_fini(out);
     return rc;
 }

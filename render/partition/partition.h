@@ -83,6 +83,8 @@ typedef struct part_tree {
     part_node *nodes;       /* nodes[0] is the root */
     int       *leaf_node;   /* leaf -> node index */
     int      (*box)[6];     /* volume trees: leaf sample box lo[3], hi[3]; else NULL */
+    int      (*need)[6];    /* volume trees: the part of box the leaf must load and render,
+                             * part_tight_box (all zero: nothing); else NULL */
     box3      *bounds;      /* mesh trees: bounds of each leaf's triangles; else NULL */
 } part_tree;
 
@@ -92,16 +94,19 @@ void part_tree_fini(part_tree *t);           /* accepts a zeroed tree */
  * boundary, on the axis whose best cut balances the non-empty brick counts of the two sides
  * best (in proportion to the parts each side gets; ties: longest axis in samples).  When a
  * node holds no non-empty brick its bricks are balanced by count instead.  OUT: *out
- * (part_tree_fini it), out->box per leaf.  Errors: MURAL_EINVAL, MURAL_ERANGE (more parts
+ * (part_tree_fini it), out->box and out->need per leaf.  Errors: MURAL_EINVAL, MURAL_ERANGE (more parts
  * than bricks can give; detail in e), MURAL_ENOMEM. */
 int  part_kd_volume(const part_bricks *b, const tf1d *tf, int parts, part_tree *out,
                     mural_error *e);
-/* part_kd_volume under a memory budget: no part may own more than (1 + slack) / parts of
- * the grid's samples, so a node's share stays near 1/P of the data however the content
- * lies (the hard limit when the data does not fit one node).  Each cut balances content
- * among the cuts that keep both sides within their parts' budget; a node where no cut
- * does is cut as part_kd_volume would.  slack 0 = no budget (part_kd_volume).  Errors:
- * as part_kd_volume (MURAL_EINVAL also for a negative or NaN slack). */
+/* part_kd_volume under a memory budget: no leaf may need (out->need, the tight box of its
+ * non-empty bricks, which is what a node loads) more than (1 + slack) / parts of the grid's
+ * samples, so a node's data stays near 1/P however the content lies (the hard limit when
+ * the data does not fit one node).  The boxes themselves are not limited: content balance
+ * makes boxes over empty space large, and they cost nothing.  Each cut balances content
+ * among the cuts that leave both sides' non-empty parts spatially splittable within the
+ * budget down to their leaves; a node where no cut does is cut as part_kd_volume would.
+ * slack 0 = no budget (part_kd_volume).  Errors: as part_kd_volume (MURAL_EINVAL also for a
+ * negative or NaN slack). */
 int  part_kd_volume_budget(const part_bricks *b, const tf1d *tf, int parts, double slack,
                            part_tree *out, mural_error *e);
 

@@ -38,6 +38,7 @@ void part_tree_fini(part_tree *t)
     mem_free(t->nodes);
     mem_free(t->leaf_node);
     mem_free(t->box);
+    mem_free(t->need);
     mem_free(t->bounds);
     memset(t, 0, sizeof *t);
 }

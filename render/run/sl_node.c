@@ -1,8 +1,9 @@
 /* A sort-last render node (doc/sort-last.md).
  *
  * Share: for a volume scene the node waits for the master's kd tree (M_SLPART) and opens
- * its job on its leaf's box (render/job.h loads the box plus the one-voxel ghost layer and
- * nothing else).  For a mesh scene every node loads the meshes, builds the same kd tree
+ * its job on its leaf's need, the tight box of the leaf's non-empty bricks (render/job.h
+ * loads that plus the one-voxel ghost layer and nothing else; a leaf with no content opens
+ * no job at all and contributes nothing).  For a mesh scene every node loads the meshes, builds the same kd tree
  * over the world-space triangle centroids (deterministic: same input, same tree on every
  * node), flags its own triangles and frees everything, then opens its job keeping only the
  * flagged triangles; what it holds from then on is its share (M_READY reports the bytes).
@@ -34,6 +35,7 @@ typedef struct node {
     const run_params *p;
     const scene      *s;
     int               P, leaf, is_volume;
+    int               empty;         /* volumes: the leaf has no content; j is NULL */
     part_tree         tree;          /* volumes: the master's tree */
     volume            info;          /* volumes: the grid (no samples) */
     job              *j;
@@ -145,10 +147,17 @@ static int open_share(node *n)
         rc = run_sl_unpack_tree(&r, n->P, n->info.dim, &n->tree, n->e);
         mem_free(buf);
         if (rc) return rc;
+        /* load and render only the part of the box with content: the rest is transparent
+         * under the transfer function, so leaving it out changes no pixel */
+        const int *need = n->tree.need[n->leaf];
+        if (need[3] == 0) {
+            n->empty = 1;                     /* nothing to hold or draw: no job */
+            return 0;
+        }
         o.has_box = 1;
         for (int a = 0; a < 3; a++) {
-            o.box_lo[a] = n->tree.box[n->leaf][a];
-            o.box_hi[a] = n->tree.box[n->leaf][3 + a];
+            o.box_lo[a] = need[a];
+            o.box_hi[a] = need[3 + a];
         }
     } else {
         if ((rc = mesh_share(n, &keep, &o.nkeep)) != 0) return rc;
@@ -167,7 +176,8 @@ static img_rect share_rect(node *n, int f)
     if (n->is_volume) {
         vr_view view;
         vr_view_from_scene(s, f, &view);
-        return vr_box_rect(&n->info, n->tree.box[n->leaf], n->tree.box[n->leaf] + 3, &view);
+        if (n->empty) return none;
+        return vr_box_rect(&n->info, n->tree.need[n->leaf], n->tree.need[n->leaf] + 3, &view);
     }
     camera cam = scene_camera(s, f);
     mat4 vp = mat4_mul(camera_proj(&cam, s->width, s->height), camera_view(&cam));

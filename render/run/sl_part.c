@@ -1,11 +1,12 @@
 /* The sort-last volume kd tree on the wire (M_SLPART, master -> node), so every node can
  * compute the per-frame visibility order itself:
  *   i32 nnodes, nnodes x (i32 axis, f64 cut, i32 child0, i32 child1, i32 leaf),
- *   i32 nleaves, nleaves x 6 i32 box (lo[3], hi[3]).
+ *   i32 nleaves, nleaves x 6 i32 box (lo[3], hi[3]), nleaves x 6 i32 need (the part of the
+ *   box the leaf loads and renders, all zero for nothing).
  * The receiver checks it is a tree (so part_order cannot loop or overflow): node 0 is the
  * root, every child index is larger than its parent's and used once, inner nodes have an
  * axis 0..2 and two children, leaves are numbered 0..parts-1 once each, boxes are
- * non-empty and inside the grid. */
+ * non-empty and inside the grid, a need is all zero or a non-empty box inside its box. */
 #include "render/run/common.h"
 #include "core/mem.h"
 
@@ -26,6 +27,8 @@ int run_sl_pack_tree(wire_buf *b, const part_tree *t)
     wire_put_i32(b, t->nleaves);
     for (int l = 0; l < t->nleaves; l++)
         for (int k = 0; k < 6; k++) wire_put_i32(b, t->box ? t->box[l][k] : 0);
+    for (int l = 0; l < t->nleaves; l++)
+        for (int k = 0; k < 6; k++) wire_put_i32(b, t->need ? t->need[l][k] : 0);
     return b->err;
 }
 
@@ -45,8 +48,9 @@ int run_sl_unpack_tree(wire_reader *r, int parts, const int dim[3], part_tree *t
     t->nodes = mem_calloc((size_t)nn, sizeof *t->nodes);
     t->leaf_node = mem_alloc_array((size_t)parts, sizeof *t->leaf_node);
     t->box = mem_calloc((size_t)parts, sizeof *t->box);
+    t->need = mem_calloc((size_t)parts, sizeof *t->need);
     unsigned char *used = mem_calloc((size_t)nn, 1);
-    if (!t->nodes || !t->leaf_node || !t->box || !used) {
+    if (!t->nodes || !t->leaf_node || !t->box || !t->need || !used) {
         mem_free(used);
         part_tree_fini(t);
         return err_set(e, MURAL_ENOMEM, "out of memory");
@@ -93,6 +97,18 @@ int run_sl_unpack_tree(wire_reader *r, int parts, const int dim[3], part_tree *t
         for (int a = 0; !why && a < 3; a++)
             if (t->box[l][a] < 0 || t->box[l][a] >= t->box[l][3 + a] || t->box[l][3 + a] > dim[a])
                 why = "box outside the grid";
+    }
+    for (int l = 0; !why && l < parts; l++) {
+        int any = 0;
+        for (int k = 0; !why && k < 6; k++) {
+            int32_t v;
+            if (wire_get_i32(r, &v, NULL)) why = "truncated needs";
+            else any |= (t->need[l][k] = v) != 0;
+        }
+        for (int a = 0; !why && any && a < 3; a++)
+            if (t->need[l][a] < t->box[l][a] || t->need[l][a] >= t->need[l][3 + a] ||
+                t->need[l][3 + a] > t->box[l][3 + a])
+                why = "need outside its box";
     }
     mem_free(used);
     return why ? bad(t, e, why) : 0;
