@@ -339,8 +339,10 @@ static void test_sl_node_dies(void **state)
         if (rc != MURAL_EPEER) fail_msg("%s: rc %d: %s", strategies[k % 3], rc, err);
         if (!strstr(err, "node 3 died during frame 1")) fail_msg("%s: '%s'", strategies[k % 3], err);
         if (!cap.got[0] || cap.got[1] || cap.got[2])
-            fail_msg("%s (%s): frames written %d %d %d, expected only frame 0", strategies[k % 3],
-                     k == 3 ? "volume" : "mesh", cap.got[0], cap.got[1], cap.got[2]);
+            fail_msg("%s (%s): frames written %d %d %d, expected only frame 0 (run: %s; rank "
+                     "codes %d %d %d %d %d)", strategies[k % 3], k == 3 ? "volume" : "mesh",
+                     cap.got[0], cap.got[1], cap.got[2], err, rcs[0], rcs[1], rcs[2], rcs[3],
+                     k == 3 ? rcs[4] : 0);
         if (k < 3) assert_memory_equal(cap.frames[0].rgba8, ref[0].rgba8, (size_t)80 * 60 * 4);
         assert_int_equal(rcs[1], 0);                        /* the collector was stopped */
         cap_free(&cap);

@@ -46,7 +46,8 @@ int  comp_piece_decode(const void *buf, size_t len, int op, img_rect allowed, in
 /* Encodes the part of acc inside r with p's operator and codec and sends it. */
 int  comp_send_piece(comm *c, int dest, int tag, const image *acc, img_rect r,
                      const comp_params *p);
-/* Receives one piece from src (COMM_ANY allowed) and decodes it.  OUT: *out, *from. */
+/* Receives one piece from src (COMM_ANY allowed) and decodes it.  OUT: *out, *from (on
+ * MURAL_EPEER the dead rank, -1 on other receive errors). */
 int  comp_recv_piece(comm *c, int src, int tag, int op, img_rect allowed, image *out,
                      int *from, mural_error *e);
 

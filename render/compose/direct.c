@@ -56,7 +56,19 @@ int comp_direct_run(comm *c, const comp_params *p, const image *in, image *out,
     for (int k = 1; k < P; k++) {
         image piece;
         int from = -1;
+        /* An any-source receive reports each peer's death once, even when that peer had
+         * sent everything it owed (its death then means nothing here, and is skipped), so
+         * a peer whose death was reported earlier must be checked by hand. */
+        for (int i = 0; i < P; i++)
+            if (!got[i] && !comm_peer_alive(c, i)) {
+                rc = err_set(e, MURAL_EPEER, "direct: rank %d: rank %d died", me, i);
+                goto done;
+            }
         rc = comp_recv_piece(c, COMM_ANY, p->tag, p->op, mine, &piece, &from, e);
+        if (rc == MURAL_EPEER && from >= 0 && from < P && got[from]) {
+            k--;
+            continue;
+        }
         if (rc) goto done;
         if (got[from]) {
             image_fini(&piece);

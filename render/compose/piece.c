@@ -326,8 +326,10 @@ int comp_recv_piece(comm *c, int src, int tag, int op, img_rect allowed, image *
     size_t len;
     int who = src;
     int rc = comm_recv(c, src, tag, &buf, &len, &who);
-    if (rc) return err_set(e, rc, "rank %d: receiving from %d: %s", comm_rank(c), src,
-                           err_str(rc));
+    if (rc) {
+        if (from) *from = rc == MURAL_EPEER ? who : -1;
+        return err_set(e, rc, "rank %d: receiving from %d: %s", comm_rank(c), who, err_str(rc));
+    }
     rc = comp_piece_decode(buf, len, op, allowed, who, out, e);
     mem_free(buf);
     if (from) *from = who;
