@@ -119,7 +119,7 @@ static void test_strategies_match_reference(void **state)
                     j.pieces = pieces;
                     j.p = (comp_params){ op, W, H, variant & 2 ? P - 1 : 0,
                                          variant & 1 ? order : NULL, 100, 0, 0,
-                                         variant & 4 ? COMP_WIRE_RAW : COMP_WIRE_RLE, 0 };
+                                         variant & 4 ? COMP_WIRE_RAW : COMP_WIRE_RLE, 0, 0 };
                     int rcs[MAXP];
                     run_job(&j, P, rcs);
                     for (int r = 0; r < P; r++) {
@@ -155,7 +155,7 @@ static void run_bytes(job *j, image *pieces, const char *name, int wire, int w, 
     assert_non_null(j->s);
     j->die = -1;
     j->pieces = pieces;
-    j->p = (comp_params){ COMP_DEPTH, w, h, 0, NULL, 0, 0, 0, wire, 0 };
+    j->p = (comp_params){ COMP_DEPTH, w, h, 0, NULL, 0, 0, 0, wire, 0, 0 };
     int rcs[4];
     run_job(j, 4, rcs);
     for (int r = 0; r < 4; r++) assert_int_equal(rcs[r], 0);
@@ -237,7 +237,7 @@ static void test_bad_piece_rejected(void **state)
                 j.s = s;
                 j.die = -1;
                 j.pieces = pieces;
-                j.p = (comp_params){ COMP_OVER, W, H, 0, NULL, 0, 0, 0, di % 2, 0 };
+                j.p = (comp_params){ COMP_OVER, W, H, 0, NULL, 0, 0, 0, di % 2, 0, 0 };
                 j.faults[P - 1] = (fault){ 1, deltas[di] };  /* its first message */
                 int rcs[MAXP];
                 double t0 = clock_now();
@@ -272,7 +272,7 @@ static void test_dead_rank(void **state)
                 j.s = comp_strategy_at(si);
                 j.die = dead;
                 j.pieces = pieces;
-                j.p = (comp_params){ COMP_DEPTH, W, H, 0, NULL, 0, 0, 0, 0, 0 };
+                j.p = (comp_params){ COMP_DEPTH, W, H, 0, NULL, 0, 0, 0, 0, 0, 0 };
                 int rcs[MAXP];
                 double t0 = clock_now();
                 run_job(&j, P, rcs);
@@ -309,7 +309,7 @@ static void test_tree_compositors(void **state)
                     j.s = s;
                     j.die = -1;
                     j.pieces = pieces;
-                    j.p = (comp_params){ op, W, H, P - 1, order, 40, C, K, K ? COMP_WIRE_RAW : COMP_WIRE_RLE, 0 };
+                    j.p = (comp_params){ op, W, H, P - 1, order, 40, C, K, K ? COMP_WIRE_RAW : COMP_WIRE_RLE, 0, 0 };
                     int rcs[MAXP];
                     run_job(&j, P, rcs);
                     for (int r = 0; r < P; r++) assert_int_equal(rcs[r], 0);
@@ -328,7 +328,7 @@ static void test_tree_compositors(void **state)
     j.s = s;
     j.die = -1;
     j.pieces = pieces;
-    j.p = (comp_params){ COMP_DEPTH, W, H, 0, NULL, 0, 1, 2, 0, 0 };   /* R = 4: 3 ops > 1 x 2 */
+    j.p = (comp_params){ COMP_DEPTH, W, H, 0, NULL, 0, 1, 2, 0, 0, 0 };   /* R = 4: 3 ops > 1 x 2 */
     int rcs[MAXP];
     run_job(&j, 5, rcs);
     for (int r = 0; r < 5; r++) assert_int_equal(rcs[r], MURAL_EINVAL);
@@ -358,7 +358,7 @@ static void test_tiny_frames(void **state)
                 j.s = comp_strategy_at(si);
                 j.die = -1;
                 j.pieces = pieces;
-                j.p = (comp_params){ COMP_DEPTH, w, h, P - 1, NULL, 0, 0, 0, 0, 0 };
+                j.p = (comp_params){ COMP_DEPTH, w, h, P - 1, NULL, 0, 0, 0, 0, 0, 0 };
                 int rcs[MAXP];
                 run_job(&j, P, rcs);
                 for (int r = 0; r < P; r++) assert_int_equal(rcs[r], 0);
@@ -395,7 +395,7 @@ static void test_out_of_memory(void **state)
                 j.s = comp_strategy_at(si);
                 j.die = -1;
                 j.pieces = pieces;
-                j.p = (comp_params){ op, W, H, 0, NULL, 0, 0, 0, (int)(k % 2), 0 };
+                j.p = (comp_params){ op, W, H, 0, NULL, 0, 0, 0, (int)(k % 2), 0, 0 };
                 assert_int_equal(comm_local_create(P, 5.0, &j.w), 0);
                 cur = &j;
                 int rcs[MAXP];
@@ -433,7 +433,7 @@ static void test_bad_arguments(void **state)
     mural_error e = { 0 };
     assert_int_equal(image_init(&in, 10, 10, IMG_RGBA8 | IMG_DEPTH), 0);
     in.x = 30;                                           /* sticks out of a 37-wide frame */
-    comp_params p = { COMP_DEPTH, W, H, 0, NULL, 0, 0, 0, 0, 0 };
+    comp_params p = { COMP_DEPTH, W, H, 0, NULL, 0, 0, 0, 0, 0, 0 };
     assert_int_equal(comp_run(s, c, &p, &in, &out, NULL, &e), MURAL_EINVAL);
     assert_int_equal(out.width, 0);
     in.x = 0;

@@ -67,7 +67,7 @@ static void test_pipeline(void **state)
             int ok = 1, seen[MAXP] = { 0 };
             for (int i = 0; i < R; i++) ok &= !seen[order[i]]++;
             j.p = (comp_params){ op, W, H, cfg[ci][3], ok ? order : NULL, 10, cfg[ci][1],
-                                 cfg[ci][2], (int)(ci % 2), 0 };
+                                 cfg[ci][2], (int)(ci % 2), 0, 0 };
             j.depth = cfg[ci][4];
             j.frames = FRAMES;
             rng = (unsigned)(ci * 17 + op);
@@ -120,7 +120,7 @@ static void test_pipeline_flow_control(void **state)
     static pjob j;
     for (int depth = 1; depth <= 3; depth++) {
         memset(&j, 0, sizeof j);
-        j.p = (comp_params){ COMP_DEPTH, W, H, 2, NULL, 0, 1, 0, 0, 0 };
+        j.p = (comp_params){ COMP_DEPTH, W, H, 2, NULL, 0, 1, 0, 0, 0, 0 };
         j.depth = depth;
         rng = 99;
         for (int r = 0; r < 3; r++) make_piece(&j.pieces[0][r], COMP_DEPTH, r);
@@ -139,7 +139,7 @@ static void test_pipeline_flow_control(void **state)
     comm_local_world *w;
     assert_int_equal(comm_local_create(2, 1.0, &w), 0);
     comp_pipe *pp;
-    comp_params p = { COMP_DEPTH, W, H, 0, NULL, 0, 0, 0, 0, 0 };
+    comp_params p = { COMP_DEPTH, W, H, 0, NULL, 0, 0, 0, 0, 0, 0 };
     assert_int_equal(comp_pipe_create(comm_local_get(w, 0), &p, 1, &pp, NULL), MURAL_EINVAL);
     p.compositors = 1;
     assert_int_equal(comp_pipe_create(comm_local_get(w, 0), &p, 0, &pp, NULL), MURAL_EINVAL);
@@ -193,7 +193,7 @@ static void test_pipeline_dead_rank(void **state)
         for (dying = 0; dying < P; dying++) {
             if (dying == root) continue;
             memset(&j, 0, sizeof j);
-            j.p = (comp_params){ COMP_DEPTH, W, H, root, NULL, 0, 2, 0, 0, 0 };
+            j.p = (comp_params){ COMP_DEPTH, W, H, root, NULL, 0, 2, 0, 0, 0, 0 };
             j.depth = 1;
             j.frames = FRAMES;
             rng = (unsigned)(dying + 1);

@@ -70,7 +70,7 @@ static void test_prec_strategies(void **state)
             for (int i = 0; i < P; i++) order[i] = P - 1 - i;
             image want;
             expected(COMP_OVER, j->in, P, order, &want);
-            j->p = (comp_params){ COMP_OVER, W, H, P - 1, order, 0, 0, 0, COMP_WIRE_RLE, 0 };
+            j->p = (comp_params){ COMP_OVER, W, H, P - 1, order, 0, 0, 0, COMP_WIRE_RLE, 0, 0 };
             uint64_t bytes[4];
             for (int prec = PREC_FLOAT; prec <= PREC_U8; prec++) {
                 j->p.precision = prec;
@@ -102,7 +102,7 @@ static void test_prec_ignored_for_depth(void **state)
     image want;
     expected(COMP_DEPTH, j->in, P, NULL, &want);
     for (int prec = PREC_FLOAT; prec <= PREC_U8; prec++) {
-        j->p = (comp_params){ COMP_DEPTH, W, H, 0, NULL, 0, 0, 0, COMP_WIRE_RLE, prec };
+        j->p = (comp_params){ COMP_DEPTH, W, H, 0, NULL, 0, 0, 0, COMP_WIRE_RLE, prec, 0 };
         run(j, P);
         assert_true(max_diff(&j->out[0], &want, COMP_DEPTH) == 0.0);
         for (int r = 0; r < P; r++) image_fini(&j->out[r]);
@@ -168,7 +168,7 @@ static void test_prec_piece_checks(void **state)
     /* bad precision in the params */
     comm_local_world *w;
     assert_int_equal(comm_local_create(1, 1.0, &w), 0);
-    comp_params p = { COMP_OVER, W, H, 0, NULL, 0, 0, 0, COMP_WIRE_RLE, 7 };
+    comp_params p = { COMP_OVER, W, H, 0, NULL, 0, 0, 0, COMP_WIRE_RLE, 7, 0 };
     image out;
     mural_error e = { 0, "" };
     assert_int_equal(comp_run(comp_strategy_find("direct"), comm_local_get(w, 0), &p, &im, &out,

@@ -60,7 +60,7 @@ static int body(comm *c, void *arg)
 {
     (void)arg;
     int r = comm_rank(c);
-    comp_params p = { body_op, scn.width, scn.height, 0, body_order, 0, 0, 0, COMP_WIRE_RLE, 0 };
+    comp_params p = { body_op, scn.width, scn.height, 0, body_order, 0, 0, 0, COMP_WIRE_RLE, 0, 0 };
     return comp_run(strat, c, &p, &pieces[r], &out[r], NULL, NULL);
 }
 

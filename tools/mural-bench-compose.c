@@ -103,7 +103,7 @@ int main(int argc, char **argv)
                     fprintf(stderr, "out of memory\n");
                     return 1;
                 }
-                comp_params p = { COMP_DEPTH, n, n, 0, NULL, 0, 0, 0, 0, 0 };
+                comp_params p = { COMP_DEPTH, n, n, 0, NULL, 0, 0, 0, 0, 0, 0 };
                 double serial = INFINITY;
                 for (int k = 0; k < reps; k++) {
                     image ref;

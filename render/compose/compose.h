@@ -14,10 +14,11 @@
  *    pieces differently, so results differ from comp_reference by float rounding only.
  *
  * Pieces travel as sub-images of their bounding rectangle, active-pixel RLE encoded
- * (core/rle.h) or as raw big-endian planes (see piece.c); every received piece is checked
- * (magic, operator, codec, rectangle inside the region the receiver expects, exact length,
- * the whole RLE stream) and a bad one fails the call with MURAL_EPROTO or MURAL_ETRUNC
- * without touching the output.
+ * (core/rle.h) or as raw big-endian planes, optionally at reduced precision and optionally
+ * behind the zlib stage (see piece.c); every received piece is checked (magic, operator,
+ * codec, rectangle inside the region the receiver expects, the inflated size against the
+ * most the rectangle can need, exact length, the whole RLE stream) and a bad one fails the
+ * call with MURAL_EPROTO or MURAL_ETRUNC without touching the output.
  *
  * Threads: comp_run is called by every rank of the communicator at once (each on the
  * thread that owns its comm), with equal params; it is reentrant. */
@@ -61,11 +62,19 @@ typedef struct comp_params {
                                  * default, exact), PREC_HALF or PREC_U8 (core/prec.h): each
                                  * piece's pixels are rounded to it, active pixels only, so
                                  * pieces shrink to 1/2 or 1/4; ignored for COMP_DEPTH */
+    int        zlib;            /* 0 (the default): pieces travel as encoded above; 1..9:
+                                 * each non-empty piece's encoded pixels also go through
+                                 * the zlib stage (core/zstage.h) at that level, and are
+                                 * sent so whenever that makes them smaller; receivers
+                                 * accept either whatever their own setting */
 } comp_params;
 
 enum { COMP_WIRE_RLE = 0, COMP_WIRE_RAW = 1 };
 /* On the wire only: a COMP_OVER piece at reduced precision has codec COMP_WIRE_PREC | prec. */
 #define COMP_WIRE_PREC 0x100
+/* On the wire only: a piece whose pixels went through the zlib stage has codec bit
+ * COMP_WIRE_ZLIB set on top of the codec its inflated pixels are in. */
+#define COMP_WIRE_ZLIB 0x10000
 
 typedef struct comp_stats {
     uint64_t bytes_sent;        /* payload bytes this rank sent during the call */

@@ -37,13 +37,20 @@ int  comp_piece_encode(const image *acc, img_rect r, int op, int codec, void **b
  * as comp_piece_encode.  Errors: MURAL_ENOMEM, MURAL_EINVAL (unknown prec). */
 int  comp_piece_encode_prec(const image *acc, img_rect r, int op, int codec, int prec,
                             void **buf, size_t *len);
-/* Parses a piece sent by rank `from`: checks magic, operator, planes, that its rectangle
- * lies inside `allowed` and that the length is exact.  OUT: *out (zeroed for an empty
+/* Puts an encoded piece (*buf, *len from the two above) through the zlib stage at `level`
+ * (1..9; 0 or an empty piece: unchanged) and marks its codec COMP_WIRE_ZLIB, replacing
+ * *buf (the old one is freed), but only if that makes it smaller; else *buf is unchanged.
+ * Errors: MURAL_ENOMEM (*buf unchanged, still the caller's). */
+int  comp_piece_compress(void **buf, size_t *len, int level);
+/* Parses a piece sent by rank `from`, plain or compressed: checks magic, operator, planes,
+ * that its rectangle lies inside `allowed`, that compressed pixels inflate to no more than
+ * the rectangle can need, and that the length is exact.  OUT: *out (zeroed for an empty
  * piece).  Errors: MURAL_EPROTO, MURAL_ETRUNC, MURAL_ERANGE, MURAL_ENOMEM. */
 int  comp_piece_decode(const void *buf, size_t len, int op, img_rect allowed, int from,
                        image *out, mural_error *e);
 
-/* Encodes the part of acc inside r with p's operator and codec and sends it. */
+/* Encodes the part of acc inside r with p's operator, codec, precision and zlib level and
+ * sends it. */
 int  comp_send_piece(comm *c, int dest, int tag, const image *acc, img_rect r,
                      const comp_params *p);
 /* Receives one piece from src (COMM_ANY allowed) and decodes it.  OUT: *out, *from. */

@@ -14,13 +14,22 @@
  *                               core/prec.h form; pixels whose encoded bytes are all zero
  *                               (which decode to the clear pixel exactly) are background;
  *                               the pairs cover exactly w*h pixels
+ *                               ZLIB (codec bit COMP_WIRE_ZLIB on top of one of the
+ *                               above, comp_params.zlib 1..9): the bytes that would follow
+ *                               the header without the bit, as one core/zstage.h stream
+ *                               (24-byte "MRLZ" header, then zlib); only for non-empty
+ *                               pieces, and only when it is smaller than the plain form
  * Every multi-byte field, floats included, is big-endian (doc/conventions.md).  The
- * receiver validates the whole piece before it allocates or writes anything. */
+ * receiver validates the whole piece before it allocates or writes anything; a compressed
+ * piece's header (rectangle, codec) is checked first, its declared inflated size must not
+ * pass the most the plain codec can need for that rectangle (so a bomb is refused before
+ * allocating), and the inflated bytes are then checked as a plain piece. */
 #include "render/compose/compose_int.h"
 
 #include "core/mem.h"
 #include "core/prec.h"
 #include "core/rle.h"
+#include "core/zstage.h"
 
 #include <string.h>
 
@@ -250,38 +259,10 @@ static int decode_rle(const uint8_t *b, size_t len, int op, img_rect r, int from
     return 0;
 }
 
-int comp_piece_decode(const void *buf, size_t len, int op, img_rect allowed, int from,
-                      image *out, mural_error *e)
+/* The pixels of a plain piece whose header (codec, prec, r) has been checked. */
+static int decode_plain(const uint8_t *b, size_t len, int op, uint32_t codec, int prec,
+                        img_rect r, int from, image *out, mural_error *e)
 {
-    memset(out, 0, sizeof *out);
-    const uint8_t *b = buf;
-    if (len < PIECE_HEADER)
-        return err_set(e, MURAL_ETRUNC, "piece from rank %d: %zu bytes, header needs %d", from,
-                       len, PIECE_HEADER);
-    if (memcmp(b, "MCPc", 4) != 0)
-        return err_set(e, MURAL_EPROTO, "piece from rank %d: bad magic", from);
-    if ((int)get32(b + 4) != op)
-        return err_set(e, MURAL_EPROTO, "piece from rank %d: operator %u, expected %d", from,
-                       get32(b + 4), op);
-    uint32_t codec = get32(b + 8);
-    int prec = (codec & ~(uint32_t)0xff) == COMP_WIRE_PREC && op == COMP_OVER &&
-                       ((codec & 0xff) == PREC_HALF || (codec & 0xff) == PREC_U8)
-                   ? (int)(codec & 0xff)
-                   : 0;
-    if (codec != COMP_WIRE_RLE && codec != COMP_WIRE_RAW && !prec)
-        return err_set(e, MURAL_EPROTO, "piece from rank %d: unknown codec %u", from, codec);
-    img_rect r = { (int32_t)get32(b + 12), (int32_t)get32(b + 16), (int32_t)get32(b + 20),
-                   (int32_t)get32(b + 24) };
-    if (r.w == 0 && r.h == 0) {
-        if (len != PIECE_HEADER)
-            return err_set(e, MURAL_EPROTO, "piece from rank %d: empty piece with %zu bytes",
-                           from, len - PIECE_HEADER);
-        return 0;
-    }
-    if (image_check_size(r.w, r.h) || !comp_rect_inside(r, allowed))
-        return err_set(e, MURAL_EPROTO,
-                       "piece from rank %d: rectangle %d,%d %dx%d outside the expected %d,%d %dx%d",
-                       from, r.x, r.y, r.w, r.h, allowed.x, allowed.y, allowed.w, allowed.h);
     if (codec == COMP_WIRE_RLE) return decode_rle(b, len, op, r, from, out, e);
     if (prec) return decode_prec(b, len, prec, r, from, out, e);
     size_t want = PIECE_HEADER + payload_bytes(op, r.w, r.h);
@@ -306,13 +287,130 @@ int comp_piece_decode(const void *buf, size_t len, int op, img_rect allowed, int
     return 0;
 }
 
+/* The most bytes a plain (uncompressed) payload of codec/prec can need for r: what the
+ * encoders above produce at worst; 0 if the codec cannot have r. */
+static size_t plain_max(int op, uint32_t codec, int prec, img_rect r)
+{
+    size_t npix = (size_t)r.w * (size_t)r.h, bound;
+    if (prec) return 4 + 8 * (npix / 2 + 1) + npix * prec_pixel_size(prec);
+    if (codec == COMP_WIRE_RAW) return payload_bytes(op, r.w, r.h);
+    return rle_bound(rle_format(op), r.w, r.h, &bound) ? 0 : bound;
+}
+
+/* Inflates the zlib payload of piece b[0..len) (rectangle r, already checked) into a new
+ * plain piece *plain (header copied, codec bit cleared), refused before allocating if it
+ * declares more than the plain codec can need. */
+static int inflate_piece(const uint8_t *b, size_t len, uint32_t codec, size_t max, int from,
+                         uint8_t **plain, size_t *plain_len, mural_error *e)
+{
+    mural_error inner = { 0 };
+    uint64_t decoded;
+    int rc = zstage_header(b + PIECE_HEADER, len - PIECE_HEADER, &decoded, &inner);
+    if (rc == 0 && decoded > max)
+        return err_set(e, MURAL_EPROTO, "piece from rank %d: compressed pixels declare %llu "
+                       "bytes, the rectangle needs at most %zu", from,
+                       (unsigned long long)decoded, max);
+    uint8_t *p = rc ? NULL : mem_alloc(PIECE_HEADER + (size_t)decoded);
+    if (!rc && !p) return err_set(e, MURAL_ENOMEM, "piece from rank %d: out of memory", from);
+    size_t n = 0;
+    if (!rc) rc = zstage_decode(b + PIECE_HEADER, len - PIECE_HEADER, p + PIECE_HEADER,
+                                (size_t)decoded, &n, &inner);
+    if (rc) {
+        mem_free(p);
+        if (rc == MURAL_EFORMAT || rc == MURAL_ERANGE) rc = MURAL_EPROTO;
+        return err_set(e, rc, "piece from rank %d: compressed pixels: %s", from,
+                       err_text(&inner, rc));
+    }
+    memcpy(p, b, PIECE_HEADER);
+    put32(p + 8, codec);
+    *plain = p;
+    *plain_len = PIECE_HEADER + n;
+    return 0;
+}
+
+int comp_piece_decode(const void *buf, size_t len, int op, img_rect allowed, int from,
+                      image *out, mural_error *e)
+{
+    memset(out, 0, sizeof *out);
+    const uint8_t *b = buf;
+    if (len < PIECE_HEADER)
+        return err_set(e, MURAL_ETRUNC, "piece from rank %d: %zu bytes, header needs %d", from,
+                       len, PIECE_HEADER);
+    if (memcmp(b, "MCPc", 4) != 0)
+        return err_set(e, MURAL_EPROTO, "piece from rank %d: bad magic", from);
+    if ((int)get32(b + 4) != op)
+        return err_set(e, MURAL_EPROTO, "piece from rank %d: operator %u, expected %d", from,
+                       get32(b + 4), op);
+    uint32_t codec = get32(b + 8), zlib = codec & COMP_WIRE_ZLIB;
+    codec &= ~(uint32_t)COMP_WIRE_ZLIB;
+    int prec = (codec & ~(uint32_t)0xff) == COMP_WIRE_PREC && op == COMP_OVER &&
+                       ((codec & 0xff) == PREC_HALF || (codec & 0xff) == PREC_U8)
+                   ? (int)(codec & 0xff)
+                   : 0;
+    if (codec != COMP_WIRE_RLE && codec != COMP_WIRE_RAW && !prec)
+        return err_set(e, MURAL_EPROTO, "piece from rank %d: unknown codec %u", from,
+                       get32(b + 8));
+    img_rect r = { (int32_t)get32(b + 12), (int32_t)get32(b + 16), (int32_t)get32(b + 20),
+                   (int32_t)get32(b + 24) };
+    if (r.w == 0 && r.h == 0) {
+        if (zlib)
+            return err_set(e, MURAL_EPROTO, "piece from rank %d: empty piece marked compressed",
+                           from);
+        if (len != PIECE_HEADER)
+            return err_set(e, MURAL_EPROTO, "piece from rank %d: empty piece with %zu bytes",
+                           from, len - PIECE_HEADER);
+        return 0;
+    }
+    if (image_check_size(r.w, r.h) || !comp_rect_inside(r, allowed))
+        return err_set(e, MURAL_EPROTO,
+                       "piece from rank %d: rectangle %d,%d %dx%d outside the expected %d,%d %dx%d",
+                       from, r.x, r.y, r.w, r.h, allowed.x, allowed.y, allowed.w, allowed.h);
+    uint8_t *plain = NULL;
+    if (zlib) {
+        size_t max = plain_max(op, codec, prec, r);
+        int rc = inflate_piece(b, len, codec, max, from, &plain, &len, e);
+        if (rc) return rc;
+        b = plain;
+    }
+    int rc = decode_plain(b, len, op, codec, prec, r, from, out, e);
+    mem_free(plain);
+    return rc;
+}
+
+int comp_piece_compress(void **buf, size_t *len, int level)
+{
+    uint8_t *b = *buf;
+    if (level < 1 || level > 9 || *len <= PIECE_HEADER || (get32(b + 8) & COMP_WIRE_ZLIB))
+        return 0;
+    size_t n = *len - PIECE_HEADER, cap = zstage_bound(n);
+    if (cap == 0) return 0;                   /* too large for one zlib call: send it plain */
+    uint8_t *z = mem_alloc(PIECE_HEADER + cap);
+    if (!z) return MURAL_ENOMEM;
+    size_t zn;
+    int rc = zstage_encode(b + PIECE_HEADER, n, level, z + PIECE_HEADER, cap, &zn, NULL);
+    if (rc || zn >= n) {                      /* no gain: the plain piece goes */
+        mem_free(z);
+        return rc;
+    }
+    memcpy(z, b, PIECE_HEADER);
+    put32(z + 8, get32(b + 8) | COMP_WIRE_ZLIB);
+    mem_free(b);
+    *buf = z;
+    *len = PIECE_HEADER + zn;
+    return 0;
+}
+
 int comp_send_piece(comm *c, int dest, int tag, const image *acc, img_rect r,
                     const comp_params *p)
 {
     void *buf;
     size_t len;
     int rc = comp_piece_encode_prec(acc, r, p->op, p->wire, p->precision, &buf, &len);
-    if (rc) return rc;
+    if (!rc) rc = comp_piece_compress(&buf, &len, p->zlib);
+    if (rc) {
+        mem_free(buf);
+        return rc;
+    }
     rc = comm_send(c, dest, tag, buf, len);
     mem_free(buf);
     return rc;

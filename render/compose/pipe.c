@@ -106,7 +106,7 @@ int comp_pipe_create(comm *c, const comp_params *p, int depth, comp_pipe **out, 
     if (!p || !comp_planes(p->op) || p->compositors < 1 || p->compositors >= P || depth < 1 ||
         depth > COMP_PIPE_MAX_DEPTH || p->root < 0 || p->root >= P || p->tag < 0 ||
         p->tag > COMM_TAG_MAX - COMP_PIPE_TAG_SPAN(P) || image_check_size(p->width, p->height) ||
-        (p->wire != COMP_WIRE_RLE && p->wire != COMP_WIRE_RAW))
+        (p->wire != COMP_WIRE_RLE && p->wire != COMP_WIRE_RAW) || p->zlib < 0 || p->zlib > 9)
         return err_set(e, MURAL_EINVAL, "pipe: bad parameters");
     comp_pipe *pp = mem_calloc(1, sizeof *pp);
     if (!pp) return err_set(e, MURAL_ENOMEM, "pipe: out of memory");

@@ -66,6 +66,8 @@ static int check(const comp_strategy *s, comm *c, const comp_params *p, const im
         return err_set(e, MURAL_EINVAL, "compose: unknown wire codec %d", p->wire);
     if (p->precision < 0 || p->precision > PREC_U8)
         return err_set(e, MURAL_EINVAL, "compose: unknown wire precision %d", p->precision);
+    if (p->zlib < 0 || p->zlib > 9)
+        return err_set(e, MURAL_EINVAL, "compose: zlib level %d, expected 0..9", p->zlib);
     int R = P - p->compositors;
     if (p->order) {
         int *seen = mem_calloc((size_t)R, sizeof *seen);

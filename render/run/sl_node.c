@@ -241,6 +241,7 @@ static int frame(node *n, int f, int nth, wire_buf *b)
     cp.root = 0;
     cp.tag = (f % RUN_SL_TAG_RANGES) * COMP_TAG_SPAN(n->P);
     cp.precision = p->precision == 2 ? PREC_HALF : p->precision == 3 ? PREC_U8 : PREC_FLOAT;
+    cp.zlib = p->zlib > 0 ? p->zlib : 0;   /* --zlib 1..9 on the pieces too (0: stored, off) */
     if (n->is_volume) {
         /* the eye in index space, shifted half a voxel: a cut at sample c is the boundary
          * face(c) = c - 1/2 between the boxes (render/volume.h) */
