@@ -82,6 +82,33 @@ static inline void expected(int op, const image *pieces, int P, const int *order
         }
 }
 
+/* A compressible sub-image for the zlib tests: a large rectangle (never empty) of 6 x 5
+ * pixel blocks that take one of 7 values (value 0 clear), so its RLE stream repeats. */
+static inline void make_smooth(image *im, int op, int r)
+{
+    memset(im, 0, sizeof *im);
+    int x0 = r % 5, y0 = r % 3, x1 = W - r % 4;
+    unsigned planes = op == COMP_DEPTH ? IMG_RGBA8 | IMG_DEPTH : IMG_RGBAF;
+    assert_int_equal(image_init(im, x1 - x0, H - y0, planes), 0);
+    im->x = x0;
+    im->y = y0;
+    for (int y = 0; y < im->height; y++)
+        for (int x = 0; x < im->width; x++) {
+            size_t i = (size_t)y * im->width + x;
+            int v = ((x + x0) / 6 + (y + y0) / 5 + r) % 7;
+            if (v == 0) continue;
+            if (op == COMP_DEPTH) {
+                im->depth[i] = (float)v / 8.0f;
+                uint8_t c[4] = { (uint8_t)(40 * v), (uint8_t)(255 - 30 * v), (uint8_t)(17 * r), 255 };
+                memcpy(im->rgba8 + 4 * i, c, 4);
+            } else {
+                float a = (float)v / 8.0f;
+                float c[4] = { a * 0.1f * (float)v, a * 0.5f, a * (0.9f - 0.1f * (float)v), a };
+                memcpy(im->rgbaf + 4 * i, c, sizeof c);
+            }
+        }
+}
+
 static inline double max_diff(const image *a, const image *b, int op)
 {
     size_t n = (size_t)W * H;

@@ -1,8 +1,9 @@
 /* Unit tests for render/compose/: every strategy, over the in-process communicator, for
  * P = 1, 2, 3, 4, 5, 8, both operators, rank and shuffled visibility orders, two root ranks
  * and both wire codecs, against the per-pixel reference of tests/compose_fixture.h; bytes
- * sent against the formulas; malformed pieces, dead ranks, tiny frames, allocation
- * failures.  The pipelined tree has its own driver, test_compose_pipe.c. */
+ * sent against the formulas; zlib-compressed pieces (same frame, fewer bytes); malformed
+ * pieces, plain and compressed, dead ranks, tiny frames, allocation failures.  The
+ * pipelined tree has its own driver, test_compose_pipe.c. */
 #include "render/compose/compose.h"
 
 #include "core/clock.h"
@@ -13,6 +14,7 @@
 #include "net/comm_local.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -228,27 +230,34 @@ static void test_bad_piece_rejected(void **state)
     for (int si = 0; si < comp_strategy_count(); si++) {
         const comp_strategy *s = comp_strategy_at(si);
         for (int P = 2; P <= 5; P++)
+            for (int z = 0; z <= 6; z += 6)           /* plain, then zlib-compressed pieces */
             for (size_t di = 0; di < sizeof deltas / sizeof *deltas; di++) {
                 rng = (unsigned)(7 * P + (int)di);
                 for (int r = 0; r < P; r++) {
-                    make_piece(&pieces[r], COMP_OVER, 0);   /* never empty */
+                    if (z) make_smooth(&pieces[r], COMP_OVER, r);
+                    else make_piece(&pieces[r], COMP_OVER, 0);   /* never empty */
                 }
                 memset(&j, 0, sizeof j);
                 j.s = s;
                 j.die = -1;
                 j.pieces = pieces;
-                j.p = (comp_params){ COMP_OVER, W, H, 0, NULL, 0, 0, 0, di % 2, 0, 0 };
+                j.p = (comp_params){ COMP_OVER, W, H, 0, NULL, 0, 0, 0, di % 2, 0, z };
                 j.faults[P - 1] = (fault){ 1, deltas[di] };  /* its first message */
                 int rcs[MAXP];
                 double t0 = clock_now();
                 run_job(&j, P, rcs);
                 assert_true(clock_now() - t0 < 8.0);
                 int bad = 0;
+                char sender[32];
+                snprintf(sender, sizeof sender, "from rank %d", P - 1);
                 for (int r = 0; r < P; r++) {
-                    if (rcs[r] == MURAL_ETRUNC || rcs[r] == MURAL_EPROTO) bad++;
+                    if (rcs[r] == MURAL_ETRUNC || rcs[r] == MURAL_EPROTO) {
+                        bad++;
+                        assert_non_null(strstr(j.err[r].msg, sender));   /* names the sender */
+                    }
                     if (rcs[r]) assert_int_equal(j.out[r].width, 0);
                 }
-                if (bad != 1) print_message("%s P=%d delta=%d: %d rejections\n", s->name, P, deltas[di], bad);
+                if (bad != 1) print_message("%s P=%d zlib %d delta=%d: %d rejections\n", s->name, P, z, deltas[di], bad);
                 assert_int_equal(bad, 1);
                 assert_int_not_equal(rcs[0], 0);
                 assert_int_equal(j.out[0].width, 0);
@@ -256,6 +265,75 @@ static void test_bad_piece_rejected(void **state)
                 for (int r = 0; r < P; r++) image_fini(&pieces[r]);
             }
     }
+}
+
+/* comp_params.zlib: every strategy (the tree also with a compositing rank), both
+ * operators, both codecs, gives at levels 1 and 6 the frame of the uncompressed run bit for
+ * bit; compressible images send far fewer bytes, random ones never more (a piece goes
+ * compressed only when that is smaller). */
+static uint64_t run_total(job *j, int P)
+{
+    int rcs[MAXP];
+    run_job(j, P, rcs);
+    uint64_t bytes = 0;
+    for (int r = 0; r < P; r++) {
+        if (rcs[r]) print_message("%s rank %d: %s\n", j->s->name, r, err_text(&j->err[r], rcs[r]));
+        assert_int_equal(rcs[r], 0);
+        bytes += j->st[r].bytes_sent;
+    }
+    return bytes;
+}
+
+static void test_zlib_same_frame(void **state)
+{
+    (void)state;
+    static job j;
+    image pieces[MAXP];
+    const int ps[] = { 1, 2, 3, 4, 5, 8 };
+    for (int si = 0; si < comp_strategy_count(); si++)
+        for (size_t pi = 0; pi < sizeof ps / sizeof *ps; pi++)
+            for (int op = COMP_DEPTH; op <= COMP_OVER; op++)
+                for (int v = 0; v < 4; v++) {         /* bit 0: compressible; bit 1: compositor */
+                    const comp_strategy *s = comp_strategy_at(si);
+                    int P = ps[pi], C = (v & 2) ? 1 : 0;
+                    if (C && (!(s->caps & COMP_CAP_COMPOSITORS) || P < 3)) continue;
+                    rng = (unsigned)(500 * si + 10 * P + op + 3 * v);
+                    for (int r = 0; r < P; r++) {
+                        if (v & 1) make_smooth(&pieces[r], op, r);
+                        else make_piece(&pieces[r], op, r);
+                    }
+                    memset(&j, 0, sizeof j);
+                    j.s = s;
+                    j.die = -1;
+                    j.pieces = pieces;
+                    j.p = (comp_params){ op, W, H, P - 1, NULL, 60, C, 0,
+                                         pi % 2 ? COMP_WIRE_RAW : COMP_WIRE_RLE, 0, 0 };
+                    uint64_t plain = run_total(&j, P);
+                    image base = j.out[P - 1];
+                    memset(&j.out[P - 1], 0, sizeof base);
+                    assert_int_equal(base.width, W);
+                    job_free(&j, P);
+                    for (int z = 1; z <= 6; z += 5) {
+                        j.p.zlib = z;
+                        uint64_t zb = run_total(&j, P);
+                        const image *got = &j.out[P - 1];
+                        size_t n = (size_t)W * H;
+                        if (op == COMP_DEPTH) {
+                            assert_memory_equal(got->rgba8, base.rgba8, 4 * n);
+                            assert_memory_equal(got->depth, base.depth, 4 * n);
+                        } else {
+                            assert_memory_equal(got->rgbaf, base.rgbaf, 16 * n);
+                        }
+                        assert_true(zb <= plain);
+                        if ((v & 1) && P > 1 && !(zb * 3 < plain))
+                            fail_msg("%s P=%d op=%d zlib %d: %llu bytes against %llu plain",
+                                     s->name, P, op, z, (unsigned long long)zb,
+                                     (unsigned long long)plain);
+                        job_free(&j, P);
+                    }
+                    image_fini(&base);
+                    for (int r = 0; r < P; r++) image_fini(&pieces[r]);
+                }
 }
 
 static void test_dead_rank(void **state)
@@ -463,6 +541,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_strategies_match_reference),
     cmocka_unit_test(test_bytes_sent),
     cmocka_unit_test(test_bad_piece_rejected),
+    cmocka_unit_test(test_zlib_same_frame),
     cmocka_unit_test(test_dead_rank),
     cmocka_unit_test(test_tree_compositors),
     cmocka_unit_test(test_tiny_frames),
