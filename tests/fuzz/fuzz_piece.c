@@ -1,6 +1,7 @@
 /* Fuzz target for the compositing piece decoder (render/compose/piece.c): any input is
- * parsed as a depth piece and as an over piece against a 256 x 256 frame; what is accepted
- * must lie inside the frame and survive re-encoding with both codecs bit for bit. */
+ * parsed as a depth piece and as an over piece against a 256 x 256 frame (plain or
+ * zlib-compressed, corpus seeds *-zlib); what is accepted must lie inside the frame and
+ * survive re-encoding with both codecs, plain and through comp_piece_compress, bit for bit. */
 #include "core/image.h"
 #include "core/mem.h"
 #include "render/compose/compose_int.h"
@@ -14,10 +15,15 @@ static void roundtrip(const image *im, int op)
 {
     size_t n = (size_t)im->width * (size_t)im->height;
     img_rect frame = { 0, 0, 256, 256 };
-    for (int codec = COMP_WIRE_RLE; codec <= COMP_WIRE_RAW; codec++) {
+    for (int k = 0; k < 4; k++) {
+        int codec = k % 2 ? COMP_WIRE_RAW : COMP_WIRE_RLE;
         void *buf;
         size_t len;
         if (comp_piece_encode(im, image_rect(im), op, codec, &buf, &len)) return;   /* ENOMEM */
+        if (k >= 2 && comp_piece_compress(&buf, &len, 1)) {
+            mem_free(buf);
+            return;
+        }
         image back;
         if (comp_piece_decode(buf, len, op, frame, 0, &back, NULL)) __builtin_trap();
         if (back.width != im->width || back.height != im->height || back.x != im->x ||
