@@ -9,6 +9,8 @@
 #include "render/job.h"
 #include "render/load.h"
 #include "render/loadvol.h"
+#include "core/mem.h"
+#include "render/meshshare.h"
 #include "render/partition/partition.h"
 #include "render/run/common.h"
 #include "render/run/run.h"
@@ -517,6 +519,60 @@ static void test_sl_tree_wire(void **state)
     volume_fini(&whole);
 }
 
+/* The mesh partition on the wire: grid and tree come back exactly (the cell function on
+ * the nodes must see the master's doubles bit for bit); truncations, a bad grid and a tree
+ * whose boxes leave the grid are refused. */
+static void test_sl_mesh_part_wire(void **state)
+{
+    (void)state;
+    scene s;
+    mural_error e = { 0, "" };
+    const char *text = "mesh tests/data/bunny.ply\n  scale 3\n  translate 0.1 0.2 0.3\n";
+    assert_int_equal(scene_parse(text, strlen(text), "t", &s, &e), 0);
+    ms_grid g, h;
+    double *w;
+    assert_int_equal(ms_scan(&s, MS_GRID_MAX, &g, &w, &e), 0);
+    const int P = 6;
+    part_tree t, u;
+    assert_int_equal(part_kd_cells(g.n, w, P, &t, &e), 0);
+    mem_free(w);
+    wire_buf b;
+    wire_buf_init(&b);
+    assert_int_equal(run_sl_pack_mesh_part(&b, &g, &t), 0);
+    wire_reader r;
+    wire_reader_init(&r, b.data, b.len);
+    assert_int_equal(run_sl_unpack_mesh_part(&r, P, &h, &u, &e), 0);
+    assert_memory_equal(&g, &h, sizeof g);
+    for (int l = 0; l < P; l++) assert_memory_equal(u.box[l], t.box[l], sizeof t.box[l]);
+    part_tree_fini(&u);
+    for (size_t n = 0; n < b.len; n += 5) {
+        wire_reader_init(&r, b.data, n);
+        assert_int_equal(run_sl_unpack_mesh_part(&r, P, &h, &u, &e), MURAL_EPROTO);
+        assert_null(u.nodes);
+    }
+    unsigned char *bad = malloc(b.len);
+    assert_non_null(bad);
+    /* bytes 0..47: lo, hi (f64), then n[0..2] (i32): n[0] = 0, n[1] = 65, hi[0] < lo[0] */
+    const size_t at[3] = { 48, 52, 24 };
+    const unsigned char val[3][8] = { { 0, 0, 0, 0 }, { 0, 0, 0, 65 },
+                                      { 0xc0, 0x59, 0, 0, 0, 0, 0, 0 } };   /* -100.0 */
+    for (int k = 0; k < 3; k++) {
+        memcpy(bad, b.data, b.len);
+        memcpy(bad + at[k], val[k], k == 2 ? 8 : 4);
+        wire_reader_init(&r, bad, b.len);
+        assert_int_equal(run_sl_unpack_mesh_part(&r, P, &h, &u, &e), MURAL_EPROTO);
+        assert_non_null(strstr(e.msg, "grid"));
+    }
+    /* fewer cells on x than the boxes use: a box outside the grid */
+    memcpy(bad, b.data, b.len);
+    bad[51] = (unsigned char)(g.n[0] / 4);
+    wire_reader_init(&r, bad, b.len);
+    assert_int_equal(run_sl_unpack_mesh_part(&r, P, &h, &u, &e), MURAL_EPROTO);
+    free(bad);
+    wire_buf_fini(&b);
+    part_tree_fini(&t);
+}
+
 int main(int argc, char **argv)
 {
     const struct CMUnitTest tests[] = {
@@ -526,6 +582,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_sl_mesh_share),
         cmocka_unit_test(test_sl_mesh_bad_file),
         cmocka_unit_test(test_sl_tree_wire),
+        cmocka_unit_test(test_sl_mesh_part_wire),
         cmocka_unit_test(test_sl_precision),
         cmocka_unit_test(test_sl_node_dies),
     };
