@@ -81,6 +81,9 @@ int ms_scan(const scene *s, int max_cells, ms_grid *g, double **w, mural_error *
         if (pass == 1) {
             if (!(nv > 0))
                 return err_set(e, MURAL_ERANGE, "mesh grid: the scene's meshes have no vertices");
+            for (int a = 0; a < 3; a++)
+                if (!isfinite(g->lo[a]) || !isfinite(g->hi[a]))
+                    return err_set(e, MURAL_ERANGE, "mesh grid: world positions overflow (axis %d)", a);
             double ext[3], m = 0;
             for (int a = 0; a < 3; a++) {
                 ext[a] = g->hi[a] - g->lo[a];

@@ -501,6 +501,10 @@ static void test_share_errors(void **state)
     unlink(path);
     rmdir(tmpdir);
     free(buf);
+    /* world positions that overflow float */
+    one_mesh(&s, "builtin:cube", SHADE_FLAT);
+    s.mesh[0].xform = mat4_mul(mat4_translate(v3(3e38f, 0, 0)), mat4_scale(v3(1e38f, 1, 1)));
+    assert_int_equal(ms_scan(&s, MS_GRID_MAX, &g, &w, &e), MURAL_ERANGE);
     /* a grid that is not one */
     ms_grid bad_g = { { 0, 0, 0 }, { 1, 1, 1 }, { 0, 4, 4 } };
     assert_int_equal(ms_grid_check(&bad_g), MURAL_EINVAL);
