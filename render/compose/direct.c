@@ -58,14 +58,13 @@ int comp_direct_run(comm *c, const comp_params *p, const image *in, image *out,
         int from = -1;
         /* An any-source receive reports each peer's death once, even when that peer had
          * sent everything it owed (its death then means nothing here, and is skipped), so
-         * a peer whose death was reported earlier must be checked by hand. */
-        for (int i = 0; i < P; i++)
-            if (!got[i] && !comm_peer_alive(c, i)) {
-                rc = err_set(e, MURAL_EPEER, "direct: rank %d: rank %d died", me, i);
-                goto done;
-            }
-        rc = comp_recv_piece(c, COMM_ANY, p->tag, p->op, mine, &piece, &from, e);
-        if (rc == MURAL_EPEER && from >= 0 && from < P && got[from]) {
+         * a missing peer known to be dead is asked by name: its piece if it sent one before
+         * dying, else MURAL_EPEER at once. */
+        int src = COMM_ANY;
+        for (int i = 0; i < P && src == COMM_ANY; i++)
+            if (!got[i] && !comm_peer_alive(c, i)) src = i;
+        rc = comp_recv_piece(c, src, p->tag, p->op, mine, &piece, &from, e);
+        if (rc == MURAL_EPEER && src == COMM_ANY && from >= 0 && from < P && got[from]) {
             k--;
             continue;
         }

@@ -290,7 +290,9 @@ static int frame(node *n, int f, int nth, wire_buf *b)
     wire_put_i64(b, (int64_t)(comm_bytes_sent(n->c) - sent0));
     wire_put_i64(b, (int64_t)job_data_bytes(n->j));
     wire_put_i64(b, (int64_t)rect.w * rect.h);
-    return proto_send(n->c, RUN_MASTER, b);
+    rc = proto_send(n->c, RUN_MASTER, b);
+    return rc ? err_set(n->e, rc, "node %d: cannot report frame %d to the master", comm_rank(n->c), f)
+              : 0;
 }
 
 int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
