@@ -139,8 +139,19 @@ unsigned comp_pipe_roles(const comp_pipe *pp);
  * for comp_run).  Waits for the consumer's token.  Errors: MURAL_EINVAL (wrong role or
  * frame), MURAL_ETIMEDOUT (no token: the consumer is depth frames behind), comm errors. */
 int  comp_pipe_submit(comp_pipe *pp, int frame, const image *in, mural_error *e);
-/* Compositing rank: runs its operations of `frame`.  Errors: as comp_run's. */
-int  comp_pipe_compose(comp_pipe *pp, int frame, mural_error *e);
+/* Compositing rank: runs its operations of `frame`, with `order` the frame's visibility
+ * order of the render ranks front to back (a permutation of 0..R-1), or NULL for the order
+ * given at creation.  The tree keeps its creation shape; at each operation the child whose
+ * leaves come first in `order` is the front, so `order` must keep every subtree's leaves
+ * consecutive: with the identity order at creation the tree is the kd tree of
+ * render/partition over P = R leaves (floor(k/2) leaves on the low side), and part_order's
+ * orders qualify.  Errors: MURAL_EINVAL (order not a permutation or splitting a subtree),
+ * else as comp_run's. */
+int  comp_pipe_compose(comp_pipe *pp, int frame, const int *order, mural_error *e);
+/* The rank of c's size `size` that executes the top operation of the tree comp_pipe_create
+ * builds for p (p->compositors >= 1; -1 if p does not make a valid tree): make it p->root
+ * to have the frame collected where it is finished, with no extra hop. */
+int  comp_pipe_top_rank(const comp_params *p, int size);
 /* Root: the finished `frame` into a new full frame *out (image_fini it).  Errors: as
  * comp_run's; *out is zeroed on error. */
 int  comp_pipe_collect(comp_pipe *pp, int frame, image *out, mural_error *e);

@@ -8,7 +8,15 @@
  * token f + depth when it takes frame f, so a producer never runs more than depth frames
  * ahead.  Deadlock freedom: a producer waiting for token f of node n needs its consumer to
  * have taken frame f - depth of n, which the consumer did while finishing frame f - depth,
- * before it could ask this producer for anything of frame f. */
+ * before it could ask this producer for anything of frame f.
+ *
+ * Per-frame order: the tree's shape is fixed at creation (leaf v is render rank exec[v]),
+ * but the visibility order of volume pieces changes as the camera moves.  comp_pipe_compose
+ * takes the frame's order; at each operation the child whose leaves come first in it is
+ * the front.  That is exact when every subtree's leaves are contiguous in the order, which
+ * holds for the order of a kd tree with the same shape (part_order over a tree that gives
+ * floor(k/2) leaves to its low side, with the identity order at creation); other orders
+ * are refused. */
 #include "render/compose/compose_int.h"
 
 #include "core/mem.h"
@@ -25,6 +33,8 @@ struct comp_pipe {
     int         next[3];          /* next frame of submit, compose, collect */
     image      *res;              /* per node: images kept on this rank between steps */
     unsigned char *have;
+    int        *fpos;             /* per render rank: position in the frame's order */
+    int        *fmin, *fmax, *fcnt; /* per node: first/last position, leaves below */
 };
 
 static int tag_data(const comp_pipe *pp, int n) { return pp->p.tag + 1 + n; }
@@ -143,7 +153,11 @@ int comp_pipe_create(comm *c, const comp_params *p, int depth, comp_pipe **out, 
     }
     pp->res = mem_calloc((size_t)pp->t.nodes, sizeof *pp->res);
     pp->have = mem_calloc((size_t)pp->t.nodes, 1);
-    if (!pp->res || !pp->have) {
+    pp->fpos = mem_alloc_array((size_t)R, sizeof *pp->fpos);
+    pp->fmin = mem_alloc_array((size_t)pp->t.nodes, sizeof *pp->fmin);
+    pp->fmax = mem_alloc_array((size_t)pp->t.nodes, sizeof *pp->fmax);
+    pp->fcnt = mem_alloc_array((size_t)pp->t.nodes, sizeof *pp->fcnt);
+    if (!pp->res || !pp->have || !pp->fpos || !pp->fmin || !pp->fmax || !pp->fcnt) {
         comp_pipe_destroy(pp);
         return err_set(e, MURAL_ENOMEM, "pipe: out of memory");
     }
@@ -202,27 +216,63 @@ int comp_pipe_submit(comp_pipe *pp, int frame, const image *in, mural_error *e)
     return rc;
 }
 
-int comp_pipe_compose(comp_pipe *pp, int frame, mural_error *e)
+/* Positions of every node's leaves in `order` (NULL: the creation order, leaf v at v).
+ * Errors: MURAL_EINVAL (not a permutation, or a subtree not contiguous in it). */
+static int frame_positions(comp_pipe *pp, const int *order, mural_error *e)
+{
+    const comp_tplan *t = &pp->t;
+    int R = t->R;
+    if (!order) {
+        for (int v = 0; v < R; v++) pp->fpos[t->exec[v]] = v;
+    } else {
+        for (int r = 0; r < R; r++) pp->fpos[r] = -1;
+        for (int i = 0; i < R; i++) {
+            if (order[i] < 0 || order[i] >= R || pp->fpos[order[i]] >= 0)
+                return err_set(e, MURAL_EINVAL, "pipe: frame order is not a permutation of 0..%d",
+                               R - 1);
+            pp->fpos[order[i]] = i;
+        }
+    }
+    for (int v = 0; v < R; v++) {
+        pp->fmin[v] = pp->fmax[v] = pp->fpos[t->exec[v]];
+        pp->fcnt[v] = 1;
+    }
+    for (int i = 0; i < t->npost; i++) {          /* children before parents */
+        int n = t->post[i], l = t->left[n], r = t->right[n];
+        pp->fmin[n] = pp->fmin[l] < pp->fmin[r] ? pp->fmin[l] : pp->fmin[r];
+        pp->fmax[n] = pp->fmax[l] > pp->fmax[r] ? pp->fmax[l] : pp->fmax[r];
+        pp->fcnt[n] = pp->fcnt[l] + pp->fcnt[r];
+        if (pp->fmax[n] - pp->fmin[n] + 1 != pp->fcnt[n])
+            return err_set(e, MURAL_EINVAL, "pipe: frame order splits the subtree of operation %d "
+                           "(its leaves are not consecutive)", n);
+    }
+    return 0;
+}
+
+int comp_pipe_compose(comp_pipe *pp, int frame, const int *order, mural_error *e)
 {
     int rc = check_step(pp, COMP_ROLE_COMPOSE, 1, frame, e);
     if (rc) return rc;
     if (pp->have[pp->t.root_node] && pp->t.exec[pp->t.root_node] == pp->me)
         return err_set(e, MURAL_EINVAL, "pipe: collect frame %d first", frame - 1);
+    if ((rc = frame_positions(pp, order, e)) != 0) return rc;
     img_rect fr = { 0, 0, pp->p.width, pp->p.height };
     for (int i = 0; i < pp->t.npost; i++) {
         int n = pp->t.post[i];
         if (pp->t.exec[n] != pp->me) continue;
-        image front, back;
-        rc = take(pp, pp->t.left[n], frame, &front, e);
+        image left, right;
+        rc = take(pp, pp->t.left[n], frame, &left, e);
         if (rc) return rc;
-        rc = take(pp, pp->t.right[n], frame, &back, e);
-        if (!rc) rc = comp_merge(&front, &back, fr, pp->p.op, 0, NULL);
-        image_fini(&back);
+        rc = take(pp, pp->t.right[n], frame, &right, e);
+        /* the right child is in front when its leaves come first in this frame's order */
+        int right_front = pp->fmin[pp->t.right[n]] < pp->fmin[pp->t.left[n]];
+        if (!rc) rc = comp_merge(&left, &right, fr, pp->p.op, right_front, NULL);
+        image_fini(&right);
         if (rc) {
-            image_fini(&front);
+            image_fini(&left);
             return rc == MURAL_ENOMEM ? err_set(e, rc, "pipe: out of memory") : rc;
         }
-        rc = deliver(pp, n, frame, &front, e);
+        rc = deliver(pp, n, frame, &left, e);
         if (rc) return rc;
     }
     pp->next[1]++;
@@ -252,7 +302,21 @@ void comp_pipe_destroy(comp_pipe *pp)
         for (int n = 0; n < pp->t.nodes; n++) image_fini(&pp->res[n]);
     mem_free(pp->res);
     mem_free(pp->have);
+    mem_free(pp->fpos);
+    mem_free(pp->fmin);
+    mem_free(pp->fmax);
+    mem_free(pp->fcnt);
     comp_tplan_fini(&pp->t);
     mem_free(pp->order);
     mem_free(pp);
+}
+
+int comp_pipe_top_rank(const comp_params *p, int size)
+{
+    if (!p || p->compositors < 1 || p->compositors >= size) return -1;
+    comp_tplan t;
+    if (comp_tplan_init(&t, p, size, NULL) != 0) return -1;
+    int top = t.exec[t.root_node];
+    comp_tplan_fini(&t);
+    return top;
 }
