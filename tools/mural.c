@@ -36,13 +36,18 @@ static void usage(FILE *f)
         "  --tiles WxH             sort-first tile size (default from --granularity)\n"
         "  --granularity R         tiles per node (default: the balancer's)\n"
         "  --compose direct|bswap|tree   sort-last compositing (default bswap)\n"
+        "  --compositors C         sort-last --compose tree only: C extra tasks that only\n"
+        "                          composite (PVR's pipelined tree; K = ceil((P-1)/C)\n"
+        "                          operations each, 1 <= C <= P-1; default 0: the render\n"
+        "                          nodes composite themselves)\n"
         "  --precision float|half|u8     sort-last wire precision of volume pixels\n"
         "  --renderer raster|osmesa|volume   (default: volume for volume scenes, else raster)\n"
         "  --nodes N               render nodes (default: the hostfile's slots)\n"
         "  --threads N             render threads per node (default 1)\n"
         "  --orbit AXIS:START:END:FRAMES   camera path instead of the scene's (e.g. y:0:360:36)\n"
         "  --frames FIRST:COUNT    render only these frames of the path\n"
-        "  --frames-in-flight N    sort-first frames in flight (default 2)\n"
+        "  --frames-in-flight N    frames in flight (default 2): sort-first, and sort-last\n"
+        "                          with --compositors (frames in flight through the tree)\n"
         "  --zlib LEVEL            zlib on tile streams, 0-9 (default off)\n"
         "  --timeout S             give up after S seconds without progress (default 60)\n"
         "  -o PATTERN              output frames, e.g. 'frames/%%04d.png' (.png or .ppm)\n"
@@ -231,6 +236,7 @@ static int cmd_render(int argc, char **argv)
                 if (*end || !(p.granularity > 0)) bad = 1;
             }
             else if (!strcmp(a, "--nodes")) bad = parse_int(val, 1, 4096, &nodes);
+            else if (!strcmp(a, "--compositors")) { bad = parse_int(val, 1, 4096, &v); p.compositors = (int)v; }
             else if (!strcmp(a, "--threads")) { bad = parse_int(val, 0, 256, &v); p.threads = (int)v; }
             else if (!strcmp(a, "--frames-in-flight")) { bad = parse_int(val, 1, 64, &v); p.in_flight = (int)v; }
             else if (!strcmp(a, "--zlib")) { bad = parse_int(val, 0, 9, &v); p.zlib = (int)v; }
@@ -301,7 +307,13 @@ static int cmd_render(int argc, char **argv)
         for (int i = 0; i < nh; i++) nodes += h[i].slots;
         if (nodes < 1) nodes = 1;
     }
-    int n = (int)nodes + 2;
+    if (run_check_layout(&p, (int)nodes, &e) != 0) {
+        fprintf(stderr, "mural render: %s\n", e.msg);
+        vm_exit();
+        mem_free(text);
+        return 2;
+    }
+    int n = (int)nodes + p.compositors + 2;    /* master, collector, nodes, compositors */
     int *tids = mem_calloc((size_t)n, sizeof *tids);
     comm *c = NULL;
     int status = 1;
@@ -336,9 +348,11 @@ static int cmd_render(int argc, char **argv)
         fprintf(stderr, "%smural: run failed: %s\n", o.progress ? "\n" : "", err_text(&e, rc));
         goto out;
     }
-    fprintf(stderr, "mural: %d frames in %.2f s (%.1f fps) on %d nodes, load balance mean %.3f "
+    char ctext[48] = "";
+    if (p.compositors) snprintf(ctext, sizeof ctext, " + %d compositors", p.compositors);
+    fprintf(stderr, "mural: %d frames in %.2f s (%.1f fps) on %d nodes%s, load balance mean %.3f "
                     "min %.3f%s\n", res.frames, res.seconds, res.seconds > 0 ? res.frames / res.seconds : 0,
-            (int)nodes, res.lb_mean, res.lb_min, res.nodes_lost ? ", nodes lost" : "");
+            (int)nodes, ctext, res.lb_mean, res.lb_min, res.nodes_lost ? ", nodes lost" : "");
     status = 0;
 out:
     comm_destroy(c);

@@ -104,7 +104,18 @@ static int take(comp_pipe *pp, int n, int frame, image *out, mural_error *e)
     img_rect frame_rect = { 0, 0, pp->p.width, pp->p.height };
     int rc = comp_recv_piece(pp->c, pp->t.exec[n], tag_data(pp, n), pp->p.op, frame_rect, out,
                              NULL, e);
-    if (!rc) rc = send_token(pp, n, frame + pp->depth, e);
+    if (!rc) {
+        /* the next token; if the producer has died meanwhile, this frame's image is in all
+         * the same: the death shows at the next receive from it */
+        uint8_t b[4];
+        int next = frame + pp->depth;
+        b[0] = (uint8_t)(next >> 24); b[1] = (uint8_t)(next >> 16);
+        b[2] = (uint8_t)(next >> 8); b[3] = (uint8_t)next;
+        rc = comm_send(pp->c, pp->t.exec[n], tag_tok(pp, n), b, 4);
+        if (rc == MURAL_EPEER) rc = 0;
+        else if (rc) err_set(e, rc, "pipe: rank %d sending token %d of node %d: %s", pp->me,
+                             next, n, err_str(rc));
+    }
     if (rc) image_fini(out);
     return rc;
 }

@@ -5,6 +5,7 @@
 #include <stddef.h>
 
 #include "core/scene.h"
+#include "core/volume.h"
 #include "render/partition/partition.h"
 #include "render/run/proto.h"
 
@@ -22,6 +23,32 @@ int  run_recv(comm *c, int src, void **buf, size_t *len, int *from);
 int  run_collector_main(comm *c, const run_params *p, const scene *s, mural_error *e);
 int  run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e);
 int  run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e);
+/* A sort-last compositing task (ranks P+2 .. P+1+C with run_params.compositors = C). */
+int  run_comp_sl(comm *c, const run_params *p, const scene *s, mural_error *e);
+
+/* Sort-last helpers shared by render nodes and compositing tasks (sl_comp.c). */
+struct comp_params;
+/* Waits up to `timeout` s for a message of `want` from the master.  0 with *buf (mem_free
+ * it); 1: M_QUIT came instead; else an error. */
+int  run_sl_wait_master(comm *c, double timeout, int want, void **buf, size_t *len,
+                        mural_error *e);
+/* 1 if the master said stop or is gone (checked without waiting). */
+int  run_sl_master_quit(comm *c);
+/* The visibility order of the kd tree's leaves for frame f of s (volume grid info). */
+void run_sl_frame_order(const part_tree *t, const volume *info, const scene *s, int f,
+                        int *order);
+/* Checks run_params.compositors against P render nodes: 0, or sort-last tree with
+ * 1 <= C <= P - 1 and every compositor getting operations.  Errors: MURAL_EINVAL. */
+int  run_sl_compositors_check(const run_params *p, int P, mural_error *e);
+/* The pipeline's parameters for P render nodes (root: the rank of the top operation). */
+void run_sl_pipe_params(const run_params *p, const scene *s, int P, int is_volume,
+                        struct comp_params *cp);
+/* The communicator of parent ranks 2 .. 2 + ranks - 1 (sub rank i = parent rank 2 + i),
+ * with the run's timeout, stoppable: a receive that waits also watches for the master's
+ * M_QUIT on c; when it comes the receive fails with MURAL_ECLOSED and *stopped is set to 1
+ * (the run is over: stop cleanly).  Errors: as comm_sub_create, MURAL_ENOMEM. */
+int  run_sl_sub_create(comm *c, int ranks, const run_params *p, int *stopped, comm **sub,
+                       mural_error *e);
 
 /* The master's shared state for one run. */
 typedef struct run_master_ctx {
@@ -32,6 +59,7 @@ typedef struct run_master_ctx {
     scene             s;
     int               first, count;   /* frame range */
     int               nranks;
+    int               P, C;           /* render nodes (ranks 2..P+1), compositing tasks */
     unsigned char    *alive;          /* per rank */
     double            last_progress;  /* clock_now() of the last useful message */
     mural_error      *e;

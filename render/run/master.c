@@ -46,7 +46,17 @@ int run_check_params(const run_params *p, mural_error *e)
     if (p->threads < 0 || p->threads > 256) return err_set(e, MURAL_EINVAL, "threads must be 0..256");
     if (p->first < 0 || p->count < 0) return err_set(e, MURAL_EINVAL, "bad frame range");
     if (!(p->timeout > 0)) return err_set(e, MURAL_EINVAL, "timeout must be > 0");
+    if (p->compositors < 0 || p->compositors > 4096)
+        return err_set(e, MURAL_EINVAL, "compositors must be 0..4096");
+    if (p->compositors > 0 && (p->mode != RUN_SORT_LAST || strcmp(p->compose, "tree") != 0))
+        return err_set(e, MURAL_EINVAL, "compositors need sort-last with compose tree");
     return 0;
+}
+
+int run_check_layout(const run_params *p, int render_nodes, mural_error *e)
+{
+    int rc = run_check_params(p, e);
+    return rc ? rc : run_sl_compositors_check(p, render_nodes, e);
 }
 
 int run_load_scene(const run_source *src, const run_params *p, scene *s, mural_error *e)
@@ -211,6 +221,12 @@ int run_master(comm *c, const run_params *p, const run_source *src, const run_si
     memset(&m, 0, sizeof m);
     m.c = c; m.p = p; m.sink = sink; m.res = res; m.e = e;
     m.nranks = comm_size(c);
+    m.C = p->mode == RUN_SORT_LAST ? p->compositors : 0;
+    m.P = m.nranks - RUN_FIRST_NODE - m.C;
+    if (m.P < 1)
+        return err_set(e, MURAL_EINVAL, "%d ranks leave no render node besides %d compositors",
+                       m.nranks, m.C);
+    if ((rc = run_sl_compositors_check(p, m.P, e)) != 0) return rc;
     if ((rc = run_load_scene(src, p, &m.s, e)) != 0) return rc;
     run_frame_range(p, &m.s, &m.first, &m.count);
     m.alive = mem_alloc((size_t)m.nranks);

@@ -44,17 +44,23 @@ typedef struct run_params {
     char   compose[RUN_NAME_MAX];  /* sort-last: direct|bswap|tree */
     int    tile_w, tile_h;         /* sort-first tile size; 0 = from granularity */
     double granularity;            /* tiles per node; 0 = the strategy's default */
-    int    in_flight;              /* frames in flight (sort-first), >= 1 */
+    int    in_flight;              /* frames in flight (sort-first; sort-last with
+                                    * compositors), >= 1 */
     int    zlib;                   /* zlib level on pieces and frames, -1 = none */
     int    precision;              /* sort-last RGBAF wire precision, 0 = float */
     int    threads;                /* render threads per node, 0 = one per core */
     int    first, count;           /* frames [first, first + count); count 0 = whole path */
-    int    compositors;            /* sort-last tree: extra compositing ranks (unused yet) */
+    int    compositors;            /* sort-last tree: C extra compositing ranks after the P
+                                    * render nodes (ranks P+2 .. P+1+C), PVR's pipelined tree
+                                    * with in_flight frames in flight; 0 = none */
     double timeout;                /* seconds without any progress before the run fails */
     int    orbit_set;              /* 1: use `orbit` instead of the scene's camera path */
     camera_path orbit;
     /* Fault injection for tests: node rank `fail_rank`, at its `fail_after`-th task
-     * (0 = never), stops dead (fail_mode 0) or sends that piece truncated (fail_mode 1). */
+     * (0 = never), stops dead (fail_mode 0) or sends that piece truncated (fail_mode 1).
+     * Sort-last (a task is a frame): mode 0 stops dead, silently; mode 1 sends the frame's
+     * piece to the collector truncated if the rank streams it (the compositing root), else
+     * reports an injected error (M_ERROR) and stops. */
     int    fail_rank, fail_after, fail_mode;
     /* For measurements in one process (tests): render nodes take turns, one task at a time,
      * so per-task CPU times are not disturbed by nodes sharing cores.  Meaningless across
@@ -112,5 +118,9 @@ int  run_worker(comm *c, mural_error *e);
 
 /* Names accepted by the params (for --help and checks). */
 int  run_check_params(const run_params *p, mural_error *e);
+/* Checks that p fits a run with `render_nodes` render nodes (the communicator then needs
+ * render_nodes + p->compositors + 2 ranks): compositors only with sort-last tree, 1..P-1 of
+ * them, each getting K = ceil((P-1)/C) operations of the tree.  Errors: MURAL_EINVAL. */
+int  run_check_layout(const run_params *p, int render_nodes, mural_error *e);
 
 #endif

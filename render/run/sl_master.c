@@ -35,7 +35,7 @@ int run_master_sl_setup(run_master_ctx *m)
 {
     const scene *s = &m->s;
     if (run_piece_planes(m->p, s) != IMG_RGBAF) return 0;           /* meshes */
-    int P = m->nranks - RUN_FIRST_NODE;
+    int P = m->P;                    /* render nodes; compositors get the tree too */
     volume info;
     int rc = load_volume_info(s, 0, &info, m->e);
     if (rc) return rc;
@@ -82,8 +82,8 @@ typedef struct sl_done {             /* one node's report of one frame */
 
 typedef struct sl {
     run_master_ctx *m;
-    int             P;
-    sl_done       **rec;         /* per frame of the range: P reports, NULL until one comes */
+    int             P, W;        /* render nodes; workers reporting frames (P + compositors) */
+    sl_done       **rec;         /* per frame of the range: W reports, NULL until one comes */
     int            *ndone;       /* per frame: reports in */
     unsigned char  *written;     /* per frame */
     int            *last_done;   /* per rank: last frame reported done, -1 none */
@@ -132,12 +132,13 @@ static void emit(sl *x, int i)
                          "{\"frame\": %d, \"mode\": \"sort-last\", \"compose\": \"%s\", "
                          "\"precision\": %d, \"lb\": %.4f, \"nodes\": [",
                          m->first + i, m->p->compose, m->p->precision, lb);
-        for (int r = 0; r < x->P && k < (int)sizeof js - 200; r++)
+        for (int r = 0; r < x->W && k < (int)sizeof js - 200; r++)
             k += snprintf(js + k, sizeof js - (size_t)k,
-                          "%s{\"rank\": %d, \"render_cpu_s\": %.6f, \"compose_cpu_s\": %.6f, "
+                          "%s{\"rank\": %d, %s\"render_cpu_s\": %.6f, \"compose_cpu_s\": %.6f, "
                           "\"bytes_sent\": %lld, \"data_bytes\": %lld, \"pixels\": %lld}",
-                          r ? ", " : "", RUN_FIRST_NODE + r, d[r].render_cpu, d[r].compose_cpu,
-                          d[r].bytes, d[r].data_bytes, d[r].pixels);
+                          r ? ", " : "", RUN_FIRST_NODE + r,
+                          r >= x->P ? "\"role\": \"compositor\", " : "", d[r].render_cpu,
+                          d[r].compose_cpu, d[r].bytes, d[r].data_bytes, d[r].pixels);
         snprintf(js + k, sizeof js - (size_t)k, "]}");
         m->sink->stats(m->sink->ud, js);
     }
@@ -148,7 +149,7 @@ static void emit(sl *x, int i)
 
 static void try_emit(sl *x)
 {
-    while (x->emitted < x->m->count && x->written[x->emitted] && x->ndone[x->emitted] == x->P)
+    while (x->emitted < x->m->count && x->written[x->emitted] && x->ndone[x->emitted] == x->W)
         emit(x, x->emitted);
 }
 
@@ -165,7 +166,9 @@ static int on_done(sl *x, wire_reader *r, int from)
         return err_set(m->e, MURAL_EPROTO, "node %d sent a bad frame report", from);
     int i = f - m->first;
     if (i < 0 || i >= m->count) return err_set(m->e, MURAL_EPROTO, "node %d reported frame %d", from, f);
-    if (!x->rec[i] && !(x->rec[i] = mem_calloc((size_t)x->P, sizeof(sl_done))))
+    if (from - RUN_FIRST_NODE >= x->W)
+        return err_set(m->e, MURAL_EPROTO, "rank %d is no node of this run", from);
+    if (!x->rec[i] && !(x->rec[i] = mem_calloc((size_t)x->W, sizeof(sl_done))))
         return err_set(m->e, MURAL_ENOMEM, "out of memory");
     sl_done *slot = &x->rec[i][from - RUN_FIRST_NODE];
     if (slot->have) return err_set(m->e, MURAL_EPROTO, "node %d reported frame %d twice", from, f);
@@ -191,11 +194,12 @@ static int node_died(sl *x, int r)
     if (x->fail_frame >= 0) return 0;        /* the first death is the one reported */
     int f = x->last_done[r] >= 0 ? x->last_done[r] + 1 : m->first;
     if (f >= m->first + m->count) f = m->first + m->count - 1;
-    run_event(m, "node %d died during frame %d; stopping the run", r, f);
+    const char *what = r - RUN_FIRST_NODE >= x->P ? "compositor" : "node";
+    run_event(m, "%s %d died during frame %d; stopping the run", what, r, f);
     /* frames before f may still be on their way from the collector: let them come */
     x->fail_frame = f;
     x->fail_until = clock_now() + (m->p->timeout < SL_FAIL_WAIT ? m->p->timeout : SL_FAIL_WAIT);
-    snprintf(x->fail_text, sizeof x->fail_text, "node %d died during frame %d", r, f);
+    snprintf(x->fail_text, sizeof x->fail_text, "%s %d died during frame %d", what, r, f);
     return 0;
 }
 
@@ -265,7 +269,8 @@ int run_master_sl(run_master_ctx *m)
     sl x;
     memset(&x, 0, sizeof x);
     x.m = m;
-    x.P = m->nranks - RUN_FIRST_NODE;
+    x.P = m->P;
+    x.W = m->P + m->C;
     wire_buf_init(&x.b);
     int rc = 0;
     x.rec = mem_calloc((size_t)m->count, sizeof *x.rec);

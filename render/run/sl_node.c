@@ -37,6 +37,8 @@ typedef struct node {
     part_tree         tree;          /* volumes: the master's tree */
     volume            info;          /* volumes: the grid (no samples) */
     job              *j;
+    comp_pipe        *pipe;          /* run_params.compositors > 0: the pipelined tree */
+    int               stopped;       /* the master said stop while this node waited */
     mural_error      *e;
 } node;
 
@@ -48,24 +50,7 @@ static double cpu_now(const run_params *p)
 /* Waits for a message of `want` from the master.  1: M_QUIT came instead. */
 static int wait_master(node *n, int want, void **buf, size_t *len)
 {
-    double t0 = clock_now();
-    for (;;) {
-        int rc = run_recv(n->c, RUN_MASTER, buf, len, NULL);
-        if (rc == MURAL_ETIMEDOUT) {
-            if (clock_now() - t0 > n->p->timeout) return err_set(n->e, rc, "no word from the master");
-            continue;
-        }
-        if (rc) return err_set(n->e, rc, "waiting for the master: %s", err_str(rc));
-        wire_reader r;
-        int type = 0;
-        if (proto_open(*buf, *len, &r, &type) == 0 && type == M_QUIT) {
-            mem_free(*buf);
-            *buf = NULL;
-            return 1;
-        }
-        if (type == want) return 0;
-        mem_free(*buf);
-    }
+    return run_sl_wait_master(n->c, n->p->timeout, want, buf, len, n->e);
 }
 
 /* Mesh share: the kd tree over every triangle's world-space centroid, numbered through all
@@ -200,21 +185,20 @@ static img_rect share_rect(node *n, int f)
 }
 
 /* 1 if the master said stop (checked without waiting). */
-static int master_quit(node *n)
+static int master_quit(node *n) { return run_sl_master_quit(n->c); }
+
+/* M_SLDONE for frame f. */
+static int report(node *n, wire_buf *b, int f, double render_cpu, double compose_cpu,
+                  uint64_t sent, img_rect rect)
 {
-    double saved = n->c->timeout;
-    comm_set_timeout(n->c, 0);
-    void *buf;
-    size_t len;
-    int quit = 0;
-    while (!quit && run_recv(n->c, RUN_MASTER, &buf, &len, NULL) == 0) {
-        wire_reader r;
-        int type = 0;
-        if (proto_open(buf, len, &r, &type) == 0 && type == M_QUIT) quit = 1;
-        mem_free(buf);
-    }
-    comm_set_timeout(n->c, saved);
-    return quit || !comm_peer_alive(n->c, RUN_MASTER);
+    proto_begin(b, M_SLDONE);
+    wire_put_i32(b, f);
+    wire_put_double(b, render_cpu);
+    wire_put_double(b, compose_cpu);
+    wire_put_i64(b, (int64_t)sent);
+    wire_put_i64(b, (int64_t)job_data_bytes(n->j));
+    wire_put_i64(b, (int64_t)rect.w * rect.h);
+    return proto_send(n->c, RUN_MASTER, b);
 }
 
 static int frame(node *n, int f, int nth, wire_buf *b)
@@ -228,9 +212,27 @@ static int frame(node *n, int f, int nth, wire_buf *b)
     if (!rect_empty(rect)) rc = job_render(n->j, f, rect, &in, n->e);
     double c1 = cpu_now(p);
     if (rc) return rc;
-    if (nth == p->fail_after && comm_rank(n->c) == p->fail_rank) {
+    int inject = nth == p->fail_after && comm_rank(n->c) == p->fail_rank;
+    /* fail_mode 1 on the rank that streams the frame truncates that piece (below) */
+    if (inject && (p->fail_mode != 1 || n->pipe || comm_rank(n->sub) != 0)) {
         image_fini(&in);
-        return err_set(n->e, MURAL_EPEER, "node %d: injected failure in frame %d", comm_rank(n->c), f);
+        return err_set(n->e, p->fail_mode == 1 ? MURAL_EPROTO : MURAL_EPEER,
+                       "node %d: injected %s in frame %d", comm_rank(n->c),
+                       p->fail_mode == 1 ? "error" : "failure", f);
+    }
+    if (n->pipe) {                     /* hand it to the compositors and go on */
+        uint64_t sent0 = comm_bytes_sent(n->c);
+        rc = comp_pipe_submit(n->pipe, nth - 1, &in, n->e);
+        image_fini(&in);
+        double c2 = cpu_now(p);
+        if (rc) {
+            char pre[96];
+            snprintf(pre, sizeof pre, "node %d handing frame %d to the compositors",
+                     comm_rank(n->c), f);
+            err_prefix(n->e, pre);
+            return rc;
+        }
+        return report(n, b, f, c1 - c0, c2 - c1, comm_bytes_sent(n->c) - sent0, rect);
     }
     int order[PART_MAX_PARTS];
     comp_params cp;
@@ -242,13 +244,7 @@ static int frame(node *n, int f, int nth, wire_buf *b)
     cp.tag = (f % RUN_SL_TAG_RANGES) * COMP_TAG_SPAN(n->P);
     cp.precision = p->precision == 2 ? PREC_HALF : p->precision == 3 ? PREC_U8 : PREC_FLOAT;
     if (n->is_volume) {
-        /* the eye in index space, shifted half a voxel: a cut at sample c is the boundary
-         * face(c) = c - 1/2 between the boxes (render/volume.h) */
-        camera cam = scene_camera(n->s, f);
-        double eye[3];
-        part_world_to_index(n->info.origin, n->info.spacing, cam.eye, eye);
-        for (int a = 0; a < 3; a++) eye[a] += 0.5;
-        part_order(&n->tree, eye, order);
+        run_sl_frame_order(&n->tree, &n->info, n->s, f, order);
         cp.order = order;
     }
     comp_stats st;
@@ -266,20 +262,14 @@ static int frame(node *n, int f, int nth, wire_buf *b)
         wire_put_i32(b, f);
         wire_put_i32(b, 0);
         rc = proto_put_image(b, &out, p->zlib, n->e);
+        if (!rc && inject) b->len -= (b->len - 9) / 2;  /* fail_mode 1: truncated */
         if (!rc && (rc = proto_send(n->c, RUN_COLLECTOR, b)) != 0)
             err_set(n->e, rc, "cannot reach the collector");
     }
     image_fini(&out);
     double c2 = cpu_now(p);
     if (rc) return rc;
-    proto_begin(b, M_SLDONE);
-    wire_put_i32(b, f);
-    wire_put_double(b, c1 - c0);
-    wire_put_double(b, c2 - c1);
-    wire_put_i64(b, (int64_t)(comm_bytes_sent(n->c) - sent0));
-    wire_put_i64(b, (int64_t)job_data_bytes(n->j));
-    wire_put_i64(b, (int64_t)rect.w * rect.h);
-    return proto_send(n->c, RUN_MASTER, b);
+    return report(n, b, f, c1 - c0, c2 - c1, comm_bytes_sent(n->c) - sent0, rect);
 }
 
 int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
@@ -287,21 +277,26 @@ int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
     node n;
     memset(&n, 0, sizeof n);
     n.c = c; n.p = p; n.s = s; n.e = e;
-    n.P = comm_size(c) - RUN_FIRST_NODE;
+    n.P = comm_size(c) - RUN_FIRST_NODE - p->compositors;
     n.leaf = comm_rank(c) - RUN_FIRST_NODE;
+    if (n.leaf >= n.P) return run_comp_sl(c, p, s, e);   /* a compositing task */
     n.is_volume = run_piece_planes(p, s) == IMG_RGBAF;
-    int rc = open_share(&n);
+    int rc = run_sl_compositors_check(p, n.P, e);
+    if (rc) {
+        proto_send_error(c, RUN_MASTER, rc, e);
+        return rc;
+    }
+    rc = open_share(&n);
     if (rc == 1) goto done;                            /* stopped before it began */
     wire_buf b;
     wire_buf_init(&b);
-    int *map = mem_alloc_array((size_t)n.P, sizeof *map);
-    if (!rc && !map) rc = err_set(e, MURAL_ENOMEM, "out of memory");
-    for (int i = 0; !rc && i < n.P; i++) map[i] = RUN_FIRST_NODE + i;
-    if (!rc && (rc = comm_sub_create(c, map, n.P, RUN_SL_TAG_BASE, &n.sub)) != 0)
-        err_set(e, rc, "cannot make the nodes' communicator");
-    mem_free(map);
+    if (!rc) rc = run_sl_sub_create(c, n.P + p->compositors, p, &n.stopped, &n.sub, e);
+    if (!rc && p->compositors > 0) {
+        comp_params cp;
+        run_sl_pipe_params(p, s, n.P, n.is_volume, &cp);
+        rc = comp_pipe_create(n.sub, &cp, p->in_flight, &n.pipe, e);
+    }
     if (!rc) {
-        comm_set_timeout(n.sub, p->timeout);
         proto_begin(&b, M_READY);
         wire_put_i64(&b, (int64_t)job_data_bytes(n.j));
         wire_put_i64(&b, (int64_t)job_triangles(n.j));
@@ -320,8 +315,9 @@ int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
     for (int i = 0; !rc && i < count; i++) {
         if (master_quit(&n)) goto stopped;
         rc = frame(&n, first + i, i + 1, &b);
-        if (rc && !(i + 1 == p->fail_after && comm_rank(c) == p->fail_rank))
-            proto_send_error(c, RUN_MASTER, rc, e);     /* an injected failure is silent */
+        if (rc && n.stopped) goto stopped;              /* the run stopped elsewhere */
+        if (rc && !(i + 1 == p->fail_after && comm_rank(c) == p->fail_rank && p->fail_mode != 1))
+            proto_send_error(c, RUN_MASTER, rc, e);     /* an injected death is silent */
     }
     if (!rc) {                                          /* wait for the master's stop */
         void *buf;
@@ -330,7 +326,9 @@ int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
         if (rc == 1) rc = 0;
     }
 stopped:
+    if (n.stopped) rc = 0;
     wire_buf_fini(&b);
+    comp_pipe_destroy(n.pipe);
     comm_destroy(n.sub);
 done:
     job_close(n.j);

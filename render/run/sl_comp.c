@@ -1,0 +1,310 @@
+/* Sort-last with separate compositing tasks: PVR's pipelined compositing tree in a run
+ * (doc/sort-last.md, "Pipelined tree with compositors").
+ *
+ * With run_params.compositors = C >= 1 (compose "tree"), ranks 2 .. P+1 render and ranks
+ * P+2 .. P+1+C only composite.  Render nodes hand each frame's sub-image to the pipeline
+ * (comp_pipe_submit) and go on to the next frame; compositing tasks run their K operations
+ * of every frame (comp_pipe_compose, K = ceil((P-1)/C)); the task running the top operation
+ * is the pipeline's root: it collects the frame and streams it to the collector as the
+ * frame's one piece.  Up to run_params.in_flight frames are in flight on every edge of the
+ * tree (the pipe's depth), so renderers run ahead of compositors by at most that.
+ *
+ * A compositing task loads no scene data.  For a volume it takes the master's kd tree
+ * (M_SLPART, the same message the render nodes get) and computes each frame's visibility
+ * order from the eye, as the render nodes do in the lockstep path; the pipeline's tree is
+ * built over rank order, which is the kd tree's shape (render/compose/compose.h), so that
+ * order decides which child of each operation is in front.  It reports every frame to the
+ * master (M_SLDONE: render 0, its compositing CPU, bytes sent). */
+#include "render/run/common.h"
+#include "core/clock.h"
+#include "core/mem.h"
+#include "core/prec.h"
+#include "net/comm_sub.h"
+#include "render/compose/compose.h"
+#include "render/load.h"
+
+#include <stdio.h>
+#include <string.h>
+
+int run_sl_wait_master(comm *c, double timeout, int want, void **buf, size_t *len,
+                       mural_error *e)
+{
+    double t0 = clock_now();
+    for (;;) {
+        int rc = run_recv(c, RUN_MASTER, buf, len, NULL);
+        if (rc == MURAL_ETIMEDOUT) {
+            if (clock_now() - t0 > timeout) return err_set(e, rc, "no word from the master");
+            continue;
+        }
+        if (rc) return err_set(e, rc, "waiting for the master: %s", err_str(rc));
+        wire_reader r;
+        int type = 0;
+        if (proto_open(*buf, *len, &r, &type) == 0 && type == M_QUIT) {
+            mem_free(*buf);
+            *buf = NULL;
+            return 1;
+        }
+        if (type == want) return 0;
+        mem_free(*buf);
+    }
+}
+
+int run_sl_master_quit(comm *c)
+{
+    double saved = c->timeout;
+    comm_set_timeout(c, 0);
+    void *buf;
+    size_t len;
+    int quit = 0;
+    while (!quit && run_recv(c, RUN_MASTER, &buf, &len, NULL) == 0) {
+        wire_reader r;
+        int type = 0;
+        if (proto_open(buf, len, &r, &type) == 0 && type == M_QUIT) quit = 1;
+        mem_free(buf);
+    }
+    comm_set_timeout(c, saved);
+    return quit || !comm_peer_alive(c, RUN_MASTER);
+}
+
+void run_sl_frame_order(const part_tree *t, const volume *info, const scene *s, int f,
+                        int *order)
+{
+    /* the eye in index space, shifted half a voxel: a cut at sample c is the boundary
+     * face(c) = c - 1/2 between the boxes (render/volume.h) */
+    camera cam = scene_camera(s, f);
+    double eye[3];
+    part_world_to_index(info->origin, info->spacing, cam.eye, eye);
+    for (int a = 0; a < 3; a++) eye[a] += 0.5;
+    part_order(t, eye, order);
+}
+
+int run_sl_compositors_check(const run_params *p, int P, mural_error *e)
+{
+    int C = p->compositors;
+    if (C == 0) return 0;
+    if (p->mode != RUN_SORT_LAST || strcmp(p->compose, "tree") != 0)
+        return err_set(e, MURAL_EINVAL, "compositors need sort-last with --compose tree");
+    if (P < 2)
+        return err_set(e, MURAL_EINVAL, "compositors need at least 2 render nodes (%d given)", P);
+    if (C > P - 1)
+        return err_set(e, MURAL_EINVAL, "%d render nodes make %d compositing operations: at "
+                       "most %d compositors (%d given)", P, P - 1, P - 1, C);
+    int K = (P - 1 + C - 1) / C, used = (P - 1 + K - 1) / K;
+    if (used != C)
+        return err_set(e, MURAL_EINVAL, "%d compositors for %d operations: K = %d operations "
+                       "each fills only %d of them; use %d", C, P - 1, K, used, used);
+    return 0;
+}
+
+void run_sl_pipe_params(const run_params *p, const scene *s, int P, int is_volume,
+                        comp_params *cp)
+{
+    memset(cp, 0, sizeof *cp);
+    cp->op = is_volume ? COMP_OVER : COMP_DEPTH;
+    cp->width = s->width;
+    cp->height = s->height;
+    cp->tag = 0;
+    cp->compositors = p->compositors;
+    cp->precision = p->precision == 2 ? PREC_HALF : p->precision == 3 ? PREC_U8 : PREC_FLOAT;
+    cp->root = comp_pipe_top_rank(cp, P + p->compositors);
+}
+
+/* The nodes' communicator, stoppable: its receives wait in slices of STOP_SLICE seconds
+ * and between slices look for the master's M_QUIT (or its death) on the parent, so a rank
+ * blocked on a peer that has stopped cleanly (the run failed elsewhere) stops too instead
+ * of waiting out the timeout.  It owns the sub communicator it wraps. */
+#define STOP_SLICE 0.2
+
+typedef struct stop_comm {
+    comm  base;
+    comm *inner, *parent;
+    int  *stopped;
+} stop_comm;
+
+static int sc_send(comm *c, int dest, int tag, const void *buf, size_t len)
+{
+    return comm_send(((stop_comm *)c)->inner, dest, tag, buf, len);
+}
+
+static int sc_recv(comm *c, int src, int tag, double timeout, void **buf, size_t *len,
+                   int *from)
+{
+    stop_comm *s = (stop_comm *)c;
+    double t0 = clock_now();
+    for (;;) {
+        double left = timeout < 0 ? STOP_SLICE : timeout - (clock_now() - t0);
+        comm_set_timeout(s->inner, left < STOP_SLICE ? (left > 0 ? left : 0) : STOP_SLICE);
+        int rc = comm_recv(s->inner, src, tag, buf, len, from);
+        if (rc != MURAL_ETIMEDOUT) return rc;
+        if (*s->stopped || run_sl_master_quit(s->parent)) {
+            *s->stopped = 1;
+            return MURAL_ECLOSED;
+        }
+        if (timeout >= 0 && clock_now() - t0 >= timeout) return MURAL_ETIMEDOUT;
+    }
+}
+
+static int sc_alive(comm *c, int rank) { return comm_peer_alive(((stop_comm *)c)->inner, rank); }
+
+static void sc_destroy(comm *c)
+{
+    comm_destroy(((stop_comm *)c)->inner);
+    mem_free(c);
+}
+
+static const comm_ops stop_ops = { "sl-stoppable", sc_send, sc_recv, sc_destroy, sc_alive };
+
+int run_sl_sub_create(comm *c, int ranks, const run_params *p, int *stopped, comm **sub,
+                      mural_error *e)
+{
+    *sub = NULL;
+    int *map = mem_alloc_array((size_t)ranks, sizeof *map);
+    if (!map) return err_set(e, MURAL_ENOMEM, "out of memory");
+    for (int i = 0; i < ranks; i++) map[i] = RUN_FIRST_NODE + i;
+    comm *inner;
+    int rc = comm_sub_create(c, map, ranks, RUN_SL_TAG_BASE, &inner);
+    mem_free(map);
+    if (rc) return err_set(e, rc, "cannot make the nodes' communicator");
+    stop_comm *s = mem_calloc(1, sizeof *s);
+    if (!s) {
+        comm_destroy(inner);
+        return err_set(e, MURAL_ENOMEM, "out of memory");
+    }
+    s->base.ops = &stop_ops;
+    s->base.rank = comm_rank(inner);
+    s->base.size = comm_size(inner);
+    s->inner = inner;
+    s->parent = c;
+    s->stopped = stopped;
+    *sub = &s->base;
+    comm_set_timeout(*sub, p->timeout);
+    return 0;
+}
+
+typedef struct compositor {
+    comm             *c, *sub;
+    const run_params *p;
+    const scene      *s;
+    int               P, is_volume;
+    part_tree         tree;
+    volume            info;
+    comp_pipe        *pipe;
+    int               stopped;       /* the master said stop while this rank waited */
+    mural_error      *e;
+} compositor;
+
+/* Frame f, the nth of the range (1-based), as the pipeline's frame nth - 1. */
+static int comp_frame(compositor *k, int f, int nth, wire_buf *b)
+{
+    const run_params *p = k->p;
+    int me = comm_rank(k->c);
+    if (nth == p->fail_after && me == p->fail_rank && p->fail_mode != 1)
+        return err_set(k->e, MURAL_EPEER, "compositor %d: injected failure in frame %d", me, f);
+    int root = (comp_pipe_roles(k->pipe) & COMP_ROLE_ROOT) != 0;
+    if (nth == p->fail_after && me == p->fail_rank && !root)
+        return err_set(k->e, MURAL_EPROTO, "compositor %d: injected error in frame %d", me, f);
+    int order[PART_MAX_PARTS], *op = NULL;
+    if (k->is_volume) {
+        run_sl_frame_order(&k->tree, &k->info, k->s, f, order);
+        op = order;
+    }
+    uint64_t sent0 = comm_bytes_sent(k->c);
+    double c0 = clock_thread_cpu();
+    int rc = comp_pipe_compose(k->pipe, nth - 1, op, k->e);
+    image out = { 0 };
+    if (!rc && root) {
+        rc = comp_pipe_collect(k->pipe, nth - 1, &out, k->e);
+        if (!rc) {
+            proto_begin(b, M_PIECE);
+            wire_put_i32(b, f);
+            wire_put_i32(b, 0);
+            rc = proto_put_image(b, &out, p->zlib, k->e);
+            if (!rc && nth == p->fail_after && me == p->fail_rank)
+                b->len -= (b->len - 9) / 2;              /* fail_mode 1: truncated */
+            if (!rc && (rc = proto_send(k->c, RUN_COLLECTOR, b)) != 0)
+                err_set(k->e, rc, "cannot reach the collector");
+        }
+    }
+    image_fini(&out);
+    double c1 = clock_thread_cpu();
+    if (rc) {
+        char pre[96];
+        snprintf(pre, sizeof pre, "compositor %d in frame %d", me, f);
+        err_prefix(k->e, pre);
+        return rc;
+    }
+    proto_begin(b, M_SLDONE);
+    wire_put_i32(b, f);
+    wire_put_double(b, 0.0);
+    wire_put_double(b, c1 - c0);
+    wire_put_i64(b, (int64_t)(comm_bytes_sent(k->c) - sent0));
+    wire_put_i64(b, 0);
+    wire_put_i64(b, 0);
+    return proto_send(k->c, RUN_MASTER, b);
+}
+
+int run_comp_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
+{
+    compositor k;
+    memset(&k, 0, sizeof k);
+    k.c = c; k.p = p; k.s = s; k.e = e;
+    k.P = comm_size(c) - RUN_FIRST_NODE - p->compositors;
+    k.is_volume = run_piece_planes(p, s) == IMG_RGBAF;
+    wire_buf b;
+    wire_buf_init(&b);
+    int rc = run_sl_compositors_check(p, k.P, e);
+    if (!rc && k.is_volume && (rc = load_volume_info(s, 0, &k.info, e)) == 0) {
+        void *buf;
+        size_t len;
+        rc = run_sl_wait_master(c, p->timeout, M_SLPART, &buf, &len, e);
+        if (rc == 0) {
+            wire_reader r;
+            int type;
+            proto_open(buf, len, &r, &type);
+            rc = run_sl_unpack_tree(&r, k.P, k.info.dim, &k.tree, e);
+            mem_free(buf);
+        }
+    }
+    if (rc == 1) goto done;                            /* stopped before it began */
+    if (!rc) rc = run_sl_sub_create(c, k.P + p->compositors, p, &k.stopped, &k.sub, e);
+    if (!rc) {
+        comp_params cp;
+        run_sl_pipe_params(p, s, k.P, k.is_volume, &cp);
+        rc = comp_pipe_create(k.sub, &cp, p->in_flight, &k.pipe, e);
+    }
+    if (!rc) {
+        proto_begin(&b, M_READY);
+        wire_put_i64(&b, 0);
+        wire_put_i64(&b, 0);
+        rc = proto_send(c, RUN_MASTER, &b);
+    }
+    if (rc) proto_send_error(c, RUN_MASTER, rc, e);
+    if (!rc) {
+        void *buf;
+        size_t len;
+        rc = run_sl_wait_master(c, p->timeout, M_SLGO, &buf, &len, e);
+        if (rc == 1) goto done;
+        if (rc == 0) mem_free(buf);
+    }
+    int first, count;
+    run_frame_range(p, s, &first, &count);
+    for (int i = 0; !rc && i < count; i++) {
+        if (run_sl_master_quit(c)) goto done;
+        rc = comp_frame(&k, first + i, i + 1, &b);
+        if (rc && k.stopped) goto done;                 /* the run stopped elsewhere */
+        if (rc && !(i + 1 == p->fail_after && comm_rank(c) == p->fail_rank && p->fail_mode != 1))
+            proto_send_error(c, RUN_MASTER, rc, e);     /* an injected death is silent */
+    }
+    if (!rc) {                                          /* wait for the master's stop */
+        void *buf;
+        size_t len;
+        rc = run_sl_wait_master(c, p->timeout, M_QUIT, &buf, &len, e);
+    }
+done:
+    if (k.stopped) rc = 0;
+    comp_pipe_destroy(k.pipe);
+    comm_destroy(k.sub);
+    wire_buf_fini(&b);
+    part_tree_fini(&k.tree);
+    return rc == 1 ? 0 : rc;
+}
