@@ -272,6 +272,46 @@ static int frame(node *n, int f, int nth, wire_buf *b)
     return report(n, b, f, c1 - c0, c2 - c1, comm_bytes_sent(n->c) - sent0, rect);
 }
 
+/* Lockstep path: a node that only sends (a tree leaf, direct's senders) would run ahead of
+ * the compositing root without bound, its pieces piling up there.  The root tells every
+ * node when it has finished a frame; a node starts frame i only after the root finished
+ * frame i - W, W = in_flight capped below the tag ranges. */
+static int lead_window(const node *n)
+{
+    int w = n->p->in_flight;
+    return w < RUN_SL_TAG_RANGES - 1 ? w : RUN_SL_TAG_RANGES - 1;
+}
+
+static int lead_tag(const node *n) { return RUN_SL_TAG_RANGES * COMP_TAG_SPAN(n->P); }
+
+static int lead_wait(node *n, int i)
+{
+    int w = lead_window(n);
+    if (n->pipe || comm_rank(n->sub) == 0 || i < w) return 0;
+    uint8_t t[4];
+    int rc = comm_recv_exact(n->sub, 0, lead_tag(n), t, 4, NULL);
+    int got = (int)((uint32_t)t[0] << 24 | (uint32_t)t[1] << 16 | (uint32_t)t[2] << 8 | t[3]);
+    if (rc) return err_set(n->e, rc, "node %d waiting for node %d to finish frame %d: %s",
+                           comm_rank(n->c), RUN_FIRST_NODE, i - w, err_str(rc));
+    if (got != i - w)
+        return err_set(n->e, MURAL_EPROTO, "node %d: frame %d finished, expected %d",
+                       comm_rank(n->c), got, i - w);
+    return 0;
+}
+
+static int lead_release(node *n, int i)
+{
+    if (n->pipe || comm_rank(n->sub) != 0) return 0;
+    uint8_t t[4] = { (uint8_t)(i >> 24), (uint8_t)(i >> 16), (uint8_t)(i >> 8), (uint8_t)i };
+    for (int r = 1; r < n->P; r++) {
+        int rc = comm_send(n->sub, r, lead_tag(n), t, 4);
+        if (rc && rc != MURAL_EPEER)        /* a dead node shows elsewhere */
+            return err_set(n->e, rc, "node %d: cannot reach node %d", comm_rank(n->c),
+                           RUN_FIRST_NODE + r);
+    }
+    return 0;
+}
+
 int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
 {
     node n;
@@ -314,7 +354,9 @@ int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
     run_frame_range(p, s, &first, &count);
     for (int i = 0; !rc && i < count; i++) {
         if (master_quit(&n)) goto stopped;
-        rc = frame(&n, first + i, i + 1, &b);
+        rc = lead_wait(&n, i);
+        if (!rc) rc = frame(&n, first + i, i + 1, &b);
+        if (!rc) rc = lead_release(&n, i);
         if (rc && n.stopped) goto stopped;              /* the run stopped elsewhere */
         if (rc && !(i + 1 == p->fail_after && comm_rank(c) == p->fail_rank && p->fail_mode != 1))
             proto_send_error(c, RUN_MASTER, rc, e);     /* an injected death is silent */
