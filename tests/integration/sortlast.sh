@@ -2,9 +2,10 @@
 # Sort-last across real daemons: three murald on 127.0.0.1-3, `mural render --mode
 # sort-last` with every compositing strategy.  Meshes (P = 2, 3, 5) must be bit-identical to
 # mural-render's frames; the built-in volume at a small size (P = 3, 4) within 1/255, also at
-# half and u8 wire precision within their bounds.  Then a render node is killed with SIGKILL
-# mid-orbit: the run must fail naming the node, write no frame from the failed one on, and
-# leave no process behind.
+# half and u8 wire precision within their bounds; the same with --compose tree
+# --compositors 2 (PVR's pipelined tree on separate compositing tasks).  Then a compositing
+# task and a render node are killed with SIGKILL mid-orbit: the run must fail naming it,
+# write no frame from the failed one on, and leave no process behind.
 . "$(dirname "$0")/vm_common.inc"
 for a in 127.0.0.1 127.0.0.2 127.0.0.3; do start_daemon "$a"; done
 cat > "$WORK/m.scene" <<'SCENE'
@@ -77,6 +78,50 @@ for c in direct bswap tree; do
   done
   echo "$c: meshes bit-identical (P = 2, 3, 5), volume within 1/255 (P = 3, 4), half and u8 ok"
 done
+
+# PVR's pipelined tree with separate compositing tasks (--compositors): meshes bit-identical
+# (P = 3, K = 1; P = 5, K = 2), the volume within 1/255 (P = 4), 1 and 3 frames in flight
+for p in 3 5; do
+  out="$WORK/m-pipe-$p"
+  M "$WORK/m.scene" --nodes $p --compose tree --compositors 2 --frames-in-flight 3 \
+    -o "$out/%04d.png" --stats "$out.jsonl" 2> "$WORK/log" ||
+    { cat "$WORK/log" >&2; fail "mesh pipe P=$p C=2: mural render failed"; }
+  check m "$out" 0 "mesh pipe P=$p C=2"
+  [ "$(grep -o '"role": "compositor"' "$out.jsonl" | wc -l)" = 4 ] ||
+    fail "mesh pipe P=$p: expected 2 compositors in each of 2 stats lines"
+  grep -q "+ 2 compositors" "$WORK/log" || fail "mesh pipe P=$p: summary does not say the compositors"
+done
+for d in 1 3; do
+  out="$WORK/v-pipe-$d"
+  M "$WORK/v.scene" --nodes 4 --compose tree --compositors 2 --frames-in-flight $d \
+    -o "$out/%04d.png" 2> "$WORK/log" ||
+    { cat "$WORK/log" >&2; fail "volume pipe C=2 depth $d: mural render failed"; }
+  check v "$out" 1 "volume pipe C=2 depth $d"
+done
+# refused before anything starts: compositors with another strategy, or too many
+rc=0; M "$WORK/m.scene" --nodes 3 --compose bswap --compositors 1 -o "$WORK/x/%04d.png" 2> "$WORK/log" || rc=$?
+[ $rc = 2 ] && grep -q "compose tree" "$WORK/log" || { cat "$WORK/log" >&2; fail "bswap + compositors not refused"; }
+rc=0; M "$WORK/m.scene" --nodes 3 --compose tree --compositors 3 -o "$WORK/x/%04d.png" 2> "$WORK/log" || rc=$?
+[ $rc = 2 ] && grep -q "at most 2 compositors" "$WORK/log" || { cat "$WORK/log" >&2; fail "3 compositors for P=3 not refused"; }
+echo "tree --compositors 2: meshes bit-identical (P = 3, 5), volume within 1/255 (depth 1, 3); bad layouts refused"
+
+# kill -9 of a compositing task mid-orbit (--nodes 4 --compositors 2: ranks 6 and 7)
+M "$WORK/v.scene" --nodes 4 --compose tree --compositors 2 --orbit y:0:360:200 --verbose \
+  --timeout 60 -o "$WORK/kc/%04d.png" 2> "$WORK/kclog" &
+mpid=$!
+victim=""
+for _ in $(seq 400); do
+  victim=$(sed -n 's/.*mural-node: rank \(6\) pid \([0-9]*\) render.*/\1 \2/p' "$WORK/kclog" | head -1)
+  [ -n "$victim" ] && [ -f "$WORK/kc/0002.png" ] && break
+  sleep 0.05
+done
+[ -n "$victim" ] || { cat "$WORK/kclog" >&2; fail "no compositor announced itself"; }
+set -- $victim
+kill -KILL "$2" 2>/dev/null || fail "could not kill compositor pid $2"
+if wait $mpid; then cat "$WORK/kclog" >&2; fail "the run succeeded after a compositor was killed"; fi
+grep -q "compositor 6 died during frame" "$WORK/kclog" || { cat "$WORK/kclog" >&2; fail "the run did not name compositor 6"; }
+echo "kill -9 of compositor 6 (pid $2): run stopped and named it"
+no_leftovers /dev/null
 
 # kill -9 of a render node mid-orbit: the run stops and names it
 M "$WORK/v.scene" --nodes 4 --orbit y:0:360:200 --verbose --timeout 60 -o "$WORK/k/%04d.png" \
