@@ -546,6 +546,38 @@ static void test_sl_pipe_failures(void **state)
     for (int f = 0; f < nf; f++) image_fini(&ref[f]);
 }
 
+/* fail_mode 1 in the lockstep path: rank 2 (which streams the frames) sends frame 1
+ * truncated and the collector's rejection names it; another node reports an injected
+ * error, which becomes the run's error.  Only frame 0 is written either way. */
+static void test_sl_fail_mode_truncated(void **state)
+{
+    (void)state;
+    run_source src;
+    text_source(&src, mesh_scene);
+    const struct { const char *compose; int rank; const char *want; int code; } cases[] = {
+        { "bswap", 2, "collector rejected frame 1 from node 2", MURAL_EPROTO },
+        { "tree", 2, "collector rejected frame 1 from node 2", MURAL_EPROTO },
+        { "direct", 3, "node 3: injected error in frame 1", MURAL_EPROTO },
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
+        run_params p;
+        sl_params(&p, cases[i].compose);
+        p.fail_rank = cases[i].rank;
+        p.fail_after = 2;
+        p.fail_mode = 1;
+        capture cap;
+        memset(&cap, 0, sizeof cap);
+        run_result res;
+        char err[400];
+        int rc = run_cluster(3, &p, &src, &cap, &res, err, sizeof err, NULL);
+        if (rc != cases[i].code || !strstr(err, cases[i].want))
+            fail_msg("case %zu: rc %d '%s', expected '%s'", i, rc, err, cases[i].want);
+        if (!cap.got[0] || cap.got[1] || cap.got[2])
+            fail_msg("case %zu: frames written %d %d %d", i, cap.got[0], cap.got[1], cap.got[2]);
+        cap_free(&cap);
+    }
+}
+
 int main(int argc, char **argv)
 {
     const struct CMUnitTest tests[] = {
@@ -558,6 +590,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_sl_pipe_volume_close),
         cmocka_unit_test(test_sl_pipe_refused),
         cmocka_unit_test(test_sl_pipe_failures),
+        cmocka_unit_test(test_sl_fail_mode_truncated),
     };
     if (argc > 1) cmocka_set_test_filter(argv[1]);
     return cmocka_run_group_tests_name("run_sl", tests, NULL, NULL);

@@ -14,7 +14,12 @@
  * consecutive frames), in visibility order from the kd tree and the eye for volumes (depth
  * for meshes needs none); sub rank 0 receives the frame and streams it to the collector as
  * the frame's one piece; every node reports the frame to the master (M_SLDONE).  Between
- * frames it checks for the master's M_QUIT, so a stopped run stops its nodes. */
+ * frames it checks for the master's M_QUIT, so a stopped run stops its nodes; a node starts
+ * frame i only once sub rank 0 has finished frame i - W (lead_wait), so no node runs ahead
+ * without bound.
+ *
+ * With run_params.compositors (sl_comp.c) the node instead hands each frame's sub-image to
+ * the pipelined tree (comp_pipe_submit) and goes on; the compositing tasks do the rest. */
 #include "render/run/common.h"
 #include "core/clock.h"
 #include "core/mem.h"
