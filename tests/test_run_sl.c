@@ -45,7 +45,7 @@ static const char vol_fmt[] =
 typedef struct capture {
     image     frames[MAXF];
     int       got[MAXF];
-    int       nstats;
+    int       nstats, ncompositors;  /* stats lines; compositor entries in them */
     long long data_bytes[MAXN];   /* per node rank, from the stats lines */
     char      last_event[512];
 } capture;
@@ -65,6 +65,9 @@ static void cap_stats(void *ud, const char *js)
 {
     capture *c = ud;
     c->nstats++;
+    for (const char *p = strstr(js, "\"role\": \"compositor\""); p;
+         p = strstr(p + 1, "\"role\": \"compositor\""))
+        c->ncompositors++;
     for (const char *p = strstr(js, "\"rank\": "); p; p = strstr(p + 1, "\"rank\": ")) {
         int r = atoi(p + 8);
         const char *d = strstr(p, "\"data_bytes\": ");
@@ -379,6 +382,8 @@ static void test_sl_pipe_mesh_exact(void **state)
             fail_msg("mesh pipe P=%d C=%d depth %d: run failed: %s", P, C, depth, err);
         assert_int_equal(res.frames, nf);
         assert_int_equal(cap.nstats, nf);
+        assert_int_equal(cap.ncompositors, C * nf);   /* every compositor reports every frame */
+        assert_true(res.lb_min > 0);                 /* LB over render nodes (compositors: 0) */
         for (int f = 0; f < nf; f++) {
             assert_true(cap.got[f]);
             if (memcmp(cap.frames[f].rgba8, ref[f].rgba8, (size_t)80 * 60 * 4) != 0)
