@@ -15,7 +15,12 @@
  * consecutive frames), in visibility order from the kd tree and the eye for volumes (depth
  * for meshes needs none); sub rank 0 receives the frame and streams it to the collector as
  * the frame's one piece; every node reports the frame to the master (M_SLDONE).  Between
- * frames it checks for the master's M_QUIT, so a stopped run stops its nodes. */
+ * frames it checks for the master's M_QUIT, so a stopped run stops its nodes; a node starts
+ * frame i only once sub rank 0 has finished frame i - W (lead_wait), so no node runs ahead
+ * without bound.
+ *
+ * With run_params.compositors (sl_comp.c) the node instead hands each frame's sub-image to
+ * the pipelined tree (comp_pipe_submit) and goes on; the compositing tasks do the rest. */
 #include "render/run/common.h"
 #include "core/clock.h"
 #include "core/mem.h"
@@ -39,6 +44,8 @@ typedef struct node {
     part_tree         tree;          /* volumes: the master's tree */
     volume            info;          /* volumes: the grid (no samples) */
     job              *j;
+    comp_pipe        *pipe;          /* run_params.compositors > 0: the pipelined tree */
+    int               stopped;       /* the master said stop while this node waited */
     mural_error      *e;
 } node;
 
@@ -50,24 +57,7 @@ static double cpu_now(const run_params *p)
 /* Waits for a message of `want` from the master.  1: M_QUIT came instead. */
 static int wait_master(node *n, int want, void **buf, size_t *len)
 {
-    double t0 = clock_now();
-    for (;;) {
-        int rc = run_recv(n->c, RUN_MASTER, buf, len, NULL);
-        if (rc == MURAL_ETIMEDOUT) {
-            if (clock_now() - t0 > n->p->timeout) return err_set(n->e, rc, "no word from the master");
-            continue;
-        }
-        if (rc) return err_set(n->e, rc, "waiting for the master: %s", err_str(rc));
-        wire_reader r;
-        int type = 0;
-        if (proto_open(*buf, *len, &r, &type) == 0 && type == M_QUIT) {
-            mem_free(*buf);
-            *buf = NULL;
-            return 1;
-        }
-        if (type == want) return 0;
-        mem_free(*buf);
-    }
+    return run_sl_wait_master(n->c, n->p->timeout, want, buf, len, n->e);
 }
 
 /* Mesh share: the kd tree over every triangle's world-space centroid, numbered through all
@@ -210,21 +200,22 @@ static img_rect share_rect(node *n, int f)
 }
 
 /* 1 if the master said stop (checked without waiting). */
-static int master_quit(node *n)
+static int master_quit(node *n) { return run_sl_master_quit(n->c); }
+
+/* M_SLDONE for frame f. */
+static int report(node *n, wire_buf *b, int f, double render_cpu, double compose_cpu,
+                  uint64_t sent, img_rect rect)
 {
-    double saved = n->c->timeout;
-    comm_set_timeout(n->c, 0);
-    void *buf;
-    size_t len;
-    int quit = 0;
-    while (!quit && run_recv(n->c, RUN_MASTER, &buf, &len, NULL) == 0) {
-        wire_reader r;
-        int type = 0;
-        if (proto_open(buf, len, &r, &type) == 0 && type == M_QUIT) quit = 1;
-        mem_free(buf);
-    }
-    comm_set_timeout(n->c, saved);
-    return quit || !comm_peer_alive(n->c, RUN_MASTER);
+    proto_begin(b, M_SLDONE);
+    wire_put_i32(b, f);
+    wire_put_double(b, render_cpu);
+    wire_put_double(b, compose_cpu);
+    wire_put_i64(b, (int64_t)sent);
+    wire_put_i64(b, (int64_t)job_data_bytes(n->j));
+    wire_put_i64(b, (int64_t)rect.w * rect.h);
+    int rc = proto_send(n->c, RUN_MASTER, b);
+    return rc ? err_set(n->e, rc, "node %d: cannot report frame %d to the master", comm_rank(n->c), f)
+              : 0;
 }
 
 static int frame(node *n, int f, int nth, wire_buf *b)
@@ -238,9 +229,27 @@ static int frame(node *n, int f, int nth, wire_buf *b)
     if (!rect_empty(rect)) rc = job_render(n->j, f, rect, &in, n->e);
     double c1 = cpu_now(p);
     if (rc) return rc;
-    if (nth == p->fail_after && comm_rank(n->c) == p->fail_rank) {
+    int inject = nth == p->fail_after && comm_rank(n->c) == p->fail_rank;
+    /* fail_mode 1 on the rank that streams the frame truncates that piece (below) */
+    if (inject && (p->fail_mode != 1 || n->pipe || comm_rank(n->sub) != 0)) {
         image_fini(&in);
-        return err_set(n->e, MURAL_EPEER, "node %d: injected failure in frame %d", comm_rank(n->c), f);
+        return err_set(n->e, p->fail_mode == 1 ? MURAL_EPROTO : MURAL_EPEER,
+                       "node %d: injected %s in frame %d", comm_rank(n->c),
+                       p->fail_mode == 1 ? "error" : "failure", f);
+    }
+    if (n->pipe) {                     /* hand it to the compositors and go on */
+        uint64_t sent0 = comm_bytes_sent(n->c);
+        rc = comp_pipe_submit(n->pipe, nth - 1, &in, n->e);
+        image_fini(&in);
+        double c2 = cpu_now(p);
+        if (rc) {
+            char pre[96];
+            snprintf(pre, sizeof pre, "node %d handing frame %d to the compositors",
+                     comm_rank(n->c), f);
+            err_prefix(n->e, pre);
+            return rc;
+        }
+        return report(n, b, f, c1 - c0, c2 - c1, comm_bytes_sent(n->c) - sent0, rect);
     }
     int order[PART_MAX_PARTS];
     comp_params cp;
@@ -253,13 +262,7 @@ static int frame(node *n, int f, int nth, wire_buf *b)
     cp.precision = p->precision == 2 ? PREC_HALF : p->precision == 3 ? PREC_U8 : PREC_FLOAT;
     cp.zlib = p->zlib > 0 ? p->zlib : 0;   /* --zlib 1..9 on the pieces too (0: stored, off) */
     if (n->is_volume) {
-        /* the eye in index space, shifted half a voxel: a cut at sample c is the boundary
-         * face(c) = c - 1/2 between the boxes (render/volume.h) */
-        camera cam = scene_camera(n->s, f);
-        double eye[3];
-        part_world_to_index(n->info.origin, n->info.spacing, cam.eye, eye);
-        for (int a = 0; a < 3; a++) eye[a] += 0.5;
-        part_order(&n->tree, eye, order);
+        run_sl_frame_order(&n->tree, &n->info, n->s, f, order);
         cp.order = order;
     }
     comp_stats st;
@@ -277,22 +280,54 @@ static int frame(node *n, int f, int nth, wire_buf *b)
         wire_put_i32(b, f);
         wire_put_i32(b, 0);
         rc = proto_put_image(b, &out, p->zlib, n->e);
+        if (!rc && inject) b->len -= (b->len - 9) / 2;  /* fail_mode 1: truncated */
         if (!rc && (rc = proto_send(n->c, RUN_COLLECTOR, b)) != 0)
             err_set(n->e, rc, "cannot reach the collector");
     }
     image_fini(&out);
     double c2 = cpu_now(p);
     if (rc) return rc;
-    proto_begin(b, M_SLDONE);
-    wire_put_i32(b, f);
-    wire_put_double(b, c1 - c0);
-    wire_put_double(b, c2 - c1);
-    wire_put_i64(b, (int64_t)(comm_bytes_sent(n->c) - sent0));
-    wire_put_i64(b, (int64_t)job_data_bytes(n->j));
-    wire_put_i64(b, (int64_t)rect.w * rect.h);
-    rc = proto_send(n->c, RUN_MASTER, b);
-    return rc ? err_set(n->e, rc, "node %d: cannot report frame %d to the master", comm_rank(n->c), f)
-              : 0;
+    return report(n, b, f, c1 - c0, c2 - c1, comm_bytes_sent(n->c) - sent0, rect);
+}
+
+/* Lockstep path: a node that only sends (a tree leaf, direct's senders) would run ahead of
+ * the compositing root without bound, its pieces piling up there.  The root tells every
+ * node when it has finished a frame; a node starts frame i only after the root finished
+ * frame i - W, W = in_flight capped below the tag ranges. */
+static int lead_window(const node *n)
+{
+    int w = n->p->in_flight;
+    return w < RUN_SL_TAG_RANGES - 1 ? w : RUN_SL_TAG_RANGES - 1;
+}
+
+static int lead_tag(const node *n) { return RUN_SL_TAG_RANGES * COMP_TAG_SPAN(n->P); }
+
+static int lead_wait(node *n, int i)
+{
+    int w = lead_window(n);
+    if (n->pipe || comm_rank(n->sub) == 0 || i < w) return 0;
+    uint8_t t[4];
+    int rc = comm_recv_exact(n->sub, 0, lead_tag(n), t, 4, NULL);
+    int got = (int)((uint32_t)t[0] << 24 | (uint32_t)t[1] << 16 | (uint32_t)t[2] << 8 | t[3]);
+    if (rc) return err_set(n->e, rc, "node %d waiting for node %d to finish frame %d: %s",
+                           comm_rank(n->c), RUN_FIRST_NODE, i - w, err_str(rc));
+    if (got != i - w)
+        return err_set(n->e, MURAL_EPROTO, "node %d: frame %d finished, expected %d",
+                       comm_rank(n->c), got, i - w);
+    return 0;
+}
+
+static int lead_release(node *n, int i)
+{
+    if (n->pipe || comm_rank(n->sub) != 0) return 0;
+    uint8_t t[4] = { (uint8_t)(i >> 24), (uint8_t)(i >> 16), (uint8_t)(i >> 8), (uint8_t)i };
+    for (int r = 1; r < n->P; r++) {
+        int rc = comm_send(n->sub, r, lead_tag(n), t, 4);
+        if (rc && rc != MURAL_EPEER)        /* a dead node shows elsewhere */
+            return err_set(n->e, rc, "node %d: cannot reach node %d", comm_rank(n->c),
+                           RUN_FIRST_NODE + r);
+    }
+    return 0;
 }
 
 int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
@@ -300,21 +335,26 @@ int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
     node n;
     memset(&n, 0, sizeof n);
     n.c = c; n.p = p; n.s = s; n.e = e;
-    n.P = comm_size(c) - RUN_FIRST_NODE;
+    n.P = comm_size(c) - RUN_FIRST_NODE - p->compositors;
     n.leaf = comm_rank(c) - RUN_FIRST_NODE;
+    if (n.leaf >= n.P) return run_comp_sl(c, p, s, e);   /* a compositing task */
     n.is_volume = run_piece_planes(p, s) == IMG_RGBAF;
-    int rc = open_share(&n);
+    int rc = run_sl_compositors_check(p, n.P, e);
+    if (rc) {
+        proto_send_error(c, RUN_MASTER, rc, e);
+        return rc;
+    }
+    rc = open_share(&n);
     if (rc == 1) goto done;                            /* stopped before it began */
     wire_buf b;
     wire_buf_init(&b);
-    int *map = mem_alloc_array((size_t)n.P, sizeof *map);
-    if (!rc && !map) rc = err_set(e, MURAL_ENOMEM, "out of memory");
-    for (int i = 0; !rc && i < n.P; i++) map[i] = RUN_FIRST_NODE + i;
-    if (!rc && (rc = comm_sub_create(c, map, n.P, RUN_SL_TAG_BASE, &n.sub)) != 0)
-        err_set(e, rc, "cannot make the nodes' communicator");
-    mem_free(map);
+    if (!rc) rc = run_sl_sub_create(c, n.P + p->compositors, p, &n.stopped, &n.sub, e);
+    if (!rc && p->compositors > 0) {
+        comp_params cp;
+        run_sl_pipe_params(p, s, n.P, n.is_volume, &cp);
+        rc = comp_pipe_create(n.sub, &cp, p->in_flight, &n.pipe, e);
+    }
     if (!rc) {
-        comm_set_timeout(n.sub, p->timeout);
         proto_begin(&b, M_READY);
         wire_put_i64(&b, (int64_t)job_data_bytes(n.j));
         wire_put_i64(&b, (int64_t)job_triangles(n.j));
@@ -332,9 +372,12 @@ int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
     run_frame_range(p, s, &first, &count);
     for (int i = 0; !rc && i < count; i++) {
         if (master_quit(&n)) goto stopped;
-        rc = frame(&n, first + i, i + 1, &b);
-        if (rc && !(i + 1 == p->fail_after && comm_rank(c) == p->fail_rank))
-            proto_send_error(c, RUN_MASTER, rc, e);     /* an injected failure is silent */
+        rc = lead_wait(&n, i);
+        if (!rc) rc = frame(&n, first + i, i + 1, &b);
+        if (!rc) rc = lead_release(&n, i);
+        if (rc && n.stopped) goto stopped;              /* the run stopped elsewhere */
+        if (rc && !(i + 1 == p->fail_after && comm_rank(c) == p->fail_rank && p->fail_mode != 1))
+            proto_send_error(c, RUN_MASTER, rc, e);     /* an injected death is silent */
     }
     if (!rc) {                                          /* wait for the master's stop */
         void *buf;
@@ -343,7 +386,9 @@ int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
         if (rc == 1) rc = 0;
     }
 stopped:
+    if (n.stopped) rc = 0;
     wire_buf_fini(&b);
+    comp_pipe_destroy(n.pipe);
     comm_destroy(n.sub);
 done:
     job_close(n.j);
