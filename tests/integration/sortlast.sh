@@ -3,7 +3,8 @@
 # sort-last` with every compositing strategy.  Meshes (P = 2, 3, 5) must be bit-identical to
 # mural-render's frames; the built-in volume at a small size (P = 3, 4) within 1/255, also at
 # half and u8 wire precision within their bounds; the same with --compose tree
-# --compositors 2 (PVR's pipelined tree on separate compositing tasks).  Then a compositing
+# --compositors 2 (PVR's pipelined tree on separate compositing tasks), and with --zlib 6
+# (compressed pieces: same frames, fewer bytes).  Then a compositing
 # task and a render node are killed with SIGKILL mid-orbit: the run must fail naming it,
 # write no frame from the failed one on, and leave no process behind.
 . "$(dirname "$0")/vm_common.inc"
@@ -78,6 +79,23 @@ for c in direct bswap tree; do
   done
   echo "$c: meshes bit-identical (P = 2, 3, 5), volume within 1/255 (P = 3, 4), half and u8 ok"
 done
+# --zlib also compresses the pieces between nodes: the same frames, fewer bytes sent by the
+# nodes that only composite (every rank but 2, which also sends the frame to the collector)
+sent() { grep -o '"rank": [0-9]*[^}]*"bytes_sent": [0-9]*' "$1" |
+  awk '{ if ($2 != "2,") s += $NF } END { print s + 0 }'; }
+for s in m v; do
+  out="$WORK/$s-z"
+  M "$WORK/$s.scene" --nodes 3 --compose bswap --zlib 6 -o "$out/%04d.png" --stats "$out.jsonl" \
+    2> "$WORK/log" || { cat "$WORK/log" >&2; fail "$s --zlib 6: mural render failed"; }
+  M "$WORK/$s.scene" --nodes 3 --compose bswap -o "$out-plain/%04d.png" --stats "$out-plain.jsonl" \
+    2> "$WORK/log" || { cat "$WORK/log" >&2; fail "$s plain: mural render failed"; }
+  [ "$s" = m ] && check m "$out" 0 "mesh --zlib 6" || check v "$out" 1 "volume --zlib 6"
+  z=$(sent "$out.jsonl"); n=$(sent "$out-plain.jsonl")
+  [ "$z" -gt 0 ] && [ "$z" -lt "$n" ] ||
+    fail "$s --zlib 6: nodes sent $z bytes, not fewer than $n without"
+  zs="$zs $s $z/$n"
+done
+echo "--zlib 6: same frames; bytes sent by compositing-only nodes, zlib/plain:$zs"
 
 # PVR's pipelined tree with separate compositing tasks (--compositors): meshes bit-identical
 # (P = 3, K = 1; P = 5, K = 2), the volume within 1/255 (P = 4), 1 and 3 frames in flight
