@@ -83,6 +83,7 @@ done
 # nodes that only composite (every rank but 2, which also sends the frame to the collector)
 sent() { grep -o '"rank": [0-9]*[^}]*"bytes_sent": [0-9]*' "$1" |
   awk '{ if ($2 != "2,") s += $NF } END { print s + 0 }'; }
+zs=""
 for s in m v; do
   out="$WORK/$s-z"
   M "$WORK/$s.scene" --nodes 3 --compose bswap --zlib 6 -o "$out/%04d.png" --stats "$out.jsonl" \
