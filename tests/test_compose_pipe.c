@@ -129,7 +129,7 @@ static void test_pipeline_frame_orders(void **state)
         for (int op = COMP_DEPTH; op <= COMP_OVER; op++) {
             int P = cfg[ci][0], C = cfg[ci][1], R = P - C;
             memset(&j, 0, sizeof j);
-            j.p = (comp_params){ op, W, H, 0, NULL, 20, C, cfg[ci][2], 0, 0 };
+            j.p = (comp_params){ op, W, H, 0, NULL, 20, C, cfg[ci][2], 0, 0, 0 };
             j.p.root = comp_pipe_top_rank(&j.p, P);
             assert_true(j.p.root >= R && j.p.root < P);
             j.depth = cfg[ci][3];
@@ -192,7 +192,7 @@ static void test_pipeline_bad_frame_order(void **state)
     const int bad[2][4] = { { 0, 2, 1, 3 }, { 0, 1, 1, 3 } };
     for (int b = 0; b < 2; b++) {
         memset(&j, 0, sizeof j);
-        j.p = (comp_params){ COMP_OVER, W, H, 4, NULL, 0, 1, 0, 0, 0 };
+        j.p = (comp_params){ COMP_OVER, W, H, 4, NULL, 0, 1, 0, 0, 0, 0 };
         memcpy(j.ford[0], bad[b], sizeof bad[b]);
         j.forder[0] = j.ford[0];
         rng = 3;
