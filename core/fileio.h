@@ -16,4 +16,8 @@
  * (larger than max), MURAL_ENOMEM.  On error *out is NULL and *len 0. */
 int file_read_all(const char *path, size_t max, uint8_t **out, size_t *len, mural_error *e);
 
+/* 1 if path ends with suffix, ignoring ASCII case in path (suffix is lower case, e.g.
+ * ".ply"): how the loaders pick a file format. */
+int file_has_suffix(const char *path, const char *suffix);
+
 #endif

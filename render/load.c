@@ -1,5 +1,6 @@
 /* Mesh loading by path kind. */
 #include "render/load.h"
+#include "core/fileio.h"
 #include "render/genmesh.h"
 #include "core/mem.h"
 #include "core/obj.h"
@@ -7,18 +8,6 @@
 
 
 #include <string.h>
-
-static int ends_with(const char *s, const char *suffix)
-{
-    size_t n = strlen(s), k = strlen(suffix);
-    if (n < k) return 0;
-    for (size_t i = 0; i < k; i++) {
-        char c = s[n - k + i];
-        if (c >= 'A' && c <= 'Z') c = (char)(c - 'A' + 'a');
-        if (c != suffix[i]) return 0;
-    }
-    return 1;
-}
 
 static int load_any(const scene *s, int index, mesh *out, mural_error *e);
 
@@ -44,8 +33,8 @@ static int load_any(const scene *s, int index, mesh *out, mural_error *e)
     char full[2 * SCENE_PATH_MAX + 2];
     if (scene_resolve(s, path, full, sizeof full))
         return err_set(e, MURAL_ERANGE, "%s: path too long", path);
-    if (ends_with(path, ".ply")) return ply_load(full, out, e);
-    if (ends_with(path, ".obj")) return obj_load(full, out, e);
+    if (file_has_suffix(path, ".ply")) return ply_load(full, out, e);
+    if (file_has_suffix(path, ".obj")) return obj_load(full, out, e);
     return err_set(e, MURAL_EUNSUP, "%s: unknown mesh type (expected .ply, .obj or builtin:)",
                    path);
 }

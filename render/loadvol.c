@@ -1,17 +1,12 @@
 /* Volume loading by scene path: dispatch on the "builtin:" prefix or the file extension. */
 #include "render/loadvol.h"
+#include "core/fileio.h"
 #include "render/genvol.h"
 #include "core/nrrd.h"
 
 #include <string.h>
 
 #define BUILTIN "builtin:"
-
-static int ends_with(const char *s, const char *suffix)
-{
-    size_t n = strlen(s), m = strlen(suffix);
-    return n >= m && strcmp(s + n - m, suffix) == 0;
-}
 
 static int check_index(const scene *s, int index, mural_error *e)
 {
@@ -24,7 +19,7 @@ static int check_index(const scene *s, int index, mural_error *e)
 /* Resolves the scene path of a NRRD volume into buf; MURAL_EUNSUP for other extensions. */
 static int nrrd_path(const scene *s, const char *path, char *buf, size_t n, mural_error *e)
 {
-    if (!ends_with(path, ".nrrd") && !ends_with(path, ".nhdr"))
+    if (!file_has_suffix(path, ".nrrd") && !file_has_suffix(path, ".nhdr"))
         return err_set(e, MURAL_EUNSUP, "%s: not a builtin:NAME, .nrrd or .nhdr volume", path);
     if (scene_resolve(s, path, buf, n))
         return err_set(e, MURAL_ERANGE, "%s: path too long with the scene folder", path);

@@ -8,6 +8,7 @@
  * the pages touched, and those are reclaimable).  A file truncated by someone else while
  * mapped would raise SIGBUS; scene files are not written during a run. */
 #include "render/meshvisit.h"
+#include "core/fileio.h"
 #include "core/mem.h"
 #include "core/mesh.h"
 #include "core/obj.h"
@@ -31,18 +32,6 @@ struct mv_src {
     size_t         len;
     mv_info        info;
 };
-
-static int ends_with(const char *s, const char *suffix)
-{
-    size_t n = strlen(s), k = strlen(suffix);
-    if (n < k) return 0;
-    for (size_t i = 0; i < k; i++) {
-        char c = s[n - k + i];
-        if (c >= 'A' && c <= 'Z') c = (char)(c - 'A' + 'a');
-        if (c != suffix[i]) return 0;
-    }
-    return 1;
-}
 
 static int map_file(mv_src *m, mural_error *e)
 {
@@ -198,11 +187,11 @@ int mv_open(const scene *s, int index, mv_src **out, mural_error *e)
         }
     } else if (scene_resolve(s, path, m->path, sizeof m->path)) {
         rc = err_set(e, MURAL_ERANGE, "%s: path too long", path);
-    } else if (!ends_with(path, ".ply") && !ends_with(path, ".obj")) {
+    } else if (!file_has_suffix(path, ".ply") && !file_has_suffix(path, ".obj")) {
         rc = err_set(e, MURAL_EUNSUP, "%s: unknown mesh type (expected .ply, .obj or builtin:)",
                      path);
     } else {
-        m->kind = ends_with(path, ".ply") ? K_PLY : K_OBJ;
+        m->kind = file_has_suffix(path, ".ply") ? K_PLY : K_OBJ;
         if ((rc = map_file(m, e)) == 0) {
             pass p = { m, NULL, 0, 0, 1, e };
             mv_visitor none = { NULL, NULL, NULL, NULL };

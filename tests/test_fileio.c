@@ -40,9 +40,23 @@ static void test_read_all(void **state)
     mem_free(b);
 }
 
+/* Suffixes pick formats: case-insensitive on the path, the whole suffix, not a prefix. */
+static void test_has_suffix(void **state)
+{
+    (void)state;
+    assert_true(file_has_suffix("a/b.ply", ".ply"));
+    assert_true(file_has_suffix("B.PLY", ".ply"));
+    assert_true(file_has_suffix(".obj", ".obj"));
+    assert_false(file_has_suffix("b.ply.gz", ".ply"));
+    assert_false(file_has_suffix("ply", ".ply"));
+    assert_false(file_has_suffix("", ".ply"));
+    assert_false(file_has_suffix("x.plz", ".ply"));
+}
+
 int main(int argc, char **argv)
 {
-    const struct CMUnitTest tests[] = { cmocka_unit_test(test_read_all) };
+    const struct CMUnitTest tests[] = { cmocka_unit_test(test_read_all),
+                                        cmocka_unit_test(test_has_suffix) };
     if (argc > 1) cmocka_set_test_filter(argv[1]);
     return cmocka_run_group_tests_name("fileio", tests, NULL, NULL);
 }
