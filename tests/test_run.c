@@ -324,6 +324,12 @@ static void test_sort_first_moving_balance(void **state)
 
 int main(int argc, char **argv)
 {
+#ifdef __GLIBC__
+    /* as mural-node: freed tile buffers stay in the heap, so a render's CPU time does not
+     * include fresh page faults (expensive on VMs, and they vary from render to render) */
+    mallopt(M_MMAP_THRESHOLD, 256 << 20);
+    mallopt(M_TRIM_THRESHOLD, 512 << 20);
+#endif
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sort_first_exact),
         cmocka_unit_test(test_sort_first_node_dies),
