@@ -41,30 +41,45 @@ int ms_grid_check(const ms_grid *g)
 }
 
 typedef struct scan {
-    ms_grid *g;
-    mat4     x;
-    double  *w;        /* NULL: the bounding box pass */
-    size_t   nv;
+    ms_grid  *g;
+    mat4      x;
+    uint32_t *cell;    /* NULL: the bounding box pass; else the cell of every vertex */
+    double   *w;       /* triangles per cell */
+    size_t    nv, nverts;
 } scan;
+
+static size_t cell_index(const ms_grid *g, const int k[3])
+{
+    return ((size_t)k[2] * (size_t)g->n[1] + (size_t)k[1]) * (size_t)g->n[0] + (size_t)k[0];
+}
 
 static int scan_vertex(void *ud, size_t i, const float pos[3], const float *nrm,
                        const uint8_t *col)
 {
     scan *c = ud;
-    (void)i; (void)nrm; (void)col;
-    if (!c->w) {
+    (void)nrm; (void)col;
+    if (!c->cell) {
         vec3 p = mat4_mul_point(c->x, v3(pos[0], pos[1], pos[2]));
         double q[3] = { p.x, p.y, p.z };
         for (int a = 0; a < 3; a++) {
             if (q[a] < c->g->lo[a]) c->g->lo[a] = q[a];
             if (q[a] > c->g->hi[a]) c->g->hi[a] = q[a];
         }
-    } else {
+    } else if (i < c->nverts) {
         int k[3];
         ms_cell(c->g, c->x, pos, k);
-        c->w[((size_t)k[2] * (size_t)c->g->n[1] + (size_t)k[1]) * (size_t)c->g->n[0] + (size_t)k[0]] += 1;
+        c->cell[i] = (uint32_t)cell_index(c->g, k);
     }
     c->nv++;
+    return 0;
+}
+
+/* A triangle counts in the cell of its first vertex: the cell that decides its owner. */
+static int scan_tri(void *ud, size_t t, const uint32_t v[3], const uint32_t *vn)
+{
+    scan *c = ud;
+    (void)t; (void)vn;
+    if (v[0] < c->nverts) c->w[c->cell[v[0]]] += 1;
     return 0;
 }
 
@@ -77,34 +92,44 @@ int ms_scan(const scene *s, int max_cells, ms_grid *g, double **w, mural_error *
     for (int a = 0; a < 3; a++) { g->lo[a] = INFINITY; g->hi[a] = -INFINITY; g->n[a] = 1; }
     int rc = 0;
     size_t nv = 0;
-    for (int pass = 0; pass < 2 && !rc; pass++) {
-        if (pass == 1) {
-            if (!(nv > 0))
-                return err_set(e, MURAL_ERANGE, "mesh grid: the scene's meshes have no vertices");
-            for (int a = 0; a < 3; a++)
-                if (!isfinite(g->lo[a]) || !isfinite(g->hi[a]))
-                    return err_set(e, MURAL_ERANGE, "mesh grid: world positions overflow (axis %d)", a);
-            double ext[3], m = 0;
-            for (int a = 0; a < 3; a++) {
-                ext[a] = g->hi[a] - g->lo[a];
-                if (ext[a] > m) m = ext[a];
-            }
-            for (int a = 0; a < 3; a++) {
-                int n = m > 0 ? (int)ceil(max_cells * (ext[a] / m)) : 1;
-                g->n[a] = n < 1 ? 1 : n > max_cells ? max_cells : n;
-            }
-            *w = mem_calloc((size_t)g->n[0] * (size_t)g->n[1] * (size_t)g->n[2], sizeof **w);
-            if (!*w) return err_set(e, MURAL_ENOMEM, "mesh grid: out of memory");
-        }
-        for (int i = 0; i < s->nmeshes && !rc; i++) {
-            mv_src *src;
-            if ((rc = mv_open(s, i, &src, e)) != 0) break;
-            scan c = { g, s->mesh[i].xform, pass ? *w : NULL, 0 };
-            mv_visitor v = { &c, scan_vertex, NULL, NULL };
-            rc = mv_pass(src, &v, e);
-            mv_close(src);
-            nv += c.nv;
-        }
+    for (int i = 0; i < s->nmeshes && !rc; i++) {          /* the bounding box */
+        mv_src *src;
+        if ((rc = mv_open(s, i, &src, e)) != 0) break;
+        scan c = { g, s->mesh[i].xform, NULL, NULL, 0, 0 };
+        mv_visitor v = { &c, scan_vertex, NULL, NULL };
+        rc = mv_pass(src, &v, e);
+        mv_close(src);
+        nv += c.nv;
+    }
+    if (rc) return rc;
+    if (!(nv > 0)) return err_set(e, MURAL_ERANGE, "mesh grid: the scene's meshes have no vertices");
+    for (int a = 0; a < 3; a++)
+        if (!isfinite(g->lo[a]) || !isfinite(g->hi[a]))
+            return err_set(e, MURAL_ERANGE, "mesh grid: world positions overflow (axis %d)", a);
+    double ext[3], m = 0;
+    for (int a = 0; a < 3; a++) {
+        ext[a] = g->hi[a] - g->lo[a];
+        if (ext[a] > m) m = ext[a];
+    }
+    for (int a = 0; a < 3; a++) {
+        int n = m > 0 ? (int)ceil(max_cells * (ext[a] / m)) : 1;
+        g->n[a] = n < 1 ? 1 : n > max_cells ? max_cells : n;
+    }
+    *w = mem_calloc((size_t)g->n[0] * (size_t)g->n[1] * (size_t)g->n[2], sizeof **w);
+    if (!*w) return err_set(e, MURAL_ENOMEM, "mesh grid: out of memory");
+    /* per mesh: the cell of every vertex (4 bytes a vertex, this mesh only), then each
+     * triangle into its first vertex's cell */
+    for (int i = 0; i < s->nmeshes && !rc; i++) {
+        mv_src *src;
+        if ((rc = mv_open(s, i, &src, e)) != 0) break;
+        size_t n = mv_get_info(src)->nverts;
+        scan c = { g, s->mesh[i].xform, mem_alloc_array(n ? n : 1, sizeof(uint32_t)), *w, 0, n };
+        if (!c.cell) rc = err_set(e, MURAL_ENOMEM, "mesh grid: out of memory");
+        mv_visitor vv = { &c, scan_vertex, NULL, NULL }, vt = { &c, NULL, NULL, scan_tri };
+        if (!rc) rc = mv_pass(src, &vv, e);
+        if (!rc) rc = mv_pass(src, &vt, e);
+        mem_free(c.cell);
+        mv_close(src);
     }
     if (rc) { mem_free(*w); *w = NULL; }
     return rc;

@@ -1,9 +1,10 @@
 /* A sort-last mesh partition without any node holding the whole mesh (doc/sort-last.md).
  *
- * The master streams the scene's meshes (render/meshvisit.h) twice: world-space vertex
- * positions give the bounding box, then a histogram of vertex counts on a grid of at most
- * MS_GRID_MAX cells per axis over it; a kd tree over the cells (part_kd_cells) balances the
- * counts.  The nodes get the grid and the tree.  A triangle belongs to the leaf whose cells
+ * The master streams the scene's meshes (render/meshvisit.h): world-space vertex positions
+ * give the bounding box; then, mesh by mesh, the cell of every vertex on a grid of at most
+ * MS_GRID_MAX cells per axis over it (4 bytes a vertex, one mesh at a time) and each
+ * triangle counted in its first vertex's cell; a kd tree over the cells (part_kd_cells)
+ * balances those triangle counts.  The nodes get the grid and the tree.  A triangle belongs to the leaf whose cells
  * hold its FIRST vertex (world space, ms_cell: the one function master and nodes use).
  *
  * A node loads its share in a few passes over each mesh, holding bit sets over the vertex
@@ -37,9 +38,11 @@ typedef struct ms_grid {
 void ms_cell(const ms_grid *g, mat4 xform, const float pos[3], int c[3]);
 
 /* Master: the grid over every mesh of s (cells per axis in proportion to the box's
- * extents, the longest getting max_cells, 1..MS_GRID_MAX) and the vertex count of each
- * cell.  OUT: *g, *w (n[0]*n[1]*n[2] doubles, x fastest; mem_free it).  Holds no mesh: the
- * grid and one vertex at a time.  Errors: MURAL_EINVAL (no mesh, bad max_cells), the
+ * extents, the longest getting max_cells, 1..MS_GRID_MAX) and the number of triangles
+ * whose first vertex lies in each cell (so a kd tree over them balances the triangles each
+ * leaf owns exactly, to the cell).  OUT: *g, *w (n[0]*n[1]*n[2] doubles, x fastest;
+ * mem_free it).  Holds no mesh: the grid, and the cell index of every vertex of one mesh
+ * (4 bytes each) while counting its triangles.  Errors: MURAL_EINVAL (no mesh, bad max_cells), the
  * streams' (render/meshvisit.h), MURAL_ENOMEM. */
 int  ms_scan(const scene *s, int max_cells, ms_grid *g, double **w, mural_error *e);
 

@@ -326,7 +326,7 @@ static void check_shares(const scene *s, int P, figures *fig)
     for (int i = 0; i < g.n[0] * g.n[1] * g.n[2]; i++) total += w[i];
     mv_src *src;
     assert_int_equal(mv_open(s, 0, &src, &e), 0);
-    assert_true(total == (double)mv_get_info(src)->nverts);
+    assert_true(total == (double)mv_get_info(src)->ntris);   /* triangles by first vertex */
     mv_close(src);
     part_tree t;
     assert_int_equal(part_kd_cells(g.n, w, P, &t, &e), 0);
