@@ -67,13 +67,35 @@ typedef struct pass {
     const mv_visitor *v;
     size_t            nt;            /* triangles so far */
     int               any_col, all_n;   /* OBJ counting */
+    int               counting;      /* the pass of mv_open that fills m->info */
     mural_error      *e;
 } pass;
+
+/* A later pass that disagrees with the counting pass (the file was rewritten in place): the
+ * callbacks are promised indices below the counts, so the pass stops. */
+static int changed(pass *p)
+{
+    return err_set(p->e, MURAL_EIO, "%s: changed while being read", p->m->path);
+}
+
+static int tri_ok(const pass *p, const uint32_t v[3], const uint32_t *vn)
+{
+    const mv_info *in = &p->m->info;
+    if (p->nt >= in->ntris) return 0;
+    for (int k = 0; k < 3; k++)
+        if (v[k] >= in->nverts || (vn && vn[k] >= in->nnormals)) return 0;
+    return 1;
+}
 
 static int ply_begin(void *ud, size_t nverts, size_t nfaces, int has_n, int has_c)
 {
     pass *p = ud;
     (void)nfaces;
+    if (!p->counting) {
+        const mv_info *in = &p->m->info;
+        return nverts != in->nverts || has_n != in->has_nrm || has_c != in->has_col ? changed(p)
+                                                                                    : 0;
+    }
     p->m->info.nverts = nverts;
     p->m->info.has_nrm = has_n;
     p->m->info.has_col = has_c;
@@ -90,6 +112,7 @@ static int ply_vertex(void *ud, size_t i, const float pos[3], const float *nrm,
 static int ply_tri(void *ud, const uint32_t t[3])
 {
     pass *p = ud;
+    if (!p->counting && !tri_ok(p, t, NULL)) return changed(p);
     if (!p->v->tri) { p->nt++; return 0; }
     return p->v->tri(p->v->ud, p->nt++, t, NULL);
 }
@@ -110,6 +133,7 @@ static int obj_v(void *ud, unsigned long line, size_t i, const float pos[3], con
         p->m->info.nverts++;
         return 0;
     }
+    if (i >= p->m->info.nverts || (rgb && !p->m->info.has_col)) return changed(p);
     if (!p->v->vertex) return 0;
     uint8_t c[4] = { 255, 255, 255, 255 };
     if (rgb)
@@ -122,7 +146,9 @@ static int obj_vn(void *ud, unsigned long line, size_t i, const float nrm[3])
     pass *p = ud;
     (void)line;
     if (!p->v) { p->m->info.nnormals++; return 0; }
-    if (!p->v->normal || !p->m->info.corner_nrm) return 0;
+    if (!p->m->info.corner_nrm) return 0;
+    if (i >= p->m->info.nnormals) return changed(p);
+    if (!p->v->normal) return 0;
     return p->v->normal(p->v->ud, i, nrm);
 }
 
@@ -135,6 +161,7 @@ static int obj_tri(void *ud, unsigned long line, const uint32_t v[3], const uint
         p->m->info.ntris++;
         return 0;
     }
+    if (!tri_ok(p, v, p->m->info.corner_nrm ? vn : NULL)) return changed(p);
     if (!p->v->tri) { p->nt++; return 0; }
     return p->v->tri(p->v->ud, p->nt++, v, p->m->info.corner_nrm ? vn : NULL);
 }
@@ -193,7 +220,7 @@ int mv_open(const scene *s, int index, mv_src **out, mural_error *e)
     } else {
         m->kind = file_has_suffix(path, ".ply") ? K_PLY : K_OBJ;
         if ((rc = map_file(m, e)) == 0) {
-            pass p = { m, NULL, 0, 0, 1, e };
+            pass p = { m, NULL, 0, 0, 1, 1, e };
             mv_visitor none = { NULL, NULL, NULL, NULL };
             if (m->kind == K_PLY) p.v = &none;
             rc = run(m, &p, e);
@@ -224,7 +251,7 @@ const mv_info *mv_get_info(const mv_src *m) { return &m->info; }
 int mv_pass(mv_src *m, const mv_visitor *v, mural_error *e)
 {
     if (!m || !v) return err_set(e, MURAL_EINVAL, "mv_pass: NULL argument");
-    pass p = { m, v, 0, 0, 1, e };
+    pass p = { m, v, 0, 0, 1, 0, e };
     if (m->kind != K_BUILTIN) return run(m, &p, e);
     genmesh_visitor g = { &p, v->vertex ? gen_vertex : NULL, v->tri ? gen_tri : NULL };
     return genmesh_visit(m->path, &g, e);

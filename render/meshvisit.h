@@ -56,7 +56,8 @@ void mv_close(mv_src *m);                       /* accepts NULL */
 const mv_info *mv_get_info(const mv_src *m);
 /* One pass: every vertex record, normal record and triangle, in file order, to v's
  * callbacks (a PLY or OBJ file is re-parsed each pass; NULL callbacks cost only the
- * parsing).  Errors: the callbacks' codes, the parsers'. */
+ * parsing).  Errors: the callbacks' codes, the parsers', MURAL_EIO (the file no longer
+ * agrees with mv_open's counts: rewritten in place). */
 int  mv_pass(mv_src *m, const mv_visitor *v, mural_error *e);
 
 #endif

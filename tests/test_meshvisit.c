@@ -308,6 +308,77 @@ static void test_stream_errors(void **state)
     unlink(path);
 }
 
+
+/* Rewrites path in place (same inode, same length: the mapping sees it) with text. */
+static void rewrite_in_place(const char *path, const char *text)
+{
+    FILE *f = fopen(path, "r+b");
+    assert_non_null(f);
+    assert_int_equal(fwrite(text, 1, strlen(text), f), strlen(text));
+    fclose(f);
+}
+
+static int count_vertex(void *ud, size_t i, const float pos[3], const float *nrm,
+                        const uint8_t *col)
+{
+    (void)pos; (void)nrm; (void)col;
+    size_t *most = ud;
+    if (i + 1 > *most) *most = i + 1;
+    return 0;
+}
+
+static int max_index(void *ud, size_t t, const uint32_t v[3], const uint32_t *vn)
+{
+    (void)t; (void)vn;
+    size_t *most = ud;
+    for (int k = 0; k < 3; k++)
+        if (v[k] + (size_t)1 > *most) *most = v[k] + (size_t)1;
+    return 0;
+}
+
+/* A file rewritten between passes (same length, more records): a later pass must not hand
+ * out indices past the counts of mv_open (the shares size their bit sets by them). */
+static void test_stream_changed_file(void **state)
+{
+    (void)state;
+    const char *hdr3 = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                       "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                       "end_header\n";
+    const char *hdr4 = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+                       "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                       "end_header\n";
+    char a[400], b[400];
+    snprintf(a, sizeof a, "%s0.00000 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", hdr3);
+    snprintf(b, sizeof b, "%s0 0 0\n1 0 0\n0 1 0\n1 1 0\n3 0 1 3\n", hdr4);
+    assert_int_equal(strlen(a), strlen(b));
+    const char *oa = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n#pad567\n";
+    const char *ob = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 1\nf 1 2 4\n";
+    assert_int_equal(strlen(oa), strlen(ob));
+    const char *names[2] = { "grow.ply", "grow.obj" }, *before[2] = { a, oa }, *after[2] = { b, ob };
+    for (int f = 0; f < 2; f++) {
+        char path[128];
+        tmp_path(path, sizeof path, names[f]);
+        write_text(path, before[f], strlen(before[f]));
+        scene s;
+        one_mesh(&s, path, SHADE_FLAT);
+        mural_error e = { 0, "" };
+        mv_src *src;
+        assert_int_equal(mv_open(&s, 0, &src, &e), 0);
+        assert_int_equal(mv_get_info(src)->nverts, 3);
+        rewrite_in_place(path, after[f]);
+        size_t most_v = 0, most_i = 0;
+        mv_visitor vv = { &most_v, count_vertex, NULL, NULL }, vt = { &most_i, NULL, NULL, max_index };
+        int rv = mv_pass(src, &vv, &e), rt = mv_pass(src, &vt, &e);
+        assert_true(most_v <= 3);
+        assert_true(most_i <= 3);
+        assert_int_equal(rv, MURAL_EIO);
+        assert_int_equal(rt, MURAL_EIO);
+        assert_non_null(strstr(e.msg, "changed"));
+        mv_close(src);
+        unlink(path);
+    }
+}
+
 /* ---- shares ----------------------------------------------------------------------------- */
 
 typedef struct figures { size_t tris[8], bytes[8], peak[8], whole, nv; } figures;
@@ -540,6 +611,7 @@ int main(int argc, char **argv)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_streams_match_loaders),
         cmocka_unit_test(test_stream_errors),
+        cmocka_unit_test(test_stream_changed_file),
         cmocka_unit_test(test_shares_bunny),
         cmocka_unit_test(test_shares_builtins_and_obj),
         cmocka_unit_test(test_share_errors),
