@@ -191,6 +191,7 @@ typedef struct share {
     mesh          *out;              /* plain meshes: filled in place */
     uint32_t      *kt, *kn;          /* kept corners: out->tri (plain) or lists (split) */
     size_t         nk;               /* kept triangles counted / filled */
+    size_t         kcap;             /* kept triangles counted (pass 3 may not pass it) */
     float         *rpos;             /* ro slots (plain) or kept-vertex slots (split) */
     uint8_t       *rcol;             /* split: kept-vertex slots */
     float         *nrec;             /* split: kept normal-record slots */
@@ -251,6 +252,11 @@ static int t_fill(void *ud, size_t t, const uint32_t v[3], const uint32_t *vn)
         for (int k = 0; k < 3; k++)
             if (!bits_get(&c->need, v[k])) bits_set(&c->ro, v[k]);
     if (!bits_get(&c->mine, v[0])) return 0;
+    /* the file rewritten since pass 2 (same counts, other faces): not what was counted */
+    int same = c->nk < c->kcap;
+    for (int k = 0; k < 3 && same; k++)
+        same = bits_get(&c->need, v[k]) && (!vn || bits_get(&c->needn, vn[k]));
+    if (!same) return err_set(c->e, MURAL_EIO, "%s: changed while being read", c->name);
     memcpy(c->kt + 3 * c->nk, v, 3 * sizeof *v);
     if (vn) memcpy(c->kn + 3 * c->nk, vn, 3 * sizeof *vn);
     c->nk++;
@@ -292,6 +298,9 @@ static int t_normals(void *ud, size_t t, const uint32_t ix[3], const uint32_t *v
     share *c = ud;
     (void)t; (void)vn;
     if (!touches(c, ix)) return 0;
+    for (int k = 0; k < 3; k++)
+        if (!bits_get(&c->need, ix[k]) && !bits_get(&c->ro, ix[k]))   /* not the ring of pass 3 */
+            return err_set(c->e, MURAL_EIO, "%s: changed while being read", c->name);
     vec3 p[3];
     for (int k = 0; k < 3; k++) {
         const float *q = bits_get(&c->need, ix[k]) ? c->out->pos + 3 * bits_rank(&c->need, ix[k])
@@ -400,6 +409,7 @@ static int share_one(const scene *s, int index, const ms_grid *g, const int box[
         c.kt = out->tri;
     }
     c.nk = 0;
+    c.kcap = nk;
     if ((rc = pass(src, &c, NULL, NULL, t_fill))) goto done;
     if (c.normals) {
         if ((c.nro = bits_rank_build(&c.ro)) == (size_t)-1) { rc = nomem(&c); goto done; }

@@ -25,9 +25,12 @@
 #include "render/meshvisit.h"
 #include "render/partition/partition.h"
 
+#include <fcntl.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "tests/test_main.h"
@@ -583,6 +586,72 @@ static void test_share_errors(void **state)
     assert_int_equal(ms_load_share(&s, &bad_g, box, &sh, NULL, &e), MURAL_EINVAL);
 }
 
+
+/* A thread flipping one byte of a file (a face index) until told to stop. */
+typedef struct flipper { int fd; off_t at; volatile int stop; } flipper;
+
+static void *flip_main(void *arg)
+{
+    flipper *f = arg;
+    for (unsigned long k = 0; !f->stop; k++) {
+        char ch = (k & 1) ? '3' : '2';
+        if (pwrite(f->fd, &ch, 1, f->at) != 1) break;
+    }
+    return NULL;
+}
+
+/* The share load while the file's face changes under it (same counts, another vertex): every
+ * load either fails with MURAL_EIO or gives a share whose indices are inside it; never a
+ * triangle past the vertices the earlier passes marked (bounded: 0.7 s). */
+static void test_share_changed_file(void **state)
+{
+    (void)state;
+    const char *text = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\n"
+                       "property float y\nproperty float z\nelement face 1\n"
+                       "property list uchar int vertex_indices\nend_header\n"
+                       "0 0 0\n1 0 0\n0 1 0\n1 1 1\n3 0 1 2\n";
+    char path[128];
+    tmp_path(path, sizeof path, "flip.ply");
+    write_text(path, text, strlen(text));
+    scene s;
+    one_mesh(&s, path, SHADE_GOURAUD);
+    mural_error e = { 0, "" };
+    ms_grid g;
+    double *w;
+    assert_int_equal(ms_scan(&s, 4, &g, &w, &e), 0);
+    mem_free(w);
+    int box[6] = { 0, 0, 0, 1, 1, 1 };                 /* vertex 0's cell only */
+    flipper f = { open(path, O_WRONLY), (off_t)(strlen(text) - 2), 0 };
+    assert_true(f.fd >= 0);
+    pthread_t th;
+    assert_int_equal(pthread_create(&th, NULL, flip_main, &f), 0);
+    struct timespec t0, t;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    int ok = 0, changed = 0;
+    for (int it = 0; it < 20000; it++) {
+        mesh *sh = NULL;
+        int rc = ms_load_share(&s, &g, box, &sh, NULL, &e);
+        if (rc == 0) {
+            ok++;
+            assert_int_equal(sh[0].ntris, 1);
+            for (int k = 0; k < 3; k++) assert_true(sh[0].tri[k] < sh[0].nverts);
+            load_free_meshes(sh, 1);
+        } else {
+            if (rc != MURAL_EIO) fail_msg("rc %d: %s", rc, e.msg);
+            assert_non_null(strstr(e.msg, "changed"));
+            changed++;
+        }
+        clock_gettime(CLOCK_MONOTONIC, &t);
+        if ((double)(t.tv_sec - t0.tv_sec) + 1e-9 * (double)(t.tv_nsec - t0.tv_nsec) > 0.7) break;
+    }
+    f.stop = 1;
+    pthread_join(th, NULL);
+    close(f.fd);
+    unlink(path);
+    print_message("  %d loads whole, %d refused as changed\n", ok, changed);
+    assert_true(ok > 0);
+}
+
 static void test_alloc_failures(void **state)
 {
     (void)state;
@@ -615,6 +684,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_shares_bunny),
         cmocka_unit_test(test_shares_builtins_and_obj),
         cmocka_unit_test(test_share_errors),
+        cmocka_unit_test(test_share_changed_file),
         cmocka_unit_test(test_alloc_failures),
     };
     if (argc > 1) cmocka_set_test_filter(argv[1]);
