@@ -683,8 +683,8 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_stream_changed_file),
         cmocka_unit_test(test_shares_bunny),
         cmocka_unit_test(test_shares_builtins_and_obj),
-        cmocka_unit_test(test_share_errors),
         cmocka_unit_test(test_share_changed_file),
+        cmocka_unit_test(test_share_errors),
         cmocka_unit_test(test_alloc_failures),
     };
     if (argc > 1) cmocka_set_test_filter(argv[1]);

@@ -30,6 +30,7 @@ static void test_sl_pipe_mesh_exact(void **state)
         int P = pipe_cases[i][0], C = pipe_cases[i][1], depth = i % 2 ? 3 : 1;
         run_params p;
         pipe_params(&p, C, depth);
+        p.zlib = i % 3 == 0 ? 6 : -1;   /* zlib on the tree's pieces: still bit-identical */
         capture cap;
         memset(&cap, 0, sizeof cap);
         run_result res;

@@ -3,11 +3,13 @@
  * for a mesh scene's cell grid and tree. */
 #include "core/mem.h"
 #include "core/scene.h"
+#include "render/compose/compose.h"
 #include "render/meshshare.h"
 #include "render/loadvol.h"
 #include "render/partition/partition.h"
 #include "render/run/common.h"
 
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -135,9 +137,34 @@ static void test_sl_mesh_part_wire(void **state)
     part_tree_fini(&t);
 }
 
+/* The pipelined tree's parameters (--compositors) take --zlib on the pieces as the lockstep
+ * path does (doc/sort-last.md: levels 1..9 compress every compositing piece; 0 and off
+ * leave them plain). */
+static void test_sl_pipe_params_zlib(void **state)
+{
+    (void)state;
+    scene s;
+    mural_error e = { 0, "" };
+    assert_int_equal(scene_parse(vol_scene, strlen(vol_scene), "t", &s, &e), 0);
+    const int level[] = { -1, 0, 1, 6, 9 }, want[] = { 0, 0, 1, 6, 9 };
+    for (int k = 0; k < 5; k++) {
+        run_params p;
+        run_params_default(&p);
+        p.mode = RUN_SORT_LAST;
+        snprintf(p.compose, sizeof p.compose, "tree");
+        p.compositors = 1;
+        p.zlib = level[k];
+        comp_params cp;
+        run_sl_pipe_params(&p, &s, 3, 1, &cp);
+        assert_int_equal(cp.zlib, want[k]);
+        assert_int_equal(cp.op, COMP_OVER);
+    }
+}
+
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_sl_tree_wire),
     cmocka_unit_test(test_sl_mesh_part_wire),
+    cmocka_unit_test(test_sl_pipe_params_zlib),
 };
 
 MURAL_TEST_MAIN("sl_part", tests)
