@@ -433,6 +433,7 @@ static int read_binary(ctx *c, const elem *el, int isv)
     const size_t len = c->len, nv = c->nv;
     size_t pos = c->pos;
     int rc = 0;
+    if (el->nprops == 0) return 0;   /* empty records, however many: nothing to read */
     for (uint64_t r = 0; r < el->count; r++) {
         if (isv) vertex_begin(c);
         for (int k = 0; k < el->nprops; k++) {
@@ -490,7 +491,11 @@ static int read_body(ctx *c)
             if ((rc = read_binary(c, el, isv))) return rc;
             continue;
         }
-        for (uint64_t r = 0; r < el->count; r++) {
+        /* records of an element without properties are empty (their count, up to 2^32,
+         * is not bounded by the data): after the first, which must end the data, each
+         * would do nothing */
+        uint64_t count = el->nprops ? el->count : el->count > 0;
+        for (uint64_t r = 0; r < count; r++) {
             skip_blank(c);   /* a record starts a line */
             if (isv) vertex_begin(c);
             for (int k = 0; k < el->nprops; k++) {

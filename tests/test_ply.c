@@ -2,6 +2,7 @@
  * (built here byte by byte, independently of the writer), colours and normals, skipped
  * properties and elements, and malformed inputs that must be rejected with the right code and
  * a message naming the place. */
+#include "core/clock.h"
 #include "core/err.h"
 #include "core/mem.h"
 #include "core/mesh.h"
@@ -325,6 +326,38 @@ static void test_truncated_everywhere(void **state)
     }
 }
 
+/* An element without properties holds empty records: a count of 2^32 - 1 of them in a tiny
+ * file must not cost 2^32 steps (a share load parses the file six times); data after such
+ * an element's records is still refused in ascii as before. */
+static void test_empty_element_count(void **state)
+{
+    (void)state;
+    mesh m;
+    mural_error e;
+    const char *bin = "ply\nformat binary_little_endian 1.0\nelement junk 4294967295\n"
+                      "element vertex 1\nproperty float x\nproperty float y\nproperty float z\n"
+                      "end_header\n\0\0\0\0\0\0\0\0\0\0\0\0";
+    size_t blen = strlen(bin) + 12;
+    const char *asc = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                      "property float y\nproperty float z\nelement junk 4294967295\nend_header\n"
+                      "1 2 3\n";
+    double t0 = clock_now();
+    assert_int_equal(ply_parse((const uint8_t *)bin, blen, "t.ply", &m, &e), 0);
+    assert_int_equal(m.nverts, 1);
+    mesh_fini(&m);
+    assert_int_equal(parse_str(asc, &m, &e), 0);
+    assert_int_equal(m.nverts, 1);
+    assert_true(m.pos[2] == 3.0f);
+    mesh_fini(&m);
+    double dt = clock_now() - t0;
+    if (dt > 1.0) fail_msg("empty records took %.2f s", dt);
+    const char *before = "ply\nformat ascii 1.0\nelement junk 4294967295\nelement vertex 1\n"
+                         "property float x\nproperty float y\nproperty float z\nend_header\n"
+                         "1 2 3\n";
+    assert_int_equal(parse_str(before, &m, &e), MURAL_EFORMAT);
+    assert_non_null(strstr(e.msg, "junk"));
+}
+
 static void test_counts(void **state)
 {
     (void)state;
@@ -449,6 +482,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_write_roundtrip),
         cmocka_unit_test(test_truncated_everywhere),
         cmocka_unit_test(test_counts),
+        cmocka_unit_test(test_empty_element_count),
         cmocka_unit_test(test_malformed),
         cmocka_unit_test(test_alloc_failures),
     };
