@@ -161,10 +161,31 @@ static void test_sl_pipe_params_zlib(void **state)
     }
 }
 
+/* The layout check runs on every node with the parameters as they came over the wire: a
+ * negative compositor count is refused, not divided by. */
+static void test_sl_compositors_check_negative(void **state)
+{
+    (void)state;
+    mural_error e = { 0, "" };
+    run_params p;
+    run_params_default(&p);
+    p.mode = RUN_SORT_LAST;
+    snprintf(p.compose, sizeof p.compose, "tree");
+    const int bad[] = { -1, -2, -3, -1000, -2147483647 - 1 };
+    for (int k = 0; k < 5; k++)
+        for (int P = 2; P <= 8; P++) {
+            p.compositors = bad[k];
+            assert_int_equal(run_sl_compositors_check(&p, P, &e), MURAL_EINVAL);
+        }
+    p.compositors = 1;
+    assert_int_equal(run_sl_compositors_check(&p, 3, &e), 0);
+}
+
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_sl_tree_wire),
     cmocka_unit_test(test_sl_mesh_part_wire),
     cmocka_unit_test(test_sl_pipe_params_zlib),
+    cmocka_unit_test(test_sl_compositors_check_negative),
 };
 
 MURAL_TEST_MAIN("sl_part", tests)

@@ -82,6 +82,8 @@ int run_sl_compositors_check(const run_params *p, int P, mural_error *e)
 {
     int C = p->compositors;
     if (C == 0) return 0;
+    if (C < 0)                         /* the nodes check what came over the wire */
+        return err_set(e, MURAL_EINVAL, "compositors must be >= 0 (%d given)", C);
     if (p->mode != RUN_SORT_LAST || strcmp(p->compose, "tree") != 0)
         return err_set(e, MURAL_EINVAL, "compositors need sort-last with --compose tree");
     if (P < 2)
