@@ -7,6 +7,7 @@
  * dies stops the run with an error naming it and no later frame is written.  The pipelined
  * tree with compositors: tests/test_run_sl_pipe.c. */
 #include "tests/sl_harness.h"
+#include "render/run/proto.h"
 
 static const char *strategies[] = { "direct", "bswap", "tree" };
 
@@ -315,6 +316,91 @@ static void test_sl_node_dies(void **state)
     for (int f = 0; f < nf; f++) image_fini(&ref[f]);
 }
 
+/* ---- a node whose frame reports carry an absurd CPU time ---------------------------------- */
+
+/* A comm that forwards to the rank's own, rewriting the render CPU of every M_SLDONE it
+ * sends to the master (the double after the type byte and the frame) to 1e300: 300 digits
+ * in the master's stats line, whose buffer has room for 200 per node. */
+typedef struct evil_comm { comm base; comm *inner; } evil_comm;
+
+static int evil_send(comm *c, int dest, int tag, const void *buf, size_t len)
+{
+    evil_comm *w = (evil_comm *)c;
+    const uint8_t *b = buf;
+    if (dest != RUN_MASTER || len < 13 || b[0] != M_SLDONE)
+        return comm_send(w->inner, dest, tag, buf, len);
+    uint8_t *q = malloc(len);
+    assert_non_null(q);
+    memcpy(q, b, len);
+    double v = 1e300;
+    uint64_t u;
+    memcpy(&u, &v, 8);
+    for (int k = 0; k < 8; k++) q[5 + k] = (uint8_t)(u >> (56 - 8 * k));
+    int rc = comm_send(w->inner, dest, tag, q, len);
+    free(q);
+    return rc;
+}
+
+static int evil_recv(comm *c, int src, int tag, double timeout, void **buf, size_t *len,
+                     int *from)
+{
+    evil_comm *w = (evil_comm *)c;
+    comm_set_timeout(w->inner, timeout);
+    return comm_recv(w->inner, src, tag, buf, len, from);
+}
+
+static int evil_alive(comm *c, int rank) { return comm_peer_alive(((evil_comm *)c)->inner, rank); }
+static void evil_destroy(comm *c) { (void)c; }
+static const comm_ops evil_ops = { "evil", evil_send, evil_recv, evil_destroy, evil_alive };
+
+static int evil_body(comm *c, void *arg)
+{
+    harness_args *a = arg;
+    if (comm_rank(c) == RUN_MASTER) return run_master(c, a->p, a->src, a->sink, a->res, &a->e);
+    if (comm_rank(c) != RUN_FIRST_NODE) return run_worker(c, &a->e);
+    evil_comm w;
+    memset(&w, 0, sizeof w);
+    w.base.ops = &evil_ops;
+    w.base.rank = comm_rank(c);
+    w.base.size = comm_size(c);
+    w.base.timeout = c->timeout;
+    w.inner = c;
+    return run_worker(&w.base, &a->e);
+}
+
+/* The master refuses a frame report whose CPU times are not plausible numbers (it prints
+ * them into a fixed buffer) and stops the run naming the node. */
+static void test_sl_bad_report(void **state)
+{
+    (void)state;
+    run_source src;
+    text_source(&src, mesh_scene);
+    run_params p;
+    sl_params(&p, "bswap");
+    capture cap;
+    memset(&cap, 0, sizeof cap);
+    run_result res;
+    memset(&res, 0, sizeof res);
+    run_sink sink = { &cap, cap_frame, cap_stats, cap_event };
+    int n = 4;
+    comm_local_world *w;
+    assert_int_equal(comm_local_create(n, 30.0, &w), 0);
+    harness_args args[4];
+    void *argv[4];
+    int rcs[4];
+    memset(args, 0, sizeof args);
+    for (int i = 0; i < n; i++) {
+        args[i].p = &p; args[i].src = &src; args[i].sink = &sink; args[i].res = &res;
+        argv[i] = &args[i];
+    }
+    assert_int_equal(comm_local_run(w, evil_body, argv, rcs), 0);
+    comm_local_destroy(w);
+    assert_int_equal(rcs[0], MURAL_EPROTO);
+    if (!strstr(args[0].e.msg, "node 2 sent a bad frame report")) fail_msg("'%s'", args[0].e.msg);
+    assert_int_equal(cap.nstats, 0);
+    cap_free(&cap);
+}
+
 int main(int argc, char **argv)
 {
     const struct CMUnitTest tests[] = {
@@ -325,6 +411,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_sl_mesh_bad_file),
         cmocka_unit_test(test_sl_precision),
         cmocka_unit_test(test_sl_node_dies),
+        cmocka_unit_test(test_sl_bad_report),
     };
     if (argc > 1) cmocka_set_test_filter(argv[1]);
     return cmocka_run_group_tests_name("run_sl", tests, NULL, NULL);

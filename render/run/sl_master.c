@@ -26,6 +26,7 @@
 #include "core/mem.h"
 #include "render/loadvol.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -33,6 +34,7 @@
 #define SL_BUDGET_SLACK 0.10 /* a node owns at most 1.1 / P of the samples */
 #define SL_GRACE 2.0         /* seconds to wait for the death behind a peer error */
 #define SL_FAIL_WAIT 10.0    /* at most this long for the frames before a failed one */
+#define SL_CPU_MAX 1e9       /* seconds: a frame report's CPU times beyond are refused */
 
 /* Mesh scene: the vertex histogram on the cell grid, streamed (the master holds no mesh),
  * and the kd tree over it.  OUT: *g, *t. */
@@ -154,13 +156,15 @@ static void emit(sl *x, int i)
                          "{\"frame\": %d, \"mode\": \"sort-last\", \"compose\": \"%s\", "
                          "\"precision\": %d, \"lb\": %.4f, \"nodes\": [",
                          m->first + i, m->p->compose, m->p->precision, lb);
-        for (int r = 0; r < x->W && k < (int)sizeof js - 200; r++)
+        /* an entry is at most ~250 characters with on_done's limits */
+        for (int r = 0; r < x->W && k < (int)sizeof js - 300; r++)
             k += snprintf(js + k, sizeof js - (size_t)k,
                           "%s{\"rank\": %d, %s\"render_cpu_s\": %.6f, \"compose_cpu_s\": %.6f, "
                           "\"bytes_sent\": %lld, \"data_bytes\": %lld, \"pixels\": %lld}",
                           r ? ", " : "", RUN_FIRST_NODE + r,
                           r >= x->P ? "\"role\": \"compositor\", " : "", d[r].render_cpu,
                           d[r].compose_cpu, d[r].bytes, d[r].data_bytes, d[r].pixels);
+        if (k > (int)sizeof js - 3) k = (int)sizeof js - 3;   /* never past the buffer */
         snprintf(js + k, sizeof js - (size_t)k, "]}");
         m->sink->stats(m->sink->ud, js);
     }
@@ -186,6 +190,11 @@ static int on_done(sl *x, wire_reader *r, int from)
         wire_get_double(r, &d.compose_cpu, NULL) || wire_get_i64(r, &bytes, NULL) ||
         wire_get_i64(r, &data, NULL) || wire_get_i64(r, &pix, NULL))
         return err_set(m->e, MURAL_EPROTO, "node %d sent a bad frame report", from);
+    /* CPU seconds and counts are printed into emit's fixed buffer: plausible values only */
+    if (!(fabs(d.render_cpu) <= SL_CPU_MAX) || !(fabs(d.compose_cpu) <= SL_CPU_MAX) ||
+        bytes < 0 || data < 0 || pix < 0)
+        return err_set(m->e, MURAL_EPROTO, "node %d sent a bad frame report (CPU %g, %g s)",
+                       from, d.render_cpu, d.compose_cpu);
     int i = f - m->first;
     if (i < 0 || i >= m->count) return err_set(m->e, MURAL_EPROTO, "node %d reported frame %d", from, f);
     if (from - RUN_FIRST_NODE >= x->W)
