@@ -59,7 +59,8 @@ typedef struct ms_stats {
 /* Node: the share of the leaf with cell box box[6] (lo[3], hi[3], half-open): every
  * triangle of every mesh whose first vertex's cell lies in the box.  OUT: *out, an array of
  * s->nmeshes meshes (render/load.h load_free_meshes), *st (NULL: not wanted).  Errors: the
- * streams', MURAL_ERANGE (over the mesh limits), MURAL_ENOMEM; the message names the file. */
+ * streams', MURAL_ERANGE (over the mesh limits), MURAL_ENOMEM, MURAL_EIO (the file changed
+ * between the passes); the message names the file. */
 int  ms_load_share(const scene *s, const ms_grid *g, const int box[6], mesh **out,
                    ms_stats *st, mural_error *e);
 
