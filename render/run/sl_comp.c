@@ -82,6 +82,8 @@ int run_sl_compositors_check(const run_params *p, int P, mural_error *e)
 {
     int C = p->compositors;
     if (C == 0) return 0;
+    if (C < 0)                         /* the nodes check what came over the wire */
+        return err_set(e, MURAL_EINVAL, "compositors must be >= 0 (%d given)", C);
     if (p->mode != RUN_SORT_LAST || strcmp(p->compose, "tree") != 0)
         return err_set(e, MURAL_EINVAL, "compositors need sort-last with --compose tree");
     if (P < 2)
@@ -106,6 +108,7 @@ void run_sl_pipe_params(const run_params *p, const scene *s, int P, int is_volum
     cp->tag = 0;
     cp->compositors = p->compositors;
     cp->precision = p->precision == 2 ? PREC_HALF : p->precision == 3 ? PREC_U8 : PREC_FLOAT;
+    cp->zlib = p->zlib > 0 ? p->zlib : 0;   /* --zlib 1..9 on the pieces, as the lockstep path */
     cp->root = comp_pipe_top_rank(cp, P + p->compositors);
 }
 
