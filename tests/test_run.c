@@ -6,6 +6,8 @@
 #include "render/job.h"
 #include "render/run/run.h"
 #include "render/scenes.h"
+#include "render/run/estimate.h"
+#include "core/clock.h"
 
 #ifdef __GLIBC__
 #include <malloc.h>
@@ -250,12 +252,81 @@ static const char moving_scene[] =
     "orbit y -60 60 5\n"
     "mesh builtin:sphere\n  scale 0.35\n  translate 0 0.3 1.6\n";
 
-/* Runs static, dynamic and adaptive on a scene; lb[] gets each one's best mean LB of three
- * runs (noise on a shared machine only ever lowers a measured balance; static gets the same
- * chance).  Dynamic is judged on dedicated nodes (render/run/sf_master.c says why); the
- * assigned plans are timed with the nodes taking turns and each task's CPU time the best of
- * five renders (run_params.exclusive, measure_reps): one task per node per frame means one
- * noisy sample would otherwise decide a frame's balance. */
+/* The LB of an assigned plan (static, adaptive) as a dedicated node would see it: the plan
+ * made as the master makes it (render/run/estimate.h and the balancer, 4 nodes), every
+ * node's regions rendered on this one thread, the regions interleaved, 7 rounds, each
+ * region's best CPU time; per frame the least node total over the greatest, mean over the
+ * frames.  Timing the nodes where they run (4 threads on 2 shared vCPUs) measures the host
+ * as much as the plan: the same code measured adaptive at 0.93 and, 40 minutes later,
+ * 0.70 that way, while this replay gave 0.92 at the later time
+ * (doc/sort-first-balance.md, "Measuring region times"). */
+static double replay_lb(const char *text, const char *balance)
+{
+    scene s;
+    mural_error e = { 0, "" };
+    assert_int_equal(scene_parse(text, strlen(text), "replay", &s, &e), 0);
+    mesh *ms;
+    int nm;
+    lb_costmap cm;
+    assert_int_equal(est_open(&s, &ms, &nm, &cm, &e), 0);
+    job *j;
+    job_opts o;
+    memset(&o, 0, sizeof o);
+    o.threads = 1;
+    assert_int_equal(job_open(&s, &o, &j, &e), 0);
+    run_params p;
+    run_params_default(&p);
+    double sum = 0;
+    int nf = s.path.frames > 0 ? s.path.frames : 1;
+    for (int f = 0; f < nf; f++) {
+        assert_int_equal(est_costmap(&s, ms, nm, f, &cm), 0);
+        lb_input in;
+        memset(&in, 0, sizeof in);
+        in.width = s.width;
+        in.height = s.height;
+        in.nodes = 4;
+        in.granularity = p.granularity;
+        in.cost = &cm;
+        lb_state st;
+        memset(&st, 0, sizeof st);
+        lb_plan plan;
+        assert_int_equal(lb_run(lb_strategy_find(balance), &in, &st, &plan, &e), 0);
+        double *best = malloc(sizeof *best * (size_t)plan.ntasks), node[4] = { 0, 0, 0, 0 };
+        assert_non_null(best);
+        for (int i = 0; i < plan.ntasks; i++) best[i] = 1e9;
+        for (int round = 0; round < 7; round++)
+            for (int i = 0; i < plan.ntasks; i++) {
+                image im;
+                double c0 = clock_thread_cpu();
+                assert_int_equal(job_render(j, f, plan.tasks[i].rect, &im, &e), 0);
+                double c1 = clock_thread_cpu();
+                image_fini(&im);
+                if (c1 - c0 < best[i]) best[i] = c1 - c0;
+            }
+        for (int i = 0; i < plan.ntasks; i++) {
+            assert_true(plan.tasks[i].node >= 0 && plan.tasks[i].node < 4);
+            node[plan.tasks[i].node] += best[i];
+        }
+        double lo = node[0], hi = node[0];
+        for (int k = 1; k < 4; k++) {
+            if (node[k] < lo) lo = node[k];
+            if (node[k] > hi) hi = node[k];
+        }
+        sum += hi > 0 ? lo / hi : 1.0;
+        free(best);
+        lb_plan_fini(&plan);
+        lb_state_fini(&st);
+    }
+    job_close(j);
+    est_close(ms, nm, &cm);
+    return sum / nf;
+}
+
+/* Runs static, dynamic and adaptive on a scene through the whole frame loop (4 nodes as
+ * threads) and fills lb[] with each one's balance: dynamic's is its best LB of three runs
+ * replayed on dedicated nodes (render/run/sf_master.c says why; noise on a shared machine
+ * only ever lowers a measured balance); static's and adaptive's are their plans replayed
+ * on one thread (replay_lb).  The runs' own measured LB is printed, not judged. */
 static void balance_case(const char *text, const char *name, double lb[3])
 {
     run_source src;
@@ -263,26 +334,26 @@ static void balance_case(const char *text, const char *name, double lb[3])
     const char *bal[] = { "static", "dynamic", "adaptive" };
     for (int b = 0; b < 3; b++) {
         lb[b] = 0;
-        for (int rep = 0; rep < 3; rep++) {
+        for (int rep = 0; rep < (b == 1 ? 3 : 1); rep++) {
             run_params p;
             run_params_default(&p);
             snprintf(p.balance, sizeof p.balance, "%s", bal[b]);
             if (b == 1) p.granularity = 16;
-            /* assigned plans: time each node without contention, best of 5 renders per task
-             * (one task per node per frame, so one noisy sample would decide the frame) */
-            p.exclusive = b != 1;
-            p.measure_reps = b != 1 ? 5 : 1;
             capture cap;
             memset(&cap, 0, sizeof cap);
             run_result res;
             char err[400];
             int rc = run_cluster(4, &p, &src, &cap, &res, err, sizeof err);
             if (rc) fail_msg("%s %s: run failed: %s", name, bal[b], err);
-            double v = b == 1 ? res.lb_dedicated : res.lb_mean;
-            if (v > lb[b]) lb[b] = v;
-            print_message("%s scene, 4 nodes, %s: LB mean %.3f min %.3f, on dedicated nodes %.3f\n",
+            if (b == 1 && res.lb_dedicated > lb[b]) lb[b] = res.lb_dedicated;
+            print_message("%s scene, 4 nodes, %s: run LB mean %.3f min %.3f, on dedicated nodes %.3f\n",
                           name, bal[b], res.lb_mean, res.lb_min, res.lb_dedicated);
             cap_free(&cap);
+        }
+        if (b != 1) {
+            lb[b] = replay_lb(text, bal[b]);
+            print_message("%s scene, %s: plan replayed on one thread, LB mean %.3f\n", name,
+                          bal[b], lb[b]);
         }
     }
 }
@@ -290,16 +361,18 @@ static void balance_case(const char *text, const char *name, double lb[3])
 /* The adaptive balancer's cost model (render/run/estimate.c) is calibrated on optimised
  * builds; a sanitizer slows memory-heavy work (filling pixels) far more than arithmetic
  * (setting up triangles), so there its estimates are skewed and only "clearly better than
- * static" can be asked of it (measured under ASan: 0.47-0.61 against static's 0.28). */
+ * static" can be asked of it (plans replayed under ASan: 0.66-0.72 against static's
+ * 0.17-0.27). */
 #if defined(__SANITIZE_ADDRESS__)
 #define ADAPTIVE_OK(lb) ((lb)[2] >= 1.5 * (lb)[0])
 #else
 #define ADAPTIVE_OK(lb) ((lb)[2] >= 0.85)
 #endif
 
-/* The skewed scene (all geometry in one corner) and the moving one, measured by per-node
- * CPU time: static balances worse than dynamic and adaptive, which reach 0.85 (adaptive:
- * see ADAPTIVE_OK). */
+/* The skewed scene (all geometry in one corner) and the moving one, by per-node CPU time
+ * (balance_case: dynamic replayed on dedicated nodes, static and adaptive plans replayed on
+ * one thread): static balances worse than dynamic and adaptive, which reach 0.85
+ * (adaptive: see ADAPTIVE_OK). */
 static void test_sort_first_skewed_balance(void **state)
 {
     (void)state;

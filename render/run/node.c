@@ -134,6 +134,7 @@ int run_worker(comm *c, mural_error *e)
     rc = proto_open(buf, len, &r, &type);
     if (!rc && type != M_SETUP) rc = MURAL_EPROTO;
     if (!rc) rc = proto_unpack_setup(&r, &p, &src, e);
+    if (!rc) rc = run_check_params(&p, e);      /* what the master checked, checked again */
     if (!rc) rc = run_load_scene(&src, &p, &s, e);
     if (rc) {
         if (!e || !e->msg[0]) err_set(e, rc, "bad setup from the master");
