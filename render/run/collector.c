@@ -160,6 +160,9 @@ int run_collector_main(comm *c, const run_params *p, const scene *s, mural_error
             }
         }
         mem_free(buf);
+        /* the master gone while a frame was on its way to it: the run is over (it stopped
+         * after a failure, or it died), not an error of this collector's */
+        if (rc == MURAL_EPEER && !comm_peer_alive(c, RUN_MASTER)) rc = 0;
     }
 done:
     for (int i = 0; k.held && i < k.nheld; i++) mem_free(k.held[i].buf);
