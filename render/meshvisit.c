@@ -6,7 +6,9 @@
  * Its pages are clean and file-backed: the kernel shares them with the page cache and can
  * drop them under pressure, so they are not the node's memory (a node's RSS grows only by
  * the pages touched, and those are reclaimable).  A file truncated by someone else while
- * mapped would raise SIGBUS; scene files are not written during a run. */
+ * mapped would raise SIGBUS on the lost pages: every pass first checks the file still has
+ * every mapped byte (MURAL_EIO if not); only a cut during a pass itself goes unnoticed.
+ * Scene files are not meant to be written during a run. */
 #include "render/meshvisit.h"
 #include "core/fileio.h"
 #include "core/mem.h"
@@ -30,6 +32,7 @@ struct mv_src {
     char           path[2 * SCENE_PATH_MAX + 2];   /* the file, or the builtin's name */
     const uint8_t *map;
     size_t         len;
+    int            fd;           /* the mapped file, kept open to check its size (with map) */
     mv_info        info;
 };
 
@@ -56,8 +59,21 @@ static int map_file(mv_src *m, mural_error *e)
             posix_madvise(p, m->len, POSIX_MADV_SEQUENTIAL);
         }
     }
-    close(fd);
+    if (m->map) m->fd = fd;
+    else close(fd);
     return rc;
+}
+
+/* 0 if the mapped file still holds every mapped byte.  Reading a page the file no longer
+ * has would raise SIGBUS, so every pass checks first; a file cut during a pass itself is
+ * not caught (doc/sort-last.md). */
+static int still_whole(const mv_src *m, mural_error *e)
+{
+    struct stat st;
+    if (!m->map) return 0;
+    if (fstat(m->fd, &st) != 0 || st.st_size < 0 || (unsigned long long)st.st_size < m->len)
+        return err_set(e, MURAL_EIO, "%s: changed while being read (now shorter)", m->path);
+    return 0;
 }
 
 /* ---- PLY -------------------------------------------------------------------------------- */
@@ -242,7 +258,10 @@ int mv_open(const scene *s, int index, mv_src **out, mural_error *e)
 void mv_close(mv_src *m)
 {
     if (!m) return;
-    if (m->map) munmap((void *)(uintptr_t)m->map, m->len);
+    if (m->map) {
+        munmap((void *)(uintptr_t)m->map, m->len);
+        close(m->fd);
+    }
     mem_free(m);
 }
 
@@ -252,7 +271,10 @@ int mv_pass(mv_src *m, const mv_visitor *v, mural_error *e)
 {
     if (!m || !v) return err_set(e, MURAL_EINVAL, "mv_pass: NULL argument");
     pass p = { m, v, 0, 0, 1, 0, e };
-    if (m->kind != K_BUILTIN) return run(m, &p, e);
+    if (m->kind != K_BUILTIN) {
+        int rc = still_whole(m, e);
+        return rc ? rc : run(m, &p, e);
+    }
     genmesh_visitor g = { &p, v->vertex ? gen_vertex : NULL, v->tri ? gen_tri : NULL };
     return genmesh_visit(m->path, &g, e);
 }

@@ -341,6 +341,36 @@ static int max_index(void *ud, size_t t, const uint32_t v[3], const uint32_t *vn
 
 /* A file rewritten between passes (same length, more records): a later pass must not hand
  * out indices past the counts of mv_open (the shares size their bit sets by them). */
+/* A file cut short after mv_open: reading its lost pages through the mapping would raise
+ * SIGBUS, so the next pass refuses with MURAL_EIO instead (PLY and OBJ). */
+static void test_stream_truncated_file(void **state)
+{
+    (void)state;
+    const char *ply = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                      "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                      "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+    const char *obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    const char *names[2] = { "cut.ply", "cut.obj" }, *text[2] = { ply, obj };
+    for (int f = 0; f < 2; f++) {
+        char path[128];
+        tmp_path(path, sizeof path, names[f]);
+        write_text(path, text[f], strlen(text[f]));
+        scene s;
+        one_mesh(&s, path, SHADE_FLAT);
+        mural_error e = { 0, "" };
+        mv_src *src;
+        assert_int_equal(mv_open(&s, 0, &src, &e), 0);
+        assert_int_equal(truncate(path, 5), 0);
+        size_t most_v = 0;
+        mv_visitor vv = { &most_v, count_vertex, NULL, NULL };
+        assert_int_equal(mv_pass(src, &vv, &e), MURAL_EIO);
+        assert_non_null(strstr(e.msg, "shorter"));
+        assert_int_equal(most_v, 0);
+        mv_close(src);
+        unlink(path);
+    }
+}
+
 static void test_stream_changed_file(void **state)
 {
     (void)state;
@@ -681,6 +711,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_streams_match_loaders),
         cmocka_unit_test(test_stream_errors),
         cmocka_unit_test(test_stream_changed_file),
+    cmocka_unit_test(test_stream_truncated_file),
         cmocka_unit_test(test_shares_bunny),
         cmocka_unit_test(test_shares_builtins_and_obj),
         cmocka_unit_test(test_share_changed_file),
