@@ -356,6 +356,26 @@ static int build_node(build *c, const int lo[3], const int hi[3], int parts, int
     return 0;
 }
 
+/* The builder's scratch (per-slab weights and bounds, maxn slabs) and the tree of `parts`
+ * leaves with their boxes.  0 or MURAL_ENOMEM (then free what there is with
+ * build_scratch_free and part_tree_fini). */
+static int build_scratch(build *c, int maxn, int parts, part_tree *out)
+{
+    c->slab = mem_alloc_array((size_t)maxn, sizeof *c->slab);
+    c->pre = mem_alloc_array((size_t)maxn, sizeof *c->pre);
+    c->suf = mem_alloc_array((size_t)maxn, sizeof *c->suf);
+    int rc = part_tree_alloc(out, parts);
+    if (!rc && !(out->box = mem_calloc((size_t)parts, sizeof *out->box))) rc = MURAL_ENOMEM;
+    return !c->slab || !c->pre || !c->suf || rc ? MURAL_ENOMEM : 0;
+}
+
+static void build_scratch_free(build *c)
+{
+    mem_free(c->slab);
+    mem_free(c->pre);
+    mem_free(c->suf);
+}
+
 int part_kd_volume(const part_bricks *b, const tf1d *tf, int parts, part_tree *out,
                    mural_error *e)
 {
@@ -381,15 +401,8 @@ int part_kd_volume_budget(const part_bricks *b, const tf1d *tf, int parts, doubl
     if (slack > 0)
         c.budget = (1.0 + slack) * (double)b->dim[0] * (double)b->dim[1] * (double)b->dim[2] / parts;
     uint8_t *full = mem_alloc(nb);
-    c.slab = mem_alloc_array((size_t)maxn, sizeof *c.slab);
-    c.pre = mem_alloc_array((size_t)maxn, sizeof *c.pre);
-    c.suf = mem_alloc_array((size_t)maxn, sizeof *c.suf);
-    int rc = part_tree_alloc(out, parts);
-    if (!rc) {
-        out->box = mem_calloc((size_t)parts, sizeof *out->box);
-        if (!out->box) rc = MURAL_ENOMEM;
-    }
-    if (!full || !c.slab || !c.pre || !c.suf || rc) {
+    int rc = build_scratch(&c, maxn, parts, out);
+    if (!full || rc) {
         rc = err_set(e, MURAL_ENOMEM, "kd volume: out of memory");
         goto done;
     }
@@ -406,9 +419,7 @@ int part_kd_volume_budget(const part_bricks *b, const tf1d *tf, int parts, doubl
     for (int l = 0; !rc && l < parts; l++) part_tight_box(b, tf, out->box[l], out->need[l]);
 done:
     mem_free(full);
-    mem_free(c.slab);
-    mem_free(c.pre);
-    mem_free(c.suf);
+    build_scratch_free(&c);
     if (rc) part_tree_fini(out);
     return rc;
 }
@@ -444,23 +455,14 @@ int part_kd_cells(const int n[3], const double *w, int parts, part_tree *out, mu
     c.t = out;
     c.e = e;
     c.w = w;
-    c.slab = mem_alloc_array((size_t)maxn, sizeof *c.slab);
-    c.pre = mem_alloc_array((size_t)maxn, sizeof *c.pre);
-    c.suf = mem_alloc_array((size_t)maxn, sizeof *c.suf);
-    int rc = part_tree_alloc(out, parts);
-    if (!rc) {
-        out->box = mem_calloc((size_t)parts, sizeof *out->box);
-        if (!out->box) rc = MURAL_ENOMEM;
-    }
-    if (!c.slab || !c.pre || !c.suf || rc) {
+    int rc = build_scratch(&c, maxn, parts, out);
+    if (rc) {
         rc = err_set(e, MURAL_ENOMEM, "kd cells: out of memory");
     } else {
         int lo[3] = { 0, 0, 0 }, root;
         rc = build_node(&c, lo, n, parts, &root);
     }
-    mem_free(c.slab);
-    mem_free(c.pre);
-    mem_free(c.suf);
+    build_scratch_free(&c);
     if (rc) part_tree_fini(out);
     return rc;
 }
