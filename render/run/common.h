@@ -15,6 +15,9 @@
 int  run_load_scene(const run_source *src, const run_params *p, scene *s, mural_error *e);
 /* Frames [first, first + count) the params select from the scene's path, clamped; OUT. */
 void run_frame_range(const run_params *p, const scene *s, int *first, int *count);
+/* 1 if the test knob (run_params.fail_rank, fail_after) injects a failure into the nth
+ * task or frame (counting from 1) of rank `rank`. */
+int  run_fail_here(const run_params *p, int rank, int nth);
 /* Image planes of the pieces nodes send for params/scene: IMG_RGBA8 or IMG_RGBAF. */
 unsigned run_piece_planes(const run_params *p, const scene *s);
 /* Receives one run message from src (or COMM_ANY) into *buf; like comm_recv. */

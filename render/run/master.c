@@ -87,6 +87,11 @@ void run_frame_range(const run_params *p, const scene *s, int *first, int *count
     *count = n;
 }
 
+int run_fail_here(const run_params *p, int rank, int nth)
+{
+    return nth == p->fail_after && rank == p->fail_rank;
+}
+
 unsigned run_piece_planes(const run_params *p, const scene *s)
 {
     const renderer *r = renderer_find(p->renderer[0] ? p->renderer : job_default_renderer(s));

@@ -92,7 +92,7 @@ int run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e)
             double c2 = cpu_now(p);
             if (p->exclusive) pthread_mutex_unlock(&turn);
             if (rc) { proto_send_error(c, RUN_MASTER, rc, e); break; }
-            int inject = ++done_tasks == p->fail_after && comm_rank(c) == p->fail_rank;
+            int inject = run_fail_here(p, comm_rank(c), ++done_tasks);
             if (inject && p->fail_mode == 1) piece.len -= (piece.len - 9) / 2;   /* truncate */
             rc = proto_send(c, RUN_COLLECTOR, &piece);
             if (rc) { err_set(e, rc, "cannot reach the collector"); break; }

@@ -201,10 +201,10 @@ static int comp_frame(compositor *k, int f, int nth, wire_buf *b)
 {
     const run_params *p = k->p;
     int me = comm_rank(k->c);
-    if (nth == p->fail_after && me == p->fail_rank && p->fail_mode != 1)
+    if (run_fail_here(p, me, nth) && p->fail_mode != 1)
         return err_set(k->e, MURAL_EPEER, "compositor %d: injected failure in frame %d", me, f);
     int root = (comp_pipe_roles(k->pipe) & COMP_ROLE_ROOT) != 0;
-    if (nth == p->fail_after && me == p->fail_rank && !root)
+    if (run_fail_here(p, me, nth) && !root)
         return err_set(k->e, MURAL_EPROTO, "compositor %d: injected error in frame %d", me, f);
     int order[PART_MAX_PARTS], *op = NULL;
     if (k->is_volume) {
@@ -222,7 +222,7 @@ static int comp_frame(compositor *k, int f, int nth, wire_buf *b)
             wire_put_i32(b, f);
             wire_put_i32(b, 0);
             rc = proto_put_image(b, &out, p->zlib, k->e);
-            if (!rc && nth == p->fail_after && me == p->fail_rank)
+            if (!rc && run_fail_here(p, me, nth))
                 b->len -= (b->len - 9) / 2;              /* fail_mode 1: truncated */
             if (!rc && (rc = proto_send(k->c, RUN_COLLECTOR, b)) != 0)
                 err_set(k->e, rc, "cannot reach the collector");
@@ -295,7 +295,7 @@ int run_comp_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
         if (run_sl_master_quit(c)) goto done;
         rc = comp_frame(&k, first + i, i + 1, &b);
         if (rc && k.stopped) goto done;                 /* the run stopped elsewhere */
-        if (rc && !(i + 1 == p->fail_after && comm_rank(c) == p->fail_rank && p->fail_mode != 1))
+        if (rc && !(run_fail_here(p, comm_rank(c), i + 1) && p->fail_mode != 1))
             proto_send_error(c, RUN_MASTER, rc, e);     /* an injected death is silent */
     }
     if (!rc) {                                          /* wait for the master's stop */

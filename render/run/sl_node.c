@@ -198,7 +198,7 @@ static int frame(node *n, int f, int nth, wire_buf *b)
     if (!rect_empty(rect)) rc = job_render(n->j, f, rect, &in, n->e);
     double c1 = cpu_now(p);
     if (rc) return rc;
-    int inject = nth == p->fail_after && comm_rank(n->c) == p->fail_rank;
+    int inject = run_fail_here(p, comm_rank(n->c), nth);
     /* fail_mode 1 on the rank that streams the frame truncates that piece (below) */
     if (inject && (p->fail_mode != 1 || n->pipe || comm_rank(n->sub) != 0)) {
         image_fini(&in);
@@ -345,7 +345,7 @@ int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
         if (!rc) rc = frame(&n, first + i, i + 1, &b);
         if (!rc) rc = lead_release(&n, i);
         if (rc && n.stopped) goto stopped;              /* the run stopped elsewhere */
-        if (rc && !(i + 1 == p->fail_after && comm_rank(c) == p->fail_rank && p->fail_mode != 1))
+        if (rc && !(run_fail_here(p, comm_rank(c), i + 1) && p->fail_mode != 1))
             proto_send_error(c, RUN_MASTER, rc, e);     /* an injected death is silent */
     }
     if (!rc) {                                          /* wait for the master's stop */
