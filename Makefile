@@ -142,6 +142,6 @@ install: all
 	cp -r doc $(DESTDIR)$(PREFIX)/share/mural/
 
 clean:
-	rm -rf build build-asan build-fuzz
+	rm -rf build build-*/
 
 -include $(shell find $(BUILD) -name '*.d' 2>/dev/null)
