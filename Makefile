@@ -45,7 +45,10 @@ rwildcard = $(foreach d,$(wildcard $(1:=/*)),$(call rwildcard,$d,$2) $(filter $(
 CORE_SRC   := $(sort $(call rwildcard,core,*.c))
 NET_SRC    := $(sort $(call rwildcard,net,*.c))
 RENDER_SRC := $(sort $(call rwildcard,render,*.c))
+TOOLLIB_SRC:= $(sort $(wildcard tools/lib/*.c))
 TOOL_SRC   := $(sort $(wildcard tools/*.c))
+BENCH_SRC  := $(sort $(wildcard tools/bench/*.c))
+TESTTOOL_SRC := $(sort $(wildcard tests/tools/*.c))
 TEST_SRC   := $(sort $(wildcard tests/test_*.c))
 FUZZ_SRC   := $(sort $(wildcard tests/fuzz/fuzz_*.c))
 
@@ -53,9 +56,14 @@ obj = $(patsubst %.c,$(BUILD)/obj/%.o,$(1))
 LIBCORE   := $(BUILD)/libmuralcore.a
 LIBNET    := $(BUILD)/libmuralnet.a
 LIBRENDER := $(BUILD)/libmuralrender.a
+LIBTOOLS  := $(BUILD)/libmuraltools.a
 LIBS      := $(LIBRENDER) $(LIBNET) $(LIBCORE)
+# Programs, test drivers and benchmarks also link the tools' helpers (tools/lib/).
+PLIBS     := $(LIBTOOLS) $(LIBS)
 
 TOOLS  := $(patsubst tools/%.c,$(BUILD)/bin/%,$(TOOL_SRC))
+BENCHES:= $(patsubst tools/bench/%.c,$(BUILD)/bench/%,$(BENCH_SRC))
+TESTTOOLS := $(patsubst tests/tools/%.c,$(BUILD)/tests/tools/%,$(TESTTOOL_SRC))
 TESTS  := $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 REPLAY := $(patsubst tests/fuzz/%.c,$(BUILD)/replay/%,$(FUZZ_SRC))
 FUZZERS:= $(patsubst tests/fuzz/%.c,$(BUILD)/fuzz/%,$(FUZZ_SRC))
@@ -64,7 +72,7 @@ FUZZERS:= $(patsubst tests/fuzz/%.c,$(BUILD)/fuzz/%,$(FUZZ_SRC))
 .SECONDARY:
 Q = $(if $(V),,@)
 
-.PHONY: all test unit-test asan-test fuzz bench demo install clean deps check
+.PHONY: all benches test unit-test asan-test fuzz bench demo install clean deps check
 all: $(LIBS) $(TOOLS)
 	@echo "mural: built in $(BUILD)/ (OSMesa backend: $(if $(filter 1,$(OSMESA)),yes,no))"
 
@@ -82,22 +90,34 @@ endef
 $(eval $(call mklib,$(LIBCORE),$(CORE_SRC)))
 $(eval $(call mklib,$(LIBNET),$(NET_SRC)))
 $(eval $(call mklib,$(LIBRENDER),$(RENDER_SRC)))
+$(eval $(call mklib,$(LIBTOOLS),$(TOOLLIB_SRC)))
 
-$(BUILD)/bin/%: $(BUILD)/obj/tools/%.o $(LIBS)
+$(BUILD)/bin/%: $(BUILD)/obj/tools/%.o $(PLIBS)
 	@mkdir -p $(dir $@)
 	$(if $(V),,@echo "  LD  $@")
-	$(Q)$(CC) $(LDFLAGS) -o $@ $< $(LIBS) $(LDLIBS)
+	$(Q)$(CC) $(LDFLAGS) -o $@ $< $(PLIBS) $(LDLIBS)
 
-$(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(LIBS)
+$(BUILD)/bench/%: $(BUILD)/obj/tools/bench/%.o $(PLIBS)
 	@mkdir -p $(dir $@)
 	$(if $(V),,@echo "  LD  $@")
-	$(Q)$(CC) $(LDFLAGS) -o $@ $< $(LIBS) -lcmocka $(LDLIBS)
+	$(Q)$(CC) $(LDFLAGS) -o $@ $< $(PLIBS) $(LDLIBS)
+
+# Test drivers that run as tasks (tests/tools/): never installed, never in build/bin.
+$(BUILD)/tests/tools/%: $(BUILD)/obj/tests/tools/%.o $(PLIBS)
+	@mkdir -p $(dir $@)
+	$(if $(V),,@echo "  LD  $@")
+	$(Q)$(CC) $(LDFLAGS) -o $@ $< $(PLIBS) $(LDLIBS)
+
+$(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(PLIBS)
+	@mkdir -p $(dir $@)
+	$(if $(V),,@echo "  LD  $@")
+	$(Q)$(CC) $(LDFLAGS) -o $@ $< $(PLIBS) -lcmocka $(LDLIBS)
 
 # Fuzz targets linked to a plain main() that replays files: part of `make test`.
-$(BUILD)/replay/%: $(BUILD)/obj/tests/fuzz/%.o $(BUILD)/obj/tests/fuzz/replay_main.o $(LIBS)
+$(BUILD)/replay/%: $(BUILD)/obj/tests/fuzz/%.o $(BUILD)/obj/tests/fuzz/replay_main.o $(PLIBS)
 	@mkdir -p $(dir $@)
 	$(if $(V),,@echo "  LD  $@")
-	$(Q)$(CC) $(LDFLAGS) -o $@ $^ $(LIBS) $(LDLIBS)
+	$(Q)$(CC) $(LDFLAGS) -o $@ $(filter %.o,$^) $(PLIBS) $(LDLIBS)
 
 $(BUILD)/obj/tests/fuzz/replay_main.o: tests/fuzz/replay_main.c
 	@mkdir -p $(dir $@)
@@ -106,11 +126,11 @@ $(BUILD)/obj/tests/fuzz/replay_main.o: tests/fuzz/replay_main.c
 deps:
 	@bash scripts/deps.sh
 
-unit-test: $(TESTS) $(REPLAY) $(TOOLS)
+unit-test: $(TESTS) $(REPLAY) $(TOOLS) $(TESTTOOLS)
 	@bash scripts/run-tests.sh $(BUILD) unit
 
 test: deps
-	@$(MAKE) --no-print-directory all $(TESTS) $(REPLAY)
+	@$(MAKE) --no-print-directory all $(TESTS) $(TESTTOOLS) $(REPLAY)
 	@bash scripts/run-tests.sh $(BUILD) all
 
 check: test
@@ -124,12 +144,14 @@ fuzz: deps
 	  SANITIZER=address,undefined EXTRA_CFLAGS=-fsanitize=fuzzer-no-link $(patsubst tests/fuzz/%.c,build-fuzz/fuzz/%,$(FUZZ_SRC))
 	@bash scripts/fuzz.sh build-fuzz $(FUZZ_SECONDS)
 
-$(BUILD)/fuzz/%: $(BUILD)/obj/tests/fuzz/%.o $(LIBS)
+$(BUILD)/fuzz/%: $(BUILD)/obj/tests/fuzz/%.o $(PLIBS)
 	@mkdir -p $(dir $@)
 	$(if $(V),,@echo "  LD  $@")
-	$(Q)$(CC) $(LDFLAGS) -fsanitize=fuzzer -o $@ $< $(LIBS) $(LDLIBS)
+	$(Q)$(CC) $(LDFLAGS) -fsanitize=fuzzer -o $@ $< $(PLIBS) $(LDLIBS)
 
-bench: deps all
+benches: $(BENCHES)
+
+bench: deps all benches
 	@bash scripts/bench.sh $(BUILD)
 
 demo: deps all

@@ -29,7 +29,7 @@
 int obj_parse(const uint8_t *buf, size_t len, const char *name, mesh *out, mural_error *e);
 
 /* The parser in callback form, for readers that must not hold the whole mesh (a sort-last
- * node keeping its share, render/meshvisit.h).  Each callback gets the line of the statement,
+ * node keeping its share, render/scene/meshvisit.h).  Each callback gets the line of the statement,
  * returns 0 to go on or an error code (having set e) to stop the parse with it; any may be
  * NULL.  vertex: the i-th "v" statement (rgb NULL without the colour extension; floats as
  * written); normal: the i-th "vn"; tri: one triangle of a face after the fan triangulation,

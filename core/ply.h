@@ -30,7 +30,7 @@ enum { PLY_ASCII = 0, PLY_BINARY_LE = 1, PLY_BINARY_BE = 2 };
 int ply_parse(const uint8_t *buf, size_t len, const char *name, mesh *out, mural_error *e);
 
 /* The parser in callback form, for readers that must not hold the whole mesh (a sort-last
- * node keeping its share, render/meshvisit.h).  Each callback returns 0 to go on or an error
+ * node keeping its share, render/scene/meshvisit.h).  Each callback returns 0 to go on or an error
  * code (having set e) to stop the parse with that code; any may be NULL.  begin comes once
  * after the header: nverts vertex records, nfaces face records, whether the records carry
  * normals and colours.  vertex comes once per vertex record in file order (nrm / col NULL

@@ -1,5 +1,5 @@
 /* The scene: what one frame sequence renders.  Loaded from a small text file (format in
- * doc/scene-format.md) or built in code (render/scenes.c has the built-in scenes).
+ * doc/scene-format.md) or built in code (render/scene/scenes.c has the built-in scenes).
  *
  * It names meshes and volumes by path (relative paths are relative to the scene file's
  * folder) and does not load them: each node loads what it needs (all of a mesh for

@@ -75,7 +75,7 @@ const renderer *renderer_at(int i);
  * with detail in e. */
 int renderer_check_args(const camera *cam, int width, int height, img_rect tile, mural_error *e);
 
-/* The entries, defined one per file (render/raster/raster.c, render/osmesa.c, ...). */
+/* The entries, defined one per file (render/raster/raster.c, render/osmesa/osmesa.c, ...). */
 extern const renderer renderer_raster;
 extern const renderer renderer_osmesa;
 extern const renderer renderer_volume;     /* render/volume/entry.c */

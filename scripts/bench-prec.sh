@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Error against time for the wire precision and zlib level of sort-last pieces (issue 6; a
-# benchmark, not a test).  Runs build/bin/mural-bench-prec (converters, then every
+# benchmark, not a test).  Runs build/bench/mural-bench-prec (converters, then every
 # compositing strategy on the built-in volume's P = 4 pieces at precision float|half|u8 x
 # zlib off|1|6, in one process, one run) and writes doc/bench/sortlast-zprec.csv, the
 # stdout table doc/bench/sortlast-zprec.txt and the chart doc/bench/sortlast-zprec.png.
@@ -10,6 +10,7 @@
 set -eu
 here=$(cd "$(dirname "$0")/.." && pwd)
 bin=$here/build/bin
+bench=$here/build/bench
 out=$here/doc/bench
 reps=7
 while [ $# -gt 0 ]; do
@@ -19,11 +20,11 @@ while [ $# -gt 0 ]; do
     *) sed -n '2,10p' "$0" >&2; exit 2;;
   esac
 done
-[ -x "$bin/mural-bench-prec" ] || { echo "bench-prec: $bin/mural-bench-prec missing (run make -j2)" >&2; exit 1; }
+[ -x "$bench/mural-bench-prec" ] || { echo "bench-prec: $bin/mural-bench-prec missing (run make -j2 benches)" >&2; exit 1; }
 work=$(mktemp -d /tmp/zprec.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 t0=$(date +%s)
-flock /tmp/mural-bench.lock timeout 110 "$bin/mural-bench-prec" -c "$work/sortlast-zprec.csv" "$reps" \
+flock /tmp/mural-bench.lock timeout 110 "$bench/mural-bench-prec" -c "$work/sortlast-zprec.csv" "$reps" \
   | tee "$work/sortlast-zprec.txt"
 mkdir -p "$out"
 cp "$work/sortlast-zprec.csv" "$work/sortlast-zprec.txt" "$out/"

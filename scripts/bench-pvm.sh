@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Mural against PVM 3: runs build/bin/mural-bench-net and scripts/pvm/pvm-bench.c (the same
+# Mural against PVM 3: runs build/bench/mural-bench-net and scripts/pvm/pvm-bench.c (the same
 # round trips, bandwidths and spawns with pvm_send/pvm_recv, default and direct routes) one
 # after the other on this machine and prints Mural/PVM ratios.  Needs Debian's pvm and
 # pvm-dev; prints a message and exits 0 when they are missing or a pvmd of this user is
@@ -26,7 +26,7 @@ trap cleanup EXIT
 cc -O2 -o "$work/pvm-bench" "$here/scripts/pvm/pvm-bench.c" -lpvm3 || { echo "bench-pvm: build failed"; exit 1; }
 printf '* ep=%s\n%s\n' "$work" "$(hostname)" > "$work/hostfile"
 echo "== mural-bench-net"
-timeout 900 "$build/bin/mural-bench-net" --kv > "$work/mural.txt" || { cat "$work/mural.txt"; exit 1; }
+timeout 900 "$build/bench/mural-bench-net" --kv > "$work/mural.txt" || { cat "$work/mural.txt"; exit 1; }
 grep -v '^mural ' "$work/mural.txt"
 (echo quit | timeout 30 pvm "$work/hostfile" > /dev/null 2>&1) && started=1
 echo "== pvm-bench (PVM $(dpkg-query -W -f="\${Version}" pvm 2>/dev/null))"

@@ -30,6 +30,7 @@ set -u
 here=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:-build}
 bin=$(cd "$here/$build/bin" 2>/dev/null && pwd) || { echo "bench-sortfirst: no $build/bin (make first)" >&2; exit 2; }
+bench=$(cd "$here/$build/bench" 2>/dev/null && pwd) || { echo "bench-sortfirst: no $build/bench (make benches first)" >&2; exit 2; }
 out=${OUT:-$here/doc/bench}
 frames=${FRAMES:-12}
 ps=${PS:-"1 2 4 8"}
@@ -40,7 +41,7 @@ zlevel=${ZLIB:-6}
 rate=${RATE:-1gbit}
 budget=${BUDGET:-540}
 gran=${GRAN:-16}
-for t in python3 "$bin/mural" "$bin/murald" "$bin/mural-node" "$bin/mural-bench-tcp"; do
+for t in python3 "$bin/mural" "$bin/murald" "$bin/mural-node" "$bench/mural-bench-tcp"; do
   command -v "$t" >/dev/null || { echo "bench-sortfirst: needs $t" >&2; exit 2; }
 done
 maxp=1; for p in $ps; do [ "$p" -gt "$maxp" ] && maxp=$p; done
@@ -151,13 +152,13 @@ in_net() {
 tcp_baseline() {
   local net=$1 mbs
   if [ "$net" = loopback ]; then
-    mbs=$("$bin/mural-bench-tcp" --mib 256 | sed -n 's/^tcp: .*: \([0-9.]*\) MB\/s$/\1/p')
+    mbs=$("$bench/mural-bench-tcp" --mib 256 | sed -n 's/^tcp: .*: \([0-9.]*\) MB\/s$/\1/p')
   else
-    ip netns exec muraltb-h1 setsid timeout 30 "$bin/mural-bench-tcp" --listen 10.250.0.1:7499 \
+    ip netns exec muraltb-h1 setsid timeout 30 "$bench/mural-bench-tcp" --listen 10.250.0.1:7499 \
       > "$WORK/tcp-listen.out" &
     local lp=$!
     PIDS+=("$lp")
-    mbs=$(ip netns exec muraltb-h2 timeout 30 "$bin/mural-bench-tcp" --send 10.250.0.1:7499 --mib 64 |
+    mbs=$(ip netns exec muraltb-h2 timeout 30 "$bench/mural-bench-tcp" --send 10.250.0.1:7499 --mib 64 |
           sed -n 's/^tcp: .*: \([0-9.]*\) MB\/s$/\1/p')
     [ -n "$mbs" ] || kill -TERM -- "-$lp" 2>/dev/null
     wait "$lp" 2>/dev/null

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Sort-last benchmark (issue 6; a benchmark, not a test).  Writes doc/bench/sortlast-*.csv and
 # the gnuplot charts doc/bench/sortlast-*.png:
-#   (a) compose:   build/bin/mural-bench-compose -l (P = 2, 4, 8 threads of one process;
+#   (a) compose:   build/bench/mural-bench-compose -l (P = 2, 4, 8 threads of one process;
 #                  512^2, 1024^2, 2048^2; every strategy and wire codec): CPU and wall time of
 #                  one composite, bytes sent per rank, and the theoretical minimum bytes;
 #   (b) e2e:       `mural render volume --mode sort-last` across real daemons, P = 2, 4, 8,
@@ -28,6 +28,7 @@ set -eu
 if [ -z "${SLB_BOUNDED:-}" ]; then SLB_BOUNDED=1 exec timeout 510 "$0" "$@"; fi
 here=$(cd "$(dirname "$0")/.." && pwd)
 bin=$here/build/bin
+bench=$here/build/bench
 out=$here/doc/bench
 reps=2 frames=10 netns=1
 while [ $# -gt 0 ]; do
@@ -38,7 +39,8 @@ while [ $# -gt 0 ]; do
     *) sed -n '2,22p' "$0" >&2; exit 2;;
   esac
 done
-for t in mural murald mural-node mural-render mural-imgdiff mural-bench-compose; do
+[ -x "$bench/mural-bench-compose" ] || { echo "bench-sortlast: $bench/mural-bench-compose missing (run make benches)" >&2; exit 1; }
+for t in mural murald mural-node mural-render mural-imgdiff; do
   [ -x "$bin/$t" ] || { echo "bench-sortlast: $bin/$t missing (run make -j2)" >&2; exit 1; }
 done
 if [ "$netns" = 1 ] && { [ "$(id -u)" != 0 ] || ! command -v ip > /dev/null; }; then
@@ -65,7 +67,7 @@ t_start=$(date +%s)
 
 # ---- (a) compositing in one process ----
 echo "(a) mural-bench-compose -l $reps" >&2
-flock "$lock" timeout 300 "$bin/mural-bench-compose" -l "$reps" > "$work/compose.csv"
+flock "$lock" timeout 300 "$bench/mural-bench-compose" -l "$reps" > "$work/compose.csv"
 # every CSV is written in $work and copied to $out only when the whole run has succeeded,
 # so a run stopped by the bound or a failure leaves the previous results intact
 cp "$work/compose.csv" "$work/sortlast-compose.csv"

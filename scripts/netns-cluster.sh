@@ -13,6 +13,7 @@ P=${MURAL_NETNS:-mural}
 run=${MURAL_RUN:-/tmp/mural-${USER:-$(id -un)}}/netns-$P
 here=$(cd "$(dirname "$0")/.." && pwd)
 bin=${MURAL_BIN:-$here/build/bin}
+progs=${MURAL_PROGRAMS:-$bin}   # the program directory the daemons spawn from
 need_root() {
   if [ "$(id -u)" != 0 ] || ! command -v ip > /dev/null; then
     echo "netns-cluster: needs root and iproute2; skipped" >&2; exit 77
@@ -50,7 +51,7 @@ up)
     ip -n "$ns" link set eth0 up
     ip netns exec "$ns" tc qdisc add dev eth0 root tbf rate "$rate" burst 256kb latency 50ms
     ip netns exec "$ns" "$bin/murald" --bind "$addr" --port 7421 --secret "$run/secret" \
-      --programs "$bin" --pidfile "$run/murald-$k.pid" --log "$run/murald-$k.log"
+      --programs "$progs" --pidfile "$run/murald-$k.pid" --log "$run/murald-$k.log"
     echo "$addr:7421 slots=2" >> "$run/hosts"
   done
   for k in $(seq 0 $((n - 1))); do

@@ -10,7 +10,7 @@
 # About 2-3 minutes on a 2-core machine.
 set -eu
 build=${1:-build}
-bench="$build/bin/mural-bench-volume"
+bench="$build/bench/mural-bench-volume"
 [ -x "$bench" ] || { echo "sweep-volume: $bench not built (run make)" >&2; exit 1; }
 csv=doc/volume-sweep.csv
 png=doc/volume-sweep.png
@@ -58,7 +58,7 @@ echo "sweep-volume: wrote $png"
 
 # The issue asks the same run to print the rasterizer's throughput against OSMesa's on the same
 # mesh at 1024x1024, for a small mesh and a 4-million-triangle one (ratio, triangles/s).
-if [ -x "$build/bin/mural-bench-raster" ]; then
+if [ -x "$build/bench/mural-bench-raster" ]; then
   echo "== rasterizer against OSMesa (mural-bench-raster)"
-  "$build/bin/mural-bench-raster"
+  "$build/bench/mural-bench-raster"
 fi

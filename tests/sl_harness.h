@@ -6,9 +6,9 @@
 
 #include "core/clock.h"
 #include "net/comm_local.h"
-#include "render/job.h"
-#include "render/load.h"
-#include "render/loadvol.h"
+#include "render/scene/job.h"
+#include "render/scene/load.h"
+#include "render/scene/loadvol.h"
 #include "render/partition/partition.h"
 #include "render/run/run.h"
 

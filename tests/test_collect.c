@@ -1,5 +1,5 @@
-/* Tests for the collector's frame assembler (render/collect.h). */
-#include "render/collect.h"
+/* Tests for the collector's frame assembler (render/run/assemble.h). */
+#include "render/run/assemble.h"
 #include "core/image.h"
 #include "core/mem.h"
 

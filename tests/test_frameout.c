@@ -1,5 +1,5 @@
-/* Tests for frame file names (render/frameout.h). */
-#include "render/frameout.h"
+/* Tests for frame file names (tools/lib/frameout.h). */
+#include "tools/lib/frameout.h"
 
 #include <stdio.h>
 #include <stdlib.h>

@@ -1,7 +1,7 @@
-/* Tests of the procedural volumes (render/genvol.h) and of loading the volumes a scene names
- * (render/loadvol.h): builtin, NRRD files through core/nrrd.h, sub-boxes, errors. */
-#include "render/genvol.h"
-#include "render/loadvol.h"
+/* Tests of the procedural volumes (render/scene/genvol.h) and of loading the volumes a scene names
+ * (render/scene/loadvol.h): builtin, NRRD files through core/nrrd.h, sub-boxes, errors. */
+#include "render/scene/genvol.h"
+#include "render/scene/loadvol.h"
 #include "core/scene.h"
 
 #include <math.h>

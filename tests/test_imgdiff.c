@@ -1,8 +1,8 @@
-/* Tests of image comparison (render/imgdiff.c) and image files by extension
- * (render/imgfile.c).  Expected statistics are worked out by hand from the planted
+/* Tests of image comparison (tools/lib/imgdiff.c) and image files by extension
+ * (tools/lib/imgfile.c).  Expected statistics are worked out by hand from the planted
  * differences. */
-#include "render/imgdiff.h"
-#include "render/imgfile.h"
+#include "tools/lib/imgdiff.h"
+#include "tools/lib/imgfile.h"
 
 #include <math.h>
 #include <stdio.h>

@@ -1,5 +1,5 @@
-/* Tests for the mesh streams (render/meshvisit.h) and the sort-last mesh shares
- * (render/meshshare.h).
+/* Tests for the mesh streams (render/scene/meshvisit.h) and the sort-last mesh shares
+ * (render/scene/meshshare.h).
  *
  * Streams: the records a pass visits, put together here by the loaders' documented rules
  * (vertex records in order; for OBJ meshes with a normal on every corner, one vertex per
@@ -9,7 +9,7 @@
  *
  * Shares: for P = 2..8 on the bunny (Gouraud, no normals in the file: normals computed), a
  * builtin with colours and no normals, a builtin with normals and an OBJ split by normal, the
- * nodes' triangles are every triangle of the whole mesh (render/load.h, normals included)
+ * nodes' triangles are every triangle of the whole mesh (render/scene/load.h, normals included)
  * exactly once, each in the leaf that holds its first vertex's cell, in order, every corner's
  * position, normal and colour bit-identical; every node holds less than the whole mesh.
  * Bad files fail the scan and the share load with the loaders' messages. */
@@ -19,10 +19,10 @@
 #include "core/obj.h"
 #include "core/ply.h"
 #include "core/scene.h"
-#include "render/genmesh.h"
-#include "render/load.h"
-#include "render/meshshare.h"
-#include "render/meshvisit.h"
+#include "render/scene/genmesh.h"
+#include "render/scene/load.h"
+#include "render/scene/meshshare.h"
+#include "render/scene/meshvisit.h"
 #include "render/partition/partition.h"
 
 #include <fcntl.h>

@@ -1,11 +1,11 @@
-/* Tests of the OSMesa backend (render/osmesa.c): its tiles against its own full frame, the
+/* Tests of the OSMesa backend (render/osmesa/osmesa.c): its tiles against its own full frame, the
  * clear-pixel and depth conventions, and agreement with the software rasterizer on lit test
  * meshes (at least 99% of pixels within 2/255).  Skipped when OSMesa was not built. */
 #include "render/renderer.h"
-#include "render/osmesa.h"
-#include "render/scenes.h"
-#include "render/load.h"
-#include "render/imgdiff.h"
+#include "render/osmesa/osmesa.h"
+#include "render/scene/scenes.h"
+#include "render/scene/load.h"
+#include "tools/lib/imgdiff.h"
 
 #include <math.h>
 #include <string.h>

@@ -10,8 +10,8 @@
  *  - the counters: a tile with no geometry sets up no triangle and shades no vertex, a second
  *    call with the same camera shades nothing, another camera shades every vertex again. */
 #include "render/raster/raster.h"
-#include "render/scenes.h"
-#include "render/load.h"
+#include "render/scene/scenes.h"
+#include "render/scene/load.h"
 #include "core/mem.h"
 
 #include <math.h>

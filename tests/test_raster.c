@@ -1,11 +1,11 @@
 /* Tests of the software rasterizer (render/raster/) and the shared vertex stage
- * (render/shade.c): shared-edge coverage, tiles against the full frame, depth, thread-count
+ * (render/raster/shade.c): shared-edge coverage, tiles against the full frame, depth, thread-count
  * independence, degenerate input, near-plane clipping with perspective-correct colour,
  * culling.  Expected values come from independent double-precision geometry (point-in-polygon,
  * ray casting, the projection formula), never from the rasterizer itself. */
 #include "render/raster/raster.h"
-#include "render/scenes.h"
-#include "render/load.h"
+#include "render/scene/scenes.h"
+#include "render/scene/load.h"
 #include "core/mem.h"
 
 #include <math.h>

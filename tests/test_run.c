@@ -1,11 +1,11 @@
 /* Whole runs in one process: the master, the collector and P render nodes as threads over
- * net/comm_local, checked against the single-node reference (render/job.h) frame by frame.
+ * net/comm_local, checked against the single-node reference (render/scene/job.h) frame by frame.
  * Sort-first frames must be bit-identical for every balancer and P, also when a node dies
  * mid-run; bad pieces are rejected without harming a frame. */
 #include "net/comm_local.h"
-#include "render/job.h"
+#include "render/scene/job.h"
 #include "render/run/run.h"
-#include "render/scenes.h"
+#include "render/scene/scenes.h"
 #include "render/run/estimate.h"
 #include "core/clock.h"
 

@@ -1,6 +1,6 @@
 /* Whole sort-last runs in one process: the master, the collector and P render nodes as
  * threads over net/comm_local, checked frame by frame against the single-node render of
- * render/job.h (the same path mural-render takes).  Meshes must be bit-identical for every
+ * render/scene/job.h (the same path mural-render takes).  Meshes must be bit-identical for every
  * compositing strategy and P; volumes within 1/255 per channel, also with the eye inside the
  * volume and exactly on a cut plane; volume nodes hold their need and ghost layer only, mesh
  * nodes their share; the wire precision knob stays within its documented error; a node that

@@ -1,9 +1,9 @@
-/* Tests of the built-in data: procedural meshes (render/genmesh.c), built-in scenes
- * (render/scenes.c), mesh loading by path (render/load.c) and the renderer table
- * (render/select.c). */
-#include "render/genmesh.h"
-#include "render/scenes.h"
-#include "render/load.h"
+/* Tests of the built-in data: procedural meshes (render/scene/genmesh.c), built-in scenes
+ * (render/scene/scenes.c), mesh loading by path (render/scene/load.c) and the renderer table
+ * (render/renderer.c). */
+#include "render/scene/genmesh.h"
+#include "render/scene/scenes.h"
+#include "render/scene/load.h"
 #include "render/renderer.h"
 
 #include <math.h>

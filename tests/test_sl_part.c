@@ -4,8 +4,8 @@
 #include "core/mem.h"
 #include "core/scene.h"
 #include "render/compose/compose.h"
-#include "render/meshshare.h"
-#include "render/loadvol.h"
+#include "render/scene/meshshare.h"
+#include "render/scene/loadvol.h"
 #include "render/partition/partition.h"
 #include "render/run/common.h"
 

@@ -3,7 +3,7 @@
  * each rank rasterises only its triangles (render/raster/) and crops to its screen bounding
  * rectangle; every compositing strategy must give a frame bit-identical to the rasteriser
  * drawing the whole scene, P = 2, 3, 5, 8.  Volumes: the built-in "volume" scene is cut by
- * the content-balanced kd tree, each rank ray-casts only its box (render/volume.h), and
+ * the content-balanced kd tree, each rank ray-casts only its box (render/volume/volume.h), and
  * every strategy composites in the visibility order from the tree and the eye; the frame
  * must match the whole-volume render to float rounding, with the eye outside the volume,
  * inside it, and exactly on a cut plane. */
@@ -16,12 +16,12 @@
 #include "net/comm.h"
 #include "net/comm_local.h"
 #include "render/compose/compose.h"
-#include "render/load.h"
+#include "render/scene/load.h"
 #include "render/partition/partition.h"
 #include "render/renderer.h"
-#include "render/scenes.h"
-#include "render/loadvol.h"
-#include "render/volume.h"
+#include "render/scene/scenes.h"
+#include "render/scene/loadvol.h"
+#include "render/volume/volume.h"
 
 #include <math.h>
 #include <string.h>

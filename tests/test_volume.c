@@ -1,10 +1,10 @@
-/* Tests of the volume ray caster (render/volume.h): sub-boxes composited front to back equal
+/* Tests of the volume ray caster (render/volume/volume.h): sub-boxes composited front to back equal
  * the whole volume (the lattice rule), tiles and thread counts change no bit, and the
  * renderer-table entry.  Expected values come from properties that hold independently of
  * the implementation.  Accuracy tests are in tests/test_volume_accuracy.c. */
 #include "render/renderer.h"
-#include "render/scenes.h"
-#include "render/loadvol.h"
+#include "render/scene/scenes.h"
+#include "render/scene/loadvol.h"
 
 #include "tests/volume_fixtures.h"
 

@@ -1,4 +1,4 @@
-/* Accuracy tests of the volume ray caster (render/volume.h): opacity correction on a
+/* Accuracy tests of the volume ray caster (render/volume/volume.h): opacity correction on a
  * homogeneous slab against 1 - (1 - a)^(L / ref_step), the early-termination bound,
  * skipping bit-exact, sample types and reference mode agreeing, degenerate input, the
  * screen rectangle. */

@@ -4,8 +4,8 @@
 #ifndef MURAL_TESTS_VOLUME_FIXTURES_H
 #define MURAL_TESTS_VOLUME_FIXTURES_H
 
-#include "render/genvol.h"
-#include "render/volume.h"
+#include "render/scene/genvol.h"
+#include "render/volume/volume.h"
 #include "core/mem.h"
 
 #include <math.h>

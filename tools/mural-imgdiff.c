@@ -1,7 +1,7 @@
 /* mural-imgdiff: compares two images (RMSE, PSNR, max abs difference, differing pixels) and
- * exits by a threshold, for scripts and tests.  The numbers come from render/imgdiff.c. */
-#include "render/imgdiff.h"
-#include "render/imgfile.h"
+ * exits by a threshold, for scripts and tests.  The numbers come from tools/lib/imgdiff.c. */
+#include "tools/lib/imgdiff.h"
+#include "tools/lib/imgfile.h"
 
 #include <errno.h>
 #include <math.h>

@@ -1,12 +1,12 @@
 /* mural-render: one node, no network.  Renders a frame of a scene (a built-in scene name or a
  * scene file) with one renderer and writes it as an image: the reference every parallel
  * result is compared with.  Argument parsing and wiring only; the work is in render/ (the
- * same render/job.c path the cluster nodes use, so the bytes match theirs). */
+ * same render/scene/job.c path the cluster nodes use, so the bytes match theirs). */
 #include "render/renderer.h"
-#include "render/scenes.h"
-#include "render/job.h"
-#include "render/imgfile.h"
-#include "render/osmesa.h"
+#include "render/scene/scenes.h"
+#include "render/scene/job.h"
+#include "tools/lib/imgfile.h"
+#include "render/osmesa/osmesa.h"
 #include "core/ppm.h"
 #include "core/clock.h"
 

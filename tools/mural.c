@@ -13,10 +13,10 @@
 #include "core/mem.h"
 #include "net/comm_vm.h"
 #include "net/task.h"
-#include "render/frameout.h"
-#include "render/imgfile.h"
+#include "tools/lib/frameout.h"
+#include "tools/lib/imgfile.h"
 #include "render/run/run.h"
-#include "render/scenes.h"
+#include "render/scene/scenes.h"
 
 #define RANKS_TAG 100
 

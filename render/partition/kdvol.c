@@ -341,7 +341,7 @@ static int build_node(build *c, const int lo[3], const int hi[3], int parts, int
                        parts, hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], b->brick);
     n->axis = axis;
     /* the plane half way between sample layers cut-1 and cut, where the volume renderer
-     * puts the boundary between boxes (render/volume.h, face()) */
+     * puts the boundary between boxes (render/volume/volume.h, face()) */
     n->cut = (double)cut * b->brick - 0.5;
     int lo2[3] = { lo[0], lo[1], lo[2] }, hi2[3] = { hi[0], hi[1], hi[2] };
     hi2[axis] = cut;

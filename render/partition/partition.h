@@ -11,7 +11,7 @@
  *
  * Coordinates: a volume tree works in voxel index space.  Brick b on an axis covers cells
  * [b*B, (b+1)*B) i.e. samples b*B .. (b+1)*B inclusive.  A leaf's box is the half-open
- * sample range [lo, hi) it owns; as in the volume renderer (render/volume.h) it owns the
+ * sample range [lo, hi) it owns; as in the volume renderer (render/volume/volume.h) it owns the
  * region between the planes half way between sample layers, [lo - 1/2, hi - 1/2) in index
  * space (clipped to [0, dim-1]), so a cut between boxes [.., c) and [c, ..) is the plane
  * at index c - 1/2 (part_node.cut).  Rendering that region reads samples lo-1 .. hi: the
@@ -111,7 +111,7 @@ int  part_kd_volume_budget(const part_bricks *b, const tf1d *tf, int parts, doub
                            part_tree *out, mural_error *e);
 
 /* Content-balanced kd tree over a grid of n[0] x n[1] x n[2] cells (x fastest) with weight
- * w[cell] >= 0 each (a mesh's vertex counts, render/meshshare.h): the cuts of
+ * w[cell] >= 0 each (a mesh's vertex counts, render/scene/meshshare.h): the cuts of
  * part_kd_volume (same axis choice, balance and tie rules, no budget) on cell boundaries.
  * OUT: *out, out->box per leaf in cells, half-open [lo, hi); a cut between cells c-1 and c
  * has part_node.cut = c - 1/2.  Errors: MURAL_EINVAL (n outside 1..PART_MAX_CELLS, negative

@@ -17,7 +17,7 @@
  *    combinations of its vertices) and all their window coordinates lie more than a pixel
  *    left of the tile; their candidate-pixel box (render/raster/setup.c) is empty in the tile
  *    and setup emits nothing.
- * Exactness against rounding: the projected vertices are computed in float (render/shade.c:
+ * Exactness against rounding: the projected vertices are computed in float (render/raster/shade.c:
  * clip = mvp * p, four products and three sums); each component then differs from the exact
  * product by at most gamma * sum_j |mvp_ij| |p_j| (gamma = 5e-7 > 4u/(1-4u), u = 2^-24, plus
  * 1e-30 for underflow), bounded over the box by E_i.  A group is skipped only when

@@ -88,7 +88,7 @@ typedef struct rcull {
 RASTER_HIDDEN int  raster_cull_build(const mesh *m, rcull *c);
 RASTER_HIDDEN void raster_cull_fini(rcull *c);            /* accepts a zeroed rcull */
 /* 1 when no triangle of g can produce a fragment in su->tile under the mesh's model-view-
- * projection mvp (the same matrix render/shade.c uses), so the group may be skipped; 0 when
+ * projection mvp (the same matrix render/raster/shade.c uses), so the group may be skipped; 0 when
  * it may (the proof is in cull.c). */
 RASTER_HIDDEN int  raster_cull_group(const rgroup *g, mat4 mvp, const rsetup *su);
 

@@ -18,7 +18,7 @@
  * once. */
 #include "render/raster/raster.h"
 #include "render/raster/internal.h"
-#include "render/shade.h"
+#include "render/raster/shade.h"
 #include "core/mem.h"
 
 #include <string.h>

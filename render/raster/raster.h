@@ -4,7 +4,7 @@
  * so tiles and thread counts never change a bit):
  *   0. culling: groups of triangles whose transformed bounding box proves they cannot touch
  *      the tile are skipped (render/raster/cull.c);
- *   1. vertices: render/shade.c transforms to clip space and lights the vertices the
+ *   1. vertices: render/raster/shade.c transforms to clip space and lights the vertices the
  *      surviving groups use, unless the previous call with the same camera matrices and
  *      frame size already did (a per-state vertex cache);
  *   2. setup, in fixed chunks of triangles (in parallel): clip in homogeneous space against

@@ -1,12 +1,12 @@
 /* The collector role: frame layouts come from the master, pieces from the nodes in any
  * order (a piece for a frame whose layout is still on its way is held back); each piece is
- * decoded and checked (render/collect.h) and acknowledged to the master (M_GOT), or reported
+ * decoded and checked (render/run/assemble.h) and acknowledged to the master (M_GOT), or reported
  * (M_BAD) so the master has it rendered again; a complete frame is finished into output
- * pixels (render/job.h job_finish, the same code as mural-render) and sent to the master. */
+ * pixels (render/scene/job.h job_finish, the same code as mural-render) and sent to the master. */
 #include "render/run/common.h"
 #include "core/mem.h"
-#include "render/collect.h"
-#include "render/job.h"
+#include "render/run/assemble.h"
+#include "render/scene/job.h"
 
 #include <string.h>
 

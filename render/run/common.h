@@ -6,7 +6,7 @@
 
 #include "core/scene.h"
 #include "core/volume.h"
-#include "render/meshshare.h"
+#include "render/scene/meshshare.h"
 #include "render/partition/partition.h"
 #include "render/run/proto.h"
 
@@ -72,7 +72,7 @@ typedef struct run_master_ctx {
 int  run_master_sf(run_master_ctx *m);
 /* Sort-last before the workers are ready: the kd tree sent to every node as M_SLPART; for a
  * volume scene from the brick grid (read slab by slab), for a mesh scene from the vertex
- * histogram on a cell grid (render/meshshare.h, streamed). */
+ * histogram on a cell grid (render/scene/meshshare.h, streamed). */
 int  run_master_sl_setup(run_master_ctx *m);
 int  run_master_sl(run_master_ctx *m);
 

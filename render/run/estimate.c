@@ -3,7 +3,7 @@
  * charged to the whole screen (rare, and the safe side).  Volumes get a uniform map. */
 #include "render/run/estimate.h"
 #include "core/camera.h"
-#include "render/load.h"
+#include "render/scene/load.h"
 
 #include <math.h>
 #include <string.h>

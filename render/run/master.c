@@ -6,8 +6,8 @@
 #include "core/mem.h"
 #include "render/balance/balance.h"
 #include "render/compose/compose.h"
-#include "render/job.h"
-#include "render/scenes.h"
+#include "render/scene/job.h"
+#include "render/scene/scenes.h"
 
 #include <stdarg.h>
 #include <stdio.h>

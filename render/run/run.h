@@ -4,7 +4,7 @@
  *
  * Ranks: RUN_MASTER (0) is the launcher: it sends the setup, plans the frames, receives the
  * finished frames and writes them through a sink.  RUN_COLLECTOR (1) assembles frames from
- * the pieces the render nodes stream to it (render/collect.h) and hands each finished frame,
+ * the pieces the render nodes stream to it (render/run/assemble.h) and hands each finished frame,
  * RLE + zlib encoded, to the master.  Ranks 2.. are render nodes.  Every non-master rank
  * calls run_worker(); the master calls run_master().  See doc/architecture.md.
  *
@@ -39,7 +39,7 @@ enum { RUN_SORT_FIRST = 1, RUN_SORT_LAST = 2 };
 
 typedef struct run_params {
     int    mode;                   /* RUN_SORT_FIRST or RUN_SORT_LAST */
-    char   renderer[RUN_NAME_MAX]; /* "" = the scene's default (render/job.h) */
+    char   renderer[RUN_NAME_MAX]; /* "" = the scene's default (render/scene/job.h) */
     char   balance[RUN_NAME_MAX];  /* sort-first: static|dynamic|adaptive|reactive */
     char   compose[RUN_NAME_MAX];  /* sort-last: direct|bswap|tree */
     int    tile_w, tile_h;         /* sort-first tile size; 0 = from granularity */

@@ -21,7 +21,7 @@
 #include "core/prec.h"
 #include "net/comm_sub.h"
 #include "render/compose/compose.h"
-#include "render/load.h"
+#include "render/scene/load.h"
 
 #include <stdio.h>
 #include <string.h>
@@ -70,7 +70,7 @@ void run_sl_frame_order(const part_tree *t, const volume *info, const scene *s, 
                         int *order)
 {
     /* the eye in index space, shifted half a voxel: a cut at sample c is the boundary
-     * face(c) = c - 1/2 between the boxes (render/volume.h) */
+     * face(c) = c - 1/2 between the boxes (render/volume/volume.h) */
     camera cam = scene_camera(s, f);
     double eye[3];
     part_world_to_index(info->origin, info->spacing, cam.eye, eye);

@@ -5,7 +5,7 @@
  * slab), marks the bricks the transfer function makes non-empty, builds the content-
  * balanced kd tree under a memory budget (render/partition/) and sends the tree to every
  * node (M_SLPART); node rank 2 + i renders leaf i.  For a mesh scene it streams the meshes
- * (render/meshshare.h: one vertex at a time, never a whole mesh) into a histogram of vertex
+ * (render/scene/meshshare.h: one vertex at a time, never a whole mesh) into a histogram of vertex
  * counts on a cell grid over the world bounding box, builds the kd tree over the cells
  * balancing those counts (part_kd_cells) and sends grid and tree (M_SLPART).
  *
@@ -24,7 +24,7 @@
 #include "render/run/common.h"
 #include "core/clock.h"
 #include "core/mem.h"
-#include "render/loadvol.h"
+#include "render/scene/loadvol.h"
 
 #include <math.h>
 #include <stdio.h>

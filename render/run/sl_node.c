@@ -1,11 +1,11 @@
 /* A sort-last render node (doc/sort-last.md).
  *
  * Share: for a volume scene the node waits for the master's kd tree (M_SLPART) and opens
- * its job on its leaf's need, the tight box of the leaf's non-empty bricks (render/job.h
+ * its job on its leaf's need, the tight box of the leaf's non-empty bricks (render/scene/job.h
  * loads that plus the one-voxel ghost layer and nothing else; a leaf with no content opens
  * no job at all and contributes nothing).  For a mesh scene it waits for the master's cell
  * grid and kd tree (M_SLPART) and streams the meshes keeping only the triangles whose first
- * vertex lies in its leaf's cells (render/meshshare.h: bit sets over the vertices plus the
+ * vertex lies in its leaf's cells (render/scene/meshshare.h: bit sets over the vertices plus the
  * share, never the whole mesh), then opens its job on those meshes; what it holds from then
  * on is its share (M_READY reports the bytes).
  *
@@ -29,9 +29,9 @@
 #include "core/prec.h"
 #include "net/comm_sub.h"
 #include "render/compose/compose.h"
-#include "render/job.h"
-#include "render/load.h"
-#include "render/volume.h"
+#include "render/scene/job.h"
+#include "render/scene/load.h"
+#include "render/volume/volume.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -63,7 +63,7 @@ static int wait_master(node *n, int want, void **buf, size_t *len)
 }
 
 /* Mesh share: the master's cell grid and kd tree, then the filtering load of the
- * triangles whose first vertex lies in this node's cells (render/meshshare.h): the node
+ * triangles whose first vertex lies in this node's cells (render/scene/meshshare.h): the node
  * never holds more than bit sets over the vertices plus its share.  OUT: *out, ready
  * meshes for job_open. */
 static int mesh_share(node *n, mesh **out)

@@ -5,7 +5,7 @@
  * box's screen rectangle to the thread pool.  Each pixel is computed from its full-frame
  * coordinates alone, so the tiling and the thread count never change a value.
  *
- * The lattice rule (render/volume.h): sample k is at t_k = k * step from the ray origin, its
+ * The lattice rule (render/volume/volume.h): sample k is at t_k = k * step from the ray origin, its
  * position p_k = o + t_k d evaluated by the one expression in sample_pos(); it is taken iff
  * znear <= t_k < zfar and p_k lies in the box's half-open region.  Each coordinate of p_k is
  * monotone in k, so the taken k form one interval: a conservative range from the double

@@ -3,7 +3,7 @@
  * the scene's transfer function, step, shading and lights (skipping on, early termination
  * off) and returns it as a tile-sized premultiplied RGBA float image. */
 #include "render/renderer.h"
-#include "render/volume.h"
+#include "render/volume/volume.h"
 #include "core/mem.h"
 
 #include <string.h>

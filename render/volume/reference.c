@@ -1,6 +1,6 @@
 /* The reference marching loop: the accuracy yardstick for every speed setting.
  *
- * Same lattice rule as the fast loop (render/volume.h) but everything in double: positions,
+ * Same lattice rule as the fast loop (render/volume/volume.h) but everything in double: positions,
  * interpolation, the opacity correction 1 - (1 - a)^(dt / ref_step) evaluated per sample
  * from an exact transfer-function lookup (no table), compositing.  No early termination and
  * no empty-space skipping; the caller picks a small step (default an eighth of the smallest

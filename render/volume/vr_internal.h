@@ -1,10 +1,10 @@
 /* Internal interface between the files of the volume ray caster (the .c files of render/volume/):
  * sampling, bricks, rays and the two marching loops (fast float and double reference).
- * Nothing here is part of the public API (render/volume.h). */
+ * Nothing here is part of the public API (render/volume/volume.h). */
 #ifndef MURAL_RENDER_VOLUME_VR_INTERNAL_H
 #define MURAL_RENDER_VOLUME_VR_INTERNAL_H
 
-#include "render/volume.h"
+#include "render/volume/volume.h"
 
 #if defined(__GNUC__)
 #define VR_HIDDEN __attribute__((visibility("hidden")))

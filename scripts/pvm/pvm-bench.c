@@ -1,4 +1,4 @@
-/* The same measurements as tools/mural-bench-net, with PVM 3 (Debian's pvm/pvm-dev), for
+/* The same measurements as tools/bench/mural-bench-net, with PVM 3 (Debian's pvm/pvm-dev), for
  * scripts/bench-pvm.sh: round trip of 8 B and 1 KiB, bandwidth 64 KiB .. 64 MiB, spawn latency
  * for 1 and 16 tasks; once with the default route (through the pvmds) and once with
  * PvmRouteDirect.  Best of 3 rounds.  Not built by the Makefile (it needs libpvm3). */

@@ -3,7 +3,7 @@
  * every input: no crash; depth in [0,1]; a pixel at depth 1.0 is exactly the clear pixel and a
  * drawn one has alpha 255; a tile chosen by the input is bit-identical to the full frame. */
 #include "render/raster/raster.h"
-#include "render/scenes.h"
+#include "render/scene/scenes.h"
 
 #include <stdint.h>
 #include <stdlib.h>

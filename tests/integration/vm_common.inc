@@ -4,8 +4,14 @@
 set -u
 BUILD=${BUILD:-build}
 BIN=$(cd "$BUILD/bin" && pwd)
+TBIN=$(cd "$BUILD/tests/tools" && pwd)   # test drivers (mural-vmtest), never installed
 WORK=$(mktemp -d /tmp/mural-it.XXXXXX)
 chmod 700 "$WORK"
+# The daemons' program directory: the node program and the test driver, copied into the
+# private scratch directory (the build tree keeps test drivers apart from installed programs).
+PROGS=$WORK/progs
+mkdir -p "$PROGS"
+cp "$BIN/mural-node" "$TBIN/mural-vmtest" "$PROGS/"
 DPIDS=()
 fail() { echo "FAIL: $*" >&2; exit 1; }
 cleanup() {
@@ -29,7 +35,7 @@ start_daemon() {
   for try in 1 2 3 4 5; do
     port=$PORT_BASE; PORT_BASE=$((PORT_BASE + 1))
     setsid "$BIN/murald" --foreground --bind "$addr" --port "$port" --secret "$WORK/secret" \
-      --programs "$BIN" --log "$WORK/murald-$port.log" --log-level debug "$@" &
+      --programs "$PROGS" --log "$WORK/murald-$port.log" --log-level debug "$@" &
     pid=$!
     sleep 0.2
     if kill -0 "$pid" 2>/dev/null; then
@@ -59,4 +65,4 @@ no_leftovers() {
   fail "processes left after the session:$left"
 }
 
-vmtest() { timeout 240 "$BIN/mural-vmtest" --hosts "$WORK/hosts" --secret "$WORK/secret" "$@"; }
+vmtest() { timeout 240 "$TBIN/mural-vmtest" --hosts "$WORK/hosts" --secret "$WORK/secret" "$@"; }

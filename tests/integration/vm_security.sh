@@ -5,7 +5,7 @@
 . "$(dirname "$0")/vm_common.inc"
 chmod 640 "$WORK/secret"
 if timeout 10 "$BIN/murald" --foreground --bind 127.0.0.1 --port "$PORT_BASE" \
-     --secret "$WORK/secret" --programs "$BIN" 2> "$WORK/err"; then
+     --secret "$WORK/secret" --programs "$PROGS" 2> "$WORK/err"; then
   fail "murald started with a group-readable secret"
 fi
 grep -q 'readable by group' "$WORK/err" || fail "no reason given: $(cat "$WORK/err")"
@@ -15,14 +15,14 @@ port=$LAST_PORT
 still_serves() { vmtest --n 3 ring > "$WORK/out" 2>&1 || { cat "$WORK/out"; fail "daemon stopped serving after $1"; }; }
 # Wrong secret (launcher side): refused, the launcher exits with status 3.
 (umask 077; echo "not-the-cluster-secret-0123456789" > "$WORK/wrong")
-timeout 60 "$BIN/mural-vmtest" --hosts "$WORK/hosts" --secret "$WORK/wrong" ring > "$WORK/out" 2>&1
+timeout 60 "$TBIN/mural-vmtest" --hosts "$WORK/hosts" --secret "$WORK/wrong" ring > "$WORK/out" 2>&1
 rc=$?
 [ "$rc" = 3 ] || { cat "$WORK/out"; fail "wrong secret: status $rc, want 3"; }
 grep -q 'cluster secret' "$WORK/out" || fail "wrong secret: no reason"
 grep -q 'handshake failed' "$WORK"/murald-*.log || fail "daemon did not log the failed handshake"
 still_serves "a wrong secret"
 for k in replay garbage oversize silent busy; do
-  timeout 60 "$BIN/mural-vmtest" --raw "$k" 127.0.0.1 "$port" "$WORK/secret" || fail "raw $k"
+  timeout 60 "$TBIN/mural-vmtest" --raw "$k" 127.0.0.1 "$port" "$WORK/secret" || fail "raw $k"
   no_leftovers /dev/null   # the bad clients' handlers are gone (else the limit could bite)
   still_serves "$k"
 done

@@ -1,4 +1,4 @@
-/* Loading the volumes a scene names: "builtin:NAME" (render/genvol.h) or a .nrrd/.nhdr file
+/* Loading the volumes a scene names: "builtin:NAME" (render/scene/genvol.h) or a .nrrd/.nhdr file
  * (core/nrrd.h), whole or one sub-box (a sort-last node's share plus its ghost layer). */
 #ifndef MURAL_RENDER_LOADVOL_H
 #define MURAL_RENDER_LOADVOL_H

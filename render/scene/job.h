@@ -26,7 +26,7 @@ typedef struct job_opts {
      * loads it plus the ghost layer, and renders only it).  has_box 0 = whole volume. */
     int         has_box;
     int         box_lo[3], box_hi[3];
-    /* Sort-last share of a mesh scene, loaded already (render/meshshare.h): s->nmeshes
+    /* Sort-last share of a mesh scene, loaded already (render/scene/meshshare.h): s->nmeshes
      * meshes in an array from mem_alloc; job_open takes them over (frees them with the job,
      * or at once when it fails).  NULL = load the scene's meshes whole. */
     mesh       *meshes;

@@ -1,4 +1,4 @@
-/* Loading the data a scene names: meshes from "builtin:NAME" (render/genmesh.h), .ply
+/* Loading the data a scene names: meshes from "builtin:NAME" (render/scene/genmesh.h), .ply
  * (core/ply.h) and .obj (core/obj.h), relative paths resolved against the scene's folder. */
 #ifndef MURAL_RENDER_LOAD_H
 #define MURAL_RENDER_LOAD_H
@@ -21,8 +21,8 @@ int  load_mesh(const scene *s, int index, mesh *out, mural_error *e);
 int  load_meshes(const scene *s, mesh **out, mural_error *e);
 void load_free_meshes(mesh *meshes, int n);   /* accepts NULL */
 
-/* Volumes: load_volume() and load_volume_info() live in render/loadvol.h (whole grid or one
+/* Volumes: load_volume() and load_volume_info() live in render/scene/loadvol.h (whole grid or one
  * sub-box, "builtin:NAME" or .nhdr / .nrrd). */
-#include "render/loadvol.h"
+#include "render/scene/loadvol.h"
 
 #endif

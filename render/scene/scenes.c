@@ -1,5 +1,5 @@
 /* The built-in scenes.  Each starts from scene_default() (core/scene.h) and adds objects. */
-#include "render/scenes.h"
+#include "render/scene/scenes.h"
 
 #include <stdio.h>
 #include <string.h>

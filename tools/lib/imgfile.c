@@ -1,5 +1,5 @@
 /* Image files by extension: a thin switch over core/png.h and core/ppm.h. */
-#include "render/imgfile.h"
+#include "tools/lib/imgfile.h"
 #include "core/fileio.h"
 #include "core/png.h"
 #include "core/ppm.h"

@@ -1,7 +1,7 @@
 /* The OSMesa backend (renderer_osmesa in render/renderer.h): the same scene, camera and
  * output format as the software rasterizer, drawn by Mesa's off-screen OpenGL 1.x path.
  *
- * Both backends share render/shade.c, so GL receives the rasterizer's own clip coordinates
+ * Both backends share render/raster/shade.c, so GL receives the rasterizer's own clip coordinates
  * (identity matrices, glVertex4) and lit colours (GL lighting off): the images differ only
  * in rasterization and depth precision.  Depth is read back as float and rows are flipped to
  * top-down.  Tiles are drawn with the full-frame viewport into a full-frame-sized buffer

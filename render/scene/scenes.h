@@ -5,10 +5,10 @@
  *   skewed   16 small spheres all in the top-right corner of the frame (load-balance stress)
  *   sphere   one lit Gouraud sphere, the OSMesa-versus-rasterizer test mesh
  *   big      the 4-million-triangle sphere at 1024 x 1024 (benchmarks)
- *   volume   the "builtin:blobs" volume (render/genvol.c) with an orange-to-white transfer
+ *   volume   the "builtin:blobs" volume (render/scene/genvol.c) with an orange-to-white transfer
  *            function
- * Mesh scenes name meshes "builtin:NAME" (render/genmesh.h); volumes "builtin:NAME"
- * (render/genvol.h). */
+ * Mesh scenes name meshes "builtin:NAME" (render/scene/genmesh.h); volumes "builtin:NAME"
+ * (render/scene/genvol.h). */
 #ifndef MURAL_RENDER_SCENES_H
 #define MURAL_RENDER_SCENES_H
 

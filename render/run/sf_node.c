@@ -4,7 +4,7 @@
 #include "render/run/common.h"
 #include "core/clock.h"
 #include "core/mem.h"
-#include "render/job.h"
+#include "render/scene/job.h"
 
 #include <pthread.h>
 #include <string.h>

@@ -1,4 +1,4 @@
-/* Mesh shares: the master's grid scan and a node's filtering load (render/meshshare.h).
+/* Mesh shares: the master's grid scan and a node's filtering load (render/scene/meshshare.h).
  *
  * Memory of the filtering load, per mesh of V vertex records: bit sets of V bits (in my
  * cells, used by a kept triangle, in the ring) with a rank table of one 32-bit count per 64
@@ -6,9 +6,9 @@
  * triangles; the ring vertices' positions (and normal sums); the kept vertices' data.  For
  * OBJ meshes split by normal also a bit set over the normal records and a hash of the kept
  * (v, vn) pairs.  Nothing is proportional to the whole mesh but the bit sets. */
-#include "render/meshshare.h"
+#include "render/scene/meshshare.h"
 #include "core/mem.h"
-#include "render/meshvisit.h"
+#include "render/scene/meshvisit.h"
 
 #include <math.h>
 #include <string.h>

@@ -1,5 +1,5 @@
 /* Procedural meshes, so every built-in scene runs with no data files.  Scenes name them as
- * "builtin:NAME" (render/load.c).
+ * "builtin:NAME" (render/scene/load.c).
  *
  *   sphere   UV sphere, radius 1, 96 rings x 192 segments (36,864 triangles), normals
  *   torus    torus, radii 1 and 0.35, 64 x 128 (16,384 triangles), normals

@@ -1,11 +1,11 @@
 /* Render jobs.  The job owns copies of everything the renderer keeps pointers into (the
  * scene, the meshes, the volume, the pool), because renderer_input's contract says they must
  * outlive the prepared state. */
-#include "render/job.h"
+#include "render/scene/job.h"
 #include "core/mem.h"
 #include "core/pool.h"
-#include "render/load.h"
-#include "render/loadvol.h"
+#include "render/scene/load.h"
+#include "render/scene/loadvol.h"
 
 #include <string.h>
 

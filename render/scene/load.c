@@ -1,7 +1,7 @@
 /* Mesh loading by path kind. */
-#include "render/load.h"
+#include "render/scene/load.h"
 #include "core/fileio.h"
-#include "render/genmesh.h"
+#include "render/scene/genmesh.h"
 #include "core/mem.h"
 #include "core/obj.h"
 #include "core/ply.h"

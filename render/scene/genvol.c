@@ -1,6 +1,6 @@
 /* Procedural volumes.  Values are computed in double from the sample's world position, so a
  * sub-box is exactly the corresponding part of the whole grid whatever the box. */
-#include "render/genvol.h"
+#include "render/scene/genvol.h"
 
 #include <math.h>
 #include <string.h>

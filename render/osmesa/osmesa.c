@@ -2,9 +2,9 @@
  * calling thread in each render(), so a state may move between threads (one at a time).
  * Flat-shaded meshes are drawn as unshared vertices carrying the face colour (GL's flat
  * shading would take the provoking vertex's colour), in bounded batches. */
-#include "render/osmesa.h"
+#include "render/osmesa/osmesa.h"
 #include "render/renderer.h"
-#include "render/shade.h"
+#include "render/raster/shade.h"
 #include "core/mem.h"
 
 #include <math.h>

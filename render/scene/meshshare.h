@@ -1,6 +1,6 @@
 /* A sort-last mesh partition without any node holding the whole mesh (doc/sort-last.md).
  *
- * The master streams the scene's meshes (render/meshvisit.h): world-space vertex positions
+ * The master streams the scene's meshes (render/scene/meshvisit.h): world-space vertex positions
  * give the bounding box; then, mesh by mesh, the cell of every vertex on a grid of at most
  * MS_GRID_MAX cells per axis over it (4 bytes a vertex, one mesh at a time) and each
  * triangle counted in its first vertex's cell; a kd tree over the cells (part_kd_cells)
@@ -43,7 +43,7 @@ void ms_cell(const ms_grid *g, mat4 xform, const float pos[3], int c[3]);
  * leaf owns exactly, to the cell).  OUT: *g, *w (n[0]*n[1]*n[2] doubles, x fastest;
  * mem_free it).  Holds no mesh: the grid, and the cell index of every vertex of one mesh
  * (4 bytes each) while counting its triangles.  Errors: MURAL_EINVAL (no mesh, bad max_cells), the
- * streams' (render/meshvisit.h), MURAL_ENOMEM. */
+ * streams' (render/scene/meshvisit.h), MURAL_ENOMEM. */
 int  ms_scan(const scene *s, int max_cells, ms_grid *g, double **w, mural_error *e);
 
 /* 0 if g is a grid ms_scan could have made (finite box, lo <= hi, 1..MS_GRID_MAX cells). */
@@ -58,7 +58,7 @@ typedef struct ms_stats {
 
 /* Node: the share of the leaf with cell box box[6] (lo[3], hi[3], half-open): every
  * triangle of every mesh whose first vertex's cell lies in the box.  OUT: *out, an array of
- * s->nmeshes meshes (render/load.h load_free_meshes), *st (NULL: not wanted).  Errors: the
+ * s->nmeshes meshes (render/scene/load.h load_free_meshes), *st (NULL: not wanted).  Errors: the
  * streams', MURAL_ERANGE (over the mesh limits), MURAL_ENOMEM, MURAL_EIO (the file changed
  * between the passes); the message names the file. */
 int  ms_load_share(const scene *s, const ms_grid *g, const int box[6], mesh **out,

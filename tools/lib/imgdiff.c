@@ -1,5 +1,5 @@
 /* Image comparison statistics and heat map. */
-#include "render/imgdiff.h"
+#include "tools/lib/imgdiff.h"
 
 #include <math.h>
 #include <stdlib.h>

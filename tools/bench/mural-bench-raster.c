@@ -4,9 +4,9 @@
  * in the same run (the machine is shared: ratios, not absolute times, are the result).
  * Each figure is the best of R timed renders after one warm-up render. */
 #include "render/renderer.h"
-#include "render/osmesa.h"
-#include "render/scenes.h"
-#include "render/load.h"
+#include "render/osmesa/osmesa.h"
+#include "render/scene/scenes.h"
+#include "render/scene/load.h"
 #include "core/clock.h"
 
 #include <stdio.h>

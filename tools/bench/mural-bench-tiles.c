@@ -11,8 +11,8 @@
  * tile / full, and the 4x4 grid's summed time over one full frame (the sort-first overhead of
  * splitting the screen into 16 tasks: 1.00 would be free). */
 #include "render/renderer.h"
-#include "render/scenes.h"
-#include "render/load.h"
+#include "render/scene/scenes.h"
+#include "render/scene/load.h"
 #include "core/clock.h"
 
 #include <stdio.h>

@@ -1,9 +1,9 @@
 /* Streaming a scene's mesh without holding it: the vertex records, OBJ normal records and
- * triangles of mesh i, in file order, as the loaders (render/load.h) would read them, but
+ * triangles of mesh i, in file order, as the loaders (render/scene/load.h) would read them, but
  * handed to callbacks one at a time instead of stored.  A sort-last node builds its share from
- * a few passes (render/meshshare.h); the master histograms the vertices.
+ * a few passes (render/scene/meshshare.h); the master histograms the vertices.
  *
- * Sources: "builtin:NAME" (render/genmesh.h generates on demand), .ply (core/ply.h) and .obj
+ * Sources: "builtin:NAME" (render/scene/genmesh.h generates on demand), .ply (core/ply.h) and .obj
  * (core/obj.h), both parsed from a read-only mmap of the file: clean file-backed pages are
  * shared with the page cache and evictable, so a pass costs no private memory and a second
  * pass re-reads the file from the cache (doc/sort-last.md).  Parser errors (file, line or

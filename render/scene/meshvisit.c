@@ -9,13 +9,13 @@
  * mapped would raise SIGBUS on the lost pages: every pass first checks the file still has
  * every mapped byte (MURAL_EIO if not); only a cut during a pass itself goes unnoticed.
  * Scene files are not meant to be written during a run. */
-#include "render/meshvisit.h"
+#include "render/scene/meshvisit.h"
 #include "core/fileio.h"
 #include "core/mem.h"
 #include "core/mesh.h"
 #include "core/obj.h"
 #include "core/ply.h"
-#include "render/genmesh.h"
+#include "render/scene/genmesh.h"
 
 #include <errno.h>
 #include <fcntl.h>

@@ -1,5 +1,5 @@
-/* Benchmark for render/meshshare.h: what a sort-last mesh node's filtering load costs next to
- * loading the whole mesh (render/load.h), and what it holds.
+/* Benchmark for render/scene/meshshare.h: what a sort-last mesh node's filtering load costs next to
+ * loading the whole mesh (render/scene/load.h), and what it holds.
  *
  * Usage: mural-bench-meshshare [MESH] [P] [repeats]   (default tests/data/bunny.ply, 8, 5;
  * MESH is a .ply, .obj or builtin:NAME, lit Gouraud so a mesh without normals gets them)
@@ -10,8 +10,8 @@
 #include "core/clock.h"
 #include "core/err.h"
 #include "core/mem.h"
-#include "render/load.h"
-#include "render/meshshare.h"
+#include "render/scene/load.h"
+#include "render/scene/meshshare.h"
 #include "render/partition/partition.h"
 
 #include <stdio.h>

@@ -1,6 +1,6 @@
 /* Vertex transform and Lambert lighting shared by the mesh renderers.  Plain float code in a
  * fixed order: two renderers (or two tiles) calling it get the same bits. */
-#include "render/shade.h"
+#include "render/raster/shade.h"
 #include "core/mem.h"
 
 #include <math.h>

@@ -25,12 +25,12 @@
 #include "core/prec.h"
 #include "net/comm_local.h"
 #include "render/compose/compose.h"
-#include "render/imgdiff.h"
-#include "render/job.h"
-#include "render/loadvol.h"
+#include "tools/lib/imgdiff.h"
+#include "render/scene/job.h"
+#include "render/scene/loadvol.h"
 #include "render/partition/partition.h"
-#include "render/scenes.h"
-#include "render/volume.h"
+#include "render/scene/scenes.h"
+#include "render/volume/volume.h"
 
 #include <math.h>
 #include <stdio.h>

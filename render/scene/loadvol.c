@@ -1,7 +1,7 @@
 /* Volume loading by scene path: dispatch on the "builtin:" prefix or the file extension. */
-#include "render/loadvol.h"
+#include "render/scene/loadvol.h"
 #include "core/fileio.h"
-#include "render/genvol.h"
+#include "render/scene/genvol.h"
 #include "core/nrrd.h"
 
 #include <string.h>

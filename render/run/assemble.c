@@ -2,7 +2,7 @@
  * piece; pieces are blitted into place when they arrive.  Tiling is checked once, at
  * collect_begin, with a per-pixel coverage count, so later pieces only need their rectangle
  * compared with the declared one. */
-#include "render/collect.h"
+#include "render/run/assemble.h"
 #include "core/mem.h"
 
 #include <string.h>

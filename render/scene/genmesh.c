@@ -3,7 +3,7 @@
  * allocated once (genmesh_build) or hands them to a visitor without building arrays
  * (genmesh_visit, for a sort-last node keeping its share).  The parametrised shapes
  * (sphere, torus, terrain) are one grid walker with a position function. */
-#include "render/genmesh.h"
+#include "render/scene/genmesh.h"
 
 #include <math.h>
 #include <string.h>

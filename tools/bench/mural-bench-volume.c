@@ -20,9 +20,9 @@
  * 10 log10(1 / MSE) over the premultiplied R, G, B, A of every pixel of the frame against
  * the reference mode (double precision, step --ref-step voxels, no termination, no
  * skipping, rendered with 2 threads and not timed). */
-#include "render/genvol.h"
-#include "render/loadvol.h"
-#include "render/volume.h"
+#include "render/scene/genvol.h"
+#include "render/scene/loadvol.h"
+#include "render/volume/volume.h"
 #include "core/clock.h"
 #include "core/err.h"
 #include "core/mem.h"

@@ -1,6 +1,6 @@
 /* Frame file names.  The pattern is scanned by hand: literal text, %%, and one conversion
  * of the form %[0][width]d with width < 20. */
-#include "render/frameout.h"
+#include "tools/lib/frameout.h"
 
 #include <errno.h>
 #include <stdio.h>
