@@ -12,8 +12,8 @@
  * A plan is a list of tasks (screen rectangles) in the order they should be started; each
  * carries its node, or -1 for "whoever is idle" (dynamic).  Tasks always tile the screen
  * exactly: no gap, no overlap.  Everything here is pure computation: no threads, no I/O. */
-#ifndef MURAL_RENDER_BALANCE_H
-#define MURAL_RENDER_BALANCE_H
+#ifndef MURAL_RENDER_BALANCE_BALANCE_H
+#define MURAL_RENDER_BALANCE_BALANCE_H
 
 #include "core/err.h"
 #include "core/image.h"

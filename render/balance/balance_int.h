@@ -1,6 +1,6 @@
 /* Internal to render/balance/: the tile grid every grid-based strategy starts from. */
-#ifndef MURAL_RENDER_BALANCE_INT_H
-#define MURAL_RENDER_BALANCE_INT_H
+#ifndef MURAL_RENDER_BALANCE_BALANCE_INT_H
+#define MURAL_RENDER_BALANCE_BALANCE_INT_H
 
 #include "render/balance/balance.h"
 

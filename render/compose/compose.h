@@ -22,8 +22,8 @@
  *
  * Threads: comp_run is called by every rank of the communicator at once (each on the
  * thread that owns its comm), with equal params; it is reentrant. */
-#ifndef MURAL_RENDER_COMPOSE_H
-#define MURAL_RENDER_COMPOSE_H
+#ifndef MURAL_RENDER_COMPOSE_COMPOSE_H
+#define MURAL_RENDER_COMPOSE_COMPOSE_H
 
 #include <stdint.h>
 

@@ -1,8 +1,8 @@
 /* Internal to render/compose/: the piece wire format, the blend operators and the helpers
  * every strategy shares (accumulator reshaping, sending and receiving pieces, gathering
  * the final frame at the root). */
-#ifndef MURAL_RENDER_COMPOSE_INT_H
-#define MURAL_RENDER_COMPOSE_INT_H
+#ifndef MURAL_RENDER_COMPOSE_COMPOSE_INT_H
+#define MURAL_RENDER_COMPOSE_COMPOSE_INT_H
 
 #include "render/compose/compose.h"
 

@@ -10,8 +10,8 @@
  * full frame in the last bit of depth, the scissor makes them bit-identical.
  * Compiled when MURAL_HAVE_OSMESA is 1; otherwise the entry has available = 0 and prepare
  * returns MURAL_EUNSUP. */
-#ifndef MURAL_RENDER_OSMESA_H
-#define MURAL_RENDER_OSMESA_H
+#ifndef MURAL_RENDER_OSMESA_OSMESA_H
+#define MURAL_RENDER_OSMESA_OSMESA_H
 
 #include <stddef.h>
 

@@ -18,8 +18,8 @@
  * ghost layer (part_ghost_box).  A mesh tree works in the
  * mesh's own coordinates.  Leaves are numbered 0..P-1 left to right (low side first), so
  * leaf i is naturally rank i. */
-#ifndef MURAL_RENDER_PARTITION_H
-#define MURAL_RENDER_PARTITION_H
+#ifndef MURAL_RENDER_PARTITION_PARTITION_H
+#define MURAL_RENDER_PARTITION_PARTITION_H
 
 #include <stddef.h>
 #include <stdint.h>

@@ -1,7 +1,7 @@
 /* Internal to render/partition/: the tree allocation shared by the volume and mesh
  * builders. */
-#ifndef MURAL_RENDER_PARTITION_INT_H
-#define MURAL_RENDER_PARTITION_INT_H
+#ifndef MURAL_RENDER_PARTITION_PARTITION_INT_H
+#define MURAL_RENDER_PARTITION_PARTITION_INT_H
 
 #include "render/partition/partition.h"
 

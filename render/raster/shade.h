@@ -10,8 +10,8 @@
  * none); flat shading lights each triangle with its geometric normal (counter-clockwise front,
  * as OpenGL) and the mean of its vertices' base colours.  Alpha is carried but the mesh
  * renderers draw opaque surfaces. */
-#ifndef MURAL_RENDER_SHADE_H
-#define MURAL_RENDER_SHADE_H
+#ifndef MURAL_RENDER_RASTER_SHADE_H
+#define MURAL_RENDER_RASTER_SHADE_H
 
 #include <stddef.h>
 

@@ -8,8 +8,8 @@
  * rectangle differs from the declared one, or whose planes are missing, is rejected and the
  * frame is left untouched; a second copy of a piece already received (a tile redone after a
  * node died may arrive twice) is ignored and counted.  Single-threaded. */
-#ifndef MURAL_RENDER_COLLECT_H
-#define MURAL_RENDER_COLLECT_H
+#ifndef MURAL_RENDER_RUN_ASSEMBLE_H
+#define MURAL_RENDER_RUN_ASSEMBLE_H
 
 #include "core/err.h"
 #include "core/image.h"

@@ -11,8 +11,8 @@
  *   big      UV sphere, 1000 rings x 2000 segments: 4,000,000 triangles (benchmarks)
  * All triangles are counter-clockwise seen from outside (OpenGL front faces).  UV spheres
  * have zero-area triangles at the poles, on purpose: renderers must drop them. */
-#ifndef MURAL_RENDER_GENMESH_H
-#define MURAL_RENDER_GENMESH_H
+#ifndef MURAL_RENDER_SCENE_GENMESH_H
+#define MURAL_RENDER_SCENE_GENMESH_H
 
 #include "core/err.h"
 #include "core/mesh.h"

@@ -9,8 +9,8 @@
  *   slab     16 x 16 x 9 float, every sample 1.0: a homogeneous slab, 1 world unit thick in z
  *            (z in [-0.5, 0.5]), 3.75 x 3.75 in x and y, for opacity tests
  * Every volume is centred on the world origin. */
-#ifndef MURAL_RENDER_GENVOL_H
-#define MURAL_RENDER_GENVOL_H
+#ifndef MURAL_RENDER_SCENE_GENVOL_H
+#define MURAL_RENDER_SCENE_GENVOL_H
 
 #include "core/err.h"
 #include "core/tf.h"

@@ -5,8 +5,8 @@
  * pixels (job_finish), so every path writes exactly the same bytes.
  *
  * A job is used by one thread at a time. */
-#ifndef MURAL_RENDER_JOB_H
-#define MURAL_RENDER_JOB_H
+#ifndef MURAL_RENDER_SCENE_JOB_H
+#define MURAL_RENDER_SCENE_JOB_H
 
 #include <stddef.h>
 

@@ -1,7 +1,7 @@
 /* Loading the data a scene names: meshes from "builtin:NAME" (render/scene/genmesh.h), .ply
  * (core/ply.h) and .obj (core/obj.h), relative paths resolved against the scene's folder. */
-#ifndef MURAL_RENDER_LOAD_H
-#define MURAL_RENDER_LOAD_H
+#ifndef MURAL_RENDER_SCENE_LOAD_H
+#define MURAL_RENDER_SCENE_LOAD_H
 
 #include <stddef.h>   /* core/scene.h uses size_t */
 

@@ -1,7 +1,7 @@
 /* Loading the volumes a scene names: "builtin:NAME" (render/scene/genvol.h) or a .nrrd/.nhdr file
  * (core/nrrd.h), whole or one sub-box (a sort-last node's share plus its ghost layer). */
-#ifndef MURAL_RENDER_LOADVOL_H
-#define MURAL_RENDER_LOADVOL_H
+#ifndef MURAL_RENDER_SCENE_LOADVOL_H
+#define MURAL_RENDER_SCENE_LOADVOL_H
 
 #include <stddef.h>   /* core/scene.h uses size_t */
 

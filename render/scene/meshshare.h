@@ -16,8 +16,8 @@
  * vertices.  The result is the mesh the whole-mesh loader would give restricted to the kept
  * triangles (same triangle order; vertices renumbered: ascending record order, or for OBJ
  * meshes split by normal the order of first use). */
-#ifndef MURAL_RENDER_MESHSHARE_H
-#define MURAL_RENDER_MESHSHARE_H
+#ifndef MURAL_RENDER_SCENE_MESHSHARE_H
+#define MURAL_RENDER_SCENE_MESHSHARE_H
 
 #include <stddef.h>
 

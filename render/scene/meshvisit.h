@@ -14,8 +14,8 @@
  * stores them, RGBA8).  For OBJ with corner normals (every corner of every face names one,
  * mv_info.corner_nrm) the loader's mesh vertices are the distinct (v, vn) pairs; the normal
  * records ("vn") come separately and triangles carry the vn indices. */
-#ifndef MURAL_RENDER_MESHVISIT_H
-#define MURAL_RENDER_MESHVISIT_H
+#ifndef MURAL_RENDER_SCENE_MESHVISIT_H
+#define MURAL_RENDER_SCENE_MESHVISIT_H
 
 #include <stddef.h>
 #include <stdint.h>

@@ -9,8 +9,8 @@
  *            function
  * Mesh scenes name meshes "builtin:NAME" (render/scene/genmesh.h); volumes "builtin:NAME"
  * (render/scene/genvol.h). */
-#ifndef MURAL_RENDER_SCENES_H
-#define MURAL_RENDER_SCENES_H
+#ifndef MURAL_RENDER_SCENE_SCENES_H
+#define MURAL_RENDER_SCENE_SCENES_H
 
 #include <stddef.h>   /* core/scene.h uses size_t */
 

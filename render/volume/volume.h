@@ -32,8 +32,8 @@
  *    (core/vmath.h).  A pixel's value depends only on the frame, camera, volume, box and
  *    options, never on the tile or the number of threads, so tiles are bit-identical to
  *    the full frame and output is the same for any thread count. */
-#ifndef MURAL_RENDER_VOLUME_H
-#define MURAL_RENDER_VOLUME_H
+#ifndef MURAL_RENDER_VOLUME_VOLUME_H
+#define MURAL_RENDER_VOLUME_VOLUME_H
 
 #include <stddef.h>   /* core/scene.h uses size_t */
 

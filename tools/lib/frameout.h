@@ -1,8 +1,8 @@
 /* Output file names for frame sequences: a pattern with one printf-style integer conversion
  * (%d, %4d, %04d ...; %% for a literal percent sign), e.g. "frames/%04d.png".  Only that
  * conversion is accepted, so a user's pattern can never be a format-string hole. */
-#ifndef MURAL_RENDER_FRAMEOUT_H
-#define MURAL_RENDER_FRAMEOUT_H
+#ifndef MURAL_TOOLS_LIB_FRAMEOUT_H
+#define MURAL_TOOLS_LIB_FRAMEOUT_H
 
 #include <stddef.h>
 

@@ -3,8 +3,8 @@
  * Over all four channels of every pixel (values 0..255): RMSE, PSNR = 20 log10(255 / RMSE)
  * (INFINITY when the images are equal), the largest absolute channel difference, and the
  * number of pixels where any channel differs.  Depth planes are not compared. */
-#ifndef MURAL_RENDER_IMGDIFF_H
-#define MURAL_RENDER_IMGDIFF_H
+#ifndef MURAL_TOOLS_LIB_IMGDIFF_H
+#define MURAL_TOOLS_LIB_IMGDIFF_H
 
 #include "core/err.h"
 #include "core/image.h"

@@ -1,7 +1,7 @@
 /* Reading and writing image files by extension, for the tools: ".png" through core/png.h,
  * ".ppm" / ".pnm" (binary P6, RGB) through core/ppm.h.  Reading gives an RGBA8 image. */
-#ifndef MURAL_RENDER_IMGFILE_H
-#define MURAL_RENDER_IMGFILE_H
+#ifndef MURAL_TOOLS_LIB_IMGFILE_H
+#define MURAL_TOOLS_LIB_IMGFILE_H
 
 #include "core/err.h"
 #include "core/image.h"
