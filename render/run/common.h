@@ -22,6 +22,10 @@ int  run_fail_here(const run_params *p, int rank, int nth);
 unsigned run_piece_planes(const run_params *p, const scene *s);
 /* Receives one run message from src (or COMM_ANY) into *buf; like comm_recv. */
 int  run_recv(comm *c, int src, void **buf, size_t *len, int *from);
+/* The CPU seconds a node charges its work to: with one render thread the calling thread's
+ * clock (exact, and unaffected by other nodes sharing the process in in-process runs); with
+ * more, the process clock. */
+double run_cpu_now(const run_params *p);
 
 /* Roles. */
 int  run_collector_main(comm *c, const run_params *p, const scene *s, mural_error *e);
@@ -30,7 +34,7 @@ int  run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e);
 /* A sort-last compositing task (ranks P+2 .. P+1+C with run_params.compositors = C). */
 int  run_comp_sl(comm *c, const run_params *p, const scene *s, mural_error *e);
 
-/* Sort-last helpers shared by render nodes and compositing tasks (sl_comp.c). */
+/* Sort-last helpers shared by render nodes and compositing tasks (sl_common.c). */
 struct comp_params;
 /* Waits up to `timeout` s for a message of `want` from the master.  0 with *buf (mem_free
  * it); 1: M_QUIT came instead; else an error. */

@@ -1,6 +1,6 @@
-/* The worker side: every rank but the master starts in run_worker, takes the setup, and
- * becomes the collector (rank 1) or a render node.  The sort-first node loop is here:
- * render each assigned task, encode it, stream it to the collector, report to the master. */
+/* A sort-first render node: renders each task (screen rectangle) the master assigns or the
+ * queue hands it, encodes it, streams it to the collector as one piece and reports the task
+ * and its CPU time to the master (M_TDONE). */
 #include "render/run/common.h"
 #include "core/clock.h"
 #include "core/mem.h"
@@ -10,13 +10,6 @@
 #include <string.h>
 
 static pthread_mutex_t turn = PTHREAD_MUTEX_INITIALIZER;   /* run_params.exclusive */
-
-static double cpu_now(const run_params *p)
-{
-    /* With one render thread the calling thread's clock is exact and unaffected by other
-     * nodes sharing the process (in-process runs); with more, the process clock. */
-    return p->threads == 1 ? clock_thread_cpu() : clock_process_cpu();
-}
 
 int run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e)
 {
@@ -66,15 +59,15 @@ int run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e)
             img_rect rect;
             if (wire_get_i32(&r, &task, e) || proto_get_rect(&r, &rect, e)) break;
             if (p->exclusive) pthread_mutex_lock(&turn);
-            double c0 = cpu_now(p);
+            double c0 = run_cpu_now(p);
             image im;
             rc = job_render(j, frame, rect, &im, e);
-            double c1 = cpu_now(p);
+            double c1 = run_cpu_now(p);
             for (int k = 1; !rc && k < p->measure_reps; k++) {     /* measurement mode */
                 image again;
-                double a0 = cpu_now(p);
+                double a0 = run_cpu_now(p);
                 if (job_render(j, frame, rect, &again, e) != 0) break;
-                double a1 = cpu_now(p);
+                double a1 = run_cpu_now(p);
                 image_fini(&again);
                 if (a1 - a0 < c1 - c0) { c0 = a0; c1 = a1; }
             }
@@ -83,13 +76,13 @@ int run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e)
                 proto_send_error(c, RUN_MASTER, rc, e);
                 break;
             }
-            double render_cpu = c1 - c0, c_enc = cpu_now(p);
+            double render_cpu = c1 - c0, c_enc = run_cpu_now(p);
             proto_begin(&piece, M_PIECE);
             wire_put_i32(&piece, frame);
             wire_put_i32(&piece, task);
             rc = proto_put_image(&piece, &im, p->zlib, e);
             image_fini(&im);
-            double c2 = cpu_now(p);
+            double c2 = run_cpu_now(p);
             if (p->exclusive) pthread_mutex_unlock(&turn);
             if (rc) { proto_send_error(c, RUN_MASTER, rc, e); break; }
             int inject = run_fail_here(p, comm_rank(c), ++done_tasks);
@@ -113,37 +106,4 @@ int run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e)
     wire_buf_fini(&piece);
     job_close(j);
     return rc;
-}
-
-int run_worker(comm *c, mural_error *e)
-{
-    if (comm_rank(c) == RUN_MASTER) return err_set(e, MURAL_EINVAL, "rank 0 is the master");
-    void *buf;
-    size_t len;
-    int rc;
-    for (;;) {                                         /* wait for the setup */
-        rc = run_recv(c, RUN_MASTER, &buf, &len, NULL);
-        if (rc != MURAL_ETIMEDOUT) break;
-    }
-    if (rc) return err_set(e, rc, "no setup from the master: %s", err_str(rc));
-    wire_reader r;
-    int type = 0;
-    run_params p;
-    run_source src;
-    scene s;
-    rc = proto_open(buf, len, &r, &type);
-    if (!rc && type != M_SETUP) rc = MURAL_EPROTO;
-    if (!rc) rc = proto_unpack_setup(&r, &p, &src, e);
-    if (!rc) rc = run_check_params(&p, e);      /* what the master checked, checked again */
-    if (!rc) rc = run_load_scene(&src, &p, &s, e);
-    if (rc) {
-        if (!e || !e->msg[0]) err_set(e, rc, "bad setup from the master");
-        proto_send_error(c, RUN_MASTER, rc, e);
-        mem_free(buf);
-        return rc;
-    }
-    mem_free(buf);               /* src.text pointed into it: the scene is parsed already */
-    if (comm_rank(c) == RUN_COLLECTOR) return run_collector_main(c, &p, &s, e);
-    if (p.mode == RUN_SORT_LAST) return run_node_sl(c, &p, &s, e);
-    return run_node_sf(c, &p, &s, e);
 }

@@ -51,11 +51,6 @@ typedef struct node {
     mural_error      *e;
 } node;
 
-static double cpu_now(const run_params *p)
-{
-    return p->threads == 1 ? clock_thread_cpu() : clock_process_cpu();
-}
-
 /* Waits for a message of `want` from the master.  1: M_QUIT came instead. */
 static int wait_master(node *n, int want, void **buf, size_t *len)
 {
@@ -191,12 +186,12 @@ static int frame(node *n, int f, int nth, wire_buf *b)
 {
     const run_params *p = n->p;
     const comp_strategy *cs = comp_strategy_find(p->compose);
-    double c0 = cpu_now(p);
+    double c0 = run_cpu_now(p);
     img_rect rect = share_rect(n, f);
     image in = { 0 }, out = { 0 };
     int rc = 0;
     if (!rect_empty(rect)) rc = job_render(n->j, f, rect, &in, n->e);
-    double c1 = cpu_now(p);
+    double c1 = run_cpu_now(p);
     if (rc) return rc;
     int inject = run_fail_here(p, comm_rank(n->c), nth);
     /* fail_mode 1 on the rank that streams the frame truncates that piece (below) */
@@ -210,7 +205,7 @@ static int frame(node *n, int f, int nth, wire_buf *b)
         uint64_t sent0 = comm_bytes_sent(n->c);
         rc = comp_pipe_submit(n->pipe, nth - 1, &in, n->e);
         image_fini(&in);
-        double c2 = cpu_now(p);
+        double c2 = run_cpu_now(p);
         if (rc) {
             char pre[96];
             snprintf(pre, sizeof pre, "node %d handing frame %d to the compositors",
@@ -254,7 +249,7 @@ static int frame(node *n, int f, int nth, wire_buf *b)
             err_set(n->e, rc, "cannot reach the collector");
     }
     image_fini(&out);
-    double c2 = cpu_now(p);
+    double c2 = run_cpu_now(p);
     if (rc) return rc;
     return report(n, b, f, c1 - c0, c2 - c1, comm_bytes_sent(n->c) - sent0, rect);
 }
