@@ -1,7 +1,9 @@
-/* kd tree over triangle centroids for sort-last meshes: each cut sorts the node's
- * triangles by centroid along the longest axis of their centroid bounds and splits the
- * sorted run where the low side's count (or summed cost) is closest to its share of the
- * parts.  Sorting ties are broken by triangle index so the partition is deterministic. */
+/* kd tree over triangle centroids, per triangle (the exact alternative to the cell grid of
+ * kdcells.c, which the run uses because it needs no whole mesh in memory): each cut sorts
+ * the node's triangles by centroid along the longest axis of their centroid bounds and splits
+ * the sorted run where the low side's count (or summed cost) is closest to its share of the
+ * parts.  Sorting ties are broken by triangle index so the partition is deterministic.  The
+ * in-process sort-last tests (tests/test_sortlast.c) partition whole meshes with it. */
 #include "render/partition/partition_int.h"
 
 #include "core/mem.h"
