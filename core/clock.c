@@ -25,22 +25,22 @@ void clock_sleep(double seconds)
     while (nanosleep(&ts, &ts) != 0 && errno == EINTR) {}
 }
 
-void stage_init(stage_timers *st)
+void phase_init(phase_timers *st)
 {
     memset(st, 0, sizeof *st);
     st->running = -1;
 }
 
-static int stage_find(const stage_timers *st, const char *name)
+static int stage_find(const phase_timers *st, const char *name)
 {
     for (int i = 0; i < st->n; i++)
         if (strcmp(st->name[i], name) == 0) return i;
     return -1;
 }
 
-int stage_begin(stage_timers *st, const char *name)
+int phase_begin(phase_timers *st, const char *name)
 {
-    stage_end(st);
+    phase_end(st);
     int i = stage_find(st, name);
     if (i < 0) {
         if (st->n >= STAGE_MAX) return -1;
@@ -53,7 +53,7 @@ int stage_begin(stage_timers *st, const char *name)
     return i;
 }
 
-void stage_end(stage_timers *st)
+void phase_end(phase_timers *st)
 {
     if (st->running < 0) return;
     st->wall[st->running] += clock_now() - st->t0_wall;
@@ -61,13 +61,13 @@ void stage_end(stage_timers *st)
     st->running = -1;
 }
 
-double stage_wall(const stage_timers *st, const char *name)
+double phase_wall(const phase_timers *st, const char *name)
 {
     int i = stage_find(st, name);
     return i < 0 ? 0.0 : st->wall[i];
 }
 
-double stage_cpu(const stage_timers *st, const char *name)
+double phase_cpu(const phase_timers *st, const char *name)
 {
     int i = stage_find(st, name);
     return i < 0 ? 0.0 : st->cpu[i];

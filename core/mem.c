@@ -75,3 +75,15 @@ char *mem_strdup(const char *s)
     if (d) memcpy(d, s, n);
     return d;
 }
+
+void *mem_zalloc(void *opaque, unsigned items, unsigned size)
+{
+    (void)opaque;
+    return mem_calloc(items, size);
+}
+
+void mem_zfree(void *opaque, void *p)
+{
+    (void)opaque;
+    mem_free(p);
+}

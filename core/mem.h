@@ -15,6 +15,10 @@ void *mem_alloc_array(size_t n, size_t size);          /* uninitialised, overflo
 void *mem_realloc(void *p, size_t size);
 void  mem_free(void *p);
 char *mem_strdup(const char *s);
+/* zlib's allocator hooks (z_stream.zalloc / zfree) over mem_calloc / mem_free, so zlib's
+ * allocations fail under mem_fail_after too; opaque is unused. */
+void *mem_zalloc(void *opaque, unsigned items, unsigned size);
+void  mem_zfree(void *opaque, void *p);
 
 /* Test hook: k >= 0 lets k more allocations succeed then fails all; k < 0 turns it off. */
 void  mem_fail_after(long k);

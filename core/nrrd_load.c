@@ -11,6 +11,7 @@
 #include "core/err.h"
 #include "core/mem.h"
 #include "core/volume.h"
+#include "core/nrrd_int.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -21,39 +22,8 @@
 #include <unistd.h>
 #include <zlib.h>
 
-#define CHUNK   (64 * 1024)
 #define GAP_MAX (16 * 1024)     /* raw: read through gaps between rows up to this */
 #define RUN_MAX (1024 * 1024)   /* raw: bounce buffer for grouped rows */
-
-static int host_big_endian(void)
-{
-    const uint16_t one = 1;
-    unsigned char b[2];
-    memcpy(b, &one, 2);
-    return b[0] == 0;
-}
-
-static void swap_bytes(unsigned char *p, size_t count, size_t es)
-{
-    for (size_t i = 0; i < count; i++, p += es)
-        for (size_t a = 0, b = es - 1; a < b; a++, b--) {
-            unsigned char t = p[a];
-            p[a] = p[b];
-            p[b] = t;
-        }
-}
-
-static voidpf z_alloc(voidpf opaque, uInt items, uInt size)
-{
-    (void)opaque;
-    return mem_calloc(items, size);
-}
-
-static void z_free(voidpf opaque, voidpf p)
-{
-    (void)opaque;
-    mem_free(p);
-}
 
 /* pread exactly n bytes at off; MURAL_ETRUNC if the file ends first. */
 static int pread_full(int fd, void *buf, size_t n, off_t off, const char *name, mural_error *e)
@@ -101,8 +71,8 @@ typedef struct zin {
     unsigned long long out;     /* decompressed bytes produced so far */
     const char   *name;
     mural_error  *e;
-    unsigned char in[CHUNK];
-    unsigned char scratch[CHUNK];
+    unsigned char in[NRRD_CHUNK];
+    unsigned char scratch[NRRD_CHUNK];
 } zin;
 
 static int zin_refill(zin *s)
@@ -161,7 +131,7 @@ static int zin_read(zin *s, unsigned char *dst, size_t n)
 static int zin_skip(zin *s, unsigned long long n)
 {
     while (n > 0) {
-        size_t k = n > CHUNK ? CHUNK : (size_t)n;
+        size_t k = n > NRRD_CHUNK ? NRRD_CHUNK : (size_t)n;
         int r = zin_read(s, s->scratch, k);
         if (r != 0) return r;
         n -= k;
@@ -178,8 +148,8 @@ static int load_gzip(int fd, off_t start, const nrrd_info *in, volume *v, const 
     s->off = start;
     s->name = name;
     s->e = e;
-    s->z.zalloc = z_alloc;
-    s->z.zfree = z_free;
+    s->z.zalloc = mem_zalloc;
+    s->z.zfree = mem_zfree;
     int r = 0;
     if (inflateInit2(&s->z, 16 + MAX_WBITS) != Z_OK) {
         mem_free(s);
@@ -324,8 +294,8 @@ static int load_box(const char *path, const nrrd_info *in, const int lo[3], cons
     r = in->gzip ? load_gzip(fd, start, in, out, name, e) : load_raw(fd, start, in, out, name, e);
     if (r != 0) goto fail;
     size_t es = volume_type_size(in->type);
-    if (es > 1 && in->big_endian != host_big_endian())
-        swap_bytes(out->data, volume_bytes(out) / es, es);
+    if (es > 1 && in->big_endian != nrrd_host_big_endian())
+        nrrd_swap_bytes(out->data, volume_bytes(out) / es, es);
     close(fd);
     return 0;
 fail:
@@ -353,80 +323,3 @@ int nrrd_load(const char *path, volume *out, mural_error *e)
 }
 
 /* ---- writing ---- */
-
-static int write_all(FILE *f, const void *p, size_t n, const char *path, mural_error *e)
-{
-    if (n && fwrite(p, 1, n, f) != n)
-        return err_set(e, MURAL_EIO, "%s: write failed: %s", path, strerror(errno));
-    return 0;
-}
-
-int nrrd_write(const char *path, const volume *v, int gzip, mural_error *e)
-{
-    static const char *const tname[] = { "", "uint8", "uint16", "float" };
-    size_t es = v ? volume_type_size(v->type) : 0;
-    if (!v || !v->data || !es || !volume_bytes(v))
-        return err_set(e, MURAL_EINVAL, "%s: expected a volume holding samples", path);
-    FILE *f = fopen(path, "wb");
-    if (!f) return err_set(e, MURAL_EIO, "%s: cannot create: %s", path, strerror(errno));
-    int n[3], zero = 1;
-    double o[3];
-    for (int a = 0; a < 3; a++) {
-        n[a] = v->hi[a] - v->lo[a];
-        o[a] = v->origin[a] + v->lo[a] * v->spacing[a];
-        if (o[a] != 0.0) zero = 0;
-    }
-    fprintf(f, "NRRD0004\n# written by Mural\ntype: %s\ndimension: 3\nsizes: %d %d %d\n",
-            tname[v->type], n[0], n[1], n[2]);
-    if (zero)
-        fprintf(f, "spacings: %.17g %.17g %.17g\n", v->spacing[0], v->spacing[1], v->spacing[2]);
-    else
-        fprintf(f, "space dimension: 3\nspace directions: (%.17g,0,0) (0,%.17g,0) (0,0,%.17g)\n"
-                "space origin: (%.17g,%.17g,%.17g)\n", v->spacing[0], v->spacing[1],
-                v->spacing[2], o[0], o[1], o[2]);
-    fprintf(f, "endian: little\nencoding: %s\n\n", gzip ? "gzip" : "raw");
-
-    int r = 0, swap = es > 1 && host_big_endian();
-    unsigned char *tmp = mem_alloc(2 * CHUNK), *zout = tmp + CHUNK;
-    z_stream z;
-    memset(&z, 0, sizeof z);
-    z.zalloc = z_alloc;
-    z.zfree = z_free;
-    if (!tmp) { r = err_set(e, MURAL_ENOMEM, "%s: out of memory", path); goto done; }
-    if (gzip && deflateInit2(&z, 6, Z_DEFLATED, 16 + MAX_WBITS, 8, Z_DEFAULT_STRATEGY) != Z_OK) {
-        mem_free(tmp);
-        tmp = NULL;
-        r = err_set(e, MURAL_ENOMEM, "%s: deflateInit2 failed", path);
-        goto done;
-    }
-    const unsigned char *src = v->data;
-    size_t left = volume_bytes(v);
-    while (r == 0) {
-        size_t k = left > CHUNK ? CHUNK : left;   /* CHUNK is a multiple of es */
-        memcpy(tmp, src, k);
-        if (swap) swap_bytes(tmp, k / es, es);
-        src += k;
-        left -= k;
-        if (!gzip) {
-            r = write_all(f, tmp, k, path, e);
-            if (left == 0) break;
-            continue;
-        }
-        z.next_in = tmp;
-        z.avail_in = (uInt)k;
-        int flush = left == 0 ? Z_FINISH : Z_NO_FLUSH, zr;
-        do {
-            z.next_out = zout;
-            z.avail_out = CHUNK;
-            zr = deflate(&z, flush);
-            r = write_all(f, zout, CHUNK - z.avail_out, path, e);
-        } while (r == 0 && (z.avail_out == 0 || (flush == Z_FINISH && zr != Z_STREAM_END)));
-        if (left == 0) break;
-    }
-    if (gzip) deflateEnd(&z);
-    mem_free(tmp);
-done:
-    if (fclose(f) != 0 && r == 0)
-        r = err_set(e, MURAL_EIO, "%s: close failed: %s", path, strerror(errno));
-    return r;
-}

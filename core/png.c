@@ -37,18 +37,6 @@ static uint32_t get32(const uint8_t *p)
     return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 | p[3];
 }
 
-static voidpf z_alloc(voidpf opaque, uInt items, uInt size)
-{
-    (void)opaque;
-    return mem_alloc_array(items, size);
-}
-
-static void z_free(voidpf opaque, voidpf p)
-{
-    (void)opaque;
-    mem_free(p);
-}
-
 /* Writes one chunk (length, type, data, CRC) at p; returns the bytes written. */
 static size_t put_chunk(uint8_t *p, const char type[4], const uint8_t *data, uint32_t n)
 {
@@ -149,8 +137,8 @@ int png_encode(const image *im, int keep_alpha, int level, uint8_t **out, size_t
         dst[0] = (uint8_t)best;
     }
 
-    zs.zalloc = z_alloc;
-    zs.zfree = z_free;
+    zs.zalloc = mem_zalloc;
+    zs.zfree = mem_zfree;
     if (deflateInit(&zs, level) != Z_OK) goto fail;
     zinit = 1;
     size_t zcap = deflateBound(&zs, (uLong)rawlen);
@@ -327,8 +315,8 @@ static int feed_idat(png_dec *d, const uint8_t *p, uint32_t n, size_t off, mural
     if (!d->zinit) {
         d->raw = mem_alloc(d->rawlen);
         if (!d->raw) return err_set(e, MURAL_ENOMEM, "png: out of memory");
-        d->zs.zalloc = z_alloc;
-        d->zs.zfree = z_free;
+        d->zs.zalloc = mem_zalloc;
+        d->zs.zfree = mem_zfree;
         int zr = inflateInit(&d->zs);
         if (zr != Z_OK)
             return err_set(e, zr == Z_MEM_ERROR ? MURAL_ENOMEM : MURAL_ESYS,

@@ -20,17 +20,6 @@ static uint64_t get_be64(const uint8_t *p)
     return v;
 }
 
-static voidpf z_alloc(voidpf opaque, uInt items, uInt size)
-{
-    (void)opaque;
-    return mem_alloc_array(items, size);
-}
-static void z_free(voidpf opaque, voidpf p)
-{
-    (void)opaque;
-    mem_free(p);
-}
-
 size_t zstage_bound(size_t n)
 {
     if (n > UINT_MAX / 2) return 0;
@@ -45,8 +34,8 @@ int zstage_encode(const void *src, size_t n, int level, void *dst, size_t cap, s
     if (cap <= ZSTAGE_HEADER_SIZE) return err_set(e, MURAL_ERANGE, "zstage: output buffer too small");
     z_stream z;
     memset(&z, 0, sizeof z);
-    z.zalloc = z_alloc;
-    z.zfree = z_free;
+    z.zalloc = mem_zalloc;
+    z.zfree = mem_zfree;
     if (deflateInit(&z, level) != Z_OK) return err_set(e, MURAL_ENOMEM, "zstage: deflateInit failed");
     uint8_t *out = dst;
     size_t room = cap - ZSTAGE_HEADER_SIZE;
@@ -108,8 +97,8 @@ int zstage_decode(const void *buf, size_t len, void *dst, size_t cap, size_t *ou
     if (clen > UINT_MAX) return err_set(e, MURAL_ERANGE, "zstage: input too large");
     z_stream z;
     memset(&z, 0, sizeof z);
-    z.zalloc = z_alloc;
-    z.zfree = z_free;
+    z.zalloc = mem_zalloc;
+    z.zfree = mem_zfree;
     if (inflateInit(&z) != Z_OK) return err_set(e, MURAL_ENOMEM, "zstage: inflateInit failed");
     z.next_in = (Bytef *)(uintptr_t)((const uint8_t *)buf + ZSTAGE_HEADER_SIZE);
     z.avail_in = (uInt)clen;

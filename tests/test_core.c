@@ -233,22 +233,22 @@ static void test_volume_mesh(void **state)
 static void test_clock(void **state)
 {
     (void)state;
-    stage_timers st;
-    stage_init(&st);
-    stage_begin(&st, "spin");
+    phase_timers st;
+    phase_init(&st);
+    phase_begin(&st, "spin");
     double t0 = clock_now(), c0 = clock_thread_cpu();
     volatile double x = 0;
     /* spin until both 20 ms of wall and 10 ms of CPU time passed (a busy machine may
      * deschedule us, so CPU time is the bound that matters) */
     while (clock_now() - t0 < 0.02 || clock_thread_cpu() - c0 < 0.01) x += 1;
-    stage_begin(&st, "sleep");
+    phase_begin(&st, "sleep");
     clock_sleep(0.02);
-    stage_end(&st);
-    assert_true(stage_wall(&st, "spin") >= 0.019);
-    assert_true(stage_cpu(&st, "spin") >= 0.0099);
-    assert_true(stage_wall(&st, "sleep") >= 0.019);
-    assert_true(stage_cpu(&st, "sleep") < stage_wall(&st, "sleep"));
-    assert_true(stage_wall(&st, "nothing") == 0.0);
+    phase_end(&st);
+    assert_true(phase_wall(&st, "spin") >= 0.019);
+    assert_true(phase_cpu(&st, "spin") >= 0.0099);
+    assert_true(phase_wall(&st, "sleep") >= 0.019);
+    assert_true(phase_cpu(&st, "sleep") < phase_wall(&st, "sleep"));
+    assert_true(phase_wall(&st, "nothing") == 0.0);
 }
 
 int main(int argc, char **argv)
