@@ -51,6 +51,14 @@ int  run_sl_compositors_check(const run_params *p, int P, mural_error *e);
 /* The pipeline's parameters for P render nodes (root: the rank of the top operation). */
 void run_sl_pipe_params(const run_params *p, const scene *s, int P, int is_volume,
                         struct comp_params *cp);
+/* A sort-last worker's start: M_READY (scene bytes it holds, triangles) to the master, then
+ * waits for M_SLGO.  0: go; 1: the master said stop; else an error (told to the master when
+ * the master could not be reached; the text in e).  b is scratch. */
+int  run_sl_ready_go(comm *c, const run_params *p, wire_buf *b, int64_t bytes, int64_t tris,
+                     mural_error *e);
+/* After the nth frame of the range failed with rc: tells the master (M_ERROR), unless the
+ * test knob injected a silent death there. */
+void run_sl_frame_failed(comm *c, const run_params *p, int nth, int rc, mural_error *e);
 /* The communicator of parent ranks 2 .. 2 + ranks - 1 (sub rank i = parent rank 2 + i),
  * with the run's timeout, stoppable: a receive that waits also watches for the master's
  * M_QUIT on c; when it comes the receive fails with MURAL_ECLOSED and *stopped is set to 1
@@ -105,6 +113,16 @@ int  run_sl_unpack_mesh_part(wire_reader *r, int parts, ms_grid *g, part_tree *t
  * receive failed. */
 int  run_master_poll(run_master_ctx *m, int written, void **buf, wire_reader *r, int *type,
                      int *from, int *dead);
+/* What a mode's frame loop does with one turn's outcome: a living peer found dead, or a
+ * message (the payload reader after the type byte).  x is the mode's state. */
+typedef struct run_mode_ops {
+    int (*died)(void *x, int rank);
+    int (*handle)(void *x, int type, wire_reader *r, int from);
+} run_mode_ops;
+/* One turn of a mode's frame loop: run_master_poll, then ops->died for a living peer found
+ * dead or ops->handle for a message (freed after).  0, or the poll's or the callback's
+ * error. */
+int  run_master_turn(run_master_ctx *m, int written, const run_mode_ops *ops, void *x);
 /* Decodes an M_FRAME payload (after the type) and hands it to the sink.  OUT: *frame. */
 int  run_master_frame(run_master_ctx *m, wire_reader *r, int *frame);
 /* Turns an M_ERROR from rank `from` into the run's error. */

@@ -82,6 +82,19 @@ int run_master_poll(run_master_ctx *m, int written, void **buf, wire_reader *r, 
 }
 
 /* Waits until every worker reported M_READY.  A worker's M_ERROR or death fails the run. */
+int run_master_turn(run_master_ctx *m, int written, const run_mode_ops *ops, void *x)
+{
+    void *buf;
+    wire_reader r;
+    int type, from, dead;
+    int got = run_master_poll(m, written, &buf, &r, &type, &from, &dead);
+    if (got < 0) return got;
+    if (got == 0) return dead >= 0 && m->alive[dead] ? ops->died(x, dead) : 0;
+    int rc = ops->handle(x, type, &r, from);
+    mem_free(buf);
+    return rc;
+}
+
 static int wait_ready(run_master_ctx *m)
 {
     int need = m->nranks - 1;

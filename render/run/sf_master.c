@@ -426,6 +426,10 @@ static int handle(sf *x, int type, wire_reader *r, int from)
     return 0;
 }
 
+static int died_cb(void *x, int r) { return node_died(x, r); }
+static int handle_cb(void *x, int type, wire_reader *r, int from) { return handle(x, type, r, from); }
+static const run_mode_ops sf_mode = { died_cb, handle_cb };
+
 int run_master_sf(run_master_ctx *m)
 {
     sf x;
@@ -449,17 +453,7 @@ int run_master_sf(run_master_ctx *m)
             if (x.next_issue == before) break;             /* no free slot yet */
         }
         if (rc) break;
-        void *buf;
-        wire_reader r;
-        int type, from, dead;
-        int got = run_master_poll(m, x.written, &buf, &r, &type, &from, &dead);
-        if (got < 0) { rc = got; break; }
-        if (got == 0) {
-            if (dead >= 0 && m->alive[dead]) rc = node_died(&x, dead);
-            continue;
-        }
-        rc = handle(&x, type, &r, from);
-        mem_free(buf);
+        rc = run_master_turn(m, x.written, &sf_mode, &x);
     }
     if (x.retired > 0) {
         m->res->lb_mean = x.lb_sum / x.retired;

@@ -170,3 +170,27 @@ int run_sl_sub_create(comm *c, int ranks, const run_params *p, int *stopped, com
     return 0;
 }
 
+int run_sl_ready_go(comm *c, const run_params *p, wire_buf *b, int64_t bytes, int64_t tris,
+                    mural_error *e)
+{
+    proto_begin(b, M_READY);
+    wire_put_i64(b, bytes);
+    wire_put_i64(b, tris);
+    int rc = proto_send(c, RUN_MASTER, b);
+    if (rc) {
+        err_set(e, rc, "cannot reach the master");
+        proto_send_error(c, RUN_MASTER, rc, e);
+        return rc;
+    }
+    void *buf;
+    size_t len;
+    rc = run_sl_wait_master(c, p->timeout, M_SLGO, &buf, &len, e);
+    if (rc == 0) mem_free(buf);
+    return rc;
+}
+
+void run_sl_frame_failed(comm *c, const run_params *p, int nth, int rc, mural_error *e)
+{
+    if (!(run_fail_here(p, comm_rank(c), nth) && p->fail_mode != 1))
+        proto_send_error(c, RUN_MASTER, rc, e);         /* an injected death is silent */
+}

@@ -117,28 +117,15 @@ int run_comp_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
         run_sl_pipe_params(p, s, k.P, k.is_volume, &cp);
         rc = comp_pipe_create(k.sub, &cp, p->in_flight, &k.pipe, e);
     }
-    if (!rc) {
-        proto_begin(&b, M_READY);
-        wire_put_i64(&b, 0);
-        wire_put_i64(&b, 0);
-        rc = proto_send(c, RUN_MASTER, &b);
-    }
     if (rc) proto_send_error(c, RUN_MASTER, rc, e);
-    if (!rc) {
-        void *buf;
-        size_t len;
-        rc = run_sl_wait_master(c, p->timeout, M_SLGO, &buf, &len, e);
-        if (rc == 1) goto done;
-        if (rc == 0) mem_free(buf);
-    }
+    else if ((rc = run_sl_ready_go(c, p, &b, 0, 0, e)) == 1) goto done;
     int first, count;
     run_frame_range(p, s, &first, &count);
     for (int i = 0; !rc && i < count; i++) {
         if (run_sl_master_quit(c)) goto done;
         rc = comp_frame(&k, first + i, i + 1, &b);
         if (rc && k.stopped) goto done;                 /* the run stopped elsewhere */
-        if (rc && !(run_fail_here(p, comm_rank(c), i + 1) && p->fail_mode != 1))
-            proto_send_error(c, RUN_MASTER, rc, e);     /* an injected death is silent */
+        if (rc) run_sl_frame_failed(c, p, i + 1, rc, e);
     }
     if (!rc) {                                          /* wait for the master's stop */
         void *buf;

@@ -295,6 +295,10 @@ static int handle(sl *x, int type, wire_reader *r, int from)
     return 0;                                   /* M_GOT and strays */
 }
 
+static int died_cb(void *x, int r) { return node_died(x, r); }
+static int handle_cb(void *x, int type, wire_reader *r, int from) { return handle(x, type, r, from); }
+static const run_mode_ops sl_mode = { died_cb, handle_cb };
+
 int run_master_sl(run_master_ctx *m)
 {
     sl x;
@@ -329,17 +333,7 @@ int run_master_sl(run_master_ctx *m)
             rc = err_set(m->e, x.grace_code, "%s", x.grace_text);
             break;
         }
-        void *buf;
-        wire_reader r;
-        int type, from, dead;
-        int got = run_master_poll(m, x.nwritten, &buf, &r, &type, &from, &dead);
-        if (got < 0) { rc = got; break; }
-        if (got == 0) {
-            if (dead >= 0 && m->alive[dead]) rc = node_died(&x, dead);
-            continue;
-        }
-        rc = handle(&x, type, &r, from);
-        mem_free(buf);
+        rc = run_master_turn(m, x.nwritten, &sl_mode, &x);
     }
     if (x.emitted > 0) m->res->lb_mean /= x.emitted;
 done:

@@ -318,20 +318,9 @@ int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
         run_sl_pipe_params(p, s, n.P, n.is_volume, &cp);
         rc = comp_pipe_create(n.sub, &cp, p->in_flight, &n.pipe, e);
     }
-    if (!rc) {
-        proto_begin(&b, M_READY);
-        wire_put_i64(&b, (int64_t)job_data_bytes(n.j));
-        wire_put_i64(&b, (int64_t)job_triangles(n.j));
-        rc = proto_send(c, RUN_MASTER, &b);
-    }
     if (rc) proto_send_error(c, RUN_MASTER, rc, e);
-    if (!rc) {
-        void *buf;
-        size_t len;
-        rc = wait_master(&n, M_SLGO, &buf, &len);
-        if (rc == 1) goto stopped;
-        if (rc == 0) mem_free(buf);
-    }
+    else if ((rc = run_sl_ready_go(c, p, &b, (int64_t)job_data_bytes(n.j),
+                                   (int64_t)job_triangles(n.j), e)) == 1) goto stopped;
     int first, count;
     run_frame_range(p, s, &first, &count);
     for (int i = 0; !rc && i < count; i++) {
@@ -340,8 +329,7 @@ int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
         if (!rc) rc = frame(&n, first + i, i + 1, &b);
         if (!rc) rc = lead_release(&n, i);
         if (rc && n.stopped) goto stopped;              /* the run stopped elsewhere */
-        if (rc && !(run_fail_here(p, comm_rank(c), i + 1) && p->fail_mode != 1))
-            proto_send_error(c, RUN_MASTER, rc, e);     /* an injected death is silent */
+        if (rc) run_sl_frame_failed(c, p, i + 1, rc, e);
     }
     if (!rc) {                                          /* wait for the master's stop */
         void *buf;
