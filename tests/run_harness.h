@@ -13,6 +13,7 @@
 
 #include "tests/test_main.h"
 
+/* One rank's arguments, for drivers that run their own rank bodies over comm_local. */
 typedef struct harness_args {
     const run_params *p;
     const run_source *src;
@@ -21,39 +22,23 @@ typedef struct harness_args {
     mural_error       e;
 } harness_args;
 
-static int harness_body(comm *c, void *arg)
-{
-    harness_args *a = arg;
-    if (comm_rank(c) == RUN_MASTER) return run_master(c, a->p, a->src, a->sink, a->res, &a->e);
-    return run_worker(c, &a->e);
-}
-
-/* Runs `nodes` render nodes plus master and collector; returns the master's code.  OUT: err
- * gets the master's message; rcs_out (may be NULL, nodes + 2 entries) every rank's code.
- * SL_DEBUG in the environment prints each rank's result. */
+/* Runs `nodes` render nodes plus master and collector (render/run/run.h run_local); returns
+ * the master's code.  OUT: err gets the master's message; rcs_out (may be NULL, nodes + 2
+ * entries) every rank's code.  SL_DEBUG in the environment prints each rank's code. */
 static int harness_run(int nodes, const run_params *p, const run_source *src,
                        const run_sink *sink, run_result *res, char *err, size_t errlen,
                        int *rcs_out)
 {
     int n = nodes + 2;
-    comm_local_world *w;
-    assert_int_equal(comm_local_create(n, 30.0, &w), 0);
-    harness_args *args = calloc((size_t)n, sizeof *args);
-    void **argv = calloc((size_t)n, sizeof *argv);
     int *rcs = calloc((size_t)n, sizeof *rcs);
-    assert_true(args && argv && rcs);
-    for (int i = 0; i < n; i++) {
-        args[i].p = p; args[i].src = src; args[i].sink = sink; args[i].res = res;
-        argv[i] = &args[i];
-    }
-    assert_int_equal(comm_local_run(w, harness_body, argv, rcs), 0);
-    int rc = rcs[0];
-    if (err) snprintf(err, errlen, "%s", args[0].e.msg);
+    assert_true(rcs != NULL);
+    mural_error e = { 0, "" };
+    int rc = run_local(n, 30.0, p, src, sink, res, &e, rcs);
+    if (err) snprintf(err, errlen, "%s", e.msg);
     if (getenv("SL_DEBUG"))
-        for (int i = 0; i < n; i++) fprintf(stderr, "rank %d rc %d: %s\n", i, rcs[i], args[i].e.msg);
+        for (int i = 0; i < n; i++) fprintf(stderr, "rank %d rc %d\n", i, rcs[i]);
     if (rcs_out) memcpy(rcs_out, rcs, (size_t)n * sizeof *rcs);
-    comm_local_destroy(w);
-    free(args); free(argv); free(rcs);
+    free(rcs);
     return rc;
 }
 

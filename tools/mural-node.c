@@ -13,8 +13,8 @@
 #include "net/comm_vm.h"
 #include "net/task.h"
 #include "render/run/run.h"
+#include "tools/lib/opts.h"
 
-#define RANKS_TAG 100
 
 int main(int argc, char **argv)
 {
@@ -43,7 +43,7 @@ int main(int argc, char **argv)
     log_set_prefix(prefix);
     comm *c = NULL;
     mural_error e = { 0, "" };
-    rc = comm_vm_accept(RANKS_TAG, 60.0, &c);
+    rc = comm_vm_accept(MURAL_RANKS_TAG, 60.0, &c);
     if (rc) {
         fprintf(stderr, "mural-node: no rank table from the launcher: %s\n", err_str(rc));
     } else {

@@ -5,6 +5,7 @@
 #include "render/renderer.h"
 #include "render/scene/scenes.h"
 #include "render/scene/job.h"
+#include "tools/lib/opts.h"
 #include "tools/lib/imgfile.h"
 #include "render/osmesa/osmesa.h"
 #include "core/ppm.h"
@@ -58,16 +59,6 @@ static void json_str(FILE *f, const char *s)
     }
 }
 
-static int parse_int(const char *s, long lo, long hi, long *out)
-{
-    char *end;
-    errno = 0;
-    long v = strtol(s, &end, 10);
-    if (errno || end == s || *end || v < lo || v > hi) return -1;
-    *out = v;
-    return 0;
-}
-
 int main(int argc, char **argv)
 {
 #ifdef __GLIBC__
@@ -96,9 +87,9 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--stats")) stats_path = argv[++i];
         else if (!strcmp(a, "--depth")) depth_path = argv[++i];
         else if (!strcmp(a, "--frame")) {
-            if (parse_int(argv[++i], 0, 1000000, &frame)) return die(2, "bad --frame '%s'", argv[i], "");
+            if (opt_int(argv[++i], 0, 1000000, &frame)) return die(2, "bad --frame '%s'", argv[i], "");
         } else if (!strcmp(a, "--threads")) {
-            if (parse_int(argv[++i], 0, 1024, &threads)) return die(2, "bad --threads '%s'", argv[i], "");
+            if (opt_int(argv[++i], 0, 1024, &threads)) return die(2, "bad --threads '%s'", argv[i], "");
         } else if (!strcmp(a, "--tile")) {
             char extra;
             if (sscanf(argv[++i], "%d,%d,%d,%d%c", &tile.x, &tile.y, &tile.w, &tile.h, &extra) != 4)

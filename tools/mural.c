@@ -9,16 +9,14 @@
 #include <unistd.h>
 
 #include "core/clock.h"
-#include "core/fileio.h"
 #include "core/mem.h"
+#include "core/prec.h"
 #include "net/comm_vm.h"
 #include "net/task.h"
 #include "tools/lib/frameout.h"
 #include "tools/lib/imgfile.h"
+#include "tools/lib/opts.h"
 #include "render/run/run.h"
-#include "render/scene/scenes.h"
-
-#define RANKS_TAG 100
 
 static void usage(FILE *f)
 {
@@ -118,30 +116,6 @@ static const char *default_path(const char *env, const char *name, char *buf, si
     return buf;
 }
 
-static int parse_int(const char *s, long lo, long hi, long *out)
-{
-    char *end;
-    errno = 0;
-    long v = strtol(s, &end, 10);
-    if (errno || end == s || *end || v < lo || v > hi) return -1;
-    *out = v;
-    return 0;
-}
-
-static int parse_orbit(const char *s, camera_path *p)
-{
-    char axis;
-    float a, b;
-    int n, used = 0;
-    if (sscanf(s, "%c:%f:%f:%d%n", &axis, &a, &b, &n, &used) != 4 || s[used]) return -1;
-    if (axis < 'x' || axis > 'z' || n < 1 || n > 100000) return -1;
-    p->axis = axis - 'x';
-    p->start_deg = a;
-    p->end_deg = b;
-    p->frames = n;
-    return 0;
-}
-
 /* The options of the commands that only talk to the daemons: --hostfile, --secret.  Opens
  * the session.  Returns 0, or the exit status to end with. */
 static int open_cluster(const char *cmd, int argc, char **argv)
@@ -190,175 +164,181 @@ static int cmd_halt(int argc, char **argv)
     return 0;
 }
 
-static int cmd_render(int argc, char **argv)
+/* What `mural render` was asked for. */
+typedef struct render_opts {
+    run_params  p;
+    const char *hostfile, *secret, *scene, *out, *stats;
+    long        nodes;              /* 0: the hostfile's slots */
+    int         quiet, verbose;
+    char        hb[1024], sb[1024];
+} render_opts;
+
+/* One option with its value; 0, or 1 when the value is bad, 2 when the option is unknown. */
+static int render_option(render_opts *o, const char *a, const char *val)
 {
-    run_params p;
-    run_params_default(&p);
-    char hb[1024], sb[1024];
-    const char *hostfile = default_path("MURAL_HOSTS", "hosts", hb, sizeof hb);
-    const char *secret = default_path("MURAL_SECRET", "secret", sb, sizeof sb);
-    const char *scene_arg = NULL, *out = NULL, *stats = NULL;
-    long nodes = 0, v;
-    int quiet = 0, verbose = 0;
+    run_params *p = &o->p;
+    long v;
+    int bad = 0;
+    if (!strcmp(a, "--hostfile")) o->hostfile = val;
+    else if (!strcmp(a, "--secret")) o->secret = val;
+    else if (!strcmp(a, "-o")) o->out = val;
+    else if (!strcmp(a, "--stats")) o->stats = val;
+    else if (!strcmp(a, "--mode")) {
+        if (!strcmp(val, "sort-first")) p->mode = RUN_SORT_FIRST;
+        else if (!strcmp(val, "sort-last")) p->mode = RUN_SORT_LAST;
+        else bad = 1;
+    }
+    else if (!strcmp(a, "--balance")) snprintf(p->balance, sizeof p->balance, "%s", val);
+    else if (!strcmp(a, "--compose")) snprintf(p->compose, sizeof p->compose, "%s", val);
+    else if (!strcmp(a, "--renderer")) snprintf(p->renderer, sizeof p->renderer, "%s", val);
+    else if (!strcmp(a, "--precision")) bad = (p->precision = prec_parse(val)) < 0;
+    else if (!strcmp(a, "--tiles")) {
+        int used = 0;
+        if (sscanf(val, "%dx%d%n", &p->tile_w, &p->tile_h, &used) != 2 || val[used] ||
+            p->tile_w < 1 || p->tile_h < 1) bad = 1;
+    }
+    else if (!strcmp(a, "--granularity")) {
+        char *end;
+        p->granularity = strtod(val, &end);
+        if (*end || !(p->granularity > 0)) bad = 1;
+    }
+    else if (!strcmp(a, "--nodes")) bad = opt_int(val, 1, 4096, &o->nodes);
+    else if (!strcmp(a, "--compositors")) { bad = opt_int(val, 1, 4096, &v); p->compositors = (int)v; }
+    else if (!strcmp(a, "--threads")) { bad = opt_int(val, 0, 256, &v); p->threads = (int)v; }
+    else if (!strcmp(a, "--frames-in-flight")) { bad = opt_int(val, 1, 64, &v); p->in_flight = (int)v; }
+    else if (!strcmp(a, "--zlib")) { bad = opt_int(val, 0, 9, &v); p->zlib = (int)v; }
+    else if (!strcmp(a, "--timeout")) { bad = opt_int(val, 1, 86400, &v); p->timeout = (double)v; }
+    else if (!strcmp(a, "--orbit")) { bad = opt_orbit(val, &p->orbit); p->orbit_set = 1; }
+    else if (!strcmp(a, "--frames")) {
+        int used = 0;
+        if (sscanf(val, "%d:%d%n", &p->first, &p->count, &used) != 2 || val[used] ||
+            p->first < 0 || p->count < 1) bad = 1;
+    }
+    else return 2;
+    return bad ? 1 : 0;
+}
+
+/* Parses `mural render`'s arguments into *o and checks them.  -1: go on; else the exit
+ * status to end with (0 after --help). */
+static int render_args(int argc, char **argv, render_opts *o)
+{
+    memset(o, 0, sizeof *o);
+    run_params_default(&o->p);
+    o->hostfile = default_path("MURAL_HOSTS", "hosts", o->hb, sizeof o->hb);
+    o->secret = default_path("MURAL_SECRET", "secret", o->sb, sizeof o->sb);
     for (int i = 2; i < argc; i++) {
         const char *a = argv[i];
-        const char *val = i + 1 < argc ? argv[i + 1] : NULL;
         int bad = 0;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) { usage(stdout); return 0; }
-        else if (!strcmp(a, "--quiet")) quiet = 1;
-        else if (!strcmp(a, "--verbose")) verbose = 1;
-        else if (a[0] != '-') { if (scene_arg) bad = 1; scene_arg = a; }
-        else if (!val) bad = 1;
-        else {
-            i++;
-            if (!strcmp(a, "--hostfile")) hostfile = val;
-            else if (!strcmp(a, "--secret")) secret = val;
-            else if (!strcmp(a, "-o")) out = val;
-            else if (!strcmp(a, "--stats")) stats = val;
-            else if (!strcmp(a, "--mode")) {
-                if (!strcmp(val, "sort-first")) p.mode = RUN_SORT_FIRST;
-                else if (!strcmp(val, "sort-last")) p.mode = RUN_SORT_LAST;
-                else bad = 1;
-            }
-            else if (!strcmp(a, "--balance")) snprintf(p.balance, sizeof p.balance, "%s", val);
-            else if (!strcmp(a, "--compose")) snprintf(p.compose, sizeof p.compose, "%s", val);
-            else if (!strcmp(a, "--renderer")) snprintf(p.renderer, sizeof p.renderer, "%s", val);
-            else if (!strcmp(a, "--precision")) {
-                if (!strcmp(val, "float")) p.precision = 0;
-                else if (!strcmp(val, "half")) p.precision = 2;
-                else if (!strcmp(val, "u8")) p.precision = 3;
-                else bad = 1;
-            }
-            else if (!strcmp(a, "--tiles")) {
-                int used = 0;
-                if (sscanf(val, "%dx%d%n", &p.tile_w, &p.tile_h, &used) != 2 || val[used] ||
-                    p.tile_w < 1 || p.tile_h < 1) bad = 1;
-            }
-            else if (!strcmp(a, "--granularity")) {
-                char *end;
-                p.granularity = strtod(val, &end);
-                if (*end || !(p.granularity > 0)) bad = 1;
-            }
-            else if (!strcmp(a, "--nodes")) bad = parse_int(val, 1, 4096, &nodes);
-            else if (!strcmp(a, "--compositors")) { bad = parse_int(val, 1, 4096, &v); p.compositors = (int)v; }
-            else if (!strcmp(a, "--threads")) { bad = parse_int(val, 0, 256, &v); p.threads = (int)v; }
-            else if (!strcmp(a, "--frames-in-flight")) { bad = parse_int(val, 1, 64, &v); p.in_flight = (int)v; }
-            else if (!strcmp(a, "--zlib")) { bad = parse_int(val, 0, 9, &v); p.zlib = (int)v; }
-            else if (!strcmp(a, "--timeout")) { bad = parse_int(val, 1, 86400, &v); p.timeout = (double)v; }
-            else if (!strcmp(a, "--orbit")) { bad = parse_orbit(val, &p.orbit); p.orbit_set = 1; }
-            else if (!strcmp(a, "--frames")) {
-                int used = 0;
-                if (sscanf(val, "%d:%d%n", &p.first, &p.count, &used) != 2 || val[used] ||
-                    p.first < 0 || p.count < 1) bad = 1;
-            }
-            else { fprintf(stderr, "mural render: unknown option %s (see --help)\n", a); return 2; }
+        else if (!strcmp(a, "--quiet")) o->quiet = 1;
+        else if (!strcmp(a, "--verbose")) o->verbose = 1;
+        else if (a[0] != '-') { bad = o->scene != NULL; o->scene = a; }
+        else if (i + 1 >= argc) bad = 1;
+        else if ((bad = render_option(o, a, argv[++i])) == 2) {
+            fprintf(stderr, "mural render: unknown option %s (see --help)\n", a);
+            return 2;
         }
         if (bad) { fprintf(stderr, "mural render: bad value for %s (see --help)\n", a); return 2; }
     }
-    if (!scene_arg || !out) {
+    if (!o->scene || !o->out) {
         fprintf(stderr, "mural render: need a SCENE and -o PATTERN (see --help)\n");
         return 2;
     }
     mural_error e = { 0, "" };
-    if (run_check_params(&p, &e) || frameout_check(out, 0, &e)) {
+    if (run_check_params(&o->p, &e) || frameout_check(o->out, 0, &e)) {
         fprintf(stderr, "mural render: %s\n", e.msg);
         return 2;
     }
-    run_source src;
-    memset(&src, 0, sizeof src);
-    char *text = NULL;
-    scene probe;
-    if (scenes_get(scene_arg, &probe) == 0) {
-        snprintf(src.builtin, sizeof src.builtin, "%s", scene_arg);
-    } else {
-        size_t len;
-        uint8_t *bytes;
-        if (file_read_all(scene_arg, SCENE_FILE_MAX, &bytes, &len, &e) != 0) {
-            fprintf(stderr, "mural render: not a built-in scene, and %s\n", e.msg);
-            return 2;
-        }
-        text = (char *)bytes;
-        src.text = text;
-        src.len = len;
-        snprintf(src.name, sizeof src.name, "%s", scene_arg);
-        /* the scene's folder, absolute, so nodes started elsewhere resolve the same paths */
-        char dir[sizeof src.dir * 2];
-        const char *slash = strrchr(scene_arg, '/');
-        int dl = slash ? (int)(slash - scene_arg) : 0;
-        char cwd[sizeof src.dir];
-        if (scene_arg[0] == '/') snprintf(dir, sizeof dir, "%.*s", dl, scene_arg);
-        else if (getcwd(cwd, sizeof cwd))
-            snprintf(dir, sizeof dir, "%s%s%.*s", cwd, dl ? "/" : "", dl, scene_arg);
-        else dir[0] = '\0';
-        if (strlen(dir) >= sizeof src.dir) {
-            fprintf(stderr, "mural render: %s: path too long\n", scene_arg);
-            mem_free(text);
-            return 2;
-        }
-        memcpy(src.dir, dir, strlen(dir) + 1);
-    }
-    int rc = vm_launch(hostfile, secret, 10.0);
-    if (rc) {
-        fprintf(stderr, "mural: cannot open a session on the hosts of %s: %s\n", hostfile, vm_last_error());
-        mem_free(text);
-        return 3;
-    }
-    vm_set_output(show_output, NULL);
-    if (nodes == 0) {
-        const vm_host *h;
-        int nh;
-        vm_config(&h, &nh);
-        for (int i = 0; i < nh; i++) nodes += h[i].slots;
-        if (nodes < 1) nodes = 1;
-    }
-    if (run_check_layout(&p, (int)nodes, &e) != 0) {
-        fprintf(stderr, "mural render: %s\n", e.msg);
-        vm_exit();
-        mem_free(text);
-        return 2;
-    }
-    int n = (int)nodes + p.compositors + 2;    /* master, collector, nodes, compositors */
-    int *tids = mem_calloc((size_t)n, sizeof *tids);
-    comm *c = NULL;
-    int status = 1;
-    if (!tids) { fprintf(stderr, "mural: out of memory\n"); goto out; }
+    return -1;
+}
+
+/* Spawns the run's n - 1 tasks (collector, nodes, compositors) and makes the communicator;
+ * tids[0] is this launcher.  0, or 1 with the reason printed. */
+static int start_tasks(const render_opts *o, int n, int *tids, comm **c)
+{
     tids[0] = vm_mytid();
     char vflag[] = "-v";
-    char *nargv[] = { verbose ? vflag : NULL, NULL };
+    char *nargv[] = { o->verbose ? vflag : NULL, NULL };
     int started = vm_spawn("mural-node", nargv, -1, n - 1, tids + 1);
     if (started != n - 1) {
         fprintf(stderr, "mural: started %d of %d node tasks: %s\n", started < 0 ? 0 : started, n - 1,
                 vm_last_error());
-        goto out;
+        return 1;
     }
-    if ((rc = comm_vm_share(tids, n, RANKS_TAG)) != 0 ||
-        (rc = comm_vm_create(tids, n, 0, 1.0, &c)) != 0) {
-        fprintf(stderr, "mural: cannot set up the run: %s\n", err_str(rc));
-        goto out;
-    }
-    out_ctx o = { out, NULL, 0, 0, !quiet && isatty(2), clock_now() };
-    scene s;
-    if (src.builtin[0]) scenes_get(src.builtin, &s);
-    if (stats && !(o.stats = fopen(stats, "w"))) {
-        fprintf(stderr, "mural: cannot write %s: %s\n", stats, strerror(errno));
-        goto out;
-    }
-    o.total = p.count > 0 ? p.count : (p.orbit_set ? p.orbit.frames : 0);
-    run_sink sink = { &o, write_frame, write_stats, show_event };
-    run_result res;
-    rc = run_master(c, &p, &src, &sink, &res, &e);
-    if (o.stats) fclose(o.stats);
+    int rc = comm_vm_share(tids, n, MURAL_RANKS_TAG);
+    if (!rc) rc = comm_vm_create(tids, n, 0, 1.0, c);
     if (rc) {
-        fprintf(stderr, "%smural: run failed: %s\n", o.progress ? "\n" : "", err_text(&e, rc));
-        goto out;
+        fprintf(stderr, "mural: cannot set up the run: %s\n", err_str(rc));
+        return 1;
+    }
+    return 0;
+}
+
+/* Drives the run as its master and prints the summary.  0 all frames written, else 1. */
+static int drive(const render_opts *o, comm *c, const run_source *src)
+{
+    out_ctx oc = { o->out, NULL, 0, 0, !o->quiet && isatty(2), clock_now() };
+    if (o->stats && !(oc.stats = fopen(o->stats, "w"))) {
+        fprintf(stderr, "mural: cannot write %s: %s\n", o->stats, strerror(errno));
+        return 1;
+    }
+    const run_params *p = &o->p;
+    oc.total = p->count > 0 ? p->count : (p->orbit_set ? p->orbit.frames : 0);
+    run_sink sink = { &oc, write_frame, write_stats, show_event };
+    run_result res;
+    mural_error e = { 0, "" };
+    int rc = run_master(c, p, src, &sink, &res, &e);
+    if (oc.stats) fclose(oc.stats);
+    if (rc) {
+        fprintf(stderr, "%smural: run failed: %s\n", oc.progress ? "\n" : "", err_text(&e, rc));
+        return 1;
     }
     char ctext[48] = "";
-    if (p.compositors) snprintf(ctext, sizeof ctext, " + %d compositors", p.compositors);
-    fprintf(stderr, "mural: %d frames in %.2f s (%.1f fps) on %d nodes%s, load balance mean %.3f "
+    if (p->compositors) snprintf(ctext, sizeof ctext, " + %d compositors", p->compositors);
+    fprintf(stderr, "mural: %d frames in %.2f s (%.1f fps) on %ld nodes%s, load balance mean %.3f "
                     "min %.3f%s\n", res.frames, res.seconds, res.seconds > 0 ? res.frames / res.seconds : 0,
-            (int)nodes, ctext, res.lb_mean, res.lb_min, res.nodes_lost ? ", nodes lost" : "");
-    status = 0;
-out:
+            o->nodes, ctext, res.lb_mean, res.lb_min, res.nodes_lost ? ", nodes lost" : "");
+    return 0;
+}
+
+/* mural render: arguments, the scene, the session, the tasks, the run. */
+static int cmd_render(int argc, char **argv)
+{
+    render_opts o;
+    int status = render_args(argc, argv, &o);
+    if (status >= 0) return status;
+    run_source src;
+    char *text;
+    mural_error e = { 0, "" };
+    if (opt_scene_source(o.scene, &src, &text, &e) != 0) {
+        fprintf(stderr, "mural render: %s\n", e.msg);
+        return 2;
+    }
+    if (vm_launch(o.hostfile, o.secret, 10.0) != 0) {
+        fprintf(stderr, "mural: cannot open a session on the hosts of %s: %s\n", o.hostfile, vm_last_error());
+        mem_free(text);
+        return 3;
+    }
+    vm_set_output(show_output, NULL);
+    if (o.nodes == 0) {
+        const vm_host *h;
+        int nh;
+        vm_config(&h, &nh);
+        for (int i = 0; i < nh; i++) o.nodes += h[i].slots;
+        if (o.nodes < 1) o.nodes = 1;
+    }
+    int n = (int)o.nodes + o.p.compositors + 2;    /* master, collector, nodes, compositors */
+    int *tids = NULL;
+    comm *c = NULL;
+    status = 1;
+    if (run_check_layout(&o.p, (int)o.nodes, &e) != 0) {
+        fprintf(stderr, "mural render: %s\n", e.msg);
+        status = 2;
+    } else if (!(tids = mem_calloc((size_t)n, sizeof *tids))) {
+        fprintf(stderr, "mural: out of memory\n");
+    } else if (start_tasks(&o, n, tids, &c) == 0) {
+        status = drive(&o, c, &src);
+    }
     comm_destroy(c);
     mem_free(tids);
     vm_exit();

@@ -4,6 +4,7 @@
  * receive of run messages and the CPU clock a node charges its work to. */
 #include "render/run/common.h"
 #include "core/clock.h"
+#include "core/prec.h"
 #include "render/balance/balance.h"
 #include "render/compose/compose.h"
 #include "render/scene/job.h"
@@ -41,6 +42,8 @@ int run_check_params(const run_params *p, mural_error *e)
         return err_set(e, MURAL_EINVAL, "granularity must be in 0..4096");
     if (p->in_flight < 1 || p->in_flight > 64)
         return err_set(e, MURAL_EINVAL, "frames in flight must be 1..64");
+    if (p->precision && !prec_pixel_size(p->precision))
+        return err_set(e, MURAL_EINVAL, "precision must be float, half or u8");
     if (p->zlib < -1 || p->zlib > 9) return err_set(e, MURAL_EINVAL, "zlib level must be -1..9");
     if (p->threads < 0 || p->threads > 256) return err_set(e, MURAL_EINVAL, "threads must be 0..256");
     if (p->first < 0 || p->count < 0) return err_set(e, MURAL_EINVAL, "bad frame range");

@@ -47,7 +47,7 @@ typedef struct run_params {
     int    in_flight;              /* frames in flight (sort-first; sort-last with
                                     * compositors), >= 1 */
     int    zlib;                   /* zlib level on pieces and frames, -1 = none */
-    int    precision;              /* sort-last RGBAF wire precision, 0 = float */
+    int    precision;              /* sort-last RGBAF wire precision: a PREC_* (core/prec.h), 0 = float */
     int    threads;                /* render threads per node, 0 = one per core */
     int    first, count;           /* frames [first, first + count); count 0 = whole path */
     int    compositors;            /* sort-last tree: C extra compositing ranks after the P
@@ -115,6 +115,14 @@ int  run_master(comm *c, const run_params *p, const run_source *src, const run_s
 /* The body of every other rank: waits for the setup, then works as collector (rank 1) or
  * render node until the master says stop.  0 on a clean stop. */
 int  run_worker(comm *c, mural_error *e);
+
+/* A whole run in one process: the master, the collector and nranks - 2 workers as threads
+ * over net/comm_local (receive timeout `timeout` s), for the run tests, benchmarks and any
+ * program that wants no daemons.  Returns the master's code (e gets its message), or
+ * MURAL_ENOMEM / MURAL_ESYS / MURAL_EINVAL (nranks < 3) when the run could not start.
+ * OUT: rcs (may be NULL; nranks entries) every rank's code. */
+int  run_local(int nranks, double timeout, const run_params *p, const run_source *src,
+               const run_sink *sink, run_result *res, mural_error *e, int *rcs);
 
 /* Names accepted by the params (for --help and checks). */
 int  run_check_params(const run_params *p, mural_error *e);

@@ -93,7 +93,7 @@ void run_sl_pipe_params(const run_params *p, const scene *s, int P, int is_volum
     cp->height = s->height;
     cp->tag = 0;
     cp->compositors = p->compositors;
-    cp->precision = p->precision == 2 ? PREC_HALF : p->precision == 3 ? PREC_U8 : PREC_FLOAT;
+    cp->precision = p->precision ? p->precision : PREC_FLOAT;
     cp->zlib = p->zlib > 0 ? p->zlib : 0;   /* --zlib 1..9 on the pieces, as the lockstep path */
     cp->root = comp_pipe_top_rank(cp, P + p->compositors);
 }

@@ -24,6 +24,7 @@
 #include "render/run/common.h"
 #include "core/clock.h"
 #include "core/mem.h"
+#include "core/prec.h"
 #include "render/scene/loadvol.h"
 
 #include <math.h>
@@ -154,8 +155,8 @@ static void emit(sl *x, int i)
         char js[8192];
         int k = snprintf(js, sizeof js,
                          "{\"frame\": %d, \"mode\": \"sort-last\", \"compose\": \"%s\", "
-                         "\"precision\": %d, \"lb\": %.4f, \"nodes\": [",
-                         m->first + i, m->p->compose, m->p->precision, lb);
+                         "\"precision\": \"%s\", \"lb\": %.4f, \"nodes\": [",
+                         m->first + i, m->p->compose, prec_name(m->p->precision ? m->p->precision : PREC_FLOAT), lb);
         /* an entry is at most ~250 characters with on_done's limits */
         for (int r = 0; r < x->W && k < (int)sizeof js - 300; r++)
             k += snprintf(js + k, sizeof js - (size_t)k,

@@ -223,7 +223,7 @@ static int frame(node *n, int f, int nth, wire_buf *b)
     cp.height = n->s->height;
     cp.root = 0;
     cp.tag = (f % RUN_SL_TAG_RANGES) * COMP_TAG_SPAN(n->P);
-    cp.precision = p->precision == 2 ? PREC_HALF : p->precision == 3 ? PREC_U8 : PREC_FLOAT;
+    cp.precision = p->precision ? p->precision : PREC_FLOAT;
     cp.zlib = p->zlib > 0 ? p->zlib : 0;   /* --zlib 1..9 on the pieces too (0: stored, off) */
     if (n->is_volume) {
         run_sl_frame_order(&n->tree, &n->info, n->s, f, order);

@@ -8,6 +8,7 @@
  * the best of REPS repetitions, each repetition long enough to time (the machine is shared).
  * Usage: mural-bench-codec [reps]  (default 7).  Not a test: it never fails on a slow figure. */
 #include "core/clock.h"
+#include "tools/lib/benchtime.h"
 #include "core/image.h"
 #include "core/mem.h"
 #include "core/rle.h"
@@ -72,23 +73,6 @@ static void make_dense(image *im)
         uint8_t *p = im->rgba8 + 4 * i;
         p[0] = (uint8_t)v; p[1] = (uint8_t)(v >> 8); p[2] = (uint8_t)(v >> 16); p[3] = 255;
     }
-}
-
-/* Times every job round-robin, reps rounds, each measurement at least 30 ms long, and keeps
- * each job's best seconds per call.  Interleaving means a baseline and the codec compared
- * with it see the same machine load. */
-typedef void (*bench_fn)(void *ctx);
-typedef struct job { bench_fn fn; void *ctx; double best; } job;
-static void best_times(job *jobs, int nj)
-{
-    for (int j = 0; j < nj; j++) jobs[j].best = 1e30;
-    for (int r = 0; r < reps; r++)
-        for (int j = 0; j < nj; j++) {
-            int calls = 0;
-            double t0 = clock_now(), t;
-            do { jobs[j].fn(jobs[j].ctx); calls++; t = clock_now() - t0; } while (t < 0.03);
-            if (t / calls < jobs[j].best) jobs[j].best = t / calls;
-        }
 }
 
 /* One codec's buffers: src is the raw image, out its encoding (len bytes), back a decode. */
@@ -167,8 +151,8 @@ static void run_format(const image *src, int format, const char *label)
     fctx c = { &im, &dst, format, mem_alloc(bound), bound, 0 };
     if (!c.out) abort();
     do_fenc(&c);
-    job jobs[2] = { { do_fenc, &c, 0 }, { do_fdec, &c, 0 } };
-    best_times(jobs, 2);
+    bench_job jobs[2] = { { do_fenc, &c, 0 }, { do_fdec, &c, 0 } };
+    bench_best_times(jobs, 2, reps);
     double te = jobs[0].best, td = jobs[1].best;
     double raw = (double)(n * ps);
     printf("  %-22s %12.0f %12.0f %9.2f   (raw %zu bytes/pixel)\n", label, raw / te / 1e6,
@@ -194,10 +178,10 @@ static void run(const char *name, image *im)
                rle_bytes_bound(RAW), 0 };
     if (!cm.out || !cr.out || !cz.out || !cz.back || !cb.out || !cb.back) abort();
     do_encode(&cr); do_zlib1(&cz); do_bytes(&cb);     /* outputs the decoders start from */
-    job jobs[7] = { { do_memcpy, &cm, 0 }, { do_encode, &cr, 0 }, { do_decode, &cr, 0 },
+    bench_job jobs[7] = { { do_memcpy, &cm, 0 }, { do_encode, &cr, 0 }, { do_decode, &cr, 0 },
                     { do_zlib1, &cz, 0 },  { do_unzlib, &cz, 0 }, { do_bytes, &cb, 0 },
                     { do_unbytes, &cb, 0 } };
-    best_times(jobs, 7);
+    bench_best_times(jobs, 7, reps);
     double t_mem = jobs[0].best, t_enc = jobs[1].best, t_dec = jobs[2].best, t_z1 = jobs[3].best,
            t_unz = jobs[4].best, t_b = jobs[5].best, t_unb = jobs[6].best;
     size_t rle_len = cr.len, z_len = cz.len, b_len = cb.len;

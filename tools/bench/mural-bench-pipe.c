@@ -68,21 +68,6 @@ static void sink_stats(void *ud, const char *js)
     }
 }
 
-typedef struct targ {
-    const run_params *p;
-    const run_source *src;
-    const run_sink   *sink;
-    run_result       *res;
-    mural_error       e;
-} targ;
-
-static int body(comm *c, void *arg)
-{
-    targ *t = arg;
-    if (comm_rank(c) == RUN_MASTER) return run_master(c, t->p, t->src, t->sink, t->res, &t->e);
-    return run_worker(c, &t->e);
-}
-
 /* One run of `frames` frames; OUT: the steady frame time *secs, stats in *a. */
 static int run_once(const char *compose, int C, int w, int h, int frames, double *secs, acc *a)
 {
@@ -103,21 +88,9 @@ static int run_once(const char *compose, int C, int w, int h, int frames, double
     memset(a, 0, sizeof *a);
     run_sink sink = { a, sink_frame, sink_stats, NULL };
     run_result res;
-    int n = 2 + P + C;
-    targ args[MAXR];
-    void *argv[MAXR];
-    for (int i = 0; i < n; i++) {
-        memset(&args[i], 0, sizeof args[i]);
-        args[i].p = &p; args[i].src = &src; args[i].sink = &sink; args[i].res = &res;
-        argv[i] = &args[i];
-    }
-    comm_local_world *wd;
-    if (comm_local_create(n, 60.0, &wd)) return -1;
-    int rcs[MAXR];
-    comm_local_run(wd, body, argv, rcs);
-    comm_local_destroy(wd);
-    if (rcs[0]) {
-        fprintf(stderr, "mural-bench-pipe: %s C=%d: %s\n", compose, C, args[0].e.msg);
+    mural_error e = { 0, "" };
+    if (run_local(2 + P + C, 60.0, &p, &src, &sink, &res, &e, NULL)) {
+        fprintf(stderr, "mural-bench-pipe: %s C=%d: %s\n", compose, C, e.msg);
         return -1;
     }
     if (a->written != frames || frames < 3 || frames > 64) return -1;

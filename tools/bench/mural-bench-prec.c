@@ -21,6 +21,7 @@
  * Usage: mural-bench-prec [-c CSV] [-n] [reps]  (default 7; -c: part 2 also as CSV rows;
  * -n: part 1 only).  Not a test: it never fails on a slow figure. */
 #include "core/clock.h"
+#include "tools/lib/benchtime.h"
 #include "core/mem.h"
 #include "core/prec.h"
 #include "net/comm_local.h"
@@ -71,22 +72,6 @@ static void do_decode(void *p)
     sink ^= (uint8_t)c->back[NPIX / 2];
 }
 
-/* Times every job round-robin, reps rounds, each measurement at least 30 ms long, keeping
- * each job's best seconds per call. */
-typedef void (*bench_fn)(void *ctx);
-typedef struct bjob { bench_fn fn; void *ctx; double best; } bjob;
-static void best_times(bjob *jobs, int nj)
-{
-    for (int j = 0; j < nj; j++) jobs[j].best = 1e30;
-    for (int r = 0; r < reps; r++)
-        for (int j = 0; j < nj; j++) {
-            int calls = 0;
-            double t0 = clock_now(), t;
-            do { jobs[j].fn(jobs[j].ctx); calls++; t = clock_now() - t0; } while (t < 0.03);
-            if (t / calls < jobs[j].best) jobs[j].best = t / calls;
-        }
-}
-
 static int converters(void)
 {
     float *src = mem_alloc(RAW), *back = mem_alloc(RAW);
@@ -98,18 +83,18 @@ static int converters(void)
         src[4 * i + 3] = a;
     }
     ctx cs[3];
-    bjob jobs[7];
+    bench_job jobs[7];
     cs[0].prec = PREC_FLOAT; cs[1].prec = PREC_HALF; cs[2].prec = PREC_U8;
-    jobs[0] = (bjob){ do_memcpy, &cs[0], 0 };
+    jobs[0] = (bench_job){ do_memcpy, &cs[0], 0 };
     for (int k = 0; k < 3; k++) {
         wire[k] = mem_alloc(NPIX * prec_pixel_size(cs[k].prec));
         if (!wire[k]) { fprintf(stderr, "out of memory\n"); return 1; }
         cs[k].src = src; cs[k].back = back; cs[k].wire = wire[k]; cs[k].copy = copy;
         do_encode(&cs[k]);                    /* the decoder's input */
-        jobs[1 + 2 * k] = (bjob){ do_encode, &cs[k], 0 };
-        jobs[2 + 2 * k] = (bjob){ do_decode, &cs[k], 0 };
+        jobs[1 + 2 * k] = (bench_job){ do_encode, &cs[k], 0 };
+        jobs[2 + 2 * k] = (bench_job){ do_decode, &cs[k], 0 };
     }
-    best_times(jobs, 7);
+    bench_best_times(jobs, 7, reps);
     double tm = jobs[0].best;
     printf("prec: %zu RGBA float pixels (%zu MiB), best of %d; ratio = memcpy time / time\n",
            NPIX, RAW >> 20, reps);

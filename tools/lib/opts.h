@@ -1,0 +1,26 @@
+/* Command-line helpers the programs share: bounded integers, camera orbits, and the scene a
+ * SCENE argument names (a built-in scene or a file, read whole, with its folder made
+ * absolute so tasks started elsewhere resolve the same relative paths). */
+#ifndef MURAL_TOOLS_LIB_OPTS_H
+#define MURAL_TOOLS_LIB_OPTS_H
+
+#include "core/err.h"
+#include "core/scene.h"
+#include "render/run/run.h"
+
+/* The message tag on which the launcher hands every task the run's rank table
+ * (net/comm_vm.h comm_vm_share / comm_vm_accept): the launcher and mural-node agree on it. */
+#define MURAL_RANKS_TAG 100
+
+/* Decimal integer s, all of it, in [lo, hi]: 0 with *out, else -1 (*out unchanged). */
+int opt_int(const char *s, long lo, long hi, long *out);
+/* "AXIS:START:END:FRAMES" (axis x, y or z; 1..100000 frames): 0 with *p filled, else -1. */
+int opt_orbit(const char *s, camera_path *p);
+
+/* The run source for SCENE argument `arg`: a built-in scene's name, or the file's text (read
+ * whole, at most SCENE_FILE_MAX bytes) with its name and absolute folder.  *text is what to
+ * mem_free after the run (NULL for a built-in).  Errors: the file reader's (detail in e,
+ * which says it is not a built-in either), MURAL_ERANGE for a folder path too long. */
+int opt_scene_source(const char *arg, run_source *src, char **text, mural_error *e);
+
+#endif
