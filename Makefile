@@ -10,7 +10,7 @@
 #
 # Sources are found by wildcard: a new core/x.c joins libmuralcore.a, a new tools/x.c becomes
 # build/bin/x, a new tests/test_x.c becomes a test driver.  Knobs: CC, OPT, WERROR=,
-# SANITIZER=address|undefined|thread|address,undefined, BUILD=dir, OSMESA=0.
+# SANITIZER=address|undefined|thread|address,undefined, DEBUG=1, BUILD=dir, OSMESA=0.
 
 CC       ?= cc
 OPT      ?= -O2 -g
@@ -25,6 +25,11 @@ WARN = -Wall -Wextra -Wpedantic $(WERROR) -Wshadow -Wundef -Wwrite-strings \
 CPPFLAGS += -D_POSIX_C_SOURCE=200809L -I.
 CFLAGS   += -std=c99 $(OPT) $(WARN) -MMD -MP $(EXTRA_CFLAGS)
 LDLIBS   += -lz -lpthread -lm
+
+# DEBUG=1: the ALWAYS/NEVER defensive branches of core/err.h assert (asan-test sets it).
+ifneq ($(DEBUG),)
+CPPFLAGS += -DMURAL_DEBUG=1
+endif
 
 ifneq ($(SANITIZER),)
 CFLAGS  += -fsanitize=$(SANITIZER) -fno-sanitize-recover=all -fno-omit-frame-pointer
@@ -136,7 +141,7 @@ test: deps
 check: test
 
 asan-test: deps
-	@$(MAKE) --no-print-directory BUILD=build-asan SANITIZER=address,undefined OPT="-O1 -g" unit-test
+	@$(MAKE) --no-print-directory BUILD=build-asan SANITIZER=address,undefined DEBUG=1 OPT="-O1 -g" unit-test
 
 # libFuzzer needs clang; each target runs FUZZ_SECONDS on a copy of its corpus.
 fuzz: deps

@@ -1,5 +1,6 @@
 /* Mesh storage helpers. */
 #include "core/mesh.h"
+#include "core/fileio.h"
 #include "core/err.h"
 #include "core/mem.h"
 
@@ -80,4 +81,17 @@ size_t mesh_bytes(const mesh *m)
 {
     return m->nverts * 3 * sizeof(float) * (m->nrm ? 2 : 1) + (m->col ? m->nverts * 4 : 0) +
            m->ntris * 3 * sizeof(uint32_t);
+}
+
+int mesh_load_file(const char *path, mesh_parse_fn parse, mesh *out, mural_error *e)
+{
+    if (!out || !path || !parse) return err_set(e, MURAL_EINVAL, "mesh load: NULL argument");
+    memset(out, 0, sizeof *out);
+    uint8_t *buf;
+    size_t n;
+    int rc = file_read_all(path, MESH_FILE_MAX, &buf, &n, e);
+    if (rc) return rc;
+    rc = parse(buf, n, path, out, e);
+    mem_free(buf);
+    return rc;
 }

@@ -6,6 +6,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "core/err.h"
 #include "core/vmath.h"
 
 #define MESH_MAX_VERTS (1u << 28)
@@ -31,5 +32,12 @@ int  mesh_validate(const mesh *m);
 int  mesh_compute_normals(mesh *m);
 /* Bytes held by the mesh's arrays. */
 size_t mesh_bytes(const mesh *m);
+
+/* A parser of a whole mesh file held in memory (ply_parse, obj_parse). */
+typedef int (*mesh_parse_fn)(const uint8_t *buf, size_t len, const char *name, mesh *out,
+                             mural_error *e);
+/* Reads the file at path whole (at most MESH_FILE_MAX bytes) and parses it with parse into
+ * *out (zeroed first).  Errors: MURAL_EINVAL (NULL argument), the reader's, the parser's. */
+int  mesh_load_file(const char *path, mesh_parse_fn parse, mesh *out, mural_error *e);
 
 #endif

@@ -424,13 +424,5 @@ int obj_parse(const uint8_t *buf, size_t len, const char *name, mesh *out, mural
 
 int obj_load(const char *path, mesh *out, mural_error *e)
 {
-    if (!out || !path) return err_set(e, MURAL_EINVAL, "obj_load: NULL argument");
-    memset(out, 0, sizeof *out);
-    uint8_t *buf;
-    size_t n;
-    int rc = file_read_all(path, MESH_FILE_MAX, &buf, &n, e);
-    if (rc) return rc;
-    rc = obj_parse(buf, n, path, out, e);
-    mem_free(buf);
-    return rc;
+    return mesh_load_file(path, obj_parse, out, e);
 }

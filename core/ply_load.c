@@ -79,13 +79,5 @@ int ply_parse(const uint8_t *buf, size_t len, const char *name, mesh *out, mural
 
 int ply_load(const char *path, mesh *out, mural_error *e)
 {
-    if (!out || !path) return err_set(e, MURAL_EINVAL, "ply_load: NULL argument");
-    memset(out, 0, sizeof *out);
-    uint8_t *buf;
-    size_t n;
-    int rc = file_read_all(path, MESH_FILE_MAX, &buf, &n, e);
-    if (rc) return rc;
-    rc = ply_parse(buf, n, path, out, e);
-    mem_free(buf);
-    return rc;
+    return mesh_load_file(path, ply_parse, out, e);
 }

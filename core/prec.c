@@ -129,16 +129,25 @@ static inline uint16_t be16(uint16_t x)
  * vector per pixel even at -O2, where it does not unroll a 4-trip inner loop itself. */
 #define EACH4(k, stmt) do { { const int k = 0; stmt; } { const int k = 1; stmt; } \
                             { const int k = 2; stmt; } { const int k = 3; stmt; } } while (0)
+/* npixels RGBA float pixels between host order and the wire's big-endian order (the same
+ * swap both ways): 16 bytes a pixel from src to dst. */
+static void be32_pixels(void *restrict dst, const void *restrict src, size_t npixels)
+{
+    const unsigned char *s = src;
+    unsigned char *d = dst;
+    for (size_t i = 0; i < npixels; i++) {
+        uint32_t w[4];
+        memcpy(w, s + 16 * i, sizeof w);
+        EACH4(k, w[k] = be32(w[k]));
+        memcpy(d + 16 * i, w, sizeof w);
+    }
+}
+
 int prec_encode(int prec, const float *restrict rgba, size_t npixels, uint8_t *restrict out)
 {
     switch (prec) {
     case PREC_FLOAT:
-        for (size_t i = 0; i < npixels; i++) {
-            uint32_t w[4];
-            memcpy(w, rgba + 4 * i, sizeof w);
-            EACH4(k, w[k] = be32(w[k]));
-            memcpy(out + 16 * i, w, sizeof w);
-        }
+        be32_pixels(out, rgba, npixels);
         return 0;
     case PREC_HALF:
         for (size_t i = 0; i < npixels; i++) {
@@ -160,12 +169,7 @@ int prec_decode(int prec, const uint8_t *restrict in, size_t npixels, float *res
 {
     switch (prec) {
     case PREC_FLOAT:
-        for (size_t i = 0; i < npixels; i++) {
-            uint32_t w[4];
-            memcpy(w, in + 16 * i, sizeof w);
-            EACH4(k, w[k] = be32(w[k]));
-            memcpy(rgba + 4 * i, w, sizeof w);
-        }
+        be32_pixels(rgba, in, npixels);
         return 0;
     case PREC_HALF:
         for (size_t i = 0; i < npixels; i++) {

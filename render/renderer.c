@@ -1,4 +1,5 @@
-/* The table of single-node renderers and lookup by name.  Adding a renderer is one line here
+/* The table of single-node renderers, lookup by name, and the one checked door to their
+ * render entries (renderer_render).  Adding a renderer is one line here
  * plus its own file defining a `const renderer`. */
 #include "render/renderer.h"
 
@@ -32,4 +33,16 @@ int renderer_check_args(const camera *cam, int width, int height, img_rect tile,
         return err_set(e, MURAL_EINVAL, "render: tile %d,%d %dx%d not inside the %dx%d frame",
                        tile.x, tile.y, tile.w, tile.h, width, height);
     return 0;
+}
+
+int renderer_render(const renderer *r, void *state, const camera *cam, int width, int height,
+                    img_rect tile, image *out, mural_error *e)
+{
+    if (!out) return err_set(e, MURAL_EINVAL, "render: no output image");
+    memset(out, 0, sizeof *out);
+    if (!r || !state) return err_set(e, MURAL_EINVAL, "render: no renderer or no prepared state");
+    int rc = renderer_check_args(cam, width, height, tile, e);
+    if (!rc) rc = r->render(state, cam, width, height, tile, out, e);
+    if (rc) image_fini(out);
+    return rc;
 }

@@ -7,7 +7,7 @@
  *     const renderer *r = renderer_find("raster");
  *     void *st;
  *     r->prepare(&input, &st, &e);              once per scene and loaded data
- *     r->render(st, &cam, W, H, tile, &img, &e); per frame and tile (any number of times)
+ *     renderer_render(r, st, &cam, W, H, tile, &img, &e);   per frame and tile (any number)
  *     image_fini(&img);
  *     r->destroy(st);
  *
@@ -69,6 +69,12 @@ typedef struct renderer {
 const renderer *renderer_find(const char *name);
 /* The i-th renderer of the table (0-based) or NULL past the end: for listing. */
 const renderer *renderer_at(int i);
+
+/* The one door to r->render(): checks the arguments (renderer_check_args; state and out
+ * not NULL) and only then calls the entry, so entries may assume them.  *out is zeroed
+ * first and left empty on any error.  Errors: as renderer_check_args, the entry's. */
+int renderer_render(const renderer *r, void *state, const camera *cam, int width, int height,
+                    img_rect tile, image *out, mural_error *e);
 
 /* Shared argument check for render(): camera sane (camera_check), 1 <= width, height within
  * core/image.h limits, tile non-empty and inside the frame.  0 or MURAL_EINVAL / MURAL_ERANGE

@@ -44,7 +44,7 @@ static int draw(run *x, img_rect t, image *out)
 {
     mural_error e = { 0 };
     camera cam = camera_at(&x->s.cam, &x->s.path, 3);
-    return x->r->render(x->st, &cam, x->s.width, x->s.height, t, out, &e);
+    return renderer_render(x->r, x->st, &cam, x->s.width, x->s.height, t, out, &e);
 }
 
 static img_rect full(const run *x) { img_rect r = { 0, 0, x->s.width, x->s.height }; return r; }

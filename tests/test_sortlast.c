@@ -48,7 +48,7 @@ static int render_meshes(const mesh *ms, img_rect tile, image *img)
     int rc = r->prepare(&in, &st, &e);
     if (rc) return rc;
     camera cam = scene_camera(&scn, 0);
-    rc = r->render(st, &cam, scn.width, scn.height, tile, img, &e);
+    rc = renderer_render(r, st, &cam, scn.width, scn.height, tile, img, &e);
     r->destroy(st);
     return rc;
 }

@@ -365,8 +365,8 @@ static void test_renderer_entry(void **state)
     assert_int_equal(r->prepare(&in, &st, &e), 0);
     img_rect full = { 0, 0, 64, 48 }, tile = { 20, 9, 30, 17 };
     image a, b;
-    assert_int_equal(r->render(st, &s.cam, 64, 48, full, &a, &e), 0);
-    assert_int_equal(r->render(st, &s.cam, 64, 48, tile, &b, &e), 0);
+    assert_int_equal(renderer_render(r, st, &s.cam, 64, 48, full, &a, &e), 0);
+    assert_int_equal(renderer_render(r, st, &s.cam, 64, 48, tile, &b, &e), 0);
     assert_int_equal(a.width, 64);
     assert_int_equal(b.x, 20);
     assert_int_equal(b.width, 30);
@@ -380,7 +380,7 @@ static void test_renderer_entry(void **state)
     assert_true(sum > 1.0);
     image_fini(&b);
     img_rect outside = { 60, 40, 8, 8 };
-    assert_int_equal(r->render(st, &s.cam, 64, 48, outside, &b, &e), MURAL_EINVAL);
+    assert_int_equal(renderer_render(r, st, &s.cam, 64, 48, outside, &b, &e), MURAL_EINVAL);
     assert_null(b.rgbaf);
     image_fini(&a);
     r->destroy(st);
@@ -405,7 +405,7 @@ static void test_renderer_entry_boxes(void **state)
     void *st;
     image ref;
     assert_int_equal(r->prepare(&in, &st, &e), 0);
-    assert_int_equal(r->render(st, &s.cam, 48, 40, full, &ref, &e), 0);
+    assert_int_equal(renderer_render(r, st, &s.cam, 48, 40, full, &ref, &e), 0);
     r->destroy(st);
     /* the eye is on the high-x side of the plane, so the high half is in front */
     assert_true(s.cam.eye.x > vr_face(&whole, 0, 64));
@@ -424,7 +424,7 @@ static void test_renderer_entry_boxes(void **state)
                                { his[b][0], his[b][1], his[b][2] } };
         image im;
         assert_int_equal(r->prepare(&bin, &st, &e), 0);
-        assert_int_equal(r->render(st, &s.cam, 48, 40, full, &im, &e), 0);
+        assert_int_equal(renderer_render(r, st, &s.cam, 48, 40, full, &im, &e), 0);
         for (int i = 0; i < 48 * 40; i++) {
             float w = 1.0f - acc[4 * i + 3];
             for (int k = 0; k < 4; k++) acc[4 * i + k] += w * im.rgbaf[4 * i + k];

@@ -151,8 +151,7 @@ static int gl_render(void *state, const camera *cam, int width, int height, img_
 {
     gl_state *g = state;
     memset(out, 0, sizeof *out);
-    int rc = renderer_check_args(cam, width, height, tile, e);
-    if (rc) return rc;
+    int rc;   /* arguments checked by renderer_render */
     GLint maxw = 0, maxh = 0;
     OSMesaGetIntegerv(OSMESA_MAX_WIDTH, &maxw);
     OSMesaGetIntegerv(OSMESA_MAX_HEIGHT, &maxh);

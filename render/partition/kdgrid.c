@@ -173,6 +173,25 @@ static int best_cut(part_grid *c, const int lo[3], const int hi[3], int a, int p
     return pick;
 }
 
+/* The axis (tried in the order `axes`) whose best cut balances best, ties to the earlier:
+ * OUT *axis and *cut (brick index), *axis -1 when no axis can be cut. */
+static void best_axis(part_grid *c, const int lo[3], const int hi[3], const int axes[3], int pl,
+                      int parts, int count_all, int *axis, int *cut)
+{
+    double best = INFINITY;
+    *axis = -1;
+    for (int i = 0; i < 3; i++) {
+        if (hi[axes[i]] - lo[axes[i]] < 2) continue;
+        double score;
+        int s = best_cut(c, lo, hi, axes[i], pl, parts, count_all, &score);
+        if (s > 0 && score < best) {
+            best = score;
+            *axis = axes[i];
+            *cut = lo[*axis] + s;
+        }
+    }
+}
+
 int part_grid_node(part_grid *c, const int lo[3], const int hi[3], int parts, int *out)
 {
     part_tree *t = c->t;
@@ -208,31 +227,12 @@ int part_grid_node(part_grid *c, const int lo[3], const int hi[3], int parts, in
         }
     /* the axis whose best cut balances best; ties to the longer axis */
     int axis = -1, cut = -1;
-    double best = INFINITY;
-    for (int i = 0; i < 3; i++) {
-        if (hi[axes[i]] - lo[axes[i]] < 2) continue;
-        double score;
-        int s = best_cut(c, lo, hi, axes[i], pl, parts, count_all, &score);
-        if (s > 0 && score < best) {
-            best = score;
-            axis = axes[i];
-            cut = lo[axis] + s;
-        }
-    }
+    best_axis(c, lo, hi, axes, pl, parts, count_all, &axis, &cut);
     if (axis < 0 && c->budget > 0) {
         /* no cut keeps both sides within budget: cut this node without it */
         double saved = c->budget;
         c->budget = 0;
-        for (int i = 0; i < 3; i++) {
-            if (hi[axes[i]] - lo[axes[i]] < 2) continue;
-            double score;
-            int s = best_cut(c, lo, hi, axes[i], pl, parts, count_all, &score);
-            if (s > 0 && score < best) {
-                best = score;
-                axis = axes[i];
-                cut = lo[axis] + s;
-            }
-        }
+        best_axis(c, lo, hi, axes, pl, parts, count_all, &axis, &cut);
         c->budget = saved;
     }
     if (axis < 0)

@@ -72,9 +72,6 @@ int proto_pack_setup(wire_buf *b, const run_params *p, const run_source *s)
     wire_put_i32(b, p->count);
     wire_put_i32(b, p->compositors);
     wire_put_double(b, p->timeout);
-    wire_put_i32(b, p->fail_rank);
-    wire_put_i32(b, p->fail_after);
-    wire_put_i32(b, p->fail_mode);
     wire_put_i32(b, p->exclusive);
     wire_put_i32(b, p->measure_reps);
     wire_put_i32(b, p->orbit_set);
@@ -86,51 +83,71 @@ int proto_pack_setup(wire_buf *b, const run_params *p, const run_source *s)
     put_name(b, s->name);
     put_name(b, s->dir);
     wire_put_bytes(b, s->text, s->text ? s->len : 0);
+    /* the test knob travels only when a test sets it: a count of fields, 0 or 3 */
+    int faults = p->fail_after > 0;
+    wire_put_i32(b, faults ? 3 : 0);
+    if (faults) {
+        wire_put_i32(b, p->fail_rank);
+        wire_put_i32(b, p->fail_after);
+        wire_put_i32(b, p->fail_mode);
+    }
     return b->err;
+}
+
+/* One i32 into an int field. */
+static int get_int(wire_reader *r, int *dst, mural_error *e)
+{
+    int32_t v = 0;
+    int rc = wire_get_i32(r, &v, e);
+    *dst = v;
+    return rc;
 }
 
 int proto_unpack_setup(wire_reader *r, run_params *p, run_source *s, mural_error *e)
 {
-    int32_t v[16];
     int rc = 0;
     memset(p, 0, sizeof *p);
     memset(s, 0, sizeof *s);
-    rc |= wire_get_i32(r, &v[0], e);
+    rc |= get_int(r, &p->mode, e);
     rc |= get_name(r, p->renderer, sizeof p->renderer, e);
     rc |= get_name(r, p->balance, sizeof p->balance, e);
     rc |= get_name(r, p->compose, sizeof p->compose, e);
-    rc |= wire_get_i32(r, &v[1], e);
-    rc |= wire_get_i32(r, &v[2], e);
+    rc |= get_int(r, &p->tile_w, e);
+    rc |= get_int(r, &p->tile_h, e);
     rc |= wire_get_double(r, &p->granularity, e);
-    for (int i = 3; i <= 9; i++) rc |= wire_get_i32(r, &v[i], e);
+    rc |= get_int(r, &p->in_flight, e);
+    rc |= get_int(r, &p->zlib, e);
+    rc |= get_int(r, &p->precision, e);
+    rc |= get_int(r, &p->threads, e);
+    rc |= get_int(r, &p->first, e);
+    rc |= get_int(r, &p->count, e);
+    rc |= get_int(r, &p->compositors, e);
     rc |= wire_get_double(r, &p->timeout, e);
-    rc |= wire_get_i32(r, &v[11], e);
-    rc |= wire_get_i32(r, &v[12], e);
-    rc |= wire_get_i32(r, &v[13], e);
-    int32_t excl = 0;
-    rc |= wire_get_i32(r, &excl, e);
-    p->exclusive = excl;
-    int32_t reps = 0;
-    rc |= wire_get_i32(r, &reps, e);
-    p->measure_reps = reps < 1 ? 1 : reps > 100 ? 100 : reps;
-    rc |= wire_get_i32(r, &v[14], e);
-    rc |= wire_get_i32(r, &v[15], e);
+    rc |= get_int(r, &p->exclusive, e);
+    rc |= get_int(r, &p->measure_reps, e);
+    p->measure_reps = p->measure_reps < 1 ? 1 : p->measure_reps > 100 ? 100 : p->measure_reps;
+    rc |= get_int(r, &p->orbit_set, e);
+    rc |= get_int(r, &p->orbit.axis, e);
     rc |= wire_get_float(r, &p->orbit.start_deg, e);
     rc |= wire_get_float(r, &p->orbit.end_deg, e);
-    rc |= wire_get_i32(r, &p->orbit.frames, e);
+    rc |= get_int(r, &p->orbit.frames, e);
     rc |= get_name(r, s->builtin, sizeof s->builtin, e);
     rc |= get_name(r, s->name, sizeof s->name, e);
     rc |= get_name(r, s->dir, sizeof s->dir, e);
     const void *text = NULL;
     size_t n = 0;
     rc |= wire_get_bytes_ref(r, &text, &n, e);
+    int faults = 0;
+    rc |= get_int(r, &faults, e);
+    p->fail_rank = -1;
+    if (!rc && faults == 3) {
+        rc |= get_int(r, &p->fail_rank, e);
+        rc |= get_int(r, &p->fail_after, e);
+        rc |= get_int(r, &p->fail_mode, e);
+    } else if (!rc && faults != 0) {
+        return err_set(e, MURAL_EPROTO, "setup: %d fault-knob fields, expected 0 or 3", faults);
+    }
     if (rc) return MURAL_EPROTO;
-    p->mode = v[0]; p->tile_w = v[1]; p->tile_h = v[2]; p->in_flight = v[3]; p->zlib = v[4];
-    p->precision = v[5]; p->threads = v[6]; p->first = v[7]; p->count = v[8];
-    p->compositors = v[9]; p->fail_rank = v[11]; p->fail_after = v[12];
-    p->fail_mode = v[13];
-    p->orbit_set = v[14];
-    p->orbit.axis = v[15];
     s->text = text;
     s->len = n;
     return 0;

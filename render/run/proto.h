@@ -1,5 +1,5 @@
 /* The run layer's messages (all with tag RUN_TAG; the first byte is the type), packed with
- * net/wire.h in network byte order.  Layouts are in doc/protocol.md, "Run messages".  These
+ * net/wire.h in network byte order.  Layouts: doc/protocol.md, section "Run messages".  These
  * are internal to render/run/. */
 #ifndef MURAL_RENDER_RUN_PROTO_H
 #define MURAL_RENDER_RUN_PROTO_H

@@ -337,11 +337,6 @@ static void retire(sf *x, sf_frame *f)
             }
         }
     }
-    if (getenv("MURAL_DEBUG_PLAN"))
-        for (int t = 0; t < f->ntasks; t++)
-            fprintf(stderr, "frame %d task %d rect %d,%d %dx%d owner %d cpu %.3f ms\n", f->frame, t,
-                    f->t[t].rect.x, f->t[t].rect.y, f->t[t].rect.w, f->t[t].rect.h, f->t[t].owner,
-                    f->t[t].cpu * 1e3);
     mem_free(cpu);
     mem_free(bytes);
     mem_free(js);

@@ -109,7 +109,7 @@ void job_close(job *j)
 int job_render(job *j, int frame, img_rect tile, image *out, mural_error *e)
 {
     camera cam = camera_at(&j->scn.cam, &j->scn.path, frame);
-    return j->r->render(j->state, &cam, j->scn.width, j->scn.height, tile, out, e);
+    return renderer_render(j->r, j->state, &cam, j->scn.width, j->scn.height, tile, out, e);
 }
 
 const scene *job_scene(const job *j) { return &j->scn; }

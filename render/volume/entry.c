@@ -37,8 +37,7 @@ static int vrender(void *state, const camera *cam, int width, int height, img_re
                    image *out, mural_error *e)
 {
     memset(out, 0, sizeof *out);
-    int rc = renderer_check_args(cam, width, height, tile, e);
-    if (rc) return rc;
+    int rc;   /* arguments checked by renderer_render */
     vstate *s = state;
     const scene *scn = s->in->scn;
     vr_view view;

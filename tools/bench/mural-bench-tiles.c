@@ -48,7 +48,7 @@ static int call(bench *b, const camera *c, img_rect t, image *keep)
 {
     image im;
     mural_error e = { 0 };
-    int rc = b->r->render(b->st, c, b->s->width, b->s->height, t, &im, &e);
+    int rc = renderer_render(b->r, b->st, c, b->s->width, b->s->height, t, &im, &e);
     if (rc) { fprintf(stderr, "mural-bench-tiles: %s\n", err_text(&e, rc)); return -1; }
     if (keep) *keep = im;
     else image_fini(&im);
