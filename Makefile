@@ -9,7 +9,7 @@
 #   make install PREFIX=/usr/local
 #
 # Sources are found by wildcard: a new core/x.c joins libmuralcore.a, a new tools/x.c becomes
-# build/bin/x, a new tests/test_x.c becomes a test driver.  Knobs: CC, OPT, WERROR=,
+# build/bin/x (node programs: build/libexec/mural/x), a new tests/test_x.c becomes a test driver.  Knobs: CC, OPT, WERROR=,
 # SANITIZER=address|undefined|thread|address,undefined, BUILD=dir, OSMESA=0.
 
 CC       ?= cc
@@ -61,7 +61,12 @@ LIBS      := $(LIBRENDER) $(LIBNET) $(LIBCORE)
 # Programs, test drivers and benchmarks also link the tools' helpers (tools/lib/).
 PLIBS     := $(LIBTOOLS) $(LIBS)
 
-TOOLS  := $(patsubst tools/%.c,$(BUILD)/bin/%,$(TOOL_SRC))
+# Node programs (the only ones murald spawns) go to libexec/mural/, apart from murald and the
+# user's programs, in the build tree as in the install tree (doc/murald.md, "Install layout").
+NODE_PROGS := mural-node
+USER_PROGS := murald mural mural-render mural-imgdiff
+TOOLS  := $(patsubst tools/%.c,$(BUILD)/bin/%,$(filter-out $(NODE_PROGS:%=tools/%.c),$(TOOL_SRC)))
+NODES  := $(NODE_PROGS:%=$(BUILD)/libexec/mural/%)
 BENCHES:= $(patsubst tools/bench/%.c,$(BUILD)/bench/%,$(BENCH_SRC))
 TESTTOOLS := $(patsubst tests/tools/%.c,$(BUILD)/tests/tools/%,$(TESTTOOL_SRC))
 TESTS  := $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_SRC))
@@ -73,7 +78,7 @@ FUZZERS:= $(patsubst tests/fuzz/%.c,$(BUILD)/fuzz/%,$(FUZZ_SRC))
 Q = $(if $(V),,@)
 
 .PHONY: all benches test unit-test asan-test fuzz bench demo install clean deps check
-all: $(LIBS) $(TOOLS)
+all: $(LIBS) $(TOOLS) $(NODES)
 	@echo "mural: built in $(BUILD)/ (OSMesa backend: $(if $(filter 1,$(OSMESA)),yes,no))"
 
 $(BUILD)/obj/%.o: %.c
@@ -94,6 +99,12 @@ $(eval $(call mklib,$(LIBTOOLS),$(TOOLLIB_SRC)))
 
 $(BUILD)/bin/%: $(BUILD)/obj/tools/%.o $(PLIBS)
 	@mkdir -p $(dir $@)
+	$(if $(V),,@echo "  LD  $@")
+	$(Q)$(CC) $(LDFLAGS) -o $@ $< $(PLIBS) $(LDLIBS)
+
+# mode 755 whatever the umask: murald refuses a group- or world-writable program directory
+$(BUILD)/libexec/mural/%: $(BUILD)/obj/tools/%.o $(PLIBS)
+	@install -d -m 755 $(BUILD)/libexec $(dir $@)
 	$(if $(V),,@echo "  LD  $@")
 	$(Q)$(CC) $(LDFLAGS) -o $@ $< $(PLIBS) $(LDLIBS)
 
@@ -157,9 +168,12 @@ bench: deps all benches
 demo: deps all
 	@bash scripts/demo.sh $(BUILD)
 
+# bin/ gets the user's programs, libexec/mural/ the node programs (the only directory an
+# installed murald spawns from); benchmarks and test drivers are never installed.
 install: all
-	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/lib $(DESTDIR)$(PREFIX)/share/mural
-	install -m 755 $(TOOLS) $(DESTDIR)$(PREFIX)/bin/
+	install -d -m 755 $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/libexec/mural $(DESTDIR)$(PREFIX)/lib $(DESTDIR)$(PREFIX)/share/mural
+	install -m 755 $(USER_PROGS:%=$(BUILD)/bin/%) $(DESTDIR)$(PREFIX)/bin/
+	install -m 755 $(NODES) $(DESTDIR)$(PREFIX)/libexec/mural/
 	install -m 644 $(LIBS) $(DESTDIR)$(PREFIX)/lib/
 	cp -r doc $(DESTDIR)$(PREFIX)/share/mural/
 

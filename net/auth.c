@@ -17,7 +17,10 @@
 
 int auth_load_secret(const char *path, uint8_t *buf, size_t cap, size_t *len, mural_error *e)
 {
-    int fd = open(path, O_RDONLY | O_NOCTTY);
+    /* not through a symlink, and O_NONBLOCK so a FIFO cannot hang us before fstat refuses it */
+    int fd = open(path, O_RDONLY | O_NOCTTY | O_NOFOLLOW | O_CLOEXEC | O_NONBLOCK);
+    if (fd < 0 && errno == ELOOP)
+        return err_set(e, MURAL_EAUTH, "%s: is a symbolic link (refused)", path);
     if (fd < 0) return err_set(e, MURAL_EIO, "%s: %s", path, strerror(errno));
     struct stat st;
     if (fstat(fd, &st) < 0 || !S_ISREG(st.st_mode)) {

@@ -16,7 +16,7 @@
 
 /* Reads the secret from path into buf (cap bytes), dropping one trailing newline; *len gets its
  * length.  Refuses (MURAL_EAUTH) a file with any group/other permission bit, one not owned
- * by the caller, or not a regular file; MURAL_EFORMAT if shorter than AUTH_SECRET_MIN or
+ * by the caller, a symbolic link, or not a regular file (a FIFO too, without blocking); MURAL_EFORMAT if shorter than AUTH_SECRET_MIN or
  * longer than cap; MURAL_EIO if it cannot be read. */
 int auth_load_secret(const char *path, uint8_t *buf, size_t cap, size_t *len, mural_error *e);
 /* Fills p with n bytes from /dev/urandom: 0 or MURAL_EIO. */

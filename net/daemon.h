@@ -18,6 +18,9 @@
 #define DAEMON_LINE          4096   /* forwarded lines longer than this are split */
 #define DAEMON_MAX_ARGS      64     /* arguments per spawned program */
 #define DAEMON_HANDLER_DONE  1      /* daemon_run's value in a handler child that finished */
+#define DAEMON_MAX_PREAUTH   8      /* default connections still authenticating, in total */
+#define DAEMON_PREAUTH_ADDR  4      /* ... and from one source address */
+#define DAEMON_LIBEXEC       "libexec/mural"  /* node programs, relative to the install prefix */
 
 typedef struct daemon_cfg {
     const char *programs;                 /* directory of spawnable programs */
@@ -27,6 +30,8 @@ typedef struct daemon_cfg {
     int max_sessions;                     /* concurrent sessions; more are refused */
     int max_tasks;                        /* tasks a session may start in total */
     double handshake_timeout;             /* seconds for a client to authenticate */
+    int max_preauth;                      /* connections authenticating at once (0: default) */
+    int preauth_per_addr;                 /* ... of them from one source address (0: default) */
     volatile sig_atomic_t *stop;          /* set by SIGTERM/SIGINT: end everything */
     volatile sig_atomic_t *child;         /* set by SIGCHLD: reap */
 } daemon_cfg;
@@ -45,5 +50,19 @@ int daemon_session(const daemon_cfg *cfg, int fd);
 /* 1 if name is an acceptable program name (no '/', not "." or "..", no leading '.', 1..255
  * bytes), else 0. */
 int daemon_program_ok(const char *name);
+
+/* The default program directory: DAEMON_LIBEXEC next to the bin/ directory murald runs from
+ * (dirname of /proc/self/exe, resolved, then ../libexec/mural).  MURAL_ENOENT if murald cannot
+ * find its own executable. */
+int daemon_progdir_default(char *buf, size_t cap, mural_error *e);
+/* Resolves dir (realpath into real, cap bytes) and checks it is a directory owned by the
+ * effective user or root and not writable by group or others (MURAL_EAUTH otherwise). */
+int daemon_progdir_check(const char *dir, char *real, size_t cap, mural_error *e);
+/* The path to execute for the spawn name `name` in program directory dir (checked as above):
+ * the resolved file must be a regular executable file directly in dir (a symlink may point
+ * only to another file of dir), owned by the effective user or root, not writable by group or
+ * others, and not murald itself.  MURAL_EINVAL for a bad name, MURAL_ENOENT for a missing or
+ * non-executable file, MURAL_EAUTH for an untrusted one. */
+int daemon_prog_resolve(const char *dir, const char *name, char *path, size_t cap, mural_error *e);
 
 #endif

@@ -9,12 +9,12 @@
 #include "net/frame.h"
 #include "net/wire.h"
 
-#define DSESS_MAX_PGIDS 64
+#define DTASK_KEEP_MAX  4                  /* descriptors a task inherits besides 0, 1, 2 */
 #define DSESS_OUT_HIGH  ((size_t)4 << 20)  /* stop reading task pipes above this backlog */
 
 typedef struct dtask {
     uint32_t tid;
-    pid_t pid, pgid;
+    pid_t pid;
     int fd[2];                      /* stdout, stderr pipe read ends; -1 once closed */
     char line[2][DAEMON_LINE];      /* partial line per stream */
     size_t nline[2];
@@ -34,12 +34,15 @@ typedef struct dsess {
     size_t out_off;
     dtask *tasks;
     int ntasks, cap, live, spawned;
-    pid_t pgids[DSESS_MAX_PGIDS];
-    int npgid, group_live;          /* live tasks in pgids[npgid-1] */
+    pid_t anchor;                   /* leader of the tasks' process group, 0 if none */
+    int anchor_fd;                  /* its pipe: EOF tells it the handler is gone */
     int paused;                     /* pipes not polled (output backlog) */
     int ending;                     /* 0 running, else the reason code */
 } dsess;
 
+/* daemon_session, with ctl (-1 for none) the handler's end of a socket to the accept loop:
+ * after the handshake the handler asks there for a session slot (daemon.c). */
+int  dsess_run(const daemon_cfg *cfg, int fd, int ctl);
 /* Queues one frame for the launcher. */
 int  dsess_queue(dsess *s, int type, int32_t tag, uint32_t src, const void *p, size_t n);
 /* Handles a SPAWN request payload; queues the SPAWNED reply. */
@@ -50,8 +53,10 @@ void dtask_kill(dsess *s, const uint8_t *p, size_t n);
 void dtask_reap(dsess *s, int block);
 /* Registers the pipes of live tasks with the loop (or removes them when paused). */
 void dtask_watch(dsess *s, int on);
-/* Kills every process group of the session, reaps all tasks, closes their pipes. */
+/* Kills the session's process group, reaps all tasks and the group's anchor, closes pipes. */
 void dtask_kill_all(dsess *s);
+/* In a forked child: closes every descriptor from lowfd up (inherited ones included). */
+void dtask_close_from(int lowfd);
 
 /* The daemon's own pid, recorded in a session handler right after fork (HALT signals it). */
 extern pid_t daemon_parent_pid;

@@ -17,6 +17,7 @@
 #include "core/log.h"
 #include "core/mem.h"
 #include "net/auth.h"
+#include "net/link.h"
 #include "net/sock.h"
 
 int dsess_queue(dsess *s, int type, int32_t tag, uint32_t src, const void *p, size_t n)
@@ -124,7 +125,25 @@ static void before_sleep(ev_loop *l, void *ud)
     else ev_del_file(l, s->fd, EV_WRITABLE);
 }
 
+/* Asks the accept loop (over ctl) for a session slot now that the client authenticated:
+ * 1 granted, 0 refused (the sessions are full), -1 no answer. */
+static int ask_slot(int ctl, double timeout)
+{
+    char c = 'A';
+    ssize_t w;
+    do w = write(ctl, &c, 1); while (w < 0 && errno == EINTR);
+    if (w != 1 || sock_wait(ctl, POLLIN, timeout, NULL) != 0) return -1;
+    ssize_t r;
+    do r = read(ctl, &c, 1); while (r < 0 && errno == EINTR);
+    return r == 1 ? c == 'Y' : -1;
+}
+
 int daemon_session(const daemon_cfg *cfg, int fd)
+{
+    return dsess_run(cfg, fd, -1);
+}
+
+int dsess_run(const daemon_cfg *cfg, int fd, int ctl)
 {
     mural_error e = { 0 };
     char client[128] = "";
@@ -134,11 +153,28 @@ int daemon_session(const daemon_cfg *cfg, int fd)
     if (rc) {
         log_warn("handshake failed: %s", err_text(&e, rc));
         close(fd);
+        if (ctl >= 0) close(ctl);
         return rc;
+    }
+    if (ctl >= 0) {
+        int slot = ask_slot(ctl, 5.0);
+        close(ctl);
+        if (slot != 1) {
+            log_warn("client %s authenticated but %s", client,
+                     slot == 0 ? "the sessions are full" : "the daemon did not answer");
+            wire_buf b;
+            wire_buf_init(&b);
+            wire_put_str(&b, "too many sessions");
+            if (!b.err) link_send(fd, FRAME_REFUSE, 0, 0, 0, b.data, b.len, 0.5, NULL);
+            wire_buf_fini(&b);
+            close(fd);
+            return MURAL_ELIMIT;
+        }
     }
     log_info("session authenticated (client %s)", client);
     dsess s;
     memset(&s, 0, sizeof s);
+    s.anchor_fd = -1;
     s.cfg = cfg;
     s.fd = fd;
     wire_buf_init(&s.out);

@@ -1,18 +1,25 @@
 /* The daemon's tasks: spawning from the program directory, output forwarding, exit reports,
- * process groups.
+ * the session's process group.
  *
- * Process groups: the first task of a session leads a new group and later tasks join it, so
- * one kill(-pgid) reaches every task and everything they started.  A group can only be joined
- * while it has a member, so when every task of the current group has been reaped the next
- * spawn starts a new group; all groups ever used are remembered and all are killed when the
- * session ends.  Exec failures come back through a close-on-exec pipe (nothing read means exec
- * succeeded). */
+ * Process group: before the first task, the handler forks an anchor, a process that only
+ * leads a new group and waits; every task joins that group, so one kill(-pgid) reaches every
+ * task and everything they started.  While the anchor is not reaped its pid, and so the
+ * group's id, cannot be reused by the system, so the final kill can never hit an unrelated
+ * process group (tasks leading their own groups could: once the leader and its members are
+ * gone the number is free).  The anchor exits when the handler's end of its pipe closes (the
+ * handler died without killing the group); if it dies otherwise, the group is forgotten and
+ * the next spawn makes a new one.  Exec failures come back through a close-on-exec pipe
+ * (nothing read means exec succeeded).  A task starts with exactly descriptors 0 (/dev/null),
+ * 1 and 2 (pipes to the handler) and those child_keep() names; everything the daemon had
+ * open, inherited ones included, is closed in the child before exec. */
 #include "net/daemon_int.h"
 
+#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <signal.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -105,36 +112,113 @@ static char **make_env(char **extra, int nextra, uint32_t tid)
     return env;
 }
 
+void dtask_close_from(int lowfd)
+{
+    /* /proc/self/fd lists what is open (the handler is single-threaded, so readdir after fork
+     * is safe); without /proc, every number up to the limit (capped: it may be huge). */
+    DIR *d = opendir("/proc/self/fd");
+    if (d) {
+        int self = dirfd(d), fds[256], n;
+        do {   /* in rounds: closing while reading the directory may skip entries */
+            n = 0;
+            rewinddir(d);
+            struct dirent *de;
+            while ((de = readdir(d)) && n < 256) {
+                char *end;
+                long fd = strtol(de->d_name, &end, 10);
+                if (*end || end == de->d_name || fd < lowfd || fd == self) continue;
+                fds[n++] = (int)fd;
+            }
+            for (int i = 0; i < n; i++) close(fds[i]);
+        } while (n > 0);
+        closedir(d);
+        return;
+    }
+    long max = sysconf(_SC_OPEN_MAX);
+    if (max < 0 || max > 65536) max = 65536;
+    for (long fd = lowfd; fd < max; fd++) close((int)fd);
+}
+
+/* Descriptors the task keeps besides 0, 1, 2: they become 3, 4, ... in the task, in this
+ * order (at most DTASK_KEEP_MAX).  None today; a task's key pipe belongs here. */
+static int child_keep(dsess *s, uint32_t tid, int *keep)
+{
+    (void)s; (void)tid; (void)keep;
+    return 0;
+}
+
+/* The group's anchor: leads the session's process group until it is killed or the handler
+ * goes away.  0 or a negative code. */
+static int anchor_start(dsess *s)
+{
+    int p[2];
+    if (pipe(p) < 0) return MURAL_ESYS;
+    sock_set_cloexec(p[0]);
+    sock_set_cloexec(p[1]);
+    pid_t pid = fork();
+    if (pid < 0) { close(p[0]); close(p[1]); return MURAL_ESYS; }
+    if (pid == 0) {
+        setpgid(0, 0);
+        if (p[0] != 3) { dup2(p[0], 3); }
+        dtask_close_from(4);
+        int nul = open("/dev/null", O_RDWR);
+        if (nul >= 0) { dup2(nul, 0); dup2(nul, 1); dup2(nul, 2); if (nul > 3) close(nul); }
+        char c;
+        while (read(3, &c, 1) < 0 && errno == EINTR) {}
+        _exit(0);
+    }
+    close(p[0]);
+    setpgid(pid, pid);   /* both sides, so a task can join at once */
+    s->anchor = pid;
+    s->anchor_fd = p[1];
+    log_debug("session process group %ld", (long)pid);
+    return 0;
+}
+
 /* Forks and execs one task; returns its pid or a negative code. */
 static long start(dsess *s, const char *path, char **argv, char **env, uint32_t tid)
 {
-    if (s->ntasks == s->cap) {
+    dtask *t = NULL;
+    for (int i = 0; i < s->ntasks && !t; i++)   /* reuse the slot of a finished task */
+        if (s->tasks[i].reaped && s->tasks[i].fd[0] < 0 && s->tasks[i].fd[1] < 0) t = &s->tasks[i];
+    if (!t && s->ntasks == s->cap) {
         int cap = s->cap ? s->cap * 2 : 16;
         dtask *nt = mem_realloc(s->tasks, (size_t)cap * sizeof *nt);
         if (!nt) return MURAL_ENOMEM;
         s->tasks = nt;
         s->cap = cap;
     }
+    if (!s->anchor && anchor_start(s) != 0) return MURAL_ESYS;
+    pid_t pg = s->anchor;
+    int keep[DTASK_KEEP_MAX];
+    int nkeep = child_keep(s, tid, keep);
+    if (nkeep < 0 || nkeep > DTASK_KEEP_MAX) return MURAL_EINVAL;
     int out[2], err[2], ex[2];
     if (pipe(out) < 0) return MURAL_ESYS;
     if (pipe(err) < 0) { close(out[0]); close(out[1]); return MURAL_ESYS; }
     if (pipe(ex) < 0) { close(out[0]); close(out[1]); close(err[0]); close(err[1]); return MURAL_ESYS; }
     sock_set_cloexec(out[0]); sock_set_cloexec(err[0]); sock_set_cloexec(ex[0]); sock_set_cloexec(ex[1]);
-    pid_t pg = s->group_live > 0 ? s->pgids[s->npgid - 1] : 0;
-    if (pg == 0 && s->npgid == DSESS_MAX_PGIDS) return MURAL_ELIMIT;
     pid_t pid = fork();
     if (pid == 0) {
-        /* The child: never returns into the daemon's code. */
+        /* The child: never returns into the daemon's code.  First every descriptor it keeps
+         * goes above the numbers it will have (3 + nkeep is the exec-failure pipe), then into
+         * place, then everything else is closed. */
+        int src[DTASK_KEEP_MAX + 3], hi[DTASK_KEEP_MAX + 3], n = 0, low = 3 + nkeep + 1;
+        src[n++] = out[1]; src[n++] = err[1]; src[n++] = ex[1];
+        for (int i = 0; i < nkeep; i++) src[n++] = keep[i];
+        for (int i = 0; i < n; i++)
+            if ((hi[i] = fcntl(src[i], F_DUPFD, low)) < 0) _exit(126);
         setpgid(0, pg);
         signal(SIGPIPE, SIG_DFL);
         int nul = open("/dev/null", O_RDONLY);
-        if (nul >= 0) { dup2(nul, 0); close(nul); }
-        dup2(out[1], 1);
-        dup2(err[1], 2);
-        close(out[1]); close(err[1]); close(ex[0]);
+        if (nul < 0 || dup2(nul, 0) < 0) _exit(126);
+        if (dup2(hi[0], 1) < 0 || dup2(hi[1], 2) < 0 || dup2(hi[2], 3 + nkeep) < 0) _exit(126);
+        for (int i = 0; i < nkeep; i++) if (dup2(hi[3 + i], 3 + i) < 0) _exit(126);
+        fcntl(3 + nkeep, F_SETFD, FD_CLOEXEC);
+        dtask_close_from(low);
         execve(path, argv, env);
         int er = errno;
-        ssize_t w = write(ex[1], &er, sizeof er);
+        ssize_t w = write(3 + nkeep, &er, sizeof er);
         (void)w;
         _exit(127);
     }
@@ -143,22 +227,19 @@ static long start(dsess *s, const char *path, char **argv, char **env, uint32_t 
         close(out[0]); close(err[0]); close(ex[0]);
         return MURAL_ESYS;
     }
-    setpgid(pid, pg ? pg : pid);   /* both sides set it, so no race with a quick kill */
+    setpgid(pid, pg);   /* both sides set it, so no race with a quick kill */
     int er = 0;
     ssize_t r;
     do r = read(ex[0], &er, sizeof er); while (r < 0 && errno == EINTR);
     close(ex[0]);
-    dtask *t = &s->tasks[s->ntasks++];
+    if (!t) t = &s->tasks[s->ntasks++];
     memset(t, 0, sizeof *t);
     t->tid = tid;
     t->pid = pid;
-    t->pgid = pg ? pg : pid;
     t->fd[0] = out[0];
     t->fd[1] = err[0];
     sock_set_nonblock(out[0], 1);
     sock_set_nonblock(err[0], 1);
-    if (!pg) s->pgids[s->npgid++] = pid;
-    s->group_live++;
     s->live++;
     s->spawned++;
     if (!s->paused) {
@@ -176,9 +257,10 @@ void dtask_spawn(dsess *s, int32_t tag, const uint8_t *p, size_t n)
 {
     wire_reader r;
     wire_reader_init(&r, p, n);
-    char prog[256], *argv[DAEMON_MAX_ARGS + 2] = { 0 }, *envx[32] = { 0 };
+    char prog[256] = "", *argv[DAEMON_MAX_ARGS + 2] = { 0 }, *envx[32] = { 0 };
     uint32_t argc = 0, ntid = 0, nenv = 0, tids[DAEMON_MAX_TASKS];
     int rc = wire_get_str(&r, prog, sizeof prog, NULL);
+    if (rc) prog[0] = 0;   /* nothing of a name that did not parse is logged */
     if (!rc) rc = wire_get_u32(&r, &argc, NULL);
     if (!rc && argc > DAEMON_MAX_ARGS) rc = MURAL_ELIMIT;
     for (uint32_t i = 0; !rc && i < argc; i++) {
@@ -199,14 +281,14 @@ void dtask_spawn(dsess *s, int32_t tag, const uint8_t *p, size_t n)
         if (!rc && (strncmp(tmp, "MURAL_", 6) != 0 || !strchr(tmp, '='))) rc = MURAL_EFORMAT;
         if (!rc && !(envx[i] = mem_strdup(tmp))) rc = MURAL_ENOMEM;
     }
-    if (!rc && !daemon_program_ok(prog)) rc = MURAL_EINVAL;
+    int parsed = rc == 0;
     char path[4096];
-    if (!rc && snprintf(path, sizeof path, "%s/%s", s->cfg->programs, prog) >= (int)sizeof path)
-        rc = MURAL_ERANGE;
-    if (!rc && access(path, X_OK) != 0) rc = MURAL_ENOENT;
+    mural_error e = { 0 };
+    if (!rc) rc = daemon_prog_resolve(s->cfg->programs, prog, path, sizeof path, &e);
     int maxt = s->cfg->max_tasks > 0 ? s->cfg->max_tasks : DAEMON_MAX_TASKS;
-    if (!rc && s->spawned + (int)ntid > maxt) rc = MURAL_ELIMIT;
-    if (rc) log_warn("spawn of '%s' refused: %s", prog, err_str(rc));
+    if (!rc && s->spawned + (int)ntid > maxt) rc = err_set(&e, MURAL_ELIMIT, "%d tasks already", s->spawned);
+    if (rc && !parsed) log_warn("malformed spawn request (%zu bytes) refused: %s", n, err_str(rc));
+    else if (rc) log_warn("spawn of '%s' refused: %s", prog, err_text(&e, rc));
     wire_buf b;
     wire_buf_init(&b);
     wire_put_u32(&b, ntid);
@@ -254,7 +336,6 @@ static void report(dsess *s, dtask *t, int st)
              kind ? "killed by signal" : "exited with", code);
     t->reaped = 1;
     s->live--;
-    if (s->npgid && t->pgid == s->pgids[s->npgid - 1]) s->group_live--;
 }
 
 void dtask_reap(dsess *s, int block)
@@ -264,6 +345,13 @@ void dtask_reap(dsess *s, int block)
         pid_t p = waitpid(-1, &st, block ? 0 : WNOHANG);
         if (p < 0 && errno == EINTR) continue;
         if (p <= 0) return;
+        if (p == s->anchor) {   /* the group's id is no longer reserved: forget the group */
+            log_debug("process group %ld ended", (long)p);
+            s->anchor = 0;
+            close(s->anchor_fd);
+            s->anchor_fd = -1;
+            continue;
+        }
         for (int i = 0; i < s->ntasks; i++)
             if (s->tasks[i].pid == p && !s->tasks[i].reaped) { report(s, &s->tasks[i], st); break; }
     }
@@ -271,14 +359,18 @@ void dtask_reap(dsess *s, int block)
 
 void dtask_kill_all(dsess *s)
 {
-    for (int i = 0; i < s->npgid; i++) kill(-s->pgids[i], SIGKILL);
+    /* the anchor is unreaped here, so the group is still ours */
+    if (s->anchor) kill(-s->anchor, SIGKILL);
     for (int i = 0; i < s->ntasks; i++)
         if (!s->tasks[i].reaped) kill(s->tasks[i].pid, SIGKILL);
-    while (s->live > 0) {
+    while (s->live > 0 || s->anchor) {
         int before = s->live;
+        pid_t anchor = s->anchor;
         dtask_reap(s, 1);
-        if (s->live == before) break;   /* no children left (ECHILD) */
+        if (s->live == before && s->anchor == anchor) break;   /* no children left (ECHILD) */
     }
     for (int i = 0; i < s->ntasks; i++)
         for (int k = 0; k < 2; k++) close_stream(s, &s->tasks[i], k);
+    if (s->anchor_fd >= 0) close(s->anchor_fd);
+    s->anchor_fd = -1;
 }

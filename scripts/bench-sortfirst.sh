@@ -41,7 +41,7 @@ zlevel=${ZLIB:-6}
 rate=${RATE:-1gbit}
 budget=${BUDGET:-540}
 gran=${GRAN:-16}
-for t in python3 "$bin/mural" "$bin/murald" "$bin/mural-node" "$bench/mural-bench-tcp"; do
+for t in python3 "$bin/mural" "$bin/murald" "$bin/../libexec/mural/mural-node" "$bench/mural-bench-tcp"; do
   command -v "$t" >/dev/null || { echo "bench-sortfirst: needs $t" >&2; exit 2; }
 done
 maxp=1; for p in $ps; do [ "$p" -gt "$maxp" ] && maxp=$p; done
@@ -106,7 +106,7 @@ start_daemons() {
       for _ in 1 2 3 4 5; do
         port=$PORT_NEXT; PORT_NEXT=$((PORT_NEXT + 1))
         setsid "$bin/murald" --foreground --bind 127.0.0.1 --port "$port" --secret "$WORK/secret" \
-          --programs "$bin" --log "$WORK/$1-murald-$i.log" &
+          --log "$WORK/$1-murald-$i.log" &
         pid=$!; sleep 0.15
         kill -0 "$pid" 2>/dev/null && break
       done
@@ -114,7 +114,7 @@ start_daemons() {
     else
       port=7421
       ip netns exec "muraltb-h$i" setsid "$bin/murald" --foreground --bind "10.250.0.$i" --port $port \
-        --secret "$WORK/secret" --programs "$bin" --log "$WORK/$1-murald-$i.log" &
+        --secret "$WORK/secret" --log "$WORK/$1-murald-$i.log" &
       pid=$!; sleep 0.15
       ADDRS+=("10.250.0.$i:$port")
     fi

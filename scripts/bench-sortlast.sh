@@ -40,7 +40,7 @@ while [ $# -gt 0 ]; do
   esac
 done
 [ -x "$bench/mural-bench-compose" ] || { echo "bench-sortlast: $bench/mural-bench-compose missing (run make benches)" >&2; exit 1; }
-for t in mural murald mural-node mural-render mural-imgdiff; do
+for t in mural murald ../libexec/mural/mural-node mural-render mural-imgdiff; do
   [ -x "$bin/$t" ] || { echo "bench-sortlast: $bin/$t missing (run make -j2)" >&2; exit 1; }
 done
 if [ "$netns" = 1 ] && { [ "$(id -u)" != 0 ] || ! command -v ip > /dev/null; }; then

@@ -1,25 +1,29 @@
 #!/usr/bin/env bash
 # A cluster of network namespaces on one machine, for tests with a real (shaped) network:
-#   netns-cluster.sh up N [--rate 1gbit] [--bin DIR]   N hosts, a murald in each
+#   netns-cluster.sh up N [--rate 1gbit] [--bin DIR] [--programs DIR]   N hosts, a murald in each
 #   netns-cluster.sh exec CMD...                        run CMD in host 0 (the launcher's node)
 #   netns-cluster.sh down
 # Topology: namespaces ${P}-h0 .. ${P}-h(N-1), each with eth0 = 10.77.0.(k+1)/24, joined by
 # veth pairs to bridge br0 in namespace ${P}-sw; egress of every eth0 shaped with tc tbf.
 # Nothing is added to the root namespace.  P = ${MURAL_NETNS:-mural}.  State (secret, hostfile
-# "hosts", pidfiles, logs) in ${MURAL_RUN:-/tmp/mural-$USER}/netns-$P.  Needs root (exits 77
-# with a message otherwise).
+# "hosts", pidfiles, logs) in RUN/netns-$P, RUN the private run directory of scripts/rundir.sh.
+# Needs root (exits 77 with a message otherwise).
 set -eu
 P=${MURAL_NETNS:-mural}
-run=${MURAL_RUN:-/tmp/mural-${USER:-$(id -un)}}/netns-$P
 here=$(cd "$(dirname "$0")/.." && pwd)
+. "$here/scripts/rundir.sh"
 bin=${MURAL_BIN:-$here/build/bin}
-progs=${MURAL_PROGRAMS:-$bin}   # the program directory the daemons spawn from
+progs=${MURAL_PROGRAMS:-}   # the program directory (default: murald's, ../libexec/mural)
 need_root() {
   if [ "$(id -u)" != 0 ] || ! command -v ip > /dev/null; then
     echo "netns-cluster: needs root and iproute2; skipped" >&2; exit 77
   fi
 }
 cmd=${1:-}; shift || true
+case "$cmd" in
+up) run=$(mural_rundir create)/netns-$P || exit 1 ;;
+exec|down) run=$(mural_rundir)/netns-$P || exit 1 ;;
+esac
 case "$cmd" in
 up)
   need_root
@@ -29,6 +33,7 @@ up)
     case "$1" in
       --rate) rate=$2; shift 2;;
       --bin) bin=$2; shift 2;;
+      --programs) progs=$2; shift 2;;
       *) echo "unknown option $1" >&2; exit 2;;
     esac
   done
@@ -51,7 +56,7 @@ up)
     ip -n "$ns" link set eth0 up
     ip netns exec "$ns" tc qdisc add dev eth0 root tbf rate "$rate" burst 256kb latency 50ms
     ip netns exec "$ns" "$bin/murald" --bind "$addr" --port 7421 --secret "$run/secret" \
-      --programs "$progs" --pidfile "$run/murald-$k.pid" --log "$run/murald-$k.log"
+      ${progs:+--programs "$progs"} --pidfile "$run/murald-$k.pid" --log "$run/murald-$k.log"
     echo "$addr:7421 slots=2" >> "$run/hosts"
   done
   for k in $(seq 0 $((n - 1))); do
@@ -77,6 +82,6 @@ down)
   echo "netns cluster $P down"
   ;;
 *)
-  echo "usage: netns-cluster.sh up N [--rate 1gbit] [--bin DIR] | exec CMD... | down" >&2
+  echo "usage: netns-cluster.sh up N [--rate 1gbit] [--bin DIR] [--programs DIR] | exec CMD... | down" >&2
   exit 2;;
 esac

@@ -12,7 +12,8 @@
 set -u
 here=$(cd "$(dirname "$0")/.." && pwd)
 bin=${MURAL_BIN:-$here/build/bin}
-run=${MURAL_RUN:-/tmp/mural-${USER:-$(id -un)}}
+. "$here/scripts/rundir.sh"
+run=$(mural_rundir 2>/dev/null) || run=/nonexistent   # HOSTFILE and SECRET given, then
 scene=${1:?usage: render-orbit.sh SCENE [HOSTFILE] [OUTDIR] [FRAMES]}
 hosts=${2:-$run/hosts}
 outdir=${3:-orbit-out}

@@ -3,9 +3,12 @@
  * (render/run/run.h) and writes the frames; `mural hosts` says who is up.  Thin: argument
  * parsing and wiring only.  Exit codes: 0 done, 1 the run failed, 2 usage, 3 no cluster. */
 #include <errno.h>
+#include <fcntl.h>
+#include <pwd.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "core/clock.h"
@@ -27,8 +30,10 @@ static void usage(FILE *f)
         "SCENE is a scene file or a built-in scene (mural-render --list-scenes).\n"
         "render options:\n"
         "  --hostfile FILE         hosts, one 'name[:port] [slots=N]' a line\n"
-        "                          (default $MURAL_HOSTS or $MURAL_RUN/hosts, MURAL_RUN=/tmp/mural-$USER)\n"
-        "  --secret FILE           cluster secret (default $MURAL_RUN/secret, else ~/.mural/secret)\n"
+        "                          (default $MURAL_HOSTS, else RUN/hosts, else ~/.mural/hosts; RUN is\n"
+        "                          $MURAL_RUN, $XDG_RUNTIME_DIR/mural or the directory named in\n"
+        "                          ~/.mural/rundir, as scripts/local-cluster.sh makes it)\n"
+        "  --secret FILE           cluster secret (default RUN/secret, else ~/.mural/secret)\n"
         "  --mode sort-first|sort-last   (default sort-first)\n"
         "  --balance static|dynamic|adaptive|reactive   sort-first load balancing (default dynamic)\n"
         "  --tiles WxH             sort-first tile size (default from --granularity)\n"
@@ -103,16 +108,54 @@ static void show_output(int tid, int stream, const char *line, size_t len, void 
     fprintf(stderr, "[t%d] %.*s\n", tid, (int)len, line);
 }
 
+/* The home directory: $HOME, else the password database's. */
+static const char *home_dir(void)
+{
+    const char *h = getenv("HOME");
+    if (h && h[0]) return h;
+    struct passwd *pw = getpwuid(geteuid());
+    return pw && pw->pw_dir ? pw->pw_dir : ".";
+}
+
+/* The run directory of scripts/rundir.sh (the same rules): $MURAL_RUN, else
+ * $XDG_RUNTIME_DIR/mural, else the directory named in ~/.mural/rundir.  0 if there is one and
+ * it is private (a directory of ours, no group or other bits, not a symlink). */
+static int run_dir(char *buf, size_t n)
+{
+    const char *run = getenv("MURAL_RUN"), *xdg = getenv("XDG_RUNTIME_DIR");
+    if (run && run[0]) snprintf(buf, n, "%s", run);
+    else if (xdg && xdg[0]) snprintf(buf, n, "%s/mural", xdg);
+    else {
+        char rec[4096];
+        snprintf(rec, sizeof rec, "%s/.mural/rundir", home_dir());
+        int fd = open(rec, O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
+        if (fd < 0) return -1;
+        ssize_t r = read(fd, buf, n - 1);
+        close(fd);
+        if (r <= 0) return -1;
+        buf[r] = 0;
+        buf[strcspn(buf, "\n")] = 0;
+    }
+    struct stat st;
+    if (lstat(buf, &st) != 0) return -1;
+    if (!S_ISDIR(st.st_mode) || st.st_uid != geteuid() || (st.st_mode & 077)) {
+        fprintf(stderr, "mural: run directory %s is not private to you (ignored)\n", buf);
+        return -1;
+    }
+    return 0;
+}
+
+/* $env, else RUN/name (run directory above), else ~/.mural/name; the secret also falls back
+ * to ~/.mural/secret when the run directory has none. */
 static const char *default_path(const char *env, const char *name, char *buf, size_t n)
 {
     const char *v = getenv(env);
     if (v && v[0]) return v;
-    const char *run = getenv("MURAL_RUN");
-    const char *user = getenv("USER");
-    if (run && run[0]) snprintf(buf, n, "%s/%s", run, name);
-    else snprintf(buf, n, "/tmp/mural-%s/%s", user && user[0] ? user : "user", name);
-    if (!strcmp(name, "secret") && access(buf, R_OK) != 0 && getenv("HOME"))
-        snprintf(buf, n, "%s/.mural/secret", getenv("HOME"));
+    char run[900];
+    if (run_dir(run, sizeof run) == 0) snprintf(buf, n, "%s/%s", run, name);
+    else snprintf(buf, n, "%s/.mural/%s", home_dir(), name);
+    if (!strcmp(name, "secret") && access(buf, R_OK) != 0)
+        snprintf(buf, n, "%s/.mural/secret", home_dir());
     return buf;
 }
 

@@ -27,22 +27,79 @@ static void usage(FILE *f)
 {
     fprintf(f, "usage: murald [--port P] [--bind ADDR] [--secret FILE] [--programs DIR]\n"
                "              [--foreground] [--log FILE] [--pidfile FILE] [--max-sessions N]\n"
-               "              [--handshake-timeout S] [--log-level L]\n"
-               "       murald --stop [--pidfile FILE]\n"
-               "default port %d, secret $HOME/.mural/secret, programs: murald's own directory\n",
-            DAEMON_PORT);
+               "              [--handshake-timeout S] [--max-preauth N] [--preauth-per-addr N]\n"
+               "              [--log-level L]\n"
+               "       murald --stop --pidfile FILE\n"
+               "default port %d, secret $HOME/.mural/secret, programs: ../%s next to\n"
+               "murald's own directory; at most %d connections authenticating at once, %d from\n"
+               "one address.  See doc/murald.md.\n",
+            DAEMON_PORT, DAEMON_LIBEXEC, DAEMON_MAX_PREAUTH, DAEMON_PREAUTH_ADDR);
+}
+
+/* Opens a file murald names on its command line without following a symlink, without
+ * blocking on a FIFO, and refuses anything but a regular file owned by this user. */
+static int open_own(const char *path, int flags, mode_t mode, const char *what)
+{
+    int fd = open(path, flags | O_NOFOLLOW | O_CLOEXEC | O_NONBLOCK | O_NOCTTY, mode);
+    if (fd < 0) {
+        fprintf(stderr, "murald: %s %s: %s\n", what, path,
+                errno == ELOOP ? "is a symbolic link (refused)" : strerror(errno));
+        return -1;
+    }
+    struct stat st;
+    const char *bad = NULL;
+    if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) bad = "not a regular file";
+    else if (st.st_uid != geteuid()) bad = "owned by another user";
+    else if (st.st_mode & (S_IWGRP | S_IWOTH)) bad = "writable by group or others";
+    if (bad) {
+        fprintf(stderr, "murald: %s %s: %s (refused)\n", what, path, bad);
+        close(fd);
+        return -1;
+    }
+    fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) & ~O_NONBLOCK);
+    return fd;
+}
+
+/* 1 if pid is a murald of this user: /proc/PID/exe is named murald and the process runs
+ * with our effective uid (the owner of /proc/PID).  Without /proc nothing can be checked. */
+static int is_our_murald(long pid, char *why, size_t cap)
+{
+    char p[64], exe[PATH_MAX];
+    struct stat st;
+    snprintf(p, sizeof p, "/proc/%ld", pid);
+    if (stat(p, &st) != 0) { snprintf(why, cap, "no such process"); return 0; }
+    if (st.st_uid != geteuid()) { snprintf(why, cap, "the process belongs to uid %ld", (long)st.st_uid); return 0; }
+    snprintf(p, sizeof p, "/proc/%ld/exe", pid);
+    ssize_t n = readlink(p, exe, sizeof exe - 1);
+    if (n <= 0) { snprintf(why, cap, "cannot read %s: %s", p, strerror(errno)); return 0; }
+    exe[n] = 0;
+    char *del = strstr(exe, " (deleted)");   /* murald rebuilt since it started */
+    if (del && del[10] == 0) *del = 0;
+    const char *base = strrchr(exe, '/');
+    base = base ? base + 1 : exe;
+    if (strcmp(base, "murald") != 0) { snprintf(why, cap, "the process is %s, not murald", exe); return 0; }
+    return 1;
 }
 
 static int stop_daemon(const char *pidfile)
 {
-    FILE *f = fopen(pidfile, "r");
+    int fd = open_own(pidfile, O_RDONLY, 0, "pidfile");
+    char buf[32] = "", why[PATH_MAX + 64];
     long pid = 0;
-    if (!f || fscanf(f, "%ld", &pid) != 1 || pid <= 1) {
+    if (fd < 0) return 1;
+    ssize_t r = read(fd, buf, sizeof buf - 1);
+    close(fd);
+    if (r > 0) buf[r] = 0;
+    char *end;
+    pid = strtol(buf, &end, 10);
+    if (r <= 0 || end == buf || (*end && *end != '\n') || pid <= 1 || pid > INT_MAX) {
         fprintf(stderr, "murald: cannot read a pid from %s\n", pidfile);
-        if (f) fclose(f);
         return 1;
     }
-    fclose(f);
+    if (!is_our_murald(pid, why, sizeof why)) {
+        fprintf(stderr, "murald: %s names pid %ld: %s; not signalling it\n", pidfile, pid, why);
+        return 1;
+    }
     if (kill((pid_t)pid, SIGTERM) != 0) {
         fprintf(stderr, "murald: pid %ld: %s\n", pid, strerror(errno));
         return 1;
@@ -82,6 +139,7 @@ static int daemonize(void)
 int main(int argc, char **argv)
 {
     int port = DAEMON_PORT, fg = 0, do_stop = 0, max_sessions = DAEMON_MAX_SESSIONS;
+    int max_pre = DAEMON_MAX_PREAUTH, pre_addr = DAEMON_PREAUTH_ADDR;
     const char *bind = "0.0.0.0", *secret = NULL, *programs = NULL, *logfile = NULL;
     const char *pidfile = NULL, *level = "info";
     double hs_timeout = 5.0;
@@ -98,6 +156,8 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--log-level") && v) level = v;
         else if (!strcmp(a, "--max-sessions") && v) max_sessions = atoi(v);
         else if (!strcmp(a, "--handshake-timeout") && v) hs_timeout = atof(v);
+        else if (!strcmp(a, "--max-preauth") && v) max_pre = atoi(v);
+        else if (!strcmp(a, "--preauth-per-addr") && v) pre_addr = atoi(v);
         else {
             takes = 0;
             if (!strcmp(a, "--foreground")) fg = 1;
@@ -111,7 +171,8 @@ int main(int argc, char **argv)
         if (!pidfile) { fprintf(stderr, "murald: --stop needs --pidfile\n"); return 2; }
         return stop_daemon(pidfile);
     }
-    if (port <= 0 || port > 65535 || max_sessions <= 0 || hs_timeout <= 0) {
+    if (port <= 0 || port > 65535 || max_sessions <= 0 || hs_timeout <= 0 || max_pre <= 0 ||
+        pre_addr <= 0) {
         usage(stderr);
         return 2;
     }
@@ -125,17 +186,14 @@ int main(int argc, char **argv)
     mural_error e = { 0 };
     int rc = auth_load_secret(secret, key, sizeof key, &klen, &e);
     if (rc) { fprintf(stderr, "murald: %s\n", err_text(&e, rc)); return 1; }
-    char *progdir = NULL;
-    if (programs) progdir = absolute(programs);
-    else {
-        char *self = absolute(argv[0]);
-        char *slash = self ? strrchr(self, '/') : NULL;
-        if (slash) *slash = 0;
-        progdir = self;
+    char progdir[PATH_MAX], given[PATH_MAX];
+    if (programs) snprintf(given, sizeof given, "%s", programs);
+    else if ((rc = daemon_progdir_default(given, sizeof given, &e)) != 0) {
+        fprintf(stderr, "murald: %s\n", err_text(&e, rc));
+        return 1;
     }
-    struct stat st;
-    if (!progdir || stat(progdir, &st) != 0 || !S_ISDIR(st.st_mode)) {
-        fprintf(stderr, "murald: program directory %s not found\n", progdir ? progdir : "?");
+    if ((rc = daemon_progdir_check(given, progdir, sizeof progdir, &e)) != 0) {
+        fprintf(stderr, "murald: %s\n", err_text(&e, rc));
         return 1;
     }
     char *abs_pid = pidfile ? absolute(pidfile) : NULL;
@@ -145,19 +203,25 @@ int main(int argc, char **argv)
         return 1;
     }
     if (logfile) {
-        int lf = open(logfile, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0600);
-        if (lf < 0) { fprintf(stderr, "murald: %s: %s\n", logfile, strerror(errno)); return 1; }
+        int lf = open_own(logfile, O_WRONLY | O_CREAT | O_APPEND, 0600, "log");
+        if (lf < 0) return 1;
         log_set_fd(lf);
     }
+    int pidfd = -1;
+    if (pidfile && (pidfd = open_own(abs_pid ? abs_pid : pidfile, O_WRONLY | O_CREAT, 0644, "pidfile")) < 0)
+        return 1;
     if (log_level_parse(level) >= 0) log_set_level(log_level_parse(level));
     char host[256] = "localhost", prefix[300];
     gethostname(host, sizeof host - 1);
     snprintf(prefix, sizeof prefix, "murald@%s:%d", bind, port);
     log_set_prefix(prefix);
     if (!fg && daemonize() != 0) { fprintf(stderr, "murald: cannot daemonize\n"); return 1; }
-    if (pidfile) {
-        FILE *pf = fopen(abs_pid ? abs_pid : pidfile, "w");
-        if (pf) { fprintf(pf, "%ld\n", (long)getpid()); fclose(pf); }
+    if (pidfd >= 0) {
+        char line[32];
+        int len = snprintf(line, sizeof line, "%ld\n", (long)getpid());
+        if (ftruncate(pidfd, 0) != 0 || write(pidfd, line, (size_t)len) != len)
+            log_warn("pidfile %s: %s", pidfile, strerror(errno));
+        close(pidfd);
     }
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
@@ -171,14 +235,13 @@ int main(int argc, char **argv)
     sigaction(SIGCHLD, &sa, NULL);
     signal(SIGPIPE, SIG_IGN);
     daemon_cfg cfg = { progdir, key, klen, host, max_sessions, DAEMON_MAX_TASKS, hs_timeout,
-                       &stop_flag, &child_flag };
+                       max_pre, pre_addr, &stop_flag, &child_flag };
     log_info("listening on %s:%d, programs in %s", bind, port, progdir);
     rc = daemon_run(&cfg, lfd, &e);
     if (rc == DAEMON_HANDLER_DONE) _exit(0);
     log_info("stopped");
     if (pidfile) unlink(abs_pid ? abs_pid : pidfile);
     free(abs_pid);
-    free(progdir);
     if (rc) { log_error("%s", err_text(&e, rc)); return 1; }
     return 0;
 }

@@ -11,7 +11,8 @@ chmod 700 "$WORK"
 # private scratch directory (the build tree keeps test drivers apart from installed programs).
 PROGS=$WORK/progs
 mkdir -p "$PROGS"
-cp "$BIN/mural-node" "$TBIN/mural-vmtest" "$PROGS/"
+cp "$BUILD/libexec/mural/mural-node" "$TBIN/mural-vmtest" "$PROGS/"
+NODEDIR=$(cd "$BUILD/libexec/mural" && pwd)   # murald's default program directory
 DPIDS=()
 fail() { echo "FAIL: $*" >&2; exit 1; }
 cleanup() {
@@ -35,7 +36,7 @@ start_daemon() {
   for try in 1 2 3 4 5; do
     port=$PORT_BASE; PORT_BASE=$((PORT_BASE + 1))
     setsid "$BIN/murald" --foreground --bind "$addr" --port "$port" --secret "$WORK/secret" \
-      --programs "$PROGS" --log "$WORK/murald-$port.log" --log-level debug "$@" &
+      ${PROGS:+--programs "$PROGS"} --log "$WORK/murald-$port.log" --log-level debug "$@" &
     pid=$!
     sleep 0.2
     if kill -0 "$pid" 2>/dev/null; then

@@ -8,7 +8,7 @@ BIN=$(cd "$BUILD/bin" && pwd)
 TBIN=$(cd "$BUILD/tests/tools" && pwd)
 export MURAL_NETNS=mt$$ MURAL_RUN=$(mktemp -d /tmp/mural-netns.XXXXXX) MURAL_BIN=$BIN
 export MURAL_PROGRAMS=$MURAL_RUN/progs
-mkdir -p "$MURAL_PROGRAMS" && cp "$BIN/mural-node" "$TBIN/mural-vmtest" "$MURAL_PROGRAMS/"
+mkdir -p "$MURAL_PROGRAMS" && cp "$BUILD/libexec/mural/mural-node" "$TBIN/mural-vmtest" "$MURAL_PROGRAMS/"
 here=$(cd "$(dirname "$0")/../.." && pwd)
 nc="$here/scripts/netns-cluster.sh"
 if [ "$(id -u)" != 0 ] || ! ip netns add "$MURAL_NETNS-probe" 2>/dev/null; then

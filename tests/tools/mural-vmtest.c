@@ -459,18 +459,18 @@ static int raw(const char *kind, const char *host, int port, const char *secret)
         CHECK(expect_closed(fd, 30, why, sizeof why), "silent client not timed out");
         printf("silent client dropped after %.1f s\n", clock_now() - t0);
     } else if (!strcmp(kind, "busy")) {
-        /* Opens many idle connections: the ones over the limit get "too many sessions". */
-        int fds[32], refused = 0;
+        /* Opens many idle connections: the daemon keeps only a few unauthenticated ones and
+         * drops the others (the oldest first), long before the handshake timeout. */
+        int fds[32], dropped = 0;
         fds[0] = fd;
         for (int i = 1; i < 32; i++) if (sock_connect(host, port, 5, &fds[i], NULL)) fds[i] = -1;
         for (int i = 0; i < 32; i++) {
             if (fds[i] < 0) continue;
-            if (!sock_wait(fds[i], POLLIN, 0.5, NULL) && expect_closed(fds[i], 0.5, why, sizeof why) &&
-                strstr(why, "too many")) refused++;
+            if (!sock_wait(fds[i], POLLIN, 0.5, NULL) && expect_closed(fds[i], 0.5, why, sizeof why)) dropped++;
         }
         for (int i = 1; i < 32; i++) if (fds[i] >= 0) close(fds[i]);
-        CHECK(refused > 0, "no connection refused over the limit");
-        printf("busy: %d of 32 refused\n", refused);
+        CHECK(dropped >= 16, "only %d of 32 idle connections dropped", dropped);
+        printf("busy: %d of 32 idle connections dropped\n", dropped);
     } else if (!strcmp(kind, "replay")) {
         /* Capture a genuine handshake's client frames, then replay them on a new connection. */
         uint8_t key[AUTH_SECRET_MAX], nc[AUTH_NONCE], buf[FRAME_MAX_AUTH], mac[32];

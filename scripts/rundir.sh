@@ -1,0 +1,48 @@
+# The private run directory of the development scripts (sourced by local-cluster.sh,
+# netns-cluster.sh, render-orbit.sh; tools/mural.c looks in the same places):
+#   1. $MURAL_RUN if set,
+#   2. else $XDG_RUNTIME_DIR/mural if XDG_RUNTIME_DIR is set,
+#   3. else the directory named in ~/.mural/rundir, made by `mktemp -d` when first needed.
+# Whatever it is, it must be a directory (not a symlink) owned by us with no group or other
+# permission bits; anything else is refused, never repaired, since someone else may have
+# planted files in it.  Never /tmp/mural-$USER: a predictable name another user can create.
+
+# mural_rundir_ok DIR: 0 if DIR is private to us, else prints why on stderr.
+mural_rundir_ok() {
+  local d=$1 owner mode
+  if [ -L "$d" ] || [ ! -d "$d" ]; then
+    echo "run directory $d: not a directory (or a symbolic link): refused" >&2; return 1
+  fi
+  owner=$(stat -c %u "$d") mode=$(stat -c %a "$d")
+  if [ "$owner" != "$(id -u)" ]; then
+    echo "run directory $d: owned by uid $owner, not by us (uid $(id -u)): refused" >&2; return 1
+  fi
+  if [ $((8#$mode & 8#077)) != 0 ]; then
+    echo "run directory $d: mode $mode gives group or others access: refused (chmod 700 it" \
+         "if you trust what is in it)" >&2; return 1
+  fi
+}
+
+# mural_rundir [create]: prints the run directory; with "create" makes it if missing.
+mural_rundir() {
+  local create=${1:-} d="" rec home
+  home=${HOME:-$(cd ~ && pwd)}
+  rec=$home/.mural/rundir
+  if [ -n "${MURAL_RUN:-}" ]; then d=$MURAL_RUN
+  elif [ -n "${XDG_RUNTIME_DIR:-}" ]; then d=$XDG_RUNTIME_DIR/mural
+  else
+    if [ -f "$rec" ] && [ ! -L "$rec" ]; then d=$(head -n1 "$rec"); fi
+    if [ -z "$d" ] || [ ! -d "$d" ]; then
+      [ "$create" = create ] || { echo "no run directory (see $rec); start a cluster first" >&2; return 1; }
+      mkdir -p -m 700 "$home/.mural" && mural_rundir_ok "$home/.mural" || return 1
+      d=$(mktemp -d "${TMPDIR:-/tmp}/mural.XXXXXXXX") || return 1
+      [ -L "$rec" ] && { echo "$rec is a symbolic link: refused" >&2; return 1; }
+      (umask 077; echo "$d" > "$rec.$$" && mv -f "$rec.$$" "$rec") || return 1
+    fi
+  fi
+  if [ "$create" = create ] && [ ! -e "$d" ] && [ ! -L "$d" ]; then
+    (umask 077; mkdir -p "$(dirname "$d")" && mkdir -m 700 "$d") || return 1
+  fi
+  mural_rundir_ok "$d" || return 1
+  printf '%s\n' "$d"
+}
