@@ -27,4 +27,20 @@ for k in replay garbage oversize silent busy; do
   still_serves "$k"
 done
 no_leftovers /dev/null
+# Idle unauthenticated connections (finding 4): 40 held open against a daemon with 3 session
+# slots and the default 5 s handshake timeout cannot keep a real client out.
+start_daemon 127.0.0.1 --max-sessions 3
+idle=()
+for _ in $(seq 40); do
+  exec {fd}<>"/dev/tcp/127.0.0.1/$LAST_PORT" && idle+=("$fd")
+done
+[ ${#idle[@]} = 40 ] || fail "could open only ${#idle[@]} idle connections"
+sleep 0.3
+sed -i "/:$LAST_PORT /!d" "$WORK/hosts"   # only the new daemon
+t0=$(date +%s%N)
+still_serves "40 idle connections"
+echo "a real session got in past 40 idle connections in $((($(date +%s%N) - t0) / 1000000)) ms"
+grep -q 'dropping unauthenticated' "$WORK/murald-$LAST_PORT.log" || fail "idle connections not dropped"
+for fd in "${idle[@]}"; do exec {fd}>&-; done
+no_leftovers /dev/null
 echo "vm_security: ok"
