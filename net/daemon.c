@@ -9,7 +9,8 @@
  * the oldest unauthenticated one (of its own address, else of the address holding the most),
  * so idle connections cannot keep a real client out, and one address cannot push out the
  * handshakes of others.  A handler that authenticated asks for a session slot over its
- * socket pair and is refused ("too many sessions") if there is none. */
+ * socket pair and is refused ("too many sessions") if there is none; it closes its end when
+ * the session's connection is done, which frees the slot. */
 #include "net/daemon.h"
 #include "net/daemon_int.h"
 
@@ -46,7 +47,7 @@ typedef struct kid {
     int state;
     int ctl;            /* the accept loop's end of the socket pair, -1 once done */
     double t0;          /* accepted at (monotonic) */
-    char addr[48];      /* source address, without the port */
+    char addr[64];      /* source address, without the port */
 } kid;
 
 typedef struct kids {
@@ -139,10 +140,13 @@ static void tend(kids *ks, const struct pollfd *pf, int npf, int max, double dea
                 (void)w;
                 k->state = ok ? KID_SESSION : KID_GONE;
                 if (!ok) log_warn("refusing %s: %d sessions already", k->addr, max);
-            } else if (k->state == KID_PREAUTH) {
-                k->state = KID_GONE;   /* the handshake failed: the handler is ending */
+                if (!ok) kid_forget_ctl(k);
+            } else {
+                /* EOF: the handshake failed, or the session is over (its connection closed;
+                 * the handler is exiting): the slot is free now, not when it is reaped */
+                k->state = KID_GONE;
+                kid_forget_ctl(k);
             }
-            kid_forget_ctl(k);
             break;
         }
     }
@@ -220,7 +224,7 @@ int daemon_run(const daemon_cfg *cfg, int lfd, mural_error *e)
             refuse_busy(fd);
             continue;
         }
-        char addr[48];
+        char addr[64];
         snprintf(addr, sizeof addr, "%s", peer);
         char *colon = strrchr(addr, ':');
         if (colon) *colon = 0;

@@ -41,7 +41,8 @@ typedef struct dsess {
 } dsess;
 
 /* daemon_session, with ctl (-1 for none) the handler's end of a socket to the accept loop:
- * after the handshake the handler asks there for a session slot (daemon.c). */
+ * after the handshake the handler asks there for a session slot, and closes it when the
+ * session is over (daemon.c). */
 int  dsess_run(const daemon_cfg *cfg, int fd, int ctl);
 /* Queues one frame for the launcher. */
 int  dsess_queue(dsess *s, int type, int32_t tag, uint32_t src, const void *p, size_t n);

@@ -158,8 +158,8 @@ int dsess_run(const daemon_cfg *cfg, int fd, int ctl)
     }
     if (ctl >= 0) {
         int slot = ask_slot(ctl, 5.0);
-        close(ctl);
         if (slot != 1) {
+            close(ctl);
             log_warn("client %s authenticated but %s", client,
                      slot == 0 ? "the sessions are full" : "the daemon did not answer");
             wire_buf b;
@@ -179,7 +179,7 @@ int dsess_run(const daemon_cfg *cfg, int fd, int ctl)
     s.fd = fd;
     wire_buf_init(&s.out);
     s.ev = ev_create(4096);
-    if (!s.ev) { close(fd); return MURAL_ENOMEM; }
+    if (!s.ev) { close(fd); if (ctl >= 0) close(ctl); return MURAL_ENOMEM; }
     sock_set_nonblock(fd, 1);
     ev_add_file(s.ev, fd, EV_READABLE, on_sock_read, &s);
     ev_set_before_sleep(s.ev, before_sleep, &s);
@@ -205,6 +205,9 @@ int dsess_run(const daemon_cfg *cfg, int fd, int ctl)
     wire_buf_fini(&s.out);
     mem_free(s.tasks);
     ev_destroy(s.ev);
+    /* the slot first: a launcher that sees the connection close and comes back at once must
+     * find it free */
+    if (ctl >= 0) close(ctl);
     close(fd);
     return s.ending;
 }

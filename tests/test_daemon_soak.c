@@ -4,7 +4,8 @@
  * resident memory and descendants are recorded; at the end there must be no more
  * descriptors, at most 256 KiB more memory, no descendant left and no zombie ever seen.
  * Then 60 idle unauthenticated connections are held open (issue 11 finding 4) and a real
- * session must still get in at once.  Bounded: the test fails past 60 s. */
+ * session must still get in at once; and authenticated sessions stay bounded.  Bounded: the
+ * soak fails past 60 s. */
 #include "tests/daemon_harness.h"
 
 #include "core/clock.h"
@@ -132,14 +133,45 @@ static void test_soak_idle_flood(void **state)
     printf("idle flood: 2 sessions with %d idle connections open took %.2f s\n", IDLE, dt);
     assert_true(dt < 5);
     /* the daemon keeps only max_preauth of them: the rest were closed */
-    int closed = 0;
-    for (int i = 0; i < IDLE; i++) {
-        char c;
-        if (sock_wait(idle[i], POLLIN, 0.01, NULL) == 0 && read(idle[i], &c, 1) <= 0) closed++;
-        close(idle[i]);
-    }
-    assert_true(closed >= IDLE - 4);
+    int closed = 0, open_[IDLE];
+    for (int i = 0; i < IDLE; i++) open_[i] = 1;
+    for (double end = clock_now() + 10; closed < IDLE - 4 && clock_now() < end; clock_sleep(0.01))
+        for (int i = 0; i < IDLE; i++) {
+            char c;
+            if (open_[i] && sock_wait(idle[i], POLLIN, 0, NULL) == 0 && read(idle[i], &c, 1) <= 0) {
+                open_[i] = 0;
+                closed++;
+            }
+        }
+    for (int i = 0; i < IDLE; i++) close(idle[i]);
+    if (closed < IDLE - 4) fail_msg("only %d of %d idle connections closed", closed, IDLE);
     assert_int_equal(settled_descendants(NULL), 0);
+}
+
+/* Sessions stay bounded: with both slots held, a third client is refused, and gets in once
+ * one of them ends. */
+static void test_soak_session_limit(void **state)
+{
+    (void)state;
+    dh_sess held[2];
+    mural_error e = { 0 };
+    for (int i = 0; i < 2; i++) {
+        memset(&held[i], 0, sizeof held[i]);
+        assert_int_equal(sock_connect("127.0.0.1", port, 5, &held[i].fd, NULL), 0);
+        assert_int_equal(auth_client(held[i].fd, (const uint8_t *)DH_KEY, strlen(DH_KEY), "held", 5,
+                                     NULL, 0, &e), 0);
+    }
+    clock_sleep(0.1);   /* both have asked for and got their slots */
+    int fd;
+    assert_int_equal(sock_connect("127.0.0.1", port, 5, &fd, NULL), 0);
+    int rc = auth_client(fd, (const uint8_t *)DH_KEY, strlen(DH_KEY), "third", 5, NULL, 0, &e);
+    assert_int_not_equal(rc, 0);
+    assert_non_null(strstr(e.msg, "too many sessions"));
+    close(fd);
+    dh_close(&held[0]);
+    clock_sleep(0.3);   /* the handler is reaped on the next pass */
+    one_session();
+    dh_close(&held[1]);
 }
 
 int main(int argc, char **argv)
@@ -147,6 +179,7 @@ int main(int argc, char **argv)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_soak_sessions),
         cmocka_unit_test(test_soak_idle_flood),
+        cmocka_unit_test(test_soak_session_limit),
     };
     if (argc > 1) cmocka_set_test_filter(argv[1]);
     return cmocka_run_group_tests_name("daemon_soak", tests, setup, teardown);

@@ -95,5 +95,13 @@ PROGS= start_daemon 127.0.0.1
 grep -q "programs in $NODEDIR\$" "$WORK/murald-$LAST_PORT.log" ||
   fail "default program directory is not $NODEDIR: $(grep 'programs in' "$WORK/murald-$LAST_PORT.log")"
 [ -e "$NODEDIR/murald" ] && fail "murald is in the node program directory"
+# started through PATH from another directory: still next to the executable, not the cwd
+mkdir -m 700 "$WORK/cwd"
+(cd "$WORK/cwd" && PATH=$BIN:$PATH exec murald --foreground --bind 127.0.0.1 --port "$base" \
+   --secret "$WORK/secret" --log "$WORK/path.log") &
+pathpid=$!; DPIDS+=("$pathpid")
+for _ in $(seq 50); do grep -q 'programs in' "$WORK/path.log" 2>/dev/null && break; sleep 0.05; done
+grep -q "programs in $NODEDIR\$" "$WORK/path.log" ||
+  fail "murald started through PATH serves $(sed -n 's/.*programs in //p' "$WORK/path.log")"
 echo "untrusted program directory refused; default is $NODEDIR"
 echo "daemon_files: ok"
