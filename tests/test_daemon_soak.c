@@ -1,5 +1,5 @@
 /* Soak (issue 11): one daemon (daemon_run in a forked child, on 127.0.0.1, a port in
- * 47200-47299) serves MURAL_SOAK_SESSIONS (default 1000) sessions in turn, each spawning
+ * 47200-47299) serves MURAL_SOAK_SESSIONS (default 1000, 250 under ASan) sessions in turn, each spawning
  * two tasks and reaping them.  After a warm-up of 50 sessions the daemon's descriptors,
  * resident memory and descendants are recorded; at the end there must be no more
  * descriptors, at most 256 KiB more memory, no descendant left and no zombie ever seen.
@@ -84,11 +84,24 @@ static int settled_descendants(int *zombies)
     return n;
 }
 
+/* Under AddressSanitizer a fork copies the page tables of the shadow memory: about 50 ms a
+ * session instead of 8 (system time), so the sanitizer build runs a quarter of the sessions. */
+#if defined(__SANITIZE_ADDRESS__)
+#define SOAK_DEFAULT 250
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define SOAK_DEFAULT 250
+#endif
+#endif
+#ifndef SOAK_DEFAULT
+#define SOAK_DEFAULT 1000
+#endif
+
 static void test_soak_sessions(void **state)
 {
     (void)state;
     const char *env = getenv("MURAL_SOAK_SESSIONS");
-    int total = env ? atoi(env) : 1000;
+    int total = env ? atoi(env) : SOAK_DEFAULT;
     if (total < 60) total = 60;
     double t0 = clock_now();
     int fd0 = 0, z = 0, maxz = 0;

@@ -104,4 +104,20 @@ for _ in $(seq 50); do grep -q 'programs in' "$WORK/path.log" 2>/dev/null && bre
 grep -q "programs in $NODEDIR\$" "$WORK/path.log" ||
   fail "murald started through PATH serves $(sed -n 's/.*programs in //p' "$WORK/path.log")"
 echo "untrusted program directory refused; default is $NODEDIR"
+
+# --- make install: the user's programs in bin/, the node program alone in libexec/mural/ ---
+make -s -C "$here" install BUILD="$BUILD" DESTDIR="$WORK/dest" PREFIX=/opt/mural > "$WORK/install.out" 2>&1 ||
+  { cat "$WORK/install.out"; fail "make install failed"; }
+inst=$WORK/dest/opt/mural
+[ "$(ls "$inst/bin" | tr '\n' ' ')" = "mural mural-imgdiff mural-render murald " ] ||
+  fail "bin/ holds: $(ls "$inst/bin" | tr '\n' ' ')"
+[ "$(ls "$inst/libexec/mural" | tr '\n' ' ')" = "mural-node " ] ||
+  fail "libexec/mural/ holds: $(ls "$inst/libexec/mural" | tr '\n' ' ')"
+(cd / && exec "$inst/bin/murald" --foreground --bind 127.0.0.1 --port "$((base + 1))" --secret "$WORK/secret" \
+   --log "$WORK/inst.log") &
+DPIDS+=($!)
+for _ in $(seq 50); do grep -q 'programs in' "$WORK/inst.log" 2>/dev/null && break; sleep 0.05; done
+grep -q "programs in $inst/libexec/mural\$" "$WORK/inst.log" ||
+  fail "installed murald serves $(sed -n 's/.*programs in //p' "$WORK/inst.log")"
+echo "make install: 4 programs in bin/, mural-node alone in libexec/mural/, the installed murald spawns from it"
 echo "daemon_files: ok"
