@@ -12,7 +12,8 @@ SLEEPS=()
 cleanup_files() {
   local p
   for p in "${SLEEPS[@]}"; do kill "$p" 2>/dev/null || true; done
-  HOME=$WORK/home MURAL_RUN= bash "$lc" down > /dev/null 2>&1 || true
+  # only the cluster of this test: its own HOME, never the user's run directory
+  (unset MURAL_RUN XDG_RUNTIME_DIR; HOME=$WORK/home bash "$lc" down > /dev/null 2>&1) || true
   cleanup
 }
 trap cleanup_files EXIT
