@@ -143,46 +143,62 @@ static void be32_pixels(void *restrict dst, const void *restrict src, size_t npi
     }
 }
 
+static void enc_float(const float *restrict rgba, size_t n, uint8_t *restrict out)
+{
+    be32_pixels(out, rgba, n);
+}
+
+static void dec_float(const uint8_t *restrict in, size_t n, float *restrict rgba)
+{
+    be32_pixels(rgba, in, n);
+}
+
+static void enc_half(const float *restrict rgba, size_t n, uint8_t *restrict out)
+{
+    for (size_t i = 0; i < n; i++) {
+        uint16_t h[4];
+        EACH4(k, h[k] = be16(f2h(rgba[4 * i + k])));
+        memcpy(out + 8 * i, h, sizeof h);
+    }
+}
+
+static void dec_half(const uint8_t *restrict in, size_t n, float *restrict rgba)
+{
+    for (size_t i = 0; i < n; i++) {
+        uint16_t h[4];
+        memcpy(h, in + 8 * i, sizeof h);
+        EACH4(k, rgba[4 * i + k] = h2f(be16(h[k])));
+    }
+}
+
+static void enc_u8(const float *restrict rgba, size_t n, uint8_t *restrict out)
+{
+    for (size_t i = 0; i < n; i++) EACH4(k, out[4 * i + k] = f2u8(rgba[4 * i + k]));
+}
+
+static void dec_u8(const uint8_t *restrict in, size_t n, float *restrict rgba)
+{
+    for (size_t i = 0; i < n; i++) EACH4(k, rgba[4 * i + k] = (float)in[4 * i + k] / 255.0f);
+}
+
+/* The codec pair of each precision, indexed by PREC_* - 1. */
+static const struct {
+    void (*enc)(const float *restrict, size_t, uint8_t *restrict);
+    void (*dec)(const uint8_t *restrict, size_t, float *restrict);
+} codecs[] = { { enc_float, dec_float }, { enc_half, dec_half }, { enc_u8, dec_u8 } };
+
+static int known(int prec) { return prec >= PREC_FLOAT && prec <= PREC_U8; }
+
 int prec_encode(int prec, const float *restrict rgba, size_t npixels, uint8_t *restrict out)
 {
-    switch (prec) {
-    case PREC_FLOAT:
-        be32_pixels(out, rgba, npixels);
-        return 0;
-    case PREC_HALF:
-        for (size_t i = 0; i < npixels; i++) {
-            uint16_t h[4];
-            EACH4(k, h[k] = be16(f2h(rgba[4 * i + k])));
-            memcpy(out + 8 * i, h, sizeof h);
-        }
-        return 0;
-    case PREC_U8:
-        for (size_t i = 0; i < npixels; i++)
-            EACH4(k, out[4 * i + k] = f2u8(rgba[4 * i + k]));
-        return 0;
-    default:
-        return MURAL_EINVAL;
-    }
+    if (!known(prec)) return MURAL_EINVAL;
+    codecs[prec - 1].enc(rgba, npixels, out);
+    return 0;
 }
 
 int prec_decode(int prec, const uint8_t *restrict in, size_t npixels, float *restrict rgba)
 {
-    switch (prec) {
-    case PREC_FLOAT:
-        be32_pixels(rgba, in, npixels);
-        return 0;
-    case PREC_HALF:
-        for (size_t i = 0; i < npixels; i++) {
-            uint16_t h[4];
-            memcpy(h, in + 8 * i, sizeof h);
-            EACH4(k, rgba[4 * i + k] = h2f(be16(h[k])));
-        }
-        return 0;
-    case PREC_U8:
-        for (size_t i = 0; i < npixels; i++)
-            EACH4(k, rgba[4 * i + k] = (float)in[4 * i + k] / 255.0f);
-        return 0;
-    default:
-        return MURAL_EINVAL;
-    }
+    if (!known(prec)) return MURAL_EINVAL;
+    codecs[prec - 1].dec(in, npixels, rgba);
+    return 0;
 }

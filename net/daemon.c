@@ -155,11 +155,11 @@ static void tend(kids *ks, const struct pollfd *pf, int npf, int max, double dea
             evict(&ks->k[i], "handshake deadline");
 }
 
-static void refuse_busy(int fd)
+void daemon_refuse(int fd, const char *why)
 {
     wire_buf b;
     wire_buf_init(&b);
-    wire_put_str(&b, "too many sessions");
+    wire_put_str(&b, why);
     if (!b.err) link_send(fd, FRAME_REFUSE, 0, 0, 0, b.data, b.len, 0.5, NULL);
     wire_buf_fini(&b);
     close(fd);
@@ -221,7 +221,7 @@ int daemon_run(const daemon_cfg *cfg, int lfd, mural_error *e)
         reap(&ks);
         if (count(&ks, KID_SESSION, NULL) >= max) {
             log_warn("refusing %s: %d sessions already", peer, max);
-            refuse_busy(fd);
+            daemon_refuse(fd, "too many sessions");
             continue;
         }
         char addr[64];

@@ -44,6 +44,9 @@ typedef struct dsess {
  * after the handshake the handler asks there for a session slot, and closes it when the
  * session is over (daemon.c). */
 int  dsess_run(const daemon_cfg *cfg, int fd, int ctl);
+/* Tells a client why it is turned away (a REFUSE frame with `why`, 0.5 s at most), then
+ * closes fd. */
+void daemon_refuse(int fd, const char *why);
 /* Queues one frame for the launcher. */
 int  dsess_queue(dsess *s, int type, int32_t tag, uint32_t src, const void *p, size_t n);
 /* Handles a SPAWN request payload; queues the SPAWNED reply. */

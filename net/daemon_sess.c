@@ -162,12 +162,7 @@ int dsess_run(const daemon_cfg *cfg, int fd, int ctl)
             close(ctl);
             log_warn("client %s authenticated but %s", client,
                      slot == 0 ? "the sessions are full" : "the daemon did not answer");
-            wire_buf b;
-            wire_buf_init(&b);
-            wire_put_str(&b, "too many sessions");
-            if (!b.err) link_send(fd, FRAME_REFUSE, 0, 0, 0, b.data, b.len, 0.5, NULL);
-            wire_buf_fini(&b);
-            close(fd);
+            daemon_refuse(fd, "too many sessions");
             return MURAL_ELIMIT;
         }
     }

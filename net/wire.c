@@ -125,6 +125,16 @@ static int need(wire_reader *r, size_t n, mural_error *e)
     return 0;
 }
 
+/* The next n bytes (checked with need) at *at, and the reader moved past them. */
+static int take(wire_reader *r, size_t n, const uint8_t **at, mural_error *e)
+{
+    int rc = need(r, n, e);
+    if (rc) return rc;
+    *at = r->p + r->pos;
+    r->pos += n;
+    return 0;
+}
+
 int wire_get_raw(wire_reader *r, void *dst, size_t n, mural_error *e)
 {
     int rc = need(r, n, e);
@@ -136,11 +146,10 @@ int wire_get_raw(wire_reader *r, void *dst, size_t n, mural_error *e)
 
 int wire_get_u32(wire_reader *r, uint32_t *out, mural_error *e)
 {
-    int rc = need(r, 4, e);
-    if (rc) return rc;
-    *out = wire_be32_load(r->p + r->pos);
-    r->pos += 4;
-    return 0;
+    const uint8_t *at;
+    int rc = take(r, 4, &at, e);
+    if (!rc) *out = wire_be32_load(at);
+    return rc;
 }
 
 int wire_get_i32(wire_reader *r, int32_t *out, mural_error *e)
@@ -157,19 +166,18 @@ int wire_get_u8(wire_reader *r, uint8_t *out, mural_error *e) { return wire_get_
 
 int wire_get_u16(wire_reader *r, uint16_t *out, mural_error *e)
 {
-    int rc = need(r, 2, e);
-    if (rc) return rc;
-    *out = wire_be16_load(r->p + r->pos);
-    r->pos += 2;
-    return 0;
+    const uint8_t *at;
+    int rc = take(r, 2, &at, e);
+    if (!rc) *out = wire_be16_load(at);
+    return rc;
 }
 
 int wire_get_i64(wire_reader *r, int64_t *out, mural_error *e)
 {
-    int rc = need(r, 8, e);
+    const uint8_t *at;
+    int rc = take(r, 8, &at, e);
     if (rc) return rc;
-    uint64_t u = (uint64_t)wire_be32_load(r->p + r->pos) << 32 | wire_be32_load(r->p + r->pos + 4);
-    r->pos += 8;
+    uint64_t u = (uint64_t)wire_be32_load(at) << 32 | wire_be32_load(at + 4);
     *out = u <= INT64_MAX ? (int64_t)u : (int64_t)(u - 0x8000000000000000u) - INT64_MAX - 1;
     return 0;
 }
@@ -214,7 +222,7 @@ int wire_get_bytes(wire_reader *r, void *dst, size_t cap, size_t *n, mural_error
 {
     size_t at = r->pos;
     const void *p;
-    size_t len;
+    size_t len = 0;
     int rc = wire_get_bytes_ref(r, &p, &len, e);
     if (rc) return rc;
     if (len > cap) {

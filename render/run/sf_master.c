@@ -231,8 +231,9 @@ static int reassign(sf *x, sf_frame *f, int task)
     return send_assign(x, f, r, &task, 1);
 }
 
-static int node_died(sf *x, int r)
+static int node_died(void *xv, int r)
 {
+    sf *x = xv;
     run_master_ctx *m = x->m;
     m->alive[r] = 0;
     m->res->nodes_lost++;
@@ -361,8 +362,9 @@ static void try_retire(sf *x, sf_frame *f)
 }
 
 /* One message from rank `from`. */
-static int handle(sf *x, int type, wire_reader *r, int from)
+static int handle(void *xv, int type, wire_reader *r, int from)
 {
+    sf *x = xv;
     run_master_ctx *m = x->m;
     int32_t fr = 0, task = 0;
     if (type == M_ERROR) return run_master_node_error(m, r, from);
@@ -421,9 +423,7 @@ static int handle(sf *x, int type, wire_reader *r, int from)
     return 0;
 }
 
-static int died_cb(void *x, int r) { return node_died(x, r); }
-static int handle_cb(void *x, int type, wire_reader *r, int from) { return handle(x, type, r, from); }
-static const run_mode_ops sf_mode = { died_cb, handle_cb };
+static const run_mode_ops sf_mode = { node_died, handle };
 
 int run_master_sf(run_master_ctx *m)
 {

@@ -217,8 +217,9 @@ static int on_done(sl *x, wire_reader *r, int from)
     return 0;
 }
 
-static int node_died(sl *x, int r)
+static int node_died(void *xv, int r)
 {
+    sl *x = xv;
     run_master_ctx *m = x->m;
     m->alive[r] = 0;
     m->res->nodes_lost++;
@@ -244,8 +245,9 @@ static int failure_settled(const sl *x)
     return 1;
 }
 
-static int handle(sl *x, int type, wire_reader *r, int from)
+static int handle(void *xv, int type, wire_reader *r, int from)
 {
+    sl *x = xv;
     run_master_ctx *m = x->m;
     if (type == M_ERROR) {
         if (from >= RUN_FIRST_NODE) {
@@ -296,9 +298,7 @@ static int handle(sl *x, int type, wire_reader *r, int from)
     return 0;                                   /* M_GOT and strays */
 }
 
-static int died_cb(void *x, int r) { return node_died(x, r); }
-static int handle_cb(void *x, int type, wire_reader *r, int from) { return handle(x, type, r, from); }
-static const run_mode_ops sl_mode = { died_cb, handle_cb };
+static const run_mode_ops sl_mode = { node_died, handle };
 
 int run_master_sl(run_master_ctx *m)
 {
