@@ -1,0 +1,574 @@
+/* The task library (net/task.h) against a real murald on loopback.
+ *
+ * The group setup starts one murald (build/bin/murald) on a free loopback port with a fresh
+ * secret and this driver's own directory as program directory, so the launcher (this process,
+ * one session per test) spawns copies of this very binary as its tasks: started by murald with
+ * MURAL_TID set, main() runs the role named in argv[1] instead of the tests.  Covered: sends
+ * and receives with wildcard source and tag, probe and non-blocking receive, typed payloads,
+ * direct task-to-task traffic, groups with barrier and broadcast, notify on exit and on kill,
+ * spawning from a task, and errors (each call returns its code; the detail is the session's).
+ * Every wait has a deadline; the teardown stops the daemon even when a test failed. */
+#include <errno.h>
+#include <fcntl.h>
+#include <limits.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "core/clock.h"
+#include "core/mem.h"
+#include "net/sock.h"
+#include "net/task.h"
+#include "tests/test_main.h"
+
+#define PROG    "test_task"
+#define T_GO    1
+#define T_ECHO  20
+#define T_QUIT  3
+#define T_DONE  4
+#define T_RING  5
+#define T_BC    6
+#define T_NOTE  7
+#define T_ECHOED 100     /* echo replies carry tag + T_ECHOED */
+
+static char work[64], hostfile[128], secret[128];
+static pid_t daemon_pid = -1;
+
+/* ---- the tasks (this binary started by murald) ---- */
+
+static int report(int a, int b)
+{
+    wire_buf *s = vm_initsend();
+    wire_put_i32(s, a);
+    wire_put_i32(s, b);
+    return vm_send(vm_parent(), T_DONE);
+}
+
+/* Echoes every message back to its sender with tag + T_ECHOED, until T_QUIT. */
+static int role_echo(void)
+{
+    for (;;) {
+        vm_msg *m;
+        int rc = vm_recv(VM_ANY, VM_ANY, 30, &m);
+        if (rc) return 2;
+        if (m->tag == T_QUIT) { vm_msg_free(m); return 0; }
+        wire_buf *s = vm_initsend();
+        wire_put_raw(s, m->rd.p, m->len);
+        rc = vm_send(m->src, m->tag + T_ECHOED);
+        vm_msg_free(m);
+        if (rc) return 3;
+    }
+}
+
+/* Receives the tids of the ring, passes a token around it three times, reports the sum. */
+static int role_ring(void)
+{
+    vm_msg *m;
+    if (vm_recv(vm_parent(), T_GO, 30, &m)) return 2;
+    int32_t n = 0, me = 0, tids[16];
+    wire_get_i32(&m->rd, &n, NULL);
+    wire_get_i32(&m->rd, &me, NULL);
+    for (int i = 0; i < n && i < 16; i++) wire_get_i32(&m->rd, &tids[i], NULL);
+    vm_msg_free(m);
+    if (n < 2 || n > 16) return 3;
+    int next = tids[(me + 1) % n], prev = tids[(me + n - 1) % n];
+    int32_t sum = 0;
+    for (int round = 0; round < 3; round++) {
+        if (me == 0) {
+            wire_buf *s = vm_initsend();
+            wire_put_i32(s, vm_mytid());
+            if (vm_send(next, T_RING)) return 4;
+        }
+        if (vm_recv(prev, T_RING, 30, &m)) return 5;
+        wire_get_i32(&m->rd, &sum, NULL);
+        vm_msg_free(m);
+        if (me != 0) {
+            wire_buf *s = vm_initsend();
+            wire_put_i32(s, sum + vm_mytid());
+            if (vm_send(next, T_RING)) return 6;
+        }
+    }
+    return report(sum, me) ? 7 : 0;
+}
+
+/* Joins "g" (the launcher is a member too), meets at a barrier of count argv[2], receives the
+ * launcher's broadcast, reports (value, group size, member count as gmembers sees it). */
+static int role_group(int count)
+{
+    int inst = vm_joingroup("g");
+    if (inst < 0) return 2;
+    if (vm_barrier("g", count)) return 3;
+    int size = vm_gsize("g");
+    int tids[16];
+    int nm = vm_gmembers("g", tids, 16);
+    vm_msg *m;
+    if (vm_recv(VM_ANY, T_BC, 30, &m)) return 4;
+    int32_t v = 0;
+    wire_get_i32(&m->rd, &v, NULL);
+    int from_launcher = m->src == VM_LAUNCHER_TID;
+    vm_msg_free(m);
+    if (vm_barrier("g", count)) return 5;
+    if (vm_lvgroup("g")) return 6;
+    return report(from_launcher ? v : -1, size * 100 + nm) ? 7 : 0;
+}
+
+/* Waits for T_GO and exits with the code it carries. */
+static int role_exitcode(void)
+{
+    vm_msg *m;
+    if (vm_recv(vm_parent(), T_GO, 30, &m)) return 2;
+    int32_t code = 0;
+    wire_get_i32(&m->rd, &code, NULL);
+    vm_msg_free(m);
+    return code;
+}
+
+/* Spawns one echo child through the launcher, checks its parent, asks for its exit notice,
+ * quits it, and reports (child's reply ok, notice kind * 100 + code). */
+static int role_spawner(void)
+{
+    char *args[] = { (char *)"echo", NULL };
+    int kid = 0;
+    if (vm_spawn(PROG, args, 0, 1, &kid) != 1) return 2;
+    if (vm_notify(VM_NOTIFY_EXIT, T_NOTE, &kid, 1)) return 3;
+    wire_buf *s = vm_initsend();
+    wire_put_i32(s, 99);
+    if (vm_send(kid, T_ECHO)) return 4;
+    vm_msg *m;
+    if (vm_recv(kid, T_ECHO + T_ECHOED, 30, &m)) return 5;
+    int32_t v = 0;
+    wire_get_i32(&m->rd, &v, NULL);
+    vm_msg_free(m);
+    vm_initsend();
+    if (vm_send(kid, T_QUIT)) return 6;
+    int32_t who = 0, kind = -1, code = -1;
+    if (vm_recv(VM_ANY, T_NOTE, 30, &m)) return 7;
+    wire_get_i32(&m->rd, &who, NULL);
+    wire_get_i32(&m->rd, &kind, NULL);
+    wire_get_i32(&m->rd, &code, NULL);
+    vm_msg_free(m);
+    int bad = 0;
+    if (vm_spawn("../x", NULL, 0, 1, &bad) >= 0) return 8;   /* the launcher's checks apply */
+    return report(v == 99 && who == kid, kind * 100 + code) ? 9 : 0;
+}
+
+static int run_role(int argc, char **argv)
+{
+    if (vm_attach()) { fprintf(stderr, "attach: %s\n", vm_last_error()); return 10; }
+    const char *role = argc > 1 ? argv[1] : "";
+    int rc = !strcmp(role, "echo") ? role_echo() : !strcmp(role, "ring") ? role_ring()
+           : !strcmp(role, "group") ? role_group(argc > 2 ? atoi(argv[2]) : 0)
+           : !strcmp(role, "exitcode") ? role_exitcode() : !strcmp(role, "spawner") ? role_spawner()
+           : 11;
+    if (rc && strcmp(role, "exitcode")) fprintf(stderr, "role %s: %d (%s)\n", role, rc, vm_last_error());
+    vm_exit();
+    return rc;
+}
+
+/* ---- the daemon ---- */
+
+static int free_port(void)
+{
+    int fd, port = 0;
+    if (sock_listen("127.0.0.1", 0, 1, &fd, NULL)) return -1;
+    if (sock_local(fd, NULL, 0, &port, NULL)) port = -1;
+    close(fd);
+    return port;
+}
+
+static int write_file(const char *path, const char *text, mode_t mode)
+{
+    int fd = open(path, O_WRONLY | O_CREAT | O_TRUNC, mode);
+    if (fd < 0) return -1;
+    size_t n = strlen(text);
+    int ok = write(fd, text, n) == (ssize_t)n;
+    close(fd);
+    return ok ? 0 : -1;
+}
+
+/* Starts murald on a free port (retrying a few ports) and writes the hostfile. */
+static int start_daemon(void **state)
+{
+    (void)state;
+    char exe[PATH_MAX], dir[PATH_MAX], murald[PATH_MAX + 16], log[128], portarg[16];
+    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    if (n <= 0) return -1;
+    exe[n] = 0;
+    snprintf(dir, sizeof dir, "%s", exe);
+    *strrchr(dir, '/') = 0;
+    snprintf(murald, sizeof murald, "%s/../bin/murald", dir);
+    snprintf(work, sizeof work, "/tmp/mural-tt.XXXXXX");
+    if (!mkdtemp(work)) return -1;
+    snprintf(secret, sizeof secret, "%s/secret", work);
+    snprintf(hostfile, sizeof hostfile, "%s/hosts", work);
+    snprintf(log, sizeof log, "%s/murald.log", work);
+    uint8_t r[16];
+    char hex[33];
+    int fd = open("/dev/urandom", O_RDONLY);
+    if (fd < 0 || read(fd, r, sizeof r) != (ssize_t)sizeof r) return -1;
+    close(fd);
+    for (int i = 0; i < 16; i++) snprintf(hex + 2 * i, 3, "%02x", r[i]);
+    if (write_file(secret, hex, 0600)) return -1;
+    for (int attempt = 0; attempt < 5; attempt++) {
+        int port = free_port();
+        if (port <= 0) continue;
+        snprintf(portarg, sizeof portarg, "%d", port);
+        pid_t pid = fork();
+        if (pid < 0) return -1;
+        if (pid == 0) {
+            setpgid(0, 0);
+            execl(murald, "murald", "--foreground", "--bind", "127.0.0.1", "--port", portarg,
+                  "--secret", secret, "--programs", dir, "--log", log, "--log-level", "debug",
+                  (char *)NULL);
+            _exit(127);
+        }
+        /* Up when it accepts a connection (within 5 s). */
+        int up = 0;
+        for (double t0 = clock_now(); !up && clock_now() - t0 < 5; ) {
+            int c;
+            if (sock_connect("127.0.0.1", port, 1, &c, NULL) == 0) { close(c); up = 1; break; }
+            if (waitpid(pid, NULL, WNOHANG) == pid) break;
+            clock_sleep(0.02);
+        }
+        if (!up) { kill(pid, SIGKILL); waitpid(pid, NULL, 0); continue; }
+        daemon_pid = pid;
+        char line[64];
+        snprintf(line, sizeof line, "127.0.0.1:%d slots=4\n", port);
+        return write_file(hostfile, line, 0600);
+    }
+    return -1;
+}
+
+static int stop_daemon(void **state)
+{
+    (void)state;
+    if (daemon_pid > 0) {
+        kill(daemon_pid, SIGTERM);
+        int st, gone = 0;
+        for (int i = 0; i < 100 && !gone; i++) {
+            gone = waitpid(daemon_pid, &st, WNOHANG) == daemon_pid;
+            if (!gone) clock_sleep(0.02);
+        }
+        if (!gone) { kill(-daemon_pid, SIGKILL); waitpid(daemon_pid, &st, 0); }
+        daemon_pid = -1;
+    }
+    char path[192];
+    const char *names[] = { "secret", "hosts", "murald.log", "badhosts" };
+    for (size_t i = 0; i < sizeof names / sizeof *names; i++) {
+        snprintf(path, sizeof path, "%s/%s", work, names[i]);
+        if (!getenv("TEST_TASK_KEEP")) unlink(path);
+    }
+    if (!getenv("TEST_TASK_KEEP")) rmdir(work);
+    return 0;
+}
+
+/* ---- launcher-side helpers ---- */
+
+static void on_output(int tid, int stream, const char *line, size_t len, void *ud)
+{
+    (void)ud;
+    fprintf(stderr, "[t%x%s] %.*s\n", (unsigned)tid, stream == 2 ? " err" : "", (int)len, line);
+}
+
+static void launch(void)
+{
+    int rc = vm_launch(hostfile, secret, 5);
+    if (rc) fprintf(stderr, "launch: %s\n", vm_last_error());
+    assert_int_equal(rc, 0);
+    vm_set_output(on_output, NULL);
+}
+
+static void spawn(const char *role, const char *arg, int n, int *tids)
+{
+    char *args[] = { (char *)role, (char *)arg, NULL };
+    int k = vm_spawn(PROG, args, -1, n, tids);
+    if (k != n) fprintf(stderr, "spawn: %s\n", vm_last_error());
+    assert_int_equal(k, n);
+}
+
+/* Receives a T_DONE report from src: (a, b). */
+static void done_from(int src, int32_t *a, int32_t *b)
+{
+    vm_msg *m;
+    int rc = vm_recv(src, T_DONE, 30, &m);
+    if (rc) fprintf(stderr, "report from t%x: %s\n", (unsigned)src, vm_last_error());
+    assert_int_equal(rc, 0);
+    assert_int_equal(wire_get_i32(&m->rd, a, NULL), 0);
+    assert_int_equal(wire_get_i32(&m->rd, b, NULL), 0);
+    vm_msg_free(m);
+}
+
+/* Waits for the exit notice (tag T_NOTE) of tid: kind * 100 + code. */
+static int notice_of(int tid)
+{
+    vm_msg *m;
+    assert_int_equal(vm_recv(VM_ANY, T_NOTE, 30, &m), 0);
+    int32_t who = 0, kind = -1, code = -1;
+    wire_get_i32(&m->rd, &who, NULL);
+    wire_get_i32(&m->rd, &kind, NULL);
+    wire_get_i32(&m->rd, &code, NULL);
+    assert_int_equal(m->src, tid);
+    assert_int_equal(who, tid);
+    vm_msg_free(m);
+    return kind * 100 + code;
+}
+
+static void send_i32(int tid, int tag, int32_t v)
+{
+    wire_buf *s = vm_initsend();
+    wire_put_i32(s, v);
+    assert_int_equal(vm_send(tid, tag), 0);
+}
+
+/* ---- the tests ---- */
+
+static void test_errors_without_session(void **state)
+{
+    (void)state;
+    vm_msg *m = NULL;
+    int t;
+    assert_int_equal(vm_mytid(), MURAL_EINVAL);
+    assert_int_equal(vm_send(2, 1), MURAL_EINVAL);
+    assert_int_equal(vm_recv(VM_ANY, VM_ANY, 0.1, &m), MURAL_EINVAL);
+    assert_int_equal(vm_spawn(PROG, NULL, -1, 1, &t), MURAL_EINVAL);
+    assert_int_equal(vm_probe(VM_ANY, VM_ANY), 0);
+    assert_int_equal(vm_joingroup("g"), MURAL_EINVAL);
+    /* Not started by murald: attach says so. */
+    assert_int_equal(vm_attach(), MURAL_ENOENT);
+    /* A hostfile naming a port nobody listens on: the launch fails, the detail names it. */
+    char bad[192], line[64];
+    snprintf(bad, sizeof bad, "%s/badhosts", work);
+    snprintf(line, sizeof line, "127.0.0.1:%d\n", free_port());
+    assert_int_equal(write_file(bad, line, 0600), 0);
+    assert_true(vm_launch(bad, secret, 2) < 0);
+    assert_non_null(strstr(vm_last_error(), "127.0.0.1"));
+    assert_int_equal(vm_launch("/nonexistent/hosts", secret, 2) < 0, 1);
+    /* A failed launch leaves no session behind: a good one works next. */
+    launch();
+    assert_int_equal(vm_mytid(), VM_LAUNCHER_TID);
+    assert_int_equal(vm_parent(), 0);
+    assert_int_equal(vm_launch(hostfile, secret, 2), MURAL_EINVAL);   /* already in one */
+    vm_exit();
+    assert_int_equal(vm_mytid(), MURAL_EINVAL);
+}
+
+static void test_send_recv_wildcards(void **state)
+{
+    (void)state;
+    launch();
+    int tids[2];
+    spawn("echo", NULL, 2, tids);
+    /* Typed payload with several tags to both tasks. */
+    for (int t = 0; t < 2; t++)
+        for (int k = 0; k < 3; k++) {
+            wire_buf *s = vm_initsend();
+            wire_put_i32(s, t * 10 + k);
+            wire_put_str(s, "mural");
+            wire_put_double(s, 0.25 * k);
+            wire_put_u8(s, 200);
+            assert_int_equal(vm_send(tids[t], T_ECHO + k), 0);
+        }
+    /* A specific source, any tag: that sender's replies in the order they were sent. */
+    for (int k = 0; k < 3; k++) {
+        vm_msg *m;
+        assert_int_equal(vm_recv(tids[1], VM_ANY, 30, &m), 0);
+        assert_int_equal(m->src, tids[1]);
+        assert_int_equal(m->tag, T_ECHO + k + T_ECHOED);
+        int32_t v;
+        char str[16];
+        double d;
+        uint8_t u;
+        assert_int_equal(wire_get_i32(&m->rd, &v, NULL), 0);
+        assert_int_equal(wire_get_str(&m->rd, str, sizeof str, NULL), 0);
+        assert_int_equal(wire_get_double(&m->rd, &d, NULL), 0);
+        assert_int_equal(wire_get_u8(&m->rd, &u, NULL), 0);
+        assert_int_equal(v, 10 + k);
+        assert_string_equal(str, "mural");
+        assert_true(d == 0.25 * k);
+        assert_int_equal(u, 200);
+        assert_int_equal(wire_remaining(&m->rd), 0);
+        vm_msg_free(m);
+    }
+    /* Any source, a specific tag: the third message of tids[0] first. */
+    vm_msg *m;
+    assert_int_equal(vm_recv(VM_ANY, T_ECHO + 2 + T_ECHOED, 30, &m), 0);
+    assert_int_equal(m->src, tids[0]);
+    vm_msg_free(m);
+    /* Probe sees what is queued without taking it; nrecv takes it; nothing left then. */
+    double t0 = clock_now();
+    while (!vm_probe(tids[0], T_ECHO + T_ECHOED) && clock_now() - t0 < 10) vm_serve(0.05);
+    assert_int_equal(vm_probe(tids[0], T_ECHO + T_ECHOED), 1);
+    assert_int_equal(vm_probe(tids[1], VM_ANY), 0);
+    assert_int_equal(vm_probe(VM_ANY, 77), 0);
+    assert_int_equal(vm_nrecv(tids[0], T_ECHO + T_ECHOED, &m), 0);
+    vm_msg_free(m);
+    assert_int_equal(vm_recv(VM_ANY, VM_ANY, 30, &m), 0);
+    assert_int_equal(m->src, tids[0]);
+    assert_int_equal(m->tag, T_ECHO + 1 + T_ECHOED);
+    vm_msg_free(m);
+    assert_int_equal(vm_nrecv(VM_ANY, VM_ANY, &m), MURAL_EAGAIN);
+    /* A receive with nothing coming times out on time. */
+    t0 = clock_now();
+    assert_int_equal(vm_recv(VM_ANY, VM_ANY, 0.3, &m), MURAL_ETIMEDOUT);
+    assert_true(clock_now() - t0 >= 0.29 && clock_now() - t0 < 5);
+    /* Big payload from caller memory (sendv) comes back intact. */
+    size_t big = (size_t)3 << 20;
+    uint8_t *buf = mem_alloc(big);
+    assert_non_null(buf);
+    for (size_t i = 0; i < big; i++) buf[i] = (uint8_t)(i * 31 + 7);
+    vm_initsend();
+    assert_int_equal(vm_sendv(tids[0], T_ECHO, buf, big), 0);
+    assert_int_equal(vm_recv(tids[0], T_ECHO + T_ECHOED, 30, &m), 0);
+    assert_int_equal(m->len, big);
+    assert_memory_equal(m->rd.p, buf, big);
+    vm_msg_free(m);
+    mem_free(buf);
+    /* A message to oneself is queued locally; bad arguments are refused. */
+    send_i32(VM_LAUNCHER_TID, 9, 5);
+    assert_int_equal(vm_recv(VM_LAUNCHER_TID, 9, 1, &m), 0);
+    vm_msg_free(m);
+    assert_int_equal(vm_send(tids[0], -3), MURAL_EINVAL);
+    assert_int_equal(vm_send(0, 1), MURAL_EINVAL);
+    vm_initsend();
+    assert_int_equal(vm_mcast(tids, 2, T_QUIT), 0);
+    vm_exit();
+}
+
+static void test_task_to_task(void **state)
+{
+    (void)state;
+    launch();
+    int tids[3];
+    spawn("ring", NULL, 3, tids);
+    for (int i = 0; i < 3; i++) {
+        wire_buf *s = vm_initsend();
+        wire_put_i32(s, 3);
+        wire_put_i32(s, i);
+        for (int k = 0; k < 3; k++) wire_put_i32(s, tids[k]);
+        assert_int_equal(vm_send(tids[i], T_GO), 0);
+    }
+    /* Index i receives the sum of the tids before it; index 0 gets the whole ring's. */
+    for (int i = 0; i < 3; i++) {
+        int32_t sum, me, want = 0;
+        done_from(tids[i], &sum, &me);
+        for (int k = 0; k < (i ? i : 3); k++) want += tids[k];
+        assert_int_equal(me, i);
+        assert_int_equal(sum, want);
+    }
+    vm_exit();
+}
+
+static void test_groups(void **state)
+{
+    (void)state;
+    launch();
+    assert_int_equal(vm_joingroup("g"), 0);          /* the launcher is instance 0 */
+    assert_int_equal(vm_joingroup("g"), 0);          /* joining twice keeps the instance */
+    assert_int_equal(vm_gsize("nosuch"), 0);
+    assert_int_equal(vm_lvgroup("nosuch"), MURAL_ENOENT);
+    assert_int_equal(vm_joingroup(""), MURAL_EINVAL);
+    assert_int_equal(vm_barrier("g", 0), MURAL_EINVAL);
+    int tids[3];
+    spawn("group", "4", 3, tids);
+    assert_int_equal(vm_barrier("g", 4), 0);
+    assert_int_equal(vm_gsize("g"), 4);
+    int mem[8];
+    assert_int_equal(vm_gmembers("g", mem, 8), 4);
+    int seen = 0;
+    for (int i = 0; i < 4; i++) {
+        if (mem[i] == VM_LAUNCHER_TID) seen |= 8;
+        for (int k = 0; k < 3; k++) if (mem[i] == tids[k]) seen |= 1 << k;
+    }
+    assert_int_equal(seen, 15);
+    wire_buf *s = vm_initsend();
+    wire_put_i32(s, 4242);
+    assert_int_equal(vm_bcast("g", T_BC), 0);
+    assert_int_equal(vm_barrier("g", 4), 0);
+    for (int i = 0; i < 3; i++) {
+        int32_t v, sz;
+        done_from(tids[i], &v, &sz);
+        assert_int_equal(v, 4242);
+        assert_int_equal(sz, 404);
+    }
+    assert_int_equal(vm_lvgroup("g"), 0);
+    assert_int_equal(vm_gsize("g"), 0);
+    vm_exit();
+}
+
+static void test_notify_and_kill(void **state)
+{
+    (void)state;
+    launch();
+    int tids[2];
+    spawn("exitcode", NULL, 1, &tids[0]);
+    spawn("echo", NULL, 1, &tids[1]);
+    assert_int_equal(vm_notify(VM_NOTIFY_EXIT, T_NOTE, tids, 2), 0);
+    send_i32(tids[0], T_GO, 7);
+    assert_int_equal(notice_of(tids[0]), VM_DEATH_EXIT * 100 + 7);
+    assert_int_equal(vm_kill(tids[1], 9), 0);
+    assert_int_equal(notice_of(tids[1]), VM_DEATH_SIGNAL * 100 + 9);
+    /* Dead: receives and sends say so at once; a notify on the dead answers now. */
+    vm_msg *m;
+    double t0 = clock_now();
+    assert_int_equal(vm_recv(tids[0], VM_ANY, 10, &m), MURAL_EPEER);
+    assert_true(clock_now() - t0 < 5);
+    vm_initsend();
+    assert_int_equal(vm_send(tids[1], 1), MURAL_EPEER);
+    assert_int_equal(vm_notify(VM_NOTIFY_EXIT, T_NOTE, &tids[1], 1), 0);
+    assert_int_equal(notice_of(tids[1]), VM_DEATH_SIGNAL * 100 + 9);
+    assert_int_equal(vm_notify(3, T_NOTE, tids, 1), MURAL_EINVAL);
+    assert_int_equal(vm_kill(0x7777, 9), MURAL_ENOENT);
+    vm_exit();
+}
+
+static void test_spawn_from_task_and_errors(void **state)
+{
+    (void)state;
+    launch();
+    int t[2];
+    assert_int_equal(vm_spawn("../x", NULL, -1, 1, t), MURAL_EINVAL);
+    assert_int_equal(vm_spawn(PROG, NULL, 5, 1, t), MURAL_ENOENT);
+    assert_int_equal(vm_spawn(PROG, NULL, -1, 0, t), MURAL_EINVAL);
+    /* A program that is not in the program directory starts nothing. */
+    assert_int_equal(vm_spawn("no-such-program", NULL, 0, 2, t), 0);
+    assert_true(t[0] < 0 && t[1] < 0);
+    const vm_host *hosts;
+    int nh = 0;
+    assert_int_equal(vm_config(&hosts, &nh), 0);
+    assert_int_equal(nh, 1);
+    assert_true(hosts[0].alive);
+    int sp;
+    spawn("spawner", NULL, 1, &sp);
+    int32_t ok, note;
+    done_from(sp, &ok, &note);
+    assert_int_equal(ok, 1);
+    assert_int_equal(note, VM_DEATH_EXIT * 100 + 0);
+    vm_exit();
+}
+
+/* A failed assertion leaves its session open: end it so the next test can launch. */
+static int end_session(void **state)
+{
+    (void)state;
+    vm_exit();
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    if (getenv("MURAL_TID")) return run_role(argc, argv);
+    if (argc > 1) cmocka_set_test_filter(argv[1]);
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_teardown(test_errors_without_session, end_session),
+        cmocka_unit_test_teardown(test_send_recv_wildcards, end_session),
+        cmocka_unit_test_teardown(test_task_to_task, end_session),
+        cmocka_unit_test_teardown(test_groups, end_session),
+        cmocka_unit_test_teardown(test_notify_and_kill, end_session),
+        cmocka_unit_test_teardown(test_spawn_from_task_and_errors, end_session),
+    };
+    return cmocka_run_group_tests_name("task", tests, start_daemon, stop_daemon);
+}
