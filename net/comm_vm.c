@@ -11,6 +11,7 @@ typedef struct parked { vm_msg *m; int rank; struct parked *next; } parked;
 
 typedef struct vcomm {
     comm           base;
+    vm            *ses;           /* the task library's session (not owned) */
     int           *tids;
     unsigned char *dead, *told, *drained;
     parked        *head, *tail;
@@ -27,8 +28,8 @@ static int vsend(comm *c, int dest, int tag, const void *buf, size_t len)
 {
     vcomm *v = (vcomm *)c;
     if (v->dead[dest]) return MURAL_EPEER;
-    vm_initsend();
-    return vm_sendv(v->tids[dest], tag, buf, len);
+    vm_initsend(v->ses);
+    return vm_sendv(v->ses, v->tids[dest], tag, buf, len);
 }
 
 /* Takes the oldest parked message matching (src, tag). */
@@ -50,7 +51,7 @@ static vm_msg *unpark(vcomm *v, int src, int tag, int *from)
 static int park(vcomm *v, vm_msg *m, int rank)
 {
     parked *p = mem_alloc(sizeof *p);
-    if (!p) { vm_msg_free(m); return MURAL_ENOMEM; }
+    if (!p) { vm_msg_free(v->ses, m); return MURAL_ENOMEM; }
     p->m = m; p->rank = rank; p->next = NULL;
     if (v->tail) v->tail->next = p;
     else v->head = p;
@@ -69,16 +70,16 @@ static int dead_source(vcomm *v, int src)
     return -1;
 }
 
-static int deliver(vm_msg *m, void **buf, size_t *len)
+static int deliver(vm *ses, vm_msg *m, void **buf, size_t *len)
 {
     *len = m->len;
     *buf = NULL;
     if (m->len) {
         *buf = mem_alloc(m->len);
-        if (!*buf) { vm_msg_free(m); return MURAL_ENOMEM; }
+        if (!*buf) { vm_msg_free(ses, m); return MURAL_ENOMEM; }
         memcpy(*buf, m->rd.p, m->len);
     }
-    vm_msg_free(m);
+    vm_msg_free(ses, m);
     return 0;
 }
 
@@ -91,11 +92,11 @@ static int take(vcomm *v, vm_msg *m)
         wire_get_i32(&m->rd, &tid, NULL);
         int r = rank_of(v, tid);
         if (r >= 0) v->dead[r] = 1;
-        vm_msg_free(m);
+        vm_msg_free(v->ses, m);
         return 0;
     }
     int r = rank_of(v, m->src);
-    if (r < 0) { vm_msg_free(m); return 0; }            /* not one of ours */
+    if (r < 0) { vm_msg_free(v->ses, m); return 0; }            /* not one of ours */
     return park(v, m, r);
 }
 
@@ -106,7 +107,7 @@ static void drain(vcomm *v)
     for (;;) {
         double left = until - clock_now();
         vm_msg *m;
-        if (left <= 0 || vm_recv(VM_ANY, VM_ANY, left, &m) != 0) return;
+        if (left <= 0 || vm_recv(v->ses, VM_ANY, VM_ANY, left, &m) != 0) return;
         if (take(v, m) != 0) return;
     }
 }
@@ -117,7 +118,7 @@ static int vrecv(comm *c, int src, int tag, double timeout, void **buf, size_t *
     double until = timeout >= 0 ? clock_now() + timeout : 0;
     for (;;) {
         vm_msg *m = unpark(v, src, tag, from);
-        if (m) return deliver(m, buf, len);
+        if (m) return deliver(v->ses, m, buf, len);
         int gone = dead_source(v, src);
         if (gone >= 0 && !v->drained[gone]) {
             /* The death notice comes through the daemon, the dead task's last messages over
@@ -134,7 +135,7 @@ static int vrecv(comm *c, int src, int tag, double timeout, void **buf, size_t *
             left = until - clock_now();
             if (left <= 0) return MURAL_ETIMEDOUT;
         }
-        int rc = vm_recv(VM_ANY, VM_ANY, left, &m);
+        int rc = vm_recv(v->ses, VM_ANY, VM_ANY, left, &m);
         if (rc == MURAL_ETIMEDOUT) return rc;
         if (rc) return rc;            /* the launcher is gone, or worse */
         if ((rc = take(v, m)) != 0) return rc;
@@ -148,7 +149,7 @@ static void vdestroy(comm *c)
     vcomm *v = (vcomm *)c;
     for (parked *p = v->head, *n; p; p = n) {
         n = p->next;
-        vm_msg_free(p->m);
+        vm_msg_free(v->ses, p->m);
         mem_free(p);
     }
     mem_free(v->tids);
@@ -160,12 +161,13 @@ static void vdestroy(comm *c)
 
 static const comm_ops vm_ops = { "vm", vsend, vrecv, vdestroy, valive };
 
-int comm_vm_create(const int *tids, int n, int rank, double timeout, comm **out)
+int comm_vm_create(vm *ses, const int *tids, int n, int rank, double timeout, comm **out)
 {
     *out = NULL;
-    if (n < 1 || rank < 0 || rank >= n || !tids) return MURAL_EINVAL;
+    if (!ses || n < 1 || rank < 0 || rank >= n || !tids) return MURAL_EINVAL;
     vcomm *v = mem_calloc(1, sizeof *v);
     if (!v) return MURAL_ENOMEM;
+    v->ses = ses;
     v->tids = mem_alloc_array((size_t)n, sizeof *v->tids);
     v->dead = mem_calloc((size_t)n, 1);
     v->told = mem_calloc((size_t)n, 1);
@@ -176,45 +178,45 @@ int comm_vm_create(const int *tids, int n, int rank, double timeout, comm **out)
     v->base.rank = rank;
     v->base.size = n;
     v->base.timeout = timeout;
-    int rc = vm_notify(VM_NOTIFY_EXIT, COMM_VM_NOTIFY_TAG, tids, n);
+    int rc = vm_notify(v->ses, VM_NOTIFY_EXIT, COMM_VM_NOTIFY_TAG, tids, n);
     if (rc) { vdestroy(&v->base); return rc; }
     *out = &v->base;
     return 0;
 }
 
-int comm_vm_share(const int *tids, int n, int tag)
+int comm_vm_share(vm *ses, const int *tids, int n, int tag)
 {
     for (int r = 1; r < n; r++) {
-        wire_buf *b = vm_initsend();
+        wire_buf *b = vm_initsend(ses);
         wire_put_i32(b, n);
         for (int k = 0; k < n; k++) wire_put_i32(b, tids[k]);
-        int rc = vm_send(tids[r], tag);
+        int rc = vm_send(ses, tids[r], tag);
         if (rc) return rc;
     }
     return 0;
 }
 
-int comm_vm_accept(int tag, double timeout, comm **out)
+int comm_vm_accept(vm *ses, int tag, double timeout, comm **out)
 {
     *out = NULL;
     vm_msg *m;
-    int rc = vm_recv(VM_LAUNCHER_TID, tag, timeout, &m);
+    int rc = vm_recv(ses, VM_LAUNCHER_TID, tag, timeout, &m);
     if (rc) return rc;
     int32_t n = 0;
     rc = wire_get_i32(&m->rd, &n, NULL);
-    if (rc || n < 1 || n > 65536) { vm_msg_free(m); return MURAL_EPROTO; }
+    if (rc || n < 1 || n > 65536) { vm_msg_free(ses, m); return MURAL_EPROTO; }
     int *tids = mem_alloc_array((size_t)n, sizeof *tids);
-    if (!tids) { vm_msg_free(m); return MURAL_ENOMEM; }
+    if (!tids) { vm_msg_free(ses, m); return MURAL_ENOMEM; }
     int me = -1;
     for (int k = 0; k < n && !rc; k++) {
         int32_t t;
         rc = wire_get_i32(&m->rd, &t, NULL);
         tids[k] = t;
-        if (t == vm_mytid()) me = k;
+        if (t == vm_mytid(ses)) me = k;
     }
-    vm_msg_free(m);
+    vm_msg_free(ses, m);
     if (!rc && me < 0) rc = MURAL_EPROTO;
-    if (!rc) rc = comm_vm_create(tids, n, me, timeout, out);
+    if (!rc) rc = comm_vm_create(ses, tids, n, me, timeout, out);
     mem_free(tids);
     return rc ? (rc == MURAL_ETRUNC ? MURAL_EPROTO : rc) : 0;
 }

@@ -7,29 +7,29 @@
 
 #include "core/mem.h"
 
-static int group_call(int op, const char *name, int count, int *tids, int cap)
+static int group_call(vm *v, int op, const char *name, int count, int *tids, int cap)
 {
-    if (!vm_g.up) return MURAL_EINVAL;
-    if (!name || !*name || strlen(name) >= 64) return vm_set_err(MURAL_EINVAL, "bad group name");
+    if (!v) return MURAL_EINVAL;
+    if (!name || !*name || strlen(name) >= 64) return vm_set_err(v, MURAL_EINVAL, "bad group name");
     vreply *r = NULL;
     int rc;
-    if (vm_g.launcher) {
-        r = vm_reply_new();
+    if (v->launcher) {
+        r = vm_reply_new(v);
         if (!r) return MURAL_ENOMEM;
-        vms_group_local(op, name, count, r->id);
-        rc = vm_reply_wait(r, -1, FRAME_GREPLY, -1);
+        vms_group_local(v, op, name, count, r->id);
+        rc = vm_reply_wait(v, r, -1, FRAME_GREPLY, -1);
         if (rc) { vm_reply_free(r); return rc; }
     } else {
-        if (vm_g.launcher_conn < 0) return vm_set_err(MURAL_EPEER, "the session ended");
+        if (v->launcher_conn < 0) return vm_set_err(v, MURAL_EPEER, "the session ended");
         wire_buf b;
         wire_buf_init(&b);
         wire_put_u8(&b, (uint8_t)op);
         wire_put_str(&b, name);
         wire_put_i32(&b, count);
-        rc = b.err ? b.err : vm_request(vm_g.launcher_conn, FRAME_GROUP, b.data, b.len,
+        rc = b.err ? b.err : vm_request(v, v->launcher_conn, FRAME_GROUP, b.data, b.len,
                                         FRAME_GREPLY, -1, &r);
         wire_buf_fini(&b);
-        if (rc) return vm_set_err(rc, "group %s: %s", name, err_str(rc));
+        if (rc) return vm_set_err(v, rc, "group %s: %s", name, err_str(rc));
     }
     wire_reader rd;
     wire_reader_init(&rd, r->data, r->len);
@@ -42,53 +42,51 @@ static int group_call(int op, const char *name, int count, int *tids, int cap)
         tids[i] = (int)t;
     }
     vm_reply_free(r);
-    if (res < 0) return vm_set_err(res, "group %s: %s", name, err_str(res));
+    if (res < 0) return vm_set_err(v, res, "group %s: %s", name, err_str(res));
     return res;
 }
 
-int vm_joingroup(const char *group) { return group_call(1, group, 0, NULL, 0); }
-int vm_lvgroup(const char *group) { return group_call(2, group, 0, NULL, 0); }
-int vm_gsize(const char *group) { return group_call(3, group, 0, NULL, 0); }
-int vm_barrier(const char *group, int count) { return group_call(4, group, count, NULL, 0); }
-int vm_gmembers(const char *group, int *tids, int cap) { return group_call(5, group, 0, tids, cap); }
+int vm_joingroup(vm *v, const char *group) { return group_call(v, 1, group, 0, NULL, 0); }
+int vm_lvgroup(vm *v, const char *group) { return group_call(v, 2, group, 0, NULL, 0); }
+int vm_gsize(vm *v, const char *group) { return group_call(v, 3, group, 0, NULL, 0); }
+int vm_barrier(vm *v, const char *group, int count) { return group_call(v, 4, group, count, NULL, 0); }
+int vm_gmembers(vm *v, const char *group, int *tids, int cap) { return group_call(v, 5, group, 0, tids, cap); }
 
-int vm_bcast(const char *group, int tag)
+int vm_bcast(vm *v, const char *group, int tag)
 {
     int tids[256];
-    int n = vm_gmembers(group, tids, 256);
+    int n = vm_gmembers(v, group, tids, 256);
     if (n < 0) return n;
-    return vm_mcast(tids, n < 256 ? n : 256, tag);
+    return vm_mcast(v, tids, n < 256 ? n : 256, tag);
 }
 
-static struct { vm_action_fn *fn; void *ud; } actions[VM_MAX_ACTIONS];
-
-int vm_action_set(int action, vm_action_fn *fn, void *ud)
+int vm_action_set(vm *v, int action, vm_action_fn *fn, void *ud)
 {
-    if (action < 0 || action >= VM_MAX_ACTIONS) return MURAL_EINVAL;
-    actions[action].fn = fn;
-    actions[action].ud = ud;
+    if (!v || action < 0 || action >= VM_MAX_ACTIONS) return MURAL_EINVAL;
+    v->actions[action].fn = fn;
+    v->actions[action].ud = ud;
     return 0;
 }
 
-int vm_dispatch(double timeout)
+int vm_dispatch(vm *v, double timeout)
 {
     vm_msg *m;
-    int rc = vm_recv(VM_ANY, VM_ANY, timeout, &m);
+    int rc = vm_recv(v, VM_ANY, VM_ANY, timeout, &m);
     if (rc) return rc;
     int a = m->tag;
-    if (a < 0 || a >= VM_MAX_ACTIONS || !actions[a].fn) {
-        vm_msg_free(m);
-        return vm_set_err(MURAL_ENOENT, "no handler for action %d", a);
+    if (a < 0 || a >= VM_MAX_ACTIONS || !v->actions[a].fn) {
+        vm_msg_free(v, m);
+        return vm_set_err(v, MURAL_ENOENT, "no handler for action %d", a);
     }
-    rc = actions[a].fn(m, actions[a].ud);
-    vm_msg_free(m);
+    rc = v->actions[a].fn(v, m, v->actions[a].ud);
+    vm_msg_free(v, m);
     return rc;
 }
 
-int vm_dispatch_loop(void)
+int vm_dispatch_loop(vm *v)
 {
     for (;;) {
-        int rc = vm_dispatch(-1);
+        int rc = vm_dispatch(v, -1);
         if (rc != 0 && rc != MURAL_ENOENT) return rc;
     }
 }

@@ -1,4 +1,12 @@
-/* Internal state of the task library (net/task*.c).
+/* Internal state of the task library (net/task*.c): the session handle and the one small
+ * interface between its files.
+ *
+ * Layers (each file calls only the ones below it; the transport reaches up only through
+ * the hooks the launcher installs):
+ *   task_msg.c, task_group.c   public calls of every task (attach, send/recv, groups, actions)
+ *   task_launch.c              the launcher and its daemons; vm_spawn/vm_kill/vm_notify
+ *   task_srv.c                 the launcher's services to tasks (names, deaths, groups)
+ *   task_conn.c                the transport: connections, the event loop, frames, replies
  *
  * Invariants:
  * - conns[] holds every open socket: daemon sessions (launcher only) and peer connections.
@@ -63,11 +71,30 @@ typedef struct vreply {
     size_t len;
 } vreply;
 
-typedef struct vm_state {
-    int up, launcher;
+/* Calls from the transport (task_conn.c) up into the launcher's services (task_srv.c), set
+ * by vms_init: the transport never names the layer above it.  All NULL in a task. */
+typedef struct vm_hooks {
+    void (*frame)(vm *v, int ci, const frame_hdr *h, const uint8_t *p);  /* a frame it does not handle */
+    void (*registered)(vm *v, uint32_t tid);                             /* tid's PAUTH verified */
+    void (*host_lost)(vm *v, int host);                                  /* a daemon connection closed */
+    void (*idle)(vm *v);                                                 /* after each loop pass */
+    void (*fini)(vm *v);                  /* vmc_destroy, before the connections are flushed */
+} vm_hooks;
+
+#define VM_BUF_CACHE 4
+
+/* The session.  Each group of fields is owned (written) by one file; the others read them
+ * only through the functions declared below. */
+struct vm {
+    /* identity, set once by vm_launch (task_launch.c) or vm_attach (task_msg.c) */
+    int launcher;
     uint32_t tid, parent;
     uint8_t key[64];
     size_t klen;
+    int nhosts;
+    vm_host *hosts;               /* nhosts entries (names NULL in a task) */
+    mural_error err;              /* detail of the latest failure (vm_set_err) */
+    /* task_conn.c: connections, peers, the receive queue, pending replies */
     int lfd;                      /* our listener */
     char myip[64];
     int myport;
@@ -78,60 +105,59 @@ typedef struct vm_state {
     vm_msg *qhead, *qtail;        /* received messages, arrival order */
     vreply *replies;
     int32_t next_id;
-    wire_buf sbuf;
     int launcher_conn;            /* tasks: conn index of the launcher, -1 if lost */
-    int nhosts;
-    /* launcher only */
-    hostfile hf;
-    vm_host *hosts;
-    int *daemon_conn;             /* per host: conn index or -1 */
-    int *next_local;              /* per host: next local task number */
-    char (*seen_ip)[64];          /* per host: our address as that daemon sees it */
-    vm_output_fn *out_fn;
-    void *out_ud;
-    struct vsrv *srv;             /* name/group/notify server state (task_srv.c) */
-    mural_error err;
-} vm_state;
+    struct { uint8_t *p; size_t cap; } bcache[VM_BUF_CACHE];   /* recycled big buffers */
+    vm_hooks hooks;
+    /* task_msg.c */
+    wire_buf sbuf;                /* the send buffer */
+    /* task_group.c */
+    struct { vm_action_fn *fn; void *ud; } actions[VM_MAX_ACTIONS];
+    /* task_launch.c (launcher only) */
+    struct vlaunch *lch;
+    /* task_srv.c (launcher only) */
+    struct vsrv *srv;
+};
 
-extern vm_state vm_g;
+typedef struct vlaunch vlaunch;
 
-/* task_conn.c */
-int     vmc_add(int fd, int kind, int state, uint32_t peer);
-int     vmc_queue(int c, int type, int32_t tag, uint32_t src, uint32_t dst, const void *p,
+/* task_conn.c: the transport.  A handle with no connections (NULL when out of memory). */
+vm     *vmc_create(void);
+/* Runs hooks.fini, flushes queued frames (up to flush_timeout s), closes all, frees v. */
+void    vmc_destroy(vm *v, double flush_timeout);
+/* Opens the listener for peer connections on ip (any port; v->myport gets it). */
+int     vmc_listen(vm *v, const char *ip, int backlog);
+int     vmc_add(vm *v, int fd, int kind, int state, uint32_t peer);
+int     vmc_queue(vm *v, int c, int type, int32_t tag, uint32_t src, uint32_t dst, const void *p,
                   size_t n, const void *extra, size_t extra_len, int copy, outitem **out);
-int     vmc_pump(double timeout);
-int     vmc_wait_item(int c, outitem *it);
-vpeer  *vm_peer(uint32_t tid, int create);
-int     vm_peer_dead(uint32_t tid);
-void    vm_enqueue_msg(uint32_t src, int32_t tag, uint8_t *data, size_t len, size_t cap);
-uint8_t *vm_buf_get(size_t len, size_t *cap);
-void    vm_buf_put(uint8_t *p, size_t cap);
-void    vm_buf_drop_all(void);
-void    vm_close_all(double flush_timeout);
-int     vm_request(int c, int type, const void *p, size_t n, int reply_type, double timeout,
+int     vmc_pump(vm *v, double timeout);
+int     vmc_wait_item(vm *v, int c, outitem *it);
+vpeer  *vm_peer(vm *v, uint32_t tid, int create);
+int     vm_peer_dead(vm *v, uint32_t tid);
+void    vm_enqueue_msg(vm *v, uint32_t src, int32_t tag, uint8_t *data, size_t len, size_t cap);
+uint8_t *vm_buf_get(vm *v, size_t len, size_t *cap);
+void    vm_buf_put(vm *v, uint8_t *p, size_t cap);
+void    vm_buf_drop_all(vm *v);
+int     vm_request(vm *v, int c, int type, const void *p, size_t n, int reply_type, double timeout,
                    vreply **out);
-int32_t vm_new_id(void);
-vreply *vm_reply_new(void);
-int     vm_reply_wait(vreply *r, int ci, int reply_type, double timeout);
+int32_t vm_new_id(vm *v);
+vreply *vm_reply_new(vm *v);
+int     vm_reply_wait(vm *v, vreply *r, int ci, int reply_type, double timeout);
 void    vm_reply_free(vreply *r);
-void    vm_store_reply(int32_t id, int type, uint8_t *data, size_t len);
-int     vm_set_err(int code, const char *fmt, ...)
+void    vm_store_reply(vm *v, int32_t id, int type, uint8_t *data, size_t len);
+int     vm_set_err(vm *v, int code, const char *fmt, ...)
 #if defined(__GNUC__)
-    __attribute__((format(printf, 2, 3)))
+    __attribute__((format(printf, 3, 4)))
 #endif
     ;
-/* task_srv.c (launcher side) */
-int     vms_init(void);
-void    vms_free(void);
-int    *vms_placed(void);
-void    vms_frame(int c, const frame_hdr *h, const uint8_t *p);
-void    vms_death(uint32_t tid, int kind, int code);
-void    vms_host_lost(int host);
-void    vms_registered(uint32_t tid);
-int     vms_group_local(int op, const char *name, int count, int32_t id);
-int     vms_spawn_for(uint32_t parent, const char *program, char *const argv[], int host,
-                      int n, int *tids);
-void    vms_idle(void);
-int     vms_notify_local(uint32_t watcher, int what, int tag, const int *list, int n);
+/* task_srv.c: the launcher's services (state in v->srv). */
+int     vms_init(vm *v);
+void    vms_free(vm *v);
+/* A control frame from a task: MURAL_ENOENT if it is not a service request. */
+int     vms_frame(vm *v, int ci, const frame_hdr *h, const uint8_t *p);
+void    vms_death(vm *v, uint32_t tid, int kind, int code);
+void    vms_host_lost(vm *v, int host);
+void    vms_registered(vm *v, uint32_t tid);
+int     vms_group_local(vm *v, int op, const char *name, int count, int32_t id);
+int     vms_notify_local(vm *v, uint32_t watcher, int what, int tag, const int *list, int n);
 
 #endif

@@ -37,15 +37,16 @@
 
 static char work[64], hostfile[128], secret[128];
 static pid_t daemon_pid = -1;
+static vm *ses;                  /* the session of this process (test or task) */
 
 /* ---- the tasks (this binary started by murald) ---- */
 
 static int report(int a, int b)
 {
-    wire_buf *s = vm_initsend();
+    wire_buf *s = vm_initsend(ses);
     wire_put_i32(s, a);
     wire_put_i32(s, b);
-    return vm_send(vm_parent(), T_DONE);
+    return vm_send(ses, vm_parent(ses), T_DONE);
 }
 
 /* Echoes every message back to its sender with tag + T_ECHOED, until T_QUIT. */
@@ -53,13 +54,13 @@ static int role_echo(void)
 {
     for (;;) {
         vm_msg *m;
-        int rc = vm_recv(VM_ANY, VM_ANY, 30, &m);
+        int rc = vm_recv(ses, VM_ANY, VM_ANY, 30, &m);
         if (rc) return 2;
-        if (m->tag == T_QUIT) { vm_msg_free(m); return 0; }
-        wire_buf *s = vm_initsend();
+        if (m->tag == T_QUIT) { vm_msg_free(ses, m); return 0; }
+        wire_buf *s = vm_initsend(ses);
         wire_put_raw(s, m->rd.p, m->len);
-        rc = vm_send(m->src, m->tag + T_ECHOED);
-        vm_msg_free(m);
+        rc = vm_send(ses, m->src, m->tag + T_ECHOED);
+        vm_msg_free(ses, m);
         if (rc) return 3;
     }
 }
@@ -68,28 +69,28 @@ static int role_echo(void)
 static int role_ring(void)
 {
     vm_msg *m;
-    if (vm_recv(vm_parent(), T_GO, 30, &m)) return 2;
+    if (vm_recv(ses, vm_parent(ses), T_GO, 30, &m)) return 2;
     int32_t n = 0, me = 0, tids[16];
     wire_get_i32(&m->rd, &n, NULL);
     wire_get_i32(&m->rd, &me, NULL);
     for (int i = 0; i < n && i < 16; i++) wire_get_i32(&m->rd, &tids[i], NULL);
-    vm_msg_free(m);
+    vm_msg_free(ses, m);
     if (n < 2 || n > 16) return 3;
     int next = tids[(me + 1) % n], prev = tids[(me + n - 1) % n];
     int32_t sum = 0;
     for (int round = 0; round < 3; round++) {
         if (me == 0) {
-            wire_buf *s = vm_initsend();
-            wire_put_i32(s, vm_mytid());
-            if (vm_send(next, T_RING)) return 4;
+            wire_buf *s = vm_initsend(ses);
+            wire_put_i32(s, vm_mytid(ses));
+            if (vm_send(ses, next, T_RING)) return 4;
         }
-        if (vm_recv(prev, T_RING, 30, &m)) return 5;
+        if (vm_recv(ses, prev, T_RING, 30, &m)) return 5;
         wire_get_i32(&m->rd, &sum, NULL);
-        vm_msg_free(m);
+        vm_msg_free(ses, m);
         if (me != 0) {
-            wire_buf *s = vm_initsend();
-            wire_put_i32(s, sum + vm_mytid());
-            if (vm_send(next, T_RING)) return 6;
+            wire_buf *s = vm_initsend(ses);
+            wire_put_i32(s, sum + vm_mytid(ses));
+            if (vm_send(ses, next, T_RING)) return 6;
         }
     }
     return report(sum, me) ? 7 : 0;
@@ -99,20 +100,20 @@ static int role_ring(void)
  * launcher's broadcast, reports (value, group size, member count as gmembers sees it). */
 static int role_group(int count)
 {
-    int inst = vm_joingroup("g");
+    int inst = vm_joingroup(ses, "g");
     if (inst < 0) return 2;
-    if (vm_barrier("g", count)) return 3;
-    int size = vm_gsize("g");
+    if (vm_barrier(ses, "g", count)) return 3;
+    int size = vm_gsize(ses, "g");
     int tids[16];
-    int nm = vm_gmembers("g", tids, 16);
+    int nm = vm_gmembers(ses, "g", tids, 16);
     vm_msg *m;
-    if (vm_recv(VM_ANY, T_BC, 30, &m)) return 4;
+    if (vm_recv(ses, VM_ANY, T_BC, 30, &m)) return 4;
     int32_t v = 0;
     wire_get_i32(&m->rd, &v, NULL);
     int from_launcher = m->src == VM_LAUNCHER_TID;
-    vm_msg_free(m);
-    if (vm_barrier("g", count)) return 5;
-    if (vm_lvgroup("g")) return 6;
+    vm_msg_free(ses, m);
+    if (vm_barrier(ses, "g", count)) return 5;
+    if (vm_lvgroup(ses, "g")) return 6;
     return report(from_launcher ? v : -1, size * 100 + nm) ? 7 : 0;
 }
 
@@ -120,10 +121,10 @@ static int role_group(int count)
 static int role_exitcode(void)
 {
     vm_msg *m;
-    if (vm_recv(vm_parent(), T_GO, 30, &m)) return 2;
+    if (vm_recv(ses, vm_parent(ses), T_GO, 30, &m)) return 2;
     int32_t code = 0;
     wire_get_i32(&m->rd, &code, NULL);
-    vm_msg_free(m);
+    vm_msg_free(ses, m);
     return code;
 }
 
@@ -133,39 +134,41 @@ static int role_spawner(void)
 {
     char *args[] = { (char *)"echo", NULL };
     int kid = 0;
-    if (vm_spawn(PROG, args, 0, 1, &kid) != 1) return 2;
-    if (vm_notify(VM_NOTIFY_EXIT, T_NOTE, &kid, 1)) return 3;
-    wire_buf *s = vm_initsend();
+    if (vm_spawn(ses, PROG, args, 0, 1, &kid) != 1) return 2;
+    if (vm_notify(ses, VM_NOTIFY_EXIT, T_NOTE, &kid, 1)) return 3;
+    wire_buf *s = vm_initsend(ses);
     wire_put_i32(s, 99);
-    if (vm_send(kid, T_ECHO)) return 4;
+    if (vm_send(ses, kid, T_ECHO)) return 4;
     vm_msg *m;
-    if (vm_recv(kid, T_ECHO + T_ECHOED, 30, &m)) return 5;
+    if (vm_recv(ses, kid, T_ECHO + T_ECHOED, 30, &m)) return 5;
     int32_t v = 0;
     wire_get_i32(&m->rd, &v, NULL);
-    vm_msg_free(m);
-    vm_initsend();
-    if (vm_send(kid, T_QUIT)) return 6;
+    vm_msg_free(ses, m);
+    vm_initsend(ses);
+    if (vm_send(ses, kid, T_QUIT)) return 6;
     int32_t who = 0, kind = -1, code = -1;
-    if (vm_recv(VM_ANY, T_NOTE, 30, &m)) return 7;
+    if (vm_recv(ses, VM_ANY, T_NOTE, 30, &m)) return 7;
     wire_get_i32(&m->rd, &who, NULL);
     wire_get_i32(&m->rd, &kind, NULL);
     wire_get_i32(&m->rd, &code, NULL);
-    vm_msg_free(m);
+    vm_msg_free(ses, m);
     int bad = 0;
-    if (vm_spawn("../x", NULL, 0, 1, &bad) >= 0) return 8;   /* the launcher's checks apply */
+    if (vm_spawn(ses, "../x", NULL, 0, 1, &bad) >= 0) return 8;   /* the launcher's checks apply */
     return report(v == 99 && who == kid, kind * 100 + code) ? 9 : 0;
 }
 
 static int run_role(int argc, char **argv)
 {
-    if (vm_attach()) { fprintf(stderr, "attach: %s\n", vm_last_error()); return 10; }
+    mural_error e = { 0, "" };
+    if (vm_attach(&ses, &e)) { fprintf(stderr, "attach: %s\n", e.msg); return 10; }
     const char *role = argc > 1 ? argv[1] : "";
     int rc = !strcmp(role, "echo") ? role_echo() : !strcmp(role, "ring") ? role_ring()
            : !strcmp(role, "group") ? role_group(argc > 2 ? atoi(argv[2]) : 0)
            : !strcmp(role, "exitcode") ? role_exitcode() : !strcmp(role, "spawner") ? role_spawner()
            : 11;
-    if (rc && strcmp(role, "exitcode")) fprintf(stderr, "role %s: %d (%s)\n", role, rc, vm_last_error());
-    vm_exit();
+    if (rc && strcmp(role, "exitcode")) fprintf(stderr, "role %s: %d (%s)\n", role, rc, vm_error(ses));
+    vm_exit(ses);
+    ses = NULL;
     return rc;
 }
 
@@ -276,17 +279,18 @@ static void on_output(int tid, int stream, const char *line, size_t len, void *u
 
 static void launch(void)
 {
-    int rc = vm_launch(hostfile, secret, 5);
-    if (rc) fprintf(stderr, "launch: %s\n", vm_last_error());
+    mural_error e = { 0, "" };
+    int rc = vm_launch(hostfile, secret, 5, &ses, &e);
+    if (rc) fprintf(stderr, "launch: %s\n", e.msg);
     assert_int_equal(rc, 0);
-    vm_set_output(on_output, NULL);
+    vm_set_output(ses, on_output, NULL);
 }
 
 static void spawn(const char *role, const char *arg, int n, int *tids)
 {
     char *args[] = { (char *)role, (char *)arg, NULL };
-    int k = vm_spawn(PROG, args, -1, n, tids);
-    if (k != n) fprintf(stderr, "spawn: %s\n", vm_last_error());
+    int k = vm_spawn(ses, PROG, args, -1, n, tids);
+    if (k != n) fprintf(stderr, "spawn: %s\n", vm_error(ses));
     assert_int_equal(k, n);
 }
 
@@ -294,34 +298,34 @@ static void spawn(const char *role, const char *arg, int n, int *tids)
 static void done_from(int src, int32_t *a, int32_t *b)
 {
     vm_msg *m;
-    int rc = vm_recv(src, T_DONE, 30, &m);
-    if (rc) fprintf(stderr, "report from t%x: %s\n", (unsigned)src, vm_last_error());
+    int rc = vm_recv(ses, src, T_DONE, 30, &m);
+    if (rc) fprintf(stderr, "report from t%x: %s\n", (unsigned)src, vm_error(ses));
     assert_int_equal(rc, 0);
     assert_int_equal(wire_get_i32(&m->rd, a, NULL), 0);
     assert_int_equal(wire_get_i32(&m->rd, b, NULL), 0);
-    vm_msg_free(m);
+    vm_msg_free(ses, m);
 }
 
 /* Waits for the exit notice (tag T_NOTE) of tid: kind * 100 + code. */
 static int notice_of(int tid)
 {
     vm_msg *m;
-    assert_int_equal(vm_recv(VM_ANY, T_NOTE, 30, &m), 0);
+    assert_int_equal(vm_recv(ses, VM_ANY, T_NOTE, 30, &m), 0);
     int32_t who = 0, kind = -1, code = -1;
     wire_get_i32(&m->rd, &who, NULL);
     wire_get_i32(&m->rd, &kind, NULL);
     wire_get_i32(&m->rd, &code, NULL);
     assert_int_equal(m->src, tid);
     assert_int_equal(who, tid);
-    vm_msg_free(m);
+    vm_msg_free(ses, m);
     return kind * 100 + code;
 }
 
 static void send_i32(int tid, int tag, int32_t v)
 {
-    wire_buf *s = vm_initsend();
+    wire_buf *s = vm_initsend(ses);
     wire_put_i32(s, v);
-    assert_int_equal(vm_send(tid, tag), 0);
+    assert_int_equal(vm_send(ses, tid, tag), 0);
 }
 
 /* ---- the tests ---- */
@@ -331,29 +335,44 @@ static void test_errors_without_session(void **state)
     (void)state;
     vm_msg *m = NULL;
     int t;
-    assert_int_equal(vm_mytid(), MURAL_EINVAL);
-    assert_int_equal(vm_send(2, 1), MURAL_EINVAL);
-    assert_int_equal(vm_recv(VM_ANY, VM_ANY, 0.1, &m), MURAL_EINVAL);
-    assert_int_equal(vm_spawn(PROG, NULL, -1, 1, &t), MURAL_EINVAL);
-    assert_int_equal(vm_probe(VM_ANY, VM_ANY), 0);
-    assert_int_equal(vm_joingroup("g"), MURAL_EINVAL);
-    /* Not started by murald: attach says so. */
-    assert_int_equal(vm_attach(), MURAL_ENOENT);
+    mural_error e = { 0, "" };
+    vm *none = NULL;
+    /* No session: every call says so (and none crashes). */
+    assert_int_equal(vm_mytid(NULL), MURAL_EINVAL);
+    assert_int_equal(vm_send(NULL, 2, 1), MURAL_EINVAL);
+    assert_int_equal(vm_recv(NULL, VM_ANY, VM_ANY, 0.1, &m), MURAL_EINVAL);
+    assert_int_equal(vm_spawn(NULL, PROG, NULL, -1, 1, &t), MURAL_EINVAL);
+    assert_int_equal(vm_probe(NULL, VM_ANY, VM_ANY), 0);
+    assert_int_equal(vm_joingroup(NULL, "g"), MURAL_EINVAL);
+    assert_string_equal(vm_error(NULL), "no session");
+    vm_exit(NULL);
+    /* Not started by murald: attach says so, in the caller's error. */
+    assert_int_equal(vm_attach(&none, &e), MURAL_ENOENT);
+    assert_null(none);
+    assert_non_null(strstr(e.msg, "murald"));
     /* A hostfile naming a port nobody listens on: the launch fails, the detail names it. */
     char bad[192], line[64];
     snprintf(bad, sizeof bad, "%s/badhosts", work);
     snprintf(line, sizeof line, "127.0.0.1:%d\n", free_port());
     assert_int_equal(write_file(bad, line, 0600), 0);
-    assert_true(vm_launch(bad, secret, 2) < 0);
-    assert_non_null(strstr(vm_last_error(), "127.0.0.1"));
-    assert_int_equal(vm_launch("/nonexistent/hosts", secret, 2) < 0, 1);
-    /* A failed launch leaves no session behind: a good one works next. */
+    assert_true(vm_launch(bad, secret, 2, &none, &e) < 0);
+    assert_null(none);
+    assert_non_null(strstr(e.msg, "127.0.0.1"));
+    assert_true(vm_launch("/nonexistent/hosts", secret, 2, &none, NULL) < 0);
+    /* Two sessions at once are independent handles; a failure on one leaves the other's
+     * detail alone (no process-wide error). */
     launch();
-    assert_int_equal(vm_mytid(), VM_LAUNCHER_TID);
-    assert_int_equal(vm_parent(), 0);
-    assert_int_equal(vm_launch(hostfile, secret, 2), MURAL_EINVAL);   /* already in one */
-    vm_exit();
-    assert_int_equal(vm_mytid(), MURAL_EINVAL);
+    vm *second = NULL;
+    assert_int_equal(vm_launch(hostfile, secret, 2, &second, &e), 0);
+    assert_int_equal(vm_mytid(ses), VM_LAUNCHER_TID);
+    assert_int_equal(vm_parent(ses), 0);
+    assert_string_equal(vm_error(ses), "");
+    assert_int_equal(vm_kill(second, 0x7777, 9), MURAL_ENOENT);
+    assert_non_null(strstr(vm_error(second), "t7777"));
+    assert_string_equal(vm_error(ses), "");
+    vm_exit(second);
+    vm_exit(ses);
+    ses = NULL;
 }
 
 static void test_send_recv_wildcards(void **state)
@@ -365,17 +384,17 @@ static void test_send_recv_wildcards(void **state)
     /* Typed payload with several tags to both tasks. */
     for (int t = 0; t < 2; t++)
         for (int k = 0; k < 3; k++) {
-            wire_buf *s = vm_initsend();
+            wire_buf *s = vm_initsend(ses);
             wire_put_i32(s, t * 10 + k);
             wire_put_str(s, "mural");
             wire_put_double(s, 0.25 * k);
             wire_put_u8(s, 200);
-            assert_int_equal(vm_send(tids[t], T_ECHO + k), 0);
+            assert_int_equal(vm_send(ses, tids[t], T_ECHO + k), 0);
         }
     /* A specific source, any tag: that sender's replies in the order they were sent. */
     for (int k = 0; k < 3; k++) {
         vm_msg *m;
-        assert_int_equal(vm_recv(tids[1], VM_ANY, 30, &m), 0);
+        assert_int_equal(vm_recv(ses, tids[1], VM_ANY, 30, &m), 0);
         assert_int_equal(m->src, tids[1]);
         assert_int_equal(m->tag, T_ECHO + k + T_ECHOED);
         int32_t v;
@@ -391,51 +410,52 @@ static void test_send_recv_wildcards(void **state)
         assert_true(d == 0.25 * k);
         assert_int_equal(u, 200);
         assert_int_equal(wire_remaining(&m->rd), 0);
-        vm_msg_free(m);
+        vm_msg_free(ses, m);
     }
     /* Any source, a specific tag: the third message of tids[0] first. */
     vm_msg *m;
-    assert_int_equal(vm_recv(VM_ANY, T_ECHO + 2 + T_ECHOED, 30, &m), 0);
+    assert_int_equal(vm_recv(ses, VM_ANY, T_ECHO + 2 + T_ECHOED, 30, &m), 0);
     assert_int_equal(m->src, tids[0]);
-    vm_msg_free(m);
+    vm_msg_free(ses, m);
     /* Probe sees what is queued without taking it; nrecv takes it; nothing left then. */
     double t0 = clock_now();
-    while (!vm_probe(tids[0], T_ECHO + T_ECHOED) && clock_now() - t0 < 10) vm_serve(0.05);
-    assert_int_equal(vm_probe(tids[0], T_ECHO + T_ECHOED), 1);
-    assert_int_equal(vm_probe(tids[1], VM_ANY), 0);
-    assert_int_equal(vm_probe(VM_ANY, 77), 0);
-    assert_int_equal(vm_nrecv(tids[0], T_ECHO + T_ECHOED, &m), 0);
-    vm_msg_free(m);
-    assert_int_equal(vm_recv(VM_ANY, VM_ANY, 30, &m), 0);
+    while (!vm_probe(ses, tids[0], T_ECHO + T_ECHOED) && clock_now() - t0 < 10) vm_serve(ses, 0.05);
+    assert_int_equal(vm_probe(ses, tids[0], T_ECHO + T_ECHOED), 1);
+    assert_int_equal(vm_probe(ses, tids[1], VM_ANY), 0);
+    assert_int_equal(vm_probe(ses, VM_ANY, 77), 0);
+    assert_int_equal(vm_nrecv(ses, tids[0], T_ECHO + T_ECHOED, &m), 0);
+    vm_msg_free(ses, m);
+    assert_int_equal(vm_recv(ses, VM_ANY, VM_ANY, 30, &m), 0);
     assert_int_equal(m->src, tids[0]);
     assert_int_equal(m->tag, T_ECHO + 1 + T_ECHOED);
-    vm_msg_free(m);
-    assert_int_equal(vm_nrecv(VM_ANY, VM_ANY, &m), MURAL_EAGAIN);
+    vm_msg_free(ses, m);
+    assert_int_equal(vm_nrecv(ses, VM_ANY, VM_ANY, &m), MURAL_EAGAIN);
     /* A receive with nothing coming times out on time. */
     t0 = clock_now();
-    assert_int_equal(vm_recv(VM_ANY, VM_ANY, 0.3, &m), MURAL_ETIMEDOUT);
+    assert_int_equal(vm_recv(ses, VM_ANY, VM_ANY, 0.3, &m), MURAL_ETIMEDOUT);
     assert_true(clock_now() - t0 >= 0.29 && clock_now() - t0 < 5);
     /* Big payload from caller memory (sendv) comes back intact. */
     size_t big = (size_t)3 << 20;
     uint8_t *buf = mem_alloc(big);
     assert_non_null(buf);
     for (size_t i = 0; i < big; i++) buf[i] = (uint8_t)(i * 31 + 7);
-    vm_initsend();
-    assert_int_equal(vm_sendv(tids[0], T_ECHO, buf, big), 0);
-    assert_int_equal(vm_recv(tids[0], T_ECHO + T_ECHOED, 30, &m), 0);
+    vm_initsend(ses);
+    assert_int_equal(vm_sendv(ses, tids[0], T_ECHO, buf, big), 0);
+    assert_int_equal(vm_recv(ses, tids[0], T_ECHO + T_ECHOED, 30, &m), 0);
     assert_int_equal(m->len, big);
     assert_memory_equal(m->rd.p, buf, big);
-    vm_msg_free(m);
+    vm_msg_free(ses, m);
     mem_free(buf);
     /* A message to oneself is queued locally; bad arguments are refused. */
     send_i32(VM_LAUNCHER_TID, 9, 5);
-    assert_int_equal(vm_recv(VM_LAUNCHER_TID, 9, 1, &m), 0);
-    vm_msg_free(m);
-    assert_int_equal(vm_send(tids[0], -3), MURAL_EINVAL);
-    assert_int_equal(vm_send(0, 1), MURAL_EINVAL);
-    vm_initsend();
-    assert_int_equal(vm_mcast(tids, 2, T_QUIT), 0);
-    vm_exit();
+    assert_int_equal(vm_recv(ses, VM_LAUNCHER_TID, 9, 1, &m), 0);
+    vm_msg_free(ses, m);
+    assert_int_equal(vm_send(ses, tids[0], -3), MURAL_EINVAL);
+    assert_int_equal(vm_send(ses, 0, 1), MURAL_EINVAL);
+    vm_initsend(ses);
+    assert_int_equal(vm_mcast(ses, tids, 2, T_QUIT), 0);
+    vm_exit(ses);
+    ses = NULL;
 }
 
 static void test_task_to_task(void **state)
@@ -445,11 +465,11 @@ static void test_task_to_task(void **state)
     int tids[3];
     spawn("ring", NULL, 3, tids);
     for (int i = 0; i < 3; i++) {
-        wire_buf *s = vm_initsend();
+        wire_buf *s = vm_initsend(ses);
         wire_put_i32(s, 3);
         wire_put_i32(s, i);
         for (int k = 0; k < 3; k++) wire_put_i32(s, tids[k]);
-        assert_int_equal(vm_send(tids[i], T_GO), 0);
+        assert_int_equal(vm_send(ses, tids[i], T_GO), 0);
     }
     /* Index i receives the sum of the tids before it; index 0 gets the whole ring's. */
     for (int i = 0; i < 3; i++) {
@@ -459,44 +479,46 @@ static void test_task_to_task(void **state)
         assert_int_equal(me, i);
         assert_int_equal(sum, want);
     }
-    vm_exit();
+    vm_exit(ses);
+    ses = NULL;
 }
 
 static void test_groups(void **state)
 {
     (void)state;
     launch();
-    assert_int_equal(vm_joingroup("g"), 0);          /* the launcher is instance 0 */
-    assert_int_equal(vm_joingroup("g"), 0);          /* joining twice keeps the instance */
-    assert_int_equal(vm_gsize("nosuch"), 0);
-    assert_int_equal(vm_lvgroup("nosuch"), MURAL_ENOENT);
-    assert_int_equal(vm_joingroup(""), MURAL_EINVAL);
-    assert_int_equal(vm_barrier("g", 0), MURAL_EINVAL);
+    assert_int_equal(vm_joingroup(ses, "g"), 0);          /* the launcher is instance 0 */
+    assert_int_equal(vm_joingroup(ses, "g"), 0);          /* joining twice keeps the instance */
+    assert_int_equal(vm_gsize(ses, "nosuch"), 0);
+    assert_int_equal(vm_lvgroup(ses, "nosuch"), MURAL_ENOENT);
+    assert_int_equal(vm_joingroup(ses, ""), MURAL_EINVAL);
+    assert_int_equal(vm_barrier(ses, "g", 0), MURAL_EINVAL);
     int tids[3];
     spawn("group", "4", 3, tids);
-    assert_int_equal(vm_barrier("g", 4), 0);
-    assert_int_equal(vm_gsize("g"), 4);
+    assert_int_equal(vm_barrier(ses, "g", 4), 0);
+    assert_int_equal(vm_gsize(ses, "g"), 4);
     int mem[8];
-    assert_int_equal(vm_gmembers("g", mem, 8), 4);
+    assert_int_equal(vm_gmembers(ses, "g", mem, 8), 4);
     int seen = 0;
     for (int i = 0; i < 4; i++) {
         if (mem[i] == VM_LAUNCHER_TID) seen |= 8;
         for (int k = 0; k < 3; k++) if (mem[i] == tids[k]) seen |= 1 << k;
     }
     assert_int_equal(seen, 15);
-    wire_buf *s = vm_initsend();
+    wire_buf *s = vm_initsend(ses);
     wire_put_i32(s, 4242);
-    assert_int_equal(vm_bcast("g", T_BC), 0);
-    assert_int_equal(vm_barrier("g", 4), 0);
+    assert_int_equal(vm_bcast(ses, "g", T_BC), 0);
+    assert_int_equal(vm_barrier(ses, "g", 4), 0);
     for (int i = 0; i < 3; i++) {
         int32_t v, sz;
         done_from(tids[i], &v, &sz);
         assert_int_equal(v, 4242);
         assert_int_equal(sz, 404);
     }
-    assert_int_equal(vm_lvgroup("g"), 0);
-    assert_int_equal(vm_gsize("g"), 0);
-    vm_exit();
+    assert_int_equal(vm_lvgroup(ses, "g"), 0);
+    assert_int_equal(vm_gsize(ses, "g"), 0);
+    vm_exit(ses);
+    ses = NULL;
 }
 
 static void test_notify_and_kill(void **state)
@@ -506,23 +528,24 @@ static void test_notify_and_kill(void **state)
     int tids[2];
     spawn("exitcode", NULL, 1, &tids[0]);
     spawn("echo", NULL, 1, &tids[1]);
-    assert_int_equal(vm_notify(VM_NOTIFY_EXIT, T_NOTE, tids, 2), 0);
+    assert_int_equal(vm_notify(ses, VM_NOTIFY_EXIT, T_NOTE, tids, 2), 0);
     send_i32(tids[0], T_GO, 7);
     assert_int_equal(notice_of(tids[0]), VM_DEATH_EXIT * 100 + 7);
-    assert_int_equal(vm_kill(tids[1], 9), 0);
+    assert_int_equal(vm_kill(ses, tids[1], 9), 0);
     assert_int_equal(notice_of(tids[1]), VM_DEATH_SIGNAL * 100 + 9);
     /* Dead: receives and sends say so at once; a notify on the dead answers now. */
     vm_msg *m;
     double t0 = clock_now();
-    assert_int_equal(vm_recv(tids[0], VM_ANY, 10, &m), MURAL_EPEER);
+    assert_int_equal(vm_recv(ses, tids[0], VM_ANY, 10, &m), MURAL_EPEER);
     assert_true(clock_now() - t0 < 5);
-    vm_initsend();
-    assert_int_equal(vm_send(tids[1], 1), MURAL_EPEER);
-    assert_int_equal(vm_notify(VM_NOTIFY_EXIT, T_NOTE, &tids[1], 1), 0);
+    vm_initsend(ses);
+    assert_int_equal(vm_send(ses, tids[1], 1), MURAL_EPEER);
+    assert_int_equal(vm_notify(ses, VM_NOTIFY_EXIT, T_NOTE, &tids[1], 1), 0);
     assert_int_equal(notice_of(tids[1]), VM_DEATH_SIGNAL * 100 + 9);
-    assert_int_equal(vm_notify(3, T_NOTE, tids, 1), MURAL_EINVAL);
-    assert_int_equal(vm_kill(0x7777, 9), MURAL_ENOENT);
-    vm_exit();
+    assert_int_equal(vm_notify(ses, 3, T_NOTE, tids, 1), MURAL_EINVAL);
+    assert_int_equal(vm_kill(ses, 0x7777, 9), MURAL_ENOENT);
+    vm_exit(ses);
+    ses = NULL;
 }
 
 static void test_spawn_from_task_and_errors(void **state)
@@ -530,15 +553,15 @@ static void test_spawn_from_task_and_errors(void **state)
     (void)state;
     launch();
     int t[2];
-    assert_int_equal(vm_spawn("../x", NULL, -1, 1, t), MURAL_EINVAL);
-    assert_int_equal(vm_spawn(PROG, NULL, 5, 1, t), MURAL_ENOENT);
-    assert_int_equal(vm_spawn(PROG, NULL, -1, 0, t), MURAL_EINVAL);
+    assert_int_equal(vm_spawn(ses, "../x", NULL, -1, 1, t), MURAL_EINVAL);
+    assert_int_equal(vm_spawn(ses, PROG, NULL, 5, 1, t), MURAL_ENOENT);
+    assert_int_equal(vm_spawn(ses, PROG, NULL, -1, 0, t), MURAL_EINVAL);
     /* A program that is not in the program directory starts nothing. */
-    assert_int_equal(vm_spawn("no-such-program", NULL, 0, 2, t), 0);
+    assert_int_equal(vm_spawn(ses, "no-such-program", NULL, 0, 2, t), 0);
     assert_true(t[0] < 0 && t[1] < 0);
     const vm_host *hosts;
     int nh = 0;
-    assert_int_equal(vm_config(&hosts, &nh), 0);
+    assert_int_equal(vm_config(ses, &hosts, &nh), 0);
     assert_int_equal(nh, 1);
     assert_true(hosts[0].alive);
     int sp;
@@ -547,14 +570,16 @@ static void test_spawn_from_task_and_errors(void **state)
     done_from(sp, &ok, &note);
     assert_int_equal(ok, 1);
     assert_int_equal(note, VM_DEATH_EXIT * 100 + 0);
-    vm_exit();
+    vm_exit(ses);
+    ses = NULL;
 }
 
 /* A failed assertion leaves its session open: end it so the next test can launch. */
 static int end_session(void **state)
 {
     (void)state;
-    vm_exit();
+    vm_exit(ses);
+    ses = NULL;
     return 0;
 }
 

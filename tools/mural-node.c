@@ -33,17 +33,19 @@ int main(int argc, char **argv)
         return 0;
     }
     int verbose = argc > 1 && !strcmp(argv[1], "-v");
-    int rc = vm_attach();
+    vm *ses;
+    mural_error ae = { 0, "" };
+    int rc = vm_attach(&ses, &ae);
     if (rc) {
-        fprintf(stderr, "mural-node: cannot join a session: %s (%s)\n", err_str(rc), vm_last_error());
+        fprintf(stderr, "mural-node: cannot join a session: %s\n", err_text(&ae, rc));
         return 1;
     }
     char prefix[64];
-    snprintf(prefix, sizeof prefix, "mural-node t%d", vm_mytid());
+    snprintf(prefix, sizeof prefix, "mural-node t%d", vm_mytid(ses));
     log_set_prefix(prefix);
     comm *c = NULL;
     mural_error e = { 0, "" };
-    rc = comm_vm_accept(MURAL_RANKS_TAG, 60.0, &c);
+    rc = comm_vm_accept(ses, MURAL_RANKS_TAG, 60.0, &c);
     if (rc) {
         fprintf(stderr, "mural-node: no rank table from the launcher: %s\n", err_str(rc));
     } else {
@@ -54,6 +56,6 @@ int main(int argc, char **argv)
         if (rc) fprintf(stderr, "mural-node rank %d: %s\n", comm_rank(c), err_text(&e, rc));
         comm_destroy(c);
     }
-    vm_exit();
+    vm_exit(ses);
     return rc ? 1 : 0;
 }

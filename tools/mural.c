@@ -161,7 +161,7 @@ static const char *default_path(const char *env, const char *name, char *buf, si
 
 /* The options of the commands that only talk to the daemons: --hostfile, --secret.  Opens
  * the session.  Returns 0, or the exit status to end with. */
-static int open_cluster(const char *cmd, int argc, char **argv)
+static int open_cluster(const char *cmd, int argc, char **argv, vm **ses)
 {
     char hb[1024], sb[1024];
     const char *hostfile = default_path("MURAL_HOSTS", "hosts", hb, sizeof hb);
@@ -171,8 +171,9 @@ static int open_cluster(const char *cmd, int argc, char **argv)
         else if (!strcmp(argv[i], "--secret") && i + 1 < argc) secret = argv[++i];
         else { fprintf(stderr, "mural %s: unknown option %s (see --help)\n", cmd, argv[i]); return 2; }
     }
-    if (vm_launch(hostfile, secret, 5.0) != 0) {
-        fprintf(stderr, "mural: cannot open a session on %s: %s\n", hostfile, vm_last_error());
+    mural_error e = { 0, "" };
+    if (vm_launch(hostfile, secret, 5.0, ses, &e) != 0) {
+        fprintf(stderr, "mural: cannot open a session on %s: %s\n", hostfile, e.msg);
         return 3;
     }
     return 0;
@@ -180,29 +181,31 @@ static int open_cluster(const char *cmd, int argc, char **argv)
 
 static int cmd_hosts(int argc, char **argv)
 {
-    int rc = open_cluster("hosts", argc, argv);
+    vm *ses;
+    int rc = open_cluster("hosts", argc, argv, &ses);
     if (rc) return rc;
     const vm_host *h;
     int n;
-    vm_config(&h, &n);
+    vm_config(ses, &h, &n);
     int slots = 0;
     for (int i = 0; i < n; i++) {
         printf("%s:%d slots=%d %s\n", h[i].name, h[i].port, h[i].slots, h[i].alive ? "up" : "down");
         slots += h[i].slots;
     }
     printf("%d hosts, %d slots\n", n, slots);
-    vm_exit();
+    vm_exit(ses);
     return 0;
 }
 
 static int cmd_halt(int argc, char **argv)
 {
-    int rc = open_cluster("halt", argc, argv);
+    vm *ses;
+    int rc = open_cluster("halt", argc, argv, &ses);
     if (rc) return rc;
     const vm_host *h;
     int n;
-    vm_config(&h, &n);
-    if (vm_halt() != 0) { fprintf(stderr, "mural halt: %s\n", vm_last_error()); return 1; }
+    vm_config(ses, &h, &n);
+    if (vm_halt(ses) != 0) { fprintf(stderr, "mural halt: %s\n", vm_error(ses)); vm_exit(ses); return 1; }
     printf("asked %d daemons to stop\n", n);
     return 0;
 }
@@ -297,19 +300,19 @@ static int render_args(int argc, char **argv, render_opts *o)
 
 /* Spawns the run's n - 1 tasks (collector, nodes, compositors) and makes the communicator;
  * tids[0] is this launcher.  0, or 1 with the reason printed. */
-static int start_tasks(const render_opts *o, int n, int *tids, comm **c)
+static int start_tasks(vm *ses, const render_opts *o, int n, int *tids, comm **c)
 {
-    tids[0] = vm_mytid();
+    tids[0] = vm_mytid(ses);
     char vflag[] = "-v";
     char *nargv[] = { o->verbose ? vflag : NULL, NULL };
-    int started = vm_spawn("mural-node", nargv, -1, n - 1, tids + 1);
+    int started = vm_spawn(ses, "mural-node", nargv, -1, n - 1, tids + 1);
     if (started != n - 1) {
         fprintf(stderr, "mural: started %d of %d node tasks: %s\n", started < 0 ? 0 : started, n - 1,
-                vm_last_error());
+                vm_error(ses));
         return 1;
     }
-    int rc = comm_vm_share(tids, n, MURAL_RANKS_TAG);
-    if (!rc) rc = comm_vm_create(tids, n, 0, 1.0, c);
+    int rc = comm_vm_share(ses, tids, n, MURAL_RANKS_TAG);
+    if (!rc) rc = comm_vm_create(ses, tids, n, 0, 1.0, c);
     if (rc) {
         fprintf(stderr, "mural: cannot set up the run: %s\n", err_str(rc));
         return 1;
@@ -357,16 +360,17 @@ static int cmd_render(int argc, char **argv)
         fprintf(stderr, "mural render: %s\n", e.msg);
         return 2;
     }
-    if (vm_launch(o.hostfile, o.secret, 10.0) != 0) {
-        fprintf(stderr, "mural: cannot open a session on the hosts of %s: %s\n", o.hostfile, vm_last_error());
+    vm *ses;
+    if (vm_launch(o.hostfile, o.secret, 10.0, &ses, &e) != 0) {
+        fprintf(stderr, "mural: cannot open a session on the hosts of %s: %s\n", o.hostfile, e.msg);
         mem_free(text);
         return 3;
     }
-    vm_set_output(show_output, NULL);
+    vm_set_output(ses, show_output, NULL);
     if (o.nodes == 0) {
         const vm_host *h;
         int nh;
-        vm_config(&h, &nh);
+        vm_config(ses, &h, &nh);
         for (int i = 0; i < nh; i++) o.nodes += h[i].slots;
         if (o.nodes < 1) o.nodes = 1;
     }
@@ -379,12 +383,12 @@ static int cmd_render(int argc, char **argv)
         status = 2;
     } else if (!(tids = mem_calloc((size_t)n, sizeof *tids))) {
         fprintf(stderr, "mural: out of memory\n");
-    } else if (start_tasks(&o, n, tids, &c) == 0) {
+    } else if (start_tasks(ses, &o, n, tids, &c) == 0) {
         status = drive(&o, c, &src);
     }
     comm_destroy(c);
     mem_free(tids);
-    vm_exit();
+    vm_exit(ses);
     mem_free(text);
     return status;
 }

@@ -33,6 +33,8 @@
 #define BIG    (1u << 20)
 
 static int fails;
+static vm *ses;                 /* this process's session */
+static mural_error ses_err;
 #define CHECK(c, ...) do { if (!(c)) { fprintf(stderr, "FAIL: " __VA_ARGS__); fputc('\n', stderr); fails++; } } while (0)
 
 static uint32_t fnv(const uint8_t *p, size_t n)
@@ -53,7 +55,7 @@ static void fill(uint8_t *p, size_t n, int from, int to)
 static int get_list(int *tids, int *n, int *me)
 {
     vm_msg *m;
-    int rc = vm_recv(VM_LAUNCHER_TID, T_LIST, 60, &m);
+    int rc = vm_recv(ses, VM_LAUNCHER_TID, T_LIST, 60, &m);
     if (rc) return rc;
     int32_t k, idx;
     wire_get_i32(&m->rd, &k, NULL);
@@ -61,17 +63,17 @@ static int get_list(int *tids, int *n, int *me)
     for (int i = 0; i < k && i < 64; i++) wire_get_i32(&m->rd, &tids[i], NULL);
     *n = k;
     *me = idx;
-    vm_msg_free(m);
+    vm_msg_free(ses, m);
     return 0;
 }
 
 static int report(int tag, int32_t a, int32_t b)
 {
-    wire_buf *s = vm_initsend();
+    wire_buf *s = vm_initsend(ses);
     wire_put_i32(s, a);
     wire_put_i32(s, b);
     wire_put_i32(s, (int32_t)getpid());
-    return vm_send(VM_LAUNCHER_TID, tag);
+    return vm_send(ses, VM_LAUNCHER_TID, tag);
 }
 
 static int task_ring(void)
@@ -82,21 +84,21 @@ static int task_ring(void)
     int32_t hops = 0, sum = 0;
     for (int round = 0; round < 3; round++) {
         if (me == 0) {
-            wire_buf *s = vm_initsend();
+            wire_buf *s = vm_initsend(ses);
             wire_put_i32(s, 1);
             wire_put_i32(s, tids[0]);
-            vm_send(next, T_RING);
+            vm_send(ses, next, T_RING);
         }
         vm_msg *m;
-        if (vm_recv(prev, T_RING, 60, &m)) return 2;
+        if (vm_recv(ses, prev, T_RING, 60, &m)) return 2;
         wire_get_i32(&m->rd, &hops, NULL);
         wire_get_i32(&m->rd, &sum, NULL);
-        vm_msg_free(m);
+        vm_msg_free(ses, m);
         if (me != 0) {
-            wire_buf *s = vm_initsend();
+            wire_buf *s = vm_initsend(ses);
             wire_put_i32(s, hops + 1);
-            wire_put_i32(s, sum + vm_mytid());
-            vm_send(next, T_RING);
+            wire_put_i32(s, sum + vm_mytid(ses));
+            vm_send(ses, next, T_RING);
         }
     }
     printf("ring ok index %d\n", me);
@@ -114,15 +116,15 @@ static int task_alltoall(void)
     for (int k = 1; k < n; k++) {   /* staggered order so everybody sends and receives at once */
         int to = (me + k) % n;
         fill(buf, BIG, me, to);
-        wire_buf *s = vm_initsend();
+        wire_buf *s = vm_initsend(ses);
         wire_put_i32(s, me);
         wire_put_u32(s, fnv(buf, BIG));
         wire_put_u32(s, BIG);
-        if (vm_sendv(tids[to], T_BIG, buf, BIG)) return 2;
+        if (vm_sendv(ses, tids[to], T_BIG, buf, BIG)) return 2;
     }
     for (int k = 1; k < n; k++) {
         vm_msg *m;
-        if (vm_recv(VM_ANY, T_BIG, 120, &m)) return 3;
+        if (vm_recv(ses, VM_ANY, T_BIG, 120, &m)) return 3;
         int32_t from;
         uint32_t sum, len;
         wire_get_i32(&m->rd, &from, NULL);
@@ -134,7 +136,7 @@ static int task_alltoall(void)
             fill(want, BIG, from, me);
             if (fnv(p, BIG) == sum && !memcmp(p, want, BIG)) good++;
         }
-        vm_msg_free(m);
+        vm_msg_free(ses, m);
     }
     mem_free(buf);
     mem_free(want);
@@ -145,25 +147,25 @@ static int task_group(void)
 {
     int tids[64], n, me;
     if (get_list(tids, &n, &me)) return 1;
-    int inst = vm_joingroup("render");
+    int inst = vm_joingroup(ses, "render");
     if (inst < 0) return 2;
-    if (vm_barrier("render", n) != 0) return 3;
-    int size = vm_gsize("render");
+    if (vm_barrier(ses, "render", n) != 0) return 3;
+    int size = vm_gsize(ses, "render");
     int32_t val = -1;
     if (inst == 0) {
-        wire_buf *s = vm_initsend();
+        wire_buf *s = vm_initsend(ses);
         wire_put_i32(s, 4242);
-        if (vm_bcast("render", T_BC)) return 4;
+        if (vm_bcast(ses, "render", T_BC)) return 4;
         val = 4242;
     } else {
         vm_msg *m;
-        if (vm_recv(VM_ANY, T_BC, 60, &m)) return 5;
+        if (vm_recv(ses, VM_ANY, T_BC, 60, &m)) return 5;
         wire_get_i32(&m->rd, &val, NULL);
-        vm_msg_free(m);
+        vm_msg_free(ses, m);
     }
-    if (vm_barrier("render", n) != 0) return 6;
+    if (vm_barrier(ses, "render", n) != 0) return 6;
     report(T_DONE, val, size);
-    vm_lvgroup("render");
+    vm_lvgroup(ses, "render");
     return 0;
 }
 
@@ -171,28 +173,28 @@ static int task_sleeper(void)
 {
     report(T_PID, 0, 0);
     vm_msg *m;
-    vm_recv(VM_LAUNCHER_TID, T_WAKE, 120, &m);
+    vm_recv(ses, VM_LAUNCHER_TID, T_WAKE, 120, &m);
     return 0;
 }
 
 static int task_waiter(void)
 {
     vm_msg *m;
-    if (vm_recv(VM_LAUNCHER_TID, T_LIST, 60, &m)) return 1;
+    if (vm_recv(ses, VM_LAUNCHER_TID, T_LIST, 60, &m)) return 1;
     int32_t victim;
     wire_get_i32(&m->rd, &victim, NULL);
-    vm_msg_free(m);
-    vm_notify(VM_NOTIFY_EXIT, T_NOTE, &victim, 1);
+    vm_msg_free(ses, m);
+    vm_notify(ses, VM_NOTIFY_EXIT, T_NOTE, &victim, 1);
     report(T_PID, 0, 0);
     /* Blocked on the victim: must come back with MURAL_EPEER once it is killed. */
-    int rc = vm_recv(victim, T_RING, 60, &m);
+    int rc = vm_recv(ses, victim, T_RING, 60, &m);
     int32_t kind = -1, code = -1, who = 0;
     vm_msg *nt;
-    if (vm_recv(VM_ANY, T_NOTE, 30, &nt) == 0) {
+    if (vm_recv(ses, VM_ANY, T_NOTE, 30, &nt) == 0) {
         wire_get_i32(&nt->rd, &who, NULL);
         wire_get_i32(&nt->rd, &kind, NULL);
         wire_get_i32(&nt->rd, &code, NULL);
-        vm_msg_free(nt);
+        vm_msg_free(ses, nt);
     }
     return report(T_DONE, rc, who == victim ? kind * 100 + code : -1) ? 2 : 0;
 }
@@ -200,12 +202,12 @@ static int task_waiter(void)
 /* tree: a task spawns its own children (through the launcher) and kills one. */
 static int task_child(void)
 {
-    wire_buf *s = vm_initsend();
-    wire_put_i32(s, vm_parent());
-    if (vm_send(vm_parent(), T_DONE)) return 1;
+    wire_buf *s = vm_initsend(ses);
+    wire_put_i32(s, vm_parent(ses));
+    if (vm_send(ses, vm_parent(ses), T_DONE)) return 1;
     vm_msg *m;
-    if (vm_recv(vm_parent(), T_WAKE, 60, &m)) return 2;
-    vm_msg_free(m);
+    if (vm_recv(ses, vm_parent(ses), T_WAKE, 60, &m)) return 2;
+    vm_msg_free(ses, m);
     return 0;
 }
 
@@ -215,50 +217,50 @@ static int task_parent(void)
     char *args[] = { (char *)"child", NULL };
     const vm_host *hosts;
     int nh = 0;
-    vm_config(&hosts, &nh);
+    vm_config(ses, &hosts, &nh);
     if (nh < 1 || !hosts || hosts[0].name != NULL) ok = 0;
-    if (vm_spawn("mural-vmtest", args, -1, 3, kids) != 3) return 1;
+    if (vm_spawn(ses, "mural-vmtest", args, -1, 3, kids) != 3) return 1;
     for (int k = 0; k < 3; k++) {
         vm_msg *m;
-        if (vm_recv(VM_ANY, T_DONE, 60, &m)) return 2;
+        if (vm_recv(ses, VM_ANY, T_DONE, 60, &m)) return 2;
         int32_t par = 0, known = 0;
         wire_get_i32(&m->rd, &par, NULL);
         for (int i = 0; i < 3; i++) known |= m->src == kids[i];
-        if (par != vm_mytid() || !known) ok = 0;
-        vm_msg_free(m);
+        if (par != vm_mytid(ses) || !known) ok = 0;
+        vm_msg_free(ses, m);
     }
-    vm_notify(VM_NOTIFY_EXIT, T_NOTE, &kids[0], 1);
-    vm_kill(kids[0], 9);
+    vm_notify(ses, VM_NOTIFY_EXIT, T_NOTE, &kids[0], 1);
+    vm_kill(ses, kids[0], 9);
     vm_msg *m;
     int32_t who = 0, kind = -1, code = -1;
     /* from any source: the notify comes through the launcher, while the child's death can
      * reach us first over its own connection, and a receive from a dead tid with nothing of
      * it queued returns MURAL_EPEER at once */
-    if (vm_recv(VM_ANY, T_NOTE, 60, &m) == 0) {
+    if (vm_recv(ses, VM_ANY, T_NOTE, 60, &m) == 0) {
         wire_get_i32(&m->rd, &who, NULL);
         wire_get_i32(&m->rd, &kind, NULL);
         wire_get_i32(&m->rd, &code, NULL);
-        vm_msg_free(m);
+        vm_msg_free(ses, m);
     }
     if (who != kids[0] || kind != VM_DEATH_SIGNAL || code != 9) ok = 0;
-    vm_initsend();
-    vm_mcast(kids + 1, 2, T_WAKE);
+    vm_initsend(ses);
+    vm_mcast(ses, kids + 1, 2, T_WAKE);
     char *bad[] = { NULL };
     int t;
-    if (vm_spawn("../x", bad, 0, 1, &t) >= 0) ok = 0;   /* the launcher's checks apply */
+    if (vm_spawn(ses, "../x", bad, 0, 1, &t) >= 0) ok = 0;   /* the launcher's checks apply */
     return report(T_DONE, ok, 3) ? 3 : 0;
 }
 
 static int run_task(int argc, char **argv)
 {
-    if (vm_attach() != 0) { fprintf(stderr, "attach: %s\n", vm_last_error()); return 10; }
+    if (vm_attach(&ses, &ses_err) != 0) { fprintf(stderr, "attach: %s\n", ses_err.msg); return 10; }
     const char *role = argc > 1 ? argv[1] : "";
     int rc = !strcmp(role, "ring") ? task_ring() : !strcmp(role, "alltoall") ? task_alltoall()
            : !strcmp(role, "group") ? task_group() : !strcmp(role, "sleeper") ? task_sleeper()
            : !strcmp(role, "waiter") ? task_waiter() : !strcmp(role, "parent") ? task_parent()
            : !strcmp(role, "child") ? task_child() : 11;
-    if (rc) fprintf(stderr, "role %s failed (%d): %s\n", role, rc, vm_last_error());
-    vm_exit();
+    if (rc) fprintf(stderr, "role %s failed (%d): %s\n", role, rc, vm_error(ses));
+    vm_exit(ses);
     return rc;
 }
 
@@ -276,11 +278,11 @@ static void on_output(int tid, int stream, const char *line, size_t len, void *u
 static void send_list(const int *tids, int n)
 {
     for (int i = 0; i < n; i++) {
-        wire_buf *s = vm_initsend();
+        wire_buf *s = vm_initsend(ses);
         wire_put_i32(s, n);
         wire_put_i32(s, i);
         for (int k = 0; k < n; k++) wire_put_i32(s, tids[k]);
-        CHECK(vm_send(tids[i], T_LIST) == 0, "send list to t%x: %s", tids[i], vm_last_error());
+        CHECK(vm_send(ses, tids[i], T_LIST) == 0, "send list to t%x: %s", tids[i], vm_error(ses));
     }
 }
 
@@ -290,8 +292,8 @@ static int collect(const int *tids, int n, int tag, int32_t *a, int32_t *b, doub
     int got = 0;
     while (got < n) {
         vm_msg *m;
-        int rc = vm_recv(VM_ANY, tag, timeout, &m);
-        if (rc) { fprintf(stderr, "FAIL: waiting for reports: %s\n", vm_last_error()); return got; }
+        int rc = vm_recv(ses, VM_ANY, tag, timeout, &m);
+        if (rc) { fprintf(stderr, "FAIL: waiting for reports: %s\n", vm_error(ses)); return got; }
         int32_t x, y, pid;
         wire_get_i32(&m->rd, &x, NULL);
         wire_get_i32(&m->rd, &y, NULL);
@@ -299,7 +301,7 @@ static int collect(const int *tids, int n, int tag, int32_t *a, int32_t *b, doub
         for (int i = 0; i < n; i++)
             if (tids[i] == m->src) { a[i] = x; b[i] = y; got++; }
         if (pidf) { fprintf(pidf, "%d\n", pid); fflush(pidf); }
-        vm_msg_free(m);
+        vm_msg_free(ses, m);
     }
     return got;
 }
@@ -307,8 +309,8 @@ static int collect(const int *tids, int n, int tag, int32_t *a, int32_t *b, doub
 static int spawn_n(const char *role, int n, int *tids)
 {
     char *args[] = { (char *)role, NULL };
-    int k = vm_spawn("mural-vmtest", args, -1, n, tids);
-    CHECK(k == n, "spawned %d of %d %s tasks: %s", k, n, role, vm_last_error());
+    int k = vm_spawn(ses, "mural-vmtest", args, -1, n, tids);
+    CHECK(k == n, "spawned %d of %d %s tasks: %s", k, n, role, vm_error(ses));
     return k == n;
 }
 
@@ -320,7 +322,7 @@ static int launcher(const char *test, int n)
         if (!spawn_n(test, n, tids)) return 1;
         const vm_host *hosts;
         int nh;
-        vm_config(&hosts, &nh);
+        vm_config(ses, &hosts, &nh);
         int used[256] = { 0 };
         for (int i = 0; i < n; i++) used[((tids[i] >> 16) - 1) & 255]++;
         for (int h = 0; h < nh; h++) CHECK(used[h] > 0, "no task on host %d", h);
@@ -339,45 +341,45 @@ static int launcher(const char *test, int n)
                 CHECK(a[i] == 4242 && b[i] == n, "group: task %d got %d, size %d", i, a[i], b[i]);
         }
         printf("%s: %d tasks on %d hosts, %.2f s\n", test, n, nh, clock_now() - t0);
-        vm_serve(0.3);   /* let the last output lines and exits arrive */
+        vm_serve(ses, 0.3);   /* let the last output lines and exits arrive */
         return 0;
     }
     if (!strcmp(test, "notify")) {
         int s[1], w[1];
         if (!spawn_n("sleeper", 1, s) || !spawn_n("waiter", 1, w)) return 1;
         int both[2] = { s[0], w[0] };
-        vm_notify(VM_NOTIFY_EXIT, T_NOTE, both, 2);
-        wire_buf *sb = vm_initsend();
+        vm_notify(ses, VM_NOTIFY_EXIT, T_NOTE, both, 2);
+        wire_buf *sb = vm_initsend(ses);
         wire_put_i32(sb, s[0]);
-        vm_send(w[0], T_LIST);
+        vm_send(ses, w[0], T_LIST);
         int32_t pid_s = 0;
         for (int k = 0; k < 2; k++) {
             vm_msg *m;
-            if (vm_recv(VM_ANY, T_PID, 60, &m)) { CHECK(0, "no pid report"); return 1; }
+            if (vm_recv(ses, VM_ANY, T_PID, 60, &m)) { CHECK(0, "no pid report"); return 1; }
             int32_t x, y, pid;
             wire_get_i32(&m->rd, &x, NULL); wire_get_i32(&m->rd, &y, NULL); wire_get_i32(&m->rd, &pid, NULL);
             if (m->src == s[0]) pid_s = pid;
             if (pidf) fprintf(pidf, "%d\n", pid);
-            vm_msg_free(m);
+            vm_msg_free(ses, m);
         }
         if (pidf) fflush(pidf);
         CHECK(pid_s > 1, "sleeper pid");
         if (pid_s > 1) kill((pid_t)pid_s, SIGKILL);          /* kill -9 from outside */
         vm_msg *m;
-        int rc = vm_recv(s[0], T_NOTE, 60, &m);
-        CHECK(rc == 0, "no notify for the killed task: %s", vm_last_error());
+        int rc = vm_recv(ses, s[0], T_NOTE, 60, &m);
+        CHECK(rc == 0, "no notify for the killed task: %s", vm_error(ses));
         if (!rc) {
             int32_t who, kind, code;
             wire_get_i32(&m->rd, &who, NULL); wire_get_i32(&m->rd, &kind, NULL); wire_get_i32(&m->rd, &code, NULL);
             CHECK(who == s[0] && kind == VM_DEATH_SIGNAL && code == 9, "notify: t%x kind %d code %d", who, kind, code);
-            vm_msg_free(m);
+            vm_msg_free(ses, m);
         }
         int got = collect(w, 1, T_DONE, a, b, 60);
         CHECK(got == 1 && a[0] == MURAL_EPEER && b[0] == 109,
               "waiter: recv gave %d, notify %d (want %d, 109)", a[0], b[0], MURAL_EPEER);
-        rc = vm_recv(w[0], T_NOTE, 30, &m);
+        rc = vm_recv(ses, w[0], T_NOTE, 30, &m);
         CHECK(rc == 0, "no notify for the waiter's normal exit");
-        if (!rc) vm_msg_free(m);
+        if (!rc) vm_msg_free(ses, m);
         printf("notify: ok\n");
         return 0;
     }
@@ -386,10 +388,10 @@ static int launcher(const char *test, int n)
         int got = collect(tids, 1, T_DONE, a, b, 120);
         CHECK(got == 1 && a[0] == 1 && b[0] == 3, "tree: parent reported %d", a[0]);
         int nt = tids[0];
-        vm_notify(VM_NOTIFY_EXIT, T_NOTE, &nt, 1);
+        vm_notify(ses, VM_NOTIFY_EXIT, T_NOTE, &nt, 1);
         vm_msg *m;
-        CHECK(vm_recv(nt, T_NOTE, 30, &m) == 0, "tree: parent did not exit");
-        vm_msg_free(m);
+        CHECK(vm_recv(ses, nt, T_NOTE, 30, &m) == 0, "tree: parent did not exit");
+        vm_msg_free(ses, m);
         printf("tree: ok\n");
         return 0;
     }
@@ -403,8 +405,8 @@ static int launcher(const char *test, int n)
     if (!strcmp(test, "spawnbad")) {
         char *args[] = { NULL };
         int t[1];
-        CHECK(vm_spawn("../../bin/sh", args, 0, 1, t) == MURAL_EINVAL, "path accepted");
-        CHECK(vm_spawn("no-such-program", args, 0, 1, t) == 0 && t[0] == MURAL_ENOENT,
+        CHECK(vm_spawn(ses, "../../bin/sh", args, 0, 1, t) == MURAL_EINVAL, "path accepted");
+        CHECK(vm_spawn(ses, "no-such-program", args, 0, 1, t) == 0 && t[0] == MURAL_ENOENT,
               "missing program: %d", t[0]);
         printf("spawnbad: ok\n");
         return 0;
@@ -537,13 +539,13 @@ int main(int argc, char **argv)
         return 2;
     }
     if (pids) pidf = fopen(pids, "w");
-    if (vm_launch(hosts, secret, 10) != 0) {
-        fprintf(stderr, "launch: %s\n", vm_last_error());
+    if (vm_launch(hosts, secret, 10, &ses, &ses_err) != 0) {
+        fprintf(stderr, "launch: %s\n", ses_err.msg);
         return 3;
     }
-    vm_set_output(on_output, NULL);
+    vm_set_output(ses, on_output, NULL);
     int rc = launcher(test, n);
-    vm_exit();
+    vm_exit(ses);
     if (pidf) fclose(pidf);
     if (rc || fails) { fprintf(stderr, "%s: FAILED (%d checks)\n", test, fails); return 1; }
     return 0;

@@ -28,6 +28,8 @@
 static const size_t bw_sizes[] = { 64u << 10, 1u << 20, 16u << 20, 64u << 20 };
 #define NBW 4
 static int quick;
+static vm *ses;                 /* this process's session */
+static mural_error ses_err;
 
 static int reps_for(size_t size)
 {
@@ -109,34 +111,34 @@ static void raw_round(int cfd, double *rtt, double *bw)
 
 static int task_main(int argc, char **argv)
 {
-    if (vm_attach()) { fprintf(stderr, "attach: %s\n", vm_last_error()); return 1; }
+    if (vm_attach(&ses, &ses_err)) { fprintf(stderr, "attach: %s\n", ses_err.msg); return 1; }
     const char *role = argc > 1 ? argv[1] : "hi";
-    vm_initsend();
-    vm_send(VM_LAUNCHER_TID, T_HI);
+    vm_initsend(ses);
+    vm_send(ses, VM_LAUNCHER_TID, T_HI);
     vm_msg *m;
-    if (!strcmp(role, "hi")) { vm_recv(VM_LAUNCHER_TID, T_GO, 60, &m); vm_msg_free(m); vm_exit(); return 0; }
-    if (vm_recv(VM_LAUNCHER_TID, T_GO, 60, &m)) return 2;
+    if (!strcmp(role, "hi")) { vm_recv(ses, VM_LAUNCHER_TID, T_GO, 60, &m); vm_msg_free(ses, m); vm_exit(ses); return 0; }
+    if (vm_recv(ses, VM_LAUNCHER_TID, T_GO, 60, &m)) return 2;
     int32_t peer;
     wire_get_i32(&m->rd, &peer, NULL);
-    vm_msg_free(m);
+    vm_msg_free(ses, m);
     char *buf = mem_calloc(1, 64u << 20);
     if (!buf) return 5;
     memset(buf, 1, 64u << 20);
     if (!strcmp(role, "echo")) {
         for (;;) {
-            if (vm_recv(peer, VM_ANY, -1, &m)) break;
+            if (vm_recv(ses, peer, VM_ANY, -1, &m)) break;
             int tag = m->tag;
-            if (tag == T_PING) { vm_initsend(); vm_sendv(peer, T_PING, m->rd.p, m->len); }
-            vm_msg_free(m);
-            if (tag == T_ACK) { vm_initsend(); vm_send(peer, T_ACK); }
+            if (tag == T_PING) { vm_initsend(ses); vm_sendv(ses, peer, T_PING, m->rd.p, m->len); }
+            vm_msg_free(ses, m);
+            if (tag == T_ACK) { vm_initsend(ses); vm_send(ses, peer, T_ACK); }
             if (tag == T_GO) break;
         }
     } else {   /* "lead": measures on each T_GO from the launcher and reports */
         for (;;) {
-            if (vm_recv(VM_LAUNCHER_TID, T_GO, 600, &m)) return 6;
+            if (vm_recv(ses, VM_LAUNCHER_TID, T_GO, 600, &m)) return 6;
             int32_t cmd = 0;
             wire_get_i32(&m->rd, &cmd, NULL);
-            vm_msg_free(m);
+            vm_msg_free(ses, m);
             if (!cmd) break;
             double res[2 + NBW];
             size_t sizes[2] = { 8, 1024 };
@@ -144,32 +146,32 @@ static int task_main(int argc, char **argv)
                 int n = quick ? 500 : 2000;
                 double t0 = clock_now();
                 for (int i = 0; i < n; i++) {
-                    vm_initsend();
-                    vm_sendv(peer, T_PING, buf, sizes[s]);
-                    if (vm_recv(peer, T_PING, 30, &m)) return 3;
-                    vm_msg_free(m);
+                    vm_initsend(ses);
+                    vm_sendv(ses, peer, T_PING, buf, sizes[s]);
+                    if (vm_recv(ses, peer, T_PING, 30, &m)) return 3;
+                    vm_msg_free(ses, m);
                 }
                 res[s] = (clock_now() - t0) / n;
             }
             for (int s = 0; s < NBW; s++) {
                 int r = reps_for(bw_sizes[s]);
                 double t0 = clock_now();
-                for (int i = 0; i < r; i++) { vm_initsend(); vm_sendv(peer, T_DATA, buf, bw_sizes[s]); }
-                vm_initsend();
-                vm_send(peer, T_ACK);
-                if (vm_recv(peer, T_ACK, 120, &m)) return 4;
-                vm_msg_free(m);
+                for (int i = 0; i < r; i++) { vm_initsend(ses); vm_sendv(ses, peer, T_DATA, buf, bw_sizes[s]); }
+                vm_initsend(ses);
+                vm_send(ses, peer, T_ACK);
+                if (vm_recv(ses, peer, T_ACK, 120, &m)) return 4;
+                vm_msg_free(ses, m);
                 res[2 + s] = (double)bw_sizes[s] * r / (clock_now() - t0);
             }
-            wire_buf *b = vm_initsend();
+            wire_buf *b = vm_initsend(ses);
             for (int i = 0; i < 2 + NBW; i++) wire_put_double(b, res[i]);
-            vm_send(VM_LAUNCHER_TID, T_RES);
+            vm_send(ses, VM_LAUNCHER_TID, T_RES);
         }
-        vm_initsend();
-        vm_send(peer, T_GO);
+        vm_initsend(ses);
+        vm_send(ses, peer, T_GO);
     }
     mem_free(buf);
-    vm_exit();
+    vm_exit(ses);
     return 0;
 }
 
@@ -222,18 +224,18 @@ static double spawn_latency(int n)
     int tids[16];
     char *args[] = { (char *)"hi", NULL };
     double t0 = clock_now();
-    if (vm_spawn("mural-bench-net", args, 0, n, tids) != n) return -1;
+    if (vm_spawn(ses, "mural-bench-net", args, 0, n, tids) != n) return -1;
     for (int i = 0; i < n; i++) {
         vm_msg *m;
-        if (vm_recv(VM_ANY, T_HI, 30, &m)) return -1;
-        vm_msg_free(m);
+        if (vm_recv(ses, VM_ANY, T_HI, 30, &m)) return -1;
+        vm_msg_free(ses, m);
     }
     double t = clock_now() - t0;
-    vm_initsend();
-    vm_mcast(tids, n, T_GO);
+    vm_initsend(ses);
+    vm_mcast(ses, tids, n, T_GO);
     int dead = 0;
-    vm_notify(VM_NOTIFY_EXIT, 99, tids, n);
-    while (dead < n) { vm_msg *m; if (vm_recv(VM_ANY, 99, 30, &m)) break; vm_msg_free(m); dead++; }
+    vm_notify(ses, VM_NOTIFY_EXIT, 99, tids, n);
+    while (dead < n) { vm_msg *m; if (vm_recv(ses, VM_ANY, 99, 30, &m)) break; vm_msg_free(ses, m); dead++; }
     return t;
 }
 
@@ -258,24 +260,24 @@ int main(int argc, char **argv)
     double rrtt[2] = { 1e9, 1e9 }, rbw[NBW] = { 0 }, res[2 + NBW], best[2 + NBW] = { 1e9, 1e9 };
     int cfd = raw_setup();
     if (cfd < 0) { fprintf(stderr, "mural-bench-net: raw baseline failed\n"); return 1; }
-    if (start_daemon(bindir, hosts, secret) || vm_launch(hosts, secret, 10)) {
-        fprintf(stderr, "mural-bench-net: cannot start a session: %s\n", vm_last_error());
+    if (start_daemon(bindir, hosts, secret) || vm_launch(hosts, secret, 10, &ses, &ses_err)) {
+        fprintf(stderr, "mural-bench-net: cannot start a session: %s\n", ses_err.msg);
         stop_daemon();
         return 1;
     }
     int t[2];
     char *lead[] = { (char *)"lead", NULL }, *echo[] = { (char *)"echo", NULL };
-    int ok = vm_spawn("mural-bench-net", lead, 0, 1, &t[0]) == 1 &&
-             vm_spawn("mural-bench-net", echo, 0, 1, &t[1]) == 1;
+    int ok = vm_spawn(ses, "mural-bench-net", lead, 0, 1, &t[0]) == 1 &&
+             vm_spawn(ses, "mural-bench-net", echo, 0, 1, &t[1]) == 1;
     for (int i = 0; ok && i < 2; i++) {
         vm_msg *m;
-        ok = vm_recv(VM_ANY, T_HI, 30, &m) == 0;
-        if (ok) vm_msg_free(m);
+        ok = vm_recv(ses, VM_ANY, T_HI, 30, &m) == 0;
+        if (ok) vm_msg_free(ses, m);
     }
     for (int i = 0; ok && i < 2; i++) {
-        wire_buf *b = vm_initsend();
+        wire_buf *b = vm_initsend(ses);
         wire_put_i32(b, t[1 - i]);
-        vm_send(t[i], T_GO);
+        vm_send(ses, t[i], T_GO);
     }
     /* Rounds alternate raw and Mural so both see the same machine load; best of each kept. */
     int rounds = quick ? 2 : 5;
@@ -284,13 +286,13 @@ int main(int argc, char **argv)
         raw_round(cfd, rt, bw);
         for (int s = 0; s < 2; s++) if (rt[s] < rrtt[s]) rrtt[s] = rt[s];
         for (int s = 0; s < NBW; s++) if (bw[s] > rbw[s]) rbw[s] = bw[s];
-        wire_buf *b = vm_initsend();
+        wire_buf *b = vm_initsend(ses);
         wire_put_i32(b, 1);
-        vm_send(t[0], T_GO);
+        vm_send(ses, t[0], T_GO);
         vm_msg *m;
-        if (vm_recv(t[0], T_RES, 600, &m)) { ok = 0; break; }
+        if (vm_recv(ses, t[0], T_RES, 600, &m)) { ok = 0; break; }
         for (int i = 0; i < 2 + NBW; i++) wire_get_double(&m->rd, &res[i], NULL);
-        vm_msg_free(m);
+        vm_msg_free(ses, m);
         for (int s = 0; s < 2; s++) if (res[s] < best[s]) best[s] = res[s];
         for (int s = 2; s < 2 + NBW; s++) if (res[s] > best[s]) best[s] = res[s];
     }
@@ -298,17 +300,17 @@ int main(int argc, char **argv)
     waitpid(raw_pid, NULL, 0);
     free(raw_buf);
     if (!ok) {
-        fprintf(stderr, "mural-bench-net: tasks failed: %s\n", vm_last_error());
-        vm_exit();
+        fprintf(stderr, "mural-bench-net: tasks failed: %s\n", vm_error(ses));
+        vm_exit(ses);
         stop_daemon();
         return 1;
     }
-    wire_buf *qb = vm_initsend();
+    wire_buf *qb = vm_initsend(ses);
     wire_put_i32(qb, 0);
-    vm_send(t[0], T_GO);
+    vm_send(ses, t[0], T_GO);
     memcpy(res, best, sizeof res);
     double s1 = spawn_latency(1), s16 = spawn_latency(16);
-    vm_exit();
+    vm_exit(ses);
     stop_daemon();
     printf("mural-bench-net%s: task to task on 127.0.0.1, baseline raw TCP in the same run\n"
            "  (best of %d alternating rounds each)\n", quick ? " --quick" : "", rounds);
