@@ -1,5 +1,6 @@
-/* The poll(2) event loop.  Registered events live in an array indexed by fd; the pollfd array
- * is rebuilt each iteration from it (O(number of fds), fine for the daemon's few dozen).  Timers
+/* The poll(2) event loop.  Registered events live in an array indexed by fd, grown on demand;
+ * the pollfd array is rebuilt each iteration from it, up to the highest registered fd (O(that
+ * fd), fine for the daemon's and a task's few dozen).  Timers
  * are an unsorted list, as in ae: finding the nearest is O(timers), and there are only a few
  * (handshake deadlines, kill grace periods). */
 #include "net/ev.h"
@@ -26,7 +27,9 @@ typedef struct timer_ev {
 } timer_ev;
 
 struct ev_loop {
-    int setsize, stop;
+    int setsize;              /* entries in ev and pfd (grows on demand) */
+    int maxfd;                /* highest fd with a registered mask, or -1 */
+    int running;              /* inside ev_run_once (a nested call is refused) */
     file_ev *ev;
     struct pollfd *pfd;
     timer_ev *timers;
@@ -44,6 +47,7 @@ ev_loop *ev_create(int setsize)
     l->pfd = mem_calloc((size_t)setsize, sizeof *l->pfd);
     if (!l->ev || !l->pfd) { ev_destroy(l); return NULL; }
     l->setsize = setsize;
+    l->maxfd = -1;
     return l;
 }
 
@@ -60,14 +64,32 @@ void ev_destroy(ev_loop *l)
     mem_free(l);
 }
 
+/* Makes room for descriptor fd (doubling, at least to fd + 1). */
+static int grow(ev_loop *l, int fd)
+{
+    int n = l->setsize;
+    while (n <= fd) n = n > (1 << 28) ? fd + 1 : n * 2;
+    file_ev *ev = mem_realloc(l->ev, (size_t)n * sizeof *ev);
+    if (!ev) return MURAL_ENOMEM;
+    l->ev = ev;
+    struct pollfd *pfd = mem_realloc(l->pfd, (size_t)n * sizeof *pfd);
+    if (!pfd) return MURAL_ENOMEM;
+    l->pfd = pfd;
+    for (int i = l->setsize; i < n; i++) l->ev[i] = (file_ev){ 0, NULL, NULL, NULL, NULL };
+    l->setsize = n;
+    return 0;
+}
+
 int ev_add_file(ev_loop *l, int fd, int mask, ev_file_fn *fn, void *ud)
 {
-    if (fd < 0 || fd >= l->setsize) return MURAL_ERANGE;
+    if (fd < 0) return MURAL_ERANGE;
     if (!(mask & (EV_READABLE | EV_WRITABLE))) return MURAL_EINVAL;
+    if (fd >= l->setsize && grow(l, fd) != 0) return MURAL_ENOMEM;
     file_ev *f = &l->ev[fd];
     if (mask & EV_READABLE) { f->rfn = fn; f->rud = ud; }
     if (mask & EV_WRITABLE) { f->wfn = fn; f->wud = ud; }
     f->mask |= mask & (EV_READABLE | EV_WRITABLE);
+    if (fd > l->maxfd) l->maxfd = fd;
     return 0;
 }
 
@@ -75,6 +97,7 @@ void ev_del_file(ev_loop *l, int fd, int mask)
 {
     if (fd < 0 || fd >= l->setsize) return;
     l->ev[fd].mask &= ~mask;
+    while (l->maxfd >= 0 && !l->ev[l->maxfd].mask) l->maxfd--;
 }
 
 int ev_get_mask(const ev_loop *l, int fd)
@@ -131,9 +154,11 @@ static int run_timers(ev_loop *l)
 
 int ev_run_once(ev_loop *l, int max_ms)
 {
+    if (l->running) return MURAL_EINVAL;   /* a callback may not run the loop it is called from */
     if (l->before) l->before(l, l->before_ud);
+    l->running = 1;
     int np = 0;
-    for (int fd = 0; fd < l->setsize; fd++) {
+    for (int fd = 0; fd <= l->maxfd; fd++) {
         int m = l->ev[fd].mask;
         if (!m) continue;
         l->pfd[np].fd = fd;
@@ -150,7 +175,7 @@ int ev_run_once(ev_loop *l, int max_ms)
         if (wait < 0 || ms < wait) wait = ms;
     }
     int r = poll(l->pfd, (nfds_t)np, wait);
-    if (r < 0) return errno == EINTR ? 0 : MURAL_ESYS;
+    if (r < 0) { l->running = 0; return errno == EINTR ? 0 : MURAL_ESYS; }
     int done = 0;
     for (int i = 0; i < np && r > 0; i++) {
         short re = l->pfd[i].revents;
@@ -163,14 +188,7 @@ int ev_run_once(ev_loop *l, int max_ms)
         if (rd && (f->mask & EV_READABLE)) { f->rfn(l, fd, f->rud, EV_READABLE); done++; }
         if (wr && (f->mask & EV_WRITABLE)) { f->wfn(l, fd, f->wud, EV_WRITABLE); done++; }
     }
-    return done + run_timers(l);
+    done += run_timers(l);
+    l->running = 0;
+    return done;
 }
-
-void ev_run(ev_loop *l)
-{
-    l->stop = 0;
-    while (!l->stop)
-        if (ev_run_once(l, -1) == MURAL_ESYS) break;
-}
-
-void ev_stop(ev_loop *l) { l->stop = 1; }

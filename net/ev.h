@@ -21,12 +21,13 @@ typedef void ev_file_fn(ev_loop *l, int fd, void *ud, int mask);
 typedef int ev_timer_fn(ev_loop *l, long long id, void *ud);
 typedef void ev_hook_fn(ev_loop *l, void *ud);
 
-/* A loop for descriptors 0..setsize-1; NULL when out of memory or setsize <= 0. */
+/* A loop with room for descriptors 0..setsize-1 at first (it grows for higher ones); NULL
+ * when out of memory or setsize <= 0. */
 ev_loop *ev_create(int setsize);
 /* Frees the loop (not the descriptors).  NULL is fine. */
 void ev_destroy(ev_loop *l);
 /* Registers fn for the bits of mask on fd (adds to what is there).  MURAL_ERANGE when fd is
- * outside the set, MURAL_EINVAL for an empty mask. */
+ * negative, MURAL_EINVAL for an empty mask, MURAL_ENOMEM if the set cannot grow to fd. */
 int  ev_add_file(ev_loop *l, int fd, int mask, ev_file_fn *fn, void *ud);
 /* Removes the bits of mask from fd's events. */
 void ev_del_file(ev_loop *l, int fd, int mask);
@@ -40,10 +41,10 @@ int  ev_del_timer(ev_loop *l, long long id);
 void ev_set_before_sleep(ev_loop *l, ev_hook_fn *fn, void *ud);
 /* Waits at most max_ms (-1: until the next timer or an event) and processes what is ready.
  * Returns the number of callbacks run, or MURAL_ESYS if poll failed (EINTR is not a failure:
- * it returns 0 so the caller can look at its signal flags). */
+ * it returns 0 so the caller can look at its signal flags).  Not reentrant: called from one
+ * of its own file or timer callbacks it returns MURAL_EINVAL at once (the before-sleep hook
+ * runs outside, so it may).  There is no ev_run: both users (murald, the task library) run
+ * one pass at a time, checking their own flags and deadlines between passes. */
 int  ev_run_once(ev_loop *l, int max_ms);
-/* Runs ev_run_once until ev_stop is called. */
-void ev_run(ev_loop *l);
-void ev_stop(ev_loop *l);
 
 #endif

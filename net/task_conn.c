@@ -1,11 +1,10 @@
-/* The task library's connections and its one poll loop (vmc_pump): accepting and
- * authenticating peers, assembling incoming frames (header validated before the payload is
+/* The task library's transport: its connections and its one event loop (net/ev, run one
+ * pass at a time by vmc_pump): accepting and authenticating peers, assembling incoming frames (header validated before the payload is
  * allocated; the payload is read straight into the message's own buffer), writing each
  * connection's queue of outgoing frames with scatter/gather, and dispatching what arrives. */
 #include "net/task_int.h"
 
 #include <errno.h>
-#include <poll.h>
 #include <stdarg.h>
 #include <sys/socket.h>
 #include <stdio.h>
@@ -16,10 +15,14 @@
 #include "core/log.h"
 #include "core/mem.h"
 #include "net/auth.h"
+#include "net/ev.h"
 #include "net/hmac.h"
 #include "net/sock.h"
 
 #define VM_AUTH_TIMEOUT 10.0   /* seconds an accepted peer has to send its PAUTH */
+
+static void on_accept(ev_loop *l, int fd, void *ud, int mask);
+static void on_event(ev_loop *l, int fd, void *ud, int mask);
 
 vm *vmc_create(void)
 {
@@ -27,7 +30,9 @@ vm *vmc_create(void)
     if (!v) return NULL;
     v->lfd = -1;
     v->launcher_conn = -1;
+    v->auth_timer = -1;
     wire_buf_init(&v->sbuf);
+    if (!(v->loop = ev_create(64))) { mem_free(v); return NULL; }
     return v;
 }
 
@@ -36,7 +41,23 @@ int vmc_listen(vm *v, const char *ip, int backlog)
     int rc = sock_listen(ip, 0, backlog, &v->lfd, &v->err);
     if (!rc) rc = sock_local(v->lfd, NULL, 0, &v->myport, &v->err);
     if (!rc) rc = sock_set_nonblock(v->lfd, 1);
+    if (!rc) rc = ev_add_file(v->loop, v->lfd, EV_READABLE, on_accept, v);
     return rc;
+}
+
+/* The connection index of fd (registered in vmc_add). */
+static int conn_of(const vm *v, int fd)
+{
+    return fd >= 0 && fd < v->nfdci ? v->fdci[fd] : -1;
+}
+
+/* Asks the loop for writability exactly while the connection has something it may write. */
+static void want_write(vm *v, int ci)
+{
+    vconn *c = &v->conns[ci];
+    if (c->closed) return;
+    if (c->qhead && c->state != CS_WAIT_CHAL) ev_add_file(v->loop, c->fd, EV_WRITABLE, on_event, v);
+    else ev_del_file(v->loop, c->fd, EV_WRITABLE);
 }
 
 int vm_set_err(vm *v, int code, const char *fmt, ...)
@@ -146,6 +167,17 @@ int vmc_add(vm *v, int fd, int kind, int state, uint32_t peer)
         v->conns = nc;
         v->cconn = cap;
     }
+    if (fd >= v->nfdci) {
+        int n = v->nfdci ? v->nfdci : 64;
+        while (n <= fd) n *= 2;
+        int *m = mem_realloc(v->fdci, (size_t)n * sizeof *m);
+        if (!m) return MURAL_ENOMEM;
+        for (int i = v->nfdci; i < n; i++) m[i] = -1;
+        v->fdci = m;
+        v->nfdci = n;
+    }
+    int rc = ev_add_file(v->loop, fd, EV_READABLE, on_event, v);
+    if (rc) return rc;
     vconn *c = &v->conns[v->nconn];
     memset(c, 0, sizeof *c);
     c->fd = fd;
@@ -153,6 +185,7 @@ int vmc_add(vm *v, int fd, int kind, int state, uint32_t peer)
     c->state = state;
     c->peer = peer;
     sock_set_nonblock(fd, 1);
+    v->fdci[fd] = v->nconn;
     return v->nconn++;
 }
 
@@ -189,6 +222,7 @@ int vmc_queue(vm *v, int ci, int type, int32_t tag, uint32_t src, uint32_t dst, 
     if (c->qtail) c->qtail->next = it; else c->qhead = it;
     c->qtail = it;
     if (out) *out = it;
+    want_write(v, ci);
     return 0;
 }
 
@@ -205,6 +239,8 @@ static void conn_close(vm *v, int ci, const char *why)
     if (c->closed) return;
     log_debug("t%x: connection %d (%s %x) closed: %s", v->tid, ci,
               c->kind == CK_DAEMON ? "daemon" : "peer", c->peer, why);
+    ev_del_file(v->loop, c->fd, EV_READABLE | EV_WRITABLE);
+    v->fdci[c->fd] = -1;
     close(c->fd);
     c->fd = -1;
     c->closed = 1;
@@ -295,6 +331,7 @@ static int on_challenge(vm *v, int ci, const frame_hdr *h, const uint8_t *p)
         c->qhead = it;
     }
     c->state = CS_READY;
+    want_write(v, ci);
     return 0;
 }
 
@@ -395,50 +432,60 @@ static void on_writable(vm *v, int ci)
         if (!c->qhead) c->qtail = NULL;
         if (it->autofree) free_item(it); else it->done = 1;
     }
+    want_write(v, ci);
 }
 
-static void on_accept(vm *v)
+/* The auth timer: drops peers that did not authenticate in time; re-arms while any wait. */
+static int on_auth_timer(ev_loop *l, long long id, void *ud)
 {
+    (void)l; (void)id;
+    vm *v = ud;
+    double now = clock_now(), next = -1;
+    for (int i = 0; i < v->nconn; i++) {
+        vconn *c = &v->conns[i];
+        if (c->closed || c->state != CS_WAIT_AUTH) continue;
+        double left = c->since + VM_AUTH_TIMEOUT - now;
+        if (left <= 0) conn_close(v, i, "no authentication in time");
+        else if (next < 0 || left < next) next = left;
+    }
+    if (next < 0) { v->auth_timer = -1; return EV_NOMORE; }
+    return (int)(next * 1000) + 1;
+}
+
+static void on_accept(ev_loop *l, int lfd, void *ud, int mask)
+{
+    (void)l; (void)lfd; (void)mask;
+    vm *v = ud;
     int fd;
     if (sock_accept(v->lfd, &fd, NULL, 0, NULL) != 0) return;
     int ci = vmc_add(v, fd, CK_PEER, CS_WAIT_AUTH, 0);
     if (ci < 0) { close(fd); return; }
     vconn *c = &v->conns[ci];
     c->since = clock_now();
+    if (v->auth_timer < 0)
+        v->auth_timer = ev_add_timer(v->loop, (long long)(VM_AUTH_TIMEOUT * 1000), on_auth_timer, v);
     if (auth_random(c->nonce, sizeof c->nonce, NULL) != 0 ||
         vmc_queue(v, ci, FRAME_PCHAL, 0, v->tid, 0, c->nonce, sizeof c->nonce, NULL, 0, 1, NULL))
         conn_close(v, ci, "cannot challenge");
 }
 
+static void on_event(ev_loop *l, int fd, void *ud, int mask)
+{
+    (void)l;
+    vm *v = ud;
+    int ci = conn_of(v, fd);
+    if (ci < 0) return;
+    if (mask & EV_WRITABLE) on_writable(v, ci);
+    else on_readable(v, ci);
+}
+
 int vmc_pump(vm *v, double timeout)
 {
-    int n = v->nconn + 1, np = 0;
-    struct pollfd *pf = mem_alloc_array((size_t)n, sizeof *pf);
-    int *idx = mem_alloc_array((size_t)n, sizeof *idx);
-    if (!pf || !idx) { mem_free(pf); mem_free(idx); return MURAL_ENOMEM; }
-    if (v->lfd >= 0) { pf[np].fd = v->lfd; pf[np].events = POLLIN; idx[np++] = -1; }
-    double now = clock_now();
-    for (int i = 0; i < v->nconn; i++) {
-        vconn *c = &v->conns[i];
-        if (!c->closed && c->state == CS_WAIT_AUTH && now - c->since > VM_AUTH_TIMEOUT)
-            conn_close(v, i, "no authentication in time");
-        if (c->closed) continue;
-        pf[np].fd = c->fd;
-        pf[np].events = (short)(POLLIN | (c->qhead && c->state != CS_WAIT_CHAL ? POLLOUT : 0));
-        idx[np++] = i;
-    }
-    if (timeout < 0 || timeout > 1.0) timeout = 1.0;   /* wake to enforce VM_AUTH_TIMEOUT */
-    int ms = (int)(timeout * 1000 + 0.999);
-    int r = poll(pf, (nfds_t)np, ms);
-    if (r < 0 && errno != EINTR) { mem_free(pf); mem_free(idx); return MURAL_ESYS; }
-    for (int k = 0; r > 0 && k < np; k++) {
-        if (!pf[k].revents) continue;
-        if (idx[k] < 0) { on_accept(v); continue; }
-        if (pf[k].revents & POLLOUT) on_writable(v, idx[k]);
-        if (pf[k].revents & (POLLIN | POLLHUP | POLLERR)) on_readable(v, idx[k]);
-    }
-    mem_free(pf);
-    mem_free(idx);
+    int ms = timeout < 0 ? -1 : (int)(timeout * 1000 + 0.999);
+    int rc = ev_run_once(v->loop, ms);
+    if (rc == MURAL_EINVAL)
+        return vm_set_err(v, MURAL_EINVAL, "the task library was called from its own callback");
+    if (rc < 0) return vm_set_err(v, rc, "poll failed");
     if (v->hooks.idle) v->hooks.idle(v);   /* the launcher: spawns asked for by tasks */
     return 0;
 }
@@ -506,6 +553,29 @@ int vm_request(vm *v, int ci, int type, const void *p, size_t n, int reply_type,
     return 0;
 }
 
+/* close_all's reader: drops what arrives until end of file, then closes. */
+static void on_drain(ev_loop *l, int fd, void *ud, int mask)
+{
+    (void)mask;
+    vm *v = ud;
+    char junk[65536];
+    ssize_t r = read(fd, junk, sizeof junk);
+    if (r > 0 || (r < 0 && (errno == EAGAIN || errno == EINTR))) return;
+    int ci = conn_of(v, fd);
+    ev_del_file(l, fd, EV_READABLE | EV_WRITABLE);
+    if (ci < 0) return;
+    vconn *c = &v->conns[ci];
+    v->fdci[fd] = -1;
+    close(c->fd);
+    c->fd = -1;
+    c->closed = 1;
+    mem_free(c->pay);
+    c->pay = NULL;
+    for (outitem *it = c->qhead, *nx; it; it = nx) { nx = it->next; free_item(it); }
+    c->qhead = c->qtail = NULL;
+    v->draining--;
+}
+
 static void close_all(vm *v, double flush_timeout)
 {
     double end = clock_now() + flush_timeout;
@@ -519,33 +589,21 @@ static void close_all(vm *v, double flush_timeout)
     /* Graceful close: send FIN, then read (and drop) until the peer closes too.  Closing a
      * socket with unread data (a late DEAD notice, say) makes the kernel send RST, and an RST
      * can destroy our last message still unread in the peer's receive queue. */
-    int open = 0;
-    for (int i = 0; i < v->nconn; i++)
-        if (!v->conns[i].closed) { shutdown(v->conns[i].fd, SHUT_WR); open++; }
-    end = clock_now() + (v->launcher ? 0.5 : 2.0);
-    while (open > 0 && clock_now() < end) {
-        struct pollfd pf[64];
-        int idx[64], np = 0;
-        for (int i = 0; i < v->nconn && np < 64; i++)
-            if (!v->conns[i].closed) { pf[np].fd = v->conns[i].fd; pf[np].events = POLLIN; idx[np++] = i; }
-        if (poll(pf, (nfds_t)np, 50) < 0 && errno != EINTR) break;
-        for (int k = 0; k < np; k++) {
-            if (!pf[k].revents) continue;
-            char junk[65536];
-            ssize_t r = read(pf[k].fd, junk, sizeof junk);
-            if (r == 0 || (r < 0 && errno != EAGAIN && errno != EINTR)) {
-                vconn *c = &v->conns[idx[k]];
-                close(c->fd);
-                c->fd = -1;
-                c->closed = 1;
-                mem_free(c->pay);
-                c->pay = NULL;
-                for (outitem *it = c->qhead, *nx; it; it = nx) { nx = it->next; free_item(it); }
-                c->qhead = c->qtail = NULL;
-                open--;
-            }
-        }
+    v->draining = 0;
+    if (v->auth_timer >= 0) ev_del_timer(v->loop, v->auth_timer);
+    v->auth_timer = -1;
+    for (int i = 0; i < v->nconn; i++) {
+        vconn *c = &v->conns[i];
+        if (c->closed) continue;
+        shutdown(c->fd, SHUT_WR);
+        ev_del_file(v->loop, c->fd, EV_WRITABLE);
+        ev_add_file(v->loop, c->fd, EV_READABLE, on_drain, v);
+        v->draining++;
     }
+    if (v->lfd >= 0) ev_del_file(v->loop, v->lfd, EV_READABLE);
+    end = clock_now() + (v->launcher ? 0.5 : 2.0);
+    for (double left; v->draining > 0 && (left = end - clock_now()) > 0;)
+        if (ev_run_once(v->loop, (int)(left * 1000) + 1) < 0) break;
     for (int i = 0; i < v->nconn; i++) {
         vconn *c = &v->conns[i];
         if (c->closed) continue;
@@ -570,5 +628,7 @@ void vmc_destroy(vm *v, double flush_timeout)
     vm_buf_drop_all(v);
     mem_free(v->peers);
     mem_free(v->hosts);
+    mem_free(v->fdci);
+    ev_destroy(v->loop);
     mem_free(v);
 }

@@ -108,6 +108,11 @@ struct vm {
     int launcher_conn;            /* tasks: conn index of the launcher, -1 if lost */
     struct { uint8_t *p; size_t cap; } bcache[VM_BUF_CACHE];   /* recycled big buffers */
     vm_hooks hooks;
+    struct ev_loop *loop;         /* every wait runs one pass of it (vmc_pump) */
+    int *fdci;                    /* fd -> conn index (-1 none), nfdci entries */
+    int nfdci;
+    long long auth_timer;         /* ev timer dropping unauthenticated peers, or -1 */
+    int draining;                 /* connections close_all still waits to see closed */
     /* task_msg.c */
     wire_buf sbuf;                /* the send buffer */
     /* task_group.c */

@@ -65,17 +65,41 @@ static void on_write(ev_loop *l, int fd, void *ud, int mask)
     if (++s->writes == 2) ev_del_file(l, fd, EV_WRITABLE);   /* change mask from inside */
 }
 
+static int nested_rc = 1;
+static void on_nested(ev_loop *l, int fd, void *ud, int mask)
+{
+    (void)fd; (void)ud; (void)mask;
+    nested_rc = ev_run_once(l, 0);            /* refused: the loop is running */
+    ev_del_file(l, fd, EV_WRITABLE);
+}
+
+static void test_ev_not_reentrant(void **state)
+{
+    (void)state;
+    ev_loop *l = ev_create(8);
+    int fds[2];
+    assert_int_equal(socketpair(AF_UNIX, SOCK_STREAM, 0, fds), 0);
+    assert_int_equal(ev_add_file(l, fds[1], EV_WRITABLE, on_nested, NULL), 0);
+    assert_int_equal(ev_run_once(l, 1000), 1);
+    assert_int_equal(nested_rc, MURAL_EINVAL);
+    assert_int_equal(ev_run_once(l, 0), 0);   /* and the loop still works after it */
+    close(fds[0]);
+    close(fds[1]);
+    ev_destroy(l);
+}
+
 static void test_ev_files(void **state)
 {
     (void)state;
-    ev_loop *l = ev_create(1024);
+    ev_loop *l = ev_create(2);               /* too small: the set grows for the pair's fds */
     fstate s;
     memset(&s, 0, sizeof s);
     assert_int_equal(socketpair(AF_UNIX, SOCK_STREAM, 0, s.fds), 0);
     assert_int_equal(ev_add_file(l, s.fds[0], EV_READABLE, on_read, &s), 0);
     assert_int_equal(ev_add_file(l, s.fds[1], EV_WRITABLE, on_write, &s), 0);
     assert_int_equal(ev_get_mask(l, s.fds[1]), EV_WRITABLE);
-    assert_int_equal(ev_add_file(l, 5000, EV_READABLE, on_read, &s), MURAL_ERANGE);
+    assert_int_equal(ev_add_file(l, -1, EV_READABLE, on_read, &s), MURAL_ERANGE);
+    assert_int_equal(ev_get_mask(l, 5000), EV_NONE);
     for (int i = 0; i < 20 && s.n < 8; i++) ev_run_once(l, 100);
     assert_int_equal(s.writes, 2);
     assert_int_equal(s.n, 8);
@@ -130,6 +154,7 @@ int main(int argc, char **argv)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_ev_timers),
+        cmocka_unit_test(test_ev_not_reentrant),
         cmocka_unit_test(test_ev_files),
         cmocka_unit_test(test_sock_loopback),
     };

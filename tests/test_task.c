@@ -125,6 +125,8 @@ static int role_exitcode(void)
     int32_t code = 0;
     wire_get_i32(&m->rd, &code, NULL);
     vm_msg_free(ses, m);
+    printf("bye %d\n", (int)code);
+    fflush(stdout);
     return code;
 }
 
@@ -271,9 +273,16 @@ static int stop_daemon(void **state)
 
 /* ---- launcher-side helpers ---- */
 
+static int out_bye, out_reentry = 1;
+
 static void on_output(int tid, int stream, const char *line, size_t len, void *ud)
 {
     (void)ud;
+    if (stream == 1 && len == 5 && !memcmp(line, "bye 7", 5)) {
+        out_bye++;
+        out_reentry = vm_serve(ses, 0);   /* inside the loop: refused, not run nested */
+        return;
+    }
     fprintf(stderr, "[t%x%s] %.*s\n", (unsigned)tid, stream == 2 ? " err" : "", (int)len, line);
 }
 
@@ -531,6 +540,10 @@ static void test_notify_and_kill(void **state)
     assert_int_equal(vm_notify(ses, VM_NOTIFY_EXIT, T_NOTE, tids, 2), 0);
     send_i32(tids[0], T_GO, 7);
     assert_int_equal(notice_of(tids[0]), VM_DEATH_EXIT * 100 + 7);
+    /* Its output line came first (the daemon forwards it before the exit report); the
+     * callback, called from inside the loop, could not run the loop again. */
+    assert_int_equal(out_bye, 1);
+    assert_int_equal(out_reentry, MURAL_EINVAL);
     assert_int_equal(vm_kill(ses, tids[1], 9), 0);
     assert_int_equal(notice_of(tids[1]), VM_DEATH_SIGNAL * 100 + 9);
     /* Dead: receives and sends say so at once; a notify on the dead answers now. */
