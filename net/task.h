@@ -135,12 +135,18 @@ int  vm_bcast(vm *v, const char *group, int tag);
 /* Tids of the group's members into tids (cap entries); returns the member count. */
 int  vm_gmembers(vm *v, const char *group, int *tids, int cap);
 
-/* Action tables (PVR-style active messages). */
-int  vm_action_set(vm *v, int action, vm_action_fn *fn, void *ud);     /* fn NULL removes */
-/* Receives one message (up to timeout seconds) and runs the handler for its tag: returns the
- * handler's value, MURAL_ENOENT (no handler; message dropped) or a receive error. */
+/* Action tables (PVR-style active messages): a handler per tag 0..VM_MAX_ACTIONS-1.
+ * Messages whose tag has no handler are never taken by dispatch: they stay queued for
+ * vm_recv.  fn NULL removes the handler.  MURAL_EINVAL for an action outside the range. */
+int  vm_action_set(vm *v, int action, vm_action_fn *fn, void *ud);
+/* Waits up to timeout seconds (< 0 forever; 0 = poll, MURAL_EAGAIN) for the first queued
+ * message whose tag has a handler, runs the handler (which may send, receive, change the
+ * table, dispatch again) and frees the message: returns the handler's value.  MURAL_ENOENT
+ * at once when no handler is set; MURAL_ETIMEDOUT; MURAL_EPEER when the session ended. */
 int  vm_dispatch(vm *v, double timeout);
-/* Dispatches until a handler returns non-zero (returned) or a receive fails. */
-int  vm_dispatch_loop(vm *v);
+/* Dispatches until a handler returns non-zero (returned: use positive values to stop, as
+ * negative ones are indistinguishable from errors), a receive fails, or timeout seconds (< 0
+ * forever) pass (MURAL_ETIMEDOUT). */
+int  vm_dispatch_loop(vm *v, double timeout);
 
 #endif

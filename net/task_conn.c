@@ -128,6 +128,7 @@ uint8_t *vm_buf_get(vm *v, size_t len, size_t *cap)
 void vm_buf_put(vm *v, uint8_t *p, size_t cap)
 {
     if (!p) return;
+    if (!v) { mem_free(p); return; }
     size_t total = cap;
     int slot = -1;
     for (int i = 0; i < BUF_CACHE; i++) {
@@ -156,6 +157,21 @@ void vm_enqueue_msg(vm *v, uint32_t src, int32_t tag, uint8_t *data, size_t len,
     wire_reader_init(&m->rd, data, len);
     if (v->qtail) v->qtail->next = m; else v->qhead = m;
     v->qtail = m;
+}
+
+vm_msg *vmc_take(vm *v, vm_match_fn *match, const void *arg, int remove)
+{
+    for (vm_msg **pp = &v->qhead, *prev = NULL; *pp; prev = *pp, pp = &(*pp)->next) {
+        vm_msg *m = *pp;
+        if (!match(m, arg)) continue;
+        if (remove) {
+            *pp = m->next;
+            if (v->qtail == m) v->qtail = prev;
+            m->next = NULL;
+        }
+        return m;
+    }
+    return NULL;
 }
 
 int vmc_add(vm *v, int fd, int kind, int state, uint32_t peer)

@@ -1,10 +1,11 @@
 /* Group calls (join, leave, size, barrier, broadcast, members), answered by the launcher's
  * group server (task_srv.c) — locally when the caller is the launcher — and the action table
- * with its dispatch loop. */
+ * with its dispatch loop.  Below it: task_msg.c (receives), task_srv.c, task_conn.c. */
 #include "net/task_int.h"
 
 #include <string.h>
 
+#include "core/clock.h"
 #include "core/mem.h"
 
 static int group_call(vm *v, int op, const char *name, int count, int *tids, int cap)
@@ -62,31 +63,44 @@ int vm_bcast(vm *v, const char *group, int tag)
 
 int vm_action_set(vm *v, int action, vm_action_fn *fn, void *ud)
 {
-    if (!v || action < 0 || action >= VM_MAX_ACTIONS) return MURAL_EINVAL;
+    if (!v) return MURAL_EINVAL;
+    if (action < 0 || action >= VM_MAX_ACTIONS)
+        return vm_set_err(v, MURAL_EINVAL, "action %d outside 0..%d", action, VM_MAX_ACTIONS - 1);
+    v->nactions += (fn != NULL) - (v->actions[action].fn != NULL);
     v->actions[action].fn = fn;
-    v->actions[action].ud = ud;
+    v->actions[action].ud = fn ? ud : NULL;
     return 0;
+}
+
+static int has_handler(const vm_msg *m, const void *arg)
+{
+    const vm *v = arg;
+    return m->tag >= 0 && m->tag < VM_MAX_ACTIONS && v->actions[m->tag].fn;
 }
 
 int vm_dispatch(vm *v, double timeout)
 {
+    if (!v) return MURAL_EINVAL;
+    if (!v->nactions) return vm_set_err(v, MURAL_ENOENT, "no action handler is set");
     vm_msg *m;
-    int rc = vm_recv(v, VM_ANY, VM_ANY, timeout, &m);
+    int rc = vm_wait_msg(v, has_handler, v, VM_ANY, timeout, &m);
     if (rc) return rc;
-    int a = m->tag;
-    if (a < 0 || a >= VM_MAX_ACTIONS || !v->actions[a].fn) {
-        vm_msg_free(v, m);
-        return vm_set_err(v, MURAL_ENOENT, "no handler for action %d", a);
-    }
-    rc = v->actions[a].fn(v, m, v->actions[a].ud);
+    /* Copied before the call: the handler may change the table. */
+    vm_action_fn *fn = v->actions[m->tag].fn;
+    void *ud = v->actions[m->tag].ud;
+    rc = fn(v, m, ud);
     vm_msg_free(v, m);
     return rc;
 }
 
-int vm_dispatch_loop(vm *v)
+int vm_dispatch_loop(vm *v, double timeout)
 {
+    if (!v) return MURAL_EINVAL;
+    double end = clock_now() + timeout;
     for (;;) {
-        int rc = vm_dispatch(v, -1);
-        if (rc != 0 && rc != MURAL_ENOENT) return rc;
+        double left = timeout < 0 ? -1 : end - clock_now();
+        if (timeout >= 0 && left <= 0) return vm_set_err(v, MURAL_ETIMEDOUT, "dispatch loop timed out");
+        int rc = vm_dispatch(v, left);
+        if (rc) return rc;
     }
 }

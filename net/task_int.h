@@ -117,6 +117,7 @@ struct vm {
     wire_buf sbuf;                /* the send buffer */
     /* task_group.c */
     struct { vm_action_fn *fn; void *ud; } actions[VM_MAX_ACTIONS];
+    int nactions;                 /* handlers set */
     /* task_launch.c (launcher only) */
     struct vlaunch *lch;
     /* task_srv.c (launcher only) */
@@ -124,6 +125,9 @@ struct vm {
 };
 
 typedef struct vlaunch vlaunch;
+
+/* A predicate over queued messages. */
+typedef int vm_match_fn(const vm_msg *m, const void *arg);
 
 /* task_conn.c: the transport.  A handle with no connections (NULL when out of memory). */
 vm     *vmc_create(void);
@@ -138,6 +142,8 @@ int     vmc_pump(vm *v, double timeout);
 int     vmc_wait_item(vm *v, int c, outitem *it);
 vpeer  *vm_peer(vm *v, uint32_t tid, int create);
 int     vm_peer_dead(vm *v, uint32_t tid);
+/* The first queued message match accepts (unlinked if remove), or NULL. */
+vm_msg *vmc_take(vm *v, vm_match_fn *match, const void *arg, int remove);
 void    vm_enqueue_msg(vm *v, uint32_t src, int32_t tag, uint8_t *data, size_t len, size_t cap);
 uint8_t *vm_buf_get(vm *v, size_t len, size_t *cap);
 void    vm_buf_put(vm *v, uint8_t *p, size_t cap);
@@ -154,6 +160,11 @@ int     vm_set_err(vm *v, int code, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)))
 #endif
     ;
+/* task_msg.c: waits up to timeout s (< 0 forever) for a message match accepts; src (or VM_ANY)
+ * is the sender whose death ends the wait with MURAL_EPEER.  MURAL_EAGAIN for timeout 0. */
+int     vm_wait_msg(vm *v, vm_match_fn *match, const void *arg, int src, double timeout,
+                    vm_msg **out);
+
 /* task_srv.c: the launcher's services (state in v->srv). */
 int     vms_init(vm *v);
 void    vms_free(vm *v);

@@ -208,27 +208,19 @@ int vm_mcast(vm *v, const int *tids, int n, int tag)
     return first;
 }
 
-static vm_msg *take(vm *v, int src, int tag, int remove)
+typedef struct srctag { int src, tag; } srctag;
+
+static int match_srctag(const vm_msg *m, const void *arg)
 {
-    for (vm_msg **pp = &v->qhead, *prev = NULL; *pp; prev = *pp, pp = &(*pp)->next) {
-        vm_msg *m = *pp;
-        if ((src != VM_ANY && m->src != src) || (tag != VM_ANY && m->tag != tag)) continue;
-        if (remove) {
-            *pp = m->next;
-            if (v->qtail == m) v->qtail = prev;
-            m->next = NULL;
-        }
-        return m;
-    }
-    return NULL;
+    const srctag *st = arg;
+    return (st->src == VM_ANY || m->src == st->src) && (st->tag == VM_ANY || m->tag == st->tag);
 }
 
-int vm_recv(vm *v, int src, int tag, double timeout, vm_msg **out)
+int vm_wait_msg(vm *v, vm_match_fn *match, const void *arg, int src, double timeout, vm_msg **out)
 {
-    if (!v) return MURAL_EINVAL;
     double end = clock_now() + timeout;
     for (;;) {
-        vm_msg *m = take(v, src, tag, 1);
+        vm_msg *m = vmc_take(v, match, arg, 1);
         if (m) { *out = m; return 0; }
         if (src != VM_ANY && vm_peer_dead(v, (uint32_t)src))
             return vm_set_err(v, MURAL_EPEER, "task t%x died", (unsigned)src);
@@ -242,6 +234,13 @@ int vm_recv(vm *v, int src, int tag, double timeout, vm_msg **out)
     }
 }
 
+int vm_recv(vm *v, int src, int tag, double timeout, vm_msg **out)
+{
+    if (!v) return MURAL_EINVAL;
+    srctag st = { src, tag };
+    return vm_wait_msg(v, match_srctag, &st, src, timeout, out);
+}
+
 int vm_nrecv(vm *v, int src, int tag, vm_msg **out)
 {
     if (!v) return MURAL_EINVAL;
@@ -253,7 +252,8 @@ int vm_probe(vm *v, int src, int tag)
 {
     if (!v) return 0;
     vmc_pump(v, 0);
-    return take(v, src, tag, 0) != NULL;
+    srctag st = { src, tag };
+    return vmc_take(v, match_srctag, &st, 0) != NULL;
 }
 
 void vm_msg_free(vm *v, vm_msg *m)

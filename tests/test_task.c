@@ -587,6 +587,84 @@ static void test_spawn_from_task_and_errors(void **state)
     ses = NULL;
 }
 
+/* Action handlers for test_actions: count and sum int32 payloads of tag T_ECHO + T_ECHOED;
+ * the T_ECHO + 1 reply removes that handler; the T_ECHO + 3 reply stops the loop with 42. */
+typedef struct acts { int count, sum, removed; } acts;
+
+static int act_sum(vm *v, vm_msg *m, void *ud)
+{
+    acts *a = ud;
+    int32_t x = 0;
+    assert_ptr_equal(v, ses);
+    assert_int_equal(wire_get_i32(&m->rd, &x, NULL), 0);
+    a->count++;
+    a->sum += x;
+    return 0;
+}
+
+static int act_remove(vm *v, vm_msg *m, void *ud)
+{
+    (void)m;
+    acts *a = ud;
+    a->removed++;
+    return vm_action_set(v, T_ECHO + T_ECHOED, NULL, NULL);
+}
+
+static int act_stop(vm *v, vm_msg *m, void *ud)
+{
+    (void)v; (void)m; (void)ud;
+    return 42;
+}
+
+static void test_actions(void **state)
+{
+    (void)state;
+    launch();
+    acts a = { 0, 0, 0 };
+    assert_int_equal(vm_dispatch(ses, 0.1), MURAL_ENOENT);            /* no handler at all */
+    assert_int_equal(vm_action_set(ses, VM_MAX_ACTIONS, act_sum, &a), MURAL_EINVAL);
+    assert_int_equal(vm_action_set(ses, -1, act_sum, &a), MURAL_EINVAL);
+    assert_int_equal(vm_action_set(ses, T_ECHO + T_ECHOED, act_sum, &a), 0);
+    assert_int_equal(vm_action_set(ses, T_ECHO + 1 + T_ECHOED, act_remove, &a), 0);
+    assert_int_equal(vm_action_set(ses, T_ECHO + 3 + T_ECHOED, act_stop, &a), 0);
+    double t0 = clock_now();
+    assert_int_equal(vm_dispatch(ses, 0.2), MURAL_ETIMEDOUT);        /* nothing came */
+    assert_true(clock_now() - t0 < 5);
+    int tid;
+    spawn("echo", NULL, 1, &tid);
+    /* 5 summed, one without a handler (kept for vm_recv), the remover, 2 more for the removed
+     * handler (kept too), then the stopper. */
+    for (int i = 1; i <= 5; i++) send_i32(tid, T_ECHO, i);
+    send_i32(tid, T_ECHO + 2, 77);
+    send_i32(tid, T_ECHO + 1, 0);
+    send_i32(tid, T_ECHO, 1000);
+    send_i32(tid, T_ECHO, 2000);
+    send_i32(tid, T_ECHO + 3, 0);
+    assert_int_equal(vm_dispatch_loop(ses, 30), 42);
+    assert_int_equal(a.count, 5);
+    assert_int_equal(a.sum, 15);
+    assert_int_equal(a.removed, 1);
+    vm_msg *m;
+    int32_t x;
+    assert_int_equal(vm_recv(ses, tid, VM_ANY, 1, &m), 0);           /* no handler: still there */
+    assert_int_equal(m->tag, T_ECHO + 2 + T_ECHOED);
+    vm_msg_free(ses, m);
+    for (int k = 1; k <= 2; k++) {                                   /* after removal: still there */
+        assert_int_equal(vm_recv(ses, tid, T_ECHO + T_ECHOED, 1, &m), 0);
+        assert_int_equal(wire_get_i32(&m->rd, &x, NULL), 0);
+        assert_int_equal(x, 1000 * k);
+        vm_msg_free(ses, m);
+    }
+    /* The loop's deadline holds when nothing stops it. */
+    t0 = clock_now();
+    assert_int_equal(vm_dispatch_loop(ses, 0.3), MURAL_ETIMEDOUT);
+    assert_true(clock_now() - t0 >= 0.29 && clock_now() - t0 < 5);
+    vm_initsend(ses);
+    assert_int_equal(vm_send(ses, tid, T_QUIT), 0);
+    vm_exit(ses);
+    ses = NULL;
+}
+
 /* A failed assertion leaves its session open: end it so the next test can launch. */
 static int end_session(void **state)
 {
@@ -607,6 +685,7 @@ int main(int argc, char **argv)
         cmocka_unit_test_teardown(test_groups, end_session),
         cmocka_unit_test_teardown(test_notify_and_kill, end_session),
         cmocka_unit_test_teardown(test_spawn_from_task_and_errors, end_session),
+        cmocka_unit_test_teardown(test_actions, end_session),
     };
     return cmocka_run_group_tests_name("task", tests, start_daemon, stop_daemon);
 }
