@@ -33,6 +33,7 @@
 #define VM_DEATH_NOSTART  2
 #define VM_DEATH_HOST     3
 #define VM_MAX_ACTIONS    256         /* action ids 0..255 */
+#define VM_RECV_LIMIT     ((size_t)1 << 30)   /* default receive queue bound: 1 GiB */
 
 typedef struct vm vm;                 /* a session (opaque) */
 
@@ -121,6 +122,14 @@ int  vm_nrecv(vm *v, int src, int tag, vm_msg **out);
 /* 1 if a matching message is queued (after reading what has arrived), else 0; never blocks. */
 int  vm_probe(vm *v, int src, int tag);
 void vm_msg_free(vm *v, vm_msg *m);
+/* The receive queue's bound in payload bytes (0: VM_RECV_LIMIT).  While the queued messages
+ * reach it, no more is read from other tasks (their sends wait: TCP back-pressure), and a
+ * receive that finds nothing matching fails at once with MURAL_ELIMIT instead of waiting for
+ * what can no longer arrive (a task waiting on the launcher, src VM_LAUNCHER_TID, still
+ * waits).  The queue may pass the bound by one message per connection. */
+int  vm_set_recv_limit(vm *v, size_t bytes);
+/* Payload bytes of the messages queued now. */
+size_t vm_queued(const vm *v);
 /* Runs the poll loop for up to timeout seconds (launcher duties, reading ahead). */
 int  vm_serve(vm *v, double timeout);
 

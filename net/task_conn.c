@@ -23,6 +23,7 @@
 
 static void on_accept(ev_loop *l, int fd, void *ud, int mask);
 static void on_event(ev_loop *l, int fd, void *ud, int mask);
+static void set_reading(vm *v, int on);
 
 vm *vmc_create(void)
 {
@@ -31,6 +32,7 @@ vm *vmc_create(void)
     v->lfd = -1;
     v->launcher_conn = -1;
     v->auth_timer = -1;
+    v->qlimit = VM_RECV_LIMIT;
     wire_buf_init(&v->sbuf);
     if (!(v->loop = ev_create(64))) { mem_free(v); return NULL; }
     return v;
@@ -157,7 +159,45 @@ void vm_enqueue_msg(vm *v, uint32_t src, int32_t tag, uint8_t *data, size_t len,
     wire_reader_init(&m->rd, data, len);
     if (v->qtail) v->qtail->next = m; else v->qhead = m;
     v->qtail = m;
+    v->qbytes += len;
+    if (v->qbytes >= v->qlimit) set_reading(v, 0);   /* (also pauses connections added since) */
 }
+
+/* The receive queue's bound (doc/vm.md, "Receive queue"): while the queued payload bytes
+ * reach the limit, peer connections are not read, so TCP flow control holds the senders
+ * back.  Exempt: a task's connection to the launcher (the replies to its own requests travel
+ * there) and daemon connections (control frames only).  A frame already being read is
+ * finished, so the queue can pass the limit by one message per connection. */
+static int pausable(const vm *v, int ci)
+{
+    const vconn *c = &v->conns[ci];
+    return !c->closed && c->kind == CK_PEER && c->state == CS_READY &&
+           !(!v->launcher && ci == v->launcher_conn);
+}
+
+static void set_reading(vm *v, int on)
+{
+    for (int i = 0; i < v->nconn; i++) {
+        vconn *c = &v->conns[i];
+        if (!pausable(v, i) || c->paused == !on) continue;
+        c->paused = !on;
+        if (on) ev_add_file(v->loop, c->fd, EV_READABLE, on_event, v);
+        else ev_del_file(v->loop, c->fd, EV_READABLE);
+    }
+    v->rpaused = !on;
+}
+
+int vmc_queue_full(const vm *v) { return v->qbytes >= v->qlimit; }
+
+int vm_set_recv_limit(vm *v, size_t bytes)
+{
+    if (!v) return MURAL_EINVAL;
+    v->qlimit = bytes ? bytes : VM_RECV_LIMIT;
+    set_reading(v, v->qbytes < v->qlimit);
+    return 0;
+}
+
+size_t vm_queued(const vm *v) { return v ? v->qbytes : 0; }
 
 vm_msg *vmc_take(vm *v, vm_match_fn *match, const void *arg, int remove)
 {
@@ -168,6 +208,8 @@ vm_msg *vmc_take(vm *v, vm_match_fn *match, const void *arg, int remove)
             *pp = m->next;
             if (v->qtail == m) v->qtail = prev;
             m->next = NULL;
+            v->qbytes -= m->len;
+            if (v->rpaused && v->qbytes < v->qlimit) set_reading(v, 1);
         }
         return m;
     }
@@ -398,7 +440,7 @@ static void on_readable(vm *v, int ci)
 {
     for (int rounds = 0; rounds < 256; rounds++) {
         vconn *c = &v->conns[ci];
-        if (c->closed) return;
+        if (c->closed || c->paused) return;
         ssize_t r;
         if (c->nhdr < FRAME_HDR) r = read(c->fd, c->hdr + c->nhdr, FRAME_HDR - c->nhdr);
         else r = read(c->fd, c->pay + c->npay, c->h.len - c->npay);
@@ -535,6 +577,12 @@ int vm_reply_wait(vm *v, vreply *r, int ci, int reply_type, double timeout)
     int rc = 0;
     while (!r->got) {
         if (ci >= 0 && v->conns[ci].closed) { rc = MURAL_EPEER; break; }
+        /* A local reply (the launcher's own group call) waits on frames from the tasks,
+         * which are not read while the receive queue is full. */
+        if (ci < 0 && vmc_queue_full(v)) {
+            rc = vm_set_err(v, MURAL_ELIMIT, "receive queue full (%zu bytes)", v->qbytes);
+            break;
+        }
         double left = end - clock_now();
         if (timeout >= 0 && left <= 0) { rc = MURAL_ETIMEDOUT; break; }
         if ((rc = vmc_pump(v, timeout < 0 || left > 1 ? 1.0 : left)) != 0) break;

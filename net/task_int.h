@@ -42,6 +42,7 @@ typedef struct outitem {
 
 typedef struct vconn {
     int fd, kind, state, closed;
+    int paused;                   /* not read while the receive queue is full */
     double since;                 /* clock_now() when accepted (drop if never authenticated) */
     uint32_t peer;                /* tid (CK_PEER) or host index (CK_DAEMON) */
     uint8_t nonce[16];            /* acceptor: the challenge sent */
@@ -103,6 +104,8 @@ struct vm {
     vpeer *peers;
     int npeer, cpeer;
     vm_msg *qhead, *qtail;        /* received messages, arrival order */
+    size_t qbytes, qlimit;        /* their payload bytes; the bound (vm_set_recv_limit) */
+    int rpaused;                  /* peer connections are paused (qbytes >= qlimit) */
     vreply *replies;
     int32_t next_id;
     int launcher_conn;            /* tasks: conn index of the launcher, -1 if lost */
@@ -144,6 +147,8 @@ vpeer  *vm_peer(vm *v, uint32_t tid, int create);
 int     vm_peer_dead(vm *v, uint32_t tid);
 /* The first queued message match accepts (unlinked if remove), or NULL. */
 vm_msg *vmc_take(vm *v, vm_match_fn *match, const void *arg, int remove);
+/* 1 while the receive queue is at its bound (peer connections paused). */
+int     vmc_queue_full(const vm *v);
 void    vm_enqueue_msg(vm *v, uint32_t src, int32_t tag, uint8_t *data, size_t len, size_t cap);
 uint8_t *vm_buf_get(vm *v, size_t len, size_t *cap);
 void    vm_buf_put(vm *v, uint8_t *p, size_t cap);

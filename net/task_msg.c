@@ -226,6 +226,9 @@ int vm_wait_msg(vm *v, vm_match_fn *match, const void *arg, int src, double time
             return vm_set_err(v, MURAL_EPEER, "task t%x died", (unsigned)src);
         if (src == VM_ANY && !v->launcher && v->launcher_conn < 0)
             return vm_set_err(v, MURAL_EPEER, "the session ended");
+        if (vmc_queue_full(v) && (v->launcher || src != VM_LAUNCHER_TID))
+            return vm_set_err(v, MURAL_ELIMIT, "receive queue full: %zu bytes of messages "
+                              "nobody has received (limit %zu)", vm_queued(v), v->qlimit);
         double left = end - clock_now();
         if (timeout >= 0 && left <= 0)
             return timeout == 0 ? MURAL_EAGAIN : vm_set_err(v, MURAL_ETIMEDOUT, "receive timed out");

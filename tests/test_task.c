@@ -33,6 +33,10 @@
 #define T_RING  5
 #define T_BC    6
 #define T_NOTE  7
+#define T_DATA  8
+#define T_NEVER 9
+#define STREAM_MSG   ((size_t)384 << 10)   /* the streamer's message size */
+#define STREAM_COUNT 256                   /* 96 MiB in all */
 #define T_ECHOED 100     /* echo replies carry tag + T_ECHOED */
 
 static char work[64], hostfile[128], secret[128];
@@ -159,6 +163,23 @@ static int role_spawner(void)
     return report(v == 99 && who == kid, kind * 100 + code) ? 9 : 0;
 }
 
+/* Streams STREAM_COUNT messages of STREAM_MSG bytes to its parent as fast as it can: each
+ * carries its number and a pattern derived from it.  Reports the seconds it took. */
+static int role_streamer(void)
+{
+    uint8_t *buf = mem_alloc(STREAM_MSG);
+    if (!buf) return 2;
+    double t0 = clock_now();
+    for (int i = 0; i < STREAM_COUNT; i++) {
+        memset(buf, (uint8_t)(i * 7 + 1), STREAM_MSG);
+        wire_buf *s = vm_initsend(ses);
+        wire_put_i32(s, i);
+        if (vm_sendv(ses, vm_parent(ses), T_DATA, buf, STREAM_MSG)) { mem_free(buf); return 3; }
+    }
+    mem_free(buf);
+    return report((int)((clock_now() - t0) * 1000), 0) ? 4 : 0;
+}
+
 static int run_role(int argc, char **argv)
 {
     mural_error e = { 0, "" };
@@ -167,6 +188,7 @@ static int run_role(int argc, char **argv)
     int rc = !strcmp(role, "echo") ? role_echo() : !strcmp(role, "ring") ? role_ring()
            : !strcmp(role, "group") ? role_group(argc > 2 ? atoi(argv[2]) : 0)
            : !strcmp(role, "exitcode") ? role_exitcode() : !strcmp(role, "spawner") ? role_spawner()
+           : !strcmp(role, "streamer") ? role_streamer()
            : 11;
     if (rc && strcmp(role, "exitcode")) fprintf(stderr, "role %s: %d (%s)\n", role, rc, vm_error(ses));
     vm_exit(ses);
@@ -665,6 +687,73 @@ static void test_actions(void **state)
     ses = NULL;
 }
 
+/* This process's resident set in KiB (from /proc/self/status), or -1. */
+static long rss_kib(void)
+{
+    FILE *f = fopen("/proc/self/status", "r");
+    char line[128];
+    long kib = -1;
+    while (f && fgets(line, sizeof line, f))
+        if (!strncmp(line, "VmRSS:", 6)) kib = atol(line + 6);
+    if (f) fclose(f);
+    return kib;
+}
+
+/* A peer streams 96 MiB while the launcher keeps running its loop without receiving: with a
+ * 1 MiB bound the queue stops at the bound plus one message, the resident set stays flat,
+ * a receive for something else fails at once with MURAL_ELIMIT, and once the launcher
+ * consumes, every message arrives complete and in order. */
+static void test_recv_queue_bound(void **state)
+{
+    (void)state;
+    launch();
+    const size_t limit = (size_t)1 << 20;
+    assert_int_equal(vm_set_recv_limit(ses, limit), 0);
+    long rss0 = rss_kib();
+    assert_true(rss0 > 0);
+    int tid;
+    spawn("streamer", NULL, 1, &tid);
+    size_t most = 0;
+    long rss_most = rss0;
+    double t0 = clock_now();
+    while (clock_now() - t0 < 1.5) {                    /* "sleeps" in the loop: reads ahead */
+        assert_int_equal(vm_serve(ses, 0.05), 0);
+        if (vm_queued(ses) > most) most = vm_queued(ses);
+        long r = rss_kib();
+        if (r > rss_most) rss_most = r;
+    }
+    fprintf(stderr, "queue bound: at most %zu bytes queued (limit %zu), resident set +%ld KiB "
+                    "while 96 MiB were offered\n", most, limit, rss_most - rss0);
+    assert_true(most >= limit);                         /* it did fill */
+    assert_true(most <= limit + STREAM_MSG + 64);       /* and stopped there */
+    assert_true(rss_most - rss0 < 24 * 1024);
+    vm_msg *m;
+    t0 = clock_now();
+    assert_int_equal(vm_recv(ses, VM_ANY, T_NEVER, 10, &m), MURAL_ELIMIT);
+    assert_true(clock_now() - t0 < 1);
+    assert_non_null(strstr(vm_error(ses), "receive queue full"));
+    assert_int_equal(vm_joingroup(ses, "g"), 0);    /* answered locally: needs no task's frame */
+    for (int i = 0; i < STREAM_COUNT; i++) {
+        assert_int_equal(vm_recv(ses, tid, T_DATA, 30, &m), 0);
+        int32_t k = -1;
+        assert_int_equal(wire_get_i32(&m->rd, &k, NULL), 0);
+        assert_int_equal(k, i);
+        assert_int_equal(wire_remaining(&m->rd), STREAM_MSG);
+        const uint8_t *p = m->rd.p + m->rd.pos;
+        assert_int_equal(p[0], (uint8_t)(i * 7 + 1));
+        assert_int_equal(p[STREAM_MSG - 1], (uint8_t)(i * 7 + 1));
+        vm_msg_free(ses, m);
+        assert_true(vm_queued(ses) <= limit + STREAM_MSG + 64);
+    }
+    int32_t ms, zero;
+    done_from(tid, &ms, &zero);
+    assert_true(ms >= 1000);                            /* the sender was held back */
+    assert_int_equal(vm_queued(ses), 0);
+    assert_int_equal(vm_gsize(ses, "g"), 1);            /* and all works again */
+    vm_exit(ses);
+    ses = NULL;
+}
+
 /* A failed assertion leaves its session open: end it so the next test can launch. */
 static int end_session(void **state)
 {
@@ -686,6 +775,7 @@ int main(int argc, char **argv)
         cmocka_unit_test_teardown(test_notify_and_kill, end_session),
         cmocka_unit_test_teardown(test_spawn_from_task_and_errors, end_session),
         cmocka_unit_test_teardown(test_actions, end_session),
+        cmocka_unit_test_teardown(test_recv_queue_bound, end_session),
     };
     return cmocka_run_group_tests_name("task", tests, start_daemon, stop_daemon);
 }
