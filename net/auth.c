@@ -1,5 +1,6 @@
-/* Handshakes.  The MACs bind both nonces and a direction label, so neither a replayed nor a
- * reflected transcript verifies (doc/protocol.md explains the argument). */
+/* Handshakes and the keys they yield.  The MACs bind both nonces and a direction label, so
+ * neither a replayed nor a reflected transcript verifies (doc/protocol.md explains the
+ * argument); the keys are derived on both ends (net/seal.h) and never sent. */
 #include "net/auth.h"
 
 #include <errno.h>
@@ -13,6 +14,7 @@
 #include "net/frame.h"
 #include "net/hmac.h"
 #include "net/link.h"
+#include "net/seal.h"
 #include "net/wire.h"
 
 int auth_load_secret(const char *path, uint8_t *buf, size_t cap, size_t *len, mural_error *e)
@@ -80,18 +82,63 @@ static void mac2(const uint8_t *key, size_t kl, const char *label, const uint8_t
     hmac_final(&c, out);
 }
 
-void auth_peer_mac(const uint8_t *key, size_t klen, const uint8_t nonce[AUTH_PEER_NONCE],
-                   uint32_t c, uint32_t a, uint8_t out[32])
+/* The control key of a launcher-daemon connection: both handshake nonces and the secret. */
+static void control_key(const uint8_t *key, size_t klen, const uint8_t nc[AUTH_NONCE],
+                        const uint8_t ns[AUTH_NONCE], uint8_t out[SEAL_KEY])
 {
-    uint8_t ids[8];
-    wire_be32_store(ids, c);
-    wire_be32_store(ids + 4, a);
+    uint8_t salt[2 * AUTH_NONCE];
+    memcpy(salt, nc, AUTH_NONCE);
+    memcpy(salt + AUTH_NONCE, ns, AUTH_NONCE);
+    seal_kdf(key, klen, salt, sizeof salt, "mural-control", NULL, 0, out);
+}
+
+void auth_session_root(const uint8_t *secret, size_t slen, const uint8_t nonce[AUTH_SESSION_NONCE],
+                       uint8_t root[SEAL_KEY])
+{
+    seal_kdf(secret, slen, nonce, AUTH_SESSION_NONCE, "mural-session-root", NULL, 0, root);
+}
+
+void auth_task_keys(const uint8_t root[SEAL_KEY], uint32_t tid, uint8_t peer[SEAL_KEY],
+                    uint8_t own[SEAL_KEY])
+{
+    uint8_t t[4];
+    wire_be32_store(t, tid);
+    if (peer) seal_kdf(root, SEAL_KEY, NULL, 0, "mural-session-peers", NULL, 0, peer);
+    if (own) seal_kdf(root, SEAL_KEY, NULL, 0, "mural-task", t, sizeof t, own);
+}
+
+static void peer_ctx(uint8_t *ctx, const uint8_t na[AUTH_PEER_NONCE],
+                     const uint8_t nc[AUTH_PEER_NONCE], uint32_t c, uint32_t a)
+{
+    memcpy(ctx, na, AUTH_PEER_NONCE);
+    memcpy(ctx + AUTH_PEER_NONCE, nc, AUTH_PEER_NONCE);
+    wire_be32_store(ctx + 2 * AUTH_PEER_NONCE, c);
+    wire_be32_store(ctx + 2 * AUTH_PEER_NONCE + 4, a);
+}
+
+void auth_peer_proof(const uint8_t *key, size_t klen, int acceptor,
+                     const uint8_t na[AUTH_PEER_NONCE], const uint8_t nc[AUTH_PEER_NONCE],
+                     uint32_t c, uint32_t a, const char *ip, uint32_t port, uint8_t out[32])
+{
+    uint8_t ctx[2 * AUTH_PEER_NONCE + 12];
+    peer_ctx(ctx, na, nc, c, a);
+    wire_be32_store(ctx + 2 * AUTH_PEER_NONCE + 8, port);
+    const char *label = acceptor ? "mural-peer-acceptor" : "mural-peer-connector";
     hmac_ctx h;
     hmac_init(&h, key, klen);
-    hmac_update(&h, "mural-peer", 10);
-    hmac_update(&h, nonce, AUTH_PEER_NONCE);
-    hmac_update(&h, ids, 8);
+    hmac_update(&h, label, strlen(label) + 1);
+    hmac_update(&h, ctx, sizeof ctx);
+    hmac_update(&h, ip, strlen(ip));
     hmac_final(&h, out);
+}
+
+void auth_peer_key(const uint8_t *key, size_t klen, const uint8_t na[AUTH_PEER_NONCE],
+                   const uint8_t nc[AUTH_PEER_NONCE], uint32_t c, uint32_t a,
+                   uint8_t out[SEAL_KEY])
+{
+    uint8_t ctx[2 * AUTH_PEER_NONCE + 8];
+    peer_ctx(ctx, na, nc, c, a);
+    seal_kdf(key, klen, NULL, 0, "mural-peer-connection", ctx, sizeof ctx, out);
 }
 
 static void copy_name(wire_reader *r, char *dst, size_t cap)
@@ -101,7 +148,7 @@ static void copy_name(wire_reader *r, char *dst, size_t cap)
 }
 
 int auth_client(int fd, const uint8_t *key, size_t klen, const char *name, double timeout,
-                char *server, size_t cap, mural_error *e)
+                char *server, size_t cap, uint8_t conn_key[SEAL_KEY], mural_error *e)
 {
     uint8_t nc[AUTH_NONCE], buf[FRAME_MAX_AUTH], mac[32];
     int rc = auth_random(nc, sizeof nc, e);
@@ -127,6 +174,8 @@ int auth_client(int fd, const uint8_t *key, size_t klen, const char *name, doubl
     if (h.type != FRAME_CHALLENGE || h.len != 2 * AUTH_NONCE)
         return err_set(e, MURAL_EPROTO, "handshake: expected CHALLENGE, got %s",
                        frame_type_name(h.type));
+    uint8_t nonce_s[AUTH_NONCE];
+    memcpy(nonce_s, buf, AUTH_NONCE);
     mac2(key, klen, "mural-server", nc, buf, mac);
     if (!hmac_equal(mac, buf + AUTH_NONCE, 32))
         return err_set(e, MURAL_EAUTH, "daemon does not know the cluster secret");
@@ -144,6 +193,9 @@ int auth_client(int fd, const uint8_t *key, size_t klen, const char *name, doubl
         return err_set(e, MURAL_EPROTO, "handshake: expected WELCOME, got %s",
                        frame_type_name(h.type));
     copy_name(&r, server, cap);
+    uint8_t ns[AUTH_NONCE];
+    memcpy(ns, nonce_s, AUTH_NONCE);
+    if (conn_key) control_key(key, klen, nc, ns, conn_key);
     return 0;
 }
 
@@ -158,7 +210,7 @@ static int refuse(int fd, const char *why, int code, mural_error *e)
 }
 
 int auth_server(int fd, const uint8_t *key, size_t klen, const char *name, double timeout,
-                char *client, size_t cap, mural_error *e)
+                char *client, size_t cap, uint8_t conn_key[SEAL_KEY], mural_error *e)
 {
     uint8_t buf[FRAME_MAX_AUTH], ns[AUTH_NONCE], nc[AUTH_NONCE], out[2 * AUTH_NONCE];
     frame_hdr h;
@@ -189,6 +241,7 @@ int auth_server(int fd, const uint8_t *key, size_t klen, const char *name, doubl
     wire_put_str(&b, name ? name : "");
     rc = b.err ? b.err : link_send(fd, FRAME_WELCOME, 0, 0, 0, b.data, b.len, LEFT(), e);
     wire_buf_fini(&b);
+    if (!rc && conn_key) control_key(key, klen, nc, ns, conn_key);
     return rc;
 #undef LEFT
 }

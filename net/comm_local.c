@@ -170,6 +170,17 @@ static int local_alive(comm *c, int rank)
 static const comm_ops local_ops = { "local", local_send, local_recv, local_destroy,
                                     local_alive };
 
+/* Frees the world's arrays and the world itself; returns rc (for the error paths). */
+static int free_world(comm_local_world *w, int rc)
+{
+    mem_free(w->told);
+    mem_free(w->dead);
+    mem_free(w->q);
+    mem_free(w->comms);
+    mem_free(w);
+    return rc;
+}
+
 int comm_local_create(int size, double timeout, comm_local_world **out)
 {
     *out = NULL;
@@ -181,14 +192,7 @@ int comm_local_create(int size, double timeout, comm_local_world **out)
     w->told = mem_calloc((size_t)size * (size_t)size, 1);
     w->q = mem_calloc((size_t)size * (size_t)size, sizeof *w->q);
     w->comms = mem_calloc((size_t)size, sizeof *w->comms);
-    if (!w->dead || !w->told || !w->q || !w->comms) {
-        mem_free(w->told);
-        mem_free(w->dead);
-        mem_free(w->q);
-        mem_free(w->comms);
-        mem_free(w);
-        return MURAL_ENOMEM;
-    }
+    if (!w->dead || !w->told || !w->q || !w->comms) return free_world(w, MURAL_ENOMEM);
     pthread_condattr_t ca;
     int ok = pthread_condattr_init(&ca) == 0;
     if (ok) {
@@ -200,14 +204,7 @@ int comm_local_create(int size, double timeout, comm_local_world **out)
         pthread_cond_destroy(&w->cv);
         ok = 0;
     }
-    if (!ok) {
-        mem_free(w->told);
-        mem_free(w->dead);
-        mem_free(w->q);
-        mem_free(w->comms);
-        mem_free(w);
-        return MURAL_ESYS;
-    }
+    if (!ok) return free_world(w, MURAL_ESYS);
     for (int r = 0; r < size; r++) {
         w->comms[r].base.ops = &local_ops;
         w->comms[r].base.rank = r;
@@ -230,11 +227,7 @@ void comm_local_destroy(comm_local_world *w)
         }
     pthread_mutex_destroy(&w->mu);
     pthread_cond_destroy(&w->cv);
-    mem_free(w->told);
-    mem_free(w->dead);
-    mem_free(w->q);
-    mem_free(w->comms);
-    mem_free(w);
+    free_world(w, 0);
 }
 
 comm *comm_local_get(comm_local_world *w, int rank)

@@ -155,7 +155,7 @@ static void tend(kids *ks, const struct pollfd *pf, int npf, int max, double dea
             evict(&ks->k[i], "handshake deadline");
 }
 
-static void refuse_busy(int fd)
+void daemon_refuse_busy(int fd)
 {
     wire_buf b;
     wire_buf_init(&b);
@@ -221,7 +221,7 @@ int daemon_run(const daemon_cfg *cfg, int lfd, mural_error *e)
         reap(&ks);
         if (count(&ks, KID_SESSION, NULL) >= max) {
             log_warn("refusing %s: %d sessions already", peer, max);
-            refuse_busy(fd);
+            daemon_refuse_busy(fd);
             continue;
         }
         char addr[64];

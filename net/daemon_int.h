@@ -7,6 +7,7 @@
 #include "net/daemon.h"
 #include "net/ev.h"
 #include "net/frame.h"
+#include "net/seal.h"
 #include "net/wire.h"
 
 #define DTASK_KEEP_MAX  4                  /* descriptors a task inherits besides 0, 1, 2 */
@@ -30,10 +31,14 @@ typedef struct dsess {
     frame_hdr h;
     uint8_t *pay;
     size_t npay;
+    uint8_t mac[SEAL_MAC];          /* the incoming frame's MAC trailer */
+    size_t nmac;
+    seal sl;                        /* every frame after the handshake is sealed (net/seal.h) */
     wire_buf out;                   /* frames waiting to go to the launcher */
     size_t out_off;
     dtask *tasks;
     int ntasks, cap, live, spawned;
+    uint8_t root[SEAL_KEY];         /* the session root while a SPAWN is served (child_keep) */
     pid_t anchor;                   /* leader of the tasks' process group, 0 if none */
     int anchor_fd;                  /* its pipe: EOF tells it the handler is gone */
     int paused;                     /* pipes not polled (output backlog) */
@@ -44,6 +49,8 @@ typedef struct dsess {
  * after the handshake the handler asks there for a session slot, and closes it when the
  * session is over (daemon.c). */
 int  dsess_run(const daemon_cfg *cfg, int fd, int ctl);
+/* Sends REFUSE "too many sessions" (plain: before a session exists) and closes fd. */
+void daemon_refuse_busy(int fd);
 /* Queues one frame for the launcher. */
 int  dsess_queue(dsess *s, int type, int32_t tag, uint32_t src, const void *p, size_t n);
 /* Handles a SPAWN request payload; queues the SPAWNED reply. */

@@ -1,7 +1,9 @@
 /* One session, inside its forked handler: the handshake (blocking, bounded by the handshake
  * timeout), then an event loop over the launcher's socket and the tasks' output pipes.
  * Frames from the launcher are parsed incrementally and validated before their payload is
- * read; anything malformed ends the session (TCP has no way to resynchronise).  Output to the
+ * read, and each must carry the MAC of its place in the session's sequence (net/seal.h), as
+ * every frame sent back does; anything malformed or forged ends the session (TCP has no way
+ * to resynchronise).  Output to the
  * launcher is queued and flushed when the socket is writable, so a slow launcher never blocks
  * the handler; above DSESS_OUT_HIGH the task pipes stop being read and the tasks block. */
 #include "net/daemon_int.h"
@@ -27,9 +29,13 @@ int dsess_queue(dsess *s, int type, int32_t tag, uint32_t src, const void *p, si
     uint8_t b[FRAME_HDR];
     if (n > frame_max_len(type)) return MURAL_ERANGE;
     frame_make(&h, type, tag, src, 0, (uint32_t)n);
+    h.flags = seal_flags(type, n);
     frame_encode(&h, b);
+    uint8_t mac[SEAL_MAC];
+    seal_mac(&s->sl.tx, b, p, n, NULL, 0, mac);
     wire_put_raw(&s->out, b, FRAME_HDR);
-    return wire_put_raw(&s->out, p, n);
+    wire_put_raw(&s->out, p, n);
+    return wire_put_raw(&s->out, mac, SEAL_MAC);
 }
 
 static void flush(dsess *s)
@@ -78,7 +84,8 @@ static void on_sock_read(ev_loop *l, int fd, void *ud, int mask)
     for (int rounds = 0; rounds < 64 && !s->ending; rounds++) {
         ssize_t r;
         if (s->nhdr < FRAME_HDR) r = read(fd, s->hdr + s->nhdr, FRAME_HDR - s->nhdr);
-        else r = read(fd, s->pay + s->npay, s->h.len - s->npay);
+        else if (s->npay < s->h.len) r = read(fd, s->pay + s->npay, s->h.len - s->npay);
+        else r = read(fd, s->mac + s->nmac, SEAL_MAC - s->nmac);
         if (r == 0) { s->ending = MURAL_ECLOSED; return; }
         if (r < 0) {
             if (errno == EINTR) continue;
@@ -91,18 +98,29 @@ static void on_sock_read(ev_loop *l, int fd, void *ud, int mask)
             mural_error e = { 0 };
             int rc = frame_decode(s->hdr, &s->h, &e);
             if (rc == 0 && s->h.len > FRAME_MAX_CTL) rc = err_set(&e, MURAL_ERANGE, "oversize");
+            if (rc == 0 && !seal_flags_ok(&s->h)) rc = err_set(&e, MURAL_EAUTH, "unsealed frame");
             if (rc) {
                 log_warn("session: bad frame from launcher: %s", err_text(&e, rc));
                 s->ending = rc;
                 return;
             }
-            s->npay = 0;
+            s->npay = s->nmac = 0;
             s->pay = mem_alloc(s->h.len);
             if (!s->pay) { s->ending = MURAL_ENOMEM; return; }
-        } else {
+            continue;
+        } else if (s->npay < s->h.len) {
             s->npay += (size_t)r;
+            continue;
+        } else {
+            s->nmac += (size_t)r;
         }
-        if (s->npay == s->h.len) {
+        if (s->nmac == SEAL_MAC) {
+            if (!seal_check(&s->sl.rx, s->hdr, s->pay, s->h.len, s->mac)) {
+                log_warn("session: %s frame with a wrong MAC, ending session",
+                         frame_type_name(s->h.type));
+                s->ending = MURAL_EAUTH;
+                return;
+            }
             dispatch(s);
             mem_free(s->pay);
             s->pay = NULL;
@@ -148,8 +166,9 @@ int dsess_run(const daemon_cfg *cfg, int fd, int ctl)
     mural_error e = { 0 };
     char client[128] = "";
     sock_set_nonblock(fd, 0);
+    uint8_t ckey[SEAL_KEY];
     int rc = auth_server(fd, cfg->secret, cfg->secret_len, cfg->name, cfg->handshake_timeout,
-                         client, sizeof client, &e);
+                         client, sizeof client, ckey, &e);
     if (rc) {
         log_warn("handshake failed: %s", err_text(&e, rc));
         close(fd);
@@ -162,12 +181,7 @@ int dsess_run(const daemon_cfg *cfg, int fd, int ctl)
             close(ctl);
             log_warn("client %s authenticated but %s", client,
                      slot == 0 ? "the sessions are full" : "the daemon did not answer");
-            wire_buf b;
-            wire_buf_init(&b);
-            wire_put_str(&b, "too many sessions");
-            if (!b.err) link_send(fd, FRAME_REFUSE, 0, 0, 0, b.data, b.len, 0.5, NULL);
-            wire_buf_fini(&b);
-            close(fd);
+            daemon_refuse_busy(fd);
             return MURAL_ELIMIT;
         }
     }
@@ -177,6 +191,8 @@ int dsess_run(const daemon_cfg *cfg, int fd, int ctl)
     s.anchor_fd = -1;
     s.cfg = cfg;
     s.fd = fd;
+    seal_start(&s.sl, ckey, 0);
+    memset(ckey, 0, sizeof ckey);
     wire_buf_init(&s.out);
     s.ev = ev_create(4096);
     if (!s.ev) { close(fd); if (ctl >= 0) close(ctl); return MURAL_ENOMEM; }

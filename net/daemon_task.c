@@ -11,7 +11,11 @@
  * the next spawn makes a new one.  Exec failures come back through a close-on-exec pipe
  * (nothing read means exec succeeded).  A task starts with exactly descriptors 0 (/dev/null),
  * 1 and 2 (pipes to the handler) and those child_keep() names; everything the daemon had
- * open, inherited ones included, is closed in the child before exec. */
+ * open, inherited ones included, is closed in the child before exec.
+ *
+ * Keys: a task's keys (the session's peer key and its own, net/auth.h) are derived here from
+ * the cluster secret and the SPAWN's session nonce and handed to the task through a pipe it
+ * inherits as descriptor 3 (MURAL_KEYFD=3), never through argv or the environment. */
 #include "net/daemon_int.h"
 
 #include <dirent.h>
@@ -26,6 +30,7 @@
 
 #include "core/log.h"
 #include "core/mem.h"
+#include "net/auth.h"
 #include "net/sock.h"
 
 extern char **environ;
@@ -99,7 +104,7 @@ static char **make_env(char **extra, int nextra, uint32_t tid)
 {
     int n = 0;
     while (environ[n]) n++;
-    char **env = mem_calloc((size_t)(n + nextra + 2), sizeof *env);
+    char **env = mem_calloc((size_t)(n + nextra + 3), sizeof *env);
     static char tidvar[32];
     if (!env) return NULL;
     int k = 0;
@@ -108,6 +113,7 @@ static char **make_env(char **extra, int nextra, uint32_t tid)
     for (int i = 0; i < nextra; i++) env[k++] = extra[i];
     snprintf(tidvar, sizeof tidvar, "MURAL_TID=%lu", (unsigned long)tid);
     env[k++] = tidvar;
+    env[k++] = (char *)"MURAL_KEYFD=3";   /* child_keep's first descriptor */
     env[k] = NULL;
     return env;
 }
@@ -140,11 +146,23 @@ void dtask_close_from(int lowfd)
 }
 
 /* Descriptors the task keeps besides 0, 1, 2: they become 3, 4, ... in the task, in this
- * order (at most DTASK_KEEP_MAX).  None today; a task's key pipe belongs here. */
+ * order (at most DTASK_KEEP_MAX); start() closes them in the handler after the fork.  One: a
+ * close-on-exec pipe holding task tid's two keys (peer, own), from the root of the SPAWN
+ * being served.  Returns how many, or a negative code. */
 static int child_keep(dsess *s, uint32_t tid, int *keep)
 {
-    (void)s; (void)tid; (void)keep;
-    return 0;
+    int kp[2];
+    uint8_t keys[2 * SEAL_KEY];
+    if (pipe(kp) < 0) return MURAL_ESYS;
+    sock_set_cloexec(kp[0]);
+    sock_set_cloexec(kp[1]);
+    auth_task_keys(s->root, tid, keys, keys + SEAL_KEY);
+    ssize_t w = write(kp[1], keys, sizeof keys);   /* fits in any pipe buffer */
+    memset(keys, 0, sizeof keys);
+    close(kp[1]);
+    if (w != (ssize_t)sizeof keys) { close(kp[0]); return MURAL_ESYS; }
+    keep[0] = kp[0];
+    return 1;
 }
 
 /* The group's anchor: leads the session's process group until it is killed or the handler
@@ -175,6 +193,11 @@ static int anchor_start(dsess *s)
     return 0;
 }
 
+static void close_keep(const int *keep, int n)
+{
+    for (int i = 0; i < n; i++) close(keep[i]);
+}
+
 /* Forks and execs one task; returns its pid or a negative code. */
 static long start(dsess *s, const char *path, char **argv, char **env, uint32_t tid)
 {
@@ -192,11 +215,14 @@ static long start(dsess *s, const char *path, char **argv, char **env, uint32_t 
     pid_t pg = s->anchor;
     int keep[DTASK_KEEP_MAX];
     int nkeep = child_keep(s, tid, keep);
-    if (nkeep < 0 || nkeep > DTASK_KEEP_MAX) return MURAL_EINVAL;
+    if (nkeep < 0 || nkeep > DTASK_KEEP_MAX) return nkeep < 0 ? nkeep : MURAL_EINVAL;
     int out[2], err[2], ex[2];
-    if (pipe(out) < 0) return MURAL_ESYS;
-    if (pipe(err) < 0) { close(out[0]); close(out[1]); return MURAL_ESYS; }
-    if (pipe(ex) < 0) { close(out[0]); close(out[1]); close(err[0]); close(err[1]); return MURAL_ESYS; }
+    if (pipe(out) < 0) { close_keep(keep, nkeep); return MURAL_ESYS; }
+    if (pipe(err) < 0) { close(out[0]); close(out[1]); close_keep(keep, nkeep); return MURAL_ESYS; }
+    if (pipe(ex) < 0) {
+        close(out[0]); close(out[1]); close(err[0]); close(err[1]); close_keep(keep, nkeep);
+        return MURAL_ESYS;
+    }
     sock_set_cloexec(out[0]); sock_set_cloexec(err[0]); sock_set_cloexec(ex[0]); sock_set_cloexec(ex[1]);
     pid_t pid = fork();
     if (pid == 0) {
@@ -223,6 +249,7 @@ static long start(dsess *s, const char *path, char **argv, char **env, uint32_t 
         _exit(127);
     }
     close(out[1]); close(err[1]); close(ex[1]);
+    close_keep(keep, nkeep);
     if (pid < 0) {
         close(out[0]); close(err[0]); close(ex[0]);
         return MURAL_ESYS;
@@ -278,9 +305,14 @@ void dtask_spawn(dsess *s, int32_t tag, const uint8_t *p, size_t n)
     for (uint32_t i = 0; !rc && i < nenv; i++) {
         char tmp[1024];
         rc = wire_get_str(&r, tmp, sizeof tmp, NULL);
-        if (!rc && (strncmp(tmp, "MURAL_", 6) != 0 || !strchr(tmp, '='))) rc = MURAL_EFORMAT;
+        if (!rc && (strncmp(tmp, "MURAL_", 6) != 0 || !strchr(tmp, '=') ||
+                    !strncmp(tmp, "MURAL_KEY", 9) || !strncmp(tmp, "MURAL_TID=", 10)))
+            rc = MURAL_EFORMAT;   /* keys never come by the environment; tids are ours */
         if (!rc && !(envx[i] = mem_strdup(tmp))) rc = MURAL_ENOMEM;
     }
+    uint8_t nonce[AUTH_SESSION_NONCE];
+    if (!rc) rc = wire_get_raw(&r, nonce, sizeof nonce, NULL);
+    if (!rc) auth_session_root(s->cfg->secret, s->cfg->secret_len, nonce, s->root);
     int parsed = rc == 0;
     char path[4096];
     mural_error e = { 0 };
@@ -308,6 +340,7 @@ void dtask_spawn(dsess *s, int32_t tag, const uint8_t *p, size_t n)
     wire_buf_fini(&b);
     for (int i = 1; i <= DAEMON_MAX_ARGS; i++) mem_free(argv[i]);
     for (int i = 0; i < 32; i++) mem_free(envx[i]);
+    memset(s->root, 0, sizeof s->root);   /* held only while this SPAWN is served */
 }
 
 void dtask_kill(dsess *s, const uint8_t *p, size_t n)

@@ -16,6 +16,7 @@ static const struct { int type; const char *name; uint32_t max; } types[] = {
     { FRAME_LOOKUP, "LOOKUP", FRAME_MAX_CTL },    { FRAME_ADDR, "ADDR", FRAME_MAX_CTL },
     { FRAME_DEAD, "DEAD", FRAME_MAX_CTL },        { FRAME_NOTIFY, "NOTIFY", FRAME_MAX_CTL },
     { FRAME_GROUP, "GROUP", FRAME_MAX_CTL },      { FRAME_GREPLY, "GREPLY", FRAME_MAX_CTL },
+    { FRAME_PACK, "PACK", FRAME_MAX_AUTH },
 };
 
 static int find(int type)
@@ -79,8 +80,9 @@ int frame_decode(const uint8_t in[FRAME_HDR], frame_hdr *h, mural_error *e)
     h->len = wire_be32_load(in + 20);
     uint32_t max = frame_max_len(h->type);
     if (max == 0) return err_set(e, MURAL_EFORMAT, "frame: unknown type %u", h->type);
-    if (h->flags != 0)
-        return err_set(e, MURAL_EFORMAT, "frame: flags 0x%04x, expected 0", h->flags);
+    if ((h->flags & ~(FRAME_F_SEALED | FRAME_F_HDRONLY)) ||
+        ((h->flags & FRAME_F_HDRONLY) && !(h->flags & FRAME_F_SEALED)))
+        return err_set(e, MURAL_EFORMAT, "frame: flags 0x%04x unknown", h->flags);
     if (h->len > max)
         return err_set(e, MURAL_ERANGE, "frame: %s payload of %u bytes exceeds limit %u",
                        frame_type_name(h->type), (unsigned)h->len, (unsigned)max);

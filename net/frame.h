@@ -4,7 +4,7 @@
  *        0    4 magic    0x4D55524C ("MURL")
  *        4    1 version  FRAME_VERSION
  *        5    1 type     FRAME_* below
- *        6    2 flags    must be 0 in version 1
+ *        6    2 flags    FRAME_F_* below (others must be 0)
  *        8    4 tag      signed message tag (messages) or request id (control)
  *       12    4 src      sender task id (0 = daemon / not a task)
  *       16    4 dst      receiver task id
@@ -21,11 +21,13 @@
 #include "core/err.h"
 
 #define FRAME_MAGIC       0x4D55524Cu
-#define FRAME_VERSION     1
+#define FRAME_VERSION     2   /* 2: sealed frames, mutual peer authentication */
 #define FRAME_HDR         24                      /* header bytes */
 #define FRAME_MAX_MSG     ((uint32_t)256 << 20)   /* largest message payload: 256 MiB */
 #define FRAME_MAX_CTL     ((uint32_t)64 << 10)    /* largest control payload: 64 KiB */
 #define FRAME_MAX_AUTH    ((uint32_t)512)         /* largest handshake payload */
+#define FRAME_F_SEALED    0x0001  /* a SEAL_MAC-byte MAC follows the payload (net/seal.h) */
+#define FRAME_F_HDRONLY   0x0002  /* with SEALED: the MAC covers the header, not the payload */
 
 enum {
     /* handshake between launcher and daemon (doc/protocol.md, "Handshake") */
@@ -35,7 +37,7 @@ enum {
     FRAME_BYE = 21, FRAME_HALT = 22,
     /* task <-> task and task <-> launcher */
     FRAME_PCHAL = 32, FRAME_PAUTH = 33, FRAME_MSG = 34, FRAME_LOOKUP = 35, FRAME_ADDR = 36,
-    FRAME_DEAD = 37, FRAME_NOTIFY = 38, FRAME_GROUP = 39, FRAME_GREPLY = 40
+    FRAME_DEAD = 37, FRAME_NOTIFY = 38, FRAME_GROUP = 39, FRAME_GREPLY = 40, FRAME_PACK = 41
 };
 
 typedef struct frame_hdr {
@@ -56,7 +58,7 @@ void frame_make(frame_hdr *h, int type, int32_t tag, uint32_t src, uint32_t dst,
 /* Writes h as FRAME_HDR bytes into out. */
 void frame_encode(const frame_hdr *h, uint8_t out[FRAME_HDR]);
 /* Parses and validates FRAME_HDR bytes: MURAL_EPROTO for a wrong magic or version,
- * MURAL_EFORMAT for an unknown type or non-zero flags, MURAL_ERANGE when len exceeds
+ * MURAL_EFORMAT for an unknown type or unknown flags (HDRONLY without SEALED included), MURAL_ERANGE when len exceeds
  * frame_max_len(type).  On error *h is unspecified; detail in e (may be NULL). */
 int frame_decode(const uint8_t in[FRAME_HDR], frame_hdr *h, mural_error *e);
 

@@ -81,6 +81,8 @@ const char *vm_error(const vm *v);
 
 int  vm_mytid(const vm *v);           /* this task's tid */
 int  vm_parent(const vm *v);          /* spawner's tid; 0 for the launcher */
+/* The address this process accepts peer connections on (ip: cap bytes). */
+int  vm_address(const vm *v, char *ip, size_t cap, int *port);
 /* Hosts of the session: the launcher's hostfile; in a task an array of the same length whose
  * names are NULL and ports/slots 0 (tasks are not told the hostfile). */
 int  vm_config(const vm *v, const vm_host **hosts, int *n);

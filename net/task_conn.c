@@ -58,7 +58,8 @@ static void want_write(vm *v, int ci)
 {
     vconn *c = &v->conns[ci];
     if (c->closed) return;
-    if (c->qhead && c->state != CS_WAIT_CHAL) ev_add_file(v->loop, c->fd, EV_WRITABLE, on_event, v);
+    if (c->qhead && (c->state == CS_READY || c->qhead->hs))
+        ev_add_file(v->loop, c->fd, EV_WRITABLE, on_event, v);
     else ev_del_file(v->loop, c->fd, EV_WRITABLE);
 }
 
@@ -75,18 +76,23 @@ int vm_set_err(vm *v, int code, const char *fmt, ...)
 
 int32_t vm_new_id(vm *v) { return ++v->next_id & 0x7fffffff; }
 
+int vm_grow(void **arr, int n, int *cap, size_t sz)
+{
+    if (n < *cap) return 1;
+    int nc = *cap ? *cap * 2 : 16;
+    void *p = mem_realloc(*arr, (size_t)nc * sz);
+    if (!p) return 0;
+    *arr = p;
+    *cap = nc;
+    return 1;
+}
+
 vpeer *vm_peer(vm *v, uint32_t tid, int create)
 {
     for (int i = 0; i < v->npeer; i++)
         if (v->peers[i].tid == tid) return &v->peers[i];
     if (!create) return NULL;
-    if (v->npeer == v->cpeer) {
-        int cap = v->cpeer ? v->cpeer * 2 : 16;
-        vpeer *np = mem_realloc(v->peers, (size_t)cap * sizeof *np);
-        if (!np) return NULL;
-        v->peers = np;
-        v->cpeer = cap;
-    }
+    if (!GROW(v->peers, v->npeer, v->cpeer)) return NULL;
     vpeer *p = &v->peers[v->npeer++];
     memset(p, 0, sizeof *p);
     p->tid = tid;
@@ -218,13 +224,7 @@ vm_msg *vmc_take(vm *v, vm_match_fn *match, const void *arg, int remove)
 
 int vmc_add(vm *v, int fd, int kind, int state, uint32_t peer)
 {
-    if (v->nconn == v->cconn) {
-        int cap = v->cconn ? v->cconn * 2 : 16;
-        vconn *nc = mem_realloc(v->conns, (size_t)cap * sizeof *nc);
-        if (!nc) return MURAL_ENOMEM;
-        v->conns = nc;
-        v->cconn = cap;
-    }
+    if (!GROW(v->conns, v->nconn, v->cconn)) return MURAL_ENOMEM;
     if (fd >= v->nfdci) {
         int n = v->nfdci ? v->nfdci : 64;
         while (n <= fd) n *= 2;
@@ -247,6 +247,11 @@ int vmc_add(vm *v, int fd, int kind, int state, uint32_t peer)
     return v->nconn++;
 }
 
+static int is_handshake(int type)
+{
+    return type == FRAME_PCHAL || type == FRAME_PAUTH || type == FRAME_PACK;
+}
+
 int vmc_queue(vm *v, int ci, int type, int32_t tag, uint32_t src, uint32_t dst, const void *p,
               size_t n, const void *extra, size_t extra_len, int copy, outitem **out)
 {
@@ -259,6 +264,8 @@ int vmc_queue(vm *v, int ci, int type, int32_t tag, uint32_t src, uint32_t dst, 
     if (!it) return MURAL_ENOMEM;
     frame_hdr h;
     frame_make(&h, type, tag, src, dst, (uint32_t)(n + extra_len));
+    it->hs = is_handshake(type);
+    if (!it->hs) h.flags = seal_flags(type, n + extra_len);
     frame_encode(&h, it->hdr);
     it->iov[0].iov_base = it->hdr;
     it->iov[0].iov_len = FRAME_HDR;
@@ -274,6 +281,12 @@ int vmc_queue(vm *v, int ci, int type, int32_t tag, uint32_t src, uint32_t dst, 
         if (n) { it->iov[k].iov_base = (void *)(uintptr_t)p; it->iov[k++].iov_len = n; }
         if (extra_len) { it->iov[k].iov_base = (void *)(uintptr_t)extra; it->iov[k++].iov_len = extra_len; }
     }
+    for (int i = 1; i < k; i++) { it->pl[i - 1] = it->iov[i].iov_base; it->npl[i - 1] = it->iov[i].iov_len; }
+    if (!it->hs) {
+        it->needmac = 1;
+        it->iov[k].iov_base = it->mac;
+        it->iov[k++].iov_len = SEAL_MAC;
+    }
     it->cur = it->iov;
     it->ncur = k;
     it->autofree = copy;
@@ -282,6 +295,19 @@ int vmc_queue(vm *v, int ci, int type, int32_t tag, uint32_t src, uint32_t dst, 
     if (out) *out = it;
     want_write(v, ci);
     return 0;
+}
+
+/* Moves item it (the last queued) to the front: a handshake frame overtakes what was queued
+ * while the connection waited for it. */
+static void to_front(vconn *c, outitem *it)
+{
+    if (c->qhead == it) return;
+    outitem *q = c->qhead;
+    while (q->next != it) q = q->next;
+    q->next = NULL;
+    c->qtail = q;
+    it->next = c->qhead;
+    c->qhead = it;
 }
 
 static void free_item(outitem *it)
@@ -313,7 +339,7 @@ static void conn_close(vm *v, int ci, const char *why)
         if (v->hooks.host_lost) v->hooks.host_lost(v, (int)c->peer);
         return;
     }
-    if (c->state != CS_READY && c->state != CS_WAIT_CHAL) return;
+    if (c->state == CS_WAIT_AUTH) return;   /* not attributed to anybody yet */
     vpeer *p = vm_peer(v, c->peer, 0);
     if (p) {
         p->nopen--;
@@ -325,32 +351,64 @@ static void conn_close(vm *v, int ci, const char *why)
     }
 }
 
-void vm_store_reply(vm *v, int32_t id, int type, uint8_t *data, size_t len)
+void vm_store_reply(vm *v, int ci, int32_t id, int type, uint8_t *data, size_t len)
 {
     for (vreply *r = v->replies; r; r = r->next)
-        if (r->id == id && !r->got) {
+        if (r->id == id && r->ci == ci && !r->got) {
             r->got = 1; r->type = type; r->data = data; r->len = len;
             return;
         }
     mem_free(data);   /* nobody waits for it (timed out) */
 }
 
+/* The key a peer connection between connector c and acceptor a is proven with: the task's
+ * own key when one end is the launcher (so no other task can pose as either), else the
+ * session's peer key.  The launcher derives a task's own key from the session root. */
+static void peer_key(const vm *v, uint32_t c, uint32_t a, uint8_t key[SEAL_KEY])
+{
+    if (c != VM_LAUNCHER_TID && a != VM_LAUNCHER_TID) memcpy(key, v->key, SEAL_KEY);
+    else if (v->launcher) auth_task_keys(v->root, c == VM_LAUNCHER_TID ? a : c, NULL, key);
+    else memcpy(key, v->own, SEAL_KEY);
+}
+
+/* Keys the connection's seal from the handshake (both ends derive the same key). */
+static void keyed(vconn *c, const uint8_t key[SEAL_KEY], uint32_t conn, uint32_t acc, int initiator)
+{
+    uint8_t ck[SEAL_KEY];
+    auth_peer_key(key, SEAL_KEY, c->na, c->nc, conn, acc, ck);
+    seal_start(&c->sl, ck, initiator);
+    memset(ck, 0, sizeof ck);
+}
+
+/* Acceptor: PAUTH from connector h->src proves its key and registers its address; PACK
+ * proves ours back. */
 static int on_peer_auth(vm *v, int ci, const frame_hdr *h, const uint8_t *p)
 {
     vconn *c = &v->conns[ci];
     wire_reader r;
     wire_reader_init(&r, p, h->len);
-    uint8_t mac[32], want[32];
-    uint32_t port;
+    uint8_t mac[32], want[32], key[SEAL_KEY];
+    uint32_t port, from = h->src;
     char ip[64];
-    if (h->type != FRAME_PAUTH || wire_get_raw(&r, mac, 32, NULL) ||
-        wire_get_u32(&r, &port, NULL) || wire_get_str(&r, ip, sizeof ip, NULL) || h->src == 0)
+    if (h->type != FRAME_PAUTH || wire_get_raw(&r, c->nc, sizeof c->nc, NULL) ||
+        wire_get_raw(&r, mac, 32, NULL) || wire_get_u32(&r, &port, NULL) ||
+        wire_get_str(&r, ip, sizeof ip, NULL) || from == 0 || from == v->tid)
         return MURAL_EPROTO;
-    auth_peer_mac(v->key, v->klen, c->nonce, h->src, v->tid, want);
-    if (!hmac_equal(mac, want, 32)) return MURAL_EAUTH;
-    vpeer *pe = vm_peer(v, h->src, 1);
-    if (!pe) return MURAL_ENOMEM;
-    c->peer = h->src;
+    vpeer *pe = vm_peer(v, from, 0);
+    /* The launcher never dials a task; the launcher admits only tids it spawned, once each
+     * (a second PAUTH for a registered tid must not move its address). */
+    if (!v->launcher && from == VM_LAUNCHER_TID) return MURAL_EAUTH;
+    if (v->launcher && (!pe || pe->host < 0 || pe->announced || pe->registered)) return MURAL_EAUTH;
+    peer_key(v, from, v->tid, key);
+    auth_peer_proof(key, SEAL_KEY, 0, c->na, c->nc, from, v->tid, ip, port, want);
+    if (!hmac_equal(mac, want, 32)) { memset(key, 0, sizeof key); return MURAL_EAUTH; }
+    auth_peer_proof(key, SEAL_KEY, 1, c->na, c->nc, from, v->tid, ip, port, mac);
+    keyed(c, key, from, v->tid, 0);
+    memset(key, 0, sizeof key);
+    int rc = vmc_queue(v, ci, FRAME_PACK, 0, v->tid, from, mac, sizeof mac, NULL, 0, 1, NULL);
+    if (rc) return rc;
+    if (!(pe = vm_peer(v, from, 1))) return MURAL_ENOMEM;
+    c->peer = from;
     c->state = CS_READY;
     pe->nopen++;
     if (pe->send_conn < 0) pe->send_conn = ci;
@@ -358,36 +416,56 @@ static int on_peer_auth(vm *v, int ci, const frame_hdr *h, const uint8_t *p)
         snprintf(pe->ip, sizeof pe->ip, "%s", ip);
         pe->port = (int)port;
         pe->registered = 1;
-        if (v->hooks.registered) v->hooks.registered(v, h->src);
+        if (v->hooks.registered) v->hooks.registered(v, from);
     }
+    want_write(v, ci);
     return 0;
 }
 
+/* Connector: PCHAL from the acceptor; we answer with PAUTH and wait for its PACK. */
 static int on_challenge(vm *v, int ci, const frame_hdr *h, const uint8_t *p)
 {
     vconn *c = &v->conns[ci];
     if (h->type != FRAME_PCHAL || h->len != AUTH_PEER_NONCE) return MURAL_EPROTO;
+    memcpy(c->na, p, AUTH_PEER_NONCE);
+    int rc = auth_random(c->nc, sizeof c->nc, &v->err);
+    if (rc) return rc;
+    uint8_t mac[32], key[SEAL_KEY];
+    peer_key(v, v->tid, c->peer, key);
+    auth_peer_proof(key, SEAL_KEY, 0, c->na, c->nc, v->tid, c->peer, v->myip,
+                    (uint32_t)v->myport, mac);
+    memset(key, 0, sizeof key);
     wire_buf b;
     wire_buf_init(&b);
-    uint8_t mac[32];
-    auth_peer_mac(v->key, v->klen, p, v->tid, c->peer, mac);
+    wire_put_raw(&b, c->nc, sizeof c->nc);
     wire_put_raw(&b, mac, 32);
     wire_put_u32(&b, (uint32_t)v->myport);
     wire_put_str(&b, v->myip);
     outitem *it = NULL;
-    int rc = b.err ? b.err : vmc_queue(v, ci, FRAME_PAUTH, 0, v->tid, c->peer, b.data, b.len,
-                                       NULL, 0, 1, &it);
+    rc = b.err ? b.err : vmc_queue(v, ci, FRAME_PAUTH, 0, v->tid, c->peer, b.data, b.len,
+                                   NULL, 0, 1, &it);
     wire_buf_fini(&b);
     if (rc) return rc;
-    /* Move PAUTH in front of the frames queued while we waited for the challenge. */
-    if (c->qhead != it) {
-        outitem *q = c->qhead;
-        while (q->next != it) q = q->next;
-        q->next = NULL;
-        c->qtail = q;
-        it->next = c->qhead;
-        c->qhead = it;
-    }
+    to_front(c, it);
+    c->state = CS_WAIT_ACK;
+    want_write(v, ci);
+    return 0;
+}
+
+/* Connector: PACK proves the acceptor is the task we meant (its key, both tids, our
+ * address); only then do our queued frames go out, sealed. */
+static int on_ack(vm *v, int ci, const frame_hdr *h, const uint8_t *p)
+{
+    vconn *c = &v->conns[ci];
+    if (h->type != FRAME_PACK || h->len != 32) return MURAL_EPROTO;
+    uint8_t want[32], key[SEAL_KEY];
+    peer_key(v, v->tid, c->peer, key);
+    auth_peer_proof(key, SEAL_KEY, 1, c->na, c->nc, v->tid, c->peer, v->myip,
+                    (uint32_t)v->myport, want);
+    int ok = hmac_equal(want, p, 32);
+    if (ok) keyed(c, key, v->tid, c->peer, 1);
+    memset(key, 0, sizeof key);
+    if (!ok) return vm_set_err(v, MURAL_EAUTH, "t%x did not prove its identity", c->peer);
     c->state = CS_READY;
     want_write(v, ci);
     return 0;
@@ -401,6 +479,7 @@ static int on_frame(vm *v, int ci, uint8_t *p)
     int rc = 0;
     if (c->state == CS_WAIT_AUTH) { rc = on_peer_auth(v, ci, &h, p); mem_free(p); return rc; }
     if (c->state == CS_WAIT_CHAL) { rc = on_challenge(v, ci, &h, p); mem_free(p); return rc; }
+    if (c->state == CS_WAIT_ACK) { rc = on_ack(v, ci, &h, p); mem_free(p); return rc; }
     /* Only the launcher may relay a frame on behalf of another task (notifications). */
     if (c->kind == CK_PEER && h.src != c->peer && c->peer != VM_LAUNCHER_TID) {
         mem_free(p);
@@ -412,9 +491,14 @@ static int on_frame(vm *v, int ci, uint8_t *p)
         vm_enqueue_msg(v, h.src, h.tag, p, h.len, c->paycap);
         return 0;
     case FRAME_ADDR: case FRAME_GREPLY: case FRAME_SPAWNED:
-        vm_store_reply(v, h.tag, h.type, p, h.len);
+        /* matched to its request by id and by the (authenticated) connection it came on */
+        vm_store_reply(v, ci, h.tag, h.type, p, h.len);
         return 0;
     case FRAME_DEAD: {
+        if (c->kind != CK_PEER || c->peer != VM_LAUNCHER_TID || v->launcher) {
+            mem_free(p);
+            return MURAL_EPROTO;   /* only the launcher announces deaths */
+        }
         wire_reader r;
         uint32_t tid;
         int32_t kind, code;
@@ -436,6 +520,26 @@ static int on_frame(vm *v, int ci, uint8_t *p)
     return rc;
 }
 
+/* A complete header: checks it for the connection's state and allocates the payload.
+ * 0 when the connection was closed. */
+static int got_header(vm *v, int ci)
+{
+    vconn *c = &v->conns[ci];
+    mural_error e = { 0 };
+    int rc = frame_decode(c->hdr, &c->h, &e);
+    if (!rc && c->state != CS_READY && c->h.len > FRAME_MAX_AUTH) rc = MURAL_ERANGE;
+    /* Handshake frames before READY, sealed frames after it: nothing else. */
+    if (!rc && (c->state == CS_READY ? !seal_flags_ok(&c->h) || is_handshake(c->h.type)
+                                     : c->h.flags != 0))
+        rc = err_set(&e, MURAL_EAUTH, "%s frame %s", frame_type_name(c->h.type),
+                     c->state == CS_READY ? "not sealed" : "sealed before the handshake");
+    if (rc) { conn_close(v, ci, err_text(&e, rc)); return 0; }
+    c->npay = c->nmac = 0;
+    c->pay = vm_buf_get(v, c->h.len, &c->paycap);
+    if (!c->pay) { conn_close(v, ci, "out of memory"); return 0; }
+    return 1;
+}
+
 static void on_readable(vm *v, int ci)
 {
     for (int rounds = 0; rounds < 256; rounds++) {
@@ -443,7 +547,8 @@ static void on_readable(vm *v, int ci)
         if (c->closed || c->paused) return;
         ssize_t r;
         if (c->nhdr < FRAME_HDR) r = read(c->fd, c->hdr + c->nhdr, FRAME_HDR - c->nhdr);
-        else r = read(c->fd, c->pay + c->npay, c->h.len - c->npay);
+        else if (c->npay < c->h.len) r = read(c->fd, c->pay + c->npay, c->h.len - c->npay);
+        else r = read(c->fd, c->mac + c->nmac, SEAL_MAC - c->nmac);
         if (r == 0) { conn_close(v, ci, "end of file"); return; }
         if (r < 0) {
             if (errno == EINTR) continue;
@@ -451,19 +556,19 @@ static void on_readable(vm *v, int ci)
             return;
         }
         if (c->nhdr < FRAME_HDR) {
-            c->nhdr += (size_t)r;
-            if (c->nhdr < FRAME_HDR) continue;
-            mural_error e = { 0 };
-            int rc = frame_decode(c->hdr, &c->h, &e);
-            if (!rc && c->state != CS_READY && c->h.len > FRAME_MAX_AUTH) rc = MURAL_ERANGE;
-            if (rc) { conn_close(v, ci, err_text(&e, rc)); return; }
-            c->npay = 0;
-            c->pay = vm_buf_get(v, c->h.len, &c->paycap);
-            if (!c->pay) { conn_close(v, ci, "out of memory"); return; }
-        } else {
+            if ((c->nhdr += (size_t)r) < FRAME_HDR) continue;
+            if (!got_header(v, ci)) return;
+        } else if (c->npay < c->h.len) {
             c->npay += (size_t)r;
+        } else {
+            c->nmac += (size_t)r;
         }
-        if (c->npay == c->h.len) {
+        int sealed = c->h.flags & FRAME_F_SEALED;
+        if (c->npay == c->h.len && (!sealed || c->nmac == SEAL_MAC)) {
+            if (sealed && !seal_check(&c->sl.rx, c->hdr, c->pay, c->h.len, c->mac)) {
+                conn_close(v, ci, "a frame with a wrong MAC (forged, replayed or reordered)");
+                return;
+            }
             uint8_t *p = c->pay;
             c->pay = NULL;
             c->nhdr = 0;
@@ -480,9 +585,13 @@ static void on_readable(vm *v, int ci)
 static void on_writable(vm *v, int ci)
 {
     vconn *c = &v->conns[ci];
-    if (c->closed || c->state == CS_WAIT_CHAL) return;
-    while (c->qhead) {
+    if (c->closed) return;
+    while (c->qhead && (c->state == CS_READY || c->qhead->hs)) {
         outitem *it = c->qhead;
+        if (it->needmac) {   /* sealed in the order frames go out, which is the queue's */
+            seal_mac(&c->sl.tx, it->hdr, it->pl[0], it->npl[0], it->pl[1], it->npl[1], it->mac);
+            it->needmac = 0;
+        }
         int rc = sock_writev_some(c->fd, &it->cur, &it->ncur, NULL);
         if (rc == MURAL_EAGAIN) return;
         if (rc) { conn_close(v, ci, err_str(rc)); return; }
@@ -522,8 +631,8 @@ static void on_accept(ev_loop *l, int lfd, void *ud, int mask)
     c->since = clock_now();
     if (v->auth_timer < 0)
         v->auth_timer = ev_add_timer(v->loop, (long long)(VM_AUTH_TIMEOUT * 1000), on_auth_timer, v);
-    if (auth_random(c->nonce, sizeof c->nonce, NULL) != 0 ||
-        vmc_queue(v, ci, FRAME_PCHAL, 0, v->tid, 0, c->nonce, sizeof c->nonce, NULL, 0, 1, NULL))
+    if (auth_random(c->na, sizeof c->na, NULL) != 0 ||
+        vmc_queue(v, ci, FRAME_PCHAL, 0, v->tid, 0, c->na, sizeof c->na, NULL, 0, 1, NULL))
         conn_close(v, ci, "cannot challenge");
 }
 
@@ -561,10 +670,11 @@ int vmc_wait_item(vm *v, int ci, outitem *it)
     return rc;
 }
 
-vreply *vm_reply_new(vm *v)
+vreply *vm_reply_new(vm *v, int ci)
 {
     vreply *r = mem_calloc(1, sizeof *r);
     if (!r) return NULL;
+    r->ci = ci;
     r->id = vm_new_id(v);
     r->next = v->replies;
     v->replies = r;
@@ -603,7 +713,7 @@ void vm_reply_free(vreply *r)
 int vm_request(vm *v, int ci, int type, const void *p, size_t n, int reply_type, double timeout,
                vreply **out)
 {
-    vreply *r = vm_reply_new(v);
+    vreply *r = vm_reply_new(v, ci);
     if (!r) return MURAL_ENOMEM;
     int rc = vmc_queue(v, ci, type, r->id, v->tid, 0, p, n, NULL, 0, 1, NULL);
     if (!rc) {
@@ -689,10 +799,8 @@ void vmc_destroy(vm *v, double flush_timeout)
     close_all(v, flush_timeout);
     for (vm_msg *m = v->qhead, *nx; m; m = nx) { nx = m->next; vm_msg_free(v, m); }
     for (vreply *r = v->replies, *nx; r; r = nx) { nx = r->next; vm_reply_free(r); }
-    vm_buf_drop_all(v);
-    mem_free(v->peers);
-    mem_free(v->hosts);
-    mem_free(v->fdci);
     ev_destroy(v->loop);
-    mem_free(v);
+    vm_buf_drop_all(v);
+    void *owned[] = { v->peers, v->hosts, v->fdci, v };
+    for (size_t i = 0; i < sizeof owned / sizeof *owned; i++) mem_free(owned[i]);
 }

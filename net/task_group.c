@@ -15,7 +15,7 @@ static int group_call(vm *v, int op, const char *name, int count, int *tids, int
     vreply *r = NULL;
     int rc;
     if (v->launcher) {
-        r = vm_reply_new(v);
+        r = vm_reply_new(v, -1);
         if (!r) return MURAL_ENOMEM;
         vms_group_local(v, op, name, count, r->id);
         rc = vm_reply_wait(v, r, -1, FRAME_GREPLY, -1);

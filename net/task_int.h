@@ -23,18 +23,29 @@
 
 #include <sys/uio.h>
 
+#include "net/auth.h"
 #include "net/frame.h"
 #include "net/hostfile.h"
+#include "net/seal.h"
 #include "net/task.h"
 
 enum { CK_PEER = 1, CK_DAEMON = 2 };
-enum { CS_WAIT_CHAL = 1, CS_WAIT_AUTH = 2, CS_READY = 3 };
+/* Connection states.  Connector: WAIT_CHAL (PCHAL expected) -> WAIT_ACK (PAUTH sent, PACK
+ * expected) -> READY.  Acceptor: WAIT_AUTH (PCHAL sent, PAUTH expected) -> READY (PACK sent).
+ * Daemon connections start READY.  Only handshake frames are written before READY; every
+ * frame after it is sealed (net/seal.h) in both directions. */
+enum { CS_WAIT_CHAL = 1, CS_WAIT_AUTH = 2, CS_READY = 3, CS_WAIT_ACK = 4 };
 
 typedef struct outitem {
     struct outitem *next;
     uint8_t hdr[FRAME_HDR];
-    struct iovec iov[3], *cur;
+    struct iovec iov[4], *cur;    /* header, payload (up to two pieces), MAC */
     int ncur;
+    int hs;                       /* a handshake frame: not sealed, may go before READY */
+    int needmac;                  /* sealed, MAC not computed yet (done when writing starts) */
+    const void *pl[2];            /* the payload pieces the MAC covers */
+    size_t npl[2];
+    uint8_t mac[SEAL_MAC];
     uint8_t *owned;               /* payload copy to free, or NULL */
     int autofree;                 /* copied frame: freed once written (nobody waits) */
     int done;                     /* 1 written, <0 failed */
@@ -45,9 +56,13 @@ typedef struct vconn {
     int paused;                   /* not read while the receive queue is full */
     double since;                 /* clock_now() when accepted (drop if never authenticated) */
     uint32_t peer;                /* tid (CK_PEER) or host index (CK_DAEMON) */
-    uint8_t nonce[16];            /* acceptor: the challenge sent */
+    uint8_t na[AUTH_PEER_NONCE];  /* the acceptor's nonce (PCHAL) */
+    uint8_t nc[AUTH_PEER_NONCE];  /* the connector's nonce (PAUTH) */
+    seal sl;                      /* keyed once READY */
     uint8_t hdr[FRAME_HDR];
     size_t nhdr, npay, paycap;
+    uint8_t mac[SEAL_MAC];        /* the incoming frame's MAC trailer */
+    size_t nmac;
     frame_hdr h;
     uint8_t *pay;
     outitem *qhead, *qtail;
@@ -66,6 +81,7 @@ typedef struct vpeer {
 
 typedef struct vreply {
     struct vreply *next;
+    int ci;                       /* the connection the reply must come on (-1: local) */
     int32_t id;
     int type, got;
     uint8_t *data;
@@ -90,8 +106,10 @@ struct vm {
     /* identity, set once by vm_launch (task_launch.c) or vm_attach (task_msg.c) */
     int launcher;
     uint32_t tid, parent;
-    uint8_t key[64];
-    size_t klen;
+    uint8_t key[SEAL_KEY];        /* the session's peer key (tasks' common key) */
+    uint8_t own[SEAL_KEY];        /* a task: its own key, shared with the launcher only */
+    uint8_t root[SEAL_KEY];       /* the launcher: the session root (auth_session_root) */
+    uint8_t nonce[AUTH_SESSION_NONCE];   /* the launcher: the session nonce */
     int nhosts;
     vm_host *hosts;               /* nhosts entries (names NULL in a task) */
     mural_error err;              /* detail of the latest failure (vm_set_err) */
@@ -129,6 +147,11 @@ struct vm {
 
 typedef struct vlaunch vlaunch;
 
+/* Makes room for one more element in arr (n used, *cap allocated, elements of size sz),
+ * doubling from 16: 1, or 0 when out of memory (arr unchanged). */
+int     vm_grow(void **arr, int n, int *cap, size_t sz);
+#define GROW(arr, n, cap) vm_grow((void **)&(arr), (n), &(cap), sizeof *(arr))
+
 /* A predicate over queued messages. */
 typedef int vm_match_fn(const vm_msg *m, const void *arg);
 
@@ -156,10 +179,10 @@ void    vm_buf_drop_all(vm *v);
 int     vm_request(vm *v, int c, int type, const void *p, size_t n, int reply_type, double timeout,
                    vreply **out);
 int32_t vm_new_id(vm *v);
-vreply *vm_reply_new(vm *v);
+vreply *vm_reply_new(vm *v, int ci);
 int     vm_reply_wait(vm *v, vreply *r, int ci, int reply_type, double timeout);
 void    vm_reply_free(vreply *r);
-void    vm_store_reply(vm *v, int32_t id, int type, uint8_t *data, size_t len);
+void    vm_store_reply(vm *v, int ci, int32_t id, int type, uint8_t *data, size_t len);
 int     vm_set_err(vm *v, int code, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 3, 4)))

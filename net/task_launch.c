@@ -58,11 +58,8 @@ static void on_fini(vm *v)
     for (vspawn *q = L->sp, *nx; q; q = nx) { nx = q->next; free_spawn(q); }
     vms_free(v);
     hostfile_free(&L->hf);
-    mem_free(L->daemon_conn);
-    mem_free(L->next_local);
-    mem_free(L->placed);
-    mem_free(L->seen_ip);
-    mem_free(L);
+    void *owned[] = { L->daemon_conn, L->next_local, L->placed, L->seen_ip, L };
+    for (size_t i = 0; i < sizeof owned / sizeof *owned; i++) mem_free(owned[i]);
     v->lch = NULL;
 }
 
@@ -92,15 +89,12 @@ static int spawn_on(vm *v, uint32_t parent, int h, const char *program, char *co
                     const int *tids, int k, int *res)
 {
     vlaunch *L = v->lch;
-    char env[5][160];
-    char hex[2 * sizeof v->key + 1];
-    for (size_t i = 0; i < v->klen; i++) snprintf(hex + 2 * i, 3, "%02x", v->key[i]);
+    char env[4][160];
     const char *ip = strcmp(v->myip, "0.0.0.0") ? v->myip : L->seen_ip[h];
     snprintf(env[0], sizeof env[0], "MURAL_PARENT=%u", (unsigned)parent);
     snprintf(env[1], sizeof env[1], "MURAL_SESSION=%s:%d", ip, v->myport);
-    snprintf(env[2], sizeof env[2], "MURAL_KEY=%s", hex);
-    snprintf(env[3], sizeof env[3], "MURAL_NHOSTS=%d", v->nhosts);
-    snprintf(env[4], sizeof env[4], "MURAL_HOST=%d", h);
+    snprintf(env[2], sizeof env[2], "MURAL_NHOSTS=%d", v->nhosts);
+    snprintf(env[3], sizeof env[3], "MURAL_HOST=%d", h);
     wire_buf b;
     wire_buf_init(&b);
     wire_put_str(&b, program);
@@ -110,8 +104,10 @@ static int spawn_on(vm *v, uint32_t parent, int h, const char *program, char *co
     for (uint32_t i = 0; i < argc; i++) wire_put_str(&b, argv[i]);
     wire_put_u32(&b, (uint32_t)k);
     for (int i = 0; i < k; i++) wire_put_u32(&b, (uint32_t)tids[i]);
-    wire_put_u32(&b, 5);
-    for (int i = 0; i < 5; i++) wire_put_str(&b, env[i]);
+    wire_put_u32(&b, 4);
+    for (int i = 0; i < 4; i++) wire_put_str(&b, env[i]);
+    /* Not a key: the daemon derives the session's keys from it and the cluster secret. */
+    wire_put_raw(&b, v->nonce, sizeof v->nonce);
     vreply *r = NULL;
     int rc = b.err ? b.err : vm_request(v, L->daemon_conn[h], FRAME_SPAWN, b.data, b.len,
                                         FRAME_SPAWNED, 60.0, &r);
@@ -272,15 +268,19 @@ static int connect_daemon(vm *v, int h, const uint8_t *secret, size_t slen, doub
     hostfile_entry *e = &L->hf.hosts[h];
     int fd;
     char dname[128];
+    uint8_t ckey[SEAL_KEY];
     int rc = sock_connect(e->name, e->port, timeout, &fd, &v->err);
     if (!rc) {
-        rc = auth_client(fd, secret, slen, "mural-launcher", timeout, dname, sizeof dname, &v->err);
+        rc = auth_client(fd, secret, slen, "mural-launcher", timeout, dname, sizeof dname, ckey,
+                         &v->err);
         if (!rc) rc = sock_local(fd, L->seen_ip[h], sizeof L->seen_ip[h], NULL, &v->err);
         if (rc) close(fd);
     }
     if (rc) { err_prefix(&v->err, e->name); return rc; }
     int ci = vmc_add(v, fd, CK_DAEMON, CS_READY, (uint32_t)h);
     if (ci < 0) { close(fd); return vm_set_err(v, ci, "out of memory"); }
+    seal_start(&v->conns[ci].sl, ckey, 1);
+    memset(ckey, 0, sizeof ckey);
     L->daemon_conn[h] = ci;
     v->hosts[h].alive = 1;
     log_debug("launcher: connected to %s:%d (%s)", e->name, e->port, dname);
@@ -302,7 +302,6 @@ static int launch(vm *v, const char *hostfile_path, const char *secret_file, dou
     v->tid = VM_LAUNCHER_TID;
     v->parent = 0;
     v->nhosts = n;
-    v->klen = 32;
     v->hosts = mem_calloc((size_t)n, sizeof *v->hosts);
     L->daemon_conn = mem_alloc_array((size_t)n, sizeof(int));
     L->next_local = mem_calloc((size_t)n, sizeof(int));
@@ -316,10 +315,12 @@ static int launch(vm *v, const char *hostfile_path, const char *secret_file, dou
         L->next_local[h] = 1;
         L->daemon_conn[h] = -1;
     }
-    if ((rc = auth_random(v->key, v->klen, &v->err)) != 0 || (rc = vms_init(v)) != 0)
+    if ((rc = auth_random(v->nonce, sizeof v->nonce, &v->err)) != 0 || (rc = vms_init(v)) != 0)
         return rc;
     if ((rc = auth_load_secret(secret_file, secret, sizeof secret, &slen, &v->err)) != 0)
         return rc;
+    auth_session_root(secret, slen, v->nonce, v->root);
+    auth_task_keys(v->root, 0, v->key, NULL);
     for (int h = 0; h < n && !rc; h++) rc = connect_daemon(v, h, secret, slen, timeout);
     memset(secret, 0, sizeof secret);
     if (rc) return rc;

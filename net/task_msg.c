@@ -3,6 +3,7 @@
  * connection to a peer.  Below it: task_conn.c only. */
 #include "net/task_int.h"
 
+#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -21,6 +22,14 @@ const char *vm_error(const vm *v)
 int vm_mytid(const vm *v) { return v ? (int)v->tid : MURAL_EINVAL; }
 int vm_parent(const vm *v) { return v ? (int)v->parent : MURAL_EINVAL; }
 
+int vm_address(const vm *v, char *ip, size_t cap, int *port)
+{
+    if (!v) return MURAL_EINVAL;
+    if (ip && cap) snprintf(ip, cap, "%s", v->myip);
+    if (port) *port = v->myport;
+    return 0;
+}
+
 int vm_config(const vm *v, const vm_host **hosts, int *n)
 {
     if (!v) return MURAL_EINVAL;
@@ -29,30 +38,38 @@ int vm_config(const vm *v, const vm_host **hosts, int *n)
     return 0;
 }
 
-static int hexval(int c)
+/* Reads the task's two keys (peer, own) from the pipe its daemon left open at fd. */
+static int read_keys(vm *v, const char *fdtext)
 {
-    if (c >= '0' && c <= '9') return c - '0';
-    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-    return -1;
+    char *end;
+    long fd = strtol(fdtext, &end, 10);
+    if (*fdtext == 0 || *end || fd < 0 || fd > 1 << 20)
+        return vm_set_err(v, MURAL_EFORMAT, "MURAL_KEYFD malformed");
+    uint8_t keys[2 * SEAL_KEY];
+    size_t got = 0;
+    while (got < sizeof keys) {
+        ssize_t r = read((int)fd, keys + got, sizeof keys - got);
+        if (r < 0 && errno == EINTR) continue;
+        if (r <= 0) break;
+        got += (size_t)r;
+    }
+    close((int)fd);
+    if (got != sizeof keys) return vm_set_err(v, MURAL_EAUTH, "no keys from the daemon");
+    memcpy(v->key, keys, SEAL_KEY);
+    memcpy(v->own, keys + SEAL_KEY, SEAL_KEY);
+    memset(keys, 0, sizeof keys);
+    return 0;
 }
 
 /* Everything of vm_attach after the handle exists; on failure the caller ends the session. */
 static int attach(vm *v)
 {
     const char *tid = getenv("MURAL_TID"), *par = getenv("MURAL_PARENT");
-    const char *ses = getenv("MURAL_SESSION"), *key = getenv("MURAL_KEY");
+    const char *ses = getenv("MURAL_SESSION"), *keyfd = getenv("MURAL_KEYFD");
     const char *nh = getenv("MURAL_NHOSTS");
-    if (!tid || !ses || !key) return vm_set_err(v, MURAL_ENOENT, "not started by murald (no MURAL_TID)");
-    size_t kl = strlen(key);
-    if (kl == 0 || kl % 2 || kl / 2 > sizeof v->key)
-        return vm_set_err(v, MURAL_EFORMAT, "MURAL_KEY malformed");
-    for (size_t i = 0; i < kl / 2; i++) {
-        int hi = hexval(key[2 * i]), lo = hexval(key[2 * i + 1]);
-        if (hi < 0 || lo < 0) return vm_set_err(v, MURAL_EFORMAT, "MURAL_KEY malformed");
-        v->key[i] = (uint8_t)(hi << 4 | lo);
-    }
-    v->klen = kl / 2;
+    if (!tid || !ses || !keyfd) return vm_set_err(v, MURAL_ENOENT, "not started by murald (no MURAL_TID)");
+    int rc = read_keys(v, keyfd);
+    if (rc) return rc;
     v->tid = (uint32_t)strtoul(tid, NULL, 10);
     v->parent = par ? (uint32_t)strtoul(par, NULL, 10) : VM_LAUNCHER_TID;
     v->nhosts = nh ? atoi(nh) : 0;
@@ -67,7 +84,8 @@ static int attach(vm *v)
     if (v->nhosts && !(v->hosts = mem_calloc((size_t)v->nhosts, sizeof *v->hosts)))
         return vm_set_err(v, MURAL_ENOMEM, "out of memory");
     for (int h = 0; h < v->nhosts; h++) v->hosts[h].alive = 1;
-    int fd, rc = sock_connect(host, atoi(colon + 1), VM_CONNECT_TIMEOUT, &fd, &v->err);
+    int fd;
+    rc = sock_connect(host, atoi(colon + 1), VM_CONNECT_TIMEOUT, &fd, &v->err);
     if (rc) return rc;
     if ((rc = sock_local(fd, v->myip, sizeof v->myip, NULL, &v->err)) != 0 ||
         (rc = vmc_listen(v, v->myip, 64)) != 0) {
@@ -83,7 +101,8 @@ static int attach(vm *v)
     double end = clock_now() + VM_CONNECT_TIMEOUT;
     while (v->conns[ci].state != CS_READY) {
         if (v->conns[ci].closed || clock_now() > end)
-            return vm_set_err(v, MURAL_EAUTH, "launcher did not accept this task");
+            return vm_set_err(v, MURAL_EAUTH, "the launcher did not accept this task, or did "
+                              "not prove it is the launcher");
         if ((rc = vmc_pump(v, 0.2)) != 0) return rc;
     }
     return 0;

@@ -30,17 +30,6 @@ struct vsrv {
 };
 typedef struct vsrv vsrv;
 
-#define GROW(arr, n, cap) ((n) < (cap) || grow((void **)&(arr), &(cap), sizeof *(arr)) == 0)
-static int grow(void **arr, int *cap, size_t sz)
-{
-    int nc = *cap ? *cap * 2 : 8;
-    void *p = mem_realloc(*arr, (size_t)nc * sz);
-    if (!p) return -1;
-    *arr = p;
-    *cap = nc;
-    return 0;
-}
-
 int vms_init(vm *v)
 {
     v->srv = mem_calloc(1, sizeof *v->srv);
@@ -56,11 +45,8 @@ void vms_free(vm *v)
     vsrv *s = v->srv;
     if (!s) return;
     for (int i = 0; i < s->ngr; i++) mem_free(s->gr[i]);
-    mem_free(s->gr);
-    mem_free(s->lk);
-    mem_free(s->nt);
-    mem_free(s->host_alive);
-    mem_free(s);
+    void *owned[] = { s->gr, s->lk, s->nt, s->host_alive, s };
+    for (size_t i = 0; i < sizeof owned / sizeof *owned; i++) mem_free(owned[i]);
     v->srv = NULL;
 }
 
@@ -132,7 +118,7 @@ static void group_reply(vm *v, uint32_t tid, int32_t id, int32_t result, const v
     if (!b.err) {
         if (tid == v->tid) {
             uint8_t *d = mem_alloc(b.len);
-            if (d) { memcpy(d, b.data, b.len); vm_store_reply(v, id, FRAME_GREPLY, d, b.len); }
+            if (d) { memcpy(d, b.data, b.len); vm_store_reply(v, -1, id, FRAME_GREPLY, d, b.len); }
         } else {
             to_task(v, tid, FRAME_GREPLY, id, v->tid, b.data, b.len);
         }

@@ -157,11 +157,10 @@ int wire_get_u8(wire_reader *r, uint8_t *out, mural_error *e) { return wire_get_
 
 int wire_get_u16(wire_reader *r, uint16_t *out, mural_error *e)
 {
-    int rc = need(r, 2, e);
-    if (rc) return rc;
-    *out = wire_be16_load(r->p + r->pos);
-    r->pos += 2;
-    return 0;
+    uint8_t b[2];
+    int rc = wire_get_raw(r, b, 2, e);
+    if (!rc) *out = wire_be16_load(b);
+    return rc;
 }
 
 int wire_get_i64(wire_reader *r, int64_t *out, mural_error *e)
@@ -178,9 +177,8 @@ int wire_get_float(wire_reader *r, float *out, mural_error *e)
 {
     uint32_t u;
     int rc = wire_get_u32(r, &u, e);
-    if (rc) return rc;
-    memcpy(out, &u, 4);
-    return 0;
+    if (!rc) memcpy(out, &u, 4);   /* the bit pattern (doc/protocol.md) */
+    return rc;
 }
 
 int wire_get_double(wire_reader *r, double *out, mural_error *e)

@@ -2,7 +2,8 @@
  * directory, a launcher speaking the session protocol by hand (handshake, SPAWN, EXIT, BYE),
  * and counts read from /proc (descriptors, resident memory, descendants, zombies).
  * Everything here is a test helper: it asserts instead of returning errors.  Protocol
- * changes (doc/protocol.md) touch only dh_open, dh_spawn and dh_next. */
+ * changes (doc/protocol.md) touch only dh_open, dh_spawn and dh_next (version 2: sealed
+ * frames, a session nonce at the end of SPAWN). */
 #ifndef MURAL_TESTS_DAEMON_HARNESS_H
 #define MURAL_TESTS_DAEMON_HARNESS_H
 
@@ -108,6 +109,7 @@ typedef struct dh_sess {
     int fd;
     pid_t handler;      /* the forked daemon_session (0 when talking to a daemon_run) */
     int exits;          /* EXIT frames seen */
+    seal sl;            /* the session's frames are sealed after the handshake */
     int32_t tag;
 } dh_sess;
 
@@ -129,8 +131,10 @@ static inline void dh_open(dh_sess *s, const daemon_cfg *cfg)
     s->fd = sv[0];
     s->handler = pid;
     mural_error e = { 0 };
+    uint8_t ck[SEAL_KEY];
     assert_int_equal(auth_client(s->fd, (const uint8_t *)DH_KEY, strlen(DH_KEY), "tester", 5,
-                                 NULL, 0, &e), 0);
+                                 NULL, 0, ck, &e), 0);
+    seal_start(&s->sl, ck, 1);
 }
 
 /* The next frame other than OUTPUT (counting EXITs); its payload in buf. */
@@ -139,7 +143,7 @@ static inline frame_hdr dh_next(dh_sess *s, uint8_t *buf, size_t cap)
     frame_hdr h;
     mural_error e = { 0 };
     for (;;) {
-        int rc = link_recv(s->fd, &h, buf, cap, 20, &e);
+        int rc = link_recv_sealed(s->fd, &s->sl.rx, &h, buf, cap, 20, &e);
         if (rc) fail_msg("link_recv: %s", err_text(&e, rc));
         if (h.type == FRAME_OUTPUT) continue;
         if (h.type == FRAME_EXIT) s->exits++;
@@ -151,7 +155,7 @@ static inline frame_hdr dh_next(dh_sess *s, uint8_t *buf, size_t cap)
 static inline int dh_spawn_raw(dh_sess *s, const void *p, size_t n, int32_t *res, int cap)
 {
     int32_t tag = ++s->tag;
-    assert_int_equal(link_send(s->fd, FRAME_SPAWN, tag, 0, 0, p, n, 5, NULL), 0);
+    assert_int_equal(link_send_sealed(s->fd, &s->sl.tx, FRAME_SPAWN, tag, 0, 0, p, n, 5, NULL), 0);
     static uint8_t buf[FRAME_MAX_CTL];
     for (;;) {
         frame_hdr h = dh_next(s, buf, sizeof buf);
@@ -180,6 +184,8 @@ static inline int dh_spawn(dh_sess *s, const char *prog, int ntid, int32_t *res)
     wire_put_u32(&b, (uint32_t)ntid);
     for (int i = 0; i < ntid; i++) wire_put_u32(&b, ++next_tid);
     wire_put_u32(&b, 0);
+    uint8_t nonce[AUTH_SESSION_NONCE] = { 7 };   /* the session nonce (public) */
+    wire_put_raw(&b, nonce, sizeof nonce);
     assert_int_equal(b.err, 0);
     int k = dh_spawn_raw(s, b.data, b.len, res, ntid);
     wire_buf_fini(&b);
@@ -195,11 +201,11 @@ static inline void dh_wait_exits(dh_sess *s, int n)
 
 static inline void dh_close(dh_sess *s)
 {
-    link_send(s->fd, FRAME_BYE, 0, 0, 0, NULL, 0, 5, NULL);
+    link_send_sealed(s->fd, &s->sl.tx, FRAME_BYE, 0, 0, 0, NULL, 0, 5, NULL);
     /* drain until the handler closes (its last EXIT reports) */
     uint8_t buf[4096];
     frame_hdr h;
-    while (link_recv(s->fd, &h, buf, sizeof buf, 10, NULL) == 0) {}
+    while (link_recv_sealed(s->fd, &s->sl.rx, &h, buf, sizeof buf, 10, NULL) == 0) {}
     close(s->fd);
     if (s->handler > 0) {
         int st;

@@ -60,7 +60,8 @@ static void test_daemon_spawns_no_leak(void **state)
     dh_close(&s);
 }
 
-/* Finding 5: descriptors the daemon inherited reached every task. */
+/* Finding 5: descriptors the daemon inherited reached every task (now it has 0-2 and its key
+ * pipe, 3, only). */
 static void test_daemon_task_fds(void **state)
 {
     (void)state;
@@ -91,11 +92,21 @@ static void test_daemon_task_fds(void **state)
     while ((de = readdir(d))) {
         if (de->d_name[0] == '.') continue;
         int fd = atoi(de->d_name);
-        if (fd > 2) fail_msg("task has descriptor %d open", fd);
+        if (fd > 3) fail_msg("task has descriptor %d open", fd);
         seen |= 1 << fd;
     }
     closedir(d);
-    assert_int_equal(seen, 7);
+    assert_int_equal(seen, 15);
+    /* 3 is the key pipe (MURAL_KEYFD): a pipe holding the task's two keys and nothing else. */
+    char kl[64], kt[64] = "";
+    snprintf(kl, sizeof kl, "/proc/%ld/fd/3", (long)pid);
+    assert_true(readlink(kl, kt, sizeof kt - 1) > 0);
+    assert_true(!strncmp(kt, "pipe:", 5));
+    int kfd = open(kl, O_RDONLY | O_NONBLOCK);
+    assert_true(kfd >= 0);
+    uint8_t keys[2 * SEAL_KEY + 1];
+    assert_int_equal(read(kfd, keys, sizeof keys), 2 * SEAL_KEY);
+    close(kfd);
     char link[64], target[256];
     snprintf(link, sizeof link, "/proc/%ld/fd/0", (long)pid);
     ssize_t n = readlink(link, target, sizeof target - 1);

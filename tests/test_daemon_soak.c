@@ -63,8 +63,10 @@ static void one_session(void)
     mural_error e = { 0 };
     int rc = sock_connect("127.0.0.1", port, 5, &s.fd, &e);
     if (rc) fail_msg("connect: %s", err_text(&e, rc));
-    rc = auth_client(s.fd, (const uint8_t *)DH_KEY, strlen(DH_KEY), "soak", 5, NULL, 0, &e);
+    uint8_t ck[SEAL_KEY];
+    rc = auth_client(s.fd, (const uint8_t *)DH_KEY, strlen(DH_KEY), "soak", 5, NULL, 0, ck, &e);
     if (rc) fail_msg("handshake: %s", err_text(&e, rc));
+    seal_start(&s.sl, ck, 1);
     int32_t res[2];
     assert_int_equal(dh_spawn(&s, "true", 2, res), 2);
     assert_true(res[0] > 0 && res[1] > 0);
@@ -171,13 +173,15 @@ static void test_soak_session_limit(void **state)
     for (int i = 0; i < 2; i++) {
         memset(&held[i], 0, sizeof held[i]);
         assert_int_equal(sock_connect("127.0.0.1", port, 5, &held[i].fd, NULL), 0);
+        uint8_t ck[SEAL_KEY];
         assert_int_equal(auth_client(held[i].fd, (const uint8_t *)DH_KEY, strlen(DH_KEY), "held", 5,
-                                     NULL, 0, &e), 0);
+                                     NULL, 0, ck, &e), 0);
+        seal_start(&held[i].sl, ck, 1);
     }
     clock_sleep(0.1);   /* both have asked for and got their slots */
     int fd;
     assert_int_equal(sock_connect("127.0.0.1", port, 5, &fd, NULL), 0);
-    int rc = auth_client(fd, (const uint8_t *)DH_KEY, strlen(DH_KEY), "third", 5, NULL, 0, &e);
+    int rc = auth_client(fd, (const uint8_t *)DH_KEY, strlen(DH_KEY), "third", 5, NULL, 0, NULL, &e);
     assert_int_not_equal(rc, 0);
     assert_non_null(strstr(e.msg, "too many sessions"));
     close(fd);

@@ -13,7 +13,7 @@ static void test_frame_encode_exact(void **state)
     frame_make(&h, FRAME_MSG, -1, 0x00010002u, 0x00020001u, 0x1234);
     uint8_t b[FRAME_HDR];
     frame_encode(&h, b);
-    static const uint8_t want[FRAME_HDR] = { 'M', 'U', 'R', 'L', 1, 34, 0, 0,
+    static const uint8_t want[FRAME_HDR] = { 'M', 'U', 'R', 'L', FRAME_VERSION, 34, 0, 0,
                                              0xff, 0xff, 0xff, 0xff, 0, 1, 0, 2, 0, 2, 0, 1,
                                              0, 0, 0x12, 0x34 };
     assert_memory_equal(b, want, FRAME_HDR);
@@ -37,15 +37,20 @@ static void test_frame_malformed(void **state)
     memcpy(bad, b, FRAME_HDR); bad[0] = 'X';
     assert_int_equal(frame_decode(bad, &d, &e), MURAL_EPROTO);
     assert_non_null(strstr(e.msg, "magic"));
-    memcpy(bad, b, FRAME_HDR); bad[4] = 2;
+    memcpy(bad, b, FRAME_HDR); bad[4] = 1;          /* version 1 (unsealed) is refused */
     assert_int_equal(frame_decode(bad, &d, &e), MURAL_EPROTO);
     assert_non_null(strstr(e.msg, "version"));
     memcpy(bad, b, FRAME_HDR); bad[5] = 99;
     assert_int_equal(frame_decode(bad, &d, NULL), MURAL_EFORMAT);
     memcpy(bad, b, FRAME_HDR); bad[5] = 0;
     assert_int_equal(frame_decode(bad, &d, NULL), MURAL_EFORMAT);
-    memcpy(bad, b, FRAME_HDR); bad[7] = 1;
+    memcpy(bad, b, FRAME_HDR); bad[7] = 4;          /* an unknown flag */
     assert_int_equal(frame_decode(bad, &d, NULL), MURAL_EFORMAT);
+    memcpy(bad, b, FRAME_HDR); bad[7] = FRAME_F_HDRONLY;   /* HDRONLY without SEALED */
+    assert_int_equal(frame_decode(bad, &d, NULL), MURAL_EFORMAT);
+    memcpy(bad, b, FRAME_HDR); bad[7] = FRAME_F_SEALED | FRAME_F_HDRONLY;
+    assert_int_equal(frame_decode(bad, &d, NULL), 0);
+    assert_int_equal(d.flags, FRAME_F_SEALED | FRAME_F_HDRONLY);
     memset(bad, 0, FRAME_HDR);
     assert_int_equal(frame_decode(bad, &d, NULL), MURAL_EPROTO);
 }

@@ -19,10 +19,15 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <poll.h>
+
 #include "core/clock.h"
 #include "core/mem.h"
+#include "net/auth.h"
+#include "net/link.h"
 #include "net/sock.h"
 #include "net/task.h"
+#include "net/task_int.h"   /* white box: the security tests look at the session's keys */
 #include "tests/test_main.h"
 
 #define PROG    "test_task"
@@ -37,9 +42,11 @@
 #define T_NEVER 9
 #define STREAM_MSG   ((size_t)384 << 10)   /* the streamer's message size */
 #define STREAM_COUNT 256                   /* 96 MiB in all */
+#define T_KEYS  10
+#define T_ADDR  11
 #define T_ECHOED 100     /* echo replies carry tag + T_ECHOED */
 
-static char work[64], hostfile[128], secret[128];
+static char work[64], hostfile_path[128], secret[128];
 static pid_t daemon_pid = -1;
 static vm *ses;                  /* the session of this process (test or task) */
 
@@ -180,6 +187,151 @@ static int role_streamer(void)
     return report((int)((clock_now() - t0) * 1000), 0) ? 4 : 0;
 }
 
+/* 1 if the n bytes at key occur in the file at path, raw or as lower- or upper-case hex. */
+static int file_has_key(const char *path, const uint8_t *key, size_t n)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return -1;
+    size_t cap = 1 << 20, len = 0;
+    uint8_t *buf = mem_alloc(cap);
+    for (size_t r; buf && (r = fread(buf + len, 1, cap - len, f)) > 0;) {
+        len += r;
+        if (len == cap) {
+            uint8_t *nb = mem_realloc(buf, cap * 2);
+            if (!nb) break;
+            buf = nb;
+            cap *= 2;
+        }
+    }
+    fclose(f);
+    if (!buf) return -1;
+    char lo[2 * SEAL_KEY + 1], up[2 * SEAL_KEY + 1];
+    for (size_t i = 0; i < n; i++) {
+        snprintf(lo + 2 * i, 3, "%02x", key[i]);
+        snprintf(up + 2 * i, 3, "%02X", key[i]);
+    }
+    int found = 0;
+    for (size_t i = 0; !found && i + n <= len; i++)
+        found = !memcmp(buf + i, key, n) ||
+                (i + 2 * n <= len && (!memcmp(buf + i, lo, 2 * n) || !memcmp(buf + i, up, 2 * n)));
+    mem_free(buf);
+    return found;
+}
+
+/* Looks for its keys where other local users could read them (its environment and command
+ * line), checks the key pipe was closed, and sends the keys to the launcher (so the test can
+ * search the recorded daemon traffic for them).  Reports (found anywhere, key fd still open). */
+static int role_keycheck(void)
+{
+    int found = 0;
+    const char *files[] = { "/proc/self/environ", "/proc/self/cmdline" };
+    for (int i = 0; i < 2; i++)
+        found |= file_has_key(files[i], ses->key, SEAL_KEY) | file_has_key(files[i], ses->own, SEAL_KEY);
+    found |= getenv("MURAL_KEY") != NULL;
+    /* The key pipe's number may have been reused since (by a socket): still a pipe = open. */
+    const char *kfd = getenv("MURAL_KEYFD");
+    char link[64], target[64] = "";
+    snprintf(link, sizeof link, "/proc/self/fd/%s", kfd ? kfd : "x");
+    ssize_t tn = readlink(link, target, sizeof target - 1);
+    int fd_open = !kfd || (tn > 0 && !strncmp(target, "pipe:", 5));
+    wire_buf *s = vm_initsend(ses);
+    wire_put_raw(s, ses->key, SEAL_KEY);
+    wire_put_raw(s, ses->own, SEAL_KEY);
+    if (vm_send(ses, vm_parent(ses), T_KEYS)) return 2;
+    return report(found, fd_open) ? 3 : 0;
+}
+
+/* A raw peer handshake to ip:port claiming tid `claim` towards acceptor `acc`, proven with
+ * key and registering address (myip, myport): 1 if the acceptor answered with PACK, 0 if it
+ * refused (closed the connection), negative on a local failure. */
+static int raw_peer(const char *ip, int port, uint32_t claim, uint32_t acc, const uint8_t *key,
+                    const char *myip, uint32_t myport)
+{
+    int fd;
+    if (sock_connect(ip, port, 5, &fd, NULL)) return -1;
+    uint8_t buf[FRAME_MAX_AUTH], nc[AUTH_PEER_NONCE], mac[32];
+    frame_hdr h;
+    int rc = link_recv(fd, &h, buf, sizeof buf, 5, NULL);
+    if (rc || h.type != FRAME_PCHAL || h.len != AUTH_PEER_NONCE) { close(fd); return -2; }
+    auth_random(nc, sizeof nc, NULL);
+    auth_peer_proof(key, SEAL_KEY, 0, buf, nc, claim, acc, myip, myport, mac);
+    wire_buf b;
+    wire_buf_init(&b);
+    wire_put_raw(&b, nc, sizeof nc);
+    wire_put_raw(&b, mac, sizeof mac);
+    wire_put_u32(&b, myport);
+    wire_put_str(&b, myip);
+    rc = link_send(fd, FRAME_PAUTH, 0, claim, acc, b.data, b.len, 5, NULL);
+    wire_buf_fini(&b);
+    if (rc) { close(fd); return -3; }
+    rc = link_recv(fd, &h, buf, sizeof buf, 5, NULL);
+    close(fd);
+    return rc == 0 && h.type == FRAME_PACK;
+}
+
+/* Reports its listen address, then takes one T_QUIT from the launcher (its payload says who
+ * wrote it), then sends to the forger (looking up its address at the launcher) and reports
+ * (the quit was the launcher's, that send worked). */
+static int role_victim(void)
+{
+    char ip[64];
+    int port;
+    if (vm_address(ses, ip, sizeof ip, &port)) return 2;
+    wire_buf *s = vm_initsend(ses);
+    wire_put_str(s, ip);
+    wire_put_i32(s, port);
+    if (vm_send(ses, vm_parent(ses), T_ADDR)) return 3;
+    vm_msg *m;
+    if (vm_recv(ses, VM_LAUNCHER_TID, T_QUIT, 30, &m)) return 4;
+    char who[16] = "";
+    wire_get_str(&m->rd, who, sizeof who, NULL);
+    vm_msg_free(ses, m);
+    if (vm_recv(ses, VM_LAUNCHER_TID, T_GO, 30, &m)) return 5;
+    int32_t forger = 0;
+    wire_get_i32(&m->rd, &forger, NULL);
+    vm_msg_free(ses, m);
+    s = vm_initsend(ses);
+    wire_put_i32(s, 77);
+    int rc = vm_send(ses, forger, T_RING);
+    return report(!strcmp(who, "launcher"), rc == 0) ? 6 : 0;
+}
+
+/* Given the victim's tid and address: claims to be the launcher towards the victim, to be
+ * the victim towards the launcher, and registers itself a second time at the launcher with
+ * another address (each with the keys a task holds).  Reports which were accepted (bits), then
+ * reports the victim's message. */
+static int role_forger(void)
+{
+    vm_msg *m;
+    if (vm_recv(ses, VM_LAUNCHER_TID, T_GO, 30, &m)) return 2;
+    int32_t victim = 0, vport = 0;
+    char vip[64] = "";
+    wire_get_i32(&m->rd, &victim, NULL);
+    wire_get_str(&m->rd, vip, sizeof vip, NULL);
+    wire_get_i32(&m->rd, &vport, NULL);
+    vm_msg_free(ses, m);
+    const char *ses_env = getenv("MURAL_SESSION");
+    char lip[64];
+    snprintf(lip, sizeof lip, "%s", ses_env ? ses_env : "");
+    char *colon = strrchr(lip, ':');
+    if (!colon) return 3;
+    *colon = 0;
+    int lport = atoi(colon + 1);
+    uint32_t me = (uint32_t)vm_mytid(ses);
+    int accepted = 0;
+    accepted |= (raw_peer(vip, vport, VM_LAUNCHER_TID, (uint32_t)victim, ses->key, ses->myip, 1) != 0) << 0;
+    accepted |= (raw_peer(vip, vport, VM_LAUNCHER_TID, (uint32_t)victim, ses->own, ses->myip, 1) != 0) << 1;
+    accepted |= (raw_peer(lip, lport, (uint32_t)victim, VM_LAUNCHER_TID, ses->key, ses->myip, 1) != 0) << 2;
+    accepted |= (raw_peer(lip, lport, me, VM_LAUNCHER_TID, ses->own, "127.0.0.1", 1) != 0) << 3;
+    if (report(accepted, 0)) return 4;
+    int32_t v = 0;
+    if (vm_recv(ses, victim, T_RING, 30, &m) == 0) {
+        wire_get_i32(&m->rd, &v, NULL);
+        vm_msg_free(ses, m);
+    }
+    return report(v, 1) ? 5 : 0;
+}
+
 static int run_role(int argc, char **argv)
 {
     mural_error e = { 0, "" };
@@ -188,7 +340,8 @@ static int run_role(int argc, char **argv)
     int rc = !strcmp(role, "echo") ? role_echo() : !strcmp(role, "ring") ? role_ring()
            : !strcmp(role, "group") ? role_group(argc > 2 ? atoi(argv[2]) : 0)
            : !strcmp(role, "exitcode") ? role_exitcode() : !strcmp(role, "spawner") ? role_spawner()
-           : !strcmp(role, "streamer") ? role_streamer()
+           : !strcmp(role, "streamer") ? role_streamer() : !strcmp(role, "keycheck") ? role_keycheck()
+           : !strcmp(role, "victim") ? role_victim() : !strcmp(role, "forger") ? role_forger()
            : 11;
     if (rc && strcmp(role, "exitcode")) fprintf(stderr, "role %s: %d (%s)\n", role, rc, vm_error(ses));
     vm_exit(ses);
@@ -217,7 +370,7 @@ static int write_file(const char *path, const char *text, mode_t mode)
     return ok ? 0 : -1;
 }
 
-/* Starts murald on a free port (retrying a few ports) and writes the hostfile. */
+/* Starts murald on a free port (retrying a few ports) and writes the hostfile_path. */
 static int start_daemon(void **state)
 {
     (void)state;
@@ -231,7 +384,7 @@ static int start_daemon(void **state)
     snprintf(work, sizeof work, "/tmp/mural-tt.XXXXXX");
     if (!mkdtemp(work)) return -1;
     snprintf(secret, sizeof secret, "%s/secret", work);
-    snprintf(hostfile, sizeof hostfile, "%s/hosts", work);
+    snprintf(hostfile_path, sizeof hostfile_path, "%s/hosts", work);
     snprintf(log, sizeof log, "%s/murald.log", work);
     uint8_t r[16];
     char hex[33];
@@ -265,7 +418,7 @@ static int start_daemon(void **state)
         daemon_pid = pid;
         char line[64];
         snprintf(line, sizeof line, "127.0.0.1:%d slots=4\n", port);
-        return write_file(hostfile, line, 0600);
+        return write_file(hostfile_path, line, 0600);
     }
     return -1;
 }
@@ -284,7 +437,7 @@ static int stop_daemon(void **state)
         daemon_pid = -1;
     }
     char path[192];
-    const char *names[] = { "secret", "hosts", "murald.log", "badhosts" };
+    const char *names[] = { "secret", "hosts", "murald.log", "badhosts", "recording", "relayhosts" };
     for (size_t i = 0; i < sizeof names / sizeof *names; i++) {
         snprintf(path, sizeof path, "%s/%s", work, names[i]);
         if (!getenv("TEST_TASK_KEEP")) unlink(path);
@@ -311,7 +464,7 @@ static void on_output(int tid, int stream, const char *line, size_t len, void *u
 static void launch(void)
 {
     mural_error e = { 0, "" };
-    int rc = vm_launch(hostfile, secret, 5, &ses, &e);
+    int rc = vm_launch(hostfile_path, secret, 5, &ses, &e);
     if (rc) fprintf(stderr, "launch: %s\n", e.msg);
     assert_int_equal(rc, 0);
     vm_set_output(ses, on_output, NULL);
@@ -381,7 +534,7 @@ static void test_errors_without_session(void **state)
     assert_int_equal(vm_attach(&none, &e), MURAL_ENOENT);
     assert_null(none);
     assert_non_null(strstr(e.msg, "murald"));
-    /* A hostfile naming a port nobody listens on: the launch fails, the detail names it. */
+    /* A hostfile_path naming a port nobody listens on: the launch fails, the detail names it. */
     char bad[192], line[64];
     snprintf(bad, sizeof bad, "%s/badhosts", work);
     snprintf(line, sizeof line, "127.0.0.1:%d\n", free_port());
@@ -394,7 +547,7 @@ static void test_errors_without_session(void **state)
      * detail alone (no process-wide error). */
     launch();
     vm *second = NULL;
-    assert_int_equal(vm_launch(hostfile, secret, 2, &second, &e), 0);
+    assert_int_equal(vm_launch(hostfile_path, secret, 2, &second, &e), 0);
     assert_int_equal(vm_mytid(ses), VM_LAUNCHER_TID);
     assert_int_equal(vm_parent(ses), 0);
     assert_string_equal(vm_error(ses), "");
@@ -754,6 +907,181 @@ static void test_recv_queue_bound(void **state)
     ses = NULL;
 }
 
+/* Forwards one connection from a listener to 127.0.0.1:to, appending every byte of both
+ * directions to the file at path; exits when either side closes (at most 60 s). */
+static void relay(int lfd, int to, const char *path)
+{
+    int a, b, out = open(path, O_WRONLY | O_CREAT | O_TRUNC, 0600);
+    if (out < 0 || sock_accept(lfd, &a, NULL, 0, NULL) || sock_connect("127.0.0.1", to, 5, &b, NULL))
+        _exit(2);
+    sock_set_nonblock(a, 0);
+    double end = clock_now() + 60;
+    while (clock_now() < end) {
+        struct pollfd pf[2] = { { a, POLLIN, 0 }, { b, POLLIN, 0 } };
+        if (poll(pf, 2, 1000) < 0) _exit(3);
+        for (int k = 0; k < 2; k++) {
+            if (!pf[k].revents) continue;
+            char buf[65536];
+            ssize_t r = read(k ? b : a, buf, sizeof buf);
+            if (r <= 0) _exit(0);
+            if (write(out, buf, (size_t)r) != r || write(k ? a : b, buf, (size_t)r) != r) _exit(4);
+        }
+    }
+    _exit(5);
+}
+
+/* Issue 11, "the session key travels in clear": no key of the session crosses the launcher's
+ * daemon connection (recorded by a relay), and no task has one in its environment or command
+ * line; the key pipe is closed after reading. */
+static void test_no_key_on_the_wire(void **state)
+{
+    (void)state;
+    char rec[192], hosts2[192], line[64];
+    snprintf(rec, sizeof rec, "%s/recording", work);
+    snprintf(hosts2, sizeof hosts2, "%s/relayhosts", work);
+    int lfd, rport, dport = 0;
+    FILE *hf = fopen(hostfile_path, "r");
+    assert_non_null(hf);
+    assert_int_equal(fscanf(hf, "127.0.0.1:%d", &dport), 1);
+    fclose(hf);
+    assert_int_equal(sock_listen("127.0.0.1", 0, 1, &lfd, NULL), 0);
+    assert_int_equal(sock_local(lfd, NULL, 0, &rport, NULL), 0);
+    snprintf(line, sizeof line, "127.0.0.1:%d slots=4\n", rport);
+    assert_int_equal(write_file(hosts2, line, 0600), 0);
+    pid_t rp = fork();
+    assert_true(rp >= 0);
+    if (rp == 0) relay(lfd, dport, rec);
+    close(lfd);
+    mural_error e = { 0, "" };
+    assert_int_equal(vm_launch(hosts2, secret, 5, &ses, &e), 0);
+    int tids[2];
+    spawn("keycheck", NULL, 2, tids);
+    uint8_t keys[2][2][SEAL_KEY];
+    for (int i = 0; i < 2; i++) {
+        vm_msg *m;
+        assert_int_equal(vm_recv(ses, tids[i], T_KEYS, 30, &m), 0);
+        assert_int_equal(m->len, 2 * SEAL_KEY);
+        memcpy(keys[i], m->rd.p, 2 * SEAL_KEY);
+        vm_msg_free(ses, m);
+        int32_t found, fd_open;
+        done_from(tids[i], &found, &fd_open);
+        assert_int_equal(found, 0);
+        assert_int_equal(fd_open, 0);
+    }
+    /* What the tasks got is the session's: the common key, and each its own. */
+    uint8_t own[SEAL_KEY];
+    assert_memory_equal(keys[0][0], ses->key, SEAL_KEY);
+    assert_memory_equal(keys[1][0], ses->key, SEAL_KEY);
+    auth_task_keys(ses->root, (uint32_t)tids[1], NULL, own);
+    assert_memory_equal(keys[1][1], own, SEAL_KEY);
+    assert_memory_not_equal(keys[0][1], keys[1][1], SEAL_KEY);
+    uint8_t root[SEAL_KEY], sec[256];
+    memcpy(root, ses->root, SEAL_KEY);
+    vm_exit(ses);
+    ses = NULL;
+    int st;
+    assert_int_equal(waitpid(rp, &st, 0), rp);
+    assert_true(WIFEXITED(st) && WEXITSTATUS(st) == 0);
+    struct stat sb;
+    assert_int_equal(stat(rec, &sb), 0);
+    assert_true(sb.st_size > 200);                     /* it did record the session */
+    assert_int_equal(file_has_key(rec, root, SEAL_KEY), 0);
+    for (int i = 0; i < 2; i++)
+        for (int k = 0; k < 2; k++) assert_int_equal(file_has_key(rec, keys[i][k], SEAL_KEY), 0);
+    int sfd = open(secret, O_RDONLY);
+    assert_true(sfd >= 0);
+    ssize_t sn = read(sfd, sec, sizeof sec);
+    close(sfd);
+    assert_true(sn >= 16);
+    assert_int_equal(file_has_key(rec, sec, 16), 0);   /* nor the cluster secret */
+    unlink(rec);
+    unlink(hosts2);
+}
+
+/* Issue 11, the launcher posed as and impersonation between tasks: a task that holds the
+ * session's peer key cannot connect to another task as the launcher (so cannot forge its
+ * quit), cannot connect to the launcher as another task, and cannot register itself a second
+ * time with another address (a later lookup of it still works). */
+static void test_forgeries_refused(void **state)
+{
+    (void)state;
+    launch();
+    int victim, forger;
+    spawn("victim", NULL, 1, &victim);
+    spawn("forger", NULL, 1, &forger);
+    vm_msg *m;
+    assert_int_equal(vm_recv(ses, victim, T_ADDR, 30, &m), 0);
+    char ip[64] = "";
+    int32_t port = 0;
+    assert_int_equal(wire_get_str(&m->rd, ip, sizeof ip, NULL), 0);
+    assert_int_equal(wire_get_i32(&m->rd, &port, NULL), 0);
+    vm_msg_free(ses, m);
+    wire_buf *s = vm_initsend(ses);
+    wire_put_i32(s, victim);
+    wire_put_str(s, ip);
+    wire_put_i32(s, port);
+    assert_int_equal(vm_send(ses, forger, T_GO), 0);
+    int32_t accepted, zero;
+    done_from(forger, &accepted, &zero);
+    assert_int_equal(accepted, 0);                     /* all four refused */
+    s = vm_initsend(ses);
+    wire_put_str(s, "launcher");
+    assert_int_equal(vm_send(ses, victim, T_QUIT), 0);
+    send_i32(victim, T_GO, forger);
+    int32_t real_quit, sent;
+    done_from(victim, &real_quit, &sent);
+    assert_int_equal(real_quit, 1);
+    assert_int_equal(sent, 1);                         /* the forger's address was not moved */
+    int32_t got, one;
+    done_from(forger, &got, &one);
+    assert_int_equal(got, 77);
+    vm_exit(ses);
+    ses = NULL;
+}
+
+/* Issue 11, one-way peer authentication: a task whose launcher address leads to an impostor
+ * (which answers PCHAL but cannot prove the key) refuses it: attach fails and nothing but the
+ * handshake reaches the impostor. */
+static void test_connector_checks_answerer(void **state)
+{
+    (void)state;
+    launch();
+    int lfd, fport;
+    assert_int_equal(sock_listen("127.0.0.1", 0, 1, &lfd, NULL), 0);
+    assert_int_equal(sock_local(lfd, NULL, 0, &fport, NULL), 0);
+    pid_t fp = fork();
+    assert_true(fp >= 0);
+    if (fp == 0) {
+        /* The impostor: challenge, read PAUTH, answer a made-up PACK, then expect silence
+         * and the task's close.  Exit 0 when nothing else arrived. */
+        int fd;
+        uint8_t buf[FRAME_MAX_AUTH], na[AUTH_PEER_NONCE] = { 3 }, mac[32] = { 4 };
+        frame_hdr h;
+        if (sock_accept(lfd, &fd, NULL, 0, NULL)) _exit(2);
+        sock_set_nonblock(fd, 0);
+        if (link_send(fd, FRAME_PCHAL, 0, VM_LAUNCHER_TID, 0, na, sizeof na, 5, NULL)) _exit(3);
+        if (link_recv(fd, &h, buf, sizeof buf, 5, NULL) || h.type != FRAME_PAUTH) _exit(4);
+        if (link_send(fd, FRAME_PACK, 0, VM_LAUNCHER_TID, h.src, mac, sizeof mac, 5, NULL)) _exit(5);
+        char junk[64];
+        struct pollfd pf = { fd, POLLIN, 0 };
+        if (poll(&pf, 1, 10000) != 1) _exit(6);
+        _exit(read(fd, junk, sizeof junk) == 0 ? 0 : 7);
+    }
+    close(lfd);
+    int real = ses->myport, tid;
+    ses->myport = fport;                               /* the next task is told the impostor */
+    spawn("echo", NULL, 1, &tid);
+    ses->myport = real;
+    assert_int_equal(vm_notify(ses, VM_NOTIFY_EXIT, T_NOTE, &tid, 1), 0);
+    assert_int_equal(notice_of(tid), VM_DEATH_EXIT * 100 + 10);   /* attach failed */
+    int st;
+    assert_int_equal(waitpid(fp, &st, 0), fp);
+    assert_true(WIFEXITED(st));
+    assert_int_equal(WEXITSTATUS(st), 0);
+    vm_exit(ses);
+    ses = NULL;
+}
+
 /* A failed assertion leaves its session open: end it so the next test can launch. */
 static int end_session(void **state)
 {
@@ -776,6 +1104,9 @@ int main(int argc, char **argv)
         cmocka_unit_test_teardown(test_spawn_from_task_and_errors, end_session),
         cmocka_unit_test_teardown(test_actions, end_session),
         cmocka_unit_test_teardown(test_recv_queue_bound, end_session),
+        cmocka_unit_test_teardown(test_no_key_on_the_wire, end_session),
+        cmocka_unit_test_teardown(test_forgeries_refused, end_session),
+        cmocka_unit_test_teardown(test_connector_checks_answerer, end_session),
     };
     return cmocka_run_group_tests_name("task", tests, start_daemon, stop_daemon);
 }
