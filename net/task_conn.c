@@ -1,7 +1,10 @@
 /* The task library's transport: its connections and its one event loop (net/ev, run one
- * pass at a time by vmc_pump): accepting and authenticating peers, assembling incoming frames (header validated before the payload is
- * allocated; the payload is read straight into the message's own buffer), writing each
- * connection's queue of outgoing frames with scatter/gather, and dispatching what arrives. */
+ * pass at a time by vmc_pump): accepting peers and running their handshakes (the proofs are
+ * task_hs.c's), assembling incoming frames (header validated before the payload is allocated;
+ * the payload is read straight into the message's own buffer; the seal checked before the
+ * frame is used), writing each connection's queue of outgoing frames with scatter/gather
+ * (sealed as they go out), pausing reads while the receive queue (task_queue.c) is full,
+ * request/reply matching, and dispatching what arrives. */
 #include "net/task_int.h"
 
 #include <errno.h>
@@ -16,7 +19,6 @@
 #include "core/mem.h"
 #include "net/auth.h"
 #include "net/ev.h"
-#include "net/hmac.h"
 #include "net/sock.h"
 
 #define VM_AUTH_TIMEOUT 10.0   /* seconds an accepted peer has to send its PAUTH */
@@ -109,64 +111,10 @@ int vm_peer_dead(vm *v, uint32_t tid)
     return p && p->announced && p->nopen == 0;
 }
 
-/* Large receive buffers are recycled: on some hosts (virtual machines especially) faulting
- * in fresh pages for every big message costs more than the copy from the socket. */
-#define BUF_CACHE      VM_BUF_CACHE
-#define BUF_CACHE_MIN  ((size_t)64 << 10)
-#define BUF_CACHE_MAX  ((size_t)160 << 20)
-
-uint8_t *vm_buf_get(vm *v, size_t len, size_t *cap)
-{
-    int best = -1;
-    if (len >= BUF_CACHE_MIN)
-        for (int i = 0; i < BUF_CACHE; i++)
-            if (v->bcache[i].p && v->bcache[i].cap >= len && v->bcache[i].cap / 2 <= len &&
-                (best < 0 || v->bcache[i].cap < v->bcache[best].cap))
-                best = i;
-    if (best >= 0) {
-        uint8_t *p = v->bcache[best].p;
-        *cap = v->bcache[best].cap;
-        v->bcache[best].p = NULL;
-        return p;
-    }
-    *cap = len;
-    return mem_alloc(len);
-}
-
-void vm_buf_put(vm *v, uint8_t *p, size_t cap)
-{
-    if (!p) return;
-    if (!v) { mem_free(p); return; }
-    size_t total = cap;
-    int slot = -1;
-    for (int i = 0; i < BUF_CACHE; i++) {
-        if (v->bcache[i].p) total += v->bcache[i].cap;
-        else if (slot < 0) slot = i;
-    }
-    if (cap < BUF_CACHE_MIN || slot < 0 || total > BUF_CACHE_MAX) { mem_free(p); return; }
-    v->bcache[slot].p = p;
-    v->bcache[slot].cap = cap;
-}
-
-void vm_buf_drop_all(vm *v)
-{
-    for (int i = 0; i < BUF_CACHE; i++) { mem_free(v->bcache[i].p); v->bcache[i].p = NULL; }
-}
-
 void vm_enqueue_msg(vm *v, uint32_t src, int32_t tag, uint8_t *data, size_t len, size_t cap)
 {
-    vm_msg *m = mem_calloc(1, sizeof *m);
-    if (!m) { vm_buf_put(v, data, cap); return; }   /* out of memory: the message is lost */
-    m->src = (int)src;
-    m->tag = tag;
-    m->len = len;
-    m->data = data;
-    m->cap = cap;
-    wire_reader_init(&m->rd, data, len);
-    if (v->qtail) v->qtail->next = m; else v->qhead = m;
-    v->qtail = m;
-    v->qbytes += len;
-    if (v->qbytes >= v->qlimit) set_reading(v, 0);   /* (also pauses connections added since) */
+    vmq_push(v, src, tag, data, len, cap);
+    if (vmq_full(v)) set_reading(v, 0);   /* (also pauses connections added since) */
 }
 
 /* The receive queue's bound (doc/vm.md, "Receive queue"): while the queued payload bytes
@@ -193,33 +141,19 @@ static void set_reading(vm *v, int on)
     v->rpaused = !on;
 }
 
-int vmc_queue_full(const vm *v) { return v->qbytes >= v->qlimit; }
-
 int vm_set_recv_limit(vm *v, size_t bytes)
 {
     if (!v) return MURAL_EINVAL;
     v->qlimit = bytes ? bytes : VM_RECV_LIMIT;
-    set_reading(v, v->qbytes < v->qlimit);
+    set_reading(v, !vmq_full(v));
     return 0;
 }
 
-size_t vm_queued(const vm *v) { return v ? v->qbytes : 0; }
-
 vm_msg *vmc_take(vm *v, vm_match_fn *match, const void *arg, int remove)
 {
-    for (vm_msg **pp = &v->qhead, *prev = NULL; *pp; prev = *pp, pp = &(*pp)->next) {
-        vm_msg *m = *pp;
-        if (!match(m, arg)) continue;
-        if (remove) {
-            *pp = m->next;
-            if (v->qtail == m) v->qtail = prev;
-            m->next = NULL;
-            v->qbytes -= m->len;
-            if (v->rpaused && v->qbytes < v->qlimit) set_reading(v, 1);
-        }
-        return m;
-    }
-    return NULL;
+    vm_msg *m = vmq_take(v, match, arg, remove);
+    if (m && remove && v->rpaused && !vmq_full(v)) set_reading(v, 1);
+    return m;
 }
 
 int vmc_add(vm *v, int fd, int kind, int state, uint32_t peer)
@@ -361,51 +295,19 @@ void vm_store_reply(vm *v, int ci, int32_t id, int type, uint8_t *data, size_t l
     mem_free(data);   /* nobody waits for it (timed out) */
 }
 
-/* The key a peer connection between connector c and acceptor a is proven with: the task's
- * own key when one end is the launcher (so no other task can pose as either), else the
- * session's peer key.  The launcher derives a task's own key from the session root. */
-static void peer_key(const vm *v, uint32_t c, uint32_t a, uint8_t key[SEAL_KEY])
-{
-    if (c != VM_LAUNCHER_TID && a != VM_LAUNCHER_TID) memcpy(key, v->key, SEAL_KEY);
-    else if (v->launcher) auth_task_keys(v->root, c == VM_LAUNCHER_TID ? a : c, NULL, key);
-    else memcpy(key, v->own, SEAL_KEY);
-}
-
-/* Keys the connection's seal from the handshake (both ends derive the same key). */
-static void keyed(vconn *c, const uint8_t key[SEAL_KEY], uint32_t conn, uint32_t acc, int initiator)
-{
-    uint8_t ck[SEAL_KEY];
-    auth_peer_key(key, SEAL_KEY, c->na, c->nc, conn, acc, ck);
-    seal_start(&c->sl, ck, initiator);
-    memset(ck, 0, sizeof ck);
-}
-
-/* Acceptor: PAUTH from connector h->src proves its key and registers its address; PACK
- * proves ours back. */
+/* Acceptor: a PAUTH whose proof holds registers the connector (the launcher: only a tid it
+ * spawned, once: a second PAUTH for a registered tid must not move its address) and is
+ * answered with PACK. */
 static int on_peer_auth(vm *v, int ci, const frame_hdr *h, const uint8_t *p)
 {
     vconn *c = &v->conns[ci];
-    wire_reader r;
-    wire_reader_init(&r, p, h->len);
-    uint8_t mac[32], want[32], key[SEAL_KEY];
-    uint32_t port, from = h->src;
+    uint32_t from = h->src, port;
     char ip[64];
-    if (h->type != FRAME_PAUTH || wire_get_raw(&r, c->nc, sizeof c->nc, NULL) ||
-        wire_get_raw(&r, mac, 32, NULL) || wire_get_u32(&r, &port, NULL) ||
-        wire_get_str(&r, ip, sizeof ip, NULL) || from == 0 || from == v->tid)
-        return MURAL_EPROTO;
+    uint8_t pack[32];
     vpeer *pe = vm_peer(v, from, 0);
-    /* The launcher never dials a task; the launcher admits only tids it spawned, once each
-     * (a second PAUTH for a registered tid must not move its address). */
-    if (!v->launcher && from == VM_LAUNCHER_TID) return MURAL_EAUTH;
     if (v->launcher && (!pe || pe->host < 0 || pe->announced || pe->registered)) return MURAL_EAUTH;
-    peer_key(v, from, v->tid, key);
-    auth_peer_proof(key, SEAL_KEY, 0, c->na, c->nc, from, v->tid, ip, port, want);
-    if (!hmac_equal(mac, want, 32)) { memset(key, 0, sizeof key); return MURAL_EAUTH; }
-    auth_peer_proof(key, SEAL_KEY, 1, c->na, c->nc, from, v->tid, ip, port, mac);
-    keyed(c, key, from, v->tid, 0);
-    memset(key, 0, sizeof key);
-    int rc = vmc_queue(v, ci, FRAME_PACK, 0, v->tid, from, mac, sizeof mac, NULL, 0, 1, NULL);
+    int rc = vmh_check_pauth(v, c, h, p, ip, &port, pack);
+    if (!rc) rc = vmc_queue(v, ci, FRAME_PACK, 0, v->tid, from, pack, sizeof pack, NULL, 0, 1, NULL);
     if (rc) return rc;
     if (!(pe = vm_peer(v, from, 1))) return MURAL_ENOMEM;
     c->peer = from;
@@ -422,28 +324,17 @@ static int on_peer_auth(vm *v, int ci, const frame_hdr *h, const uint8_t *p)
     return 0;
 }
 
-/* Connector: PCHAL from the acceptor; we answer with PAUTH and wait for its PACK. */
+/* Connector: PCHAL from the acceptor; PAUTH goes out ahead of what is queued, then PACK is
+ * awaited before anything else is written. */
 static int on_challenge(vm *v, int ci, const frame_hdr *h, const uint8_t *p)
 {
     vconn *c = &v->conns[ci];
     if (h->type != FRAME_PCHAL || h->len != AUTH_PEER_NONCE) return MURAL_EPROTO;
-    memcpy(c->na, p, AUTH_PEER_NONCE);
-    int rc = auth_random(c->nc, sizeof c->nc, &v->err);
-    if (rc) return rc;
-    uint8_t mac[32], key[SEAL_KEY];
-    peer_key(v, v->tid, c->peer, key);
-    auth_peer_proof(key, SEAL_KEY, 0, c->na, c->nc, v->tid, c->peer, v->myip,
-                    (uint32_t)v->myport, mac);
-    memset(key, 0, sizeof key);
     wire_buf b;
     wire_buf_init(&b);
-    wire_put_raw(&b, c->nc, sizeof c->nc);
-    wire_put_raw(&b, mac, 32);
-    wire_put_u32(&b, (uint32_t)v->myport);
-    wire_put_str(&b, v->myip);
     outitem *it = NULL;
-    rc = b.err ? b.err : vmc_queue(v, ci, FRAME_PAUTH, 0, v->tid, c->peer, b.data, b.len,
-                                   NULL, 0, 1, &it);
+    int rc = vmh_make_pauth(v, c, p, &b);
+    if (!rc) rc = vmc_queue(v, ci, FRAME_PAUTH, 0, v->tid, c->peer, b.data, b.len, NULL, 0, 1, &it);
     wire_buf_fini(&b);
     if (rc) return rc;
     to_front(c, it);
@@ -452,20 +343,13 @@ static int on_challenge(vm *v, int ci, const frame_hdr *h, const uint8_t *p)
     return 0;
 }
 
-/* Connector: PACK proves the acceptor is the task we meant (its key, both tids, our
- * address); only then do our queued frames go out, sealed. */
+/* Connector: PACK proves the acceptor is the task we meant; only then do our queued frames
+ * go out, sealed. */
 static int on_ack(vm *v, int ci, const frame_hdr *h, const uint8_t *p)
 {
     vconn *c = &v->conns[ci];
-    if (h->type != FRAME_PACK || h->len != 32) return MURAL_EPROTO;
-    uint8_t want[32], key[SEAL_KEY];
-    peer_key(v, v->tid, c->peer, key);
-    auth_peer_proof(key, SEAL_KEY, 1, c->na, c->nc, v->tid, c->peer, v->myip,
-                    (uint32_t)v->myport, want);
-    int ok = hmac_equal(want, p, 32);
-    if (ok) keyed(c, key, v->tid, c->peer, 1);
-    memset(key, 0, sizeof key);
-    if (!ok) return vm_set_err(v, MURAL_EAUTH, "t%x did not prove its identity", c->peer);
+    int rc = vmh_check_pack(v, c, h, p);
+    if (rc) return rc;
     c->state = CS_READY;
     want_write(v, ci);
     return 0;
@@ -577,7 +461,7 @@ static void on_readable(vm *v, int ci)
             if (rc) { conn_close(v, ci, err_str(rc)); return; }
             /* After a big frame let the receiver consume it, so its buffer is recycled
              * instead of the next big one needing fresh memory. */
-            if (len >= BUF_CACHE_MIN) return;
+            if (len >= VM_BUF_CACHE_MIN) return;
         }
     }
 }
@@ -689,7 +573,7 @@ int vm_reply_wait(vm *v, vreply *r, int ci, int reply_type, double timeout)
         if (ci >= 0 && v->conns[ci].closed) { rc = MURAL_EPEER; break; }
         /* A local reply (the launcher's own group call) waits on frames from the tasks,
          * which are not read while the receive queue is full. */
-        if (ci < 0 && vmc_queue_full(v)) {
+        if (ci < 0 && vmq_full(v)) {
             rc = vm_set_err(v, MURAL_ELIMIT, "receive queue full (%zu bytes)", v->qbytes);
             break;
         }
@@ -797,10 +681,9 @@ void vmc_destroy(vm *v, double flush_timeout)
     if (v->hooks.fini) v->hooks.fini(v);   /* the launcher: BYE queued, its state freed */
     v->hooks = (vm_hooks){ 0 };
     close_all(v, flush_timeout);
-    for (vm_msg *m = v->qhead, *nx; m; m = nx) { nx = m->next; vm_msg_free(v, m); }
+    vmq_free_all(v);
     for (vreply *r = v->replies, *nx; r; r = nx) { nx = r->next; vm_reply_free(r); }
     ev_destroy(v->loop);
-    vm_buf_drop_all(v);
     void *owned[] = { v->peers, v->hosts, v->fdci, v };
     for (size_t i = 0; i < sizeof owned / sizeof *owned; i++) mem_free(owned[i]);
 }

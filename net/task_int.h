@@ -7,6 +7,7 @@
  *   task_launch.c              the launcher and its daemons; vm_spawn/vm_kill/vm_notify
  *   task_srv.c                 the launcher's services to tasks (names, deaths, groups)
  *   task_conn.c                the transport: connections, the event loop, frames, replies
+ *   task_hs.c, task_queue.c    under it: a peer handshake's proofs; the receive queue
  *
  * Invariants:
  * - conns[] holds every open socket: daemon sessions (launcher only) and peer connections.
@@ -99,6 +100,7 @@ typedef struct vm_hooks {
 } vm_hooks;
 
 #define VM_BUF_CACHE 4
+#define VM_BUF_CACHE_MIN ((size_t)64 << 10)   /* smaller receive buffers are not recycled */
 
 /* The session.  Each group of fields is owned (written) by one file; the others read them
  * only through the functions declared below. */
@@ -170,12 +172,7 @@ vpeer  *vm_peer(vm *v, uint32_t tid, int create);
 int     vm_peer_dead(vm *v, uint32_t tid);
 /* The first queued message match accepts (unlinked if remove), or NULL. */
 vm_msg *vmc_take(vm *v, vm_match_fn *match, const void *arg, int remove);
-/* 1 while the receive queue is at its bound (peer connections paused). */
-int     vmc_queue_full(const vm *v);
 void    vm_enqueue_msg(vm *v, uint32_t src, int32_t tag, uint8_t *data, size_t len, size_t cap);
-uint8_t *vm_buf_get(vm *v, size_t len, size_t *cap);
-void    vm_buf_put(vm *v, uint8_t *p, size_t cap);
-void    vm_buf_drop_all(vm *v);
 int     vm_request(vm *v, int c, int type, const void *p, size_t n, int reply_type, double timeout,
                    vreply **out);
 int32_t vm_new_id(vm *v);
@@ -188,6 +185,24 @@ int     vm_set_err(vm *v, int code, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)))
 #endif
     ;
+/* task_queue.c: the receive queue (raw: the transport's vm_enqueue_msg and vmc_take add the
+ * bound's pausing) and the receive buffer cache. */
+uint8_t *vm_buf_get(vm *v, size_t len, size_t *cap);
+void    vm_buf_put(vm *v, uint8_t *p, size_t cap);
+void    vm_buf_drop_all(vm *v);
+void    vmq_push(vm *v, uint32_t src, int32_t tag, uint8_t *data, size_t len, size_t cap);
+vm_msg *vmq_take(vm *v, vm_match_fn *match, const void *arg, int remove);
+int     vmq_full(const vm *v);
+void    vmq_free_all(vm *v);                  /* and the buffer cache */
+
+/* task_hs.c: a peer handshake's proofs.  The acceptor's check of PAUTH p (fills c->nc, ip,
+ * port and the PACK proof, keys c's seal): 0, MURAL_EPROTO, MURAL_EAUTH.  The connector's
+ * PAUTH for the challenge na, into b.  The connector's check of PACK p (keys c's seal). */
+int     vmh_check_pauth(const vm *v, vconn *c, const frame_hdr *h, const uint8_t *p, char ip[64],
+                        uint32_t *port, uint8_t pack[32]);
+int     vmh_make_pauth(vm *v, vconn *c, const uint8_t na[AUTH_PEER_NONCE], wire_buf *b);
+int     vmh_check_pack(vm *v, vconn *c, const frame_hdr *h, const uint8_t *p);
+
 /* task_msg.c: waits up to timeout s (< 0 forever) for a message match accepts; src (or VM_ANY)
  * is the sender whose death ends the wait with MURAL_EPEER.  MURAL_EAGAIN for timeout 0. */
 int     vm_wait_msg(vm *v, vm_match_fn *match, const void *arg, int src, double timeout,

@@ -245,7 +245,7 @@ int vm_wait_msg(vm *v, vm_match_fn *match, const void *arg, int src, double time
             return vm_set_err(v, MURAL_EPEER, "task t%x died", (unsigned)src);
         if (src == VM_ANY && !v->launcher && v->launcher_conn < 0)
             return vm_set_err(v, MURAL_EPEER, "the session ended");
-        if (vmc_queue_full(v) && (v->launcher || src != VM_LAUNCHER_TID))
+        if (vmq_full(v) && (v->launcher || src != VM_LAUNCHER_TID))
             return vm_set_err(v, MURAL_ELIMIT, "receive queue full: %zu bytes of messages "
                               "nobody has received (limit %zu)", vm_queued(v), v->qlimit);
         double left = end - clock_now();
@@ -276,13 +276,6 @@ int vm_probe(vm *v, int src, int tag)
     vmc_pump(v, 0);
     srctag st = { src, tag };
     return vmc_take(v, match_srctag, &st, 0) != NULL;
-}
-
-void vm_msg_free(vm *v, vm_msg *m)
-{
-    if (!m) return;
-    vm_buf_put(v, m->data, m->cap);
-    mem_free(m);
 }
 
 int vm_serve(vm *v, double timeout)
