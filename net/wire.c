@@ -166,9 +166,9 @@ int wire_get_u8(wire_reader *r, uint8_t *out, mural_error *e) { return wire_get_
 
 int wire_get_u16(wire_reader *r, uint16_t *out, mural_error *e)
 {
-    const uint8_t *at;
-    int rc = take(r, 2, &at, e);
-    if (!rc) *out = wire_be16_load(at);
+    uint8_t b[2];
+    int rc = wire_get_raw(r, b, 2, e);
+    if (!rc) *out = wire_be16_load(b);
     return rc;
 }
 
@@ -186,9 +186,8 @@ int wire_get_float(wire_reader *r, float *out, mural_error *e)
 {
     uint32_t u;
     int rc = wire_get_u32(r, &u, e);
-    if (rc) return rc;
-    memcpy(out, &u, 4);
-    return 0;
+    if (!rc) memcpy(out, &u, 4);   /* the bit pattern (doc/protocol.md) */
+    return rc;
 }
 
 int wire_get_double(wire_reader *r, double *out, mural_error *e)
