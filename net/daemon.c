@@ -159,7 +159,7 @@ void daemon_refuse_busy(int fd)
 {
     wire_buf b;
     wire_buf_init(&b);
-    wire_put_str(&b, why);
+    wire_put_str(&b, "too many sessions");
     if (!b.err) link_send(fd, FRAME_REFUSE, 0, 0, 0, b.data, b.len, 0.5, NULL);
     wire_buf_fini(&b);
     close(fd);
