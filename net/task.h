@@ -52,6 +52,7 @@ typedef struct vm_host {
     const char *name;         /* as in the hostfile */
     int port, slots;
     int alive;                /* 1 while its daemon session is up */
+    const char *why;          /* launcher: why its daemon was not reached at start ("" if it was) */
 } vm_host;
 
 /* Called (launcher only) for each line a task printed; stream 1 = stdout, 2 = stderr. */
@@ -66,6 +67,13 @@ typedef int vm_action_fn(vm *v, vm_msg *m, void *ud);
  * MURAL_EAUTH, ...); then *out is NULL and e (may be NULL) gets the detail. */
 int  vm_launch(const char *hostfile_path, const char *secret_file, double timeout, vm **out,
                mural_error *e);
+/* As vm_launch, but the session starts when at least min_up hosts answer (min_up <= 0 or
+ * more than the hostfile has: all of them).  The others are marked down (vm_config: alive 0
+ * and `why`); nothing is placed on them and notify treats them as lost.  Errors: as
+ * vm_launch; fewer than min_up up gives the first down host's code and a message that
+ * counts them. */
+int  vm_launch_some(const char *hostfile_path, const char *secret_file, double timeout, int min_up,
+                    vm **out, mural_error *e);
 /* Joins the session as a task started by murald (MURAL_ENOENT if this process was not).
  * OUT: *out as vm_launch; e gets the detail of a failure. */
 int  vm_attach(vm **out, mural_error *e);

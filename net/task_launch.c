@@ -35,6 +35,7 @@ struct vlaunch {
     int *next_local;              /* per host: next local task number */
     int *placed;                  /* per host: tasks placed by vm_spawn */
     char (*seen_ip)[64];          /* per host: our address as that daemon sees it */
+    char (*why)[160];             /* per host: why its daemon is not up ("" when it is) */
     vspawn *sp, *sp_tail;
     int busy;
     vm_output_fn *out_fn;
@@ -58,7 +59,7 @@ static void on_fini(vm *v)
     for (vspawn *q = L->sp, *nx; q; q = nx) { nx = q->next; free_spawn(q); }
     vms_free(v);
     hostfile_free(&L->hf);
-    void *owned[] = { L->daemon_conn, L->next_local, L->placed, L->seen_ip, L };
+    void *owned[] = { L->daemon_conn, L->next_local, L->placed, L->seen_ip, L->why, L };
     for (size_t i = 0; i < sizeof owned / sizeof *owned; i++) mem_free(owned[i]);
     v->lch = NULL;
 }
@@ -288,7 +289,8 @@ static int connect_daemon(vm *v, int h, const uint8_t *secret, size_t slen, doub
 }
 
 /* Everything of vm_launch after the handle exists; on failure the caller ends the session. */
-static int launch(vm *v, const char *hostfile_path, const char *secret_file, double timeout)
+static int launch(vm *v, const char *hostfile_path, const char *secret_file, double timeout,
+                  int min_up)
 {
     uint8_t secret[AUTH_SECRET_MAX];
     size_t slen;
@@ -307,11 +309,12 @@ static int launch(vm *v, const char *hostfile_path, const char *secret_file, dou
     L->next_local = mem_calloc((size_t)n, sizeof(int));
     L->placed = mem_calloc((size_t)n, sizeof(int));
     L->seen_ip = mem_calloc((size_t)n, sizeof *L->seen_ip);
-    if (!v->hosts || !L->daemon_conn || !L->next_local || !L->placed || !L->seen_ip)
+    L->why = mem_calloc((size_t)n, sizeof *L->why);
+    if (!v->hosts || !L->daemon_conn || !L->next_local || !L->placed || !L->seen_ip || !L->why)
         return vm_set_err(v, MURAL_ENOMEM, "out of memory");
     for (int h = 0; h < n; h++) {
         hostfile_entry *e = &L->hf.hosts[h];
-        v->hosts[h] = (vm_host){ e->name, e->port, e->slots, 0 };
+        v->hosts[h] = (vm_host){ e->name, e->port, e->slots, 0, L->why[h] };
         L->next_local[h] = 1;
         L->daemon_conn[h] = -1;
     }
@@ -321,14 +324,36 @@ static int launch(vm *v, const char *hostfile_path, const char *secret_file, dou
         return rc;
     auth_session_root(secret, slen, v->nonce, v->root);
     auth_task_keys(v->root, 0, v->key, NULL);
-    for (int h = 0; h < n && !rc; h++) rc = connect_daemon(v, h, secret, slen, timeout);
+    /* Every host is tried; those that cannot be reached are marked down with the reason. */
+    int up = 0, first_down = -1, first_rc = 0;
+    for (int h = 0; h < n; h++) {
+        err_clear(&v->err);
+        int hr = connect_daemon(v, h, secret, slen, timeout);
+        if (hr == MURAL_ENOMEM) { rc = hr; break; }
+        if (hr) {
+            snprintf(L->why[h], sizeof L->why[h], "%.159s", v->err.msg[0] ? v->err.msg : err_str(hr));
+            if (first_down < 0) { first_down = h; first_rc = hr; }
+            log_warn("launcher: %s:%d is down: %s", L->hf.hosts[h].name, L->hf.hosts[h].port, L->why[h]);
+            continue;
+        }
+        up++;
+    }
     memset(secret, 0, sizeof secret);
     if (rc) return rc;
+    int need = min_up > 0 && min_up < n ? min_up : n;
+    if (up < need)
+        return vm_set_err(v, first_rc, "%d of %d hosts up, %d needed; first down: %s", up, n, need,
+                          L->why[first_down]);
+    for (int h = 0; h < n; h++)
+        if (!v->hosts[h].alive) vms_host_lost(v, h);
     /* One listener for the tasks: on the address the daemons see, or on all addresses when
-     * they see different ones (a multi-homed launcher). */
-    const char *bind = L->seen_ip[0];
-    for (int h = 1; h < n; h++)
-        if (strcmp(L->seen_ip[h], bind)) bind = "0.0.0.0";
+     * they see different ones (a multi-homed launcher); hosts that are down do not count. */
+    const char *bind = NULL;
+    for (int h = 0; h < n; h++) {
+        if (!v->hosts[h].alive) continue;
+        if (!bind) bind = L->seen_ip[h];
+        else if (strcmp(L->seen_ip[h], bind)) bind = "0.0.0.0";
+    }
     snprintf(v->myip, sizeof v->myip, "%s", bind);
     return vmc_listen(v, bind, 128);
 }
@@ -336,10 +361,16 @@ static int launch(vm *v, const char *hostfile_path, const char *secret_file, dou
 int vm_launch(const char *hostfile_path, const char *secret_file, double timeout, vm **out,
               mural_error *e)
 {
+    return vm_launch_some(hostfile_path, secret_file, timeout, 0, out, e);
+}
+
+int vm_launch_some(const char *hostfile_path, const char *secret_file, double timeout, int min_up,
+                   vm **out, mural_error *e)
+{
     *out = NULL;
     vm *v = vmc_create();
     if (!v) return err_set(e, MURAL_ENOMEM, "out of memory");
-    int rc = launch(v, hostfile_path, secret_file, timeout);
+    int rc = launch(v, hostfile_path, secret_file, timeout, min_up);
     if (rc) {
         if (e) *e = v->err;
         if (e) e->code = rc;

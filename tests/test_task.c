@@ -437,7 +437,8 @@ static int stop_daemon(void **state)
         daemon_pid = -1;
     }
     char path[192];
-    const char *names[] = { "secret", "hosts", "murald.log", "badhosts", "recording", "relayhosts" };
+    const char *names[] = { "secret", "hosts", "murald.log", "badhosts", "recording", "relayhosts",
+                            "mixedhosts" };
     for (size_t i = 0; i < sizeof names / sizeof *names; i++) {
         snprintf(path, sizeof path, "%s/%s", work, names[i]);
         if (!getenv("TEST_TASK_KEEP")) unlink(path);
@@ -1083,6 +1084,55 @@ static void test_connector_checks_answerer(void **state)
 }
 
 /* A failed assertion leaves its session open: end it so the next test can launch. */
+/* A host down at the start (issue 11): vm_launch refuses the session, vm_launch_some starts
+ * it on the hosts that are up, marks the down one with its reason, places every task on the
+ * live host and still refuses when fewer than min_up answer. */
+static void test_host_down_at_start(void **state)
+{
+    (void)state;
+    char mixed[192], text[256];
+    snprintf(mixed, sizeof mixed, "%s/mixedhosts", work);
+    FILE *hf = fopen(hostfile_path, "r");
+    assert_non_null(hf);
+    char live[128] = "";
+    assert_non_null(fgets(live, sizeof live, hf));
+    fclose(hf);
+    int dead = free_port();
+    snprintf(text, sizeof text, "127.0.0.1:%d slots=4\n%s", dead, live);
+    assert_int_equal(write_file(mixed, text, 0600), 0);
+    mural_error e = { 0, "" };
+    vm *v = NULL;
+    assert_true(vm_launch(mixed, secret, 2, &v, &e) < 0);
+    assert_null(v);
+    assert_true(vm_launch_some(mixed, secret, 2, 2, &v, &e) < 0);
+    assert_null(v);
+    assert_non_null(strstr(e.msg, "1 of 2 hosts up"));
+    assert_int_equal(vm_launch_some(mixed, secret, 2, 1, &ses, &e), 0);
+    const vm_host *hosts;
+    int nh = 0;
+    assert_int_equal(vm_config(ses, &hosts, &nh), 0);
+    assert_int_equal(nh, 2);
+    assert_false(hosts[0].alive);
+    assert_non_null(strstr(hosts[0].why, "127.0.0.1"));
+    assert_true(hosts[1].alive);
+    assert_string_equal(hosts[1].why, "");
+    /* placement skips the down host though it offers more slots; a host-0 spawn fails */
+    int t[3];
+    assert_true(vm_spawn(ses, PROG, NULL, 0, 1, t) <= 0);
+    spawn("echo", NULL, 3, t);
+    for (int i = 0; i < 3; i++) {
+        wire_buf *b = vm_initsend(ses);
+        wire_put_i32(b, i);
+        assert_int_equal(vm_send(ses, t[i], T_ECHO), 0);
+        vm_msg *m;
+        assert_int_equal(vm_recv(ses, t[i], T_ECHO + T_ECHOED, 10, &m), 0);
+        vm_msg_free(ses, m);
+        assert_int_equal(vm_send(ses, t[i], T_QUIT), 0);
+    }
+    vm_exit(ses);
+    ses = NULL;
+}
+
 static int end_session(void **state)
 {
     (void)state;
@@ -1107,6 +1157,7 @@ int main(int argc, char **argv)
         cmocka_unit_test_teardown(test_no_key_on_the_wire, end_session),
         cmocka_unit_test_teardown(test_forgeries_refused, end_session),
         cmocka_unit_test_teardown(test_connector_checks_answerer, end_session),
+        cmocka_unit_test_teardown(test_host_down_at_start, end_session),
     };
     return cmocka_run_group_tests_name("task", tests, start_daemon, stop_daemon);
 }
