@@ -172,7 +172,8 @@ static int open_cluster(const char *cmd, int argc, char **argv, vm **ses)
         else { fprintf(stderr, "mural %s: unknown option %s (see --help)\n", cmd, argv[i]); return 2; }
     }
     mural_error e = { 0, "" };
-    if (vm_launch(hostfile, secret, 5.0, ses, &e) != 0) {
+    /* one live daemon is enough: hosts lists the others as down, halt stops the live ones */
+    if (vm_launch_some(hostfile, secret, 5.0, 1, ses, &e) != 0) {
         fprintf(stderr, "mural: cannot open a session on %s: %s\n", hostfile, e.msg);
         return 3;
     }
@@ -187,12 +188,13 @@ static int cmd_hosts(int argc, char **argv)
     const vm_host *h;
     int n;
     vm_config(ses, &h, &n);
-    int slots = 0;
+    int slots = 0, up = 0;
     for (int i = 0; i < n; i++) {
-        printf("%s:%d slots=%d %s\n", h[i].name, h[i].port, h[i].slots, h[i].alive ? "up" : "down");
-        slots += h[i].slots;
+        if (h[i].alive) printf("%s:%d slots=%d up\n", h[i].name, h[i].port, h[i].slots);
+        else printf("%s:%d slots=%d down (%s)\n", h[i].name, h[i].port, h[i].slots, h[i].why);
+        if (h[i].alive) { up++; slots += h[i].slots; }
     }
-    printf("%d hosts, %d slots\n", n, slots);
+    printf("%d of %d hosts up, %d slots\n", up, n, slots);
     vm_exit(ses);
     return 0;
 }
@@ -205,8 +207,10 @@ static int cmd_halt(int argc, char **argv)
     const vm_host *h;
     int n;
     vm_config(ses, &h, &n);
+    int up = 0;
+    for (int i = 0; i < n; i++) up += h[i].alive;
     if (vm_halt(ses) != 0) { fprintf(stderr, "mural halt: %s\n", vm_error(ses)); vm_exit(ses); return 1; }
-    printf("asked %d daemons to stop\n", n);
+    printf("asked %d daemon%s to stop (%d of %d hosts were up)\n", up, up == 1 ? "" : "s", up, n);
     return 0;
 }
 
