@@ -191,9 +191,14 @@ fail:
 
 int png_write(const char *path, const image *im, mural_error *e)
 {
+    return png_write_level(path, im, -1, e);
+}
+
+int png_write_level(const char *path, const image *im, int level, mural_error *e)
+{
     uint8_t *buf;
     size_t n;
-    int rc = png_encode(im, 1, -1, &buf, &n, e);
+    int rc = png_encode(im, 1, level, &buf, &n, e);
     if (rc) return rc;
     FILE *f = fopen(path, "wb");
     if (!f) {

@@ -21,6 +21,8 @@ int png_encode(const image *im, int keep_alpha, int level, uint8_t **out, size_t
                mural_error *e);
 /* Writes im as a PNG file (keeps alpha).  Errors as png_encode plus MURAL_EIO. */
 int png_write(const char *path, const image *im, mural_error *e);
+/* png_write at zlib `level` (0-9, -1 the default). */
+int png_write_level(const char *path, const image *im, int level, mural_error *e);
 /* Decodes a PNG in memory into *out (an RGBA8 image, caller finalises it).  Errors:
  * MURAL_EFORMAT / MURAL_ETRUNC with the byte offset in the message, MURAL_EUNSUP,
  * MURAL_ERANGE, MURAL_ENOMEM. */

@@ -4,6 +4,7 @@
  * (M_BAD) so the master has it rendered again; a complete frame is finished into output
  * pixels (render/scene/job.h job_finish, the same code as mural-render) and sent to the master. */
 #include "render/run/common.h"
+#include "core/clock.h"
 #include "core/mem.h"
 #include "render/run/assemble.h"
 #include "render/scene/job.h"
@@ -37,16 +38,27 @@ static void send_bad(coll *k, int frame, int piece, int from, const mural_error 
 
 static int finish_frame(coll *k, int frame, mural_error *e)
 {
+    double t[4] = { clock_now(), 0, 0, 0 };   /* finish start, finished, encoded, sent */
     image full, out;
     int rc = collect_take(k->col, frame, &full);
     if (rc) return err_set(e, rc, "frame %d: cannot take it", frame);
     rc = job_finish(k->s, &full, 0, &out, e);
     image_fini(&full);
     if (rc) return rc;
+    t[1] = clock_now();
+    /* zlib only when asked (--zlib): on a fast link deflating the frame costs more than it
+     * saves.  The stamps precede the image: written as zeros, then again once known. */
     proto_begin(&k->b, M_FRAME);
     wire_put_i32(&k->b, frame);
-    rc = proto_put_image(&k->b, &out, k->p->zlib >= 0 ? k->p->zlib : 1, e);
+    size_t at = k->b.len;
+    proto_put_times(&k->b, t, 4);
+    rc = proto_put_image(&k->b, &out, k->p->zlib, e);
     image_fini(&out);
+    t[2] = t[3] = clock_now();
+    size_t end = k->b.len;
+    k->b.len = at;
+    proto_put_times(&k->b, t, 4);
+    k->b.len = end;
     if (!rc) rc = proto_send(k->c, RUN_MASTER, &k->b);
     return rc;
 }
@@ -60,10 +72,12 @@ static int piece(coll *k, wire_reader *r, int from, mural_error *e)
         send_bad(k, frame, pc, from, &why);
         return 0;
     }
+    double t0 = clock_now();
     image im;
     int rc = proto_get_image(r, (long)k->s->width * k->s->height, &im, &why);
     if (!rc) rc = collect_add(k->col, frame, pc, &im, &why);
     image_fini(&im);
+    double t1 = clock_now();
     if (rc < 0) {
         send_bad(k, frame, pc, from, &why);
         return 0;
@@ -72,6 +86,8 @@ static int piece(coll *k, wire_reader *r, int from, mural_error *e)
         proto_begin(&k->b, M_GOT);
         wire_put_i32(&k->b, frame);
         wire_put_i32(&k->b, pc);
+        double t[3] = { t0, t1, clock_now() };    /* collect start, end, sent */
+        proto_put_times(&k->b, t, 3);
         proto_send(k->c, RUN_MASTER, &k->b);
         if (collect_complete(k->col, frame) == 1) return finish_frame(k, frame, e);
     }
@@ -128,7 +144,10 @@ int run_collector_main(comm *c, const run_params *p, const scene *s, mural_error
         proto_send_error(c, RUN_MASTER, rc, e);
         goto done;
     }
-    rc = proto_send_type(c, RUN_MASTER, M_READY);
+    proto_begin(&k.b, M_READY);
+    double now = clock_now();
+    proto_put_times(&k.b, &now, 1);
+    rc = proto_send(c, RUN_MASTER, &k.b);
     while (!rc) {
         void *buf;
         size_t len;

@@ -9,6 +9,7 @@
 #include "render/scene/meshshare.h"
 #include "render/partition/partition.h"
 #include "render/run/proto.h"
+#include "render/run/trace.h"
 
 /* The scene a source names (built-in or parsed text), with the params' camera path
  * override applied.  Errors: MURAL_ENOENT, the parser's, MURAL_EINVAL (bad orbit). */
@@ -71,6 +72,7 @@ typedef struct run_master_ctx {
     comm             *c;
     const run_params *p;
     const run_sink   *sink;
+    const run_hooks  *hooks;          /* may be NULL */
     run_result       *res;
     scene             s;
     int               first, count;   /* frame range */
@@ -78,8 +80,18 @@ typedef struct run_master_ctx {
     int               P, C;           /* render nodes (ranks 2..P+1), compositing tasks */
     unsigned char    *alive;          /* per rank */
     double            last_progress;  /* clock_now() of the last useful message */
+    run_trace         tr;             /* clock offsets; events when tracing */
+    double            last_delivered; /* clock_now() the last frame reached the sink */
     mural_error      *e;
 } run_master_ctx;
+
+/* The master's side of one finished frame (run_master_frame): the collector's stamps on its
+ * clock (finish start, finish end, encode end, sent) and the master's times. */
+typedef struct run_frame_times {
+    double coll[4];
+    double recvd, decoded, delivered;  /* master clock: received, decoded, sink returned */
+    double interval;                   /* since the previous frame was delivered */
+} run_frame_times;
 
 int  run_master_sf(run_master_ctx *m);
 /* Sort-last before the workers are ready: the kd tree sent to every node as M_SLPART; for a
@@ -123,8 +135,13 @@ typedef struct run_mode_ops {
  * dead or ops->handle for a message (freed after).  0, or the poll's or the callback's
  * error. */
 int  run_master_turn(run_master_ctx *m, int written, const run_mode_ops *ops, void *x);
-/* Decodes an M_FRAME payload (after the type) and hands it to the sink.  OUT: *frame. */
-int  run_master_frame(run_master_ctx *m, wire_reader *r, int *frame);
+/* Decodes an M_FRAME payload (after the type) and hands it to the sink.  OUT: *frame, *ft
+ * (may be NULL). */
+int  run_master_frame(run_master_ctx *m, wire_reader *r, int *frame, run_frame_times *ft);
+/* Appends the frame-level stage fields of ft to a stats line being built in js (at *k, room
+ * cap): "collector": {...}, "master": {...}. */
+void run_stats_frame_times(const run_master_ctx *m, const run_frame_times *ft, char *js,
+                           size_t *k, size_t cap);
 /* Turns an M_ERROR from rank `from` into the run's error. */
 int  run_master_node_error(run_master_ctx *m, wire_reader *r, int from);
 /* Tells the sink about something. */

@@ -9,6 +9,7 @@
 #include "render/scene/job.h"
 #include "render/scene/scenes.h"
 
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
@@ -34,11 +35,16 @@ int run_master_node_error(run_master_ctx *m, wire_reader *r, int from)
                    text[0] ? text : err_str(code));
 }
 
-int run_master_frame(run_master_ctx *m, wire_reader *r, int *frame)
+int run_master_frame(run_master_ctx *m, wire_reader *r, int *frame, run_frame_times *ft)
 {
+    run_frame_times tmp;
+    if (!ft) ft = &tmp;
+    memset(ft, 0, sizeof *ft);
+    ft->recvd = clock_now();
     int32_t f;
     if (wire_get_i32(r, &f, m->e)) return MURAL_EPROTO;
     *frame = f;
+    if (proto_get_times(r, ft->coll, 4) == 4) rtrace_clock(&m->tr, RUN_COLLECTOR, ft->coll[3], ft->recvd);
     image im;
     int rc = proto_get_image(r, (long)m->s.width * m->s.height, &im, m->e);
     if (rc) { err_prefix(m->e, "collector sent a bad frame"); return rc; }
@@ -46,12 +52,37 @@ int run_master_frame(run_master_ctx *m, wire_reader *r, int *frame)
         image_fini(&im);
         return err_set(m->e, MURAL_EPROTO, "collector sent frame %d of the wrong size", f);
     }
-    if (m->sink && m->sink->frame) rc = m->sink->frame(m->sink->ud, f, &im, m->e);
+    ft->decoded = clock_now();
+    if (m->hooks && m->hooks->take_frame) rc = m->hooks->take_frame(m->hooks->ud, f, &im, m->e);
+    else if (m->sink && m->sink->frame) rc = m->sink->frame(m->sink->ud, f, &im, m->e);
     image_fini(&im);
     if (rc) return rc;
+    ft->delivered = clock_now();
+    ft->interval = ft->delivered - m->last_delivered;
+    m->last_delivered = ft->delivered;
     m->res->frames++;
-    m->last_progress = clock_now();
+    m->last_progress = ft->delivered;
+    rtrace_add(&m->tr, RUN_COLLECTOR, f, "finish", ft->coll[0], ft->coll[2]);
+    rtrace_add(&m->tr, RUN_COLLECTOR, f, "send", ft->coll[3],
+               ft->recvd - (isfinite(m->tr.off[RUN_COLLECTOR]) ? m->tr.off[RUN_COLLECTOR] : 0));
+    rtrace_add(&m->tr, RUN_MASTER, f, "decode", ft->recvd, ft->decoded);
+    rtrace_add(&m->tr, RUN_MASTER, f, "deliver", ft->decoded, ft->delivered);
     return 0;
+}
+
+void run_stats_frame_times(const run_master_ctx *m, const run_frame_times *ft, char *js,
+                           size_t *k, size_t cap)
+{
+    if (*k >= cap) return;
+    double sent = rtrace_to_master(&m->tr, RUN_COLLECTOR, ft->coll[3]);
+    double send = ft->coll[3] > 0 && ft->recvd >= sent ? ft->recvd - sent : 0;
+    int n = snprintf(js + *k, cap - *k,
+                     ", \"collector\": {\"finish_s\": %.6f, \"encode_s\": %.6f, \"send_s\": %.6f}, "
+                     "\"master\": {\"decode_s\": %.6f, \"deliver_s\": %.6f}",
+                     ft->coll[1] - ft->coll[0], ft->coll[2] - ft->coll[1], send,
+                     ft->decoded - ft->recvd, ft->delivered - ft->decoded);
+    if (n > 0) *k += (size_t)n;
+    if (*k > cap) *k = cap;
 }
 
 int run_master_poll(run_master_ctx *m, int written, void **buf, wire_reader *r, int *type,
@@ -123,6 +154,11 @@ static int wait_ready(run_master_ctx *m)
         int type = 0;
         if (proto_open(buf, len, &r, &type) == 0) {
             if (type == M_READY && !ready[from]) {
+                /* the tail after the worker's fields: its clock when it sent this */
+                double t[1];
+                int64_t skip;
+                if (from != RUN_COLLECTOR) { wire_get_i64(&r, &skip, NULL); wire_get_i64(&r, &skip, NULL); }
+                if (proto_get_times(&r, t, 1) == 1) rtrace_clock(&m->tr, from, t[0], clock_now());
                 ready[from] = 1;
                 need--;
             } else if (type == M_ERROR) {
@@ -138,6 +174,12 @@ static int wait_ready(run_master_ctx *m)
 int run_master(comm *c, const run_params *p, const run_source *src, const run_sink *sink,
                run_result *res, mural_error *e)
 {
+    return run_master_ex(c, p, src, sink, NULL, res, e);
+}
+
+int run_master_ex(comm *c, const run_params *p, const run_source *src, const run_sink *sink,
+                  const run_hooks *h, run_result *res, mural_error *e)
+{
     run_result dummy;
     if (!res) res = &dummy;
     memset(res, 0, sizeof *res);
@@ -147,7 +189,7 @@ int run_master(comm *c, const run_params *p, const run_source *src, const run_si
         return err_set(e, MURAL_EINVAL, "a run needs a master, a collector and at least one node");
     run_master_ctx m;
     memset(&m, 0, sizeof m);
-    m.c = c; m.p = p; m.sink = sink; m.res = res; m.e = e;
+    m.c = c; m.p = p; m.sink = sink; m.hooks = h; m.res = res; m.e = e;
     m.nranks = comm_size(c);
     m.C = p->mode == RUN_SORT_LAST ? p->compositors : 0;
     m.P = m.nranks - RUN_FIRST_NODE - m.C;
@@ -158,7 +200,11 @@ int run_master(comm *c, const run_params *p, const run_source *src, const run_si
     if ((rc = run_load_scene(src, p, &m.s, e)) != 0) return rc;
     run_frame_range(p, &m.s, &m.first, &m.count);
     m.alive = mem_alloc((size_t)m.nranks);
-    if (!m.alive) return err_set(e, MURAL_ENOMEM, "out of memory");
+    if (!m.alive || rtrace_init(&m.tr, m.nranks, h && h->event) != 0) {
+        mem_free(m.alive);
+        rtrace_fini(&m.tr);
+        return err_set(e, MURAL_ENOMEM, "out of memory");
+    }
     memset(m.alive, 1, (size_t)m.nranks);
     double saved_timeout = c->timeout;
     comm_set_timeout(c, 0.25);          /* the loops poll so they can check for no progress */
@@ -172,11 +218,14 @@ int run_master(comm *c, const run_params *p, const run_source *src, const run_si
     if (!rc && p->mode == RUN_SORT_LAST) rc = run_master_sl_setup(&m);
     if (!rc) rc = wait_ready(&m);
     m.last_progress = clock_now();
+    m.last_delivered = m.last_progress;
     if (!rc) rc = p->mode == RUN_SORT_FIRST ? run_master_sf(&m) : run_master_sl(&m);
     res->seconds = clock_now() - t0;
     for (int r = 1; r < m.nranks; r++)
         if (m.alive[r]) proto_send_type(c, r, M_QUIT);
     comm_set_timeout(c, saved_timeout);
+    rtrace_emit(&m.tr, h);
+    rtrace_fini(&m.tr);
     mem_free(m.alive);
     return rc;
 }

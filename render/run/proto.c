@@ -47,6 +47,26 @@ int proto_open(const void *buf, size_t len, wire_reader *r, int *type)
     return 0;
 }
 
+int proto_put_times(wire_buf *b, const double *t, int n)
+{
+    if (n < 0 || n > PROTO_TIMES_MAX) return MURAL_EINVAL;
+    int rc = wire_put_u8(b, (uint8_t)n);
+    for (int i = 0; i < n && !rc; i++) rc = wire_put_double(b, t[i]);
+    return rc;
+}
+
+int proto_get_times(wire_reader *r, double *t, int max)
+{
+    for (int i = 0; i < max; i++) t[i] = 0;
+    uint8_t n;
+    if (wire_get_u8(r, &n, NULL) || n > PROTO_TIMES_MAX) return 0;
+    double tmp[PROTO_TIMES_MAX];
+    for (int i = 0; i < n; i++)
+        if (wire_get_double(r, &tmp[i], NULL) || !(tmp[i] >= 0 && tmp[i] < 1e12)) return 0;
+    for (int i = 0; i < n && i < max; i++) t[i] = tmp[i];
+    return n < max ? n : max;
+}
+
 static void put_name(wire_buf *b, const char *s) { wire_put_str(b, s); }
 
 static int get_name(wire_reader *r, char *dst, size_t cap, mural_error *e)

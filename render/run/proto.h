@@ -50,4 +50,13 @@ int  proto_put_image(wire_buf *b, const image *im, int zlib_level, mural_error *
  * most max_pixels pixels.  Errors: MURAL_EFORMAT, MURAL_ETRUNC, MURAL_ERANGE, MURAL_ENOMEM. */
 int  proto_get_image(wire_reader *r, long max_pixels, image *out, mural_error *e);
 
+/* Timing tail, appended after a message's fields (readers of the older layout ignore it):
+ * u8 n, then n f64 times on the sender's clock_now() (stage boundaries; the last one is the
+ * moment of sending, which the master uses to align the sender's clock with its own). */
+#define PROTO_TIMES_MAX 16
+int  proto_put_times(wire_buf *b, const double *t, int n);
+/* Reads a timing tail into t[0..max) (zeros where absent); returns how many came (0 when
+ * the message has none or it is malformed). */
+int  proto_get_times(wire_reader *r, double *t, int max);
+
 #endif

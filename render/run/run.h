@@ -87,11 +87,36 @@ typedef struct run_sink {
     void *ud;
     /* A finished frame (RGBA8, flattened over the background).  Non-zero stops the run. */
     int  (*frame)(void *ud, int frame, const image *rgba8, mural_error *e);
-    /* One JSON object per frame (no newline), for --stats. */
+    /* One JSON object per frame (no newline), for --stats: it starts {"frame": N, and has
+     * "wall_s" (time since the previous frame reached the sink), "latency_s" (first task of
+     * the frame out to the frame handed to the sink) and each task's stage seconds. */
     void (*stats)(void *ud, const char *json);
     /* Something the user should hear about (a node died and its work moved, ...). */
     void (*event)(void *ud, const char *text);
 } run_sink;
+
+/* Where the time went, for a timeline (--trace): one event per stage of a task, every rank's
+ * times converted to the master's clock_now() (the offsets estimated from the stamps on the
+ * workers' messages).  Stages: "render", "encode", "send", "wait", "composite", "collect"
+ * (the collector taking in a piece), "finish" (the collector making the output frame),
+ * "decode" and "deliver" (the master taking the frame and handing it to the sink). */
+typedef struct run_trace_event {
+    int         rank;             /* RUN_MASTER, RUN_COLLECTOR, a node or compositor */
+    int         frame;            /* -1: none */
+    const char *stage;            /* static string */
+    double      t0, t1;           /* seconds, master clock */
+} run_trace_event;
+
+/* What the launcher adds to a sink (run_master_ex); any member may be NULL. */
+typedef struct run_hooks {
+    void *ud;
+    /* Called on the master's thread at the end of the run, once per event, in any order;
+     * when set, the run records every task's stage times. */
+    void (*event)(void *ud, const run_trace_event *ev);
+    /* Called instead of the sink's frame: like it, but it may take over the pixels (move
+     * *im elsewhere and zero it; what is left in *im is freed after). */
+    int  (*take_frame)(void *ud, int frame, image *im, mural_error *e);
+} run_hooks;
 
 typedef struct run_result {
     int    frames;        /* frames written */
@@ -111,6 +136,10 @@ void run_params_default(run_params *p);
  * their text), the sink's.  On error the workers are told to stop. */
 int  run_master(comm *c, const run_params *p, const run_source *src, const run_sink *sink,
                 run_result *res, mural_error *e);
+
+/* run_master with the hooks h (NULL: as run_master). */
+int  run_master_ex(comm *c, const run_params *p, const run_source *src, const run_sink *sink,
+                   const run_hooks *h, run_result *res, mural_error *e);
 
 /* The body of every other rank: waits for the setup, then works as collector (rank 1) or
  * render node until the master says stop.  0 on a clean stop. */

@@ -32,14 +32,17 @@ typedef struct sf_task {
     double   cpu;            /* measured by the node (render + encode) */
     double   render, encode; /* the two parts */
     long long bytes;         /* piece bytes sent */
+    double   wait, wrender, wencode, wsend;   /* wall seconds of the node's stages */
+    double   collect;        /* the collector's wall seconds taking the piece in */
 } sf_task;
 
 typedef struct sf_frame {
     int       used, frame, written;
     int       ntasks, ngot;
     sf_task  *t;
-    double    t_start;
+    double    t_start;       /* first task out */
     long long bytes;         /* piece bytes the nodes sent for this frame */
+    run_frame_times ft;      /* once written */
 } sf_frame;
 
 typedef struct qitem { int frame, task; } qitem;
@@ -282,13 +285,14 @@ static void retire(sf *x, sf_frame *f)
 {
     run_master_ctx *m = x->m;
     int n = m->nranks;
-    double *cpu = mem_calloc((size_t)n * 3, sizeof *cpu);   /* cpu, render, encode */
+    double *cpu = mem_calloc((size_t)n * 8, sizeof *cpu);   /* cpu, render, encode, walls */
     long long *bytes = mem_calloc((size_t)n, sizeof *bytes);
     int *tiles = mem_calloc((size_t)n, sizeof *tiles);
-    size_t jcap = 512 + (size_t)n * 192;
+    size_t jcap = 1024 + (size_t)n * 384;
     char *js = mem_alloc(jcap);
     if (cpu && tiles && bytes && js) {
-        double *ren = cpu + n, *enc = cpu + 2 * n;
+        double *ren = cpu + n, *enc = cpu + 2 * n, *wt = cpu + 3 * n, *wr = cpu + 4 * n;
+        double *we = cpu + 5 * n, *ws = cpu + 6 * n, *wc = cpu + 7 * n;
         for (int t = 0; t < f->ntasks; t++)
             if (f->t[t].owner >= 0 && f->t[t].done) {
                 int o = f->t[t].owner;
@@ -296,6 +300,11 @@ static void retire(sf *x, sf_frame *f)
                 ren[o] += f->t[t].render;
                 enc[o] += f->t[t].encode;
                 bytes[o] += f->t[t].bytes;
+                wt[o] += f->t[t].wait;
+                wr[o] += f->t[t].wrender;
+                we[o] += f->t[t].wencode;
+                ws[o] += f->t[t].wsend;
+                wc[o] += f->t[t].collect;
                 tiles[o]++;
             }
         double lo = -1, hi = 0;
@@ -313,16 +322,21 @@ static void retire(sf *x, sf_frame *f)
             size_t k = (size_t)snprintf(js, jcap,
                              "{\"frame\": %d, \"mode\": \"sort-first\", \"balance\": \"%s\", "
                              "\"tasks\": %d, \"lb\": %.4f, \"lb_dedicated\": %.4f, \"wall_s\": %.6f, "
-                             "\"bytes\": %lld, \"nodes\": [",
-                             f->frame, x->lb->name, f->ntasks, lbv, lbd, clock_now() - f->t_start,
-                             f->bytes);
+                             "\"latency_s\": %.6f, \"bytes\": %lld",
+                             f->frame, x->lb->name, f->ntasks, lbv, lbd, f->ft.interval,
+                             f->ft.delivered - f->t_start, f->bytes);
+            run_stats_frame_times(m, &f->ft, js, &k, jcap);
+            if (k + 16 < jcap) k += (size_t)snprintf(js + k, jcap - k, ", \"nodes\": [");
             int first = 1;
-            for (int r = RUN_FIRST_NODE; r < n && k + 192 < jcap; r++) {
+            for (int r = RUN_FIRST_NODE; r < n && k + 384 < jcap; r++) {
                 if (!m->alive[r]) continue;
                 k += (size_t)snprintf(js + k, jcap - k,
                                       "%s{\"rank\": %d, \"tiles\": %d, \"cpu_s\": %.6f, "
-                                      "\"render_s\": %.6f, \"encode_s\": %.6f, \"bytes\": %lld}",
-                                      first ? "" : ", ", r, tiles[r], cpu[r], ren[r], enc[r], bytes[r]);
+                                      "\"render_s\": %.6f, \"encode_s\": %.6f, \"bytes\": %lld, "
+                                      "\"stages\": {\"wait\": %.6f, \"render\": %.6f, \"encode\": %.6f, "
+                                      "\"send\": %.6f, \"collect\": %.6f}}",
+                                      first ? "" : ", ", r, tiles[r], cpu[r], ren[r], enc[r], bytes[r],
+                                      wt[r], wr[r], we[r], ws[r], wc[r]);
                 first = 0;
             }
             snprintf(js + k, jcap - k, "]}");
@@ -370,10 +384,11 @@ static int handle(void *xv, int type, wire_reader *r, int from)
     if (type == M_ERROR) return run_master_node_error(m, r, from);
     if (type == M_FRAME) {
         int frame;
-        int rc = run_master_frame(m, r, &frame);
+        run_frame_times ft;
+        int rc = run_master_frame(m, r, &frame, &ft);
         if (rc) return rc;
         sf_frame *f = find_frame(x, frame);
-        if (f) { f->written = 1; x->written++; try_retire(x, f); }
+        if (f) { f->written = 1; f->ft = ft; x->written++; try_retire(x, f); }
         return 0;
     }
     if (wire_get_i32(r, &fr, NULL) || wire_get_i32(r, &task, NULL)) return 0;
@@ -386,7 +401,19 @@ static int handle(void *xv, int type, wire_reader *r, int from)
         wire_get_double(r, &rcpu, NULL);
         wire_get_double(r, &ecpu, NULL);
         wire_get_i64(r, &bytes, NULL);
+        double ts[6];
+        if (proto_get_times(r, ts, 6) == 6) {
+            rtrace_clock(&m->tr, from, ts[5], clock_now());
+            rtrace_add(&m->tr, from, fr, "wait", ts[0], ts[1]);
+            rtrace_add(&m->tr, from, fr, "render", ts[1], ts[2]);
+            rtrace_add(&m->tr, from, fr, "encode", ts[2], ts[3]);
+            rtrace_add(&m->tr, from, fr, "send", ts[3], ts[4]);
+        }
         if (t->owner == from) {
+            t->wait = ts[1] - ts[0];
+            t->wrender = ts[2] - ts[1];
+            t->wencode = ts[3] - ts[2];
+            t->wsend = ts[4] - ts[3];
             t->done = 1;
             t->cpu = rcpu + ecpu;
             t->render = rcpu;
@@ -402,6 +429,12 @@ static int handle(void *xv, int type, wire_reader *r, int from)
         return rc;
     }
     if (type == M_GOT && from == RUN_COLLECTOR) {
+        double ts[3];
+        if (proto_get_times(r, ts, 3) == 3) {
+            rtrace_clock(&m->tr, RUN_COLLECTOR, ts[2], clock_now());
+            rtrace_add(&m->tr, RUN_COLLECTOR, fr, "collect", ts[0], ts[1]);
+            if (!t->got) t->collect = ts[1] - ts[0];
+        }
         if (!t->got) { t->got = 1; f->ngot++; }
         m->last_progress = clock_now();
         try_retire(x, f);

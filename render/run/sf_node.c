@@ -1,6 +1,6 @@
 /* A sort-first render node: renders each task (screen rectangle) the master assigns or the
  * queue hands it, encodes it, streams it to the collector as one piece and reports the task
- * and its CPU time to the master (M_TDONE). */
+ * and its CPU time to the master (M_TDONE, with the stamps of its stages: render/run/trace.h). */
 #include "render/run/common.h"
 #include "core/clock.h"
 #include "core/mem.h"
@@ -33,9 +33,12 @@ int run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e)
     proto_begin(&b, M_READY);
     wire_put_i64(&b, (int64_t)job_data_bytes(j));
     wire_put_i64(&b, (int64_t)job_triangles(j));
+    double now = clock_now();
+    proto_put_times(&b, &now, 1);
     rc = proto_send(c, RUN_MASTER, &b);
     int done_tasks = 0;
     double idle_since = clock_now();
+    double free_since = idle_since;          /* end of the last task: waiting for work since */
     while (!rc) {
         void *buf;
         size_t len;
@@ -59,6 +62,7 @@ int run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e)
             img_rect rect;
             if (wire_get_i32(&r, &task, e) || proto_get_rect(&r, &rect, e)) break;
             if (p->exclusive) pthread_mutex_lock(&turn);
+            double t_start = clock_now();
             double c0 = run_cpu_now(p);
             image im;
             rc = job_render(j, frame, rect, &im, e);
@@ -76,13 +80,13 @@ int run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e)
                 proto_send_error(c, RUN_MASTER, rc, e);
                 break;
             }
-            double render_cpu = c1 - c0, c_enc = run_cpu_now(p);
+            double render_cpu = c1 - c0, c_enc = run_cpu_now(p), t_rendered = clock_now();
             proto_begin(&piece, M_PIECE);
             wire_put_i32(&piece, frame);
             wire_put_i32(&piece, task);
             rc = proto_put_image(&piece, &im, p->zlib, e);
             image_fini(&im);
-            double c2 = run_cpu_now(p);
+            double c2 = run_cpu_now(p), t_encoded = clock_now();
             if (p->exclusive) pthread_mutex_unlock(&turn);
             if (rc) { proto_send_error(c, RUN_MASTER, rc, e); break; }
             int inject = run_fail_here(p, comm_rank(c), ++done_tasks);
@@ -95,6 +99,11 @@ int run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e)
             wire_put_double(&b, render_cpu);
             wire_put_double(&b, c2 - c_enc);
             wire_put_i64(&b, (int64_t)piece.len);
+            /* stamps: waiting since, render start, render end, encode end, sent, now */
+            double t[6] = { free_since, t_start, t_rendered, t_encoded, clock_now(), 0 };
+            free_since = t[4];
+            t[5] = clock_now();
+            proto_put_times(&b, t, 6);
             rc = proto_send(c, RUN_MASTER, &b);
             if (inject && p->fail_mode == 0)
                 rc = err_set(e, MURAL_EPEER, "node %d: injected failure after %d tasks",

@@ -176,6 +176,8 @@ int run_sl_ready_go(comm *c, const run_params *p, wire_buf *b, int64_t bytes, in
     proto_begin(b, M_READY);
     wire_put_i64(b, bytes);
     wire_put_i64(b, tris);
+    double now = clock_now();
+    proto_put_times(b, &now, 1);
     int rc = proto_send(c, RUN_MASTER, b);
     if (rc) {
         err_set(e, rc, "cannot reach the master");

@@ -55,7 +55,10 @@ static int comp_frame(compositor *k, int f, int nth, wire_buf *b)
     }
     uint64_t sent0 = comm_bytes_sent(k->c);
     double c0 = clock_thread_cpu();
+    double t[7] = { clock_now(), 0, 0, 0, 0, 0, 0 };
+    t[1] = t[2] = t[0];                             /* no lead wait, no render */
     int rc = comp_pipe_compose(k->pipe, nth - 1, op, k->e);
+    t[3] = t[4] = t[5] = clock_now();
     image out = { 0 };
     if (!rc && root) {
         rc = comp_pipe_collect(k->pipe, nth - 1, &out, k->e);
@@ -63,11 +66,14 @@ static int comp_frame(compositor *k, int f, int nth, wire_buf *b)
             proto_begin(b, M_PIECE);
             wire_put_i32(b, f);
             wire_put_i32(b, 0);
+            t[3] = clock_now();
             rc = proto_put_image(b, &out, p->zlib, k->e);
+            t[4] = clock_now();
             if (!rc && run_fail_here(p, me, nth))
                 b->len -= (b->len - 9) / 2;              /* fail_mode 1: truncated */
             if (!rc && (rc = proto_send(k->c, RUN_COLLECTOR, b)) != 0)
                 err_set(k->e, rc, "cannot reach the collector");
+            t[5] = clock_now();
         }
     }
     image_fini(&out);
@@ -85,6 +91,8 @@ static int comp_frame(compositor *k, int f, int nth, wire_buf *b)
     wire_put_i64(b, (int64_t)(comm_bytes_sent(k->c) - sent0));
     wire_put_i64(b, 0);
     wire_put_i64(b, 0);
+    t[6] = clock_now();
+    proto_put_times(b, t, 7);
     return proto_send(k->c, RUN_MASTER, b);
 }
 

@@ -101,6 +101,7 @@ send:;
 
 typedef struct sl_done {             /* one node's report of one frame */
     int    have;
+    double t[7];                     /* its stamps (sl_node.c frame()), the node's clock */
     double render_cpu, compose_cpu;
     long long bytes, data_bytes, pixels;
 } sl_done;
@@ -111,6 +112,7 @@ typedef struct sl {
     sl_done       **rec;         /* per frame of the range: W reports, NULL until one comes */
     int            *ndone;       /* per frame: reports in */
     unsigned char  *written;     /* per frame */
+    run_frame_times *ft;         /* per frame, once written */
     int            *last_done;   /* per rank: last frame reported done, -1 none */
     unsigned char  *complained;  /* per rank: reported a MURAL_EPEER of its own */
     int             declared, nwritten, emitted;
@@ -149,22 +151,39 @@ static void emit(sl *x, int i)
         if (rmin < 0 || d[k].render_cpu < rmin) rmin = d[k].render_cpu;
     }
     double lb = rmax > 0 ? rmin / rmax : 1.0;
+    double t_first = 0;               /* the earliest start of a node on this frame */
+    for (int k = 0; k < x->W; k++) {
+        double t0 = rtrace_to_master(&m->tr, RUN_FIRST_NODE + k, d[k].t[0]);
+        if (d[k].t[0] > 0 && (t_first == 0 || t0 < t_first)) t_first = t0;
+    }
+    const run_frame_times *ft = &x->ft[i];
     m->res->lb_mean += lb;
     if (x->emitted == 0 || lb < m->res->lb_min) m->res->lb_min = lb;
     if (m->sink && m->sink->stats) {
-        char js[8192];
+        char js[16384];
         int k = snprintf(js, sizeof js,
                          "{\"frame\": %d, \"mode\": \"sort-last\", \"compose\": \"%s\", "
-                         "\"precision\": \"%s\", \"lb\": %.4f, \"nodes\": [",
-                         m->first + i, m->p->compose, prec_name(m->p->precision ? m->p->precision : PREC_FLOAT), lb);
-        /* an entry is at most ~250 characters with on_done's limits */
-        for (int r = 0; r < x->W && k < (int)sizeof js - 300; r++)
+                         "\"precision\": \"%s\", \"lb\": %.4f, \"wall_s\": %.6f, \"latency_s\": %.6f",
+                         m->first + i, m->p->compose,
+                         prec_name(m->p->precision ? m->p->precision : PREC_FLOAT), lb, ft->interval,
+                         t_first > 0 ? ft->delivered - t_first : 0.0);
+        size_t kk = (size_t)k;
+        run_stats_frame_times(m, ft, js, &kk, sizeof js);
+        k = (int)kk;
+        if (k < (int)sizeof js - 16) k += snprintf(js + k, sizeof js - (size_t)k, ", \"nodes\": [");
+        /* an entry is at most ~450 characters with on_done's limits */
+        for (int r = 0; r < x->W && k < (int)sizeof js - 500; r++) {
+            const double *t = d[r].t;
             k += snprintf(js + k, sizeof js - (size_t)k,
                           "%s{\"rank\": %d, %s\"render_cpu_s\": %.6f, \"compose_cpu_s\": %.6f, "
-                          "\"bytes_sent\": %lld, \"data_bytes\": %lld, \"pixels\": %lld}",
+                          "\"bytes_sent\": %lld, \"data_bytes\": %lld, \"pixels\": %lld, "
+                          "\"stages\": {\"wait\": %.6f, \"render\": %.6f, \"composite\": %.6f, "
+                          "\"encode\": %.6f, \"send\": %.6f}}",
                           r ? ", " : "", RUN_FIRST_NODE + r,
                           r >= x->P ? "\"role\": \"compositor\", " : "", d[r].render_cpu,
-                          d[r].compose_cpu, d[r].bytes, d[r].data_bytes, d[r].pixels);
+                          d[r].compose_cpu, d[r].bytes, d[r].data_bytes, d[r].pixels,
+                          t[1] - t[0], t[2] - t[1], t[3] - t[2], t[4] - t[3], t[5] - t[4]);
+        }
         if (k > (int)sizeof js - 3) k = (int)sizeof js - 3;   /* never past the buffer */
         snprintf(js + k, sizeof js - (size_t)k, "]}");
         m->sink->stats(m->sink->ud, js);
@@ -204,6 +223,20 @@ static int on_done(sl *x, wire_reader *r, int from)
         return err_set(m->e, MURAL_ENOMEM, "out of memory");
     sl_done *slot = &x->rec[i][from - RUN_FIRST_NODE];
     if (slot->have) return err_set(m->e, MURAL_EPROTO, "node %d reported frame %d twice", from, f);
+    double ts[7];
+    if (proto_get_times(r, ts, 7) == 7) {
+        int ok = 1;
+        for (int k = 1; k < 6; k++) ok &= ts[k] >= ts[k - 1];
+        if (ok) {
+            memcpy(d.t, ts, sizeof d.t);
+            rtrace_clock(&m->tr, from, ts[6], clock_now());
+            rtrace_add(&m->tr, from, f, "wait", ts[0], ts[1]);
+            rtrace_add(&m->tr, from, f, "render", ts[1], ts[2]);
+            rtrace_add(&m->tr, from, f, "composite", ts[2], ts[3]);
+            rtrace_add(&m->tr, from, f, "encode", ts[3], ts[4]);
+            rtrace_add(&m->tr, from, f, "send", ts[4], ts[5]);
+        }
+    }
     d.have = 1;
     d.bytes = bytes;
     d.data_bytes = data;
@@ -274,10 +307,12 @@ static int handle(void *xv, int type, wire_reader *r, int from)
         wire_get_i32(&peek, &fno, NULL);
         if (x->fail_frame >= 0 && fno >= x->fail_frame) return 0;   /* never after a death */
         int frame;
-        int rc = run_master_frame(m, r, &frame);
+        run_frame_times ft;
+        int rc = run_master_frame(m, r, &frame, &ft);
         if (rc) return rc;
         int i = frame - m->first;
         if (i >= 0 && i < m->count && !x->written[i]) {
+            x->ft[i] = ft;
             x->written[i] = 1;
             x->nwritten++;
         }
@@ -312,9 +347,10 @@ int run_master_sl(run_master_ctx *m)
     x.rec = mem_calloc((size_t)m->count, sizeof *x.rec);
     x.ndone = mem_calloc((size_t)m->count, sizeof *x.ndone);
     x.written = mem_calloc((size_t)m->count, 1);
+    x.ft = mem_calloc((size_t)m->count, sizeof *x.ft);
     x.last_done = mem_alloc_array((size_t)m->nranks, sizeof *x.last_done);
     x.complained = mem_calloc((size_t)m->nranks, 1);
-    if (!x.rec || !x.ndone || !x.written || !x.last_done || !x.complained) {
+    if (!x.rec || !x.ndone || !x.written || !x.ft || !x.last_done || !x.complained) {
         rc = err_set(m->e, MURAL_ENOMEM, "out of memory");
         goto done;
     }
@@ -342,6 +378,7 @@ done:
     mem_free(x.rec);
     mem_free(x.ndone);
     mem_free(x.written);
+    mem_free(x.ft);
     mem_free(x.last_done);
     mem_free(x.complained);
     wire_buf_fini(&x.b);

@@ -168,7 +168,7 @@ static int master_quit(node *n) { return run_sl_master_quit(n->c); }
 
 /* M_SLDONE for frame f. */
 static int report(node *n, wire_buf *b, int f, double render_cpu, double compose_cpu,
-                  uint64_t sent, img_rect rect)
+                  uint64_t sent, img_rect rect, double *t)
 {
     proto_begin(b, M_SLDONE);
     wire_put_i32(b, f);
@@ -177,12 +177,16 @@ static int report(node *n, wire_buf *b, int f, double render_cpu, double compose
     wire_put_i64(b, (int64_t)sent);
     wire_put_i64(b, (int64_t)job_data_bytes(n->j));
     wire_put_i64(b, (int64_t)rect.w * rect.h);
+    t[6] = clock_now();
+    proto_put_times(b, t, 7);
     int rc = proto_send(n->c, RUN_MASTER, b);
     return rc ? err_set(n->e, rc, "node %d: cannot report frame %d to the master", comm_rank(n->c), f)
               : 0;
 }
 
-static int frame(node *n, int f, int nth, wire_buf *b)
+/* t: stamps of the frame's stages (t[0] start, t[1] end of the wait for the lead, filled
+ * by the caller; here t[2] rendered, t[3] composited, t[4] encoded, t[5] sent, t[6] now). */
+static int frame(node *n, int f, int nth, wire_buf *b, double *t)
 {
     const run_params *p = n->p;
     const comp_strategy *cs = comp_strategy_find(p->compose);
@@ -192,6 +196,7 @@ static int frame(node *n, int f, int nth, wire_buf *b)
     int rc = 0;
     if (!rect_empty(rect)) rc = job_render(n->j, f, rect, &in, n->e);
     double c1 = run_cpu_now(p);
+    t[2] = clock_now();
     if (rc) return rc;
     int inject = run_fail_here(p, comm_rank(n->c), nth);
     /* fail_mode 1 on the rank that streams the frame truncates that piece (below) */
@@ -206,6 +211,7 @@ static int frame(node *n, int f, int nth, wire_buf *b)
         rc = comp_pipe_submit(n->pipe, nth - 1, &in, n->e);
         image_fini(&in);
         double c2 = run_cpu_now(p);
+        t[3] = t[4] = t[5] = clock_now();
         if (rc) {
             char pre[96];
             snprintf(pre, sizeof pre, "node %d handing frame %d to the compositors",
@@ -213,7 +219,7 @@ static int frame(node *n, int f, int nth, wire_buf *b)
             err_prefix(n->e, pre);
             return rc;
         }
-        return report(n, b, f, c1 - c0, c2 - c1, comm_bytes_sent(n->c) - sent0, rect);
+        return report(n, b, f, c1 - c0, c2 - c1, comm_bytes_sent(n->c) - sent0, rect, t);
     }
     int order[PART_MAX_PARTS];
     comp_params cp;
@@ -239,19 +245,22 @@ static int frame(node *n, int f, int nth, wire_buf *b)
                  comm_rank(n->c), f, RUN_FIRST_NODE);
         err_prefix(n->e, pre);
     }
+    t[3] = t[4] = t[5] = clock_now();
     if (!rc && comm_rank(n->sub) == 0) {
         proto_begin(b, M_PIECE);
         wire_put_i32(b, f);
         wire_put_i32(b, 0);
         rc = proto_put_image(b, &out, p->zlib, n->e);
+        t[4] = clock_now();
         if (!rc && inject) b->len -= (b->len - 9) / 2;  /* fail_mode 1: truncated */
         if (!rc && (rc = proto_send(n->c, RUN_COLLECTOR, b)) != 0)
             err_set(n->e, rc, "cannot reach the collector");
+        t[5] = clock_now();
     }
     image_fini(&out);
     double c2 = run_cpu_now(p);
     if (rc) return rc;
-    return report(n, b, f, c1 - c0, c2 - c1, comm_bytes_sent(n->c) - sent0, rect);
+    return report(n, b, f, c1 - c0, c2 - c1, comm_bytes_sent(n->c) - sent0, rect, t);
 }
 
 /* Lockstep path: a node that only sends (a tree leaf, direct's senders) would run ahead of
@@ -325,8 +334,10 @@ int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
     run_frame_range(p, s, &first, &count);
     for (int i = 0; !rc && i < count; i++) {
         if (master_quit(&n)) goto stopped;
+        double t[7] = { clock_now(), 0, 0, 0, 0, 0, 0 };
         rc = lead_wait(&n, i);
-        if (!rc) rc = frame(&n, first + i, i + 1, &b);
+        t[1] = clock_now();
+        if (!rc) rc = frame(&n, first + i, i + 1, &b, t);
         if (!rc) rc = lead_release(&n, i);
         if (rc && n.stopped) goto stopped;              /* the run stopped elsewhere */
         if (rc) run_sl_frame_failed(c, p, i + 1, rc, e);

@@ -8,8 +8,13 @@
 
 int imgfile_write(const char *path, const image *im, mural_error *e)
 {
+    return imgfile_write_level(path, im, -1, e);
+}
+
+int imgfile_write_level(const char *path, const image *im, int png_level, mural_error *e)
+{
     if (!im || !im->rgba8) return err_set(e, MURAL_EINVAL, "%s: image has no RGBA8 plane", path);
-    if (file_has_suffix(path, ".png")) return png_write(path, im, e);
+    if (file_has_suffix(path, ".png")) return png_write_level(path, im, png_level, e);
     if (file_has_suffix(path, ".ppm") || file_has_suffix(path, ".pnm")) return ppm_write(path, im, e);
     return err_set(e, MURAL_EUNSUP, "%s: unknown image type (expected .png or .ppm)", path);
 }
