@@ -168,18 +168,42 @@ int image_rgbaf_to_rgba8(const image *src, const float bg[4], image *dst)
     return 0;
 }
 
+static void flatten_px(uint8_t *p, const float bg[4])
+{
+    float a = p[3] / 255.0f, t = 1.0f - a;
+    float oa = a + bg[3] * t;
+    for (int k = 0; k < 3; k++) {
+        float pre = (p[k] / 255.0f) * a + bg[k] * bg[3] * t;
+        p[k] = to_u8(oa > 0.0f ? pre / oa : 0.0f);
+    }
+    p[3] = to_u8(oa);
+}
+
+/* Opaque and empty pixels (most of a rendered frame) take precomputed results: every entry
+ * is flatten_px itself applied to that pixel, so the output is the same bit for bit. */
 void image_flatten(image *im, const float bg[4])
 {
     if (!im->rgba8) return;
+    uint8_t opaque[3][256], op_alpha = 0, empty[4] = { 0, 0, 0, 0 };
+    for (int v = 0; v < 256; v++) {
+        uint8_t px[4] = { (uint8_t)v, (uint8_t)v, (uint8_t)v, 255 };
+        flatten_px(px, bg);
+        for (int k = 0; k < 3; k++) opaque[k][v] = px[k];
+        op_alpha = px[3];
+    }
+    flatten_px(empty, bg);
     size_t n = (size_t)im->width * (size_t)im->height;
     for (size_t i = 0; i < n; i++) {
         uint8_t *p = im->rgba8 + 4 * i;
-        float a = p[3] / 255.0f, t = 1.0f - a;
-        float oa = a + bg[3] * t;
-        for (int k = 0; k < 3; k++) {
-            float pre = (p[k] / 255.0f) * a + bg[k] * bg[3] * t;
-            p[k] = to_u8(oa > 0.0f ? pre / oa : 0.0f);
+        if (p[3] == 255) {
+            p[0] = opaque[0][p[0]];
+            p[1] = opaque[1][p[1]];
+            p[2] = opaque[2][p[2]];
+            p[3] = op_alpha;
+        } else if (p[3] == 0 && !(p[0] | p[1] | p[2])) {
+            memcpy(p, empty, 4);
+        } else {
+            flatten_px(p, bg);
         }
-        p[3] = to_u8(oa);
     }
 }

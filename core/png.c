@@ -121,8 +121,15 @@ int png_encode(const image *im, int keep_alpha, int level, uint8_t **out, size_t
             for (size_t x = 0; x < w; x++) memcpy(row + 3 * x, src + 4 * x, 3);
         uint8_t *dst = raw + y * stride;
         int best = 0;
+        if (level == 1 && prev) {
+            /* the fast level: every row filtered Up (flat regions become zeros, which the
+             * run-length strategy below packs), no trial of the five filters */
+            for (size_t i = 0; i < rowlen; i++) dst[1 + i] = (uint8_t)(row[i] - prev[i]);
+            dst[0] = 2;
+            continue;
+        }
         filter_row(0, row, prev, rowlen, bpp, dst + 1);
-        if (level != 0) {   /* stored output gains nothing from filtering */
+        if (level > 1 || level == -1) {   /* stored output gains nothing from filtering */
             unsigned long bestcost = row_cost(dst + 1, rowlen);
             for (int f = 1; f <= 4; f++) {
                 filter_row(f, row, prev, rowlen, bpp, trial);
@@ -139,7 +146,8 @@ int png_encode(const image *im, int keep_alpha, int level, uint8_t **out, size_t
 
     zs.zalloc = mem_zalloc;
     zs.zfree = mem_zfree;
-    if (deflateInit(&zs, level) != Z_OK) goto fail;
+    if (deflateInit2(&zs, level, Z_DEFLATED, 15, 8, level == 1 ? Z_RLE : Z_DEFAULT_STRATEGY) != Z_OK)
+        goto fail;
     zinit = 1;
     size_t zcap = deflateBound(&zs, (uLong)rawlen);
     z = mem_alloc(zcap);

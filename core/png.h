@@ -15,7 +15,8 @@
 #include "core/image.h"
 
 /* Encodes im's RGBA8 plane (alpha dropped when keep_alpha is 0) at zlib `level` (0-9, or -1
- * for the default) into a new buffer *out of *outlen bytes (free with mem_free).  Errors:
+ * for the default; 1 is the fast level: filter Up on every row and zlib's run-length
+ * strategy, several times faster than choosing a filter per row) into a new buffer *out of *outlen bytes (free with mem_free).  Errors:
  * MURAL_EINVAL (no RGBA8 plane), MURAL_ENOMEM. */
 int png_encode(const image *im, int keep_alpha, int level, uint8_t **out, size_t *outlen,
                mural_error *e);

@@ -138,8 +138,8 @@ static void test_roundtrip(void **state)
     (void)state;
     for (size_t s = 0; s < sizeof sizes / sizeof sizes[0]; s++)
         for (int alpha = 0; alpha <= 1; alpha++)
-            for (int li = 0; li < 3; li++) {
-                static const int levels[3] = { -1, 0, 9 };
+            for (int li = 0; li < 4; li++) {
+                static const int levels[4] = { -1, 0, 1, 9 };   /* 1: the fast path */
                 image im, back;
                 random_image(&im, sizes[s][0], sizes[s][1], !alpha);
                 uint8_t *buf;

@@ -7,6 +7,7 @@
 #include "render/scene/job.h"
 #include "tools/lib/opts.h"
 #include "tools/lib/imgfile.h"
+#include "tools/lib/frameout.h"
 #include "render/osmesa/osmesa.h"
 #include "core/ppm.h"
 #include "core/clock.h"
@@ -29,6 +30,12 @@ static void usage(FILE *f)
             "  -o FILE              output image (.png or .ppm)\n"
             "  --renderer NAME      raster (default for meshes), osmesa, volume\n"
             "  --frame N            frame of the scene's camera path (default 0)\n"
+            "  --frames FIRST:COUNT render these frames in one process (-o then needs a frame\n"
+            "                       number such as out/%%04d.png, or is --discard); --stats\n"
+            "                       gives the steady-state time per frame (the baseline of\n"
+            "                       scripts/bench-parallel.sh)\n"
+            "  --discard            with --frames: write no files\n"
+            "  --png-level N        zlib level of PNG output, 0-9 (default: zlib's)\n"
             "  --tile X,Y,W,H       render only this rectangle of the frame\n"
             "  --size WxH           override the scene's image size\n"
             "  --threads N          threads (default: all CPUs)\n"
@@ -69,8 +76,8 @@ int main(int argc, char **argv)
 #endif
     const char *scene_arg = NULL, *out_path = NULL, *rname = NULL, *stats_path = NULL;
     const char *depth_path = NULL;
-    long frame = 0, threads = 0, sw = 0, sh = 0;
-    int have_tile = 0, raw = 0;
+    long frame = 0, threads = 0, sw = 0, sh = 0, count = 0, png_level = -1;
+    int have_tile = 0, raw = 0, discard = 0;
     img_rect tile = { 0, 0, 0, 0 };
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
@@ -81,6 +88,7 @@ int main(int argc, char **argv)
             return 0;
         }
         if (!strcmp(a, "--raw")) { raw = 1; continue; }
+        if (!strcmp(a, "--discard")) { discard = 1; continue; }
         if (a[0] == '-' && a[1] && !more) return die(2, "%s needs a value (see --help)", a, "");
         if (!strcmp(a, "-o")) out_path = argv[++i];
         else if (!strcmp(a, "--renderer")) rname = argv[++i];
@@ -88,6 +96,14 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--depth")) depth_path = argv[++i];
         else if (!strcmp(a, "--frame")) {
             if (opt_int(argv[++i], 0, 1000000, &frame)) return die(2, "bad --frame '%s'", argv[i], "");
+        } else if (!strcmp(a, "--frames")) {
+            int f0, n0, used = 0;
+            if (sscanf(argv[++i], "%d:%d%n", &f0, &n0, &used) != 2 || argv[i][used] || f0 < 0 || n0 < 1)
+                return die(2, "bad --frames '%s' (expected FIRST:COUNT)", argv[i], "");
+            frame = f0;
+            count = n0;
+        } else if (!strcmp(a, "--png-level")) {
+            if (opt_int(argv[++i], 0, 9, &png_level)) return die(2, "bad --png-level '%s'", argv[i], "");
         } else if (!strcmp(a, "--threads")) {
             if (opt_int(argv[++i], 0, 1024, &threads)) return die(2, "bad --threads '%s'", argv[i], "");
         } else if (!strcmp(a, "--tile")) {
@@ -110,7 +126,13 @@ int main(int argc, char **argv)
         }
     }
     if (!scene_arg) { usage(stderr); return 2; }
-    if (!out_path) return die(2, "no output given (-o OUT.png)%s%s", "", "");
+    if (!out_path && !(discard && count)) return die(2, "no output given (-o OUT.png)%s%s", "", "");
+    mural_error e0 = { 0 };
+    int seq = count > 0;                     /* --frames: -o is a pattern */
+    if (seq && out_path && !discard && frameout_check(out_path, 0, &e0))
+        return die(2, "%s%s", e0.msg, "");
+    if (!count) count = 1;
+    else if (depth_path) return die(2, "--depth takes one frame, not --frames%s%s", "", "");
 
     static scene s;
     mural_error e = { 0 };
@@ -121,7 +143,7 @@ int main(int argc, char **argv)
         if (src) return die(1, "%s%s", err_text(&e, src), "");
     }
     if (sw) { s.width = (int)sw; s.height = (int)sh; }
-    if (frame >= s.path.frames) {
+    if (frame + count > s.path.frames) {
         char buf[32];
         snprintf(buf, sizeof buf, "%d", s.path.frames);
         return die(2, "--frame out of range: the scene has %s frame(s)%s", buf, "");
@@ -142,11 +164,29 @@ int main(int argc, char **argv)
     double t0 = clock_now(), t_open = 0, t_render = 0;
     if ((rc = job_open(&s, &jo, &jb, &e)) != 0) goto done;
     t_open = clock_now() - t0;
-    t0 = clock_now();
-    if ((rc = job_render(jb, (int)frame, tile, &im, &e)) != 0) goto done;
-    t_render = clock_now() - t0;
-    if ((rc = job_finish(&s, &im, raw, &out8, &e)) != 0) goto done;
-    if ((rc = imgfile_write(out_path, &out8, &e)) != 0) goto done;
+    /* --frames: every frame rendered, finished and written in turn; the steady state is the
+     * time of frames 2.. over their count (the first pays for caches and buffers) */
+    double t_loop = 0, t_first = 0, cpu_first = 0, cpu_loop = 0;
+    for (long k = 0; k < count; k++) {
+        if (k) { image_fini(&im); image_fini(&out8); }
+        double c0 = clock_process_cpu();
+        t0 = clock_now();
+        if ((rc = job_render(jb, (int)(frame + k), tile, &im, &e)) != 0) goto done;
+        if (k == 0) t_render = clock_now() - t0;
+        if ((rc = job_finish(&s, &im, raw, &out8, &e)) != 0) goto done;
+        if (!discard) {
+            char path[4096];
+            if (seq) {
+                if ((rc = frameout_path(out_path, (int)(frame + k), path, sizeof path, &e)) != 0) goto done;
+            } else {
+                snprintf(path, sizeof path, "%s", out_path);
+            }
+            if ((rc = imgfile_write_level(path, &out8, (int)png_level, &e)) != 0) goto done;
+        }
+        double dt = clock_now() - t0, dc = clock_process_cpu() - c0;
+        if (k == 0) { t_first = dt; cpu_first = dc; }
+        else { t_loop += dt; cpu_loop += dc; }
+    }
     if (depth_path) {
         if (!im.depth) { rc = err_set(&e, MURAL_EUNSUP, "renderer '%s' gives no depth", r->name); goto done; }
         if ((rc = pgm_write_depth(depth_path, &im, &e)) != 0) goto done;
@@ -162,9 +202,13 @@ int main(int argc, char **argv)
         fprintf(f, "\", \"renderer\": \"%s\", \"width\": %d, \"height\": %d, "
                    "\"tile\": [%d, %d, %d, %d], \"frame\": %ld, \"threads\": %ld, "
                    "\"triangles\": %zu, \"data_bytes\": %zu, \"open_s\": %.6f, "
-                   "\"render_s\": %.6f, \"driver\": \"",
+                   "\"render_s\": %.6f, \"frames\": %ld, \"first_frame_s\": %.6f, "
+                   "\"first_frame_cpu_s\": %.6f, \"steady_frame_s\": %.6f, "
+                   "\"steady_frame_cpu_s\": %.6f, \"driver\": \"",
                 r->name, s.width, s.height, tile.x, tile.y, tile.w, tile.h, frame, nthr,
-                job_triangles(jb), job_data_bytes(jb), t_open, t_render);
+                job_triangles(jb), job_data_bytes(jb), t_open, t_render, count, t_first,
+                cpu_first, count > 1 ? t_loop / (double)(count - 1) : t_first,
+                count > 1 ? cpu_loop / (double)(count - 1) : cpu_first);
         json_str(f, drv);
         fputs("\"}\n", f);
         if (fclose(f) != 0) { rc = err_set(&e, MURAL_EIO, "%s: write failed", stats_path); goto done; }

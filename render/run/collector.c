@@ -42,8 +42,7 @@ static int finish_frame(coll *k, int frame, mural_error *e)
     image full, out;
     int rc = collect_take(k->col, frame, &full);
     if (rc) return err_set(e, rc, "frame %d: cannot take it", frame);
-    rc = job_finish(k->s, &full, 0, &out, e);
-    image_fini(&full);
+    rc = job_finish_move(k->s, &full, 0, &out, e);
     if (rc) return rc;
     t[1] = clock_now();
     /* zlib only when asked (--zlib): on a fast link deflating the frame costs more than it

@@ -156,3 +156,21 @@ int job_finish(const scene *s, const image *in, int raw, image *out, mural_error
     out->y = in->y;
     return 0;
 }
+
+int job_finish_move(const scene *s, image *in, int raw, image *out, mural_error *e)
+{
+    if (!(in->planes & IMG_RGBA8)) {
+        int rc = job_finish(s, in, raw, out, e);
+        image_fini(in);
+        return rc;
+    }
+    *out = *in;
+    mem_free(in->rgbaf);
+    mem_free(in->depth);
+    memset(in, 0, sizeof *in);
+    out->rgbaf = NULL;
+    out->depth = NULL;
+    out->planes = IMG_RGBA8;
+    if (!raw) image_flatten(out, s->background);
+    return 0;
+}

@@ -56,6 +56,9 @@ const mesh     *job_meshes(const job *j);
  * float is converted over it.  raw = 1 keeps straight RGBA with a transparent background.
  * Errors: MURAL_EINVAL, MURAL_ENOMEM. */
 int  job_finish(const scene *s, const image *in, int raw, image *out, mural_error *e);
+/* job_finish that may take over in's pixels instead of copying them (RGBA8 frames: the plane
+ * is flattened in place and moved to *out); *in is finalised either way. */
+int  job_finish_move(const scene *s, image *in, int raw, image *out, mural_error *e);
 
 /* The default renderer name for a scene (see job_opts.renderer). */
 const char *job_default_renderer(const scene *s);
