@@ -66,14 +66,18 @@ RASTER_HIDDEN int raster_setup_tri(const rsetup *su, const unsigned oc[3],
 RASTER_HIDDEN long raster_fill(const rtri *t, img_rect r, image *im, int count_hits);
 
 #define RASTER_GROUP_TRIS 256    /* triangles per culling group */
-#define RASTER_VBLOCK     64     /* vertices per shading block */
+#define RASTER_VBLOCK     64     /* vertex blocks per shading block */
 
-/* A group: triangles [i * RASTER_GROUP_TRIS, ...) of a mesh in stored order, the bounding box
- * of the positions they use (finite = 0 when one is NaN or infinite), and the vertex blocks
- * they index, blk[blk0 .. blk0 + nblk) of the mesh's rcull (each listed once). */
+/* A group: RASTER_GROUP_TRIS triangles of a mesh that lie close together (consecutive along
+ * a Morton curve of their centroids, so a group's box is small and a tile keeps few groups it
+ * does not need), listed as tri[t0 .. t1) of the mesh's rcull; the bounding box of the
+ * positions they use (finite = 0 when one is NaN or infinite), and the vertex blocks they
+ * index, blk[blk0 .. blk0 + nblk) (each listed once).  Groups only select which triangles a
+ * call sets up: setup still visits the selected triangles in stored order. */
 typedef struct rgroup {
     float  lo[3], hi[3];
     int    finite;
+    size_t t0, t1;
     size_t blk0, nblk;
 } rgroup;
 
@@ -81,6 +85,7 @@ typedef struct rcull {
     size_t    ngroups, nblocks;  /* nblocks = vertex blocks of the mesh */
     rgroup   *g;
     uint32_t *blk;
+    uint32_t *tri;               /* triangle indices, grouped */
 } rcull;
 
 /* Builds the groups of m (indices already checked in range).  0 or MURAL_ENOMEM; *c is
@@ -91,5 +96,14 @@ RASTER_HIDDEN void raster_cull_fini(rcull *c);            /* accepts a zeroed rc
  * projection mvp (the same matrix render/raster/shade.c uses), so the group may be skipped; 0 when
  * it may (the proof is in cull.c). */
 RASTER_HIDDEN int  raster_cull_group(const rgroup *g, mat4 mvp, const rsetup *su);
+/* raster_cull_group in two steps: the part that depends only on the camera and frame size
+ * (the box corners in clip space, the clip-plane tests), kept for every tile of a frame,
+ * and the tile-edge tests.  Same arithmetic, same decisions. */
+typedef struct rcorner {
+    double C[8][4], E[4], mag;
+    int    state;             /* 0: keep (never skipped), 1: skipped, 2: test the tile edges */
+} rcorner;
+RASTER_HIDDEN void raster_cull_prep(const rgroup *g, mat4 mvp, const rsetup *su, rcorner *c);
+RASTER_HIDDEN int  raster_cull_tile(const rcorner *c, const rsetup *su);
 
 #endif

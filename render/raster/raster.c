@@ -43,6 +43,9 @@ typedef struct rmesh {
     uint8_t  *oc;              /* ... valid where the outcode is 0 */
     uint32_t *stamp;           /* per vertex block: == raster.gen when shaded for the key */
     uint8_t  *alive;           /* per group, this call: 1 = not culled */
+    uint64_t *live;            /* per triangle, a bit: in a group not culled this call */
+    rcorner  *corn;            /* per group: the camera's part of the culling test ... */
+    uint32_t  corn_gen;        /* ... valid while raster.gen has this value */
     uint32_t *todo;            /* vertex blocks to shade in this call */
 } rmesh;
 
@@ -110,6 +113,18 @@ static void vertex_job(void *arg, int index, int worker)
     }
 }
 
+/* Index of the lowest set bit of w (w != 0). */
+static int lowest_bit(uint64_t w)
+{
+#if defined(__GNUC__)
+    return __builtin_ctzll(w);
+#else
+    int k = 0;
+    while (!(w & 1)) { w >>= 1; k++; }
+    return k;
+#endif
+}
+
 static void setup_job(void *arg, int index, int worker)
 {
     (void)worker;
@@ -122,12 +137,14 @@ static void setup_job(void *arg, int index, int worker)
     size_t t1 = t0 + (size_t)r->o.chunk_tris < j->t1 ? t0 + (size_t)r->o.chunk_tris : j->t1;
     c->n = 0;
     c->fail = 0;
-    for (size_t t = t0; t < t1; t++) {
-        size_t g = t / RASTER_GROUP_TRIS;
-        if (!rm->alive[g]) {                          /* culled: on to the next group */
-            t = (g + 1) * RASTER_GROUP_TRIS - 1;
-            continue;
-        }
+    /* the triangles of the range whose groups survived, in stored order */
+    for (size_t wi = t0 / 64; wi * 64 < t1; wi++) {
+      uint64_t w = rm->live[wi];
+      if (wi * 64 < t0) w &= ~0ull << (t0 - wi * 64);
+      if (wi * 64 + 64 > t1) w &= ~0ull >> (wi * 64 + 64 - t1);
+      while (w) {
+        size_t t = wi * 64 + (size_t)lowest_bit(w);
+        w &= w - 1;
         const uint32_t *ix = m->tri + 3 * t;
         unsigned oc[3] = { rm->oc[ix[0]], rm->oc[ix[1]], rm->oc[ix[2]] };
         if (oc[0] & oc[1] & oc[2]) continue;          /* wholly outside one plane */
@@ -144,6 +161,7 @@ static void setup_job(void *arg, int index, int worker)
             c->fail = 1;
             return;
         }
+      }
     }
     /* bin: count, prefix-sum, fill (stable, so lists keep submission order) */
     int bs = r->o.bin_size, tx = j->su.tile.x, ty = j->su.tile.y;
@@ -226,7 +244,10 @@ int raster_create(const renderer_input *in, const raster_opts *opts, raster **ou
         rm->stamp = mem_calloc(nb, sizeof *rm->stamp);
         rm->todo = mem_alloc_array(nb, sizeof *rm->todo);
         rm->alive = mem_alloc(rm->cull.ngroups ? rm->cull.ngroups : 1);
-        if (!rm->clip || !rm->col || !rm->pv || !rm->oc || !rm->stamp || !rm->todo || !rm->alive)
+        rm->live = mem_calloc(m->ntris / 64 + 1, sizeof *rm->live);
+        rm->corn = mem_alloc_array(rm->cull.ngroups ? rm->cull.ngroups : 1, sizeof *rm->corn);
+        if (!rm->clip || !rm->col || !rm->pv || !rm->oc || !rm->stamp || !rm->todo || !rm->alive ||
+            !rm->live || !rm->corn)
             goto nomem;
     }
     *out = r;
@@ -248,6 +269,8 @@ void raster_destroy(raster *r)
         mem_free(rm->oc);
         mem_free(rm->stamp);
         mem_free(rm->alive);
+        mem_free(rm->live);
+        mem_free(rm->corn);
         mem_free(rm->todo);
     }
     shade_fini(&r->ss);
@@ -315,6 +338,7 @@ int raster_render(raster *r, const camera *cam, int width, int height, img_rect 
         if (++r->gen == 0) {                           /* wrapped: forget every stamp */
             for (int i = 0; i < r->ss.n; i++)
                 memset(r->rm[i].stamp, 0, r->rm[i].cull.nblocks * sizeof *r->rm[i].stamp);
+            for (int i = 0; i < SCENE_MAX_MESHES; i++) r->rm[i].corn_gen = 0;
             r->gen = 1;
         }
         r->key_vp = j.viewproj;
@@ -335,12 +359,21 @@ int raster_render(raster *r, const camera *cam, int width, int height, img_rect 
         mat4 mvp = mat4_mul(j.viewproj, r->ss.mesh[mi].model);  /* as shade_vertices */
         size_t live = 0;
         j.ntodo = 0;
+        memset(rm->live, 0, (m->ntris / 64 + 1) * sizeof *rm->live);
+        if (rm->corn_gen != r->gen) {       /* a new camera: the tile-independent part */
+            for (size_t g = 0; g < rm->cull.ngroups; g++)
+                raster_cull_prep(&rm->cull.g[g], mvp, &j.su, &rm->corn[g]);
+            rm->corn_gen = r->gen;
+        }
         for (size_t g = 0; g < rm->cull.ngroups; g++) {
             const rgroup *gr = &rm->cull.g[g];
-            rm->alive[g] = (uint8_t)!raster_cull_group(gr, mvp, &j.su);
+            rm->alive[g] = (uint8_t)!raster_cull_tile(&rm->corn[g], &j.su);
             if (!rm->alive[g]) continue;
-            size_t t1 = (g + 1) * RASTER_GROUP_TRIS;
-            live += (t1 < m->ntris ? t1 : m->ntris) - g * RASTER_GROUP_TRIS;
+            live += gr->t1 - gr->t0;
+            for (size_t k = gr->t0; k < gr->t1; k++) {
+                uint32_t t = rm->cull.tri[k];
+                rm->live[t / 64] |= 1ull << (t % 64);
+            }
             for (size_t k = gr->blk0; k < gr->blk0 + gr->nblk; k++) {
                 uint32_t vb = rm->cull.blk[k];
                 if (rm->stamp[vb] == r->gen) continue;
@@ -358,8 +391,7 @@ int raster_render(raster *r, const camera *cam, int width, int height, img_rect 
             j.t0 = t0;
             j.t1 = t0 + batch < m->ntris ? t0 + batch : m->ntris;
             int any = 0;
-            for (size_t g = t0 / RASTER_GROUP_TRIS; g <= (j.t1 - 1) / RASTER_GROUP_TRIS; g++)
-                if (rm->alive[g]) { any = 1; break; }
+            for (size_t wi = t0 / 64; wi <= (j.t1 - 1) / 64 && !any; wi++) any = rm->live[wi] != 0;
             if (!any) continue;
             j.nch = (int)((j.t1 - t0 + (size_t)r->o.chunk_tris - 1) / (size_t)r->o.chunk_tris);
             pool_for(r->in.pool, j.nch, setup_job, &j);
