@@ -20,11 +20,12 @@
 #define EST_PRIM       1.0      /* one triangle */
 #define EST_PIXEL      3.0      /* one covered pixel */
 #define EST_BACKGROUND 0.005    /* any pixel of the screen */
+#define EST_SAMPLE     65536    /* a mesh of more triangles is sampled down to about this many */
 
 /* Loads the scene's meshes (none for a volume scene) and sets up the cost map.  OUT. */
 int  est_open(const scene *s, mesh **meshes, int *n, lb_costmap *m, mural_error *e);
 void est_close(mesh *meshes, int n, lb_costmap *m);
-/* Fills and finishes m for frame `frame` of s's camera path. */
+/* Fills and finishes m for frame `frame` of s's camera path.  0 or MURAL_ENOMEM. */
 int  est_costmap(const scene *s, const mesh *meshes, int n, int frame, lb_costmap *m);
 
 #endif

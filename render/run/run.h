@@ -99,7 +99,8 @@ typedef struct run_sink {
  * times converted to the master's clock_now() (the offsets estimated from the stamps on the
  * workers' messages).  Stages: "render", "encode", "send", "wait", "composite", "collect"
  * (the collector taking in a piece), "finish" (the collector making the output frame),
- * "decode" and "deliver" (the master taking the frame and handing it to the sink). */
+ * "decode" and "deliver" (the master taking the frame and handing it to the sink), "plan"
+ * (the master cutting a sort-first frame into tasks). */
 typedef struct run_trace_event {
     int         rank;             /* RUN_MASTER, RUN_COLLECTOR, a node or compositor */
     int         frame;            /* -1: none */

@@ -187,8 +187,10 @@ static int issue_frame(sf *x)
     if (!f) return 0;
     int frame = m->first + x->next_issue;
     lb_plan plan;
+    double t_plan = clock_now();
     int rc = plan_frame(x, frame, &plan);
     if (rc) return rc;
+    rtrace_add(&m->tr, RUN_MASTER, frame, "plan", t_plan, clock_now());
     memset(f, 0, sizeof *f);
     f->t = mem_calloc((size_t)plan.ntasks, sizeof *f->t);
     int *idx = mem_alloc_array((size_t)plan.ntasks, sizeof *idx);
