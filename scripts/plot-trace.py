@@ -12,7 +12,7 @@ import sys
 
 COLOURS = {"render": "#4c72b0", "composite": "#dd8452", "encode": "#55a868", "send": "#c44e52",
            "wait": "#dddddd", "collect": "#8172b3", "finish": "#937860", "decode": "#da8bc3",
-           "deliver": "#8c8c8c", "write": "#ccb974", "plan": "#64b5cd"}
+           "deliver": "#8c8c8c", "write": "#ccb974", "plan": "#64b5cd", "partition": "#2f4b7c"}
 
 
 def main():

@@ -216,7 +216,11 @@ int run_master_ex(comm *c, const run_params *p, const run_source *src, const run
     wire_buf_fini(&b);
     double t0 = clock_now();
     if (!rc && p->mode == RUN_SORT_LAST) rc = run_master_sl_setup(&m);
+    double t_part = clock_now();
     if (!rc) rc = wait_ready(&m);
+    /* start-up on the timeline: the sort-last partition, then the workers loading */
+    rtrace_add(&m.tr, RUN_MASTER, -1, "partition", t0, t_part);
+    rtrace_add(&m.tr, RUN_MASTER, -1, "wait", t_part, clock_now());
     m.last_progress = clock_now();
     m.last_delivered = m.last_progress;
     if (!rc) rc = p->mode == RUN_SORT_FIRST ? run_master_sf(&m) : run_master_sl(&m);

@@ -4,9 +4,10 @@
  *
  * Ranks: RUN_MASTER (0) is the launcher: it sends the setup, plans the frames, receives the
  * finished frames and writes them through a sink.  RUN_COLLECTOR (1) assembles frames from
- * the pieces the render nodes stream to it (render/run/assemble.h) and hands each finished frame,
- * RLE + zlib encoded, to the master.  Ranks 2.. are render nodes.  Every non-master rank
- * calls run_worker(); the master calls run_master().  See doc/architecture.md.
+ * the pieces the render nodes stream to it (render/run/assemble.h) and hands each finished
+ * frame, RLE encoded (plus zlib with run_params.zlib), to the master.  Ranks 2.. are render
+ * nodes.  Every non-master rank calls run_worker(); the master calls run_master().  See
+ * doc/architecture.md; doc/tracing.md for the stage times every stats line carries.
  *
  * Sort-first: the master cuts each frame into tasks with a load balancer (render/balance/),
  * sends each node its tasks (or, for on-demand strategies, hands tasks to whichever node
@@ -100,7 +101,8 @@ typedef struct run_sink {
  * workers' messages).  Stages: "render", "encode", "send", "wait", "composite", "collect"
  * (the collector taking in a piece), "finish" (the collector making the output frame),
  * "decode" and "deliver" (the master taking the frame and handing it to the sink), "plan"
- * (the master cutting a sort-first frame into tasks). */
+ * (the master cutting a sort-first frame into tasks), "partition" (the sort-last kd tree at
+ * start-up) and the master's "wait" for every worker to be ready. */
 typedef struct run_trace_event {
     int         rank;             /* RUN_MASTER, RUN_COLLECTOR, a node or compositor */
     int         frame;            /* -1: none */
