@@ -383,16 +383,43 @@ int nrrd_read_header(const char *path, nrrd_info *out, mural_error *e)
     memset(out, 0, sizeof *out);
     int fd = open(path, O_RDONLY);
     if (fd < 0) return err_set(e, MURAL_EIO, "%s: cannot open: %s", path, strerror(errno));
-    /* Headers are small; read up to the limit (+1 to tell "too long" from "exactly"). */
+    /* Headers are small: first read up to 8 KiB into a stack buffer, so the usual header
+     * costs no allocation (a header declaring a huge grid over a short file is then refused
+     * before anything is allocated, even under mem_fail_after(0)). */
+    char small[8192];
+    size_t n = 0;
+    while (n < sizeof small) {
+        ssize_t got = pread(fd, small + n, sizeof small - n, (off_t)n);
+        if (got < 0 && errno == EINTR) continue;
+        if (got < 0) {
+            int r = err_set(e, MURAL_EIO, "%s: read failed: %s", path, strerror(errno));
+            close(fd);
+            return r;
+        }
+        if (got == 0) break;
+        n += (size_t)got;
+    }
+    int ended, r;
+    if (n < sizeof small) {   /* the whole file is in `small` */
+        close(fd);
+        if ((r = parse(small, n, path, out, e, &ended)) != 0) return r;
+        if (!ended && !out->data_file[0])
+            return err_set(e, MURAL_ETRUNC, "%s: expected an empty line then the attached "
+                           "data, got end of file", path);
+        return 0;
+    }
+    if (parse(small, n, path, out, NULL, &ended) == 0 && ended) { close(fd); return 0; }
+    memset(out, 0, sizeof *out);
+    /* Longer header: read up to the limit (+1 to tell "too long" from "exactly"). */
     static const size_t cap = NRRD_HEADER_MAX + 1;
     char *buf = mem_alloc(cap);
     if (!buf) { close(fd); return err_set(e, MURAL_ENOMEM, "%s: out of memory", path); }
-    size_t n = 0;
+    n = 0;
     while (n < cap) {
         ssize_t got = read(fd, buf + n, cap - n);
         if (got < 0 && errno == EINTR) continue;
         if (got < 0) {
-            int r = err_set(e, MURAL_EIO, "%s: read failed: %s", path, strerror(errno));
+            r = err_set(e, MURAL_EIO, "%s: read failed: %s", path, strerror(errno));
             mem_free(buf);
             close(fd);
             return r;
@@ -401,7 +428,7 @@ int nrrd_read_header(const char *path, nrrd_info *out, mural_error *e)
         n += (size_t)got;
     }
     close(fd);
-    int ended, r = parse(buf, n, path, out, e, &ended);
+    r = parse(buf, n, path, out, e, &ended);
     mem_free(buf);
     if (r != 0) return r;
     if (!ended && n == cap)

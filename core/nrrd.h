@@ -12,7 +12,8 @@
  * with pread(2) (through a bounce buffer of at most 1 MiB); gzip data is streamed through
  * zlib's inflate keeping only the box's rows, so memory is the box plus fixed 64 KiB
  * buffers.  Sizes are checked against
- * VOLUME_MAX_DIM / VOLUME_MAX_BYTES before anything is allocated.
+ * VOLUME_MAX_DIM / VOLUME_MAX_BYTES, and the data file's size against the box (raw: every
+ * byte; gzip: deflate's maximum ratio), before anything is allocated.
  *
  * Errors name the file, the header line (or byte offset) and what was expected.  All
  * functions are reentrant; they share no state. */

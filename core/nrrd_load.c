@@ -182,21 +182,51 @@ static int load_gzip(int fd, off_t start, const nrrd_info *in, volume *v, const 
     return r;
 }
 
-static int load_raw(int fd, off_t start, const nrrd_info *in, volume *v, const char *name,
-                    mural_error *e)
+/* Deflate turns one stored bit into at most 258 bytes, so a gzip stream expands at most about
+ * 1032:1 (the zlib FAQ's figure); the bound below adds headroom for rounding. */
+#define GZIP_MAX_RATIO 1040LL
+
+/* Checks, before the volume is allocated, that the file can hold the box [lo, hi): raw data
+ * must have every sample byte; gzip data must have enough compressed bytes to expand to the
+ * box's last sample at deflate's maximum ratio.  *base gets the raw data's first byte.  A
+ * header declaring gigabytes over a short file is thus MURAL_ETRUNC without allocating. */
+static int check_size(int fd, off_t start, const nrrd_info *in, const int lo[3],
+                      const int hi[3], long long *base, const char *name, mural_error *e)
 {
+    (void)lo;
     struct stat st;
     if (fstat(fd, &st) != 0)
         return err_set(e, MURAL_EIO, "%s: fstat failed: %s", name, strerror(errno));
-    const long long es = (long long)volume_type_size(v->type);
+    const long long es = (long long)volume_type_size(in->type);
     const long long nx = in->dim[0], ny = in->dim[1];
-    const long long total = es * nx * ny * in->dim[2];
-    long long base = in->byte_skip < 0 ? (long long)st.st_size - total
-                                       : (long long)start + in->byte_skip;
-    if (base < (long long)start || (long long)st.st_size - base < total)
+    const long long total = es * nx * ny * in->dim[2], size = (long long)st.st_size;
+    if (in->gzip) {
+        /* decompressed bytes up to the end of the box's last row */
+        long long need = in->byte_skip +
+                         (((long long)(hi[2] - 1) * ny + (hi[1] - 1)) * nx + hi[0]) * es;
+        long long have = size - (long long)start;
+        if (have < 0) have = 0;
+        if (have * GZIP_MAX_RATIO < need)
+            return err_set(e, MURAL_ETRUNC, "%s: expected gzip data that can expand to %lld "
+                           "bytes (at least %lld compressed bytes from byte %lld), got a file "
+                           "of %lld bytes", name, need, (need + GZIP_MAX_RATIO - 1) /
+                           GZIP_MAX_RATIO, (long long)start, size);
+        *base = (long long)start;
+        return 0;
+    }
+    *base = in->byte_skip < 0 ? size - total : (long long)start + in->byte_skip;
+    if (*base < (long long)start || size - *base < total)
         return err_set(e, MURAL_ETRUNC, "%s: expected %lld bytes of raw samples from byte %lld, "
                        "got a file of %lld bytes", name, total,
-                       in->byte_skip < 0 ? (long long)start : base, (long long)st.st_size);
+                       in->byte_skip < 0 ? (long long)start : *base, size);
+    return 0;
+}
+
+static int load_raw(int fd, long long base, const nrrd_info *in, volume *v, const char *name,
+                    mural_error *e)
+{
+    const long long es = (long long)volume_type_size(v->type);
+    const long long nx = in->dim[0], ny = in->dim[1];
     unsigned char *dst = v->data;
     const long long bx = (v->hi[0] - v->lo[0]) * es, by = v->hi[1] - v->lo[1];
     const int full_x = v->lo[0] == 0 && v->hi[0] == in->dim[0];
@@ -280,7 +310,9 @@ static int load_box(const char *path, const nrrd_info *in, const int lo[3], cons
     int fd = open(name, O_RDONLY);
     if (fd < 0) return err_set(e, MURAL_EIO, "%s: cannot open data file %s: %s", path, name,
                                strerror(errno));
-    if ((r = skip_lines(fd, &start, in->line_skip, name, e)) != 0) goto fail;
+    long long base = 0;
+    if ((r = skip_lines(fd, &start, in->line_skip, name, e)) != 0 ||
+        (r = check_size(fd, start, in, lo, hi, &base, name, e)) != 0) goto fail;
     r = volume_init(out, in->dim, lo, hi, in->type);
     if (r != 0) {
         err_set(e, r, "%s: cannot hold box of %d x %d x %d samples (%s)", path, hi[0] - lo[0],
@@ -291,7 +323,7 @@ static int load_box(const char *path, const nrrd_info *in, const int lo[3], cons
         out->spacing[a] = in->spacing[a];
         out->origin[a] = in->origin[a];
     }
-    r = in->gzip ? load_gzip(fd, start, in, out, name, e) : load_raw(fd, start, in, out, name, e);
+    r = in->gzip ? load_gzip(fd, start, in, out, name, e) : load_raw(fd, base, in, out, name, e);
     if (r != 0) goto fail;
     size_t es = volume_type_size(in->type);
     if (es > 1 && in->big_endian != nrrd_host_big_endian())

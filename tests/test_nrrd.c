@@ -508,6 +508,71 @@ static void test_raw_byteskip_end_and_alloc_failure(void **state)
     }
 }
 
+/* Issue 14 item 7: a header declaring 4096 x 2048 x 2048 uint8 (16 GiB, just inside
+ * VOLUME_MAX_BYTES) over a 100-byte data file is ETRUNC before anything is allocated: with
+ * every allocation failing, the answer is still ETRUNC, not ENOMEM (raw, gzip, attached,
+ * detached, whole and box loads). */
+static void test_allocation_bomb(void **state)
+{
+    (void)state;
+    unsigned char junk[100];
+    for (int i = 0; i < 100; i++) junk[i] = (unsigned char)(i * 7);
+    put(tmp("bomb.raw"), junk, sizeof junk, NULL, 0);
+    put_text(tmp("bomb.nhdr"), "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4096 2048 2048\n"
+             "encoding: raw\ndata file: bomb.raw\n");
+    /* a real gzip stream of 100 zero bytes: far too short for 16 GiB at deflate's ratio */
+    unsigned char zeros[100] = { 0 }, gz[256];
+    z_stream z;
+    memset(&z, 0, sizeof z);
+    assert_int_equal(deflateInit2(&z, 9, Z_DEFLATED, 16 + MAX_WBITS, 8, Z_DEFAULT_STRATEGY), Z_OK);
+    z.next_in = zeros; z.avail_in = sizeof zeros; z.next_out = gz; z.avail_out = sizeof gz;
+    assert_int_equal(deflate(&z, Z_FINISH), Z_STREAM_END);
+    size_t gzn = sizeof gz - z.avail_out;
+    deflateEnd(&z);
+    put(tmp("bomb.raw.gz"), gz, gzn, NULL, 0);
+    put_text(tmp("bombz.nhdr"), "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4096 2048 2048\n"
+             "encoding: gzip\ndata file: bomb.raw.gz\n");
+    const char *hdr = "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4096 2048 2048\n"
+                      "encoding: raw\n\n";
+    put(tmp("bomb.nrrd"), hdr, strlen(hdr), junk, sizeof junk);
+    const char *files[] = { tmp("bomb.nhdr"), tmp("bombz.nhdr"), tmp("bomb.nrrd") };
+    const int lo[3] = { 0, 0, 1024 }, hi[3] = { 4096, 2048, 2048 };   /* an 8 GiB box */
+    for (int f = 0; f < 3; f++)
+        for (int box = 0; box < 2; box++) {
+            volume v;
+            mural_error e = { 0 };
+            mem_fail_after(0);
+            int r = box ? nrrd_load_box(files[f], lo, hi, &v, &e) : nrrd_load(files[f], &v, &e);
+            mem_fail_after(-1);
+            assert_int_equal(r, MURAL_ETRUNC);
+            assert_null(v.data);
+            assert_non_null(strstr(e.msg, "bomb"));      /* names the data file */
+            assert_non_null(strstr(e.msg, "got a file of"));
+        }
+    /* The gzip bound is not too tight: a real stream of 1 MiB of zeros (about 1 KiB
+     * compressed, near deflate's best ratio) passes the check and loads. */
+    size_t big = 1u << 20;
+    unsigned char *zin = calloc(big, 1), *zout = malloc(big);
+    assert_non_null(zin); assert_non_null(zout);
+    memset(&z, 0, sizeof z);
+    assert_int_equal(deflateInit2(&z, 9, Z_DEFLATED, 16 + MAX_WBITS, 9, Z_DEFAULT_STRATEGY), Z_OK);
+    z.next_in = zin; z.avail_in = (uInt)big; z.next_out = zout; z.avail_out = (uInt)big;
+    assert_int_equal(deflate(&z, Z_FINISH), Z_STREAM_END);
+    gzn = big - z.avail_out;
+    deflateEnd(&z);
+    assert_true(gzn * 900 < big);   /* ratio above 900:1, within 1040:1 */
+    put(tmp("zeros.raw.gz"), zout, gzn, NULL, 0);
+    put_text(tmp("zeros.nhdr"), "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 128 128 64\n"
+             "encoding: gzip\ndata file: zeros.raw.gz\n");
+    volume v;
+    mural_error e = { 0 };
+    assert_int_equal(nrrd_load(tmp("zeros.nhdr"), &v, &e), 0);
+    assert_true(volume_get(&v, 127, 127, 63) == 0.0f);
+    volume_fini(&v);
+    free(zin);
+    free(zout);
+}
+
 int main(int argc, char **argv)
 {
     const struct CMUnitTest tests[] = {
@@ -523,6 +588,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_raw_wide_rows),
         cmocka_unit_test(test_malformed),
         cmocka_unit_test(test_raw_byteskip_end_and_alloc_failure),
+        cmocka_unit_test(test_allocation_bomb),
     };
     if (argc > 1) cmocka_set_test_filter(argv[1]);
     return cmocka_run_group_tests_name("nrrd", tests, setup, teardown);
