@@ -230,6 +230,11 @@ static int mesh_prop(ps *p, const char *kw)
             return fail(p, MURAL_EFORMAT, "r g b [a]", tok_or_eol(p, p->ntok < 4 ? p->ntok : 5));
         m->color[3] = 1.0f;
         if ((r = color(p, 1, p->ntok - 1, m->color))) return r;
+        /* The rasterizers write opaque fragments only (no fragment lists in visibility
+         * order): a translucent mesh would silently come out opaque, so refuse it. */
+        if (m->color[3] < 1.0f)
+            return fail(p, MURAL_EUNSUP, "alpha 1 (translucent meshes are not supported: "
+                        "doc/scene-format.md)", p->tok[4]);
     } else if (!strcmp(kw, "shading")) {
         int g;
         if ((r = on_off(p, "gouraud", "flat", &g))) return r;

@@ -108,7 +108,7 @@ static void test_transform_and_camera(void **state)
     (void)state;
     scene s;
     mural_error e = { 0 };
-    const char *t = "mesh a.ply\ntranslate 1 0 0\nscale 2\nrotate 90 0 0 1\ncolor 1 0 0 0.5\n"
+    const char *t = "mesh a.ply\ntranslate 1 0 0\nscale 2\nrotate 90 0 0 1\ncolor 1 0 0 1\n"
                     "shading flat\n\"mesh\" \"my file.obj\"  # quoted path\nscale 1 2 3\n"
                     "orbit y 0 90 2\northo 3\n";
     assert_int_equal(parse(t, &s, &e), 0);
@@ -116,7 +116,8 @@ static void test_transform_and_camera(void **state)
     /* applied in the order written: (1,0,0) -> (2,0,0) -> (4,0,0) -> rotated to (0,4,0) */
     vec3 p = mat4_mul_point(s.mesh[0].xform, v3(1, 0, 0));
     assert_true(fabsf(p.x) < 1e-5f && near_f(p.y, 4) && fabsf(p.z) < 1e-5f);
-    assert_true(near_f(s.mesh[0].color[3], 0.5f) && s.mesh[0].shading == SHADE_FLAT);
+    assert_true(near_f(s.mesh[0].color[0], 1) && near_f(s.mesh[0].color[1], 0) &&
+                near_f(s.mesh[0].color[3], 1) && s.mesh[0].shading == SHADE_FLAT);
     assert_string_equal(s.mesh[1].path, "my file.obj");
     p = mat4_mul_point(s.mesh[1].xform, v3(1, 1, 1));
     assert_true(near_f(p.x, 1) && near_f(p.y, 2) && near_f(p.z, 3));
@@ -204,6 +205,11 @@ static void test_malformed(void **state)
         { "mesh m.ply\nshading phong\n", MURAL_EFORMAT, "'gouraud' or 'flat', got phong" },
         { "mesh m.ply\ncull front\n", MURAL_EFORMAT, "t.scene:2:" },
         { "mesh m.ply\ncolor 0.5 0.5 -0.1\n", MURAL_EINVAL, "t.scene:2:" },
+        /* translucent meshes are refused (issue 14 item 10), naming file and line */
+        { "mesh m.ply\ncolor 1 0 0 0.5\n", MURAL_EUNSUP, "t.scene:2: expected alpha 1 "
+          "(translucent meshes are not supported" },
+        { "mesh m.ply\nscale 2\n\ncolor 1 1 1 0.999\n", MURAL_EUNSUP, "t.scene:4:" },
+        { "mesh m.ply\ncolor 1 0 0 0\n", MURAL_EUNSUP, "got 0" },
         { "volume v.nrrd\ntf 0 0 0 0 0\n", MURAL_EFORMAT, "t.scene:1: expected at least 2" },
         { "volume v.nrrd\n", MURAL_EFORMAT, "t.scene:1: expected at least 2" },
         { "volume v.nrrd\ntf 5 0 0 0 0\ntf 4 1 1 1 1\n", MURAL_EINVAL, "t.scene:3: expected "
