@@ -166,12 +166,97 @@ static void test_agrees_with_raster(void **state)
     agree("scenes/bunny.scene", 320, 240);       /* real data: the Stanford bunny */
 }
 
+/* Renders triangles (camera at the origin looking down -z, fov 90, 64 x 64, unlit) with the
+ * renderer `rname`; returns the number of pixels drawn. */
+static int draw_tris(const char *rname, const float *pos, int ntris, image *im)
+{
+    scene s;
+    assert_int_equal(scenes_get("sphere", &s), 0);
+    s.width = s.height = 64;
+    s.cam.eye = v3(0, 0, 0);
+    s.cam.center = v3(0, 0, -1);
+    s.cam.up = v3(0, 1, 0);
+    s.cam.ortho = 0;
+    s.cam.fovy_deg = 90;
+    s.cam.znear = 0.5f;
+    s.cam.zfar = 20;
+    s.ambient = 1;
+    s.nlights = 0;
+    s.nmeshes = 1;
+    s.mesh[0].xform = mat4_identity();
+    mesh m;
+    assert_int_equal(mesh_init(&m, (size_t)ntris * 3, (size_t)ntris, 0, 0), 0);
+    memcpy(m.pos, pos, (size_t)ntris * 9 * sizeof(float));
+    for (int i = 0; i < 3 * ntris; i++) m.tri[i] = (uint32_t)i;
+    assert_int_equal(mesh_compute_normals(&m), 0);
+    const renderer *r = renderer_find(rname);
+    renderer_input in = { &s, &m, NULL, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
+    void *st;
+    mural_error e = { 0 };
+    assert_int_equal(r->prepare(&in, &st, &e), 0);
+    img_rect t = { 0, 0, 64, 64 };
+    assert_int_equal(r->render(st, &s.cam, 64, 64, t, im, &e), 0);
+    r->destroy(st);
+    mesh_fini(&m);
+    int drawn = 0;
+    for (size_t i = 0; i < 64 * 64; i++) {
+        assert_true(im->depth[i] >= 0.0f && im->depth[i] <= 1.0f);   /* also no NaN */
+        drawn += im->depth[i] < 1.0f;
+    }
+    return drawn;
+}
+
+/* Issue 14 item 11 for OSMesa: a vertex exactly at the eye (w = 0) and triangles whose plane
+ * holds the eye cover no pixel (their image has no area) and leave an ordinary triangle
+ * beside them bit-identical; a floor reaching behind the eye agrees with the software
+ * rasterizer (which tests/test_raster.c checks against a ray cast). */
+static void test_eye_vertex(void **state)
+{
+    (void)state;
+    need_osmesa();
+    const float ref[9] = { -1, -1, -2, 1, -1, -2, 0, 1, -2 };
+    const float eye_tris[][9] = {
+        { 0, 0, 0, -1, -1, -3, 1, -1, -3 },
+        { -1, 1, 3, 0, 0, 0, 1, 1, 3 },
+        { 0, 0, 0, 0, 0, 0, 0, 0, 0 },
+        { -2, 0, 2, 2, 0, 2, 0, 0, -5 },
+        { -3, -3, -3, 3, 3, 3, 3, 3, -9 },
+    };
+    image want, im;
+    int nref = draw_tris("osmesa", ref, 1, &want);
+    assert_true(nref > 300);
+    for (size_t c = 0; c < sizeof eye_tris / sizeof eye_tris[0]; c++) {
+        assert_int_equal(draw_tris("osmesa", eye_tris[c], 1, &im), 0);
+        image_fini(&im);
+        float both[18];
+        memcpy(both, eye_tris[c], sizeof eye_tris[c]);
+        memcpy(both + 9, ref, sizeof ref);
+        assert_int_equal(draw_tris("osmesa", both, 2, &im), nref);
+        assert_memory_equal(im.rgba8, want.rgba8, 64 * 64 * 4);
+        assert_memory_equal(im.depth, want.depth, 64 * 64 * sizeof(float));
+        image_fini(&im);
+    }
+    image_fini(&want);
+    const float floor_tri[9] = { -4, -1, 2, 4, -1, 2, 0, -1, -15 };
+    image a, b;
+    int na = draw_tris("osmesa", floor_tri, 1, &a), nb = draw_tris("raster", floor_tri, 1, &b);
+    assert_true(nb > 300);
+    long differ = 0;
+    for (size_t i = 0; i < 64 * 64; i++) differ += (a.depth[i] < 1.0f) != (b.depth[i] < 1.0f);
+    print_message("floor behind the eye: osmesa %d, raster %d pixels, %ld differ\n", na, nb,
+                  differ);
+    assert_true(differ <= 16);   /* a few edge pixels where fill rules may differ (0 seen) */
+    image_fini(&a);
+    image_fini(&b);
+}
+
 int main(int argc, char **argv)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_unavailable_or_driver),
         cmocka_unit_test(test_tiles_match_full_frame),
         cmocka_unit_test(test_agrees_with_raster),
+        cmocka_unit_test(test_eye_vertex),
     };
     if (argc > 1) cmocka_set_test_filter(argv[1]);
     return cmocka_run_group_tests_name("osmesa", tests, NULL, NULL);

@@ -1,6 +1,7 @@
 /* Tests of the software rasterizer (render/raster/) and the shared vertex stage
- * (render/raster/shade.c): shared-edge coverage, tiles against the full frame, depth, thread-count
- * independence, degenerate input, near-plane clipping with perspective-correct colour,
+ * (render/raster/shade.c): shared-edge coverage, tiles against the full frame, depth,
+ * thread-count independence, degenerate input, near-plane clipping with perspective-correct
+ * colour, a vertex at the eye (w = 0) and triangles through the eye,
  * culling.  Expected values come from independent double-precision geometry (point-in-polygon,
  * ray casting, the projection formula), never from the rasterizer itself. */
 #include "render/raster/raster.h"
@@ -446,6 +447,85 @@ static void test_near_clipping(void **state)
     assert_true(cov > 100);
 }
 
+/* Renders the given triangles (camera at the origin looking down -z, fov 90, 64 x 64) and
+ * returns the number of pixels drawn (depth < 1); every depth and colour must be finite and
+ * every drawn pixel opaque. */
+static int draw_tris(const float *pos, int ntris, image *im)
+{
+    scene s;
+    persp_scene(&s, 64, 0.5f, 20.0f);
+    add(&s, 0, SHADE_GOURAUD);
+    mesh m;
+    assert_int_equal(mesh_init(&m, (size_t)ntris * 3, (size_t)ntris, 0, 0), 0);
+    memcpy(m.pos, pos, (size_t)ntris * 9 * sizeof(float));
+    for (int i = 0; i < 3 * ntris; i++) m.tri[i] = (uint32_t)i;
+    assert_int_equal(mesh_compute_normals(&m), 0);
+    assert_int_equal(draw(&s, &m, NULL, NULL, full(&s), im), 0);
+    mesh_fini(&m);
+    int drawn = 0;
+    for (size_t i = 0; i < 64 * 64; i++) {
+        assert_true(im->depth[i] >= 0.0f && im->depth[i] <= 1.0f);   /* also no NaN */
+        if (im->depth[i] < 1.0f) {
+            drawn++;
+            assert_int_equal(im->rgba8[4 * i + 3], 255);
+        } else {
+            assert_int_equal(im->rgba8[4 * i + 3], 0);
+        }
+    }
+    return drawn;
+}
+
+/* Issue 14 item 11: a vertex exactly at the eye (clip w = 0) and triangles whose plane holds
+ * the eye.  Every point of such a triangle lies on a ray through the eye, so its image has no
+ * area: the analytic answer is that it covers no pixel.  Near clipping must not turn the
+ * w = 0 vertex into a division by zero, NaN or a huge sliver, and it must leave the pixels of
+ * an ordinary triangle in the same mesh bit-identical. */
+static void test_eye_vertex(void **state)
+{
+    (void)state;
+    const float ref[9] = { -1, -1, -2, 1, -1, -2, 0, 1, -2 };   /* ordinary, facing the eye */
+    image want, im;
+    int nref = draw_tris(ref, 1, &want);
+    assert_true(nref > 300);
+    const float eye_tris[][9] = {
+        { 0, 0, 0, -1, -1, -3, 1, -1, -3 },        /* vertex at the eye, two in front */
+        { 0, 0, 0, 1, -1, -3, -1, -1, -3 },        /* the same, other winding */
+        { -1, 1, 3, 0, 0, 0, 1, 1, 3 },            /* vertex at the eye, two behind */
+        { 0, 0, 0, 0, 0, 0, 2, 1, -4 },            /* two vertices at the eye */
+        { 0, 0, 0, 0, 0, 0, 0, 0, 0 },             /* all three */
+        { -2, 0, 2, 2, 0, 2, 0, 0, -5 },           /* plane y = 0 through the eye, eye inside */
+        { -3, -3, -3, 3, 3, 3, 3, 3, -9 },         /* plane x = y, eye inside, crosses w = 0 */
+        { 5, 0, -1, -5, 0, 1, 0, 0, -19 },         /* plane y = 0, the eye on an edge */
+    };
+    const int ncase = (int)(sizeof eye_tris / sizeof eye_tris[0]);
+    for (int c = 0; c < ncase; c++) {
+        assert_int_equal(draw_tris(eye_tris[c], 1, &im), 0);
+        image_fini(&im);
+        /* next to the ordinary triangle the result is exactly the ordinary triangle */
+        float both[18];
+        memcpy(both, eye_tris[c], sizeof eye_tris[c]);
+        memcpy(both + 9, ref, sizeof ref);
+        assert_int_equal(draw_tris(both, 2, &im), nref);
+        assert_memory_equal(im.rgba8, want.rgba8, 64 * 64 * 4);
+        assert_memory_equal(im.depth, want.depth, 64 * 64 * sizeof(float));
+        image_fini(&im);
+    }
+    image_fini(&want);
+    /* A vertex in the eye's plane but off the eye (w = 0, a point at infinity in the image)
+     * and triangles reaching behind the eye: coverage, depth and colour against a ray cast. */
+    int cov;
+    const double A[3][3] = { { 3, -1, 0 }, { -2, -1, -4 }, { 2, -1.5, -4 } };
+    ray_check(A, 64, 0.5f, 20.0f, &cov);
+    assert_true(cov > 100);
+    const double B[3][3] = { { -4, -1, 2 }, { 4, -1, 2 }, { 0, -1, -15 } };   /* floor under
+                                                                                the eye */
+    ray_check(B, 64, 0.5f, 20.0f, &cov);
+    assert_true(cov > 300);
+    const double C[3][3] = { { -3, -2, 6 }, { 3, 2, 6 }, { 0.5, 0.5, -2 } };   /* two behind */
+    ray_check(C, 64, 0.5f, 20.0f, &cov);
+    assert_true(cov > 20);
+}
+
 static void test_culling(void **state)
 {
     (void)state;
@@ -565,14 +645,30 @@ static void test_alloc_failure(void **state)
     (void)state;
     demo d;
     demo_load(&d, 64, 48);
-    for (long k = 0; k < 40; k++) {
+    image want;
+    assert_int_equal(draw(&d.s, d.m, NULL, NULL, full(&d.s), &want), 0);
+    /* Allocation k fails: ENOMEM with no image, or (once k passes the allocations the render
+     * needs, about 60) success with the unchanged frame.  Both outcomes must occur. */
+    int failures = 0, successes = 0;
+    for (long k = 0; k < 4000; k += 1 + k / 4) {
         image im;
+        memset(&im, 0, sizeof im);
         mem_fail_after(k);
         int rc = draw(&d.s, d.m, NULL, NULL, full(&d.s), &im);
         mem_fail_after(-1);
-        assert_true(rc == 0 || rc == MURAL_ENOMEM);
-        if (rc == 0) image_fini(&im);
+        if (rc == 0) {
+            successes++;
+            assert_memory_equal(im.rgba8, want.rgba8, (size_t)64 * 48 * 4);
+            assert_memory_equal(im.depth, want.depth, (size_t)64 * 48 * sizeof(float));
+            image_fini(&im);
+        } else {
+            assert_int_equal(rc, MURAL_ENOMEM);
+            assert_null(im.rgba8);
+            failures++;
+        }
     }
+    assert_true(failures > 0 && successes > 0);
+    image_fini(&want);
     load_free_meshes(d.m, d.s.nmeshes);
 }
 
@@ -587,6 +683,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_depth),
         cmocka_unit_test(test_perspective_interpolation),
         cmocka_unit_test(test_near_clipping),
+        cmocka_unit_test(test_eye_vertex),
         cmocka_unit_test(test_culling),
         cmocka_unit_test(test_degenerate),
         cmocka_unit_test(test_bad_args),
