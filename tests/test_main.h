@@ -9,6 +9,16 @@
 #include <stdint.h>
 #include <cmocka.h>
 
+/* Skips the current cmocka test and says why: prints "SKIP: reason" (which
+ * scripts/run-tests.sh counts and shows) then calls cmocka's skip().  A test never skips
+ * silently. */
+#define MURAL_SKIP(...)                                                      \
+    do {                                                                     \
+        print_message("SKIP: " __VA_ARGS__);                                 \
+        print_message("\n");                                                 \
+        skip();                                                              \
+    } while (0)
+
 #define MURAL_TEST_MAIN(group_name, tests)                                   \
     int main(int argc, char **argv)                                          \
     {                                                                        \

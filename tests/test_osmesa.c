@@ -53,7 +53,7 @@ static void need_osmesa(void)
 {
     const renderer *r = renderer_find("osmesa");
     assert_non_null(r);
-    if (!r->available) skip();
+    if (!r->available) MURAL_SKIP("osmesa: not built (no OSMesa found by pkg-config)");
 }
 
 static void test_unavailable_or_driver(void **state)

@@ -521,10 +521,8 @@ static void test_liver_partition(void **state)
     volume v;
     mural_error e = { 0 };
     int rc = nrrd_load("tests/data/liver.nhdr", &v, &e);
-    if (rc) {
-        print_message("liver: %s\n", err_text(&e, rc));
-        skip();
-    }
+    if (rc) MURAL_SKIP("test_liver_partition: cannot load the liver data set: %s",
+                       err_text(&e, rc));
     tf_point pts[4] = { { 0, 0, 0, 0, 0 }, { 42, 0, 0, 0, 0 }, { 43, 1, 0.5f, 0.5f, 0.2f },
                         { 255, 1, 1, 1, 0.8f } };
     tf1d tf;

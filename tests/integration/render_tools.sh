@@ -97,6 +97,6 @@ if "$bin/mural-render" sphere --size 128x128 --renderer osmesa -o "$tmp/o.$ext" 
   expect 0 "$bin/mural-imgdiff" "$tmp/ofull.$ext" "$tmp/otile.$ext" --offset 37,21
   expect 0 "$bin/mural-imgdiff" "$tmp/ofull.$ext" "$tmp/full.$ext" --max-diff 255
 else
-  echo "osmesa not available: skipped"
+  echo "SKIP: render_tools: the OSMesa checks (mural-render --renderer osmesa is not built)"
 fi
 echo "render_tools: ok"

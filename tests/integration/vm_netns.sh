@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The ring and the all-to-all exchange across three network namespaces joined by a bridge,
-# 1 Gbit/s shaped links (scripts/netns-cluster.sh).  Skipped (passes with a message) when not
-# root or namespaces cannot be made.  The namespaces are unique to this run and removed.
+# 1 Gbit/s shaped links (scripts/netns-cluster.sh).  Skipped (exit 77 with a SKIP: line, which
+# scripts/run-tests.sh counts as skipped) when not root or namespaces cannot be made.  The
+# namespaces are unique to this run and removed.
 set -u
 BUILD=${BUILD:-build}
 BIN=$(cd "$BUILD/bin" && pwd)
@@ -12,7 +13,8 @@ mkdir -p "$MURAL_PROGRAMS" && cp "$BUILD/libexec/mural/mural-node" "$TBIN/mural-
 here=$(cd "$(dirname "$0")/../.." && pwd)
 nc="$here/scripts/netns-cluster.sh"
 if [ "$(id -u)" != 0 ] || ! ip netns add "$MURAL_NETNS-probe" 2>/dev/null; then
-  echo "vm_netns: skipped (needs root and network namespaces)"; rm -rf "$MURAL_RUN"; exit 0
+  echo "SKIP: vm_netns: needs root and network namespaces (id -u is $(id -u))"
+  rm -rf "$MURAL_RUN"; exit 77
 fi
 ip netns del "$MURAL_NETNS-probe"
 trap 'bash "$nc" down > /dev/null 2>&1; rm -rf "$MURAL_RUN"' EXIT
