@@ -296,14 +296,30 @@ static void test_degenerate(void **state)
     assert_int_equal(vr_render(&v, NULL, NULL, &tf, &bv, NULL, NULL, &im, &e), 0);
     assert_int_equal(im.width, 0);
     assert_null(im.rgbaf);
-    /* allocation failure is reported, nothing leaks */
-    for (long k = 0; k < 6; k++) {
+    /* allocation failure is reported, nothing leaks; once enough allocations succeed the
+     * image is the unchanged one (both outcomes must occur) */
+    image want;
+    assert_int_equal(vr_render(&v, NULL, NULL, &tf, &view, NULL, NULL, &want, &e), 0);
+    int failures = 0, successes = 0;
+    for (long k = 0; k < 12; k++) {
+        memset(&im, 0, sizeof im);
         mem_fail_after(k);
         int rc = vr_render(&v, NULL, NULL, &tf, &view, NULL, NULL, &im, &e);
         mem_fail_after(-1);
-        assert_true(rc == MURAL_ENOMEM || rc == 0);
+        if (rc == 0) {
+            successes++;
+            assert_int_equal(im.width, want.width);
+            assert_memory_equal(im.rgbaf, want.rgbaf,
+                                sizeof(float) * 4 * want.width * want.height);
+        } else {
+            failures++;
+            assert_int_equal(rc, MURAL_ENOMEM);
+            assert_null(im.rgbaf);
+        }
         image_fini(&im);
     }
+    assert_true(failures > 0 && successes > 0);
+    image_fini(&want);
     volume_fini(&v);
 }
 
@@ -336,13 +352,35 @@ static void test_nonfinite_samples(void **state)
         image_fini(&on);
         image_fini(&off);
     }
+    /* the reference mode on the same volume: finite, 0 <= colour <= alpha <= 1, something
+     * seen (the low end, where NaN looks up, is opaque), and within 2e-3 of the fast mode on
+     * the same lattice (measured: every pixel) */
     vr_options o;
     opts(&o, 1, 1);
     o.reference = 1;
     o.step = 0.05;
-    image im;
+    image im, fast;
     render_ok(&v, NULL, NULL, &tf, &view, &o, &im);
+    o.reference = 0;
+    render_ok(&v, NULL, NULL, &tf, &view, &o, &fast);
+    assert_int_equal(im.width, fast.width);
+    long seen = 0, close = 0, n = (long)im.width * im.height;
+    for (long q = 0; q < n; q++) {
+        const float *c = im.rgbaf + 4 * q;
+        for (int k = 0; k < 4; k++) assert_true(isfinite(c[k]) && c[k] >= 0);
+        assert_true(c[3] <= 1.0f);
+        for (int k = 0; k < 3; k++) assert_true(c[k] <= c[3] + 1e-6f);
+        seen += c[3] > 0.2f;
+        double d = 0;
+        for (int k = 0; k < 4; k++) d = fmax(d, fabs(c[k] - fast.rgbaf[4 * q + k]));
+        close += d < 2e-3;
+    }
+    print_message("NaN volume, reference: %ld of %ld pixels with alpha > 0.2, %ld within 2e-3 "
+                  "of the fast mode\n", seen, n, close);
+    assert_true(seen > n / 10);
+    assert_true(close >= n * 99 / 100);
     image_fini(&im);
+    image_fini(&fast);
     volume_fini(&v);
 }
 

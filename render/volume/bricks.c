@@ -119,7 +119,7 @@ int vr_bricks_empty(const vr_bricks *b, const tf1d *tf, float slop, unsigned cha
         lo -= s;
         hi += s;
         /* values outside [tf->lo, tf->hi] look up the end entries: clamp the range into the
-         * table first (tf_max_opacity reports 0 for a range wholly above tf->hi) */
+         * table (tf_max_opacity clamps too; this keeps the brick test self-contained) */
         if (lo < tf->lo) lo = tf->lo;
         if (lo > tf->hi) lo = tf->hi;
         if (hi < tf->lo) hi = tf->lo;
