@@ -46,6 +46,22 @@ void image_clear(image *im);
 /* Bytes one pixel takes across the given planes. */
 size_t image_pixel_bytes(unsigned planes);
 
+/* The depth test of every Mural rasterizer path and depth compositor: fragment (z, c)
+ * replaces pixel (zp, cp) when it is nearer, or exactly as near with a smaller colour key
+ * (r, g, b, a read as one big-endian number).  That is a total order on (depth, colour), so
+ * the surviving fragment of a pixel does not depend on the order fragments arrive in: draw
+ * order, tiles, threads, how sort-last spreads triangles over nodes, or the compositing
+ * strategy (doc/sort-last.md, "Depth ties").  A fragment at depth >= 1 or NaN never wins
+ * over the clear pixel (depth 1, colour 0). */
+static inline int img_depth_wins(float z, const uint8_t *c, float zp, const uint8_t *cp)
+{
+    if (z < zp) return 1;
+    if (!(z == zp)) return 0;
+    uint32_t a = (uint32_t)c[0] << 24 | (uint32_t)c[1] << 16 | (uint32_t)c[2] << 8 | c[3];
+    uint32_t b = (uint32_t)cp[0] << 24 | (uint32_t)cp[1] << 16 | (uint32_t)cp[2] << 8 | cp[3];
+    return a < b;
+}
+
 /* The image's own rectangle in frame coordinates. */
 img_rect image_rect(const image *im);
 img_rect rect_intersect(img_rect a, img_rect b);

@@ -51,8 +51,9 @@ static inline void make_piece(image *im, int op, int r)
     }
 }
 
-/* The per-pixel definition of the result: depth, the first piece in order with the
- * smallest depth below 1; over, front-to-back accumulation. */
+/* The per-pixel definition of the result: depth, the fragment with the smallest depth below
+ * 1 and, among equal depths, the smallest colour (bytes r, g, b, a in that order); over,
+ * front-to-back accumulation. */
 static inline void expected(int op, const image *pieces, int P, const int *order, image *out)
 {
     unsigned planes = op == COMP_DEPTH ? IMG_RGBA8 | IMG_DEPTH : IMG_RGBAF;
@@ -68,10 +69,15 @@ static inline void expected(int op, const image *pieces, int P, const int *order
                     continue;
                 size_t i = (size_t)(y - im->y) * im->width + (x - im->x);
                 if (op == COMP_DEPTH) {
-                    if (im->depth[i] < best) {
+                    /* nearest wins; equal depths: the colour bytes r, g, b, a compared in
+                     * that order, smaller wins (so the order of pieces never matters) */
+                    const uint8_t *c = im->rgba8 + 4 * i;
+                    if (im->depth[i] < best ||
+                        (im->depth[i] == best && best < 1.0f &&
+                         memcmp(c, out->rgba8 + 4 * o, 4) < 0)) {
                         best = im->depth[i];
                         out->depth[o] = best;
-                        memcpy(out->rgba8 + 4 * o, im->rgba8 + 4 * i, 4);
+                        memcpy(out->rgba8 + 4 * o, c, 4);
                     }
                 } else {
                     float t = 1.0f - acc[3];

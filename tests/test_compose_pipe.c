@@ -117,7 +117,7 @@ static int gen_order(int a, int b, int *out, int k)
 /* Orders that change every frame (a camera orbiting a kd-partitioned volume): the tree
  * built over rank order, each frame composited in its own order, against the serial
  * reference in that order; every frame must differ from at least one other (the test is
- * not vacuous).  Both operators: depth ties must go to the piece first in the frame order. */
+ * not vacuous).  Both operators (depth ties follow the order-free rule of core/image.h). */
 static void test_pipeline_frame_orders(void **state)
 {
     (void)state;

@@ -249,8 +249,8 @@ static void test_threads_identical(void **state)
 }
 
 /* Sort-last: the triangles split at random between two "nodes" that hold the whole vertex
- * arrays, each rendered alone, then depth-composited (nearer wins, node 0 on ties) give the
- * one-node image bit for bit.  The bunny (no normals in the file) checks that normals come
+ * arrays, each rendered alone, then depth-composited (nearer wins, smaller colour on ties)
+ * give the one-node image bit for bit.  The bunny (no normals in the file) checks that normals come
  * from the whole mesh. */
 static void split_check(scene *s, mesh *m)
 {
@@ -271,7 +271,10 @@ static void split_check(scene *s, mesh *m)
     assert_int_equal(draw(s, part[0], NULL, NULL, full(s), &im[0]), 0);
     assert_int_equal(draw(s, part[1], NULL, NULL, full(s), &im[1]), 0);
     for (long i = 0; i < (long)s->width * s->height; i++) {
-        int w = im[1].depth[i] < im[0].depth[i];
+        /* nearer wins; equal depths: the smaller colour bytes (the tie rule) */
+        int w = im[1].depth[i] < im[0].depth[i] ||
+                (im[1].depth[i] == im[0].depth[i] &&
+                 memcmp(im[1].rgba8 + 4 * i, im[0].rgba8 + 4 * i, 4) < 0);
         assert_memory_equal(one.rgba8 + 4 * i, im[w].rgba8 + 4 * i, 4);
         assert_true(one.depth[i] == im[w].depth[i]);
     }
@@ -526,6 +529,54 @@ static void test_eye_vertex(void **state)
     assert_true(cov > 20);
 }
 
+/* Depth ties (doc/renderers.md): a triangle drawn twice in two colours, in either order and
+ * in two meshes, leaves the smaller colour (bytes r, g, b, a in order), never the first or
+ * last drawn; so do coplanar triangles triangulated the other way where depths are equal. */
+static void test_depth_ties(void **state)
+{
+    (void)state;
+    image im[2];
+    for (int order = 0; order < 2; order++) {
+        /* A: colour (200, 10, 10), one diagonal; B: colour (10, 200, 10), the other
+         * diagonal; drawn A then B, or B then A */
+        scene s;
+        persp_scene(&s, 48, 0.5f, 10.0f);
+        add(&s, 0, SHADE_FLAT);
+        add(&s, 0, SHADE_FLAT);
+        mesh m[2];
+        for (int k = 0; k < 2; k++) {
+            int isb = k != order;       /* order 0: m[0] = A; order 1: m[0] = B */
+            s.mesh[k].color[0] = (isb ? 10.0f : 200.0f) / 255;
+            s.mesh[k].color[1] = (isb ? 200.0f : 10.0f) / 255;
+            s.mesh[k].color[2] = 10.0f / 255;
+            assert_int_equal(mesh_init(&m[k], 4, 2, 0, 0), 0);
+            quad(&m[k], 0, 0, -1, -1, 1, 1, -2);          /* the same square, z = -2 */
+            if (isb) {
+                uint32_t other[6] = { 0, 1, 3, 1, 2, 3 };
+                memcpy(m[k].tri, other, sizeof other);
+            }
+        }
+        assert_int_equal(draw(&s, m, NULL, NULL, full(&s), &im[order]), 0);
+        mesh_fini(&m[0]);
+        mesh_fini(&m[1]);
+    }
+    assert_memory_equal(im[0].rgba8, im[1].rgba8, 48 * 48 * 4);
+    assert_memory_equal(im[0].depth, im[1].depth, 48 * 48 * sizeof(float));
+    long ties = 0, drawn = 0;
+    for (size_t i = 0; i < 48 * 48; i++) {
+        if (!(im[0].depth[i] < 1.0f)) continue;
+        drawn++;
+        const uint8_t *c = im[0].rgba8 + 4 * i;
+        ties += c[0] == 10 && c[1] == 200;                /* the smaller colour */
+        assert_true((c[0] == 10 && c[1] == 200) || (c[0] == 200 && c[1] == 10));
+    }
+    print_message("depth ties: %ld of %ld drawn pixels tie and take the smaller colour\n",
+                  ties, drawn);
+    assert_true(drawn > 200 && ties > drawn / 2);
+    image_fini(&im[0]);
+    image_fini(&im[1]);
+}
+
 static void test_culling(void **state)
 {
     (void)state;
@@ -684,6 +735,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_perspective_interpolation),
         cmocka_unit_test(test_near_clipping),
         cmocka_unit_test(test_eye_vertex),
+        cmocka_unit_test(test_depth_ties),
         cmocka_unit_test(test_culling),
         cmocka_unit_test(test_degenerate),
         cmocka_unit_test(test_bad_args),

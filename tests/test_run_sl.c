@@ -277,6 +277,136 @@ static void test_sl_mesh_bad_file(void **state)
     cap_free(&cap);
 }
 
+/* Depth ties end to end (issue 14 item 4): coplanar overlapping triangles of different
+ * colours inside one mesh (two layers in the plane z = 0, the second triangulated the other
+ * way and shifted half a cell), three copies of one cube with other colours (the third
+ * rotated so its faces are coplanar but triangulated differently).  One node's frame must
+ * not depend on drawing order (the meshes listed in reverse), threads or tiles, and sort-last
+ * with P = 2..8 must equal it bit for bit, whichever node holds which of the tied triangles
+ * (the tie rule of core/image.h: smaller colour wins).  The old rule (lower rank wins across
+ * nodes, first drawn wins inside one) fails this test. */
+static void write_tie_ply(const char *path)
+{
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    const int N = 6;                      /* cells per side, over [-1.3, -0.1] x [-0.6, 0.6] */
+    const double x0 = -1.3, y0 = -0.6, c = 1.2 / N;
+    int nv = 2 * (N + 1) * (N + 1), nf = 2 * 2 * N * N;
+    fprintf(f, "ply\nformat ascii 1.0\nelement vertex %d\nproperty float x\nproperty float y\n"
+            "property float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n"
+            "element face %d\nproperty list uchar int vertex_indices\nend_header\n", nv, nf);
+    for (int layer = 0; layer < 2; layer++)
+        for (int j = 0; j <= N; j++)
+            for (int i = 0; i <= N; i++) {
+                double sh = layer ? c / 2 : 0;
+                fprintf(f, "%.9g %.9g 0 %d %d %d\n", x0 + sh + i * c, y0 + sh + j * c,
+                        layer ? 40 + 30 * (i % 3) : 200, layer ? 180 : 60 + 25 * (j % 4),
+                        layer ? 90 : 120 + 20 * ((i + j) % 3));
+            }
+    for (int layer = 0; layer < 2; layer++)
+        for (int j = 0; j < N; j++)
+            for (int i = 0; i < N; i++) {
+                int b = layer * (N + 1) * (N + 1), v00 = b + j * (N + 1) + i, v10 = v00 + 1,
+                    v01 = v00 + N + 1, v11 = v01 + 1;
+                if (layer == 0)
+                    fprintf(f, "3 %d %d %d\n3 %d %d %d\n", v00, v10, v11, v00, v11, v01);
+                else
+                    fprintf(f, "3 %d %d %d\n3 %d %d %d\n", v00, v10, v01, v10, v11, v01);
+            }
+    assert_int_equal(fclose(f), 0);
+}
+
+static const char tie_fmt[] =
+    "image 72 54\nbackground 0.1 0.1 0.1\neye 0.2 0.3 3\nnear 0.5\nfar 10\norbit y -10 30 2\n"
+    "%s%s";
+static const char tie_cubes[] =
+    "mesh builtin:cube\n  scale 0.4\n  translate 0.6 0 0\n  color 0.9 0.2 0.2\n"
+    "mesh builtin:cube\n  scale 0.4\n  translate 0.6 0 0\n  color 0.2 0.9 0.2\n"
+    "mesh builtin:cube\n  scale 0.4\n  rotate 90 0 1 0\n  translate 0.6 0 0\n"
+    "  color 0.2 0.2 0.9\n  shading flat\n";
+static const char tie_cubes_rev[] =
+    "mesh builtin:cube\n  scale 0.4\n  rotate 90 0 1 0\n  translate 0.6 0 0\n"
+    "  color 0.2 0.2 0.9\n  shading flat\n"
+    "mesh builtin:cube\n  scale 0.4\n  translate 0.6 0 0\n  color 0.2 0.9 0.2\n"
+    "mesh builtin:cube\n  scale 0.4\n  translate 0.6 0 0\n  color 0.9 0.2 0.2\n";
+
+static void test_sl_depth_ties(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/mural-slties-XXXXXX", ply[64], mline[96], text[1200], rev[1200];
+    assert_non_null(mkdtemp(dir));
+    snprintf(ply, sizeof ply, "%s/ties.ply", dir);
+    write_tie_ply(ply);
+    snprintf(mline, sizeof mline, "mesh %s\n", ply);
+    snprintf(text, sizeof text, tie_fmt, mline, tie_cubes);
+    snprintf(rev, sizeof rev, tie_fmt, tie_cubes_rev, mline);
+    image ref[MAXF], ref2[MAXF];
+    int nf = reference(text, ref);
+    assert_int_equal(reference(rev, ref2), nf);
+    /* one node: drawing order, threads and tiles do not matter */
+    scene s;
+    mural_error e = { 0, "" };
+    assert_int_equal(scene_parse(text, strlen(text), "ties", &s, &e), 0);
+    job_opts o;
+    memset(&o, 0, sizeof o);
+    o.threads = 2;
+    job *j;
+    assert_int_equal(job_open(&s, &o, &j, &e), 0);
+    long lit = 0;
+    for (int f = 0; f < nf; f++) {
+        if (memcmp(ref[f].rgba8, ref2[f].rgba8, (size_t)72 * 54 * 4) != 0)
+            fail_msg("frame %d: reversed mesh order changes %d", f, max_diff(&ref[f], &ref2[f]));
+        img_rect tiles[4] = { { 0, 0, 40, 30 }, { 40, 0, 32, 30 }, { 0, 30, 40, 24 },
+                              { 40, 30, 32, 24 } };
+        image full;
+        img_rect all = { 0, 0, 72, 54 };
+        assert_int_equal(job_render(j, f, all, &full, &e), 0);
+        for (int t = 0; t < 4; t++) {
+            image ti;
+            assert_int_equal(job_render(j, f, tiles[t], &ti, &e), 0);
+            for (int y = 0; y < ti.height; y++)
+                assert_memory_equal(ti.rgba8 + 4 * (size_t)y * ti.width,
+                                    full.rgba8 + 4 * ((size_t)(y + ti.y) * 72 + ti.x),
+                                    4 * (size_t)ti.width);
+            image_fini(&ti);
+        }
+        image fin;
+        assert_int_equal(job_finish(&s, &full, 0, &fin, &e), 0);
+        assert_memory_equal(fin.rgba8, ref[f].rgba8, (size_t)72 * 54 * 4);   /* 2 threads */
+        for (int i = 0; i < 72 * 54; i++) lit += full.depth[i] < 1.0f;
+        image_fini(&fin);
+        image_fini(&full);
+    }
+    job_close(j);
+    assert_true(lit > nf * 72 * 54 / 5);
+    /* sort-last, P = 2..8, strategies in turn */
+    run_source src;
+    text_source(&src, text);
+    for (int P = 2; P <= 8; P++) {
+        run_params p;
+        sl_params(&p, strategies[P % 3]);
+        capture cap;
+        memset(&cap, 0, sizeof cap);
+        run_result res;
+        char err[400];
+        if (run_cluster(P, &p, &src, &cap, &res, err, sizeof err, NULL))
+            fail_msg("ties %s P=%d: run failed: %s", strategies[P % 3], P, err);
+        for (int f = 0; f < nf; f++) {
+            assert_true(cap.got[f]);
+            if (memcmp(cap.frames[f].rgba8, ref[f].rgba8, (size_t)72 * 54 * 4) != 0)
+                fail_msg("ties %s P=%d frame %d differs from one node (max %d)",
+                         strategies[P % 3], P, f, max_diff(&cap.frames[f], &ref[f]));
+        }
+        cap_free(&cap);
+    }
+    for (int f = 0; f < nf; f++) {
+        image_fini(&ref[f]);
+        image_fini(&ref2[f]);
+    }
+    unlink(ply);
+    rmdir(dir);
+}
+
 /* A node stops dead in its second frame: the run fails with MURAL_EPEER naming it and the
  * frame, frame 0 is written and no later one; every worker stops (the threads are joined). */
 static void test_sl_node_dies(void **state)
@@ -405,6 +535,7 @@ int main(int argc, char **argv)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sl_mesh_exact),
+        cmocka_unit_test(test_sl_depth_ties),
         cmocka_unit_test(test_sl_volume_close),
         cmocka_unit_test(test_sl_volume_data_bytes),
         cmocka_unit_test(test_sl_mesh_share),

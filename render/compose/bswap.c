@@ -6,8 +6,7 @@
  * Ordering: ranks take part by their visibility position v (params.order), not their
  * rank, and stage s pairs positions differing in bit s (low bits first), so the two groups
  * that meet are always contiguous runs of the visibility order and the lower run is in
- * front: `over` stays correct, and depth ties go to the earlier position as in
- * comp_reference.
+ * front: `over` stays correct (depth ties need no order: core/image.h's rule).
  *
  * Process counts that are not powers of two: with n2 the largest power of two <= P and
  * extra = P - n2, positions 2i and 2i+1 (i < extra) are folded first: 2i+1 sends its whole

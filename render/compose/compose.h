@@ -6,9 +6,9 @@
  * Operators (doc/sort-last.md):
  *  - COMP_DEPTH, opaque meshes: planes RGBA8 + DEPTH; per pixel the fragment with the
  *    smallest depth wins; a depth of 1.0 (or more, or NaN) is empty and never wins.  Ties
- *    go to the piece that comes first in the visibility order (params.order; by default
- *    rank order, i.e. the lower rank), so the result is deterministic and bit-identical
- *    to comp_reference whatever the strategy and the message timing.
+ *    go to the smaller colour (img_depth_wins, core/image.h), a rule that ignores the
+ *    order, so the result is bit-identical to comp_reference whatever the strategy, the
+ *    order and the message timing, and to one node rendering everything.
  *  - COMP_OVER, volumes: planes RGBAF premultiplied; pieces combined front to back in
  *    params.order with `over`: c = c_front + (1 - a_front) * c_back.  Strategies group the
  *    pieces differently, so results differ from comp_reference by float rounding only.

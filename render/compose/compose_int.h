@@ -19,7 +19,8 @@ int      comp_rect_inside(img_rect inner, img_rect outer);  /* empty inner: 1 */
 int  comp_acc_reshape(image *acc, img_rect r, unsigned planes);
 
 /* Blends piece into acc where they overlap (acc must cover the piece for a full blend):
- * piece_in_front says which one is nearer in visibility order.  Returns pixels touched. */
+ * piece_in_front says which one is nearer in visibility order (used by COMP_OVER; depth
+ * ties follow img_depth_wins, which ignores it).  Returns pixels touched. */
 long comp_blend(image *acc, const image *piece, int op, int piece_in_front);
 
 /* acc := (acc restricted to keep) grown to hold piece, then piece blended in.  Errors:

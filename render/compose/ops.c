@@ -68,9 +68,12 @@ long comp_blend(image *acc, const image *piece, int op, int piece_in_front)
             for (int x = 0; x < r.w; x++) {
                 float d = pd[x];
                 if (!(d < 1.0f)) continue;
-                if (piece_in_front ? !(d <= ad[x]) : !(d < ad[x])) continue;
+                /* the order-free tie rule (core/image.h): piece_in_front does not matter */
+                uint8_t *ac = acc->rgba8 + 4 * (a + (size_t)x);
+                const uint8_t *pc = piece->rgba8 + 4 * (p + (size_t)x);
+                if (!img_depth_wins(d, pc, ad[x], ac)) continue;
                 ad[x] = d;
-                memcpy(acc->rgba8 + 4 * (a + (size_t)x), piece->rgba8 + 4 * (p + (size_t)x), 4);
+                memcpy(ac, pc, 4);
             }
         } else {
             float *ac = acc->rgbaf + 4 * a;

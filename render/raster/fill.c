@@ -64,17 +64,21 @@ long raster_fill(const rtri *t, img_rect r, image *im, int count_hits)
                     float z = l0 * t->z[0] + l1 * t->z[1] + l2 * t->z[2];
                     if (z > 1.0f) z = 1.0f;
                     if (z < 0.0f) z = 0.0f;
-                    if (z < im->depth[i]) {
-                        im->depth[i] = z;
+                    if (z <= im->depth[i]) {   /* ties: img_depth_wins compares colours */
+                        uint8_t c8[4];
                         if (t->flat) {
-                            memcpy(p, flat, 4);
+                            memcpy(c8, flat, 4);
                         } else {
                             float q0 = l0 * t->iw[0], q1 = l1 * t->iw[1], q2 = l2 * t->iw[2];
                             float s = 1.0f / (q0 + q1 + q2);
                             for (int c = 0; c < 3; c++)
-                                p[c] = to_u8((q0 * t->c[0][c] + q1 * t->c[1][c] +
-                                              q2 * t->c[2][c]) * s);
-                            p[3] = 255;
+                                c8[c] = to_u8((q0 * t->c[0][c] + q1 * t->c[1][c] +
+                                               q2 * t->c[2][c]) * s);
+                            c8[3] = 255;
+                        }
+                        if (img_depth_wins(z, c8, im->depth[i], p)) {
+                            im->depth[i] = z;
+                            memcpy(p, c8, 4);
                         }
                     }
                 }

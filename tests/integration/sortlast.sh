@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Sort-last across real daemons: three murald on 127.0.0.1-3, `mural render --mode
 # sort-last` with every compositing strategy.  Meshes (P = 2, 3, 5) must be bit-identical to
-# mural-render's frames; the built-in volume at a small size (P = 3, 4) within 1/255, also at
+# mural-render's frames, also where duplicate and coplanar triangles tie in depth (P = 3, 8); the built-in volume at a small size (P = 3, 4) within 1/255, also at
 # half and u8 wire precision within their bounds; the same with --compose tree
 # --compositors 2 (PVR's pipelined tree on separate compositing tasks), and with --zlib 6
 # (compressed pieces: same frames, fewer bytes).  Then a compositing
@@ -43,7 +43,25 @@ volume builtin:blobs
   tf_unit 0.02
   shade on
 SCENE
-for s in m v; do
+# Depth ties (doc/sort-last.md "Operators"): three copies of one cube in other colours, the
+# third rotated (coplanar faces, other triangulation): exactly equal depths on and across nodes
+cat > "$WORK/t.scene" <<'SCENE'
+image 96 72
+eye 0.5 0.6 2.6
+orbit y -20 40 2
+mesh builtin:cube
+  scale 0.5
+  color 0.9 0.2 0.2
+mesh builtin:cube
+  scale 0.5
+  color 0.2 0.9 0.2
+mesh builtin:cube
+  scale 0.5
+  rotate 90 0 1 0
+  color 0.2 0.2 0.9
+  shading flat
+SCENE
+for s in m v t; do
   for f in 0 1; do
     "$BIN/mural-render" "$WORK/$s.scene" --frame $f -o "$WORK/$s-ref$f.png" >/dev/null ||
       fail "mural-render $s frame $f"
@@ -79,6 +97,13 @@ for c in direct bswap tree; do
   done
   echo "$c: meshes bit-identical (P = 2, 3, 5), volume within 1/255 (P = 3, 4), half and u8 ok"
 done
+for cp in direct:3 bswap:8; do
+  out="$WORK/t-${cp%:*}"
+  M "$WORK/t.scene" --nodes "${cp#*:}" --compose "${cp%:*}" -o "$out/%04d.png" 2> "$WORK/log" ||
+    { cat "$WORK/log" >&2; fail "ties $cp: mural render failed"; }
+  check t "$out" 0 "ties $cp"
+done
+echo "depth ties: duplicate and coplanar cubes bit-identical to mural-render (direct P = 3, bswap P = 8)"
 # --zlib also compresses the pieces between nodes: the same frames, fewer bytes sent by the
 # nodes that only composite (every rank but 2, which also sends the frame to the collector)
 sent() { grep -o '"rank": [0-9]*[^}]*"bytes_sent": [0-9]*' "$1" |
