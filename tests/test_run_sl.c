@@ -3,11 +3,13 @@
  * render/scene/job.h (the same path mural-render takes).  Meshes must be bit-identical for every
  * compositing strategy and P; volumes within 1/255 per channel, also with the eye inside the
  * volume and exactly on a cut plane; volume nodes hold their need and ghost layer only, mesh
- * nodes their share; the wire precision knob stays within its documented error; a node that
+ * nodes their share, nodes without content nothing (content in one brick, an all-clear
+ * transfer function); depth ties give the single-node frame too; the wire precision knob stays within its documented error; a node that
  * dies stops the run with an error naming it and no later frame is written.  The pipelined
  * tree with compositors: tests/test_run_sl_pipe.c. */
 #include "tests/sl_harness.h"
 #include "render/run/proto.h"
+#include "core/nrrd.h"
 
 static const char *strategies[] = { "direct", "bswap", "tree" };
 
@@ -277,6 +279,107 @@ static void test_sl_mesh_bad_file(void **state)
     cap_free(&cap);
 }
 
+/* Empty sort-last nodes (issue 14 item 3): all the content in one brick with P = 8, and an
+ * all-transparent transfer function.  Frames equal the single-node render (within the
+ * volume composite's 1/255), nodes whose leaf has no non-empty brick hold 0 bytes of data,
+ * and the one leaf with the brick holds exactly its need plus the ghost layer. */
+static void run_empty_case(const char *text, int P, int want_holders, long long want_bytes,
+                           const char *what)
+{
+    image ref[MAXF];
+    int nf = reference(text, ref);
+    run_source src;
+    text_source(&src, text);
+    for (int k = 0; k < 3; k++) {
+        run_params p;
+        sl_params(&p, strategies[k]);
+        capture cap;
+        memset(&cap, 0, sizeof cap);
+        run_result res;
+        char err[400];
+        if (run_cluster(P, &p, &src, &cap, &res, err, sizeof err, NULL))
+            fail_msg("%s %s P=%d: run failed: %s", what, strategies[k], P, err);
+        assert_int_equal(res.frames, nf);
+        assert_int_equal(cap.nstats, nf);
+        int holders = 0;
+        for (int l = 0; l < P; l++) {
+            long long got = cap.data_bytes[RUN_FIRST_NODE + l];
+            assert_true(got >= 0);
+            holders += got > 0;
+            if (got > 0 && got != want_bytes)
+                fail_msg("%s %s P=%d: node %d holds %lld bytes, want %lld", what, strategies[k],
+                         P, RUN_FIRST_NODE + l, got, want_bytes);
+        }
+        if (holders != want_holders)
+            fail_msg("%s %s P=%d: %d nodes hold data, want %d", what, strategies[k], P, holders,
+                     want_holders);
+        for (int f = 0; f < nf; f++) {
+            assert_true(cap.got[f]);
+            int d = max_diff(&cap.frames[f], &ref[f]);
+            if (d > 1)
+                fail_msg("%s %s P=%d frame %d: max difference %d/255", what, strategies[k], P,
+                         f, d);
+        }
+        cap_free(&cap);
+    }
+    for (int f = 0; f < nf; f++) image_fini(&ref[f]);
+}
+
+static void test_sl_empty_nodes(void **state)
+{
+    (void)state;
+    /* 32^3 uint8 zeros with a 2^3 block of 200 at samples 11..12: with bricks of 8 and their
+     * one-sample apron, only brick (1, 1, 1) sees it */
+    char dir[] = "/tmp/mural-slempty-XXXXXX", path[64], text[1024];
+    assert_non_null(mkdtemp(dir));
+    snprintf(path, sizeof path, "%s/one.nrrd", dir);
+    volume v;
+    int d[3] = { 32, 32, 32 }, z[3] = { 0, 0, 0 };
+    assert_int_equal(volume_init(&v, d, z, d, VOL_U8), 0);
+    for (int k = 11; k <= 12; k++)
+        for (int j = 11; j <= 12; j++)
+            for (int i = 11; i <= 12; i++) volume_set(&v, i, j, k, 200);
+    mural_error e = { 0, "" };
+    assert_int_equal(nrrd_write(path, &v, 0, &e), 0);
+    part_bricks b;
+    assert_int_equal(part_bricks_init(&b, v.dim, 8), 0);
+    assert_int_equal(part_bricks_add_volume(&b, &v), 0);
+    const char *fmt = "image 48 40\nbackground 0.1 0.1 0.2\neye 17 15 22\ncenter 11.5 11.5 11.5\n"
+                      "fov 30\nnear 1\nfar 200\norbit y 0 40 2\nvolume %s\n"
+                      "  tf 0 0 0 0 0\n  tf 100 0 0 0 0\n  tf 200 1 0.6 0.2 0.8\n"
+                      "  tf 255 1 1 1 1\n  tf_unit 1\n";
+    snprintf(text, sizeof text, fmt, path);
+    scene s;
+    assert_int_equal(scene_parse(text, strlen(text), "t", &s, &e), 0);
+    long nonempty = 0;
+    for (int k = 0; k < b.n[2]; k++)
+        for (int j = 0; j < b.n[1]; j++)
+            for (int i = 0; i < b.n[0]; i++)
+                nonempty += part_brick_nonempty(&b, &s.vol[0].tf, i, j, k);
+    assert_int_equal(nonempty, 1);
+    part_bricks_fini(&b);
+    image ref[MAXF];
+    int nf = reference(text, ref);
+    long lit = 0;
+    for (int i = 0; i < 48 * 40; i++) lit += ref[0].rgba8[4 * i] > 100;   /* the block shows */
+    assert_true(lit > 4);
+    for (int f = 0; f < nf; f++) image_fini(&ref[f]);
+    /* the holder's need is the brick's samples [8, 16) per axis, plus the ghost layer:
+     * [7, 17), 1000 bytes */
+    run_empty_case(text, 8, 1, 1000, "one brick");
+    /* the same volume under a transfer function that is transparent everywhere: nothing to
+     * hold anywhere, the frames are the background */
+    const char *clear = "image 48 40\nbackground 0.1 0.1 0.2\neye 17 15 22\ncenter 11.5 11.5 11.5\n"
+                        "fov 30\nnear 1\nfar 200\norbit y 0 40 2\nvolume %s\n"
+                        "  tf 0 1 1 1 0\n  tf 255 1 1 1 0\n  tf_unit 1\n";
+    snprintf(text, sizeof text, clear, path);
+    run_empty_case(text, 8, 0, 0, "all transparent");
+    run_empty_case(text, 3, 0, 0, "all transparent");
+    volume_fini(&v);
+    unlink(path);
+    rmdir(dir);
+}
+
 /* Depth ties end to end (issue 14 item 4): coplanar overlapping triangles of different
  * colours inside one mesh (two layers in the plane z = 0, the second triangulated the other
  * way and shifted half a cell), three copies of one cube with other colours (the third
@@ -536,6 +639,7 @@ int main(int argc, char **argv)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sl_mesh_exact),
         cmocka_unit_test(test_sl_depth_ties),
+        cmocka_unit_test(test_sl_empty_nodes),
         cmocka_unit_test(test_sl_volume_close),
         cmocka_unit_test(test_sl_volume_data_bytes),
         cmocka_unit_test(test_sl_mesh_share),
