@@ -4,8 +4,9 @@
  * compositing strategy and P; volumes within 1/255 per channel, also with the eye inside the
  * volume and exactly on a cut plane; volume nodes hold their need and ghost layer only, mesh
  * nodes their share, nodes without content nothing (content in one brick, an all-clear
- * transfer function); depth ties give the single-node frame too; the wire precision knob stays within its documented error; a node that
- * dies stops the run with an error naming it and no later frame is written.  The pipelined
+ * transfer function); depth ties give the single-node frame too; the wire precision knob
+ * stays within its documented error; a node that dies stops the run with an error naming
+ * it and no later frame is written.  The pipelined
  * tree with compositors: tests/test_run_sl_pipe.c. */
 #include "tests/sl_harness.h"
 #include "render/run/proto.h"
