@@ -220,15 +220,79 @@ static void test_bunny_as_obj(void **state)
         assert_memory_equal(obj.pos, ply.pos, 37706 * 12);
         assert_memory_equal(obj.tri, ply.tri, 75408 * 12);
         mesh_fini(&obj);
-        /* every prefix parses or fails cleanly (a cut mid-number may still be a number) */
-        for (size_t cut = 0; cut < 2000; cut += 7) {
-            rc = obj_parse((const uint8_t *)txt + n - 2000, cut, "cut.obj", &obj, &e);
-            if (rc == 0) mesh_fini(&obj);
-            else assert_int_equal(rc, MURAL_EFORMAT);
-        }
         free(txt);
     }
     mesh_fini(&ply);
+}
+
+/* Every prefix of an OBJ file (a file cut short anywhere) parses to exactly what its
+ * complete lines say, or, when the cut leaves a partial "v" or "f" line, either adds that
+ * line (a number cut short is still a number) or fails with EFORMAT naming the line.  The
+ * file: a 9 x 9 vertex grid written as to_obj writes the bunny, positive and negative
+ * indices; every byte offset is a cut. */
+static void test_truncated_prefixes(void **state)
+{
+    (void)state;
+    mesh sm;
+    mural_error e = { 0 };
+    const int G = 9;                    /* a 9 x 9 grid of vertices, 128 triangles */
+    assert_int_equal(mesh_init(&sm, (size_t)G * G, (size_t)2 * (G - 1) * (G - 1), 0, 0), 0);
+    for (int j = 0; j < G; j++)
+        for (int i = 0; i < G; i++) {
+            float *q = sm.pos + 3 * (j * G + i);
+            q[0] = (float)(i * 0.137 - 0.5);
+            q[1] = (float)(j * 0.0911 + 0.25);
+            q[2] = (float)((i * j) % 7 * -0.0123);
+        }
+    size_t nt = 0;
+    for (int j = 0; j + 1 < G; j++)
+        for (int i = 0; i + 1 < G; i++) {
+            uint32_t v = (uint32_t)(j * G + i), q[6] = { v, v + 1, v + (uint32_t)G + 1,
+                                                         v, v + (uint32_t)G + 1, v + (uint32_t)G };
+            memcpy(sm.tri + 3 * nt, q, sizeof q);
+            nt += 2;
+        }
+    long exact = 0, partial_ok = 0, partial_bad = 0;
+    for (int neg = 0; neg < 2; neg++) {
+        size_t n;
+        char *txt = to_obj(&sm, &n, neg);
+        for (size_t cut = 0; cut <= n; cut++) {
+            /* what the prefix says: complete v and f lines, and the partial last line */
+            size_t cv = 0, cf = 0, ls = 0;
+            for (size_t i = 0; i < cut; i++)
+                if (txt[i] == '\n') {
+                    cv += txt[ls] == 'v';
+                    cf += txt[ls] == 'f';
+                    ls = i + 1;
+                }
+            char kind = ls < cut ? txt[ls] : 0;         /* 0: the cut is at a line end */
+            mesh m;
+            int rc = obj_parse((const uint8_t *)txt, cut, "cut.obj", &m, &e);
+            if (kind != 'v' && kind != 'f') {           /* nothing or a comment / group */
+                if (rc) fail_msg("cut %zu of %zu: %s", cut, n, e.msg);
+                assert_int_equal(m.nverts, cv);
+                assert_int_equal(m.ntris, cf);
+                exact++;
+            } else if (rc == 0) {
+                assert_int_equal(m.nverts, cv + (kind == 'v'));
+                assert_int_equal(m.ntris, cf + (kind == 'f'));
+                partial_ok++;
+            } else {
+                assert_int_equal(rc, MURAL_EFORMAT);
+                assert_non_null(strstr(e.msg, "cut.obj:"));
+                partial_bad++;
+                continue;
+            }
+            if (cv) assert_memory_equal(m.pos, sm.pos, cv * 12);
+            if (cf) assert_memory_equal(m.tri, sm.tri, cf * 12);
+            mesh_fini(&m);
+        }
+        free(txt);
+    }
+    print_message("prefixes: %ld exact, %ld with a partial line kept, %ld refused\n", exact,
+                  partial_ok, partial_bad);
+    assert_true(exact > 300 && partial_ok > 500 && partial_bad > 500);
+    mesh_fini(&sm);
 }
 
 static void test_alloc_failures(void **state)
@@ -265,6 +329,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_colours),
         cmocka_unit_test(test_malformed),
         cmocka_unit_test(test_bunny_as_obj),
+        cmocka_unit_test(test_truncated_prefixes),
         cmocka_unit_test(test_alloc_failures),
     };
     if (argc > 1) cmocka_set_test_filter(argv[1]);
