@@ -6,6 +6,7 @@
 #include "net/comm_sub.h"
 #include "render/compose/compose.h"
 
+#include "core/clock.h"
 #include "core/err.h"
 #include "core/mem.h"
 
@@ -102,7 +103,13 @@ static int death_body(comm *c, void *arg)
     comm *s;
     if (comm_sub_create(c, members, 4, 7, &s)) return 2;
     int sr = comm_rank(s), rc = 0;
-    while (!comm_local_is_dead(w, 0)) { /* wait until the non-member is gone */ }
+    /* wait until the non-member is gone, with a deadline: a regression fails, not hangs */
+    double t0 = clock_now();
+    while (!comm_local_is_dead(w, 0))
+        if (clock_now() - t0 > 10.0) {
+            comm_destroy(s);
+            return 10;
+        }
     if (sr == 2) {
         int v = 42;
         rc = comm_send(s, 0, 0, &v, sizeof v) ? 3 : 0;
