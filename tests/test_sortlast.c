@@ -184,11 +184,13 @@ static void test_volume_scene_matches(void **state)
             }
             double eye_idx[3];
             part_world_to_index(vol.origin, vol.spacing, view.cam.eye, eye_idx);
-            /* the float eye sits within rounding of the plane; give the order the plane
-             * itself, the tie case of part_order */
+            /* the float eye sits within rounding of the plane, on either side of it or on
+             * it: the order is computed from that rounded index, as a run computes it, and
+             * must composite correctly whichever side the rounding picked */
             if (eye_case == 2) {
-                assert_true(fabs(eye_idx[t.nodes[0].axis] - t.nodes[0].cut) < 1e-3);
-                eye_idx[t.nodes[0].axis] = t.nodes[0].cut;
+                double off = eye_idx[t.nodes[0].axis] - t.nodes[0].cut;
+                assert_true(fabs(off) < 1e-3);
+                print_message("P=%d eye on the cut plane: index off the plane by %g\n", P, off);
             }
             int order[MAXP];
             part_order(&t, eye_idx, order);
