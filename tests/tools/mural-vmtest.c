@@ -1,7 +1,8 @@
 /* mural-vmtest: exercises the virtual machine for the integration tests (tests/integration).
  *
  * As launcher:  mural-vmtest --hosts FILE --secret FILE [--pids FILE] [--n N] TEST
- *   TEST = ring | alltoall | group | notify | linger | spawnbad | tree
+ *   TEST = ring | alltoall | group | notify | linger | stophost | spawnbad | tree
+ *   (N: 1..256 tasks, default 8; more is refused with the usage message)
  * Raw clients (no session): mural-vmtest --raw KIND HOST PORT [SECRET]
  *   KIND = garbage | oversize | silent | replay | busy
  * As a task (started by murald, MURAL_TID set) argv[1] names the role.
@@ -31,6 +32,7 @@
 #define T_NOTE 8
 #define T_WAKE 7
 #define BIG    (1u << 20)
+#define VMT_MAX 256         /* most tasks one test spawns (--n); arrays are sized by it */
 
 static int fails;
 static vm *ses;                 /* this process's session */
@@ -60,7 +62,11 @@ static int get_list(int *tids, int *n, int *me)
     int32_t k, idx;
     wire_get_i32(&m->rd, &k, NULL);
     wire_get_i32(&m->rd, &idx, NULL);
-    for (int i = 0; i < k && i < 64; i++) wire_get_i32(&m->rd, &tids[i], NULL);
+    if (k < 1 || k > VMT_MAX || idx < 0 || idx >= k) {
+        vm_msg_free(m);
+        return MURAL_EFORMAT;
+    }
+    for (int i = 0; i < k; i++) wire_get_i32(&m->rd, &tids[i], NULL);
     *n = k;
     *me = idx;
     vm_msg_free(ses, m);
@@ -78,7 +84,7 @@ static int report(int tag, int32_t a, int32_t b)
 
 static int task_ring(void)
 {
-    int tids[64], n, me;
+    int tids[VMT_MAX], n, me;
     if (get_list(tids, &n, &me)) return 1;
     int next = tids[(me + 1) % n], prev = tids[(me + n - 1) % n];
     int32_t hops = 0, sum = 0;
@@ -109,7 +115,7 @@ static int task_ring(void)
 
 static int task_alltoall(void)
 {
-    int tids[64], n, me;
+    int tids[VMT_MAX], n, me;
     if (get_list(tids, &n, &me)) return 1;
     uint8_t *buf = mem_alloc(BIG), *want = mem_alloc(BIG);
     int good = 0;
@@ -145,7 +151,7 @@ static int task_alltoall(void)
 
 static int task_group(void)
 {
-    int tids[64], n, me;
+    int tids[VMT_MAX], n, me;
     if (get_list(tids, &n, &me)) return 1;
     int inst = vm_joingroup(ses, "render");
     if (inst < 0) return 2;
@@ -316,8 +322,8 @@ static int spawn_n(const char *role, int n, int *tids)
 
 static int launcher(const char *test, int n)
 {
-    int tids[64];
-    int32_t a[64], b[64];
+    int tids[VMT_MAX];
+    int32_t a[VMT_MAX], b[VMT_MAX];
     if (!strcmp(test, "ring") || !strcmp(test, "alltoall") || !strcmp(test, "group")) {
         if (!spawn_n(test, n, tids)) return 1;
         const vm_host *hosts;
@@ -400,6 +406,38 @@ static int launcher(const char *test, int n)
         if (!spawn_n("sleeper", n, tids)) return 1;
         collect(tids, n, T_PID, a, b, 60);
         printf("linger: %d sleepers running, leaving\n", n);
+        return 0;
+    }
+    if (!strcmp(test, "stophost")) {
+        /* n sleepers; then the test stops host 0's daemon: the launcher must hear that the
+         * host is lost and that every sleeper on it died, and keep the others. */
+        if (!spawn_n("sleeper", n, tids)) return 1;
+        int on0 = 0, hosts[1] = { 0 };
+        for (int i = 0; i < n; i++) on0 += ((tids[i] >> 16) - 1) == 0;
+        CHECK(on0 > 0 && on0 < n, "stophost: %d of %d sleepers on host 0", on0, n);
+        vm_notify(VM_NOTIFY_HOST, T_NOTE, hosts, 1);
+        vm_notify(VM_NOTIFY_EXIT, T_NOTE, tids, n);
+        if (collect(tids, n, T_PID, a, b, 60) != n) return 1;
+        printf("stophost: %d sleepers running, %d on host 0\n", n, on0);
+        fflush(stdout);
+        int host_lost = 0, dead0 = 0, dead_other = 0;
+        double end = clock_now() + 60;
+        while ((!host_lost || dead0 < on0) && clock_now() < end) {
+            vm_msg *m;
+            if (vm_recv(VM_ANY, T_NOTE, end - clock_now(), &m)) break;
+            int32_t who, kind, code;
+            wire_get_i32(&m->rd, &who, NULL); wire_get_i32(&m->rd, &kind, NULL);
+            wire_get_i32(&m->rd, &code, NULL);
+            if (m->src == 0) host_lost += who == 0 && kind == VM_DEATH_HOST;
+            else if (((who >> 16) - 1) == 0) dead0++;
+            else dead_other++;
+            vm_msg_free(m);
+        }
+        CHECK(host_lost == 1, "stophost: no notify that host 0 was lost");
+        CHECK(dead0 == on0, "stophost: %d of %d sleepers on host 0 reported dead", dead0, on0);
+        CHECK(dead_other == 0, "stophost: %d sleepers on other hosts reported dead", dead_other);
+        if (!fails) printf("stophost: host 0 lost, its %d sleepers dead, %d others alive\n", on0,
+                           n - on0);
         return 0;
     }
     if (!strcmp(test, "spawnbad")) {
@@ -533,7 +571,7 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--n") && i + 1 < argc) n = atoi(argv[++i]);
         else test = argv[i];
     }
-    if (!hosts || !secret || !test || n < 1 || n > 64) {
+    if (!hosts || !secret || !test || n < 1 || n > VMT_MAX) {
         fprintf(stderr, "usage: mural-vmtest --hosts FILE --secret FILE [--pids FILE] [--n N] TEST\n"
                         "       mural-vmtest --raw garbage|oversize|silent|busy|replay HOST PORT [SECRET]\n");
         return 2;
