@@ -13,6 +13,9 @@ expect() { # expected-status, command...
   [ "$got" -eq "$want" ] || { cat "$tmp/out" "$tmp/err"; fail "'$*' exited $got, expected $want"; }
 }
 ext=png
+# drawn PGM: pixels of a 160x120 depth image (header "P5\n160 120\n255\n", 15 bytes) nearer
+# than the far plane (255)
+drawn() { tail -c +16 "$1" | od -An -v -tu1 | tr -s ' ' '\n' | grep -c '^\([0-9]\|[0-9][0-9]\|1[0-9][0-9]\|2[0-4][0-9]\|25[0-4]\)$'; }
 
 expect 0 "$bin/mural-render" --help
 expect 0 "$bin/mural-imgdiff" --help
@@ -20,17 +23,24 @@ expect 0 "$bin/mural-render" --list-scenes
 for s in mesh skewed volume; do grep -qx "$s" "$tmp/out" || fail "--list-scenes lacks $s"; done
 scenes=$(cat "$tmp/out")
 
-# every built-in mesh scene, small, with stats
+# every built-in mesh scene, small, with stats: the PNG decodes at the asked size, the depth
+# image shows geometry over 1-99% of the frame, and 1 and 2 threads give the same frame
 for s in $scenes; do
   [ "$s" = volume ] && continue
-  expect 0 "$bin/mural-render" "$s" --size 160x120 -o "$tmp/$s.$ext" --stats "$tmp/$s.json"
-  [ -s "$tmp/$s.$ext" ] || fail "$s: no image"
+  expect 0 "$bin/mural-render" "$s" --size 160x120 -o "$tmp/$s.$ext" --stats "$tmp/$s.json" \
+    --depth "$tmp/$s.pgm" --threads 2
   grep -q '"render_s"' "$tmp/$s.json" || fail "$s: no stats"
+  [ "$(head -c 15 "$tmp/$s.pgm" | tr '\n' ' ')" = "P5 160 120 255 " ] || fail "$s: depth header"
+  n=$(drawn "$tmp/$s.pgm")
+  [ "$n" -gt 192 ] && [ "$n" -lt 19008 ] || fail "$s: $n of 19200 pixels drawn"
+  expect 0 "$bin/mural-render" "$s" --size 160x120 -o "$tmp/$s-1.$ext" --threads 1
+  expect 0 "$bin/mural-imgdiff" "$tmp/$s.$ext" "$tmp/$s-1.$ext"
+  grep -q "differing_pixels 0 of 19200" "$tmp/out" || fail "$s: $(cat "$tmp/out")"
 done
 
 # a tile against the full-frame crop: identical, for 1 and 2 threads
 expect 0 "$bin/mural-render" mesh --size 256x192 -o "$tmp/full.$ext" --depth "$tmp/full.pgm"
-[ -s "$tmp/full.pgm" ] || fail "no depth image"
+[ "$(head -c 15 "$tmp/full.pgm" | tr '\n' ' ')" = "P5 256 192 255 " ] || fail "depth image header"
 expect 0 "$bin/mural-render" mesh --size 256x192 --tile 37,21,101,77 --threads 1 -o "$tmp/tile.$ext"
 expect 0 "$bin/mural-imgdiff" "$tmp/full.$ext" "$tmp/tile.$ext" --offset 37,21
 grep -q "differing_pixels 0 of 7777" "$tmp/out" || fail "tile differs: $(cat "$tmp/out")"
@@ -42,7 +52,9 @@ expect 0 "$bin/mural-render" mesh --size 256x192 --frame 5 -o "$tmp/f5.$ext"
 expect 1 "$bin/mural-imgdiff" "$tmp/full.$ext" "$tmp/f5.$ext"
 grep -q "psnr" "$tmp/out" || fail "imgdiff printed no psnr"
 expect 0 "$bin/mural-imgdiff" "$tmp/full.$ext" "$tmp/f5.$ext" --max-diff 255 --heatmap "$tmp/heat.$ext"
-[ -s "$tmp/heat.$ext" ] || fail "no heat map"
+expect 0 "$bin/mural-imgdiff" "$tmp/heat.$ext" "$tmp/heat.$ext"        # decodes, 256x192
+grep -q "differing_pixels 0 of 49152" "$tmp/out" || fail "heat map: $(cat "$tmp/out")"
+expect 1 "$bin/mural-imgdiff" "$tmp/heat.$ext" "$tmp/full.$ext"        # and shows something
 expect 2 "$bin/mural-imgdiff" "$tmp/full.$ext" "$tmp/missing.$ext"
 expect 2 "$bin/mural-imgdiff" "$tmp/full.$ext" "$tmp/tile.$ext"            # sizes differ
 expect 2 "$bin/mural-imgdiff" "$tmp/full.$ext" "$tmp/tile.$ext" --offset 200,0
@@ -95,7 +107,7 @@ if "$bin/mural-render" sphere --size 128x128 --renderer osmesa -o "$tmp/o.$ext" 
   expect 0 "$bin/mural-render" mesh --size 256x192 --renderer osmesa -o "$tmp/ofull.$ext"
   expect 0 "$bin/mural-render" mesh --size 256x192 --renderer osmesa --tile 37,21,101,77 -o "$tmp/otile.$ext"
   expect 0 "$bin/mural-imgdiff" "$tmp/ofull.$ext" "$tmp/otile.$ext" --offset 37,21
-  expect 0 "$bin/mural-imgdiff" "$tmp/ofull.$ext" "$tmp/full.$ext" --max-diff 255
+  expect 0 "$bin/mural-imgdiff" "$tmp/ofull.$ext" "$tmp/full.$ext" --max-diff 2   # measured 1
 else
   echo "SKIP: render_tools: the OSMesa checks (mural-render --renderer osmesa is not built)"
 fi
