@@ -326,12 +326,16 @@ static double replay_lb(const char *text, const char *balance)
  * threads) and fills lb[] with each one's balance: dynamic's is its best LB of three runs
  * replayed on dedicated nodes (render/run/sf_master.c says why; noise on a shared machine
  * only ever lowers a measured balance); static's and adaptive's are their plans replayed
- * on one thread (replay_lb).  The runs' own measured LB is printed, not judged. */
+ * on one thread (replay_lb).  The runs' own measured LB swings with the machine's load, so
+ * it is judged only where no load can blur the answer: every figure is in (0, 1], min <=
+ * mean, and dynamic's best and adaptive's in-run means beat static's (static leaves nodes
+ * idle on these scenes: in-run 0.07-0.11 at load 12, dynamic 0.49-0.76, adaptive 0.80-0.89). */
 static void balance_case(const char *text, const char *name, double lb[3])
 {
     run_source src;
     text_source(&src, text);
     const char *bal[] = { "static", "dynamic", "adaptive" };
+    double in_run[3] = { 0, 0, 0 };
     for (int b = 0; b < 3; b++) {
         lb[b] = 0;
         for (int rep = 0; rep < (b == 1 ? 3 : 1); rep++) {
@@ -346,6 +350,12 @@ static void balance_case(const char *text, const char *name, double lb[3])
             int rc = run_cluster(4, &p, &src, &cap, &res, err, sizeof err);
             if (rc) fail_msg("%s %s: run failed: %s", name, bal[b], err);
             if (b == 1 && res.lb_dedicated > lb[b]) lb[b] = res.lb_dedicated;
+            if (!(res.lb_mean > 0 && res.lb_mean <= 1 && res.lb_min > 0 &&
+                  res.lb_min <= res.lb_mean + 1e-12 && res.lb_dedicated > 0 &&
+                  res.lb_dedicated <= 1))
+                fail_msg("%s %s: LB figures out of range: mean %g min %g dedicated %g", name,
+                         bal[b], res.lb_mean, res.lb_min, res.lb_dedicated);
+            if (res.lb_mean > in_run[b]) in_run[b] = res.lb_mean;
             print_message("%s scene, 4 nodes, %s: run LB mean %.3f min %.3f, on dedicated nodes %.3f\n",
                           name, bal[b], res.lb_mean, res.lb_min, res.lb_dedicated);
             cap_free(&cap);
@@ -356,6 +366,9 @@ static void balance_case(const char *text, const char *name, double lb[3])
                           bal[b], lb[b]);
         }
     }
+    if (!(in_run[1] > in_run[0] && in_run[2] > in_run[0]))
+        fail_msg("%s: in-run LB, dynamic's best %.3f or adaptive's %.3f does not beat "
+                 "static's %.3f", name, in_run[1], in_run[2], in_run[0]);
 }
 
 /* The adaptive balancer's cost model (render/run/estimate.c) is calibrated on optimised
