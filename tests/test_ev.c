@@ -125,18 +125,41 @@ static void test_sock_loopback(void **state)
     size_t n = 1 << 20;
     unsigned char *a = mem_alloc(n), *b = mem_alloc(n);
     for (size_t i = 0; i < n; i++) a[i] = (unsigned char)(i * 31 + (i >> 12));
-    /* The writer is nonblocking and is drained in between, so partial writes happen. */
+    /* The writer is nonblocking with a small send buffer and is drained in between, so
+     * partial writes happen, and the test counts them: a call that leaves data unwritten
+     * (MURAL_EAGAIN with the iov advanced part way) must occur, and the bytes still arrive
+     * in order. */
+    int small = 4096;
+    assert_int_equal(setsockopt(cfd, SOL_SOCKET, SO_SNDBUF, &small, sizeof small), 0);
     sock_set_nonblock(cfd, 1);
     sock_set_nonblock(sfd, 1);
     struct iovec v[2] = { { a, 100 }, { a + 100, n - 100 } }, *iv = v;
-    int niov = 2;
+    int niov = 2, partial = 0, eagain = 0;
     size_t got = 0;
+    double t0 = clock_now();
     while (got < n) {
+        assert_true(clock_now() - t0 < 30);           /* a deadline, not a hang */
+        size_t left0 = 0;
+        for (int i = 0; i < niov; i++) left0 += iv[i].iov_len;
         int rc = sock_writev_some(cfd, &iv, &niov, &e);
         assert_true(rc == 0 || rc == MURAL_EAGAIN);
+        size_t left1 = 0;
+        for (int i = 0; i < niov; i++) left1 += iv[i].iov_len;
+        if (rc == MURAL_EAGAIN) {
+            eagain++;
+            assert_true(left1 > 0);
+            if (left1 < left0) partial++;             /* some went, some is left */
+        } else {
+            assert_int_equal(left1, 0);
+        }
+        struct pollfd pf = { sfd, POLLIN, 0 };
+        if (poll(&pf, 1, 100) < 0) continue;
         ssize_t r = read(sfd, b + got, n - got);
         if (r > 0) got += (size_t)r;
     }
+    print_message("1 MiB through a 4 KiB send buffer: %d partial writes, %d EAGAIN\n", partial,
+                  eagain);
+    assert_true(partial >= 1);       /* seen: 4 */
     assert_int_equal(niov, 0);
     assert_memory_equal(a, b, n);
     assert_int_equal(sock_read_full(sfd, b, 1, 0.05, &e), MURAL_ETIMEDOUT);
