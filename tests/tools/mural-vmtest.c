@@ -1,17 +1,21 @@
 /* mural-vmtest: exercises the virtual machine for the integration tests (tests/integration).
  *
  * As launcher:  mural-vmtest --hosts FILE --secret FILE [--pids FILE] [--n N] TEST
- *   TEST = ring | alltoall | group | notify | linger | stophost | spawnbad | tree
+ *   TEST = ring | alltoall | group | notify | linger | stophost | killsend | spawnbad | tree
  *   (N: 1..256 tasks, default 8; more is refused with the usage message)
  * Raw clients (no session): mural-vmtest --raw KIND HOST PORT [SECRET]
+ * A proxy relaying one byte at a time: mural-vmtest --dribble HOST PORT
  *   KIND = garbage | oversize | silent | replay | busy
  * As a task (started by murald, MURAL_TID set) argv[1] names the role.
  * Exit status 0 when the test passed; messages say what failed. */
+#include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <poll.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "core/clock.h"
@@ -63,7 +67,7 @@ static int get_list(int *tids, int *n, int *me)
     wire_get_i32(&m->rd, &k, NULL);
     wire_get_i32(&m->rd, &idx, NULL);
     if (k < 1 || k > VMT_MAX || idx < 0 || idx >= k) {
-        vm_msg_free(m);
+        vm_msg_free(ses, m);
         return MURAL_EFORMAT;
     }
     for (int i = 0; i < k; i++) wire_get_i32(&m->rd, &tids[i], NULL);
@@ -175,6 +179,49 @@ static int task_group(void)
     return 0;
 }
 
+/* killsend (issue 14 item 2): list = { receiver, sender }.  The sender says hello (so the
+ * peer connection is up), waits for the receiver's go, reports its pid and starts a 64 MiB
+ * vm_sendv, during which the launcher SIGKILLs it.  The receiver stops reading for 1.5 s (so
+ * the sender is stuck mid-message), then receives: it must get MURAL_EPEER and no message. */
+#define KILLSEND_BYTES (64u << 20)
+
+static int task_bigsend(void)
+{
+    int tids[VMT_MAX], n, me;
+    if (get_list(tids, &n, &me) || n != 2) return 1;
+    wire_buf *s = vm_initsend(ses);
+    wire_put_i32(s, 1);
+    if (vm_send(ses, tids[0], T_RING)) return 2;
+    vm_msg *m;
+    if (vm_recv(ses, tids[0], T_WAKE, 60, &m)) return 3;
+    vm_msg_free(ses, m);
+    uint8_t *big = mem_alloc(KILLSEND_BYTES);
+    if (!big) return 4;
+    memset(big, 0xa5, KILLSEND_BYTES);
+    if (report(T_PID, 0, 0)) return 5;
+    vm_initsend(ses);
+    int rc = vm_sendv(ses, tids[0], T_BIG, big, KILLSEND_BYTES);   /* killed in here */
+    mem_free(big);
+    return rc ? 6 : 7;                     /* reaching this line at all means no kill */
+}
+
+static int task_bigrecv(void)
+{
+    int tids[VMT_MAX], n, me;
+    if (get_list(tids, &n, &me) || n != 2) return 1;
+    vm_msg *m;
+    if (vm_recv(ses, tids[1], T_RING, 60, &m)) return 2;
+    vm_msg_free(ses, m);
+    vm_initsend(ses);
+    if (vm_send(ses, tids[1], T_WAKE)) return 3;
+    struct timespec ts = { 1, 500000000 };
+    nanosleep(&ts, NULL);                  /* not reading: the sender blocks mid-message */
+    int rc = vm_recv(ses, tids[1], T_BIG, 30, &m);
+    long long len = -1;
+    if (rc == 0) { len = (long long)m->len; vm_msg_free(ses, m); }
+    return report(T_DONE, rc, (int32_t)(len < 0 ? -1 : len >> 10)) ? 4 : 0;
+}
+
 static int task_sleeper(void)
 {
     report(T_PID, 0, 0);
@@ -264,7 +311,8 @@ static int run_task(int argc, char **argv)
     int rc = !strcmp(role, "ring") ? task_ring() : !strcmp(role, "alltoall") ? task_alltoall()
            : !strcmp(role, "group") ? task_group() : !strcmp(role, "sleeper") ? task_sleeper()
            : !strcmp(role, "waiter") ? task_waiter() : !strcmp(role, "parent") ? task_parent()
-           : !strcmp(role, "child") ? task_child() : 11;
+           : !strcmp(role, "child") ? task_child() : !strcmp(role, "bigsend") ? task_bigsend()
+           : !strcmp(role, "bigrecv") ? task_bigrecv() : 11;
     if (rc) fprintf(stderr, "role %s failed (%d): %s\n", role, rc, vm_error(ses));
     vm_exit(ses);
     return rc;
@@ -415,8 +463,8 @@ static int launcher(const char *test, int n)
         int on0 = 0, hosts[1] = { 0 };
         for (int i = 0; i < n; i++) on0 += ((tids[i] >> 16) - 1) == 0;
         CHECK(on0 > 0 && on0 < n, "stophost: %d of %d sleepers on host 0", on0, n);
-        vm_notify(VM_NOTIFY_HOST, T_NOTE, hosts, 1);
-        vm_notify(VM_NOTIFY_EXIT, T_NOTE, tids, n);
+        vm_notify(ses, VM_NOTIFY_HOST, T_NOTE, hosts, 1);
+        vm_notify(ses, VM_NOTIFY_EXIT, T_NOTE, tids, n);
         if (collect(tids, n, T_PID, a, b, 60) != n) return 1;
         printf("stophost: %d sleepers running, %d on host 0\n", n, on0);
         fflush(stdout);
@@ -424,20 +472,44 @@ static int launcher(const char *test, int n)
         double end = clock_now() + 60;
         while ((!host_lost || dead0 < on0) && clock_now() < end) {
             vm_msg *m;
-            if (vm_recv(VM_ANY, T_NOTE, end - clock_now(), &m)) break;
+            if (vm_recv(ses, VM_ANY, T_NOTE, end - clock_now(), &m)) break;
             int32_t who, kind, code;
             wire_get_i32(&m->rd, &who, NULL); wire_get_i32(&m->rd, &kind, NULL);
             wire_get_i32(&m->rd, &code, NULL);
             if (m->src == 0) host_lost += who == 0 && kind == VM_DEATH_HOST;
             else if (((who >> 16) - 1) == 0) dead0++;
             else dead_other++;
-            vm_msg_free(m);
+            vm_msg_free(ses, m);
         }
         CHECK(host_lost == 1, "stophost: no notify that host 0 was lost");
         CHECK(dead0 == on0, "stophost: %d of %d sleepers on host 0 reported dead", dead0, on0);
         CHECK(dead_other == 0, "stophost: %d sleepers on other hosts reported dead", dead_other);
         if (!fails) printf("stophost: host 0 lost, its %d sleepers dead, %d others alive\n", on0,
                            n - on0);
+        return 0;
+    }
+    if (!strcmp(test, "killsend")) {
+        int t[2];
+        if (!spawn_n("bigrecv", 1, t) || !spawn_n("bigsend", 1, t + 1)) return 1;
+        send_list(t, 2);
+        vm_msg *m;
+        if (vm_recv(ses, t[1], T_PID, 60, &m)) { CHECK(0, "killsend: sender never started"); return 1; }
+        int32_t x, y, pid;
+        wire_get_i32(&m->rd, &x, NULL); wire_get_i32(&m->rd, &y, NULL); wire_get_i32(&m->rd, &pid, NULL);
+        vm_msg_free(ses, m);
+        if (pidf) { fprintf(pidf, "%d\n", pid); fflush(pidf); }
+        vm_serve(ses, 0.5);                        /* the sender is now inside its 64 MiB send */
+        CHECK(pid > 1 && kill((pid_t)pid, SIGKILL) == 0, "killsend: cannot kill pid %d", pid);
+        int got = collect(t, 1, T_DONE, a, b, 60);
+        CHECK(got == 1, "killsend: no report from the receiver");
+        if (got == 1) {
+            CHECK(a[0] == MURAL_EPEER && b[0] == -1,
+                  "killsend: receiver got rc %d and a message of %d KiB (want EPEER, none)",
+                  a[0], b[0]);
+            if (a[0] == MURAL_EPEER && b[0] == -1)
+                printf("killsend: sender killed mid-way through 64 MiB, receiver got EPEER and "
+                       "no message\n");
+        }
         return 0;
     }
     if (!strcmp(test, "spawnbad")) {
@@ -451,6 +523,76 @@ static int launcher(const char *test, int n)
     }
     fprintf(stderr, "unknown test %s\n", test);
     return 2;
+}
+
+/* ---- a proxy that forwards one byte at a time ---- */
+
+/* mural-vmtest --dribble TOHOST TOPORT: listens on 127.0.0.1 (a free port, printed as
+ * "port N"), and relays every accepted connection to TOHOST:TOPORT one byte per write, 50 us
+ * apart, both ways, so whoever reads sees frames arrive a byte at a time.  Runs until
+ * killed, at most 300 s. */
+#define DRIB_MAX 32
+
+static int dribble(const char *host, int port)
+{
+    int lfd, lport, a[DRIB_MAX], b[DRIB_MAX], np = 0;
+    mural_error e = { 0 };
+    if (sock_listen("127.0.0.1", 0, 8, &lfd, &e) || sock_local(lfd, NULL, 0, &lport, &e)) {
+        fprintf(stderr, "dribble: %s\n", e.msg);
+        return 1;
+    }
+    printf("port %d\n", lport);
+    fflush(stdout);
+    double end = clock_now() + 300;
+    long bytes = 0;
+    while (clock_now() < end) {
+        struct pollfd pf[1 + 2 * DRIB_MAX];
+        pf[0] = (struct pollfd){ lfd, POLLIN, 0 };
+        for (int i = 0; i < np; i++) {
+            pf[1 + 2 * i] = (struct pollfd){ a[i], POLLIN, 0 };
+            pf[2 + 2 * i] = (struct pollfd){ b[i], POLLIN, 0 };
+        }
+        int polled = np;
+        if (poll(pf, (nfds_t)(1 + 2 * polled), 200) < 0) continue;
+        for (int i = 0; i < polled; i++)
+            for (int k = 0; k < 2 && a[i] >= 0; k++) {
+                if (!(pf[1 + 2 * i + k].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+                int from = k ? b[i] : a[i], to = k ? a[i] : b[i];
+                uint8_t c;
+                ssize_t r = read(from, &c, 1);
+                if (r == 1 && write(to, &c, 1) == 1) {
+                    bytes++;
+                    struct timespec ts = { 0, 50000 };
+                    nanosleep(&ts, NULL);
+                    continue;
+                }
+                /* one side ended: close the pair */
+                fprintf(stderr, "dribble: a connection closed, %ld bytes relayed so far\n",
+                        bytes);
+                close(a[i]);
+                close(b[i]);
+                a[i] = b[i] = -1;
+            }
+        int k = 0;                            /* drop the closed pairs */
+        for (int i = 0; i < np; i++)
+            if (a[i] >= 0) { a[k] = a[i]; b[k] = b[i]; k++; }
+        np = k;
+        if ((pf[0].revents & POLLIN) && np < DRIB_MAX) {
+            int c, d;
+            if (sock_accept(lfd, &c, NULL, 0, NULL) == 0) {
+                if (sock_connect(host, port, 5, &d, NULL) == 0) {
+                    int one = 1;      /* every 1-byte write its own segment (no Nagle) */
+                    setsockopt(c, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+                    setsockopt(d, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+                    a[np] = c; b[np] = d; np++;
+                } else {
+                    close(c);
+                }
+            }
+        }
+    }
+    fprintf(stderr, "dribble: relayed %ld bytes\n", bytes);
+    return 0;
 }
 
 /* ---- raw clients against a daemon ---- */
@@ -563,6 +705,8 @@ int main(int argc, char **argv)
     const char *hosts = NULL, *secret = NULL, *test = NULL, *pids = NULL;
     int n = 8;
     for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--dribble") && i + 2 < argc)
+            return dribble(argv[i + 1], atoi(argv[i + 2]));
         if (!strcmp(argv[i], "--raw") && i + 3 < argc)
             return raw(argv[i + 1], argv[i + 2], atoi(argv[i + 3]), i + 4 < argc ? argv[i + 4] : NULL);
         else if (!strcmp(argv[i], "--hosts") && i + 1 < argc) hosts = argv[++i];
