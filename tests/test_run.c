@@ -191,6 +191,63 @@ static void test_sort_first_node_dies(void **state)
 }
 
 /* A truncated piece is rejected by the collector and rendered again: frames stay exact. */
+/* Stragglers and hangs (issue 14 item 1), with the RUN_FAULT_SLOW / RUN_FAULT_HANG knob:
+ * node 3 of 4 sleeps 30 ms before every tile.  Frames stay exact under static and dynamic;
+ * dynamic, which hands tiles out on demand, finishes in clearly less wall time than static,
+ * which gives the straggler a quarter of the tiles whatever it does.  A node that goes
+ * silent (alive) at its second tile trips the timeout with a message naming it. */
+static void test_sort_first_straggler(void **state)
+{
+    (void)state;
+    image ref[MAXF];
+    int nf;
+    reference(mesh_scene, NULL, ref, &nf);
+    run_source src;
+    text_source(&src, mesh_scene);
+    const char *bal[] = { "static", "dynamic" };
+    double secs[2];
+    for (int b = 0; b < 2; b++) {
+        run_params p;
+        run_params_default(&p);
+        snprintf(p.balance, sizeof p.balance, "%s", bal[b]);
+        p.granularity = 8;
+        p.fail_rank = RUN_FIRST_NODE + 1;
+        p.fail_mode = RUN_FAULT_SLOW;
+        p.fail_after = 30;
+        capture cap;
+        memset(&cap, 0, sizeof cap);
+        run_result res;
+        char err[400];
+        int rc = run_cluster(4, &p, &src, &cap, &res, err, sizeof err);
+        if (rc) fail_msg("straggler %s: run failed: %s", bal[b], err);
+        assert_int_equal(res.nodes_lost, 0);
+        assert_frames_equal(&cap, ref, nf, bal[b]);
+        secs[b] = res.seconds;
+        cap_free(&cap);
+    }
+    print_message("straggler (30 ms a tile): static %.3f s, dynamic %.3f s\n", secs[0], secs[1]);
+    assert_true(secs[1] < 0.6 * secs[0]);
+    /* a hang: alive but silent from its second tile on */
+    run_params p;
+    run_params_default(&p);
+    p.fail_rank = RUN_FIRST_NODE + 1;
+    p.fail_mode = RUN_FAULT_HANG;
+    p.fail_after = 2;
+    p.timeout = 0.5;
+    capture cap;
+    memset(&cap, 0, sizeof cap);
+    run_result res;
+    char err[400];
+    double t0 = clock_now();
+    int rc = run_cluster(4, &p, &src, &cap, &res, err, sizeof err);
+    print_message("hang: rc %d after %.2f s: %s\n", rc, clock_now() - t0, err);
+    assert_int_equal(rc, MURAL_ETIMEDOUT);
+    assert_non_null(strstr(err, "no progress"));
+    assert_non_null(strstr(err, "waiting for node 3"));
+    cap_free(&cap);
+    for (int f = 0; f < nf; f++) image_fini(&ref[f]);
+}
+
 static void test_sort_first_bad_piece(void **state)
 {
     (void)state;
@@ -419,6 +476,7 @@ int main(int argc, char **argv)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sort_first_exact),
         cmocka_unit_test(test_sort_first_node_dies),
+        cmocka_unit_test(test_sort_first_straggler),
         cmocka_unit_test(test_sort_first_bad_piece),
         cmocka_unit_test(test_run_bad_input),
         cmocka_unit_test(test_sort_first_skewed_balance),

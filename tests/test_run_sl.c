@@ -381,6 +381,59 @@ static void test_sl_empty_nodes(void **state)
     rmdir(dir);
 }
 
+/* A sort-last straggler (RUN_FAULT_SLOW: node 3 sleeps 40 ms before every frame) leaves the
+ * frames exact; a node that goes silent at its second frame (RUN_FAULT_HANG, alive) trips
+ * the timeout with a message naming it, meshes and volumes (issue 14 item 1). */
+static void test_sl_straggler(void **state)
+{
+    (void)state;
+    image ref[MAXF];
+    int nf = reference(mesh_scene, ref);
+    run_source src;
+    text_source(&src, mesh_scene);
+    run_params p;
+    sl_params(&p, "bswap");
+    p.fail_rank = RUN_FIRST_NODE + 1;
+    p.fail_mode = RUN_FAULT_SLOW;
+    p.fail_after = 40;
+    capture cap;
+    memset(&cap, 0, sizeof cap);
+    run_result res;
+    char err[400];
+    if (run_cluster(4, &p, &src, &cap, &res, err, sizeof err, NULL))
+        fail_msg("straggler: run failed: %s", err);
+    for (int f = 0; f < nf; f++) {
+        assert_true(cap.got[f]);
+        assert_memory_equal(cap.frames[f].rgba8, ref[f].rgba8, (size_t)80 * 60 * 4);
+    }
+    assert_true(res.seconds >= 0.04 * nf);          /* the knob did slow the run */
+    cap_free(&cap);
+    for (int f = 0; f < nf; f++) image_fini(&ref[f]);
+    char vtext[1024];
+    vol_text(&vcases[0], vtext, sizeof vtext);
+    const char *texts[] = { mesh_scene, vtext };
+    for (int t = 0; t < 2; t++) {
+        run_source s2;
+        text_source(&s2, texts[t]);
+        sl_params(&p, t ? "direct" : "tree");
+        p.fail_rank = RUN_FIRST_NODE + 1;
+        p.fail_mode = RUN_FAULT_HANG;
+        p.fail_after = 2;
+        p.timeout = 0.5;
+        memset(&cap, 0, sizeof cap);
+        int rc = run_cluster(3, &p, &s2, &cap, &res, err, sizeof err, NULL);
+        print_message("sort-last hang (%s): rc %d: %s\n", t ? "volume" : "mesh", rc, err);
+        assert_int_equal(rc, MURAL_ETIMEDOUT);
+        /* the hung node is named (its compositing partners, blocked on it, may be too) */
+        const char *w = strstr(err, "waiting for ");
+        assert_non_null(w);
+        assert_non_null(strstr(w, "node 3"));
+        assert_true(cap.got[0]);                    /* frame 0 was written */
+        assert_false(cap.got[1]);
+        cap_free(&cap);
+    }
+}
+
 /* Depth ties end to end (issue 14 item 4): coplanar overlapping triangles of different
  * colours inside one mesh (two layers in the plane z = 0, the second triangulated the other
  * way and shifted half a cell), three copies of one cube with other colours (the third
@@ -641,6 +694,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_sl_mesh_exact),
         cmocka_unit_test(test_sl_depth_ties),
         cmocka_unit_test(test_sl_empty_nodes),
+        cmocka_unit_test(test_sl_straggler),
         cmocka_unit_test(test_sl_volume_close),
         cmocka_unit_test(test_sl_volume_data_bytes),
         cmocka_unit_test(test_sl_mesh_share),

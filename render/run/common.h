@@ -18,6 +18,9 @@ void run_frame_range(const run_params *p, const scene *s, int *first, int *count
 /* 1 if the test knob (run_params.fail_rank, fail_after) injects a failure into the nth
  * task or frame (counting from 1) of rank `rank`. */
 int  run_fail_here(const run_params *p, int rank, int nth);
+/* The slow and hang knobs (RUN_FAULT_SLOW, RUN_FAULT_HANG): sleeps as they say before the
+ * nth task or frame of rank `rank`; returns at once otherwise. */
+void run_straggle(const run_params *p, int rank, int nth);
 /* Image planes of the pieces nodes send for params/scene: IMG_RGBA8 or IMG_RGBAF. */
 unsigned run_piece_planes(const run_params *p, const scene *s);
 /* Receives one run message from src (or COMM_ANY) into *buf; like comm_recv. */
@@ -118,6 +121,9 @@ int  run_master_poll(run_master_ctx *m, int written, void **buf, wire_reader *r,
 typedef struct run_mode_ops {
     int (*died)(void *x, int rank);
     int (*handle)(void *x, int type, wire_reader *r, int from);
+    /* 1 if the living rank holds work the run is waiting for: named in the no-progress
+     * timeout's message ("waiting for node 3"). */
+    int (*owes)(void *x, int rank);
 } run_mode_ops;
 /* One turn of a mode's frame loop: run_master_poll, then ops->died for a living peer found
  * dead or ops->handle for a message (freed after).  0, or the poll's or the callback's

@@ -63,7 +63,7 @@ int run_master_poll(run_master_ctx *m, int written, void **buf, wire_reader *r, 
     int rc = run_recv(m->c, COMM_ANY, buf, &len, from);
     if (rc == MURAL_ETIMEDOUT) {
         if (clock_now() - m->last_progress > m->p->timeout)
-            return err_set(m->e, MURAL_ETIMEDOUT, "no progress for %.0f s (%d of %d frames written)",
+            return err_set(m->e, MURAL_ETIMEDOUT, "no progress for %g s (%d of %d frames written)",
                            m->p->timeout, written, m->count);
         return 0;
     }
@@ -88,6 +88,18 @@ int run_master_turn(run_master_ctx *m, int written, const run_mode_ops *ops, voi
     wire_reader r;
     int type, from, dead;
     int got = run_master_poll(m, written, &buf, &r, &type, &from, &dead);
+    if (got == MURAL_ETIMEDOUT && ops->owes) {    /* name who the run was waiting for */
+        char who[160] = "", msg[sizeof m->e->msg];
+        size_t n = 0;
+        for (int k = RUN_FIRST_NODE; k < m->nranks && n + 16 < sizeof who; k++)
+            if (m->alive[k] && ops->owes(x, k))
+                n += (size_t)snprintf(who + n, sizeof who - n, "%s%s %d", n ? ", " : "",
+                                      k < RUN_FIRST_NODE + m->P ? "node" : "compositor", k);
+        if (n) {
+            snprintf(msg, sizeof msg, "%s", m->e ? m->e->msg : "");
+            err_set(m->e, MURAL_ETIMEDOUT, "%s; waiting for %s", msg, who);
+        }
+    }
     if (got < 0) return got;
     if (got == 0) return dead >= 0 && m->alive[dead] ? ops->died(x, dead) : 0;
     int rc = ops->handle(x, type, &r, from);

@@ -10,8 +10,10 @@
 #include "render/scene/job.h"
 #include "render/scene/scenes.h"
 
+#include <errno.h>
 #include <stdio.h>
 #include <string.h>
+#include <time.h>
 
 void run_params_default(run_params *p)
 {
@@ -52,6 +54,9 @@ int run_check_params(const run_params *p, mural_error *e)
         return err_set(e, MURAL_EINVAL, "compositors must be 0..4096");
     if (p->compositors > 0 && (p->mode != RUN_SORT_LAST || strcmp(p->compose, "tree") != 0))
         return err_set(e, MURAL_EINVAL, "compositors need sort-last with compose tree");
+    if (p->fail_mode < RUN_FAULT_STOP || p->fail_mode > RUN_FAULT_HANG ||
+        (p->fail_mode == RUN_FAULT_SLOW && (p->fail_after < 0 || p->fail_after > 10000)))
+        return err_set(e, MURAL_EINVAL, "fault mode must be 0..3 (slow: 0..10000 ms)");
     return 0;
 }
 
@@ -91,7 +96,19 @@ void run_frame_range(const run_params *p, const scene *s, int *first, int *count
 
 int run_fail_here(const run_params *p, int rank, int nth)
 {
-    return nth == p->fail_after && rank == p->fail_rank;
+    return p->fail_mode <= RUN_FAULT_TRUNC && nth == p->fail_after && rank == p->fail_rank;
+}
+
+void run_straggle(const run_params *p, int rank, int nth)
+{
+    if (rank != p->fail_rank) return;
+    double s = 0;
+    if (p->fail_mode == RUN_FAULT_SLOW) s = p->fail_after / 1000.0;
+    else if (p->fail_mode == RUN_FAULT_HANG && nth == p->fail_after)
+        s = 3 * p->timeout < 60 ? 3 * p->timeout : 60;
+    if (!(s > 0)) return;
+    struct timespec ts = { (time_t)s, (long)((s - (double)(time_t)s) * 1e9) };
+    while (nanosleep(&ts, &ts) != 0 && errno == EINTR) {}
 }
 
 unsigned run_piece_planes(const run_params *p, const scene *s)

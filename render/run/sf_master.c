@@ -423,7 +423,19 @@ static int handle(void *xv, int type, wire_reader *r, int from)
     return 0;
 }
 
-static const run_mode_ops sf_mode = { node_died, handle };
+/* Rank r owns a task of a frame in flight that it has not finished. */
+static int owes_cb(void *xv, int r)
+{
+    const sf *x = xv;
+    for (int i = 0; i < x->nslots; i++) {
+        const sf_frame *f = &x->fr[i];
+        if (!f->used || !f->t) continue;
+        for (int t = 0; t < f->ntasks; t++)
+            if (f->t[t].owner == r && !f->t[t].done) return 1;
+    }
+    return 0;
+}
+static const run_mode_ops sf_mode = { node_died, handle, owes_cb };
 
 int run_master_sf(run_master_ctx *m)
 {

@@ -58,6 +58,7 @@ int run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e)
             int32_t task;
             img_rect rect;
             if (wire_get_i32(&r, &task, e) || proto_get_rect(&r, &rect, e)) break;
+            run_straggle(p, comm_rank(c), done_tasks + 1);     /* test knob: slow, hang */
             if (p->exclusive) pthread_mutex_lock(&turn);
             double c0 = run_cpu_now(p);
             image im;

@@ -298,7 +298,19 @@ static int handle(void *xv, int type, wire_reader *r, int from)
     return 0;                                   /* M_GOT and strays */
 }
 
-static const run_mode_ops sl_mode = { node_died, handle };
+/* Rank r has not reported the oldest declared frame not yet written. */
+static int owes_cb(void *xv, int r)
+{
+    const sl *x = xv;
+    int w = r - RUN_FIRST_NODE;
+    if (w < 0 || w >= x->W) return 0;
+    for (int i = 0; i < x->declared && i < x->m->count; i++) {
+        if (x->written[i]) continue;
+        return !(x->rec[i] && x->rec[i][w].have);
+    }
+    return 0;
+}
+static const run_mode_ops sl_mode = { node_died, handle, owes_cb };
 
 int run_master_sl(run_master_ctx *m)
 {

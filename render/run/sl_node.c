@@ -186,6 +186,7 @@ static int frame(node *n, int f, int nth, wire_buf *b)
 {
     const run_params *p = n->p;
     const comp_strategy *cs = comp_strategy_find(p->compose);
+    run_straggle(p, comm_rank(n->c), nth);               /* test knob: slow, hang */
     double c0 = run_cpu_now(p);
     img_rect rect = share_rect(n, f);
     image in = { 0 }, out = { 0 };
