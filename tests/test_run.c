@@ -248,6 +248,90 @@ static void test_sort_first_straggler(void **state)
     for (int f = 0; f < nf; f++) image_fini(&ref[f]);
 }
 
+/* Sort-first edge runs (issue 14 item 5; doc/sort-first.md "When a node dies"): all the
+ * geometry off-screen, a 4x3 frame with P = 7, every balancer bit-identical to one node;
+ * the only render node dying fails the run ("every render node died"); a tile corrupted on
+ * every try (its piece truncated) is re-rendered 3 times, then the run fails naming frame,
+ * tile and node. */
+static const char offscreen_scene[] =
+    "image 64 48\nbackground 0.2 0.1 0.3\neye 0 0 4\ncenter 0 0 9\nnear 0.5\nfar 10\n"
+    "orbit y 0 20 2\nmesh builtin:sphere\n  scale 0.5\n";
+static const char tiny_scene[] =
+    "image 4 3\nbackground 0.1 0.1 0.1\neye 0 0 2.2\nnear 0.5\nfar 10\norbit y 0 30 2\n"
+    "mesh builtin:sphere\n  scale 0.6\n";
+
+static void test_sort_first_edges(void **state)
+{
+    (void)state;
+    const char *bal[] = { "static", "dynamic", "adaptive", "reactive" };
+    const struct { const char *text; int P; const char *what; } cases[] = {
+        { offscreen_scene, 3, "geometry off-screen" }, { tiny_scene, 7, "4x3 frame, P = 7" },
+    };
+    for (int c = 0; c < 2; c++) {
+        image ref[MAXF];
+        int nf;
+        reference(cases[c].text, NULL, ref, &nf);
+        long bg = 0, n = (long)ref[0].width * ref[0].height;
+        for (long i = 0; i < n; i++) bg += ref[0].rgba8[4 * i] == 51 && ref[0].rgba8[4 * i + 2] == 76;
+        if (c == 0) assert_int_equal(bg, n);                  /* nothing is drawn */
+        run_source src;
+        text_source(&src, cases[c].text);
+        for (int b = 0; b < 4; b++) {
+            run_params p;
+            run_params_default(&p);
+            snprintf(p.balance, sizeof p.balance, "%s", bal[b]);
+            capture cap;
+            memset(&cap, 0, sizeof cap);
+            run_result res;
+            char err[400];
+            if (run_cluster(cases[c].P, &p, &src, &cap, &res, err, sizeof err))
+                fail_msg("%s %s: run failed: %s", cases[c].what, bal[b], err);
+            assert_int_equal(res.frames, nf);
+            assert_frames_equal(&cap, ref, nf, cases[c].what);
+            cap_free(&cap);
+        }
+        for (int f = 0; f < nf; f++) image_fini(&ref[f]);
+    }
+    run_source src;
+    text_source(&src, mesh_scene);
+    /* every render node dies (P = 1, at its second tile) */
+    run_params p;
+    run_params_default(&p);
+    p.fail_rank = RUN_FIRST_NODE;
+    p.fail_after = 2;
+    capture cap;
+    memset(&cap, 0, sizeof cap);
+    run_result res;
+    char err[400];
+    int rc = run_cluster(1, &p, &src, &cap, &res, err, sizeof err);
+    print_message("every node dead: rc %d: %s\n", rc, err);
+    assert_int_equal(rc, MURAL_EPEER);
+    assert_non_null(strstr(err, "every render node died"));
+    assert_false(cap.got[1] && cap.got[2]);
+    cap_free(&cap);
+    /* a tile corrupted on every try */
+    for (int b = 0; b < 2; b++) {
+        run_params_default(&p);
+        snprintf(p.balance, sizeof p.balance, "%s", bal[b]);
+        p.fail_rank = RUN_FIRST_NODE;
+        p.fail_after = 3;
+        p.fail_mode = RUN_FAULT_TRUNC_ALL;
+        memset(&cap, 0, sizeof cap);
+        rc = run_cluster(1, &p, &src, &cap, &res, err, sizeof err);
+        print_message("corrupted 4 times (%s): rc %d: %s\n", bal[b], rc, err);
+        assert_int_equal(rc, MURAL_EPROTO);
+        assert_non_null(strstr(err, "rejected 4 times"));
+        assert_non_null(strstr(err, "node 2"));
+        assert_true(cap.events >= 3);                 /* three re-renders announced */
+        cap_free(&cap);
+    }
+    run_params_default(&p);
+    p.fail_mode = RUN_FAULT_TRUNC_ALL;
+    p.mode = RUN_SORT_LAST;
+    mural_error e = { 0 };
+    assert_int_equal(run_check_params(&p, &e), MURAL_EINVAL);
+}
+
 static void test_sort_first_bad_piece(void **state)
 {
     (void)state;
@@ -477,6 +561,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_sort_first_exact),
         cmocka_unit_test(test_sort_first_node_dies),
         cmocka_unit_test(test_sort_first_straggler),
+        cmocka_unit_test(test_sort_first_edges),
         cmocka_unit_test(test_sort_first_bad_piece),
         cmocka_unit_test(test_run_bad_input),
         cmocka_unit_test(test_sort_first_skewed_balance),

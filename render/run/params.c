@@ -54,9 +54,11 @@ int run_check_params(const run_params *p, mural_error *e)
         return err_set(e, MURAL_EINVAL, "compositors must be 0..4096");
     if (p->compositors > 0 && (p->mode != RUN_SORT_LAST || strcmp(p->compose, "tree") != 0))
         return err_set(e, MURAL_EINVAL, "compositors need sort-last with compose tree");
-    if (p->fail_mode < RUN_FAULT_STOP || p->fail_mode > RUN_FAULT_HANG ||
-        (p->fail_mode == RUN_FAULT_SLOW && (p->fail_after < 0 || p->fail_after > 10000)))
-        return err_set(e, MURAL_EINVAL, "fault mode must be 0..3 (slow: 0..10000 ms)");
+    if (p->fail_mode < RUN_FAULT_STOP || p->fail_mode > RUN_FAULT_TRUNC_ALL ||
+        (p->fail_mode == RUN_FAULT_SLOW && (p->fail_after < 0 || p->fail_after > 10000)) ||
+        (p->fail_mode == RUN_FAULT_TRUNC_ALL && p->mode != RUN_SORT_FIRST))
+        return err_set(e, MURAL_EINVAL, "fault mode must be 0..4 (slow: 0..10000 ms; 4: "
+                       "sort-first)");
     return 0;
 }
 
@@ -96,7 +98,9 @@ void run_frame_range(const run_params *p, const scene *s, int *first, int *count
 
 int run_fail_here(const run_params *p, int rank, int nth)
 {
-    return p->fail_mode <= RUN_FAULT_TRUNC && nth == p->fail_after && rank == p->fail_rank;
+    if (rank != p->fail_rank || p->fail_after <= 0) return 0;
+    if (p->fail_mode == RUN_FAULT_TRUNC_ALL) return nth >= p->fail_after;
+    return p->fail_mode <= RUN_FAULT_TRUNC && nth == p->fail_after;
 }
 
 void run_straggle(const run_params *p, int rank, int nth)

@@ -36,7 +36,8 @@
 #define RUN_NAME_MAX   32
 
 enum { RUN_SORT_FIRST = 1, RUN_SORT_LAST = 2 };
-enum { RUN_FAULT_STOP = 0, RUN_FAULT_TRUNC = 1, RUN_FAULT_SLOW = 2, RUN_FAULT_HANG = 3 };
+enum { RUN_FAULT_STOP = 0, RUN_FAULT_TRUNC = 1, RUN_FAULT_SLOW = 2, RUN_FAULT_HANG = 3,
+       RUN_FAULT_TRUNC_ALL = 4 };
 
 typedef struct run_params {
     int    mode;                   /* RUN_SORT_FIRST or RUN_SORT_LAST */
@@ -64,7 +65,9 @@ typedef struct run_params {
      * reports an injected error (M_ERROR) and stops.  Mode 2 (RUN_FAULT_SLOW), a straggler:
      * the rank sleeps fail_after milliseconds before every task (tile or frame) and works
      * correctly otherwise.  Mode 3 (RUN_FAULT_HANG): at its fail_after-th task the rank
-     * goes silent while staying alive, for 3 x timeout (at most 60 s), then carries on. */
+     * goes silent while staying alive, for 3 x timeout (at most 60 s), then carries on.
+     * Mode 4 (RUN_FAULT_TRUNC_ALL, sort-first only): every piece from the fail_after-th
+     * task on is sent truncated, retries included. */
     int    fail_rank, fail_after, fail_mode;
     /* For measurements in one process (tests): render nodes take turns, one task at a time,
      * so per-task CPU times are not disturbed by nodes sharing cores.  Meaningless across

@@ -87,7 +87,8 @@ int run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e)
             if (p->exclusive) pthread_mutex_unlock(&turn);
             if (rc) { proto_send_error(c, RUN_MASTER, rc, e); break; }
             int inject = run_fail_here(p, comm_rank(c), ++done_tasks);
-            if (inject && p->fail_mode == 1) piece.len -= (piece.len - 9) / 2;   /* truncate */
+            if (inject && (p->fail_mode == RUN_FAULT_TRUNC || p->fail_mode == RUN_FAULT_TRUNC_ALL))
+                piece.len -= (piece.len - 9) / 2;                            /* truncate */
             rc = proto_send(c, RUN_COLLECTOR, &piece);
             if (rc) { err_set(e, rc, "cannot reach the collector"); break; }
             proto_begin(&b, M_TDONE);
@@ -97,7 +98,7 @@ int run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e)
             wire_put_double(&b, c2 - c_enc);
             wire_put_i64(&b, (int64_t)piece.len);
             rc = proto_send(c, RUN_MASTER, &b);
-            if (inject && p->fail_mode == 0)
+            if (inject && p->fail_mode == RUN_FAULT_STOP)
                 rc = err_set(e, MURAL_EPEER, "node %d: injected failure after %d tasks",
                              comm_rank(c), done_tasks);
         }

@@ -2,7 +2,9 @@
 # Sort-first across real daemons: three murald on 127.0.0.1-3, `mural render` with P = 1, 2,
 # 3, 4 and 7 render nodes and every balancer; every frame must be bit-identical to
 # mural-render's.  Then a render node is killed with SIGKILL mid-orbit: the run must still
-# write every frame bit-identical, say the node died, and leave no process behind.
+# write every frame bit-identical, say the node died, and leave no process behind; killing
+# the collector, or every render node, fails the run with a message, and the frames written
+# before are bit-identical.
 . "$(dirname "$0")/vm_common.inc"
 for a in 127.0.0.1 127.0.0.2 127.0.0.3; do start_daemon "$a"; done
 cat > "$WORK/s.scene" <<'SCENE'
@@ -74,5 +76,37 @@ for f in $(seq 0 9); do
     fail "after the kill: frame $f differs"
 done
 echo "kill -9 of node pid $victim mid-orbit: 10 frames bit-identical"
+no_leftovers /dev/null
+
+# kill -9 of the collector, then of every render node, mid-orbit (doc/sort-first.md "When a
+# node dies"): the run fails (exit 1) saying why, and every frame it wrote is bit-identical
+sed 's/^orbit y 0 120 10$/orbit y 0 120 60/' "$WORK/k.scene" > "$WORK/k60.scene"   # long: the kill lands mid-run
+killrun() {   # killrun WHAT RANKPATTERN COUNT MESSAGE: a 3-node run, SIGKILL the ranks matching
+  local what=$1 pat=$2 log="$WORK/log-$1" out="$WORK/o-$1" pids="" rc=0
+  M "$WORK/k60.scene" --nodes 3 --balance dynamic --verbose --timeout 60 -o "$out/%04d.png" \
+    2> "$log" &
+  local mp=$!
+  for _ in $(seq 200); do
+    pids=$(sed -n "s/.*mural-node: rank $pat pid \([0-9]*\) .*/\1/p" "$log" | tr '\n' ' ')
+    [ "$(echo $pids | wc -w)" -ge "$3" ] && [ -f "$out/0001.png" ] && break
+    sleep 0.05
+  done
+  [ "$(echo $pids | wc -w)" -ge "$3" ] || { cat "$log" >&2; fail "$what: ranks did not announce themselves"; }
+  kill -KILL $pids 2>/dev/null || fail "$what: could not kill $pids"
+  wait $mp || rc=$?
+  [ $rc = 1 ] || { cat "$log" >&2; fail "$what: mural exited $rc, want 1"; }
+  grep -q "$4" "$log" || { cat "$log" >&2; fail "$what: no '$4' in the error"; }
+  local n=0
+  for f in "$out"/*.png; do
+    local k; k=$(basename "$f" .png); k=$((10#$k))
+    "$BIN/mural-render" "$WORK/k60.scene" --frame $k -o "$WORK/kref.png" >/dev/null
+    "$BIN/mural-imgdiff" "$f" "$WORK/kref.png" >/dev/null || fail "$what: written frame $k differs"
+    n=$((n + 1))
+  done
+  [ $n -lt 60 ] || fail "$what: all 60 frames written although the run failed"
+  echo "kill -9 of the $what mid-orbit: exit 1 ('$4'), the $n frames written bit-identical"
+}
+killrun collector 1 1 "collector (rank 1) died"
+killrun "render nodes" "[2-9]" 3 "every render node died"
 no_leftovers /dev/null
 echo "sortfirst: ok"
