@@ -31,7 +31,7 @@ mkdir -p "$WORK/home"
   [ "$(stat -c %a "$run")" = 700 ] || { echo "run directory mode $(stat -c %a "$run")"; exit 1; }
   [ "$(stat -c %a "$run/secret")" = 600 ] || { echo "secret mode"; exit 1; }
   "$BIN/mural" hosts > "$WORK/hosts.out" 2>&1 || { cat "$WORK/hosts.out"; echo "mural found no cluster"; exit 1; }
-  [ "$(grep -c ' up' "$WORK/hosts.out")" = 2 ] || { cat "$WORK/hosts.out"; echo "mural hosts"; exit 1; }
+  [ "$(grep -c 'slots=[0-9]* up' "$WORK/hosts.out")" = 2 ] || { cat "$WORK/hosts.out"; echo "mural hosts"; exit 1; }
   bash "$lc" down > /dev/null || exit 1
   ls "$run"/murald-*.pid > /dev/null 2>&1 && { echo "pidfiles left"; exit 1; }
   rm -rf "$run"
