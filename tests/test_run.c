@@ -191,6 +191,147 @@ static void test_sort_first_node_dies(void **state)
 }
 
 /* A truncated piece is rejected by the collector and rendered again: frames stay exact. */
+/* Stragglers and hangs (issue 14 item 1), with the RUN_FAULT_SLOW / RUN_FAULT_HANG knob:
+ * node 3 of 4 sleeps 30 ms before every tile.  Frames stay exact under static and dynamic;
+ * dynamic, which hands tiles out on demand, finishes in clearly less wall time than static,
+ * which gives the straggler a quarter of the tiles whatever it does.  A node that goes
+ * silent (alive) at its second tile trips the timeout with a message naming it. */
+static void test_sort_first_straggler(void **state)
+{
+    (void)state;
+    image ref[MAXF];
+    int nf;
+    reference(mesh_scene, NULL, ref, &nf);
+    run_source src;
+    text_source(&src, mesh_scene);
+    const char *bal[] = { "static", "dynamic" };
+    double secs[2];
+    for (int b = 0; b < 2; b++) {
+        run_params p;
+        run_params_default(&p);
+        snprintf(p.balance, sizeof p.balance, "%s", bal[b]);
+        p.granularity = 8;
+        p.fail_rank = RUN_FIRST_NODE + 1;
+        p.fail_mode = RUN_FAULT_SLOW;
+        p.fail_after = 30;
+        capture cap;
+        memset(&cap, 0, sizeof cap);
+        run_result res;
+        char err[400];
+        int rc = run_cluster(4, &p, &src, &cap, &res, err, sizeof err);
+        if (rc) fail_msg("straggler %s: run failed: %s", bal[b], err);
+        assert_int_equal(res.nodes_lost, 0);
+        assert_frames_equal(&cap, ref, nf, bal[b]);
+        secs[b] = res.seconds;
+        cap_free(&cap);
+    }
+    print_message("straggler (30 ms a tile): static %.3f s, dynamic %.3f s\n", secs[0], secs[1]);
+    assert_true(secs[1] < 0.6 * secs[0]);
+    /* a hang: alive but silent from its second tile on */
+    run_params p;
+    run_params_default(&p);
+    p.fail_rank = RUN_FIRST_NODE + 1;
+    p.fail_mode = RUN_FAULT_HANG;
+    p.fail_after = 2;
+    p.timeout = 0.5;
+    capture cap;
+    memset(&cap, 0, sizeof cap);
+    run_result res;
+    char err[400];
+    double t0 = clock_now();
+    int rc = run_cluster(4, &p, &src, &cap, &res, err, sizeof err);
+    print_message("hang: rc %d after %.2f s: %s\n", rc, clock_now() - t0, err);
+    assert_int_equal(rc, MURAL_ETIMEDOUT);
+    assert_non_null(strstr(err, "no progress"));
+    assert_non_null(strstr(err, "waiting for node 3"));
+    cap_free(&cap);
+    for (int f = 0; f < nf; f++) image_fini(&ref[f]);
+}
+
+/* Sort-first edge runs (issue 14 item 5; doc/sort-first.md "When a node dies"): all the
+ * geometry off-screen, a 4x3 frame with P = 7, every balancer bit-identical to one node;
+ * the only render node dying fails the run ("every render node died"); a tile corrupted on
+ * every try (its piece truncated) is re-rendered 3 times, then the run fails naming frame,
+ * tile and node. */
+static const char offscreen_scene[] =
+    "image 64 48\nbackground 0.2 0.1 0.3\neye 0 0 4\ncenter 0 0 9\nnear 0.5\nfar 10\n"
+    "orbit y 0 20 2\nmesh builtin:sphere\n  scale 0.5\n";
+static const char tiny_scene[] =
+    "image 4 3\nbackground 0.1 0.1 0.1\neye 0 0 2.2\nnear 0.5\nfar 10\norbit y 0 30 2\n"
+    "mesh builtin:sphere\n  scale 0.6\n";
+
+static void test_sort_first_edges(void **state)
+{
+    (void)state;
+    const char *bal[] = { "static", "dynamic", "adaptive", "reactive" };
+    const struct { const char *text; int P; const char *what; } cases[] = {
+        { offscreen_scene, 3, "geometry off-screen" }, { tiny_scene, 7, "4x3 frame, P = 7" },
+    };
+    for (int c = 0; c < 2; c++) {
+        image ref[MAXF];
+        int nf;
+        reference(cases[c].text, NULL, ref, &nf);
+        long bg = 0, n = (long)ref[0].width * ref[0].height;
+        for (long i = 0; i < n; i++) bg += ref[0].rgba8[4 * i] == 51 && ref[0].rgba8[4 * i + 2] == 76;
+        if (c == 0) assert_int_equal(bg, n);                  /* nothing is drawn */
+        run_source src;
+        text_source(&src, cases[c].text);
+        for (int b = 0; b < 4; b++) {
+            run_params p;
+            run_params_default(&p);
+            snprintf(p.balance, sizeof p.balance, "%s", bal[b]);
+            capture cap;
+            memset(&cap, 0, sizeof cap);
+            run_result res;
+            char err[400];
+            if (run_cluster(cases[c].P, &p, &src, &cap, &res, err, sizeof err))
+                fail_msg("%s %s: run failed: %s", cases[c].what, bal[b], err);
+            assert_int_equal(res.frames, nf);
+            assert_frames_equal(&cap, ref, nf, cases[c].what);
+            cap_free(&cap);
+        }
+        for (int f = 0; f < nf; f++) image_fini(&ref[f]);
+    }
+    run_source src;
+    text_source(&src, mesh_scene);
+    /* every render node dies (P = 1, at its second tile) */
+    run_params p;
+    run_params_default(&p);
+    p.fail_rank = RUN_FIRST_NODE;
+    p.fail_after = 2;
+    capture cap;
+    memset(&cap, 0, sizeof cap);
+    run_result res;
+    char err[400];
+    int rc = run_cluster(1, &p, &src, &cap, &res, err, sizeof err);
+    print_message("every node dead: rc %d: %s\n", rc, err);
+    assert_int_equal(rc, MURAL_EPEER);
+    assert_non_null(strstr(err, "every render node died"));
+    assert_false(cap.got[1] && cap.got[2]);
+    cap_free(&cap);
+    /* a tile corrupted on every try */
+    for (int b = 0; b < 2; b++) {
+        run_params_default(&p);
+        snprintf(p.balance, sizeof p.balance, "%s", bal[b]);
+        p.fail_rank = RUN_FIRST_NODE;
+        p.fail_after = 3;
+        p.fail_mode = RUN_FAULT_TRUNC_ALL;
+        memset(&cap, 0, sizeof cap);
+        rc = run_cluster(1, &p, &src, &cap, &res, err, sizeof err);
+        print_message("corrupted 4 times (%s): rc %d: %s\n", bal[b], rc, err);
+        assert_int_equal(rc, MURAL_EPROTO);
+        assert_non_null(strstr(err, "rejected 4 times"));
+        assert_non_null(strstr(err, "node 2"));
+        assert_true(cap.events >= 3);                 /* three re-renders announced */
+        cap_free(&cap);
+    }
+    run_params_default(&p);
+    p.fail_mode = RUN_FAULT_TRUNC_ALL;
+    p.mode = RUN_SORT_LAST;
+    mural_error e = { 0 };
+    assert_int_equal(run_check_params(&p, &e), MURAL_EINVAL);
+}
+
 static void test_sort_first_bad_piece(void **state)
 {
     (void)state;
@@ -326,12 +467,16 @@ static double replay_lb(const char *text, const char *balance)
  * threads) and fills lb[] with each one's balance: dynamic's is its best LB of three runs
  * replayed on dedicated nodes (render/run/sf_master.c says why; noise on a shared machine
  * only ever lowers a measured balance); static's and adaptive's are their plans replayed
- * on one thread (replay_lb).  The runs' own measured LB is printed, not judged. */
+ * on one thread (replay_lb).  The runs' own measured LB swings with the machine's load, so
+ * it is judged only where no load can blur the answer: every figure is in (0, 1], min <=
+ * mean, and dynamic's best and adaptive's in-run means beat static's (static leaves nodes
+ * idle on these scenes: in-run 0.07-0.11 at load 12, dynamic 0.49-0.76, adaptive 0.80-0.89). */
 static void balance_case(const char *text, const char *name, double lb[3])
 {
     run_source src;
     text_source(&src, text);
     const char *bal[] = { "static", "dynamic", "adaptive" };
+    double in_run[3] = { 0, 0, 0 };
     for (int b = 0; b < 3; b++) {
         lb[b] = 0;
         for (int rep = 0; rep < (b == 1 ? 3 : 1); rep++) {
@@ -346,6 +491,12 @@ static void balance_case(const char *text, const char *name, double lb[3])
             int rc = run_cluster(4, &p, &src, &cap, &res, err, sizeof err);
             if (rc) fail_msg("%s %s: run failed: %s", name, bal[b], err);
             if (b == 1 && res.lb_dedicated > lb[b]) lb[b] = res.lb_dedicated;
+            if (!(res.lb_mean > 0 && res.lb_mean <= 1 && res.lb_min > 0 &&
+                  res.lb_min <= res.lb_mean + 1e-12 && res.lb_dedicated > 0 &&
+                  res.lb_dedicated <= 1))
+                fail_msg("%s %s: LB figures out of range: mean %g min %g dedicated %g", name,
+                         bal[b], res.lb_mean, res.lb_min, res.lb_dedicated);
+            if (res.lb_mean > in_run[b]) in_run[b] = res.lb_mean;
             print_message("%s scene, 4 nodes, %s: run LB mean %.3f min %.3f, on dedicated nodes %.3f\n",
                           name, bal[b], res.lb_mean, res.lb_min, res.lb_dedicated);
             cap_free(&cap);
@@ -356,6 +507,9 @@ static void balance_case(const char *text, const char *name, double lb[3])
                           bal[b], lb[b]);
         }
     }
+    if (!(in_run[1] > in_run[0] && in_run[2] > in_run[0]))
+        fail_msg("%s: in-run LB, dynamic's best %.3f or adaptive's %.3f does not beat "
+                 "static's %.3f", name, in_run[1], in_run[2], in_run[0]);
 }
 
 /* The adaptive balancer's cost model (render/run/estimate.c) is calibrated on optimised
@@ -406,6 +560,8 @@ int main(int argc, char **argv)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sort_first_exact),
         cmocka_unit_test(test_sort_first_node_dies),
+        cmocka_unit_test(test_sort_first_straggler),
+        cmocka_unit_test(test_sort_first_edges),
         cmocka_unit_test(test_sort_first_bad_piece),
         cmocka_unit_test(test_run_bad_input),
         cmocka_unit_test(test_sort_first_skewed_balance),

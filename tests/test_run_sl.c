@@ -3,11 +3,14 @@
  * render/scene/job.h (the same path mural-render takes).  Meshes must be bit-identical for every
  * compositing strategy and P; volumes within 1/255 per channel, also with the eye inside the
  * volume and exactly on a cut plane; volume nodes hold their need and ghost layer only, mesh
- * nodes their share; the wire precision knob stays within its documented error; a node that
- * dies stops the run with an error naming it and no later frame is written.  The pipelined
+ * nodes their share, nodes without content nothing (content in one brick, an all-clear
+ * transfer function); depth ties give the single-node frame too; the wire precision knob
+ * stays within its documented error; a node that dies stops the run with an error naming
+ * it and no later frame is written.  The pipelined
  * tree with compositors: tests/test_run_sl_pipe.c. */
 #include "tests/sl_harness.h"
 #include "render/run/proto.h"
+#include "core/nrrd.h"
 
 static const char *strategies[] = { "direct", "bswap", "tree" };
 
@@ -277,6 +280,290 @@ static void test_sl_mesh_bad_file(void **state)
     cap_free(&cap);
 }
 
+/* Empty sort-last nodes (issue 14 item 3): all the content in one brick with P = 8, and an
+ * all-transparent transfer function.  Frames equal the single-node render (within the
+ * volume composite's 1/255), nodes whose leaf has no non-empty brick hold 0 bytes of data,
+ * and the one leaf with the brick holds exactly its need plus the ghost layer. */
+static void run_empty_case(const char *text, int P, int want_holders, long long want_bytes,
+                           const char *what)
+{
+    image ref[MAXF];
+    int nf = reference(text, ref);
+    run_source src;
+    text_source(&src, text);
+    for (int k = 0; k < 3; k++) {
+        run_params p;
+        sl_params(&p, strategies[k]);
+        capture cap;
+        memset(&cap, 0, sizeof cap);
+        run_result res;
+        char err[400];
+        if (run_cluster(P, &p, &src, &cap, &res, err, sizeof err, NULL))
+            fail_msg("%s %s P=%d: run failed: %s", what, strategies[k], P, err);
+        assert_int_equal(res.frames, nf);
+        assert_int_equal(cap.nstats, nf);
+        int holders = 0;
+        for (int l = 0; l < P; l++) {
+            long long got = cap.data_bytes[RUN_FIRST_NODE + l];
+            assert_true(got >= 0);
+            holders += got > 0;
+            if (got > 0 && got != want_bytes)
+                fail_msg("%s %s P=%d: node %d holds %lld bytes, want %lld", what, strategies[k],
+                         P, RUN_FIRST_NODE + l, got, want_bytes);
+        }
+        if (holders != want_holders)
+            fail_msg("%s %s P=%d: %d nodes hold data, want %d", what, strategies[k], P, holders,
+                     want_holders);
+        for (int f = 0; f < nf; f++) {
+            assert_true(cap.got[f]);
+            int d = max_diff(&cap.frames[f], &ref[f]);
+            if (d > 1)
+                fail_msg("%s %s P=%d frame %d: max difference %d/255", what, strategies[k], P,
+                         f, d);
+        }
+        cap_free(&cap);
+    }
+    for (int f = 0; f < nf; f++) image_fini(&ref[f]);
+}
+
+static void test_sl_empty_nodes(void **state)
+{
+    (void)state;
+    /* 32^3 uint8 zeros with a 2^3 block of 200 at samples 11..12: with bricks of 8 and their
+     * one-sample apron, only brick (1, 1, 1) sees it */
+    char dir[] = "/tmp/mural-slempty-XXXXXX", path[64], text[1024];
+    assert_non_null(mkdtemp(dir));
+    snprintf(path, sizeof path, "%s/one.nrrd", dir);
+    volume v;
+    int d[3] = { 32, 32, 32 }, z[3] = { 0, 0, 0 };
+    assert_int_equal(volume_init(&v, d, z, d, VOL_U8), 0);
+    for (int k = 11; k <= 12; k++)
+        for (int j = 11; j <= 12; j++)
+            for (int i = 11; i <= 12; i++) volume_set(&v, i, j, k, 200);
+    mural_error e = { 0, "" };
+    assert_int_equal(nrrd_write(path, &v, 0, &e), 0);
+    part_bricks b;
+    assert_int_equal(part_bricks_init(&b, v.dim, 8), 0);
+    assert_int_equal(part_bricks_add_volume(&b, &v), 0);
+    const char *fmt = "image 48 40\nbackground 0.1 0.1 0.2\neye 17 15 22\ncenter 11.5 11.5 11.5\n"
+                      "fov 30\nnear 1\nfar 200\norbit y 0 40 2\nvolume %s\n"
+                      "  tf 0 0 0 0 0\n  tf 100 0 0 0 0\n  tf 200 1 0.6 0.2 0.8\n"
+                      "  tf 255 1 1 1 1\n  tf_unit 1\n";
+    snprintf(text, sizeof text, fmt, path);
+    scene s;
+    assert_int_equal(scene_parse(text, strlen(text), "t", &s, &e), 0);
+    long nonempty = 0;
+    for (int k = 0; k < b.n[2]; k++)
+        for (int j = 0; j < b.n[1]; j++)
+            for (int i = 0; i < b.n[0]; i++)
+                nonempty += part_brick_nonempty(&b, &s.vol[0].tf, i, j, k);
+    assert_int_equal(nonempty, 1);
+    part_bricks_fini(&b);
+    image ref[MAXF];
+    int nf = reference(text, ref);
+    long lit = 0;
+    for (int i = 0; i < 48 * 40; i++) lit += ref[0].rgba8[4 * i] > 100;   /* the block shows */
+    assert_true(lit > 4);
+    for (int f = 0; f < nf; f++) image_fini(&ref[f]);
+    /* the holder's need is the brick's samples [8, 16) per axis, plus the ghost layer:
+     * [7, 17), 1000 bytes */
+    run_empty_case(text, 8, 1, 1000, "one brick");
+    /* the same volume under a transfer function that is transparent everywhere: nothing to
+     * hold anywhere, the frames are the background */
+    const char *clear = "image 48 40\nbackground 0.1 0.1 0.2\neye 17 15 22\ncenter 11.5 11.5 11.5\n"
+                        "fov 30\nnear 1\nfar 200\norbit y 0 40 2\nvolume %s\n"
+                        "  tf 0 1 1 1 0\n  tf 255 1 1 1 0\n  tf_unit 1\n";
+    snprintf(text, sizeof text, clear, path);
+    run_empty_case(text, 8, 0, 0, "all transparent");
+    run_empty_case(text, 3, 0, 0, "all transparent");
+    volume_fini(&v);
+    unlink(path);
+    rmdir(dir);
+}
+
+/* A sort-last straggler (RUN_FAULT_SLOW: node 3 sleeps 40 ms before every frame) leaves the
+ * frames exact; a node that goes silent at its second frame (RUN_FAULT_HANG, alive) trips
+ * the timeout with a message naming it, meshes and volumes (issue 14 item 1). */
+static void test_sl_straggler(void **state)
+{
+    (void)state;
+    image ref[MAXF];
+    int nf = reference(mesh_scene, ref);
+    run_source src;
+    text_source(&src, mesh_scene);
+    run_params p;
+    sl_params(&p, "bswap");
+    p.fail_rank = RUN_FIRST_NODE + 1;
+    p.fail_mode = RUN_FAULT_SLOW;
+    p.fail_after = 40;
+    capture cap;
+    memset(&cap, 0, sizeof cap);
+    run_result res;
+    char err[400];
+    if (run_cluster(4, &p, &src, &cap, &res, err, sizeof err, NULL))
+        fail_msg("straggler: run failed: %s", err);
+    for (int f = 0; f < nf; f++) {
+        assert_true(cap.got[f]);
+        assert_memory_equal(cap.frames[f].rgba8, ref[f].rgba8, (size_t)80 * 60 * 4);
+    }
+    assert_true(res.seconds >= 0.04 * nf);          /* the knob did slow the run */
+    cap_free(&cap);
+    for (int f = 0; f < nf; f++) image_fini(&ref[f]);
+    char vtext[1024];
+    vol_text(&vcases[0], vtext, sizeof vtext);
+    const char *texts[] = { mesh_scene, vtext };
+    for (int t = 0; t < 2; t++) {
+        run_source s2;
+        text_source(&s2, texts[t]);
+        sl_params(&p, t ? "direct" : "tree");
+        p.fail_rank = RUN_FIRST_NODE + 1;
+        p.fail_mode = RUN_FAULT_HANG;
+        p.fail_after = 2;
+        p.timeout = 0.5;
+        memset(&cap, 0, sizeof cap);
+        int rc = run_cluster(3, &p, &s2, &cap, &res, err, sizeof err, NULL);
+        print_message("sort-last hang (%s): rc %d: %s\n", t ? "volume" : "mesh", rc, err);
+        assert_int_equal(rc, MURAL_ETIMEDOUT);
+        /* the hung node is named (its compositing partners, blocked on it, may be too) */
+        const char *w = strstr(err, "waiting for ");
+        assert_non_null(w);
+        assert_non_null(strstr(w, "node 3"));
+        assert_true(cap.got[0]);                    /* frame 0 was written */
+        assert_false(cap.got[1]);
+        cap_free(&cap);
+    }
+}
+
+/* Depth ties end to end (issue 14 item 4): coplanar overlapping triangles of different
+ * colours inside one mesh (two layers in the plane z = 0, the second triangulated the other
+ * way and shifted half a cell), three copies of one cube with other colours (the third
+ * rotated so its faces are coplanar but triangulated differently).  One node's frame must
+ * not depend on drawing order (the meshes listed in reverse), threads or tiles, and sort-last
+ * with P = 2..8 must equal it bit for bit, whichever node holds which of the tied triangles
+ * (the tie rule of core/image.h: smaller colour wins).  The old rule (lower rank wins across
+ * nodes, first drawn wins inside one) fails this test. */
+static void write_tie_ply(const char *path)
+{
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    const int N = 6;                      /* cells per side, over [-1.3, -0.1] x [-0.6, 0.6] */
+    const double x0 = -1.3, y0 = -0.6, c = 1.2 / N;
+    int nv = 2 * (N + 1) * (N + 1), nf = 2 * 2 * N * N;
+    fprintf(f, "ply\nformat ascii 1.0\nelement vertex %d\nproperty float x\nproperty float y\n"
+            "property float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n"
+            "element face %d\nproperty list uchar int vertex_indices\nend_header\n", nv, nf);
+    for (int layer = 0; layer < 2; layer++)
+        for (int j = 0; j <= N; j++)
+            for (int i = 0; i <= N; i++) {
+                double sh = layer ? c / 2 : 0;
+                fprintf(f, "%.9g %.9g 0 %d %d %d\n", x0 + sh + i * c, y0 + sh + j * c,
+                        layer ? 40 + 30 * (i % 3) : 200, layer ? 180 : 60 + 25 * (j % 4),
+                        layer ? 90 : 120 + 20 * ((i + j) % 3));
+            }
+    for (int layer = 0; layer < 2; layer++)
+        for (int j = 0; j < N; j++)
+            for (int i = 0; i < N; i++) {
+                int b = layer * (N + 1) * (N + 1), v00 = b + j * (N + 1) + i, v10 = v00 + 1,
+                    v01 = v00 + N + 1, v11 = v01 + 1;
+                if (layer == 0)
+                    fprintf(f, "3 %d %d %d\n3 %d %d %d\n", v00, v10, v11, v00, v11, v01);
+                else
+                    fprintf(f, "3 %d %d %d\n3 %d %d %d\n", v00, v10, v01, v10, v11, v01);
+            }
+    assert_int_equal(fclose(f), 0);
+}
+
+static const char tie_fmt[] =
+    "image 72 54\nbackground 0.1 0.1 0.1\neye 0.2 0.3 3\nnear 0.5\nfar 10\norbit y -10 30 2\n"
+    "%s%s";
+static const char tie_cubes[] =
+    "mesh builtin:cube\n  scale 0.4\n  translate 0.6 0 0\n  color 0.9 0.2 0.2\n"
+    "mesh builtin:cube\n  scale 0.4\n  translate 0.6 0 0\n  color 0.2 0.9 0.2\n"
+    "mesh builtin:cube\n  scale 0.4\n  rotate 90 0 1 0\n  translate 0.6 0 0\n"
+    "  color 0.2 0.2 0.9\n  shading flat\n";
+static const char tie_cubes_rev[] =
+    "mesh builtin:cube\n  scale 0.4\n  rotate 90 0 1 0\n  translate 0.6 0 0\n"
+    "  color 0.2 0.2 0.9\n  shading flat\n"
+    "mesh builtin:cube\n  scale 0.4\n  translate 0.6 0 0\n  color 0.2 0.9 0.2\n"
+    "mesh builtin:cube\n  scale 0.4\n  translate 0.6 0 0\n  color 0.9 0.2 0.2\n";
+
+static void test_sl_depth_ties(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/mural-slties-XXXXXX", ply[64], mline[96], text[1200], rev[1200];
+    assert_non_null(mkdtemp(dir));
+    snprintf(ply, sizeof ply, "%s/ties.ply", dir);
+    write_tie_ply(ply);
+    snprintf(mline, sizeof mline, "mesh %s\n", ply);
+    snprintf(text, sizeof text, tie_fmt, mline, tie_cubes);
+    snprintf(rev, sizeof rev, tie_fmt, tie_cubes_rev, mline);
+    image ref[MAXF], ref2[MAXF];
+    int nf = reference(text, ref);
+    assert_int_equal(reference(rev, ref2), nf);
+    /* one node: drawing order, threads and tiles do not matter */
+    scene s;
+    mural_error e = { 0, "" };
+    assert_int_equal(scene_parse(text, strlen(text), "ties", &s, &e), 0);
+    job_opts o;
+    memset(&o, 0, sizeof o);
+    o.threads = 2;
+    job *j;
+    assert_int_equal(job_open(&s, &o, &j, &e), 0);
+    long lit = 0;
+    for (int f = 0; f < nf; f++) {
+        if (memcmp(ref[f].rgba8, ref2[f].rgba8, (size_t)72 * 54 * 4) != 0)
+            fail_msg("frame %d: reversed mesh order changes %d", f, max_diff(&ref[f], &ref2[f]));
+        img_rect tiles[4] = { { 0, 0, 40, 30 }, { 40, 0, 32, 30 }, { 0, 30, 40, 24 },
+                              { 40, 30, 32, 24 } };
+        image full;
+        img_rect all = { 0, 0, 72, 54 };
+        assert_int_equal(job_render(j, f, all, &full, &e), 0);
+        for (int t = 0; t < 4; t++) {
+            image ti;
+            assert_int_equal(job_render(j, f, tiles[t], &ti, &e), 0);
+            for (int y = 0; y < ti.height; y++)
+                assert_memory_equal(ti.rgba8 + 4 * (size_t)y * ti.width,
+                                    full.rgba8 + 4 * ((size_t)(y + ti.y) * 72 + ti.x),
+                                    4 * (size_t)ti.width);
+            image_fini(&ti);
+        }
+        image fin;
+        assert_int_equal(job_finish(&s, &full, 0, &fin, &e), 0);
+        assert_memory_equal(fin.rgba8, ref[f].rgba8, (size_t)72 * 54 * 4);   /* 2 threads */
+        for (int i = 0; i < 72 * 54; i++) lit += full.depth[i] < 1.0f;
+        image_fini(&fin);
+        image_fini(&full);
+    }
+    job_close(j);
+    assert_true(lit > nf * 72 * 54 / 5);
+    /* sort-last, P = 2..8, strategies in turn */
+    run_source src;
+    text_source(&src, text);
+    for (int P = 2; P <= 8; P++) {
+        run_params p;
+        sl_params(&p, strategies[P % 3]);
+        capture cap;
+        memset(&cap, 0, sizeof cap);
+        run_result res;
+        char err[400];
+        if (run_cluster(P, &p, &src, &cap, &res, err, sizeof err, NULL))
+            fail_msg("ties %s P=%d: run failed: %s", strategies[P % 3], P, err);
+        for (int f = 0; f < nf; f++) {
+            assert_true(cap.got[f]);
+            if (memcmp(cap.frames[f].rgba8, ref[f].rgba8, (size_t)72 * 54 * 4) != 0)
+                fail_msg("ties %s P=%d frame %d differs from one node (max %d)",
+                         strategies[P % 3], P, f, max_diff(&cap.frames[f], &ref[f]));
+        }
+        cap_free(&cap);
+    }
+    for (int f = 0; f < nf; f++) {
+        image_fini(&ref[f]);
+        image_fini(&ref2[f]);
+    }
+    unlink(ply);
+    rmdir(dir);
+}
+
 /* A node stops dead in its second frame: the run fails with MURAL_EPEER naming it and the
  * frame, frame 0 is written and no later one; every worker stops (the threads are joined). */
 static void test_sl_node_dies(void **state)
@@ -405,6 +692,9 @@ int main(int argc, char **argv)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sl_mesh_exact),
+        cmocka_unit_test(test_sl_depth_ties),
+        cmocka_unit_test(test_sl_empty_nodes),
+        cmocka_unit_test(test_sl_straggler),
         cmocka_unit_test(test_sl_volume_close),
         cmocka_unit_test(test_sl_volume_data_bytes),
         cmocka_unit_test(test_sl_mesh_share),

@@ -61,6 +61,7 @@ int run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e)
             int32_t task;
             img_rect rect;
             if (wire_get_i32(&r, &task, e) || proto_get_rect(&r, &rect, e)) break;
+            run_straggle(p, comm_rank(c), done_tasks + 1);     /* test knob: slow, hang */
             if (p->exclusive) pthread_mutex_lock(&turn);
             double t_start = clock_now();
             double c0 = run_cpu_now(p);
@@ -90,7 +91,8 @@ int run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e)
             if (p->exclusive) pthread_mutex_unlock(&turn);
             if (rc) { proto_send_error(c, RUN_MASTER, rc, e); break; }
             int inject = run_fail_here(p, comm_rank(c), ++done_tasks);
-            if (inject && p->fail_mode == 1) piece.len -= (piece.len - 9) / 2;   /* truncate */
+            if (inject && (p->fail_mode == RUN_FAULT_TRUNC || p->fail_mode == RUN_FAULT_TRUNC_ALL))
+                piece.len -= (piece.len - 9) / 2;                            /* truncate */
             rc = proto_send(c, RUN_COLLECTOR, &piece);
             if (rc) { err_set(e, rc, "cannot reach the collector"); break; }
             proto_begin(&b, M_TDONE);
@@ -105,7 +107,7 @@ int run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e)
             t[5] = clock_now();
             proto_put_times(&b, t, 6);
             rc = proto_send(c, RUN_MASTER, &b);
-            if (inject && p->fail_mode == 0)
+            if (inject && p->fail_mode == RUN_FAULT_STOP)
                 rc = err_set(e, MURAL_EPEER, "node %d: injected failure after %d tasks",
                              comm_rank(c), done_tasks);
         }
