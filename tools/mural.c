@@ -52,8 +52,10 @@ static void usage(FILE *f)
         "                          composite themselves)\n"
         "  --precision float|half|u8     sort-last wire precision of volume pixels\n"
         "  --renderer raster|osmesa|volume   (default: volume for volume scenes, else raster)\n"
-        "  --nodes N               render nodes (default: the hostfile's slots); the\n"
-        "                          collector and any --compositors are tasks on top\n"
+        "  --nodes N               render nodes (default: the slots of the hosts that are\n"
+        "                          up); the collector and any --compositors are tasks on top\n"
+        "  --min-nodes N           run only if the hosts that are up offer N slots (default:\n"
+        "                          one live host is enough; hosts that are down are named)\n"
         "  --threads N             render threads per node (default 1)\n"
         "  --orbit AXIS:START:END:FRAMES   camera path instead of the scene's (e.g. y:0:360:36)\n"
         "  --frames FIRST:COUNT    render only these frames of the path\n"
@@ -341,7 +343,8 @@ static int cmd_halt(int argc, char **argv)
 typedef struct render_opts {
     run_params  p;
     const char *hostfile, *secret, *scene, *out, *stats, *trace;
-    long        nodes;              /* 0: the hostfile's slots */
+    long        nodes;              /* 0: the slots of the hosts that are up */
+    long        min_nodes;          /* 0: any one host up is enough */
     int         quiet, verbose, discard, png_level;
     double      t_launch;           /* clock_now() at start, for the start-up time */
     char        hb[1024], sb[1024];
@@ -379,6 +382,7 @@ static int render_option(render_opts *o, const char *a, const char *val)
         if (*end || !(p->granularity > 0)) bad = 1;
     }
     else if (!strcmp(a, "--nodes")) bad = opt_int(val, 1, 4096, &o->nodes);
+    else if (!strcmp(a, "--min-nodes")) bad = opt_int(val, 1, 4096, &o->min_nodes);
     else if (!strcmp(a, "--compositors")) { bad = opt_int(val, 1, 4096, &v); p->compositors = (int)v; }
     else if (!strcmp(a, "--threads")) { bad = opt_int(val, 0, 256, &v); p->threads = (int)v; }
     else if (!strcmp(a, "--frames-in-flight")) { bad = opt_int(val, 1, 64, &v); p->in_flight = (int)v; }
@@ -515,6 +519,21 @@ out:
     return status;
 }
 
+/* The slots of the hosts that are up; names each host that is down (unless quiet). */
+static long live_slots(vm *ses, int quiet)
+{
+    const vm_host *h;
+    int nh = 0;
+    long slots = 0;
+    vm_config(ses, &h, &nh);
+    for (int i = 0; i < nh; i++) {
+        if (h[i].alive) slots += h[i].slots;
+        else if (!quiet) fprintf(stderr, "mural: %s:%d is down (%s); running without it\n",
+                                 h[i].name, h[i].port, h[i].why);
+    }
+    return slots;
+}
+
 /* mural render: arguments, the scene, the session, the tasks, the run. */
 static int cmd_render(int argc, char **argv)
 {
@@ -529,19 +548,21 @@ static int cmd_render(int argc, char **argv)
         return 2;
     }
     vm *ses;
-    if (vm_launch(o.hostfile, o.secret, 10.0, &ses, &e) != 0) {
+    if (vm_launch_some(o.hostfile, o.secret, 10.0, 1, &ses, &e) != 0) {
         fprintf(stderr, "mural: cannot open a session on the hosts of %s: %s\n", o.hostfile, e.msg);
         mem_free(text);
         return 3;
     }
     vm_set_output(ses, show_output, NULL);
-    if (o.nodes == 0) {
-        const vm_host *h;
-        int nh;
-        vm_config(ses, &h, &nh);
-        for (int i = 0; i < nh; i++) o.nodes += h[i].slots;
-        if (o.nodes < 1) o.nodes = 1;
+    long up_slots = live_slots(ses, o.quiet);
+    if (o.min_nodes > up_slots) {
+        fprintf(stderr, "mural: the hosts that are up offer %ld slots, --min-nodes asks for %ld\n",
+                up_slots, o.min_nodes);
+        vm_exit(ses);
+        mem_free(text);
+        return 3;
     }
+    if (o.nodes == 0) o.nodes = up_slots > 0 ? up_slots : 1;
     int n = (int)o.nodes + o.p.compositors + 2;    /* master, collector, nodes, compositors */
     int *tids = NULL;
     comm *c = NULL;

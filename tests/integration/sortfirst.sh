@@ -44,6 +44,24 @@ for p in 1 2 3 4 7; do
   echo "P=$p: all balancers bit-identical"
 done
 
+# one host of the hostfile down at the start: the run goes on the hosts that are up and names
+# the missing one; --min-nodes more than the live slots refuses with exit 3
+dead=$((PORT_BASE + 60))
+cp "$WORK/hosts" "$WORK/hosts-down"; echo "127.0.0.4:$dead slots=3" >> "$WORK/hosts-down"
+timeout 120 "$BIN/mural" render "$WORK/s.scene" --hostfile "$WORK/hosts-down" --secret "$WORK/secret" \
+  --balance dynamic -o "$WORK/down/%04d.png" 2> "$WORK/log" || { cat "$WORK/log" >&2; fail "run with a host down failed"; }
+grep -q "127.0.0.4:$dead is down" "$WORK/log" || { cat "$WORK/log" >&2; fail "the down host was not named"; }
+grep -q "on 9 nodes" "$WORK/log" || { cat "$WORK/log" >&2; fail "expected the 9 live slots as nodes"; }
+for f in 0 1 2; do
+  "$BIN/mural-imgdiff" "$WORK/down/000$f.png" "$WORK/ref$f.png" >/dev/null || fail "host down: frame $f differs"
+done
+rc=0
+timeout 60 "$BIN/mural" render "$WORK/s.scene" --hostfile "$WORK/hosts-down" --secret "$WORK/secret" \
+  --min-nodes 10 --quiet -o "$WORK/down2/%04d.png" 2> "$WORK/log" || rc=$?
+[ "$rc" = 3 ] || { cat "$WORK/log" >&2; fail "--min-nodes 10 with 9 live slots: exit $rc, expected 3"; }
+grep -q "offer 9 slots, --min-nodes asks for 10" "$WORK/log" || { cat "$WORK/log" >&2; fail "--min-nodes message"; }
+echo "one host down at start: ran on the live hosts, bit-identical; --min-nodes refused"
+
 # kill -9 of a render node mid-orbit
 cat > "$WORK/k.scene" <<'SCENE'
 image 200 150
