@@ -45,6 +45,7 @@ typedef struct ps {
     int          near_line, far_line, cam_line;
     int          ntok;
     char        *tok[MAX_TOK];
+    int          vol_index;           /* scene_volume_set: the volume a line applies to */
 } ps;
 
 static int fail(ps *p, int code, const char *expected, const char *got)
@@ -190,6 +191,7 @@ static int kw_volume(ps *p)
     if ((r = path_arg(p, v->path))) return r;
     v->step = 0.0f;
     v->shade = 0;
+    v->skip = 1;
     p->s->nvolumes++;
     p->cur = CUR_VOLUME;
     p->vol_line = p->line;
@@ -248,7 +250,7 @@ static int mesh_prop(ps *p, const char *kw)
 static int volume_prop(ps *p, const char *kw)
 {
     if (p->cur != CUR_VOLUME) return fail(p, MURAL_EFORMAT, "a 'volume PATH' line before", kw);
-    scene_volume *v = &p->s->vol[p->s->nvolumes - 1];
+    scene_volume *v = &p->s->vol[p->vol_index > 0 ? p->vol_index - 1 : p->s->nvolumes - 1];
     int r;
     if (!strcmp(kw, "tf")) {
         if (p->npts >= MAX_TF_POINTS)
@@ -262,9 +264,34 @@ static int volume_prop(ps *p, const char *kw)
             return fail(p, MURAL_EINVAL, "'tf' values in increasing order", p->tok[1]);
         p->npts++;
     } else if (!strcmp(kw, "step")) {
-        if ((r = nargs(p, 1, "a step")) ||
-            (r = num_in(p, 1, 0, 1e30f, 0, "a step >= 0 (0: automatic)", &v->step)))
+        if (p->ntok >= 2 && !strcmp(p->tok[1], "auto")) {
+            if ((r = nargs(p, 2, "'auto' and a PSNR target in dB")) ||
+                (r = num_in(p, 2, 10, 200, 0, "a PSNR target in 10..200 dB", &v->step_auto_db)))
+                return r;
+            v->step = 0.0f;
+        } else {
+            if ((r = nargs(p, 1, "a step")) ||
+                (r = num_in(p, 1, 0, 1e30f, 0, "a step >= 0 (0: automatic)", &v->step)))
+                return r;
+            v->step_auto_db = 0.0f;
+        }
+    } else if (!strcmp(kw, "ert")) {
+        if ((r = nargs(p, 1, "a threshold")) ||
+            (r = num_in(p, 1, 0, 1, 0, "a termination threshold in 0..1 (1: off)", &v->ert)))
             return r;
+        if (!(v->ert > 0)) return fail(p, MURAL_EINVAL, "a termination threshold > 0", p->tok[1]);
+    } else if (!strcmp(kw, "brick")) {
+        long b;
+        if ((r = nargs(p, 1, "a brick side")) ||
+            (r = integer(p, 1, 4, 32, "a brick side 4, 8, 16 or 32", &b)))
+            return r;
+        if (b != 4 && b != 8 && b != 16 && b != 32)
+            return fail(p, MURAL_EINVAL, "a brick side 4, 8, 16 or 32", p->tok[1]);
+        v->brick = (int)b;
+    } else if (!strcmp(kw, "skip")) {
+        if ((r = on_off(p, "on", "off", &v->skip))) return r;
+    } else if (!strcmp(kw, "reference")) {
+        if ((r = on_off(p, "on", "off", &v->reference))) return r;
     } else if (!strcmp(kw, "tf_unit")) {
         if ((r = nargs(p, 1, "a length")) ||
             (r = num_in(p, 1, 0, 1e30f, 1, "a length > 0", &p->tf_unit)))
@@ -406,7 +433,8 @@ static int line(ps *p, char *l)
         !strcmp(kw, "color") || !strcmp(kw, "shading") || !strcmp(kw, "cull"))
         return mesh_prop(p, kw);
     if (!strcmp(kw, "tf") || !strcmp(kw, "step") || !strcmp(kw, "shade") ||
-        !strcmp(kw, "tf_unit"))
+        !strcmp(kw, "tf_unit") || !strcmp(kw, "ert") || !strcmp(kw, "brick") ||
+        !strcmp(kw, "skip") || !strcmp(kw, "reference"))
         return volume_prop(p, kw);
     r = top_level(p, kw);
     if (r == 1) return fail(p, MURAL_EFORMAT, "a scene keyword (doc/scene-format.md)", kw);
@@ -477,6 +505,37 @@ int scene_parse(const char *text, size_t len, const char *name, scene *out, mura
     if (r == 0) r = finish(p);
     mem_free(p);
     if (r != 0) scene_default(out);
+    return r;
+}
+
+int scene_volume_set(scene *s, const char *text, const char *name, mural_error *e)
+{
+    static const char *const knobs[] = { "step", "ert", "brick", "skip", "reference", "shade" };
+    ps *p = mem_calloc(1, sizeof *p);
+    if (!p) return err_set(e, MURAL_ENOMEM, "%s: out of memory", name ? name : "option");
+    p->name = name ? name : "option";
+    p->s = s;
+    p->e = e;
+    p->line = 1;
+    p->cur = CUR_VOLUME;
+    char l[LINE_CAP];
+    int r = 0;
+    if (strlen(text) >= sizeof l) r = fail(p, MURAL_EFORMAT, "a shorter setting", "a long line");
+    if (!r) {
+        snprintf(l, sizeof l, "%s", text);
+        r = tokenize(p, l);
+    }
+    int known = 0;
+    for (size_t i = 0; !r && p->ntok > 0 && i < sizeof knobs / sizeof knobs[0]; i++)
+        known |= !strcmp(p->tok[0], knobs[i]);
+    if (!r && !known)
+        r = fail(p, MURAL_EFORMAT, "step, ert, brick, skip, reference or shade",
+                 p->ntok ? p->tok[0] : "nothing");
+    for (int i = 0; !r && i < s->nvolumes; i++) {
+        p->vol_index = i + 1;
+        r = volume_prop(p, p->tok[0]);
+    }
+    mem_free(p);
     return r;
 }
 

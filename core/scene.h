@@ -39,7 +39,14 @@ typedef struct scene_volume {
     char  path[SCENE_PATH_MAX];   /* .nrrd or .nhdr; or "builtin:NAME" */
     tf1d  tf;
     float step;                   /* sample distance in world units; 0 = half the min spacing */
+    float step_auto_db;           /* > 0 ("step auto DB"): the renderer picks the largest step
+                                     whose estimated PSNR is at least this; step is ignored */
     int   shade;                  /* 1: gradient (Lambert) shading */
+    float ert;                    /* early ray termination threshold in (0, 1]; 1 = off;
+                                     0 = the renderer's default */
+    int   skip;                   /* 1 (default): empty-space skipping */
+    int   brick;                  /* brick side of the skipping grid: 4, 8, 16, 32; 0 = 16 */
+    int   reference;              /* 1: the double-precision reference mode */
 } scene_volume;
 
 typedef struct scene {
@@ -63,6 +70,11 @@ void scene_default(scene *s);
 /* Parses scene text; `name` is used in messages ("NAME:LINE: ...").  Errors:
  * MURAL_EFORMAT (with line and what was expected), MURAL_ERANGE, MURAL_EINVAL. */
 int  scene_parse(const char *text, size_t len, const char *name, scene *out, mural_error *e);
+/* Applies one volume property line (a speed knob: "step S", "step auto DB", "ert T",
+ * "brick N", "skip on|off", "reference on|off", "shade on|off") to every volume of s, as if
+ * written under each `volume` line; `name` is used in messages.  Errors as scene_parse; on
+ * an error the volumes before the failing one are already changed. */
+int  scene_volume_set(scene *s, const char *line, const char *name, mural_error *e);
 /* Reads and parses a file; sets out->dir.  Errors as scene_parse plus MURAL_EIO. */
 int  scene_load(const char *path, scene *out, mural_error *e);
 /* Resolves a path named in the scene against s->dir into buf. 0 or MURAL_ERANGE. */

@@ -391,11 +391,13 @@ static void test_renderer_entry(void **state)
 
 /* The entry's sort-last share (renderer_input.has_box): two halves split at x index 64,
  * each from a volume holding the half plus its ghost layer, composite to the whole. */
-static void test_renderer_entry_boxes(void **state)
+/* Whole-volume image through the renderer entry and the composite of two sort-last boxes
+ * (the front one first); *worst = largest channel difference, *diff_off = largest
+ * difference of the whole image against the same scene without termination. */
+static void entry_boxes(scene *sp, double *worst, double *diff_off)
 {
-    (void)state;
     static scene s;
-    assert_int_equal(scenes_get("volume", &s), 0);
+    s = *sp;
     const renderer *r = renderer_find("volume");
     mural_error e = { 0 };
     img_rect full = { 0, 0, 48, 40 };
@@ -403,10 +405,16 @@ static void test_renderer_entry_boxes(void **state)
     assert_int_equal(load_volume(&s, 0, NULL, NULL, &whole, &e), 0);
     renderer_input in = { &s, NULL, &whole, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
     void *st;
-    image ref;
+    image ref, off;
     assert_int_equal(r->prepare(&in, &st, &e), 0);
     assert_int_equal(renderer_render(r, st, &s.cam, 48, 40, full, &ref, &e), 0);
     r->destroy(st);
+    float ert = s.vol[0].ert;
+    s.vol[0].ert = 1.0f;
+    assert_int_equal(r->prepare(&in, &st, &e), 0);
+    assert_int_equal(r->render(st, &s.cam, 48, 40, full, &off, &e), 0);
+    r->destroy(st);
+    s.vol[0].ert = ert;
     /* the eye is on the high-x side of the plane, so the high half is in front */
     assert_true(s.cam.eye.x > vr_face(&whole, 0, 64));
     int los[2][3] = { { 64, 0, 0 }, { 0, 0, 0 } }, his[2][3] = { { 128, 128, 128 }, { 64, 128, 128 } };
@@ -433,15 +441,39 @@ static void test_renderer_entry_boxes(void **state)
         r->destroy(st);
         volume_fini(&part);
     }
-    double worst = 0, sum = 0;
+    double sum = 0;
+    *worst = *diff_off = 0;
     for (int i = 0; i < 48 * 40 * 4; i++) {
-        worst = fmax(worst, fabs(acc[i] - ref.rgbaf[i]));
+        *worst = fmax(*worst, fabs(acc[i] - ref.rgbaf[i]));
+        *diff_off = fmax(*diff_off, fabs(off.rgbaf[i] - ref.rgbaf[i]));
         sum += ref.rgbaf[i];
     }
     assert_true(sum > 1.0);
-    assert_true(worst <= 1e-5);
     image_fini(&ref);
+    image_fini(&off);
     volume_fini(&whole);
+}
+
+/* Sort-last through the entry: without termination the boxes composite to the single-node
+ * image up to float rounding; with the entry's default threshold E = 1 - 1/1024 both lose
+ * at most (1 - E) / E per channel (doc/volume.md), so they agree within that, which is under
+ * 1/255; and termination does change the image (it is on). */
+static void test_renderer_entry_boxes(void **state)
+{
+    (void)state;
+    static scene s;
+    assert_int_equal(scenes_get("volume", &s), 0);
+    double worst, doff;
+    s.vol[0].ert = 1.0f;
+    entry_boxes(&s, &worst, &doff);
+    assert_true(worst <= 1e-5);
+    assert_true(doff == 0);
+    s.vol[0].ert = 0.0f;          /* the entry's default */
+    entry_boxes(&s, &worst, &doff);
+    double bound = (1.0 - VR_ENTRY_ERT) / VR_ENTRY_ERT;
+    assert_true(doff > 0 && doff <= 1.0 - VR_ENTRY_ERT + 1e-6);
+    assert_true(worst <= bound + 1e-5);
+    assert_true(bound < 1.0 / 255);
 }
 
 int main(int argc, char **argv)

@@ -42,6 +42,13 @@ static void usage(FILE *f)
             "  --raw                write straight RGBA, do not flatten over the background\n"
             "  --depth FILE.pgm     also write the depth plane (0 = near, 255 = far)\n"
             "  --stats FILE.json    write timings and counts\n"
+            "Volume speed knobs (override the scene's, every volume; doc/volume.md):\n"
+            "  --step S|auto:DB     sample distance in world units (0 = half the smallest\n"
+            "                       spacing), or the largest step estimated to keep DB dB PSNR\n"
+            "  --ert T              stop a ray at alpha T, 0 < T <= 1 (1 = off; default 1-1/1024)\n"
+            "  --skip on|off        empty-space skipping (default on)\n"
+            "  --brick N            brick side of the skipping grid: 4, 8, 16 (default), 32\n"
+            "  --reference          the double-precision reference mode (slow, exact)\n"
             "  --list-scenes        print the built-in scene names, one a line\n"
             "  --help               this text\n"
             "Exit status: 0 done, 1 a scene file, rendering or I/O failed, 2 bad usage.\n");
@@ -77,9 +84,12 @@ int main(int argc, char **argv)
     const char *scene_arg = NULL, *out_path = NULL, *rname = NULL, *stats_path = NULL;
     const char *depth_path = NULL;
     long frame = 0, threads = 0, sw = 0, sh = 0, count = 0, png_level = -1;
-    int have_tile = 0, raw = 0, discard = 0;
+    int have_tile = 0, raw = 0, discard = 0, nknob = 0;
     img_rect tile = { 0, 0, 0, 0 };
+    const char *knob[8];
+    static char knobbuf[8][96];
     for (int i = 1; i < argc; i++) {
+        if (nknob >= 8) return die(2, "too many volume options%s%s", "", "");
         const char *a = argv[i];
         int more = i + 1 < argc;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) { usage(stdout); return 0; }
@@ -89,12 +99,20 @@ int main(int argc, char **argv)
         }
         if (!strcmp(a, "--raw")) { raw = 1; continue; }
         if (!strcmp(a, "--discard")) { discard = 1; continue; }
+        if (!strcmp(a, "--reference")) { knob[nknob++] = "reference on"; continue; }
         if (a[0] == '-' && a[1] && !more) return die(2, "%s needs a value (see --help)", a, "");
         if (!strcmp(a, "-o")) out_path = argv[++i];
         else if (!strcmp(a, "--renderer")) rname = argv[++i];
         else if (!strcmp(a, "--stats")) stats_path = argv[++i];
         else if (!strcmp(a, "--depth")) depth_path = argv[++i];
-        else if (!strcmp(a, "--frame")) {
+        else if (!strcmp(a, "--step") || !strcmp(a, "--ert") || !strcmp(a, "--skip") ||
+                 !strcmp(a, "--brick")) {
+            const char *v = argv[++i];
+            if (!strncmp(v, "auto:", 5)) snprintf(knobbuf[nknob], sizeof knobbuf[0], "%s auto %s", a + 2, v + 5);
+            else snprintf(knobbuf[nknob], sizeof knobbuf[0], "%s %s", a + 2, v);
+            knob[nknob] = knobbuf[nknob];
+            nknob++;
+        } else if (!strcmp(a, "--frame")) {
             if (opt_int(argv[++i], 0, 1000000, &frame)) return die(2, "bad --frame '%s'", argv[i], "");
         } else if (!strcmp(a, "--frames")) {
             int f0, n0, used = 0;
@@ -143,6 +161,10 @@ int main(int argc, char **argv)
         if (src) return die(1, "%s%s", err_text(&e, src), "");
     }
     if (sw) { s.width = (int)sw; s.height = (int)sh; }
+    for (int k = 0; k < nknob; k++) {
+        int src = scene_volume_set(&s, knob[k], "option", &e);
+        if (src) return die(2, "%s%s", err_text(&e, src), "");
+    }
     if (frame + count > s.path.frames) {
         char buf[32];
         snprintf(buf, sizeof buf, "%d", s.path.frames);

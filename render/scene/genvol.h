@@ -8,6 +8,8 @@
  *   blobs16  the same field as uint16 (round(65535 * value))
  *   slab     16 x 16 x 9 float, every sample 1.0: a homogeneous slab, 1 world unit thick in z
  *            (z in [-0.5, 0.5]), 3.75 x 3.75 in x and y, for opacity tests
+ *   phantom  256^3 uint8: a 3D Shepp-Logan head phantom in [-1,1]^3 with smoothed edges and a
+ *            faint texture, values round(255 * intensity) (skull 255, brain about 51)
  * Every volume is centred on the world origin. */
 #ifndef MURAL_RENDER_SCENE_GENVOL_H
 #define MURAL_RENDER_SCENE_GENVOL_H

@@ -1,7 +1,8 @@
 /* The volume ray caster as an entry of the renderer table (render/renderer.h): prepare()
  * builds the min/max brick grid of the scene's volume once, render() casts one tile with
- * the scene's transfer function, step, shading and lights (skipping on, early termination
- * off) and returns it as a tile-sized premultiplied RGBA float image. */
+ * the scene's transfer function, step, shading, lights and speed knobs (termination
+ * threshold, default VR_ENTRY_ERT; skipping; brick side; reference mode) and returns it as
+ * a tile-sized premultiplied RGBA float image. */
 #include "render/renderer.h"
 #include "render/volume/volume.h"
 #include "core/mem.h"
@@ -24,7 +25,7 @@ static int vprepare(const renderer_input *in, void **state, mural_error *e)
     vstate *s = mem_calloc(1, sizeof *s);
     if (!s) return err_set(e, MURAL_ENOMEM, "volume renderer: out of memory");
     s->in = in;
-    int rc = vr_bricks_create(&in->vols[0], 0, &s->bricks, e);
+    int rc = vr_bricks_create(&in->vols[0], in->scn->vol[0].brick, &s->bricks, e);
     if (rc) {
         mem_free(s);
         return rc;
@@ -50,15 +51,19 @@ static int vrender(void *state, const camera *cam, int width, int height, img_re
     view.nlights = scn->nlights < 0 ? 0 : scn->nlights > SCENE_MAX_LIGHTS ? SCENE_MAX_LIGHTS
                                                                           : scn->nlights;
     memcpy(view.light, scn->light, sizeof view.light);
+    const scene_volume *sv = &scn->vol[0];
     vr_options o;
     vr_options_default(&o);
-    o.step = scn->vol[0].step;
-    o.shade = scn->vol[0].shade;
+    o.step = sv->step;
+    o.shade = sv->shade;
     o.pool = s->in->pool;
-    /* No early termination here: a sort-last box would stop on its own alpha, so its
-     * composite would differ from this single-node image by up to 1 - ert, while the design
-     * promises agreement up to float rounding.  Skipping is exact and stays on. */
-    o.ert = 1.0f;
+    o.skip = sv->skip;
+    o.reference = sv->reference;
+    /* Early termination at 1 - 1/1024 unless the scene says otherwise.  A sort-last box stops
+     * on its own alpha; the composite of the boxes then differs from the exact image by at
+     * most (1 - ert) / ert per channel (doc/volume.md), and so does this single-node image:
+     * under 1/1000, within the 1/255 that sort-last promises. */
+    o.ert = sv->ert > 0 ? sv->ert : VR_ENTRY_ERT;
     image part;
     rc = vr_render(&s->in->vols[0], s->in->has_box ? s->in->box_lo : NULL,
                    s->in->has_box ? s->in->box_hi : NULL, &scn->vol[0].tf, &view, &o, s->bricks, &part, e);

@@ -64,6 +64,11 @@ typedef struct vr_options {
     pool     *pool;        /* threads to use; NULL: create `threads` workers for the call */
     int       threads;     /* used when pool is NULL: 1 = the caller only, 0 = all CPUs */
     int       tile;        /* side of the square pixel tiles handed to threads; 0 = 32 */
+    int       brick;       /* brick side of the grid built when skipping and bricks == NULL:
+                              4, 8, 16 or 32; 0 = 16 */
+    int       generic;     /* 1: the generic loop (samplers through function pointers)
+                              instead of the one specialised for the sample type; the same
+                              pixels bit for bit, for tests */
     vr_stats *stats;       /* OUT, optional: counters of the call */
 } vr_options;
 
@@ -79,6 +84,11 @@ typedef struct vr_view {
 
 /* The min/max brick grid of one volume (what it holds): opaque. */
 typedef struct vr_bricks vr_bricks;
+
+/* The termination threshold of the renderer entry (and so of mural-render and every node)
+ * when the scene gives none: 1 - 1/1024.  Boxes composited in sort-last differ from the
+ * single-node image by at most (1 - ert) / ert < 1/1000 per channel. */
+#define VR_ENTRY_ERT (1.0f - 1.0f / 1024.0f)
 
 /* Defaults: step 0 (automatic), ert 0.99, skipping on, no shading, not reference, caller
  * thread only, 32-pixel tiles, no stats. */

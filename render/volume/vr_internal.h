@@ -40,7 +40,7 @@ VR_HIDDEN vr_sample_f vr_sampler_f(vol_type t);
 VR_HIDDEN vr_sample_d vr_sampler_d(vol_type t);
 /* World-space gradient by central differences half a voxel apart (a fused float version
  * per sample type, falling back to six lookups with s near the held box's edges). */
-typedef void (*vr_gradient_fn)(const vr_grid *g, vr_sample_f s, const float u[3], float out[3]);
+typedef void (*vr_gradient_fn)(const vr_grid *g, const float u[3], float out[3]);
 VR_HIDDEN vr_gradient_fn vr_gradient_f(vol_type t);
 VR_HIDDEN void vr_gradient_d(const vr_grid *g, vr_sample_d s, const double u[3], double out[3]);
 
@@ -78,7 +78,7 @@ VR_HIDDEN void vr_cam_ray(const vr_cam *c, int px, int py, vr_ray *r);
 VR_HIDDEN int  vr_ray_box(const vr_ray *r, const double lo[3], const double hi[3], double *t0,
                           double *t1);
 
-/* What both marching loops need for one render. */
+/* What the marching loops need for one render. */
 typedef struct vr_job {
     vr_grid              g;
     vr_sample_f          sf;
@@ -98,11 +98,37 @@ typedef struct vr_job {
     float                tab_scale;          /* (VR_TAB_N - 1) / (tf->hi - tf->lo) */
     const vr_bricks     *br;                 /* NULL: no skipping */
     const unsigned char *empty;              /* per brick */
+    int                  generic;            /* 1: the function-pointer loop (tests) */
 } vr_job;
 
-/* One pixel's premultiplied RGBA (caster.c: fast float; reference.c: double). */
-VR_HIDDEN void vr_march_fast(const vr_job *j, const vr_ray *r, float out[4], vr_stats *st);
+/* One pixel's premultiplied RGBA. */
+typedef void (*vr_march_fn)(const vr_job *j, const vr_ray *r, float out[4], vr_stats *st);
+
+/* march.c: the fast float loop for the job's sample type and options (a specialised one, or
+ * the generic function-pointer loop when j->generic); all give bit-identical pixels. */
+VR_HIDDEN vr_march_fn vr_march_pick(const vr_job *j);
+/* reference.c: the double-precision loop. */
 VR_HIDDEN void vr_march_ref(const vr_job *j, const vr_ray *r, float out[4], vr_stats *st);
+
+/* lattice.c: one ray's walk through the lattice and the brick grid.  Samples k0..k1 are the
+ * ones the ray takes (the lattice rule); sample k sits at voxel coordinates uo + (float)k * ud
+ * (one expression for every box and tile).  With skipping on, the walk visits the bricks
+ * the ray crosses in order (a 3D DDA in double over the brick grid). */
+typedef struct vr_seg {
+    long   k0, k1;
+    float  uo[3], ud[3];
+    int    skip;                 /* walking the brick grid */
+    int    bi[3], bs[3];         /* current brick, step per axis (-1, 0, 1) */
+    long   bidx;                 /* linear index of the current brick */
+    double tmax[3], tdel[3];     /* ray parameter of the next brick face per axis, spacing */
+} vr_seg;
+
+/* Sets up *s for ray r; 0 if the ray takes no sample. */
+VR_HIDDEN int  vr_seg_begin(const vr_job *j, const vr_ray *r, vr_seg *s);
+/* The run of samples k..*kb (kb >= k, kb <= k1) that lies in one brick; returns 1 if that
+ * brick is empty under the transfer function (every sample of the run adds exactly 0).
+ * Without skipping the run is k..k1 and the answer 0. */
+VR_HIDDEN int  vr_seg_next(const vr_job *j, vr_seg *s, long k, long *kb);
 /* Lambert factor per channel for unit-or-zero normal n (shared by both loops). */
 VR_HIDDEN void vr_light(const vr_job *j, const double n[3], double out[3]);
 

@@ -16,6 +16,12 @@
  *                                      reference at STEP voxels and prints its PSNR
  *                                      against the one used
  *
+ *   mural-bench-volume --export NAME OUT.nhdr
+ *                                      writes builtin:NAME (blobs8, phantom: uint8) as a
+ *                                      detached raw NRRD with no space origin (the first
+ *                                      sample at the world origin, what the peer scripts
+ *                                      of scripts/bench-volume-peer.sh assume)
+ *
  * Time is process CPU time of one single-threaded render, best of --reps.  PSNR is
  * 10 log10(1 / MSE) over the premultiplied R, G, B, A of every pixel of the frame against
  * the reference mode (double precision, step --ref-step voxels, no termination, no
@@ -252,8 +258,39 @@ static int quick(void)
     return 0;
 }
 
+static int export_builtin(const char *name, const char *out)
+{
+    volume v;
+    mural_error e = { 0 };
+    int rc = genvol_build(name, NULL, NULL, &v, &e);
+    if (rc) die(name, rc, &e);
+    if (v.type != VOL_U8) {
+        fprintf(stderr, "mural-bench-volume: builtin:%s is not uint8\n", name);
+        return 1;
+    }
+    char raw[1024];
+    snprintf(raw, sizeof raw, "%s.raw", out);
+    const char *base = strrchr(raw, '/');
+    base = base ? base + 1 : raw;
+    FILE *f = fopen(out, "w"), *g = fopen(raw, "wb");
+    if (!f || !g) { perror(out); return 1; }
+    fprintf(f, "NRRD0004\n# builtin:%s written by mural-bench-volume --export\ntype: uint8\n"
+            "dimension: 3\nsizes: %d %d %d\nspacings: %.17g %.17g %.17g\n"
+            "kinds: domain domain domain\nendian: little\nencoding: raw\ndata file: %s\n",
+            name, v.dim[0], v.dim[1], v.dim[2], v.spacing[0], v.spacing[1], v.spacing[2], base);
+    size_t n = (size_t)v.dim[0] * v.dim[1] * v.dim[2];
+    int bad = fwrite(v.data, 1, n, g) != n;
+    bad |= fclose(f) != 0;
+    bad |= fclose(g) != 0;
+    volume_fini(&v);
+    if (bad) { fprintf(stderr, "mural-bench-volume: cannot write %s\n", out); return 1; }
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
+    if (argc >= 4 && !strcmp(argv[1], "--export"))
+        return export_builtin(argv[2], argv[3]);
     int sweep = 0, size = 256, reps = 3;
     const char *data = "blobs,liver", *liver = "tests/data/liver.nhdr", *csv = NULL, *ppm = NULL;
     double steps[MAXLIST] = { 2, 1, 0.5, 0.25 }, erts[MAXLIST] = { 1, 0.98, 0.9 };

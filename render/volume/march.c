@@ -1,0 +1,77 @@
+/* The fast float marching loops: one specialised instance per sample type and shading
+ * option (the trilinear and gradient code of sample_inl.h inlined, no function pointer per
+ * sample), and the generic instance that calls the samplers through the job's function
+ * pointers.  The loop itself is march_tmpl.h; every instance gives bit-identical pixels
+ * (test_volume_paths). */
+#include "render/volume/sample_inl.h"
+
+#include <math.h>
+
+#define VR_NAME march_generic
+#define VR_SAMPLE(g, u0, u1, u2) j->sf(g, u0, u1, u2)
+#define VR_GRAD(g, u, out) j->gf(g, u, out)
+#define VR_SHADE(j) (j)->shade
+#include "render/volume/march_tmpl.h"
+#undef VR_NAME
+#undef VR_SAMPLE
+#undef VR_GRAD
+#undef VR_SHADE
+
+#define VR_SAMPLE(g, u0, u1, u2) VR_TRI(g, u0, u1, u2)
+
+#define VR_NAME march_u8
+#define VR_TRI vr_tri_u8_f
+#define VR_GRAD(g, u, out) vr_grad_u8(g, u, out)
+#define VR_SHADE(j) 0
+#include "render/volume/march_tmpl.h"
+#undef VR_NAME
+#undef VR_SHADE
+#define VR_NAME march_u8_shaded
+#define VR_SHADE(j) 1
+#include "render/volume/march_tmpl.h"
+#undef VR_NAME
+#undef VR_SHADE
+#undef VR_TRI
+#undef VR_GRAD
+
+#define VR_NAME march_u16
+#define VR_TRI vr_tri_u16_f
+#define VR_GRAD(g, u, out) vr_grad_u16(g, u, out)
+#define VR_SHADE(j) 0
+#include "render/volume/march_tmpl.h"
+#undef VR_NAME
+#undef VR_SHADE
+#define VR_NAME march_u16_shaded
+#define VR_SHADE(j) 1
+#include "render/volume/march_tmpl.h"
+#undef VR_NAME
+#undef VR_SHADE
+#undef VR_TRI
+#undef VR_GRAD
+
+#define VR_NAME march_f32
+#define VR_TRI vr_tri_f32_f
+#define VR_GRAD(g, u, out) vr_grad_f32(g, u, out)
+#define VR_SHADE(j) 0
+#include "render/volume/march_tmpl.h"
+#undef VR_NAME
+#undef VR_SHADE
+#define VR_NAME march_f32_shaded
+#define VR_SHADE(j) 1
+#include "render/volume/march_tmpl.h"
+#undef VR_NAME
+#undef VR_SHADE
+#undef VR_TRI
+#undef VR_GRAD
+
+vr_march_fn vr_march_pick(const vr_job *j)
+{
+    if (j->generic) return march_generic;
+    int sh = j->shade != 0;
+    switch (j->g.type) {
+    case VOL_U8: return sh ? march_u8_shaded : march_u8;
+    case VOL_U16: return sh ? march_u16_shaded : march_u16;
+    case VOL_F32: return sh ? march_f32_shaded : march_f32;
+    default: return march_generic;
+    }
+}
