@@ -5,6 +5,7 @@
  * a tile-sized premultiplied RGBA float image. */
 #include "render/renderer.h"
 #include "render/volume/volume.h"
+#include "core/log.h"
 #include "core/mem.h"
 
 #include <string.h>
@@ -12,7 +13,49 @@
 typedef struct vstate {
     const renderer_input *in;
     vr_bricks            *bricks;
+    double                step;      /* the scene's, or the one `step auto` chose */
 } vstate;
+
+static void scene_options(const scene *scn, vr_options *o)
+{
+    const scene_volume *sv = &scn->vol[0];
+    vr_options_default(o);
+    o->step = sv->step;
+    o->shade = sv->shade;
+    o->skip = sv->skip;
+    o->reference = sv->reference;
+    /* Early termination at 1 - 1/1024 unless the scene says otherwise.  A sort-last box stops
+     * on its own alpha; the composite of the boxes then differs from the exact image by at
+     * most (1 - ert) / ert per channel (doc/volume.md), and so does this single-node image:
+     * under 1/1000, within the 1/255 that sort-last promises. */
+    o->ert = sv->ert > 0 ? sv->ert : VR_ENTRY_ERT;
+}
+
+/* `step auto DB`: estimated on frame 0 of the whole volume.  A sort-last node holds only its
+ * box, and every node must use the same lattice, so there it is refused. */
+static int auto_step(const renderer_input *in, vstate *s, mural_error *e)
+{
+    const scene_volume *sv = &in->scn->vol[0];
+    if (in->has_box)
+        return err_set(e, MURAL_EUNSUP, "volume renderer: 'step auto' needs the whole volume; "
+                       "for sort-last, run mural-render --step auto:%g on the scene and write "
+                       "the step it reports into the scene", sv->step_auto_db);
+    vr_view view;
+    vr_view_from_scene(in->scn, 0, &view);
+    vr_options o;
+    scene_options(in->scn, &o);
+    o.pool = in->pool;
+    double est = 0;
+    int rc = vr_step_auto(&in->vols[0], &sv->tf, &view, &o, s->bricks, sv->step_auto_db,
+                          &s->step, &est, e);
+    if (rc) return rc;
+    double minsp = in->vols[0].spacing[0];
+    for (int a = 1; a < 3; a++)
+        minsp = in->vols[0].spacing[a] < minsp ? in->vols[0].spacing[a] : minsp;
+    log_info("volume: step auto %g dB: step %.6g (%g voxel), estimated %.1f dB",
+             sv->step_auto_db, s->step, s->step / minsp, est);
+    return 0;
+}
 
 static int vprepare(const renderer_input *in, void **state, mural_error *e)
 {
@@ -25,8 +68,11 @@ static int vprepare(const renderer_input *in, void **state, mural_error *e)
     vstate *s = mem_calloc(1, sizeof *s);
     if (!s) return err_set(e, MURAL_ENOMEM, "volume renderer: out of memory");
     s->in = in;
+    s->step = in->scn->vol[0].step;
     int rc = vr_bricks_create(&in->vols[0], in->scn->vol[0].brick, &s->bricks, e);
+    if (!rc && in->scn->vol[0].step_auto_db > 0) rc = auto_step(in, s, e);
     if (rc) {
+        vr_bricks_destroy(s->bricks);
         mem_free(s);
         return rc;
     }
@@ -51,19 +97,10 @@ static int vrender(void *state, const camera *cam, int width, int height, img_re
     view.nlights = scn->nlights < 0 ? 0 : scn->nlights > SCENE_MAX_LIGHTS ? SCENE_MAX_LIGHTS
                                                                           : scn->nlights;
     memcpy(view.light, scn->light, sizeof view.light);
-    const scene_volume *sv = &scn->vol[0];
     vr_options o;
-    vr_options_default(&o);
-    o.step = sv->step;
-    o.shade = sv->shade;
+    scene_options(scn, &o);
+    o.step = s->step;
     o.pool = s->in->pool;
-    o.skip = sv->skip;
-    o.reference = sv->reference;
-    /* Early termination at 1 - 1/1024 unless the scene says otherwise.  A sort-last box stops
-     * on its own alpha; the composite of the boxes then differs from the exact image by at
-     * most (1 - ert) / ert per channel (doc/volume.md), and so does this single-node image:
-     * under 1/1000, within the 1/255 that sort-last promises. */
-    o.ert = sv->ert > 0 ? sv->ert : VR_ENTRY_ERT;
     image part;
     rc = vr_render(&s->in->vols[0], s->in->has_box ? s->in->box_lo : NULL,
                    s->in->has_box ? s->in->box_hi : NULL, &scn->vol[0].tf, &view, &o, s->bricks, &part, e);

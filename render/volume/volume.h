@@ -135,4 +135,13 @@ int  vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf
                const vr_view *view, const vr_options *opt, const vr_bricks *bricks,
                image *out, mural_error *e);
 
+/* `step auto DB` (doc/volume.md): the largest of the steps 4, 2, 1, 1/2, 1/4, 1/8 voxel
+ * (times the smallest spacing) whose estimated PSNR against the exact image is at least
+ * target_db, estimated from renders of the whole volume on a reduced image (longer side 96
+ * pixels) with opt's other settings; 1/8 voxel if none meets it.  *step gets the world
+ * step, *est_db (optional) its estimate.  Errors: MURAL_EINVAL and those of vr_render. */
+int  vr_step_auto(const volume *v, const tf1d *tf, const vr_view *view, const vr_options *opt,
+                  const vr_bricks *bricks, double target_db, double *step, double *est_db,
+                  mural_error *e);
+
 #endif
