@@ -124,7 +124,19 @@ int vr_bricks_empty(const vr_bricks *b, const tf1d *tf, float slop, unsigned cha
         if (lo > tf->hi) lo = tf->hi;
         if (hi < tf->lo) hi = tf->lo;
         if (hi > tf->hi) hi = tf->hi;
-        f[i] = tf_max_opacity(tf, lo, hi) == 0.0f;
+        f[i] = tf_max_opacity(tf, lo, hi) == 0.0f ? VR_BRICK_EMPTY : 0;
     }
+    /* interior bricks: every cell a sample of the brick's run can fall in (the brick's
+     * cells widened by one, see lattice.c) lies inside the held box, away from its top
+     * layer, so the sampler's clamps never change anything there */
+    size_t ix = 0;
+    for (int bz = 0; bz < b->nb[2]; bz++)
+        for (int by = 0; by < b->nb[1]; by++)
+            for (int bx = 0; bx < b->nb[0]; bx++, ix++) {
+                int bi[3] = { bx, by, bz }, in = 1;
+                for (int a = 0; a < 3; a++)
+                    in &= bi[a] >= 1 && b->hlo[a] + (bi[a] + 1) * b->b + 2 <= b->hhi[a];
+                if (in && !f[ix]) f[ix] = VR_BRICK_INTERIOR;
+            }
     return 0;
 }

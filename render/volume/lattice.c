@@ -84,12 +84,12 @@ static void dda_begin(const vr_job *j, const vr_ray *r, vr_seg *s)
         s->bidx = s->bidx * b->nb[a] + bi;
         if (ud > 0) {
             s->bs[a] = 1;
-            s->tmax[a] = ((double)(b->hlo[a] + (bi + 1) * b->b) - uo) / ud;
-            s->tdel[a] = b->b / ud;
+            s->tmax[a] = ((double)(b->hlo[a] + (bi + 1) * b->b) - uo) / ud / j->dt;
+            s->tdel[a] = b->b / ud / j->dt;
         } else if (ud < 0) {
             s->bs[a] = -1;
-            s->tmax[a] = ((double)(b->hlo[a] + bi * b->b) - uo) / ud;
-            s->tdel[a] = -b->b / ud;
+            s->tmax[a] = ((double)(b->hlo[a] + bi * b->b) - uo) / ud / j->dt;
+            s->tdel[a] = -b->b / ud / j->dt;
         } else {
             s->bs[a] = 0;
             s->tmax[a] = INFINITY;
@@ -128,8 +128,13 @@ int vr_seg_next(const vr_job *j, vr_seg *s, long k, long *kb)
             }
         int a = s->tmax[0] <= s->tmax[1] ? (s->tmax[0] <= s->tmax[2] ? 0 : 2)
                                          : (s->tmax[1] <= s->tmax[2] ? 1 : 2);
-        double kt = s->tmax[a] / j->dt;     /* samples k < kt lie before the exit face */
-        long ke = !(kt > (double)k) ? k - 1 : kt < (double)s->k1 + 1 ? (long)ceil(kt) - 1 : s->k1;
+        double kt = s->tmax[a];             /* samples k < kt lie before the exit face */
+        long ke;
+        if (!(kt > (double)k)) ke = k - 1;
+        else if (kt < (double)s->k1 + 1) {
+            ke = (long)kt;                  /* kt > 0: ceil(kt) - 1 */
+            if ((double)ke == kt) ke--;
+        } else ke = s->k1;
         int empty = j->empty[s->bidx];
         s->bi[a] += s->bs[a];
         s->tmax[a] += s->tdel[a];

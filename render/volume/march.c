@@ -9,18 +9,22 @@
 
 #define VR_NAME march_generic
 #define VR_SAMPLE(g, u0, u1, u2) j->sf(g, u0, u1, u2)
+#define VR_SAMPLE_IN(g, u0, u1, u2) j->sf(g, u0, u1, u2)
 #define VR_GRAD(g, u, out) j->gf(g, u, out)
 #define VR_SHADE(j) (j)->shade
 #include "render/volume/march_tmpl.h"
 #undef VR_NAME
 #undef VR_SAMPLE
+#undef VR_SAMPLE_IN
 #undef VR_GRAD
 #undef VR_SHADE
 
 #define VR_SAMPLE(g, u0, u1, u2) VR_TRI(g, u0, u1, u2)
+#define VR_SAMPLE_IN(g, u0, u1, u2) VR_TRI_IN(g, u0, u1, u2)
 
 #define VR_NAME march_u8
 #define VR_TRI vr_tri_u8_f
+#define VR_TRI_IN vr_tri_u8_in
 #define VR_GRAD(g, u, out) vr_grad_u8(g, u, out)
 #define VR_SHADE(j) 0
 #include "render/volume/march_tmpl.h"
@@ -32,10 +36,12 @@
 #undef VR_NAME
 #undef VR_SHADE
 #undef VR_TRI
+#undef VR_TRI_IN
 #undef VR_GRAD
 
 #define VR_NAME march_u16
 #define VR_TRI vr_tri_u16_f
+#define VR_TRI_IN vr_tri_u16_in
 #define VR_GRAD(g, u, out) vr_grad_u16(g, u, out)
 #define VR_SHADE(j) 0
 #include "render/volume/march_tmpl.h"
@@ -47,10 +53,12 @@
 #undef VR_NAME
 #undef VR_SHADE
 #undef VR_TRI
+#undef VR_TRI_IN
 #undef VR_GRAD
 
 #define VR_NAME march_f32
 #define VR_TRI vr_tri_f32_f
+#define VR_TRI_IN vr_tri_f32_in
 #define VR_GRAD(g, u, out) vr_grad_f32(g, u, out)
 #define VR_SHADE(j) 0
 #include "render/volume/march_tmpl.h"
@@ -62,6 +70,7 @@
 #undef VR_NAME
 #undef VR_SHADE
 #undef VR_TRI
+#undef VR_TRI_IN
 #undef VR_GRAD
 
 vr_march_fn vr_march_pick(const vr_job *j)

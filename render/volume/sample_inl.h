@@ -50,6 +50,30 @@
         return e0 + (e1 - e0) * f2;                                                       \
     }
 
+/* The same arithmetic for points where no clamp acts (0 < u < dim-1 and the cell inside
+ * the held box, below its top layer): bit-identical there, fewer operations. */
+#define VR_DEF_TRILINEAR_IN(NAME, T)                                                      \
+    VR_INLINE float NAME(const vr_grid *g, float u, float v, float w)                    \
+    {                                                                                     \
+        int i0 = (int)u, i1 = (int)v, i2 = (int)w;                                        \
+        float f0 = u - (float)i0, f1 = v - (float)i1, f2 = w - (float)i2;                 \
+        const long *o = g->off;                                                           \
+        const T *p = (const T *)g->data + ((i0 - g->hlo[0]) + (long)(i1 - g->hlo[1]) * g->sy + \
+                                          (long)(i2 - g->hlo[2]) * g->sz);                \
+        float c00 = (float)p[0] + ((float)p[o[0]] - (float)p[0]) * f0;                    \
+        float c10 = (float)p[o[1]] + ((float)p[o[1] + o[0]] - (float)p[o[1]]) * f0;       \
+        float c01 = (float)p[o[2]] + ((float)p[o[2] + o[0]] - (float)p[o[2]]) * f0;       \
+        float c11 = (float)p[o[2] + o[1]] +                                               \
+                    ((float)p[o[2] + o[1] + o[0]] - (float)p[o[2] + o[1]]) * f0;          \
+        float e0 = c00 + (c10 - c00) * f1;                                                \
+        float e1 = c01 + (c11 - c01) * f1;                                                \
+        return e0 + (e1 - e0) * f2;                                                       \
+    }
+
+VR_DEF_TRILINEAR_IN(vr_tri_u8_in, uint8_t)
+VR_DEF_TRILINEAR_IN(vr_tri_u16_in, uint16_t)
+VR_DEF_TRILINEAR_IN(vr_tri_f32_in, float)
+
 VR_DEF_TRILINEAR(vr_tri_u8_f, uint8_t, float)
 VR_DEF_TRILINEAR(vr_tri_u16_f, uint16_t, float)
 VR_DEF_TRILINEAR(vr_tri_f32_f, float, float)

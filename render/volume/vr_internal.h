@@ -52,8 +52,12 @@ struct vr_bricks {
     const void  *data;           /* ... and its data, to check it is used with that volume */
     float       *mn, *mx;        /* per brick, x fastest */
 };
-/* Flags per brick: 1 = transparent under tf widened by `slop` on both ends of each range.
- * *out allocated with mem_alloc (caller frees). */
+/* Flags per brick: VR_BRICK_EMPTY = transparent under tf widened by `slop` on both ends of
+ * each range; else VR_BRICK_INTERIOR when the brick's cells, widened by one on every side,
+ * lie inside the held box and below its top sample layer (no sampler clamp can act there),
+ * else 0.  *out allocated with mem_alloc (caller frees). */
+#define VR_BRICK_EMPTY 1
+#define VR_BRICK_INTERIOR 2
 VR_HIDDEN int vr_bricks_empty(const vr_bricks *b, const tf1d *tf, float slop,
                               unsigned char **out);
 
@@ -120,14 +124,16 @@ typedef struct vr_seg {
     int    skip;                 /* walking the brick grid */
     int    bi[3], bs[3];         /* current brick, step per axis (-1, 0, 1) */
     long   bidx;                 /* linear index of the current brick */
-    double tmax[3], tdel[3];     /* ray parameter of the next brick face per axis, spacing */
+    double tmax[3], tdel[3];     /* ray parameter of the next brick face per axis and the
+                                    spacing of faces, both in lattice steps (t / step) */
 } vr_seg;
 
 /* Sets up *s for ray r; 0 if the ray takes no sample. */
 VR_HIDDEN int  vr_seg_begin(const vr_job *j, const vr_ray *r, vr_seg *s);
-/* The run of samples k..*kb (kb >= k, kb <= k1) that lies in one brick; returns 1 if that
- * brick is empty under the transfer function (every sample of the run adds exactly 0).
- * Without skipping the run is k..k1 and the answer 0. */
+/* The run of samples k..*kb (kb >= k, kb <= k1) that lies in one brick; returns that
+ * brick's flags: VR_BRICK_EMPTY (every sample of the run adds exactly 0), VR_BRICK_INTERIOR
+ * (the sampler's clamps are no-ops for the run), or 0.  Without skipping the run is k..k1
+ * and the answer 0. */
 VR_HIDDEN int  vr_seg_next(const vr_job *j, vr_seg *s, long k, long *kb);
 /* Lambert factor per channel for unit-or-zero normal n (shared by both loops). */
 VR_HIDDEN void vr_light(const vr_job *j, const double n[3], double out[3]);
