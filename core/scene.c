@@ -292,6 +292,8 @@ static int volume_prop(ps *p, const char *kw)
         if ((r = on_off(p, "on", "off", &v->skip))) return r;
     } else if (!strcmp(kw, "reference")) {
         if ((r = on_off(p, "on", "off", &v->reference))) return r;
+    } else if (!strcmp(kw, "preint")) {
+        if ((r = on_off(p, "on", "off", &v->preint))) return r;
     } else if (!strcmp(kw, "tf_unit")) {
         if ((r = nargs(p, 1, "a length")) ||
             (r = num_in(p, 1, 0, 1e30f, 1, "a length > 0", &p->tf_unit)))
@@ -434,7 +436,7 @@ static int line(ps *p, char *l)
         return mesh_prop(p, kw);
     if (!strcmp(kw, "tf") || !strcmp(kw, "step") || !strcmp(kw, "shade") ||
         !strcmp(kw, "tf_unit") || !strcmp(kw, "ert") || !strcmp(kw, "brick") ||
-        !strcmp(kw, "skip") || !strcmp(kw, "reference"))
+        !strcmp(kw, "skip") || !strcmp(kw, "reference") || !strcmp(kw, "preint"))
         return volume_prop(p, kw);
     r = top_level(p, kw);
     if (r == 1) return fail(p, MURAL_EFORMAT, "a scene keyword (doc/scene-format.md)", kw);
@@ -510,7 +512,8 @@ int scene_parse(const char *text, size_t len, const char *name, scene *out, mura
 
 int scene_volume_set(scene *s, const char *text, const char *name, mural_error *e)
 {
-    static const char *const knobs[] = { "step", "ert", "brick", "skip", "reference", "shade" };
+    static const char *const knobs[] = { "step", "ert", "brick", "skip", "reference", "preint",
+                                          "shade" };
     ps *p = mem_calloc(1, sizeof *p);
     if (!p) return err_set(e, MURAL_ENOMEM, "%s: out of memory", name ? name : "option");
     p->name = name ? name : "option";
@@ -529,7 +532,7 @@ int scene_volume_set(scene *s, const char *text, const char *name, mural_error *
     for (size_t i = 0; !r && p->ntok > 0 && i < sizeof knobs / sizeof knobs[0]; i++)
         known |= !strcmp(p->tok[0], knobs[i]);
     if (!r && !known)
-        r = fail(p, MURAL_EFORMAT, "step, ert, brick, skip, reference or shade",
+        r = fail(p, MURAL_EFORMAT, "step, ert, brick, skip, reference, preint or shade",
                  p->ntok ? p->tok[0] : "nothing");
     for (int i = 0; !r && i < s->nvolumes; i++) {
         p->vol_index = i + 1;

@@ -47,6 +47,7 @@ typedef struct scene_volume {
     int   skip;                   /* 1 (default): empty-space skipping */
     int   brick;                  /* brick side of the skipping grid: 4, 8, 16, 32; 0 = 16 */
     int   reference;              /* 1: the double-precision reference mode */
+    int   preint;                 /* 1: pre-integrated transfer function */
 } scene_volume;
 
 typedef struct scene {
@@ -71,7 +72,7 @@ void scene_default(scene *s);
  * MURAL_EFORMAT (with line and what was expected), MURAL_ERANGE, MURAL_EINVAL. */
 int  scene_parse(const char *text, size_t len, const char *name, scene *out, mural_error *e);
 /* Applies one volume property line (a speed knob: "step S", "step auto DB", "ert T",
- * "brick N", "skip on|off", "reference on|off", "shade on|off") to every volume of s, as if
+ * "brick N", "skip on|off", "reference on|off", "preint on|off", "shade on|off") to every volume of s, as if
  * written under each `volume` line; `name` is used in messages.  Errors as scene_parse; on
  * an error the volumes before the failing one are already changed. */
 int  scene_volume_set(scene *s, const char *line, const char *name, mural_error *e);

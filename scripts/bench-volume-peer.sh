@@ -140,8 +140,10 @@ awk -F, 'NR > 1 { k = $1 "," $3; t[$1 "," $2 "," $3 "," $4] = $6; p[$1 "," $2 ",
         eq = t[q] / t[m]
         best = -1
         for (i = 1; i <= n[k]; i++) if (mp[k, i] + 0 >= p[q] + 0 && (best < 0 || mt[k, i] < best)) best = mt[k, i]
-        printf "%-8s %s thr step %-5s equal step %5.2fx (goal 2) %s   equal accuracy %s\n", a[1], a[2], b[4], eq,
-               eq >= 2 ? "ok  " : "MISS", best > 0 ? sprintf("%5.2fx (goal 3) %s", t[q] / best, t[q] / best >= 3 ? "ok" : "MISS") : "no Mural point as accurate"
+        ok = (eq >= 2) ? "ok  " : "MISS"
+        acc = "no Mural point as accurate"
+        if (best > 0) acc = sprintf("%5.2fx (goal 3) %s", t[q] / best, (t[q] / best >= 3) ? "ok" : "MISS")
+        printf "%-8s %s thr step %-5s equal step %5.2fx (goal 2) %s   equal accuracy %s\n", a[1], a[2], b[4], eq, ok, acc
       }
     }
   }' "$csv" | sort

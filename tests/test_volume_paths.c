@@ -139,11 +139,136 @@ static void test_step_auto(void **state)
     volume_fini(&liver);
 }
 
+/* A ramp along x (value 4 i at sample i, 64 x 16 x 16 float) under a transfer function
+ * with one spike two value units wide at 128: the spike is half a voxel thick in space, a
+ * quarter of a 2-voxel step. */
+static void spike_setup(volume *v, tf1d *tf, vr_view *view)
+{
+    int dim[3] = { 64, 16, 16 }, lo[3] = { 0, 0, 0 };
+    assert_int_equal(volume_init(v, dim, lo, dim, VOL_F32), 0);
+    for (int k = 0; k < 16; k++)
+        for (int j = 0; j < 16; j++)
+            for (int i = 0; i < 64; i++) volume_set(v, i, j, k, 4.0f * i);
+    for (int a = 0; a < 3; a++) {
+        v->spacing[a] = 1.0;
+        v->origin[a] = 0.0;
+    }
+    tf_point p[] = {
+        { 0, 0, 0, 0, 0 }, { 127, 0, 0, 0, 0 }, { 128, 1.0f, 0.5f, 0.2f, 0.6f },
+        { 129, 0, 0, 0, 0 }, { 255, 0, 0, 0, 0 },
+    };
+    assert_int_equal(tf_from_points(tf, p, 5, 256, 1.0f), 0);
+    view_init(view, 32, 32, v3(-30.0f, 8.3f, 7.1f), v3(32.0f, 7.5f, 7.5f), 0);
+    view->cam.fovy_deg = 20.0f;
+}
+
+static double max_diff(const image *a, const image *b, int w, int h)
+{
+    double m = 0;
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+            float p[4], q[4];
+            pixel(a, x, y, p);
+            pixel(b, x, y, q);
+            for (int k = 0; k < 4; k++) m = fmax(m, fabs(p[k] - q[k]));
+        }
+    return m;
+}
+
+/* The spike case of doc/volume.md: at a 2-voxel step plain sampling misses the spike on
+ * some rays and hits it on others (error over 0.2 in alpha against the reference), the
+ * pre-integrated table integrates it (error under 0.03: the bound this test holds it to).
+ * The pre-integrated loops are bit-identical to the generic one and with skipping on or
+ * off. */
+static void test_preint_spike(void **state)
+{
+    (void)state;
+    volume v;
+    tf1d tf;
+    vr_view view;
+    spike_setup(&v, &tf, &view);
+    vr_options o;
+    opts(&o, 0, 1.0f);
+    image ref, plain, pi, pg, pn;
+    vr_options r = o;
+    r.reference = 1;
+    r.step = 1.0 / 16;
+    render_ok(&v, NULL, NULL, &tf, &view, &r, &ref);
+    o.step = 2.0;
+    render_ok(&v, NULL, NULL, &tf, &view, &o, &plain);
+    o.preint = 1;
+    render_ok(&v, NULL, NULL, &tf, &view, &o, &pi);
+    double ep = max_diff(&plain, &ref, 32, 32), ei = max_diff(&pi, &ref, 32, 32);
+    fprintf(stderr, "spike at step 2 voxels: plain %.4f, pre-integrated %.4f (max abs error)\n", ep, ei);
+    assert_true(ep > 0.2);
+    assert_true(ei < 0.03);
+    o.generic = 1;
+    render_ok(&v, NULL, NULL, &tf, &view, &o, &pg);
+    same_image(&pi, &pg);
+    o.generic = 0;
+    o.skip = 0;
+    render_ok(&v, NULL, NULL, &tf, &view, &o, &pn);
+    same_image(&pi, &pn);
+    image_fini(&ref);
+    image_fini(&plain);
+    image_fini(&pi);
+    image_fini(&pg);
+    image_fini(&pn);
+    volume_fini(&v);
+}
+
+/* Pre-integration on the blobs: bit-identical across loops and skipping, shaded or not,
+ * and at a 1-voxel step over 65 dB against the reference (plain sampling reaches about
+ * 80 dB here: the 256-entry table side costs a little on smooth data, doc/volume.md). */
+static void test_preint_blobs(void **state)
+{
+    (void)state;
+    volume v;
+    assert_int_equal(genvol_build("blobs8", NULL, NULL, &v, NULL), 0);
+    tf1d tf;
+    blobs_tf(&tf, 255.0f, 1.0f);
+    vr_view view;
+    view_init(&view, 40, 36, v3(1.6f, 1.1f, 2.6f), v3(0, 0, 0), 0);
+    for (int shade = 0; shade < 2; shade++) {
+        vr_options o;
+        opts(&o, shade, 1.0f);
+        o.preint = 1;
+        o.step = v.spacing[0];
+        image a, b, c, ref, plain;
+        render_ok(&v, NULL, NULL, &tf, &view, &o, &a);
+        o.generic = 1;
+        render_ok(&v, NULL, NULL, &tf, &view, &o, &b);
+        same_image(&a, &b);
+        o.generic = 0;
+        o.skip = 0;
+        render_ok(&v, NULL, NULL, &tf, &view, &o, &c);
+        same_image(&a, &c);
+        vr_options r = o;
+        r.reference = 1;
+        r.step = v.spacing[0] / 16;
+        render_ok(&v, NULL, NULL, &tf, &view, &r, &ref);
+        o.preint = 0;
+        o.skip = 1;
+        render_ok(&v, NULL, NULL, &tf, &view, &o, &plain);
+        double qp = psnr(&plain, &ref, 40, 36), qi = psnr(&a, &ref, 40, 36);
+        fprintf(stderr, "blobs8 step 1 voxel, shade %d: plain %.1f dB, pre-integrated %.1f dB\n", shade, qp, qi);
+        assert_true(qi >= 65.0 && qp >= 65.0);
+        image_fini(&a);
+        image_fini(&b);
+        image_fini(&c);
+        image_fini(&ref);
+        image_fini(&plain);
+    }
+    volume_fini(&v);
+}
+
 int main(int argc, char **argv)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_paths_bit_identical),
         cmocka_unit_test(test_step_auto),
+        cmocka_unit_test(test_preint_spike),
+        cmocka_unit_test(test_preint_blobs),
     };
     if (argc > 1) cmocka_set_test_filter(argv[1]);
     int rc = cmocka_run_group_tests_name("volume_paths", tests, NULL, NULL);

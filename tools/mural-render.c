@@ -49,6 +49,7 @@ static void usage(FILE *f)
             "  --skip on|off        empty-space skipping (default on)\n"
             "  --brick N            brick side of the skipping grid: 4, 8, 16 (default), 32\n"
             "  --reference          the double-precision reference mode (slow, exact)\n"
+            "  --preint             pre-integrated transfer function (2D table per step)\n"
             "  --list-scenes        print the built-in scene names, one a line\n"
             "  --help               this text\n"
             "Exit status: 0 done, 1 a scene file, rendering or I/O failed, 2 bad usage.\n");
@@ -100,6 +101,7 @@ int main(int argc, char **argv)
         if (!strcmp(a, "--raw")) { raw = 1; continue; }
         if (!strcmp(a, "--discard")) { discard = 1; continue; }
         if (!strcmp(a, "--reference")) { knob[nknob++] = "reference on"; continue; }
+        if (!strcmp(a, "--preint")) { knob[nknob++] = "preint on"; continue; }
         if (a[0] == '-' && a[1] && !more) return die(2, "%s needs a value (see --help)", a, "");
         if (!strcmp(a, "-o")) out_path = argv[++i];
         else if (!strcmp(a, "--renderer")) rname = argv[++i];

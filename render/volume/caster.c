@@ -157,16 +157,22 @@ static int setup_step(vr_job *j, const volume *v, const vr_options *opt, mural_e
     return 0;
 }
 
-/* What the fast loops need beyond the job's geometry: the transfer table and, with
- * skipping, the brick grid (bricks, or one built into *own) and its empty flags (*em). */
+/* What the fast loops need beyond the job's geometry: the transfer table (and the
+ * pre-integrated one when asked) and, with skipping, the brick grid (bricks, or one built into *own) and its empty flags (*em). */
 static int setup_fast(vr_job *j, const volume *v, const tf1d *tf, const vr_options *opt,
-                      const vr_bricks *bricks, float **tab, vr_bricks **own,
+                      const vr_bricks *bricks, float **tab, float **ptab, vr_bricks **own,
                       unsigned char **em, mural_error *e)
 {
     *tab = make_table(tf, j->dt);
     if (!*tab) return err_set(e, MURAL_ENOMEM, "volume: out of memory");
     j->tab = *tab;
     j->tab_scale = (float)(VR_TAB_N - 1) / (tf->hi - tf->lo);
+    if (j->preint) {
+        *ptab = vr_preint_table(tf, j->dt);
+        if (!*ptab) return err_set(e, MURAL_ENOMEM, "volume: out of memory");
+        j->ptab = *ptab;
+        j->ptab_scale = (float)(VR_PI_N - 1) / (tf->hi - tf->lo);
+    }
     if (!opt->skip) return 0;
     if (bricks) {
         int same = bricks->data == v->data;
@@ -178,7 +184,8 @@ static int setup_fast(vr_job *j, const volume *v, const tf1d *tf, const vr_optio
         if (rc) return rc;
         bricks = *own;
     }
-    float slop = 1.5f * (tf->hi - tf->lo) / (float)(VR_TAB_N - 1);
+    /* a cell and a half of the table the loop interpolates */
+    float slop = 1.5f * (tf->hi - tf->lo) / (float)((j->preint ? VR_PI_N : VR_TAB_N) - 1);
     if (vr_bricks_empty(bricks, tf, slop, em))
         return err_set(e, MURAL_ENOMEM, "volume: out of memory");
     j->br = bricks;
@@ -256,7 +263,7 @@ int vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
     vr_job *j = mem_calloc(1, sizeof *j);
     vr_bricks *own = NULL;
     unsigned char *em = NULL;
-    float *tab = NULL;
+    float *tab = NULL, *ptab = NULL;
     if (!j) return err_set(e, MURAL_ENOMEM, "volume: out of memory");
     vr_grid_init(&j->g, v);
     j->sf = vr_sampler_f(v->type);
@@ -275,6 +282,7 @@ int vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
     j->shade = opt->shade != 0;
     j->ambient = view->ambient;
     j->generic = opt->generic != 0;
+    j->preint = opt->preint != 0 && !opt->reference;
 
     img_rect full = { 0, 0, view->width, view->height };
     img_rect rect = vr_box_rect(v, l, h, view);
@@ -283,7 +291,7 @@ int vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
     rc = setup_step(j, v, opt, e);
     if (rc || rect_empty(rect)) goto done;
     if (!opt->reference) {
-        rc = setup_fast(j, v, tf, opt, bricks, &tab, &own, &em, e);
+        rc = setup_fast(j, v, tf, opt, bricks, &tab, &ptab, &own, &em, e);
         if (rc) goto done;
     }
     rc = cast_tiles(j, opt, rect, out, e);
@@ -291,6 +299,7 @@ int vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
 done:
     if (rc) image_fini(out);
     mem_free(tab);
+    mem_free(ptab);
     mem_free(em);
     vr_bricks_destroy(own);
     mem_free(j);

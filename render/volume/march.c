@@ -1,7 +1,7 @@
 /* The fast float marching loops: one specialised instance per sample type and shading
  * option (the trilinear and gradient code of sample_inl.h inlined, no function pointer per
- * sample), and the generic instance that calls the samplers through the job's function
- * pointers.  The loop itself is march_tmpl.h; every instance gives bit-identical pixels
+ * sample; pre-integrated ones with shading as a flag), and the generic instance that calls
+ * the samplers through the job's function pointers.  The loop itself is march_tmpl.h; every instance gives bit-identical pixels
  * (test_volume_paths). */
 #include "render/volume/sample_inl.h"
 
@@ -12,13 +12,16 @@
 #define VR_SAMPLE_IN(g, u0, u1, u2) j->sf(g, u0, u1, u2)
 #define VR_GRAD(g, u, out) j->gf(g, u, out)
 #define VR_SHADE(j) (j)->shade
+#define VR_PREINT(j) (j)->preint
 #include "render/volume/march_tmpl.h"
+#undef VR_PREINT
 #undef VR_NAME
 #undef VR_SAMPLE
 #undef VR_SAMPLE_IN
 #undef VR_GRAD
 #undef VR_SHADE
 
+#define VR_PREINT(j) 0
 #define VR_SAMPLE(g, u0, u1, u2) VR_TRI(g, u0, u1, u2)
 #define VR_SAMPLE_IN(g, u0, u1, u2) VR_TRI_IN(g, u0, u1, u2)
 
@@ -35,6 +38,15 @@
 #include "render/volume/march_tmpl.h"
 #undef VR_NAME
 #undef VR_SHADE
+#undef VR_PREINT
+#define VR_PREINT(j) 1
+#define VR_NAME march_u8_preint
+#define VR_SHADE(j) (j)->shade
+#include "render/volume/march_tmpl.h"
+#undef VR_NAME
+#undef VR_SHADE
+#undef VR_PREINT
+#define VR_PREINT(j) 0
 #undef VR_TRI
 #undef VR_TRI_IN
 #undef VR_GRAD
@@ -52,6 +64,15 @@
 #include "render/volume/march_tmpl.h"
 #undef VR_NAME
 #undef VR_SHADE
+#undef VR_PREINT
+#define VR_PREINT(j) 1
+#define VR_NAME march_u16_preint
+#define VR_SHADE(j) (j)->shade
+#include "render/volume/march_tmpl.h"
+#undef VR_NAME
+#undef VR_SHADE
+#undef VR_PREINT
+#define VR_PREINT(j) 0
 #undef VR_TRI
 #undef VR_TRI_IN
 #undef VR_GRAD
@@ -69,6 +90,15 @@
 #include "render/volume/march_tmpl.h"
 #undef VR_NAME
 #undef VR_SHADE
+#undef VR_PREINT
+#define VR_PREINT(j) 1
+#define VR_NAME march_f32_preint
+#define VR_SHADE(j) (j)->shade
+#include "render/volume/march_tmpl.h"
+#undef VR_NAME
+#undef VR_SHADE
+#undef VR_PREINT
+#define VR_PREINT(j) 0
 #undef VR_TRI
 #undef VR_TRI_IN
 #undef VR_GRAD
@@ -77,6 +107,14 @@ vr_march_fn vr_march_pick(const vr_job *j)
 {
     if (j->generic) return march_generic;
     int sh = j->shade != 0;
+    if (j->preint) {
+        switch (j->g.type) {
+        case VOL_U8: return march_u8_preint;
+        case VOL_U16: return march_u16_preint;
+        case VOL_F32: return march_f32_preint;
+        default: return march_generic;
+        }
+    }
     switch (j->g.type) {
     case VOL_U8: return sh ? march_u8_shaded : march_u8;
     case VOL_U16: return sh ? march_u16_shaded : march_u16;

@@ -66,6 +66,8 @@ typedef struct vr_options {
     int       tile;        /* side of the square pixel tiles handed to threads; 0 = 32 */
     int       brick;       /* brick side of the grid built when skipping and bricks == NULL:
                               4, 8, 16 or 32; 0 = 16 */
+    int       preint;      /* 1: pre-integrated transfer function (a 2D table over the values
+                              at both ends of each step; doc/volume.md) */
     int       generic;     /* 1: the generic loop (samplers through function pointers)
                               instead of the one specialised for the sample type; the same
                               pixels bit for bit, for tests */

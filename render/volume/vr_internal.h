@@ -13,6 +13,7 @@
 #endif
 
 #define VR_TAB_N 4096            /* entries of the step-corrected transfer table */
+#define VR_PI_N 256              /* entries per side of the pre-integrated table */
 #define VR_BRICK_DEFAULT 16      /* cells per brick side (doc/volume.md: 16 beat 8 on the liver) */
 
 /* A read-only view of the samples a volume holds, with its geometry in float and double. */
@@ -103,6 +104,9 @@ typedef struct vr_job {
     const vr_bricks     *br;                 /* NULL: no skipping */
     const unsigned char *empty;              /* per brick */
     int                  generic;            /* 1: the function-pointer loop (tests) */
+    int                  preint;             /* 1: pre-integrated segments */
+    const float         *ptab;               /* VR_PI_N^2 x 4: [front][back] premultiplied */
+    float                ptab_scale;         /* (VR_PI_N - 1) / (tf->hi - tf->lo) */
 } vr_job;
 
 /* One pixel's premultiplied RGBA. */
@@ -111,6 +115,8 @@ typedef void (*vr_march_fn)(const vr_job *j, const vr_ray *r, float out[4], vr_s
 /* march.c: the fast float loop for the job's sample type and options (a specialised one, or
  * the generic function-pointer loop when j->generic); all give bit-identical pixels. */
 VR_HIDDEN vr_march_fn vr_march_pick(const vr_job *j);
+/* preint.c: the pre-integrated table of tf for step dt (mem_alloc'ed, caller frees). */
+VR_HIDDEN float *vr_preint_table(const tf1d *tf, double dt);
 /* reference.c: the double-precision loop. */
 VR_HIDDEN void vr_march_ref(const vr_job *j, const vr_ray *r, float out[4], vr_stats *st);
 
