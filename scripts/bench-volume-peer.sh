@@ -3,7 +3,7 @@
 # ../shared/peers/vtk_scene_bench.py under pvpython) on exactly the same scenes: same camera,
 # orbit, transfer function, image and step, unshaded.  A benchmark, never part of make test.
 #
-#   scripts/bench-volume-peer.sh [BUILD]          (BUILD defaults to build; run `make` first)
+#   scripts/bench-volume-peer.sh [BUILD]          (BUILD defaults to build; run `make all benches` first)
 #   env: DATA ("liver blobs phantom"), THREADS ("1 2"), STEPS ("2 1 0.5 0.25" voxels, i.e.
 #        times the smallest spacing), SIZE (1024), FRAMES (3 frames of the orbit per point),
 #        PEERS (../shared/peers), OUT (doc/bench)
@@ -23,7 +23,7 @@ build=${1:-build}
 peers=${PEERS:-../shared/peers}
 out=${OUT:-doc/bench}
 render="$build/bin/mural-render"
-bench="$build/bin/mural-bench-volume"
+bench="$build/bench/mural-bench-volume"
 diff="$build/bin/mural-imgdiff"
 for b in "$render" "$bench" "$diff"; do
   [ -x "$b" ] || { echo "bench-volume-peer: $b not built (run make)" >&2; exit 1; }
@@ -83,7 +83,7 @@ scene_for() {
 median() { sort -g | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
 psnr_of() { "$diff" "$1" "$2" --max-diff 255 | awk '{ for (i = 1; i < NF; i++) if ($i == "psnr") print $(i + 1) }'; }
 
-# mural DATA STEP THREADS FRAMES DIR -> median render_s; frames in DIR/NNNN.png
+# mural DATA STEP THREADS FRAMES DIR -> "median min" of render_s; frames in DIR/NNNN.png
 mural() {
   local sc="$tmp/$1-$2.scene" f times=""
   scene_for "$1" "$2" > "$sc"
@@ -92,18 +92,18 @@ mural() {
     "$render" "$sc" -o "$5/$(printf %04d $f).png" --frame $f --threads "$3" --stats "$5/s.json" >/dev/null
     times="$times $(sed -n 's/.*"render_s": \([0-9.e+-]*\).*/\1/p' "$5/s.json")"
   done
-  echo $times | tr ' ' '\n' | median
+  echo "$(echo $times | tr ' ' '\n' | median) $(echo $times | tr ' ' '\n' | sort -g | head -1)"
 }
-# vtk DATA STEP THREADS FRAMES DIR -> median seconds; frames in DIR/vtk_NNNN.png
+# vtk DATA STEP THREADS FRAMES DIR -> "median min" seconds; frames in DIR/vtk_NNNN.png
 vtk() {
   local sc="$tmp/$1-$2.scene"
   scene_for "$1" "$2" > "$sc"
   xvfb-run -a -s "-screen 0 $((SIZE + 256))x$((SIZE + 256))x24" \
     pvpython "$peers/vtk_scene_bench.py" "$sc" "$3" "$4" "$5" 2>/dev/null |
-    sed -n 's/.*"median_s": \([0-9.e+-]*\).*/\1/p'
+    sed -n 's/.*"median_s": \([0-9.e+-]*\), "min_s": \([0-9.e+-]*\).*/\1 \2/p'
 }
 
-echo "dataset,renderer,threads,step_vox,step,median_s,psnr_db" > "$csv"
+echo "dataset,renderer,threads,step_vox,step,median_s,psnr_db,min_s" > "$csv"
 for d in $DATA; do
   sp=$(minsp "$d")
   ref8=$(awk -v s="$sp" 'BEGIN { printf "%.9g", s / 8 }')
@@ -113,12 +113,12 @@ for d in $DATA; do
   for t in $THREADS; do
     for s in $STEPS; do
       st=$(awk -v s="$sp" -v k="$s" 'BEGIN { printf "%.9g", s * k }')
-      tv=$(vtk "$d" "$st" "$t" "$FRAMES" "$tmp/v")
-      tm=$(mural "$d" "$st" "$t" "$FRAMES" "$tmp/m")
+      read -r tv tvmin <<< "$(vtk "$d" "$st" "$t" "$FRAMES" "$tmp/v")"
+      read -r tm tmmin <<< "$(mural "$d" "$st" "$t" "$FRAMES" "$tmp/m")"
       pv=$(psnr_of "$tmp/v/vtk_0000.png" "$tmp/$d-vref/vtk_0000.png")
       pm=$(psnr_of "$tmp/m/0000.png" "$tmp/$d-mref/0000.png")
-      echo "$d,vtk,$t,$s,$st,$tv,$pv" >> "$csv"
-      echo "$d,mural,$t,$s,$st,$tm,$pm" >> "$csv"
+      echo "$d,vtk,$t,$s,$st,$tv,$pv,$tvmin" >> "$csv"
+      echo "$d,mural,$t,$s,$st,$tm,$pm,$tmmin" >> "$csv"
       printf '%-8s %d thr step %-5s  vtk %7.3f s %6.1f dB   mural %7.3f s %6.1f dB   ratio %.2f\n' \
         "$d" "$t" "$s" "$tv" "$pv" "$tm" "$pm" "$(awk -v a="$tv" -v b="$tm" 'BEGIN { print a / b }')"
       rm -rf "$tmp/v" "$tmp/m"
@@ -127,8 +127,8 @@ for d in $DATA; do
 done
 echo "bench-volume-peer: wrote $csv"
 
-echo "== goals (ratios of VTK's time to Mural's, same run)"
-awk -F, 'NR > 1 { k = $1 "," $3; t[$1 "," $2 "," $3 "," $4] = $6; p[$1 "," $2 "," $3 "," $4] = $7;
+echo "== goals (ratios of VTK's median time to Mural's, same run; min-of-frames ratio in brackets)"
+awk -F, 'NR > 1 { k = $1 "," $3; t[$1 "," $2 "," $3 "," $4] = $6; p[$1 "," $2 "," $3 "," $4] = $7; tn[$1 "," $2 "," $3 "," $4] = $8;
                  key[k] = 1; if ($2 == "mural") { n[k]++; mt[k, n[k]] = $6; mp[k, n[k]] = $7 } }
   END {
     for (k in key) {
@@ -141,6 +141,7 @@ awk -F, 'NR > 1 { k = $1 "," $3; t[$1 "," $2 "," $3 "," $4] = $6; p[$1 "," $2 ",
         best = -1
         for (i = 1; i <= n[k]; i++) if (mp[k, i] + 0 >= p[q] + 0 && (best < 0 || mt[k, i] < best)) best = mt[k, i]
         ok = (eq >= 2) ? "ok  " : "MISS"
+        ok = ok sprintf(" [%.2fx]", tn[q] / tn[m])
         acc = "no Mural point as accurate"
         if (best > 0) acc = sprintf("%5.2fx (goal 3) %s", t[q] / best, (t[q] / best >= 3) ? "ok" : "MISS")
         printf "%-8s %s thr step %-5s equal step %5.2fx (goal 2) %s   equal accuracy %s\n", a[1], a[2], b[4], eq, ok, acc

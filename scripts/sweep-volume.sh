@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Speed against accuracy of the volume ray caster: sweeps step size x early-termination
-# threshold x empty-space skipping on builtin:blobs and the liver CT (tests/data/liver.nhdr),
+# threshold x empty-space skipping (off, on, on with pre-integration) on builtin:blobs and
+# the liver CT (tests/data/liver.nhdr),
 # writes doc/volume-sweep.csv and the chart doc/volume-sweep.png (time per frame against PSNR
 # versus the reference mode, one line per setting family, one point per step).
 #
@@ -23,9 +24,9 @@ echo "sweep-volume: wrote $csv"
 command -v gnuplot >/dev/null || { echo "sweep-volume: no gnuplot, chart skipped" >&2; exit 0; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-# one data file per family: dataset, skipping, termination threshold
+# one data file per family: dataset, skipping (2: skipping and pre-integration), threshold
 awk -F, -v d="$tmp" 'NR > 1 {
-  f = d "/" $1 "_s" $2 "_e" $3 ".dat"; print $6, $7, $4 > f }' "$csv"
+  f = d "/" $1 "_s" ($2 + $11) "_e" $3 ".dat"; print $6, $7, $4 > f }' "$csv"
 plot_for() { # dataset -> gnuplot plot clause
   local ds=$1 first=1 clause="" f s e ert lt dt title
   for f in "$tmp/${ds}"_s*_e*.dat; do
@@ -33,7 +34,11 @@ plot_for() { # dataset -> gnuplot plot clause
     s=$(basename "$f" .dat); e=${s##*_e}; s=${s#*_s}; s=${s%%_e*}
     if [ "$e" = 1 ]; then ert="no ERT"; else ert="ERT $e"; fi
     case "$e" in 1) lt=1;; 0.99) lt=2;; 0.95) lt=3;; *) lt=4;; esac
-    if [ "$s" = 1 ]; then dt=1; title="$ert, skipping"; else dt=2; title="$ert, no skipping"; fi
+    case "$s" in
+      2) dt=3; title="$ert, skipping, pre-integrated";;
+      1) dt=1; title="$ert, skipping";;
+      *) dt=2; title="$ert, no skipping";;
+    esac
     [ $first = 1 ] || clause="$clause, "
     first=0
     clause="$clause'$f' using 1:2 with linespoints lt $lt dt $dt pt $((6 + s)) lw 1.5 title '$title'"

@@ -153,6 +153,38 @@ static void test_resolve(void **state)
     assert_non_null(strstr(e.msg, "no-such.scene"));
 }
 
+/* The volume speed knobs: scene lines, their defaults, their range checks, and
+ * scene_volume_set applying one to every volume. */
+static void test_volume_knobs(void **state)
+{
+    (void)state;
+    static const char text[] =
+        "volume builtin:blobs\ntf 0 0 0 0 0\ntf 1 1 1 1 1\n"
+        "volume builtin:blobs8\ntf 0 0 0 0 0\ntf 255 1 1 1 1\n"
+        "ert 0.5\nskip off\nbrick 8\nreference on\npreint on\nstep auto 40\n";
+    static scene s;
+    mural_error e = { 0 };
+    assert_int_equal(scene_parse(text, sizeof text - 1, "k", &s, &e), 0);
+    assert_true(s.vol[0].ert == 0 && s.vol[0].skip == 1 && s.vol[0].brick == 0 &&
+                !s.vol[0].reference && !s.vol[0].preint && s.vol[0].step_auto_db == 0);
+    assert_true(s.vol[1].ert == 0.5f && s.vol[1].skip == 0 && s.vol[1].brick == 8 &&
+                s.vol[1].reference && s.vol[1].preint && s.vol[1].step_auto_db == 40.0f);
+    assert_int_equal(scene_volume_set(&s, "step 0.25", "opt", &e), 0);
+    assert_true(s.vol[0].step == 0.25f && s.vol[1].step == 0.25f && s.vol[1].step_auto_db == 0);
+    assert_int_equal(scene_volume_set(&s, "brick 32", "opt", &e), 0);
+    assert_true(s.vol[0].brick == 32 && s.vol[1].brick == 32);
+    assert_int_equal(scene_volume_set(&s, "brick 5", "opt", &e), MURAL_EINVAL);
+    assert_int_equal(scene_volume_set(&s, "ert 0", "opt", &e), MURAL_EINVAL);
+    assert_int_equal(scene_volume_set(&s, "ert 1.5", "opt", &e), MURAL_EINVAL);
+    assert_int_equal(scene_volume_set(&s, "step auto", "opt", &e), MURAL_EFORMAT);
+    assert_int_equal(scene_volume_set(&s, "tf 0 0 0 0 0", "opt", &e), MURAL_EFORMAT);
+    assert_int_equal(scene_volume_set(&s, "skip maybe", "opt", &e), MURAL_EFORMAT);
+    assert_non_null(strstr(e.msg, "opt:1"));
+    static const char bad[] = "volume builtin:blobs\ntf 0 0 0 0 0\ntf 1 1 1 1 1\nbrick 12\n";
+    assert_int_equal(scene_parse(bad, sizeof bad - 1, "b", &s, &e), MURAL_EINVAL);
+    assert_non_null(strstr(e.msg, "b:4"));
+}
+
 static void test_malformed(void **state)
 {
     (void)state;
@@ -264,6 +296,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_transform_and_camera),
         cmocka_unit_test(test_resolve),
         cmocka_unit_test(test_malformed),
+        cmocka_unit_test(test_volume_knobs),
     };
     if (argc > 1) cmocka_set_test_filter(argv[1]);
     return cmocka_run_group_tests_name("scene", tests, NULL, NULL);

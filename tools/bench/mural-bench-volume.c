@@ -10,7 +10,8 @@
  *                      [--csv FILE] [--ppm-dir DIR]
  *                                      the sweep behind doc/volume-sweep.csv: every step
  *                                      (in voxels, i.e. times the smallest spacing) x
- *                                      termination threshold (1 = off) x skipping off/on;
+ *                                      termination threshold (1 = off) x skipping off,
+ *                                      on, on with the pre-integrated table (preint);
  *                                      --brick sets the skipping grid's brick side (0 =
  *                                      the caster's default), --ref-check also renders a
  *                                      reference at STEP voxels and prints its PSNR
@@ -324,7 +325,7 @@ int main(int argc, char **argv)
     }
     FILE *out = csv ? fopen(csv, "w") : stdout;
     if (!out) { perror(csv); return 1; }
-    fprintf(out, "dataset,skip,ert,step_vox,step,time_ms,psnr_db,samples,skipped,terminated\n");
+    fprintf(out, "dataset,skip,ert,step_vox,step,time_ms,psnr_db,samples,skipped,terminated,preint\n");
     int nd = 0;
     for (const char *p = data; *p;) {
         size_t n = strcspn(p, ",");
@@ -357,24 +358,26 @@ int main(int argc, char **argv)
             snprintf(path, sizeof path, "%s/%s-reference.ppm", ppm, d.name);
             write_ppm(path, &ref, size, size);
         }
-        for (int skip = 0; skip < 2; skip++)
+        for (int mode = 0; mode < 3; mode++)
             for (int ie = 0; ie < nerts; ie++)
                 for (int is = 0; is < nsteps; is++) {
+                    int skip = mode > 0, pi = mode == 2;
                     vr_options o;
                     vr_options_default(&o);
                     o.shade = d.shade;
                     o.skip = skip;
+                    o.preint = pi;
                     o.ert = (float)erts[ie];
                     o.step = steps[is] * minspacing(&d.v);
                     image im = { 0 };
                     vr_stats st;
                     double t = timed(&d, &o, reps, &im, &st);
                     double q = psnr(&im, &ref, size, size);
-                    fprintf(out, "%s,%d,%g,%g,%g,%.2f,%.2f,%lld,%lld,%lld\n", d.name, skip,
+                    fprintf(out, "%s,%d,%g,%g,%g,%.2f,%.2f,%lld,%lld,%lld,%d\n", d.name, skip,
                             erts[ie], steps[is], o.step, t * 1e3, q, st.samples, st.skipped,
-                            st.terminated);
+                            st.terminated, pi);
                     fflush(out);
-                    if (ppm && skip && ie == 0 && is == 0) {
+                    if (ppm && mode == 1 && ie == 0 && is == 0) {
                         char path[512];
                         snprintf(path, sizeof path, "%s/%s-step%g.ppm", ppm, d.name, steps[is]);
                         write_ppm(path, &im, size, size);
