@@ -59,6 +59,10 @@ static void usage(FILE *f)
         "  --threads N             render threads per node (default 1)\n"
         "  --orbit AXIS:START:END:FRAMES   camera path instead of the scene's (e.g. y:0:360:36)\n"
         "  --frames FIRST:COUNT    render only these frames of the path\n"
+        "  --step S, --ert T, --skip on|off, --brick N, --reference, --preint\n"
+        "                          volume speed knobs, as in mural-render (a scene file only;\n"
+        "                          written after its last volume; 'step auto' is refused in\n"
+        "                          sort-last)\n"
         "  --frames-in-flight N    frames in flight (default 2): sort-first; sort-last with\n"
         "                          --compositors: through the tree; else how many frames\n"
         "                          a node may run ahead of the compositing root (at most 3)\n"
@@ -348,6 +352,7 @@ typedef struct render_opts {
     int         quiet, verbose, discard, png_level;
     double      t_launch;           /* clock_now() at start, for the start-up time */
     char        hb[1024], sb[1024];
+    char        knobs[512];         /* volume knob lines to add to the scene text */
 } render_opts;
 
 /* One option with its value; 0, or 1 when the value is bad, 2 when the option is unknown. */
@@ -389,6 +394,15 @@ static int render_option(render_opts *o, const char *a, const char *val)
     else if (!strcmp(a, "--zlib")) { bad = opt_int(val, 0, 9, &v); p->zlib = (int)v; }
     else if (!strcmp(a, "--timeout")) { bad = opt_int(val, 1, 86400, &v); p->timeout = (double)v; }
     else if (!strcmp(a, "--orbit")) { bad = opt_orbit(val, &p->orbit); p->orbit_set = 1; }
+    else if (!strcmp(a, "--step") || !strcmp(a, "--ert") || !strcmp(a, "--skip") ||
+             !strcmp(a, "--brick")) {
+        size_t n = strlen(o->knobs);
+        const char *kv = strncmp(val, "auto:", 5) ? val : val + 5;
+        if (strchr(val, '\n') || strlen(val) > 64 ||
+            snprintf(o->knobs + n, sizeof o->knobs - n, "%s %s%s\n", a + 2,
+                     kv == val ? "" : "auto ", kv) >= (int)(sizeof o->knobs - n))
+            bad = 1;
+    }
     else if (!strcmp(a, "--frames")) {
         int used = 0;
         if (sscanf(val, "%d:%d%n", &p->first, &p->count, &used) != 2 || val[used] ||
@@ -415,6 +429,10 @@ static int render_args(int argc, char **argv, render_opts *o)
         else if (!strcmp(a, "--quiet")) o->quiet = 1;
         else if (!strcmp(a, "--verbose")) o->verbose = 1;
         else if (!strcmp(a, "--discard")) o->discard = 1;
+        else if (!strcmp(a, "--reference") || !strcmp(a, "--preint")) {
+            size_t n = strlen(o->knobs);
+            snprintf(o->knobs + n, sizeof o->knobs - n, "%s on\n", a + 2);
+        }
         else if (a[0] != '-') { bad = o->scene != NULL; o->scene = a; }
         else if (i + 1 >= argc) bad = 1;
         else if ((bad = render_option(o, a, argv[++i])) == 2) {
@@ -546,6 +564,30 @@ static int cmd_render(int argc, char **argv)
     if (opt_scene_source(o.scene, &src, &text, &e) != 0) {
         fprintf(stderr, "mural render: %s\n", e.msg);
         return 2;
+    }
+    if (o.knobs[0]) {
+        /* the knob lines go after the scene's last line: they apply to its last volume */
+        if (src.builtin[0]) {
+            fprintf(stderr, "mural render: the volume options need a scene file, not the "
+                    "built-in '%s'\n", src.builtin);
+            return 2;
+        }
+        size_t kl = strlen(o.knobs);
+        char *t = mem_alloc(src.len + kl + 2);
+        if (!t) { fprintf(stderr, "mural: out of memory\n"); mem_free(text); return 1; }
+        memcpy(t, src.text, src.len);
+        t[src.len] = '\n';
+        memcpy(t + src.len + 1, o.knobs, kl + 1);
+        mem_free(text);
+        text = t;
+        src.text = t;
+        src.len = src.len + 1 + kl;
+        static scene check;
+        if (scene_parse(src.text, src.len, src.name, &check, &e) != 0) {
+            fprintf(stderr, "mural render: %s\n", e.msg);
+            mem_free(text);
+            return 2;
+        }
     }
     vm *ses;
     if (vm_launch_some(o.hostfile, o.secret, 10.0, 1, &ses, &e) != 0) {

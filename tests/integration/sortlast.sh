@@ -123,6 +123,22 @@ for s in m v; do
 done
 echo "--zlib 6: same frames; bytes sent by compositing-only nodes, zlib/plain:$zs"
 
+# the volume speed knobs reach the nodes: without termination and skipping, sort-last
+# matches mural-render with the same knobs; `step auto` needs the whole volume and is refused
+for f in 0 1; do
+  "$BIN/mural-render" "$WORK/v.scene" --frame $f --ert 1 --skip off -o "$WORK/vk-ref$f.png" >/dev/null ||
+    fail "mural-render --ert 1 --skip off frame $f"
+done
+out="$WORK/vk"
+M "$WORK/v.scene" --nodes 3 --compose bswap --ert 1 --skip off -o "$out/%04d.png" 2> "$WORK/log" ||
+  { cat "$WORK/log" >&2; fail "volume --ert 1 --skip off: mural render failed"; }
+check vk "$out" 1 "volume --ert 1 --skip off"
+if M "$WORK/v.scene" --nodes 2 --step auto:40 -o "$WORK/va/%04d.png" 2> "$WORK/log"; then
+  fail "step auto ran in sort-last"
+fi
+grep -q "step auto" "$WORK/log" || fail "no message for step auto in sort-last: $(cat "$WORK/log")"
+echo "volume knobs: --ert 1 --skip off within 1/255 of mural-render, step auto refused"
+
 # PVR's pipelined tree with separate compositing tasks (--compositors): meshes bit-identical
 # (P = 3, K = 1; P = 5, K = 2), the volume within 1/255 (P = 4), 1 and 3 frames in flight
 for p in 3 5; do
