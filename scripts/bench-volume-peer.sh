@@ -6,7 +6,8 @@
 #   scripts/bench-volume-peer.sh [BUILD]          (BUILD defaults to build; run `make all benches` first)
 #   env: DATA ("liver blobs phantom"), THREADS ("1 2"), STEPS ("2 1 0.5 0.25" voxels, i.e.
 #        times the smallest spacing), SIZE (1024), FRAMES (3 frames of the orbit per point),
-#        PEERS (../shared/peers), OUT (doc/bench)
+#        RENDERERS ("vtk mural mural-preint"; mural-preint is mural-render --preint),
+#        PEERS (../shared/peers), OUT (doc/bench), APPEND (1: add rows to an existing CSV)
 #
 # Per data set, thread count and step it times both renderers (median seconds per frame
 # over FRAMES frames of the orbit: VTK's wall clock around Render() after a warm-up frame,
@@ -15,8 +16,8 @@
 # OUT/volume-vs-vtk.csv and OUT/volume-vs-vtk.png (time against PSNR, both renderers) and
 # prints the speed ratios the issue's goals are stated in:
 #   - equal step: VTK time / Mural time at the same step and threads (goal >= 2)
-#   - equal accuracy: VTK time at a step / the fastest Mural point with a PSNR at least
-#     VTK's at that step, same threads (goal >= 3)
+#   - equal accuracy: VTK time at a step / the fastest Mural point (plain or pre-integrated)
+#     with a PSNR at least VTK's at that step, same threads (goal >= 3)
 # Without pvpython it says so and exits 0.  About 20-40 minutes on a loaded 2-core machine.
 set -eu
 build=${1:-build}
@@ -39,6 +40,7 @@ THREADS=${THREADS:-1 2}
 STEPS=${STEPS:-2 1 0.5 0.25}
 SIZE=${SIZE:-1024}
 FRAMES=${FRAMES:-3}
+RENDERERS=${RENDERERS:-vtk mural mural-preint}
 mkdir -p "$out"
 csv="$out/volume-vs-vtk.csv"
 png="$out/volume-vs-vtk.png"
@@ -83,14 +85,17 @@ scene_for() {
 median() { sort -g | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
 psnr_of() { "$diff" "$1" "$2" --max-diff 255 | awk '{ for (i = 1; i < NF; i++) if ($i == "psnr") print $(i + 1) }'; }
 
-# mural DATA STEP THREADS FRAMES DIR -> "median min" of render_s; frames in DIR/NNNN.png
+# mural DATA STEP THREADS FRAMES DIR [OPTIONS] -> "median min" of render_s; frames in
+# DIR/NNNN.png
 mural() {
-  local sc="$tmp/$1-$2.scene" f times=""
+  local sc="$tmp/$1-$2.scene" f times="" dir=$5
   scene_for "$1" "$2" > "$sc"
-  mkdir -p "$5"
-  for ((f = 0; f < $4; f++)); do
-    "$render" "$sc" -o "$5/$(printf %04d $f).png" --frame $f --threads "$3" --stats "$5/s.json" >/dev/null
-    times="$times $(sed -n 's/.*"render_s": \([0-9.e+-]*\).*/\1/p' "$5/s.json")"
+  mkdir -p "$dir"
+  shift 5
+  for ((f = 0; f < FRAMES_NOW; f++)); do
+    "$render" "$sc" -o "$dir/$(printf %04d $f).png" --frame $f --threads "$THREADS_NOW" \
+      --stats "$dir/s.json" "$@" >/dev/null 2>&1
+    times="$times $(sed -n 's/.*"render_s": \([0-9.e+-]*\).*/\1/p' "$dir/s.json")"
   done
   echo "$(echo $times | tr ' ' '\n' | median) $(echo $times | tr ' ' '\n' | sort -g | head -1)"
 }
@@ -102,26 +107,38 @@ vtk() {
     pvpython "$peers/vtk_scene_bench.py" "$sc" "$3" "$4" "$5" 2>/dev/null |
     sed -n 's/.*"median_s": \([0-9.e+-]*\), "min_s": \([0-9.e+-]*\).*/\1 \2/p'
 }
+# run RENDERER DATA STEP THREADS FRAMES DIR -> "median min"; first frame: frame0 RENDERER DIR
+run() {
+  local r=$1
+  shift
+  THREADS_NOW=$3 FRAMES_NOW=$4
+  case $r in
+    vtk) vtk "$@";;
+    mural) mural "$@";;
+    mural-preint) mural "$@" --preint;;
+  esac
+}
+frame0() { [ "$1" = vtk ] && echo "$2/vtk_0000.png" || echo "$2/0000.png"; }
 
-echo "dataset,renderer,threads,step_vox,step,median_s,psnr_db,min_s" > "$csv"
+[ "${APPEND:-0}" = 1 ] && [ -f "$csv" ] ||
+  echo "dataset,renderer,threads,step_vox,step,median_s,psnr_db,min_s" > "$csv"
 for d in $DATA; do
   sp=$(minsp "$d")
   ref8=$(awk -v s="$sp" 'BEGIN { printf "%.9g", s / 8 }')
   echo "== $d: references at 1/8 voxel (each renderer's own), frame 0"
-  mural "$d" "$ref8" 2 1 "$tmp/$d-mref" >/dev/null
-  vtk "$d" "$ref8" 2 1 "$tmp/$d-vref" >/dev/null
+  for r in $RENDERERS; do run "$r" "$d" "$ref8" 2 1 "$tmp/$d-$r-ref" >/dev/null; done
   for t in $THREADS; do
     for s in $STEPS; do
       st=$(awk -v s="$sp" -v k="$s" 'BEGIN { printf "%.9g", s * k }')
-      read -r tv tvmin <<< "$(vtk "$d" "$st" "$t" "$FRAMES" "$tmp/v")"
-      read -r tm tmmin <<< "$(mural "$d" "$st" "$t" "$FRAMES" "$tmp/m")"
-      pv=$(psnr_of "$tmp/v/vtk_0000.png" "$tmp/$d-vref/vtk_0000.png")
-      pm=$(psnr_of "$tmp/m/0000.png" "$tmp/$d-mref/0000.png")
-      echo "$d,vtk,$t,$s,$st,$tv,$pv,$tvmin" >> "$csv"
-      echo "$d,mural,$t,$s,$st,$tm,$pm,$tmmin" >> "$csv"
-      printf '%-8s %d thr step %-5s  vtk %7.3f s %6.1f dB   mural %7.3f s %6.1f dB   ratio %.2f\n' \
-        "$d" "$t" "$s" "$tv" "$pv" "$tm" "$pm" "$(awk -v a="$tv" -v b="$tm" 'BEGIN { print a / b }')"
-      rm -rf "$tmp/v" "$tmp/m"
+      line=$(printf '%-8s %d thr step %-5s' "$d" "$t" "$s")
+      for r in $RENDERERS; do
+        read -r tr trmin <<< "$(run "$r" "$d" "$st" "$t" "$FRAMES" "$tmp/o")"
+        pr=$(psnr_of "$(frame0 "$r" "$tmp/o")" "$(frame0 "$r" "$tmp/$d-$r-ref")")
+        echo "$d,$r,$t,$s,$st,$tr,$pr,$trmin" >> "$csv"
+        line="$line  $r $(printf '%.3f s %.1f dB' "$tr" "$pr")"
+        rm -rf "$tmp/o"
+      done
+      echo "$line"
     done
   done
 done
@@ -129,7 +146,7 @@ echo "bench-volume-peer: wrote $csv"
 
 echo "== goals (ratios of VTK's median time to Mural's, same run; min-of-frames ratio in brackets)"
 awk -F, 'NR > 1 { k = $1 "," $3; t[$1 "," $2 "," $3 "," $4] = $6; p[$1 "," $2 "," $3 "," $4] = $7; tn[$1 "," $2 "," $3 "," $4] = $8;
-                 key[k] = 1; if ($2 == "mural") { n[k]++; mt[k, n[k]] = $6; mp[k, n[k]] = $7 } }
+                 key[k] = 1; if ($2 ~ /^mural/) { n[k]++; mt[k, n[k]] = $6; mp[k, n[k]] = $7 } }
   END {
     for (k in key) {
       split(k, a, ",")
@@ -152,7 +169,7 @@ awk -F, 'NR > 1 { k = $1 "," $3; t[$1 "," $2 "," $3 "," $4] = $6; p[$1 "," $2 ",
 command -v gnuplot >/dev/null || { echo "bench-volume-peer: no gnuplot, chart skipped" >&2; exit 0; }
 plots=""
 for d in $DATA; do
-  for r in mural vtk; do
+  for r in mural mural-preint vtk; do
     for t in $THREADS; do
       awk -F, -v d="$d" -v r="$r" -v t="$t" '$1 == d && $2 == r && $3 == t { print $6, $7, $4 }' "$csv" > "$tmp/$d-$r-$t.dat"
     done
@@ -160,9 +177,10 @@ for d in $DATA; do
 done
 panel() {
   local d=$1 c="" r t lt
-  for r in mural vtk; do
+  for r in mural mural-preint vtk; do
     for t in $THREADS; do
-      [ "$r" = mural ] && lt=1 || lt=2
+      [ -s "$tmp/$d-$r-$t.dat" ] || continue
+      case $r in mural) lt=1;; vtk) lt=2;; *) lt=3;; esac
       [ -n "$c" ] && c="$c, "
       c="$c'$tmp/$d-$r-$t.dat' using 1:2 with linespoints lt $lt dt $t pt $((4 + t)) lw 1.5 title '$r, $t thread(s)'"
     done
