@@ -193,7 +193,7 @@ panel() {
   echo "set multiplot layout 1,$(echo $DATA | wc -w) title \"Mural's volume caster against VTK's vtkFixedPointVolumeRayCastMapper, ${SIZE}^2, unshaded, median of $FRAMES orbit frames\\npoints along a line: step $STEPS voxel; PSNR of each against its own 1/8-voxel image\""
   echo "set grid"
   echo "set logscale x"
-  echo "set key bottom right"
+  echo "set key top left"
   echo "set xlabel 'seconds per frame (log)'"
   echo "set ylabel 'PSNR (dB)'"
   for d in $DATA; do
