@@ -7,7 +7,8 @@
 #   env: DATA ("liver blobs phantom"), THREADS ("1 2"), STEPS ("2 1 0.5 0.25" voxels, i.e.
 #        times the smallest spacing), SIZE (1024), FRAMES (3 frames of the orbit per point),
 #        RENDERERS ("vtk mural mural-preint"; mural-preint is mural-render --preint),
-#        PEERS (../shared/peers), OUT (doc/bench), APPEND (1: add rows to an existing CSV)
+#        PEERS (../shared/peers), OUT (doc/bench), APPEND (1: add rows to an existing CSV),
+#        MEASURE (0 with APPEND=1: only the goals and the chart from the existing CSV)
 #
 # Per data set, thread count and step it times both renderers (median seconds per frame
 # over FRAMES frames of the orbit: VTK's wall clock around Render() after a warm-up frame,
@@ -122,7 +123,8 @@ frame0() { [ "$1" = vtk ] && echo "$2/vtk_0000.png" || echo "$2/0000.png"; }
 
 [ "${APPEND:-0}" = 1 ] && [ -f "$csv" ] ||
   echo "dataset,renderer,threads,step_vox,step,median_s,psnr_db,min_s" > "$csv"
-for d in $DATA; do
+[ "${MEASURE:-1}" = 1 ] || DATA_RUN=""
+for d in ${DATA_RUN-$DATA}; do
   sp=$(minsp "$d")
   ref8=$(awk -v s="$sp" 'BEGIN { printf "%.9g", s / 8 }')
   echo "== $d: references at 1/8 voxel (each renderer's own), frame 0"
