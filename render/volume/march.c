@@ -1,7 +1,8 @@
 /* The fast float marching loops: one specialised instance per sample type and shading
  * option (the trilinear and gradient code of sample_inl.h inlined, no function pointer per
  * sample; pre-integrated ones with shading as a flag), and the generic instance that calls
- * the samplers through the job's function pointers.  The loop itself is march_tmpl.h; every instance gives bit-identical pixels
+ * the samplers through the job's function pointers.  The loop itself is march_tmpl.h, the
+ * three instances of a sample type march_type.h; every instance gives bit-identical pixels
  * (test_volume_paths). */
 #include "render/volume/sample_inl.h"
 
@@ -21,87 +22,21 @@
 #undef VR_GRAD
 #undef VR_SHADE
 
-#define VR_PREINT(j) 0
+/* The three instances of one sample type (march_type.h): plain, shaded, pre-integrated. */
 #define VR_SAMPLE(g, u0, u1, u2) VR_TRI(g, u0, u1, u2)
 #define VR_SAMPLE_IN(g, u0, u1, u2) VR_TRI_IN(g, u0, u1, u2)
 
-#define VR_NAME march_u8
-#define VR_TRI vr_tri_u8_f
-#define VR_TRI_IN vr_tri_u8_in
-#define VR_GRAD(g, u, out) vr_grad_u8(g, u, out)
-#define VR_SHADE(j) 0
-#include "render/volume/march_tmpl.h"
-#undef VR_NAME
-#undef VR_SHADE
-#define VR_NAME march_u8_shaded
-#define VR_SHADE(j) 1
-#include "render/volume/march_tmpl.h"
-#undef VR_NAME
-#undef VR_SHADE
-#undef VR_PREINT
-#define VR_PREINT(j) 1
-#define VR_NAME march_u8_preint
-#define VR_SHADE(j) (j)->shade
-#include "render/volume/march_tmpl.h"
-#undef VR_NAME
-#undef VR_SHADE
-#undef VR_PREINT
-#define VR_PREINT(j) 0
-#undef VR_TRI
-#undef VR_TRI_IN
-#undef VR_GRAD
+#define VR_TYPE u8
+#include "render/volume/march_type.h"
+#undef VR_TYPE
 
-#define VR_NAME march_u16
-#define VR_TRI vr_tri_u16_f
-#define VR_TRI_IN vr_tri_u16_in
-#define VR_GRAD(g, u, out) vr_grad_u16(g, u, out)
-#define VR_SHADE(j) 0
-#include "render/volume/march_tmpl.h"
-#undef VR_NAME
-#undef VR_SHADE
-#define VR_NAME march_u16_shaded
-#define VR_SHADE(j) 1
-#include "render/volume/march_tmpl.h"
-#undef VR_NAME
-#undef VR_SHADE
-#undef VR_PREINT
-#define VR_PREINT(j) 1
-#define VR_NAME march_u16_preint
-#define VR_SHADE(j) (j)->shade
-#include "render/volume/march_tmpl.h"
-#undef VR_NAME
-#undef VR_SHADE
-#undef VR_PREINT
-#define VR_PREINT(j) 0
-#undef VR_TRI
-#undef VR_TRI_IN
-#undef VR_GRAD
+#define VR_TYPE u16
+#include "render/volume/march_type.h"
+#undef VR_TYPE
 
-#define VR_NAME march_f32
-#define VR_TRI vr_tri_f32_f
-#define VR_TRI_IN vr_tri_f32_in
-#define VR_GRAD(g, u, out) vr_grad_f32(g, u, out)
-#define VR_SHADE(j) 0
-#include "render/volume/march_tmpl.h"
-#undef VR_NAME
-#undef VR_SHADE
-#define VR_NAME march_f32_shaded
-#define VR_SHADE(j) 1
-#include "render/volume/march_tmpl.h"
-#undef VR_NAME
-#undef VR_SHADE
-#undef VR_PREINT
-#define VR_PREINT(j) 1
-#define VR_NAME march_f32_preint
-#define VR_SHADE(j) (j)->shade
-#include "render/volume/march_tmpl.h"
-#undef VR_NAME
-#undef VR_SHADE
-#undef VR_PREINT
-#define VR_PREINT(j) 0
-#undef VR_TRI
-#undef VR_TRI_IN
-#undef VR_GRAD
+#define VR_TYPE f32
+#include "render/volume/march_type.h"
+#undef VR_TYPE
 
 vr_march_fn vr_march_pick(const vr_job *j)
 {
