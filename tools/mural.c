@@ -2,8 +2,6 @@
  * collector and render nodes (mural-node), drives the frame loop as the run's master
  * (render/run/run.h) and writes the frames; `mural hosts` says who is up.  Thin: argument
  * parsing and wiring only.  Exit codes: 0 done, 1 the run failed, 2 usage, 3 no cluster. */
-#include <errno.h>
-#include <pthread.h>
 #include <fcntl.h>
 #include <pwd.h>
 #include <stdio.h>
@@ -15,16 +13,11 @@
 #include <malloc.h>
 #endif
 
-#include "core/clock.h"
 #include "core/mem.h"
-#include "core/prec.h"
 #include "net/comm_vm.h"
 #include "net/task.h"
-#include "tools/lib/frameout.h"
-#include "tools/lib/framewriter.h"
-#include "tools/lib/imgfile.h"
 #include "tools/lib/opts.h"
-#include "tools/lib/trace.h"
+#include "tools/lib/renderopts.h"
 #include "render/run/run.h"
 
 static void usage(FILE *f)
@@ -40,161 +33,11 @@ static void usage(FILE *f)
         "                          $MURAL_RUN, $XDG_RUNTIME_DIR/mural or the directory named in\n"
         "                          ~/.mural/rundir, as scripts/local-cluster.sh makes it)\n"
         "  --secret FILE           cluster secret (default RUN/secret, else ~/.mural/secret)\n"
-        "  --mode sort-first|sort-last   (default sort-first)\n"
-        "  --balance static|dynamic|adaptive|reactive   sort-first load balancing (default dynamic)\n"
-        "  --tiles WxH             sort-first tile size (default from --granularity)\n"
-        "  --granularity R         tiles per node (default: the balancer's)\n"
-        "  --compose direct|bswap|tree   sort-last compositing (default bswap)\n"
-        "  --compositors C         sort-last --compose tree only: C extra tasks that only\n"
-        "                          composite (PVR's pipelined tree; K = ceil((P-1)/C)\n"
-        "                          operations each, 1 <= C <= P-1 and every task given\n"
-        "                          some, e.g. not P=5 C=3; default 0: the render nodes\n"
-        "                          composite themselves)\n"
-        "  --precision float|half|u8     sort-last wire precision of volume pixels\n"
-        "  --renderer raster|osmesa|volume   (default: volume for volume scenes, else raster)\n"
         "  --nodes N               render nodes (default: the hostfile's slots); the\n"
-        "                          collector and any --compositors are tasks on top\n"
-        "  --threads N             render threads per node (default 1)\n"
-        "  --orbit AXIS:START:END:FRAMES   camera path instead of the scene's (e.g. y:0:360:36)\n"
-        "  --frames FIRST:COUNT    render only these frames of the path\n"
-        "  --frames-in-flight N    frames in flight (default 2): sort-first; sort-last with\n"
-        "                          --compositors: through the tree; else how many frames\n"
-        "                          a node may run ahead of the compositing root (at most 3)\n"
-        "  --zlib LEVEL            zlib on tile streams and frames, 0-9 (default off); 1-9 also\n"
-        "                          compresses the sort-last compositing pieces between nodes\n"
-        "  --timeout S             give up after S seconds without progress (default 60)\n"
-        "  -o PATTERN              output frames, e.g. 'frames/%%04d.png' (.png or .ppm), written\n"
-        "                          by writer threads while the next frames render\n"
-        "  --png-level N           zlib level of PNG output, 0-9 (default 1: fast)\n"
-        "  --discard               write no frames (instead of -o): to measure the pipeline\n"
-        "  --stats FILE            per-frame statistics as JSON lines (doc/tracing.md)\n"
-        "  --trace FILE            timeline of every task's stages as Chrome trace-event JSON\n"
-        "                          (open in Perfetto or chrome://tracing; doc/tracing.md)\n"
-        "  --quiet                 no progress line\n"
-        "  --verbose               node tasks say their rank and pid\n"
+        "                          collector and any --compositors are tasks on top\n");
+    render_options_help(f);
+    fprintf(f,
         "exit status: 0 all frames written, 1 the run failed, 2 bad usage, 3 cannot reach the cluster\n");
-}
-
-/* A frame between the run handing it over and its file written: its stats line waits for
- * the write so the line can say what writing took. */
-typedef struct pend {
-    int          frame, written;
-    double       handed, w0, w1;
-    char        *js;
-    struct pend *next;
-} pend;
-
-typedef struct out_ctx {
-    frame_writer   *fw;               /* NULL with --discard */
-    FILE           *stats;
-    int             total, done, progress;
-    double          t0, t_launch, t_first_written;
-    pthread_mutex_t mu;               /* the writer threads report here too */
-    pend           *pending;
-    mural_trace    *trace;
-} out_ctx;
-
-static pend *find_pend(out_ctx *o, int frame)
-{
-    for (pend *p = o->pending; p; p = p->next)
-        if (p->frame == frame) return p;
-    pend *p = mem_calloc(1, sizeof *p);
-    if (!p) return NULL;
-    p->frame = frame;
-    p->next = o->pending;
-    o->pending = p;
-    return p;
-}
-
-/* The line of p with the launcher's own fields, once both are there.  Under o->mu. */
-static void flush_pend(out_ctx *o, pend *p, int force)
-{
-    if (!force && (!p->js || !p->written)) return;
-    if (o->stats && p->js) {
-        size_t n = strlen(p->js);
-        const char *lat = strstr(p->js, "\"latency_s\": ");
-        double latency = lat ? strtod(lat + 13, NULL) : 0;
-        if (n > 0 && p->js[n - 1] == '}') n--;
-        fprintf(o->stats, "%.*s, \"write_s\": %.6f, \"written_latency_s\": %.6f}\n", (int)n,
-                p->js, p->w1 - p->w0, p->written ? latency + (p->w1 - p->handed) : 0.0);
-    }
-    for (pend **q = &o->pending; *q; q = &(*q)->next)
-        if (*q == p) { *q = p->next; break; }
-    mem_free(p->js);
-    mem_free(p);
-}
-
-static void frame_written(void *ud, int frame, double t0, double t1, int thread)
-{
-    out_ctx *o = ud;
-    pthread_mutex_lock(&o->mu);
-    if (o->t_first_written == 0) o->t_first_written = t1;
-    mural_trace_add(o->trace, 1000 + thread, frame, "write", t0, t1);
-    o->done++;
-    if (o->progress) {
-        double dt = clock_now() - o->t0;
-        double fps = dt > 0 ? o->done / dt : 0;
-        fprintf(stderr, "\rframe %d/%d  %.1f fps  ETA %.0f s   ", o->done, o->total, fps,
-                fps > 0 ? (o->total - o->done) / fps : 0.0);
-        if (o->done == o->total) fputc('\n', stderr);
-    }
-    pend *p = o->stats ? find_pend(o, frame) : NULL;
-    if (p) {
-        p->written = 1;
-        p->w0 = t0;
-        p->w1 = t1;
-        flush_pend(o, p, 0);
-    }
-    pthread_mutex_unlock(&o->mu);
-}
-
-static int take_frame(void *ud, int frame, image *im, mural_error *e)
-{
-    out_ctx *o = ud;
-    double now = clock_now();
-    pthread_mutex_lock(&o->mu);
-    pend *p = o->stats ? find_pend(o, frame) : NULL;
-    if (p) p->handed = now;
-    pthread_mutex_unlock(&o->mu);
-    if (!o->fw) {                                  /* --discard */
-        image_fini(im);
-        frame_written(o, frame, now, now, 0);
-        return 0;
-    }
-    return fw_put(o->fw, frame, im, e);
-}
-
-static void write_stats(void *ud, const char *js)
-{
-    out_ctx *o = ud;
-    if (!o->stats) return;
-    int frame = -1;
-    if (sscanf(js, "{\"frame\": %d", &frame) != 1) frame = -1;
-    pthread_mutex_lock(&o->mu);
-    pend *p = frame >= 0 ? find_pend(o, frame) : NULL;
-    char *copy = p ? mem_alloc(strlen(js) + 1) : NULL;
-    if (copy) {
-        memcpy(copy, js, strlen(js) + 1);
-        mem_free(p->js);
-        p->js = copy;
-        flush_pend(o, p, 0);
-    } else {
-        fputs(js, o->stats);
-        fputc('\n', o->stats);
-    }
-    pthread_mutex_unlock(&o->mu);
-}
-
-static void trace_event(void *ud, const run_trace_event *ev)
-{
-    out_ctx *o = ud;
-    mural_trace_add(o->trace, ev->rank, ev->frame, ev->stage, ev->t0, ev->t1);
-}
-
-static void show_event(void *ud, const char *text)
-{
-    out_ctx *o = ud;
-    fprintf(stderr, "%smural: %s\n", o->progress ? "\n" : "", text);
 }
 
 static void show_output(int tid, int stream, const char *line, size_t len, void *ud)
@@ -258,8 +101,9 @@ static const char *default_path(const char *env, const char *name, char *buf, si
  * share cores, the in-run figure (fastest node's CPU over the slowest's) measures the OS
  * scheduler: a node that is not running asks for no work, so it gets little.  The honest
  * figure is then the replay of the same tasks on dedicated nodes (lb_dedicated). */
-static void print_balance(vm *ses, const run_params *p, const run_result *res, int nodes)
+static void print_balance(void *ud, const run_params *p, const run_result *res, int nodes)
 {
+    vm *ses = ud;
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
     int local = 1;
     const vm_host *h;
@@ -337,98 +181,14 @@ static int cmd_halt(int argc, char **argv)
     return 0;
 }
 
-/* What `mural render` was asked for. */
-typedef struct render_opts {
-    run_params  p;
-    const char *hostfile, *secret, *scene, *out, *stats, *trace;
-    long        nodes;              /* 0: the hostfile's slots */
-    int         quiet, verbose, discard, png_level;
-    double      t_launch;           /* clock_now() at start, for the start-up time */
-    char        hb[1024], sb[1024];
-} render_opts;
-
-/* One option with its value; 0, or 1 when the value is bad, 2 when the option is unknown. */
-static int render_option(render_opts *o, const char *a, const char *val)
-{
-    run_params *p = &o->p;
-    long v;
-    int bad = 0;
-    if (!strcmp(a, "--hostfile")) o->hostfile = val;
-    else if (!strcmp(a, "--secret")) o->secret = val;
-    else if (!strcmp(a, "-o")) o->out = val;
-    else if (!strcmp(a, "--stats")) o->stats = val;
-    else if (!strcmp(a, "--trace")) o->trace = val;
-    else if (!strcmp(a, "--png-level")) { bad = opt_int(val, 0, 9, &v); o->png_level = (int)v; }
-    else if (!strcmp(a, "--mode")) {
-        if (!strcmp(val, "sort-first")) p->mode = RUN_SORT_FIRST;
-        else if (!strcmp(val, "sort-last")) p->mode = RUN_SORT_LAST;
-        else bad = 1;
-    }
-    else if (!strcmp(a, "--balance")) snprintf(p->balance, sizeof p->balance, "%s", val);
-    else if (!strcmp(a, "--compose")) snprintf(p->compose, sizeof p->compose, "%s", val);
-    else if (!strcmp(a, "--renderer")) snprintf(p->renderer, sizeof p->renderer, "%s", val);
-    else if (!strcmp(a, "--precision")) bad = (p->precision = prec_parse(val)) < 0;
-    else if (!strcmp(a, "--tiles")) {
-        int used = 0;
-        if (sscanf(val, "%dx%d%n", &p->tile_w, &p->tile_h, &used) != 2 || val[used] ||
-            p->tile_w < 1 || p->tile_h < 1) bad = 1;
-    }
-    else if (!strcmp(a, "--granularity")) {
-        char *end;
-        p->granularity = strtod(val, &end);
-        if (*end || !(p->granularity > 0)) bad = 1;
-    }
-    else if (!strcmp(a, "--nodes")) bad = opt_int(val, 1, 4096, &o->nodes);
-    else if (!strcmp(a, "--compositors")) { bad = opt_int(val, 1, 4096, &v); p->compositors = (int)v; }
-    else if (!strcmp(a, "--threads")) { bad = opt_int(val, 0, 256, &v); p->threads = (int)v; }
-    else if (!strcmp(a, "--frames-in-flight")) { bad = opt_int(val, 1, 64, &v); p->in_flight = (int)v; }
-    else if (!strcmp(a, "--zlib")) { bad = opt_int(val, 0, 9, &v); p->zlib = (int)v; }
-    else if (!strcmp(a, "--timeout")) { bad = opt_int(val, 1, 86400, &v); p->timeout = (double)v; }
-    else if (!strcmp(a, "--orbit")) { bad = opt_orbit(val, &p->orbit); p->orbit_set = 1; }
-    else if (!strcmp(a, "--frames")) {
-        int used = 0;
-        if (sscanf(val, "%d:%d%n", &p->first, &p->count, &used) != 2 || val[used] ||
-            p->first < 0 || p->count < 1) bad = 1;
-    }
-    else return 2;
-    return bad ? 1 : 0;
-}
-
 /* Parses `mural render`'s arguments into *o and checks them.  -1: go on; else the exit
  * status to end with (0 after --help). */
 static int render_args(int argc, char **argv, render_opts *o)
 {
-    memset(o, 0, sizeof *o);
-    o->t_launch = clock_now();
-    o->png_level = 1;
-    run_params_default(&o->p);
+    render_opts_init(o);
     o->hostfile = default_path("MURAL_HOSTS", "hosts", o->hb, sizeof o->hb);
     o->secret = default_path("MURAL_SECRET", "secret", o->sb, sizeof o->sb);
-    for (int i = 2; i < argc; i++) {
-        const char *a = argv[i];
-        int bad = 0;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) { usage(stdout); return 0; }
-        else if (!strcmp(a, "--quiet")) o->quiet = 1;
-        else if (!strcmp(a, "--verbose")) o->verbose = 1;
-        else if (!strcmp(a, "--discard")) o->discard = 1;
-        else if (a[0] != '-') { bad = o->scene != NULL; o->scene = a; }
-        else if (i + 1 >= argc) bad = 1;
-        else if ((bad = render_option(o, a, argv[++i])) == 2) {
-            fprintf(stderr, "mural render: unknown option %s (see --help)\n", a);
-            return 2;
-        }
-        if (bad) { fprintf(stderr, "mural render: bad value for %s (see --help)\n", a); return 2; }
-    }
-    if (!o->scene || !o->out == !o->discard) {
-        fprintf(stderr, "mural render: need a SCENE and either -o PATTERN or --discard (see --help)\n");
-        return 2;
-    }
-    mural_error e = { 0, "" };
-    if (run_check_params(&o->p, &e) || (o->out && frameout_check(o->out, 0, &e))) {
-        fprintf(stderr, "mural render: %s\n", e.msg);
-        return 2;
-    }
-    return -1;
+    return render_parse(o, argc, argv, 2, "mural render", usage);
 }
 
 /* Spawns the run's n - 1 tasks (collector, nodes, compositors) and makes the communicator;
@@ -451,68 +211,6 @@ static int start_tasks(vm *ses, const render_opts *o, int n, int *tids, comm **c
         return 1;
     }
     return 0;
-}
-
-/* Drives the run as its master (frames to the writer threads, stats lines once their frame
- * is written, the trace at the end) and prints the summary.  0 all frames written, else 1. */
-static int drive(vm *ses, const render_opts *o, comm *c, const run_source *src)
-{
-    out_ctx oc;
-    memset(&oc, 0, sizeof oc);
-    pthread_mutex_init(&oc.mu, NULL);
-    oc.progress = !o->quiet && isatty(2);
-    oc.t0 = clock_now();
-    oc.t_launch = o->t_launch;
-    const run_params *p = &o->p;
-    mural_error e = { 0, "" };
-    int status = 1;
-    if (o->stats && !(oc.stats = fopen(o->stats, "w"))) {
-        fprintf(stderr, "mural: cannot write %s: %s\n", o->stats, strerror(errno));
-        goto out;
-    }
-    if (o->trace && !(oc.trace = mural_trace_open(o->trace, o->t_launch, &e))) {
-        fprintf(stderr, "mural: %s\n", e.msg);
-        goto out;
-    }
-    if (o->out && fw_open(o->out, o->png_level, 2, 4, frame_written, &oc, &oc.fw, &e) != 0) {
-        fprintf(stderr, "mural: %s\n", e.msg);
-        goto out;
-    }
-    oc.total = p->count > 0 ? p->count : (p->orbit_set ? p->orbit.frames : 0);
-    run_sink sink = { &oc, NULL, write_stats, show_event };
-    run_hooks hooks = { &oc, o->trace ? trace_event : NULL, take_frame };
-    run_result res;
-    int rc = run_master_ex(c, p, src, &sink, &hooks, &res, &e);
-    mural_error we = { 0, "" };
-    int wrc = fw_close(oc.fw, &we);           /* the frames still queued are written first */
-    oc.fw = NULL;
-    if (!rc && wrc) { rc = wrc; e = we; }
-    double t_end = clock_now();
-    if (rc) {
-        fprintf(stderr, "%smural: run failed: %s\n", oc.progress ? "\n" : "", err_text(&e, rc));
-        goto out;
-    }
-    char ctext[48] = "";
-    if (p->compositors) snprintf(ctext, sizeof ctext, " + %d compositors", p->compositors);
-    fprintf(stderr, "mural: %d frames in %.2f s (%.1f fps) on %ld nodes%s; first frame %s %.2f s "
-                    "after start%s\n", res.frames, res.seconds, res.seconds > 0 ? res.frames / res.seconds : 0,
-            o->nodes, ctext, o->discard ? "done" : "written",
-            oc.t_first_written > 0 ? oc.t_first_written - o->t_launch : t_end - o->t_launch,
-            res.nodes_lost ? ", nodes lost" : "");
-    print_balance(ses, p, &res, (int)o->nodes);
-    status = 0;
-out:
-    if (oc.fw) fw_close(oc.fw, NULL);
-    pthread_mutex_lock(&oc.mu);
-    while (oc.pending) flush_pend(&oc, oc.pending, 1);
-    pthread_mutex_unlock(&oc.mu);
-    if (oc.stats) fclose(oc.stats);
-    if (oc.trace && mural_trace_close(oc.trace, &e) != 0 && status == 0) {
-        fprintf(stderr, "mural: %s\n", e.msg);
-        status = 1;
-    }
-    pthread_mutex_destroy(&oc.mu);
-    return status;
 }
 
 /* mural render: arguments, the scene, the session, the tasks, the run. */
@@ -552,7 +250,7 @@ static int cmd_render(int argc, char **argv)
     } else if (!(tids = mem_calloc((size_t)n, sizeof *tids))) {
         fprintf(stderr, "mural: out of memory\n");
     } else if (start_tasks(ses, &o, n, tids, &c) == 0) {
-        status = drive(ses, &o, c, &src);
+        status = render_drive(&o, c, &src, print_balance, ses);
     }
     comm_destroy(c);
     mem_free(tids);

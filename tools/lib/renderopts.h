@@ -1,0 +1,48 @@
+/* The options of a render run, shared by the launchers that drive one as its master: `mural
+ * render` (over the virtual machine) and `mural-mpi` (under mpirun, doc/mpi.md).  One parser
+ * for the run's options, the help lines that describe them, and the master's side of the run
+ * (frames to writer threads, stats lines once their frame is written, the trace, progress,
+ * the closing summary), so both launchers take the same options and write the same files. */
+#ifndef MURAL_TOOLS_LIB_RENDEROPTS_H
+#define MURAL_TOOLS_LIB_RENDEROPTS_H
+
+#include <stdio.h>
+
+#include "net/comm.h"
+#include "render/run/run.h"
+
+/* What a render launcher was asked for. */
+typedef struct render_opts {
+    run_params  p;
+    const char *hostfile, *secret, *scene, *out, *stats, *trace;
+    long        nodes;              /* 0: the hostfile's slots */
+    int         quiet, verbose, discard, png_level;
+    double      t_launch;           /* clock_now() at start, for the start-up time */
+    char        hb[1024], sb[1024];
+} render_opts;
+
+/* Fills *o with the defaults (run_params_default, PNG level 1, t_launch now). */
+void render_opts_init(render_opts *o);
+
+/* One option with its value; 0, or 1 when the value is bad, 2 when the option is unknown. */
+int  render_option(render_opts *o, const char *a, const char *val);
+
+/* Parses argv[first..] into *o (filled by render_opts_init and the launcher's own defaults)
+ * and checks them; `prog` starts every message, `usage` prints the help for --help.
+ * -1: go on; else the exit status to end with (0 after --help, 2 bad usage). */
+int  render_parse(render_opts *o, int argc, char **argv, int first, const char *prog,
+                  void (*usage)(FILE *));
+
+/* The help lines of the options render_parse takes but --hostfile, --secret and --nodes
+ * (each launcher says how it places its tasks). */
+void render_options_help(FILE *f);
+
+/* The summary's load-balance line, which depends on where the tasks run (the launcher's). */
+typedef void (*render_balance_fn)(void *ud, const run_params *p, const run_result *res, int nodes);
+
+/* Drives the run as its master (rank 0 of c), writes the frames, stats and trace as asked
+ * and prints the summary (then balance(), if not NULL).  0 all frames written, else 1. */
+int  render_drive(const render_opts *o, comm *c, const run_source *src, render_balance_fn balance,
+                  void *balance_ud);
+
+#endif
