@@ -11,7 +11,14 @@
 # Sources are found by wildcard: a new core/x.c joins libmuralcore.a, a new tools/x.c becomes
 # build/bin/x (node programs: build/libexec/mural/x), a new tools/bench/x.c a benchmark in
 # build/bench/x, a new tests/test_x.c a test driver.  Knobs: CC, OPT, WERROR=,
-# SANITIZER=address|undefined|thread|address,undefined, DEBUG=1, BUILD=dir, OSMESA=0.
+# SANITIZER=address|undefined|thread|address,undefined, DEBUG=1, BUILD=dir, OSMESA=0, MPI=1.
+#
+# MPI=1 (doc/mpi.md) also builds what lives in the three mpi/ folders, with $(MPICC) (default
+# mpicc, Open MPI's or MPICH's wrapper) compiling and linking them: net/mpi/*.c into
+# $(BUILD)/libmuralmpi.a, tools/mpi/x.c into $(BUILD)/bin/x (mural-mpi), tests/tools/mpi/x.c
+# into $(BUILD)/tests/tools/x; `make test MPI=1` then runs tests/integration/mpi.sh too.
+# Without MPI=1 those folders are left out and nothing needs an MPI.  Use another BUILD for
+# it (e.g. BUILD=build-mpi), so the two builds never share objects.
 
 CC       ?= cc
 OPT      ?= -O2 -g
@@ -57,6 +64,12 @@ BENCH_SRC  := $(sort $(wildcard tools/bench/*.c))
 TESTTOOL_SRC := $(sort $(wildcard tests/tools/*.c))
 TEST_SRC   := $(sort $(wildcard tests/test_*.c))
 FUZZ_SRC   := $(sort $(wildcard tests/fuzz/fuzz_*.c))
+NET_SRC    := $(filter-out net/mpi/%,$(NET_SRC))
+MPI        ?=
+MPICC      ?= mpicc
+MPI_LIB_SRC  := $(if $(filter 1,$(MPI)),$(sort $(wildcard net/mpi/*.c)))
+MPI_TOOL_SRC := $(if $(filter 1,$(MPI)),$(sort $(wildcard tools/mpi/*.c)))
+MPI_TEST_SRC := $(if $(filter 1,$(MPI)),$(sort $(wildcard tests/tools/mpi/*.c)))
 
 obj = $(patsubst %.c,$(BUILD)/obj/%.o,$(1))
 LIBCORE   := $(BUILD)/libmuralcore.a
@@ -78,14 +91,18 @@ TESTTOOLS := $(patsubst tests/tools/%.c,$(BUILD)/tests/tools/%,$(TESTTOOL_SRC))
 TESTS  := $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 REPLAY := $(patsubst tests/fuzz/%.c,$(BUILD)/replay/%,$(FUZZ_SRC))
 FUZZERS:= $(patsubst tests/fuzz/%.c,$(BUILD)/fuzz/%,$(FUZZ_SRC))
+LIBMPI := $(BUILD)/libmuralmpi.a
+MPI_TOOLS := $(patsubst tools/mpi/%.c,$(BUILD)/bin/%,$(MPI_TOOL_SRC))
+MPI_TESTTOOLS := $(patsubst tests/tools/mpi/%.c,$(BUILD)/tests/tools/%,$(MPI_TEST_SRC))
+USER_PROGS += $(MPI_TOOL_SRC:tools/mpi/%.c=%)
 
 # Keep objects (they are intermediates of the pattern rules) so nothing rebuilds needlessly.
 .SECONDARY:
 Q = $(if $(V),,@)
 
 .PHONY: all benches test unit-test asan-test fuzz bench demo install clean deps check
-all: $(LIBS) $(TOOLS) $(NODES)
-	@echo "mural: built in $(BUILD)/ (OSMesa backend: $(if $(filter 1,$(OSMESA)),yes,no))"
+all: $(LIBS) $(TOOLS) $(NODES) $(MPI_TOOLS)
+	@echo "mural: built in $(BUILD)/ (OSMesa backend: $(if $(filter 1,$(OSMESA)),yes,no); MPI: $(if $(filter 1,$(MPI)),yes,no))"
 
 $(BUILD)/obj/%.o: %.c
 	@mkdir -p $(dir $@)
@@ -102,6 +119,25 @@ $(eval $(call mklib,$(LIBCORE),$(CORE_SRC)))
 $(eval $(call mklib,$(LIBNET),$(NET_SRC)))
 $(eval $(call mklib,$(LIBRENDER),$(RENDER_SRC)))
 $(eval $(call mklib,$(LIBTOOLS),$(TOOLLIB_SRC)))
+
+# The MPI side (MPI=1 only): compiled and linked with $(MPICC).
+ifeq ($(MPI),1)
+$(eval $(call mklib,$(LIBMPI),$(MPI_LIB_SRC)))
+$(call obj,$(MPI_LIB_SRC) $(MPI_TOOL_SRC) $(MPI_TEST_SRC)): $(BUILD)/obj/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(if $(V),,@echo "  MPICC $<")
+	$(Q)$(MPICC) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
+
+$(MPI_TOOLS): $(BUILD)/bin/%: $(BUILD)/obj/tools/mpi/%.o $(LIBMPI) $(PLIBS)
+	@mkdir -p $(dir $@)
+	$(if $(V),,@echo "  LD  $@")
+	$(Q)$(MPICC) $(LDFLAGS) -o $@ $< $(LIBMPI) $(PLIBS) $(LDLIBS)
+
+$(MPI_TESTTOOLS): $(BUILD)/tests/tools/%: $(BUILD)/obj/tests/tools/mpi/%.o $(LIBMPI) $(PLIBS)
+	@mkdir -p $(dir $@)
+	$(if $(V),,@echo "  LD  $@")
+	$(Q)$(MPICC) $(LDFLAGS) -o $@ $< $(LIBMPI) $(PLIBS) $(LDLIBS)
+endif
 
 $(BUILD)/bin/%: $(BUILD)/obj/tools/%.o $(PLIBS)
 	@mkdir -p $(dir $@)
@@ -141,14 +177,14 @@ $(BUILD)/obj/tests/fuzz/replay_main.o: tests/fuzz/replay_main.c
 	$(Q)$(CC) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
 
 deps:
-	@bash scripts/deps.sh
+	@MPI=$(MPI) bash scripts/deps.sh
 
 unit-test: $(TESTS) $(REPLAY) $(TOOLS) $(TESTTOOLS)
 	@bash scripts/run-tests.sh $(BUILD) unit
 
 test: deps
-	@$(MAKE) --no-print-directory all $(TESTS) $(TESTTOOLS) $(REPLAY)
-	@bash scripts/run-tests.sh $(BUILD) all
+	@$(MAKE) --no-print-directory all $(TESTS) $(TESTTOOLS) $(MPI_TESTTOOLS) $(REPLAY)
+	@MURAL_MPI=$(MPI) bash scripts/run-tests.sh $(BUILD) all
 
 check: test
 

@@ -3,11 +3,14 @@
 # otherwise prints the exact apt command and fails.  Idempotent: does nothing when all is there.
 #   zlib (zlib1g-dev), cmocka (libcmocka-dev), OSMesa (libosmesa6-dev, optional backend),
 #   gnuplot (gnuplot-nox, charts), pkg-config, clang + libFuzzer (fuzz targets),
-#   iproute2 (network-namespace testbed).
+#   iproute2 (network-namespace testbed).  With MPI=1 in the environment (make ... MPI=1 passes
+#   it) also Open MPI: libopenmpi-dev (mpicc, mpi.h) and openmpi-bin (mpirun), doc/mpi.md.
 set -u
 missing=()
 have_pkg() { dpkg-query -W -f='${Status}' "$1" 2>/dev/null | grep -q 'install ok installed'; }
-for p in zlib1g-dev libcmocka-dev libosmesa6-dev gnuplot-nox pkg-config clang libclang-rt-14-dev iproute2 procps; do
+want=(zlib1g-dev libcmocka-dev libosmesa6-dev gnuplot-nox pkg-config clang libclang-rt-14-dev iproute2 procps)
+[ "${MPI:-}" = 1 ] && want+=(libopenmpi-dev openmpi-bin)
+for p in "${want[@]}"; do
   have_pkg "$p" || missing+=("$p")
 done
 if command -v gnuplot >/dev/null 2>&1; then

@@ -1,0 +1,179 @@
+/* mural-mpi: `mural render` under MPI.  `mpirun -n N mural-mpi SCENE [options]` runs the
+ * master (rank 0: it also writes the frames), the collector (rank 1), N - 2 - C render nodes
+ * and C compositors (--compositors) as MPI ranks over net/mpi/comm_mpi.h, with the same run
+ * layer, options and output as `mural render` (tools/lib/renderopts.h).  Thin: arguments and
+ * wiring only.  Every rank parses the same argv, so a usage error ends every rank alike.
+ * Exit status (rank 0's, which mpirun reports): 0 all frames written, 1 the run failed,
+ * 2 bad usage; the other ranks exit 0 after printing any error of their own. */
+#include <fcntl.h>
+#include <mpi.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "core/mem.h"
+#include "net/mpi/comm_mpi.h"
+#include "render/run/run.h"
+#include "tools/lib/opts.h"
+#include "tools/lib/renderopts.h"
+
+#define GOODBYE_LIMIT 30.0      /* s the master waits for the other ranks to leave */
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+        "usage: mpirun -n N mural-mpi SCENE [options]   render frames on N MPI ranks\n"
+        "       srun -n N mural-mpi SCENE [options]     the same under Slurm\n"
+        "Rank 0 is the master and writes the frames, rank 1 the collector, ranks 2.. the\n"
+        "N - 2 - C render nodes and then the C compositors (--compositors C).  SCENE is a scene\n"
+        "file (readable at the same path on every host) or a built-in scene.  The options are\n"
+        "mural render's, but the ranks come from the MPI launcher (no --hostfile, --secret,\n"
+        "--nodes):\n");
+    render_options_help(f);
+    fprintf(f,
+        "  --test-fault RANK:NTH:MODE   for tests: rank RANK fails at its NTH task (mode 0 stops,\n"
+        "                          1 sends a truncated piece), as the run layer's fault knob\n"
+        "exit status: 0 all frames written, 1 the run failed, 2 bad usage (doc/mpi.md)\n");
+}
+
+/* --test-fault's value into p: 0, or -1 when bad. */
+static int test_fault(const char *v, run_params *p)
+{
+    int used = 0;
+    if (sscanf(v, "%d:%d:%d%n", &p->fail_rank, &p->fail_after, &p->fail_mode, &used) != 3 ||
+        v[used] || p->fail_after < 1 || p->fail_mode < 0 || p->fail_mode > 1) return -1;
+    return 0;
+}
+
+/* The arguments of every rank; -1 go on, else the exit status.  mural-mpi's own options are
+ * taken out first, the rest goes to the shared parser. */
+static int parse(int argc, char **argv, int size, render_opts *o)
+{
+    memset(o, 0, sizeof *o);
+    run_params_default(&o->p);
+    char **av = mem_calloc((size_t)argc + 1, sizeof *av);
+    if (!av) { fprintf(stderr, "mural-mpi: out of memory\n"); return 1; }
+    int ac = 0, status = -1;
+    for (int i = 0; i < argc && status < 0; i++) {
+        const char *a = argv[i];
+        if (!strcmp(a, "--hostfile") || !strcmp(a, "--secret") || !strcmp(a, "--nodes")) {
+            fprintf(stderr, "mural-mpi: %s: the MPI launcher places the ranks (mpirun -n N, "
+                            "mpirun's own --hostfile; see --help)\n", a);
+            status = 2;
+        } else if (!strcmp(a, "--test-fault")) {
+            if (i + 1 >= argc || test_fault(argv[++i], &o->p) != 0) {
+                fprintf(stderr, "mural-mpi: bad value for --test-fault (see --help)\n");
+                status = 2;
+            }
+        } else {
+            av[ac++] = argv[i];
+        }
+    }
+    if (status < 0) status = render_parse(o, ac, av, 1, "mural-mpi", usage);
+    mem_free(av);
+    if (status >= 0) return status;
+    o->nodes = size - 2 - o->p.compositors;
+    mural_error e = { 0, "" };
+    if (o->nodes < 1) {
+        fprintf(stderr, "mural-mpi: %d ranks: need at least %d (master, collector, a render node%s)\n",
+                size, 3 + o->p.compositors, o->p.compositors ? " and the compositors" : "");
+        return 2;
+    }
+    if (run_check_layout(&o->p, (int)o->nodes, &e) != 0) {
+        fprintf(stderr, "mural-mpi: %s\n", e.msg);
+        return 2;
+    }
+    return -1;
+}
+
+/* Rank 0: the scene, the run, the goodbye.  The exit status. */
+static int master(const render_opts *o, comm *c)
+{
+    run_source src;
+    char *text = NULL;
+    mural_error e = { 0, "" };
+    int status = 2;
+    if (opt_scene_source(o->scene, &src, &text, &e) != 0)
+        fprintf(stderr, "mural-mpi: %s\n", e.msg);        /* the workers see our goodbye */
+    else
+        status = render_drive(o, c, &src);
+    mem_free(text);
+    int rc = comm_mpi_goodbye(c, GOODBYE_LIMIT);
+    if (rc) {
+        fprintf(stderr, "mural-mpi: %d of %d ranks did not finish within %.0f s (%s); aborting "
+                        "the job\n", comm_size(c) - 1 - comm_mpi_gone(c), comm_size(c) - 1,
+                GOODBYE_LIMIT, err_str(rc));
+        MPI_Abort(MPI_COMM_WORLD, status ? status : 1);
+    }
+    return status;
+}
+
+/* Ranks 1..: the run layer's worker until the master says stop (or leaves). */
+static int worker(const render_opts *o, comm *c)
+{
+    int me = comm_rank(c);
+    if (o->verbose) {
+        char host[256] = "?";
+        gethostname(host, sizeof host - 1);
+        fprintf(stderr, "mural-mpi: rank %d pid %ld on %s %s\n", me, (long)getpid(), host,
+                me == RUN_COLLECTOR ? "collector" : "render");
+    }
+    mural_error e = { 0, "" };
+    int rc = run_worker(c, &e);
+    if (rc) fprintf(stderr, "mural-mpi rank %d: %s\n", me, err_text(&e, rc));
+    comm_mpi_goodbye(c, -1);      /* bounded by the master, which aborts the job if need be */
+    return 0;
+}
+
+/* parse(), with stdout and stderr sent to /dev/null when `quiet` (ranks but 0: one copy of
+ * --help or of a usage error is enough). */
+static int quietly(int quiet, int argc, char **argv, int size, render_opts *o)
+{
+    int saved[2] = { -1, -1 }, null = quiet ? open("/dev/null", O_WRONLY) : -1;
+    if (null >= 0) {
+        fflush(stdout);
+        fflush(stderr);
+        saved[0] = dup(1);
+        saved[1] = dup(2);
+        dup2(null, 1);
+        dup2(null, 2);
+        close(null);
+    }
+    int status = parse(argc, argv, size, o);
+    for (int fd = 1; fd <= 2; fd++)
+        if (saved[fd - 1] >= 0) {
+            fflush(fd == 1 ? stdout : stderr);
+            dup2(saved[fd - 1], fd);
+            close(saved[fd - 1]);
+        }
+    return status;
+}
+
+int main(int argc, char **argv)
+{
+    int provided = 0, rank = 0, size = 0;
+    if (MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided) != MPI_SUCCESS) {
+        fprintf(stderr, "mural-mpi: MPI_Init_thread failed\n");
+        return 1;
+    }
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    render_opts o;
+    int status = quietly(rank != 0, argc, argv, size, &o);
+    if (status >= 0) {
+        MPI_Finalize();
+        return rank == 0 ? status : 0;
+    }
+    comm *c = NULL;
+    int rc = comm_mpi_create(MPI_COMM_WORLD, 1.0, &c);
+    if (rc) {
+        fprintf(stderr, "mural-mpi rank %d: cannot make the communicator: %s\n", rank, err_str(rc));
+        MPI_Abort(MPI_COMM_WORLD, 1);
+        return 1;
+    }
+    status = rank == 0 ? master(&o, c) : worker(&o, c);
+    comm_destroy(c);
+    MPI_Finalize();
+    return status;
+}
