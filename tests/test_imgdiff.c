@@ -7,6 +7,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <dirent.h>
 #include <string.h>
 #include <unistd.h>
 
@@ -78,6 +79,21 @@ static void test_files(void **state)
     assert_int_equal(b.height, 2);
     assert_memory_equal(a.rgba8, b.rgba8, 24);
     image_fini(&b);
+    /* written under a temporary name and renamed: over an old file, and nothing else left */
+    a.rgba8[0] = 77;
+    assert_int_equal(imgfile_write(path, &a, &e), 0);
+    assert_int_equal(imgfile_read(path, &b, &e), 0);
+    assert_int_equal(b.rgba8[0], 77);
+    image_fini(&b);
+    DIR *d = opendir(dir);
+    assert_non_null(d);
+    int entries = 0;
+    for (struct dirent *de; (de = readdir(d));) entries += de->d_name[0] != '.' || strstr(de->d_name, ".part");
+    closedir(d);
+    assert_int_equal(entries, 1);
+    snprintf(path, sizeof path, "%s/no/such/dir.png", dir);
+    assert_int_equal(imgfile_write(path, &a, &e), MURAL_EIO);
+    snprintf(path, sizeof path, "%s/a.ppm", dir);
     unlink(path);
     snprintf(path, sizeof path, "%s/a.tif", dir);
     assert_int_equal(imgfile_write(path, &a, &e), MURAL_EUNSUP);
