@@ -13,10 +13,11 @@
 # build/bench/x, a new tests/test_x.c a test driver.  Knobs: CC, OPT, WERROR=,
 # SANITIZER=address|undefined|thread|address,undefined, DEBUG=1, BUILD=dir, OSMESA=0, MPI=1.
 #
-# MPI=1 (doc/mpi.md) also builds what lives in the three mpi/ folders, with $(MPICC) (default
+# MPI=1 (doc/mpi.md) also builds what lives in the four mpi/ folders, with $(MPICC) (default
 # mpicc, Open MPI's or MPICH's wrapper) compiling and linking them: net/mpi/*.c into
 # $(BUILD)/libmuralmpi.a, tools/mpi/x.c into $(BUILD)/bin/x (mural-mpi), tests/tools/mpi/x.c
-# into $(BUILD)/tests/tools/x; `make test MPI=1` then runs tests/integration/mpi.sh too.
+# into $(BUILD)/tests/tools/x, tools/bench/mpi/x.c into $(BUILD)/bench/x (make benches);
+# `make test MPI=1` then runs tests/integration/mpi.sh too.
 # Without MPI=1 those folders are left out and nothing needs an MPI.  Use another BUILD for
 # it (e.g. BUILD=build-mpi), so the two builds never share objects.
 
@@ -70,6 +71,7 @@ MPICC      ?= mpicc
 MPI_LIB_SRC  := $(if $(filter 1,$(MPI)),$(sort $(wildcard net/mpi/*.c)))
 MPI_TOOL_SRC := $(if $(filter 1,$(MPI)),$(sort $(wildcard tools/mpi/*.c)))
 MPI_TEST_SRC := $(if $(filter 1,$(MPI)),$(sort $(wildcard tests/tools/mpi/*.c)))
+MPI_BENCH_SRC:= $(if $(filter 1,$(MPI)),$(sort $(wildcard tools/bench/mpi/*.c)))
 
 obj = $(patsubst %.c,$(BUILD)/obj/%.o,$(1))
 LIBCORE   := $(BUILD)/libmuralcore.a
@@ -94,6 +96,7 @@ FUZZERS:= $(patsubst tests/fuzz/%.c,$(BUILD)/fuzz/%,$(FUZZ_SRC))
 LIBMPI := $(BUILD)/libmuralmpi.a
 MPI_TOOLS := $(patsubst tools/mpi/%.c,$(BUILD)/bin/%,$(MPI_TOOL_SRC))
 MPI_TESTTOOLS := $(patsubst tests/tools/mpi/%.c,$(BUILD)/tests/tools/%,$(MPI_TEST_SRC))
+MPI_BENCHES := $(patsubst tools/bench/mpi/%.c,$(BUILD)/bench/%,$(MPI_BENCH_SRC))
 USER_PROGS += $(MPI_TOOL_SRC:tools/mpi/%.c=%)
 
 # Keep objects (they are intermediates of the pattern rules) so nothing rebuilds needlessly.
@@ -123,7 +126,7 @@ $(eval $(call mklib,$(LIBTOOLS),$(TOOLLIB_SRC)))
 # The MPI side (MPI=1 only): compiled and linked with $(MPICC).
 ifeq ($(MPI),1)
 $(eval $(call mklib,$(LIBMPI),$(MPI_LIB_SRC)))
-$(call obj,$(MPI_LIB_SRC) $(MPI_TOOL_SRC) $(MPI_TEST_SRC)): $(BUILD)/obj/%.o: %.c
+$(call obj,$(MPI_LIB_SRC) $(MPI_TOOL_SRC) $(MPI_TEST_SRC) $(MPI_BENCH_SRC)): $(BUILD)/obj/%.o: %.c
 	@mkdir -p $(dir $@)
 	$(if $(V),,@echo "  MPICC $<")
 	$(Q)$(MPICC) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
@@ -134,6 +137,11 @@ $(MPI_TOOLS): $(BUILD)/bin/%: $(BUILD)/obj/tools/mpi/%.o $(LIBMPI) $(PLIBS)
 	$(Q)$(MPICC) $(LDFLAGS) -o $@ $< $(LIBMPI) $(PLIBS) $(LDLIBS)
 
 $(MPI_TESTTOOLS): $(BUILD)/tests/tools/%: $(BUILD)/obj/tests/tools/mpi/%.o $(LIBMPI) $(PLIBS)
+	@mkdir -p $(dir $@)
+	$(if $(V),,@echo "  LD  $@")
+	$(Q)$(MPICC) $(LDFLAGS) -o $@ $< $(LIBMPI) $(PLIBS) $(LDLIBS)
+
+$(MPI_BENCHES): $(BUILD)/bench/%: $(BUILD)/obj/tools/bench/mpi/%.o $(LIBMPI) $(PLIBS)
 	@mkdir -p $(dir $@)
 	$(if $(V),,@echo "  LD  $@")
 	$(Q)$(MPICC) $(LDFLAGS) -o $@ $< $(LIBMPI) $(PLIBS) $(LDLIBS)
@@ -202,7 +210,7 @@ $(BUILD)/fuzz/%: $(BUILD)/obj/tests/fuzz/%.o $(PLIBS)
 	$(if $(V),,@echo "  LD  $@")
 	$(Q)$(CC) $(LDFLAGS) -fsanitize=fuzzer -o $@ $< $(PLIBS) $(LDLIBS)
 
-benches: $(BENCHES)
+benches: $(BENCHES) $(MPI_BENCHES)
 
 bench: deps all benches
 	@bash scripts/bench.sh $(BUILD)

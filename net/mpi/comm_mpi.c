@@ -9,6 +9,7 @@
 #include "core/err.h"
 #include "core/mem.h"
 
+#include <sched.h>
 #include <string.h>
 #include <time.h>
 
@@ -19,31 +20,69 @@ typedef struct parked {
     void          *data;
 } parked;
 
-typedef struct outgoing {
-    MPI_Request rq;
-    void       *data;
-} outgoing;
-
 typedef struct mcomm {
     comm           base;        /* first, so a comm* is an mcomm* */
     MPI_Comm       mc;
     unsigned char *gone, *told;
     int            ngone, said_bye, closed;
     parked        *head, *tail;
-    outgoing      *out;
+    MPI_Request   *rq;          /* sends in flight: rq[i] with its copy data[i] */
+    void         **data;
+    int           *done;        /* scratch for MPI_Testsome */
     int            nout, capout;
+    long           completed;   /* sends completed so far (activity, for idle()) */
 } mcomm;
 
-/* Completes what it can of the sends in flight. 0 or MURAL_EIO. */
+/* Completes what it can of the sends in flight (one MPI_Testsome over all of them).
+ * 0 or MURAL_EIO. */
 static int progress_sends(mcomm *m)
 {
-    for (int i = 0; i < m->nout;) {
-        int done = 0;
-        if (MPI_Test(&m->out[i].rq, &done, MPI_STATUS_IGNORE) != MPI_SUCCESS) return MURAL_EIO;
-        if (!done) { i++; continue; }
-        mem_free(m->out[i].data);
-        m->out[i] = m->out[--m->nout];
+    if (m->nout == 0) return 0;
+    int n = 0;
+    if (MPI_Testsome(m->nout, m->rq, &n, m->done, MPI_STATUSES_IGNORE) != MPI_SUCCESS)
+        return MURAL_EIO;
+    if (n == MPI_UNDEFINED || n == 0) return 0;
+    m->completed += n;
+    for (int k = 0; k < n; k++) {                    /* completed ones are MPI_REQUEST_NULL */
+        mem_free(m->data[m->done[k]]);
+        m->data[m->done[k]] = NULL;
     }
+    int j = 0;
+    for (int i = 0; i < m->nout; i++)
+        if (m->rq[i] != MPI_REQUEST_NULL) {
+            m->rq[j] = m->rq[i];
+            m->data[j++] = m->data[i];
+        }
+    m->nout = j;
+    return 0;
+}
+
+/* Room for one more send in flight.  0 or MURAL_ENOMEM. */
+static int out_room(mcomm *m)
+{
+    if (m->nout < m->capout) return 0;
+    int cap = m->capout ? m->capout * 2 : 16;
+    MPI_Request *rq = mem_realloc(m->rq, (size_t)cap * sizeof *rq);
+    if (rq) m->rq = rq;
+    void **data = rq ? mem_realloc(m->data, (size_t)cap * sizeof *data) : NULL;
+    if (data) m->data = data;
+    int *done = data ? mem_realloc(m->done, (size_t)cap * sizeof *done) : NULL;
+    if (!done) return MURAL_ENOMEM;
+    m->done = done;
+    m->capout = cap;
+    return 0;
+}
+
+/* Posts a send of the (already copied, or NULL) bytes; the copy is ours until it completes. */
+static int post(mcomm *m, int dest, int tag, void *copy, size_t len)
+{
+    int rc = out_room(m);
+    if (rc) { mem_free(copy); return rc; }
+    if (MPI_Isend(copy, (int)len, MPI_BYTE, dest, tag, m->mc, &m->rq[m->nout]) != MPI_SUCCESS) {
+        mem_free(copy);
+        return MURAL_EIO;
+    }
+    m->data[m->nout++] = copy;
     return 0;
 }
 
@@ -92,14 +131,16 @@ static int pull_one(mcomm *m)
     return 1;
 }
 
-/* Takes in everything that has arrived and moves the sends on.  0 or an error. */
+/* Takes in everything that has arrived and moves the sends on.  OUT: *got (may be NULL):
+ * 1 if a message arrived or a send completed.  0 or an error. */
 static int progress(mcomm *m, int *got)
 {
     int rc, any = 0;
+    long before = m->completed;
     while ((rc = pull_one(m)) == 1) any = 1;
-    if (got) *got = any;
-    if (rc < 0) return rc;
-    return progress_sends(m);
+    if (rc >= 0) rc = progress_sends(m);
+    if (got) *got = any || m->completed != before;
+    return rc < 0 ? rc : 0;
 }
 
 /* Unlinks the oldest parked message matching (src, tag); NULL if none. */
@@ -128,10 +169,16 @@ static int dead_source(mcomm *m, int src)
     return -1;
 }
 
-/* One turn of waiting: spin for the first 100 us, then sleep 50 us doubling to 1 ms. */
-static void idle(double waited, long *sleep_ns)
+/* One turn of waiting, by how long nothing has happened: spin for 200 us, then yield the
+ * core between polls until 20 ms (a peer that shares our core gets to run, and a message
+ * that needs several exchanges, MPI's rendezvous, is not slowed by sleeps), then sleep 50 us
+ * doubling to 1 ms (an idle rank leaves the cores to the renderers).  While sends are in
+ * flight it never sleeps: MPI moves their bytes only while we call it. */
+static void idle(const mcomm *m, double quiet, long *sleep_ns)
 {
-    if (waited < 100e-6) return;
+    if (m->nout && quiet >= 20e-3) quiet = 10e-3;
+    if (quiet < 200e-6) return;
+    if (quiet < 20e-3) { sched_yield(); return; }
     struct timespec ts = { 0, *sleep_ns };
     nanosleep(&ts, NULL);
     if (*sleep_ns < 1000000L) *sleep_ns *= 2;
@@ -144,25 +191,12 @@ static int mpi_send(comm *c, int dest, int tag, const void *buf, size_t len)
     int rc = progress(m, NULL);
     if (rc) return rc;
     if (m->gone[dest]) return MURAL_EPEER;
-    if (m->nout == m->capout) {
-        int cap = m->capout ? m->capout * 2 : 16;
-        outgoing *o = mem_realloc(m->out, (size_t)cap * sizeof *o);
-        if (!o) return MURAL_ENOMEM;
-        m->out = o;
-        m->capout = cap;
-    }
     void *copy = NULL;
     if (len) {
         if (!(copy = mem_alloc(len))) return MURAL_ENOMEM;
         memcpy(copy, buf, len);
     }
-    outgoing *o = &m->out[m->nout];
-    if (MPI_Isend(copy, (int)len, MPI_BYTE, dest, tag, m->mc, &o->rq) != MPI_SUCCESS) {
-        mem_free(copy);
-        return MURAL_EIO;
-    }
-    o->data = copy;
-    m->nout++;
+    if ((rc = post(m, dest, tag, copy, len)) != 0) return rc;
     return progress_sends(m);
 }
 
@@ -190,7 +224,7 @@ static int mpi_recv(comm *c, int src, int tag, double timeout, void **buf, size_
         double now = clock_now();
         if (timeout >= 0 && now - t0 >= timeout) return MURAL_ETIMEDOUT;
         if (got) { quiet_since = now; sleep_ns = 50000; continue; }   /* others' traffic */
-        idle(now - quiet_since, &sleep_ns);
+        idle(m, now - quiet_since, &sleep_ns);
     }
 }
 
@@ -217,22 +251,8 @@ int comm_mpi_goodbye(comm *c, double limit)
     int rc = 0;
     if (!m->said_bye) {
         m->said_bye = 1;
-        for (int r = 0; r < m->base.size && !rc; r++) {
-            if (r == m->base.rank) continue;
-            if (m->nout == m->capout) {
-                int cap = m->capout ? m->capout * 2 : 16;
-                outgoing *o = mem_realloc(m->out, (size_t)cap * sizeof *o);
-                if (!o) { rc = MURAL_ENOMEM; break; }
-                m->out = o;
-                m->capout = cap;
-            }
-            outgoing *o = &m->out[m->nout];
-            o->data = NULL;
-            if (MPI_Isend(NULL, 0, MPI_BYTE, r, COMM_MPI_BYE_TAG, m->mc, &o->rq) != MPI_SUCCESS)
-                rc = MURAL_EIO;
-            else
-                m->nout++;
-        }
+        for (int r = 0; r < m->base.size && !rc; r++)
+            if (r != m->base.rank) rc = post(m, r, COMM_MPI_BYE_TAG, NULL, 0);
         if (rc) return rc;
     }
     double t0 = clock_now();
@@ -244,7 +264,7 @@ int comm_mpi_goodbye(comm *c, double limit)
         double waited = clock_now() - t0;
         if (limit >= 0 && waited >= limit) return MURAL_ETIMEDOUT;
         if (got) sleep_ns = 50000;
-        idle(got ? 0 : waited, &sleep_ns);
+        idle(m, got ? 0 : waited, &sleep_ns);
     }
 }
 
@@ -265,9 +285,11 @@ static void mpi_destroy(comm *c)
     /* sends still in flight (a goodbye that timed out) keep their buffers: MPI may still
      * read them until MPI_Abort or MPI_Finalize */
     if (m->nout == 0) {
-        mem_free(m->out);
+        mem_free(m->rq);
+        mem_free(m->data);
         MPI_Comm_free(&m->mc);
     }
+    mem_free(m->done);
     mem_free(m->gone);
     mem_free(m->told);
     mem_free(m);

@@ -199,6 +199,7 @@ static int start_daemon(const char *bindir, char *hosts, char *secret)
     fclose(f);
     char exe[4200], ps[16];
     snprintf(exe, sizeof exe, "%s/murald", bindir);
+    if (access(exe, X_OK) != 0) snprintf(exe, sizeof exe, "%s/../bin/murald", bindir);  /* build/bench */
     snprintf(ps, sizeof ps, "%d", port);
     daemon_pid = fork();
     if (daemon_pid == 0) {
