@@ -11,7 +11,7 @@
 #       frame time (T(F frames) - T(2 frames)) / (F - 2) from the run times the launchers
 #       report, and the bytes the render nodes sent per frame (--stats).
 # Usage: scripts/bench-mpi.sh [--quick] [--build DIR] [--out DIR]
-#   --quick   1 round in (a), 5 frames per run (a smoke run) (default: 3 rounds, 10 frames)
+#   --quick   1 round in (a), 5 frames per run (a smoke run) (default: 3 rounds, 20 frames)
 #   --build   an MPI=1 build with benchmarks (default build-mpi: make MPI=1 BUILD=build-mpi all benches)
 # Bounded: every run has a timeout, the whole script stops after 9 minutes.  The daemons
 # (127.0.0.1:7971-7972) are this script's own and stopped on exit; only pids it started are
@@ -19,7 +19,7 @@
 set -eu
 if [ -z "${MPB_BOUNDED:-}" ]; then MPB_BOUNDED=1 exec timeout 540 "$0" "$@"; fi
 here=$(cd "$(dirname "$0")/.." && pwd)
-build=$here/build-mpi out=$here/doc/bench rounds=3 frames=10
+build=$here/build-mpi out=$here/doc/bench rounds=3 frames=20
 while [ $# -gt 0 ]; do
   case "$1" in
     --quick) rounds=1; frames=5; shift;;

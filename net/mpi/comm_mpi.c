@@ -169,16 +169,16 @@ static int dead_source(mcomm *m, int src)
     return -1;
 }
 
-/* One turn of waiting, by how long nothing has happened: spin for 200 us, then yield the
- * core between polls until 20 ms (a peer that shares our core gets to run, and a message
- * that needs several exchanges, MPI's rendezvous, is not slowed by sleeps), then sleep 50 us
- * doubling to 1 ms (an idle rank leaves the cores to the renderers).  While sends are in
- * flight it never sleeps: MPI moves their bytes only while we call it. */
+/* One turn of waiting, by how long nothing has happened: spin for 50 us, then yield the
+ * core between polls until 2 ms (a peer that shares our core gets to run), then sleep 50 us
+ * doubling to 1 ms, so an idle rank leaves the cores to the renderers (a yielding rank is
+ * still runnable and takes its share of a busy core).  While sends are in flight the sleeps
+ * stay at 50 us: MPI moves their bytes (rendezvous, fragments) only while we call it. */
 static void idle(const mcomm *m, double quiet, long *sleep_ns)
 {
-    if (m->nout && quiet >= 20e-3) quiet = 10e-3;
-    if (quiet < 200e-6) return;
-    if (quiet < 20e-3) { sched_yield(); return; }
+    if (quiet < 50e-6) return;
+    if (quiet < 2e-3) { sched_yield(); return; }
+    if (m->nout) *sleep_ns = 50000;
     struct timespec ts = { 0, *sleep_ns };
     nanosleep(&ts, NULL);
     if (*sleep_ns < 1000000L) *sleep_ns *= 2;

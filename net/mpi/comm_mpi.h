@@ -8,9 +8,10 @@
  *    (progressed) on every later call, so two ranks may both send before either receives.
  *  - Receives poll (MPI_Iprobe on any source and any tag, then MPI_Recv of that message),
  *    park messages of other tags in arrival order, and give up after the timeout
- *    (MURAL_ETIMEDOUT).  A waiting receive spins for 200 us, then yields the core between
- *    polls until 20 ms have passed without traffic, then sleeps in steps growing to 1 ms,
- *    so an idle rank leaves the cores to the renderers.
+ *    (MURAL_ETIMEDOUT).  A waiting receive spins for 50 us, then yields the core between
+ *    polls until 2 ms have passed without traffic, then sleeps in steps growing to 1 ms
+ *    (50 us while its own sends are in flight), so an idle rank leaves the cores to the
+ *    renderers.
  *  - Deaths: a rank that stops using its communicator says goodbye (an empty message with a
  *    reserved tag) to every other rank.  Its goodbye arrives after everything it sent (MPI
  *    does not let messages between a pair overtake), so a receive that would have to wait for

@@ -6,7 +6,7 @@
 # sortlast.sh check over the virtual machine.  Then failures: a render rank that stops
 # (the run layer's fault knob) is survived in sort-first and named in sort-last with no frame
 # written from the failed one on; a rank killed with SIGKILL ends the job (mpirun aborts it)
-# and every frame written before is whole and right.
+# and every frame it wrote is whole and right.
 # Runs only in an MPI=1 build (make test MPI=1); skipped with a message otherwise.
 set -u
 BUILD=${BUILD:-build}
@@ -182,13 +182,14 @@ MPIPID=""
 [ $rc != 0 ] || { cat "$WORK/kklog" >&2; fail "mpirun exited 0 after rank 3 was killed"; }
 grep -qi "signal 9\|killed" "$WORK/kklog" || { cat "$WORK/kklog" >&2; fail "mpirun did not say a rank was killed"; }
 ls -A "$WORK/kk" | grep -v '^[0-9]*\.png$' && fail "a partial frame file was left"
+# frames are written as they complete: one whose tile died with rank 3 is missing, later
+# ones may be there (until mpirun ends the job); every file there must be whole and right
 n=$(ls "$WORK/kk" | wc -l)
 [ "$n" -lt 400 ] || fail "every frame written although rank 3 was killed"
-for f in $(seq 0 $((n - 1))); do
-  out="$WORK/kk/$(printf %04d $f).png"
-  [ -f "$out" ] || fail "after the kill: frame $f missing below $n"
+for out in "$WORK"/kk/*.png; do
+  f=$(basename "$out" .png); f=$((10#$f))
   "$BIN/mural-render" "$WORK/kk.scene" --frame $f -o "$WORK/kkref.png" >/dev/null
   "$BIN/mural-imgdiff" "$out" "$WORK/kkref.png" >/dev/null || fail "after the kill: frame $f differs"
 done
-echo "kill -9 of rank 3: mpirun ended the job (exit $rc); the $n frames written before are right, none partial"
+echo "kill -9 of rank 3: mpirun ended the job (exit $rc); the $n frames written are right, none partial"
 echo "mpi: ok"
