@@ -9,44 +9,78 @@
 #       and sort-last (bswap) on a volume, by `mural render` over the virtual machine (comm_vm,
 #       two murald on 127.0.0.1) and by `mpirun mural-mpi` (comm_mpi, vader and tcp): steady
 #       frame time (T(F frames) - T(2 frames)) / (F - 2) from the run times the launchers
-#       report, and the bytes the render nodes sent per frame (--stats).
-# Usage: scripts/bench-mpi.sh [--quick] [--build DIR] [--out DIR]
-#   --quick   1 round in (a), 5 frames per run (a smoke run) (default: 3 rounds, 20 frames)
-#   --build   an MPI=1 build with benchmarks (default build-mpi: make MPI=1 BUILD=build-mpi all benches)
-# Bounded: every run has a timeout, the whole script stops after 9 minutes.  The daemons
-# (127.0.0.1:7971-7972) are this script's own and stopped on exit; only pids it started are
-# signalled.  Heavy runs take /tmp/mural-bench.lock so parallel benchmarks do not share CPUs.
+#       report (--orbit y:0:90:F), and the bytes the render nodes sent per frame (--stats);
+#   both also on the netns testbed (scripts/netns-cluster.sh: 6 namespaces, links shaped to
+#   1 Gbit/s, one rank or task per namespace): `mural render` from namespace 0, and mpirun
+#   from namespace 0 starting its daemons in the others through a tiny rsh agent
+#   (ip netns exec; a hostname of its own per namespace, so Open MPI sees six hosts).
+# Usage: scripts/bench-mpi.sh [--quick] [--no-netns] [--build DIR] [--out DIR]
+#   --quick     1 round in (a), 5 frames per run (a smoke run) (default: 2 rounds, 20 frames)
+#   --no-netns  loopback only (the testbed needs root and iproute2)
+#   --build     an MPI=1 build with benchmarks (default build-mpi: make MPI=1 BUILD=build-mpi all benches)
+# Bounded: every run has a timeout, the whole script stops after 14 minutes.  The daemons
+# (127.0.0.1:7971-7972) and namespaces (mpb-*) are this script's own and removed on exit; only
+# pids it started are signalled.  Heavy runs take /tmp/mural-bench.lock so parallel benchmarks
+# do not share the CPUs.
 set -eu
-if [ -z "${MPB_BOUNDED:-}" ]; then MPB_BOUNDED=1 exec timeout 540 "$0" "$@"; fi
+if [ -z "${MPB_BOUNDED:-}" ]; then MPB_BOUNDED=1 exec timeout 840 "$0" "$@"; fi
 here=$(cd "$(dirname "$0")/.." && pwd)
-build=$here/build-mpi out=$here/doc/bench rounds=3 frames=20
+build=$here/build-mpi out=$here/doc/bench rounds=2 frames=20 netns=1
 while [ $# -gt 0 ]; do
   case "$1" in
     --quick) rounds=1; frames=5; shift;;
+    --no-netns) netns=0; shift;;
     --build) build=$(cd "$2" && pwd); shift 2;;
     --out) out=$2; shift 2;;
-    *) sed -n '2,22p' "$0" >&2; exit 2;;
+    *) sed -n '2,27p' "$0" >&2; exit 2;;
   esac
 done
 bin=$build/bin bench=$build/bench
 for t in bin/mural bin/murald bin/mural-mpi libexec/mural/mural-node bench/mural-bench-net bench/mural-bench-mpi; do
   [ -x "$build/$t" ] || { echo "bench-mpi: $build/$t missing (make MPI=1 BUILD=build-mpi all benches)" >&2; exit 1; }
 done
+if [ "$netns" = 1 ] && { [ "$(id -u)" != 0 ] || ! command -v ip > /dev/null; }; then
+  echo "bench-mpi: not root or no iproute2: netns runs skipped" >&2; netns=0
+fi
 mkdir -p "$out"
 work=$(mktemp -d /tmp/mpibench.XXXXXX)
 lock=/tmp/mural-bench.lock
-lo_up=0
+lo_up=0 ns_up=0
+ns() { MURAL_RUN=$work/ns MURAL_NETNS=mpb MURAL_BIN=$bin "$here/scripts/netns-cluster.sh" "$@"; }
 cleanup() {
   set +e
   [ "$lo_up" = 1 ] && MURAL_RUN=$work/lo MURAL_BIN=$bin "$here/scripts/local-cluster.sh" down > /dev/null
+  [ "$ns_up" = 1 ] && ns down > /dev/null
   rm -rf "$work"
 }
 trap cleanup EXIT
 trap 'echo "bench-mpi: interrupted" >&2; exit 130' INT TERM
 export OMPI_MCA_btl_vader_single_copy_mechanism=none TMPDIR=$work
-MPIRUN=(mpirun --oversubscribe --mca btl_tcp_if_include lo --mca oob_tcp_if_include lo)
-[ "$(id -u)" = 0 ] && MPIRUN+=(--allow-run-as-root)
+MPIBASE=(mpirun --oversubscribe)
+[ "$(id -u)" = 0 ] && MPIBASE+=(--allow-run-as-root)
+MPIRUN=("${MPIBASE[@]}" --mca btl_tcp_if_include lo --mca oob_tcp_if_include lo)
 btl_of() { [ "$1" = shm ] && echo self,vader || echo self,tcp; }
+if [ "$netns" = 1 ]; then
+  mkdir -p "$work/ns" && chmod 700 "$work/ns"
+  ns up 6 --rate 1gbit > /dev/null; ns_up=1
+  sed 's/slots=2/slots=1/' "$work/ns/netns-mpb/hosts" > "$work/vm-nshosts"
+  for k in 0 1 2 3 4 5; do echo "10.77.0.$((k + 1)) slots=1"; done > "$work/mpi-nshosts"
+  # Open MPI's rsh agent: "AGENT HOST COMMAND...": the command in that host's namespace
+  cat > "$work/nsrsh" <<'AGENT'
+#!/bin/bash
+host=$1; shift
+k=$(( ${host##*.} - 1 ))
+exec ip netns exec "mpb-h$k" unshare --uts sh -c "hostname mpbh$k; $*"
+AGENT
+  chmod 755 "$work/nsrsh"
+fi
+# mpi_ns ARGS...: mpirun from namespace 0 over the testbed (TCP only, its addresses only),
+# under the lock, at most 300 s
+mpi_ns() {
+  flock "$lock" timeout 300 ip netns exec mpb-h0 unshare --uts sh -c 'hostname mpbh0; exec "$@"' sh \
+    "${MPIBASE[@]}" --hostfile "$work/mpi-nshosts" --mca plm_rsh_agent "$work/nsrsh" \
+    --mca btl self,tcp --mca btl_tcp_if_include 10.77.0.0/24 --mca oob_tcp_if_include 10.77.0.0/24 "$@"
+}
 
 # ---- (a) message layer ----
 q=""; [ "$rounds" = 1 ] && q=--quick
@@ -58,6 +92,10 @@ for k in $(seq "$rounds"); do
     flock "$lock" timeout 200 "${MPIRUN[@]}" --mca btl "$(btl_of $net)" -n 2 "$bench/mural-bench-mpi" \
       --quick --kv | sed -n "s/^\(mpi\|comm_mpi\) /\1-$net /p" >> "$work/kv"
   done
+  if [ "$netns" = 1 ]; then
+    mpi_ns -n 2 "$bench/mural-bench-mpi" --quick --kv |
+      sed -n "s/^\(mpi\|comm_mpi\) /\1-netns /p" >> "$work/kv"
+  fi
 done
 # best of the rounds: least round trip, most bandwidth
 awk 'BEGIN { print "layer,measure,value,unit" }
@@ -108,9 +146,14 @@ MURAL_RUN=$work/lo MURAL_BIN=$bin "$here/scripts/local-cluster.sh" up 2 --base-p
 one() {
   local comm=$1 mode=$2 p=$3 nf=$4 d=$work/r-$1-$2-$3-$4 scene args
   if [ "$mode" = sort-first ]; then scene=m; args=(--balance dynamic); else scene=v; args=(--mode sort-last --compose bswap); fi
-  args+=(--frames "0:$nf" --timeout 60 --quiet -o "$d/%04d.png" --stats "$d.jsonl")
+  args+=(--orbit "y:0:90:$nf" --timeout 60 --quiet -o "$d/%04d.png" --stats "$d.jsonl")
   if [ "$comm" = vm ]; then
     MURAL_RUN=$work/lo flock "$lock" timeout 120 "$bin/mural" render "$work/$scene.scene" --nodes "$p" "${args[@]}" 2> "$d.log"
+  elif [ "$comm" = vm-netns ]; then
+    flock "$lock" timeout 120 ip netns exec mpb-h0 "$bin/mural" render "$work/$scene.scene" --nodes "$p" \
+      --hostfile "$work/vm-nshosts" --secret "$work/ns/netns-mpb/secret" "${args[@]}" 2> "$d.log"
+  elif [ "$comm" = mpi-netns ]; then
+    mpi_ns -n $((p + 2)) "$bin/mural-mpi" "$work/$scene.scene" "${args[@]}" 2> "$d.log"
   else
     flock "$lock" timeout 120 "${MPIRUN[@]}" --mca btl "$(btl_of "${comm#mpi-}")" -n $((p + 2)) \
       "$bin/mural-mpi" "$work/$scene.scene" "${args[@]}" 2> "$d.log"
@@ -127,7 +170,8 @@ print(int(tot / len(ls)))' "$d.jsonl")
 echo "comm,mode,P,frame_s,bytes_per_frame" > "$work/mpi-frames.csv"
 for mode in sort-first sort-last; do
   for p in 2 3 4; do
-    for comm in vm mpi-shm mpi-tcp; do
+    comms="vm mpi-shm mpi-tcp"; [ "$netns" = 1 ] && comms="$comms vm-netns mpi-netns"
+    for comm in $comms; do
       echo "(b) $comm $mode P=$p" >&2
       read -r ts _ < <(one "$comm" "$mode" "$p" 2)
       read -r tf bf < <(one "$comm" "$mode" "$p" "$frames")
