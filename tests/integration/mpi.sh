@@ -7,13 +7,14 @@
 # (the run layer's fault knob) is survived in sort-first and named in sort-last with no frame
 # written from the failed one on; a rank killed with SIGKILL ends the job (mpirun aborts it)
 # and every frame it wrote is whole and right.
-# Runs only in an MPI=1 build (make test MPI=1); skipped with a message otherwise.
+# Runs only in an MPI=1 build (make test MPI=1); otherwise skipped: exit 77 with a SKIP: line,
+# which scripts/run-tests.sh counts as skipped.  MPI=1 without mural-mpi or mpirun fails.
 set -u
 BUILD=${BUILD:-build}
 if [ ! -x "$BUILD/bin/mural-mpi" ] || ! command -v mpirun > /dev/null; then
   if [ "${MURAL_MPI:-}" = 1 ]; then echo "FAIL: mpi: MPI=1 but $BUILD/bin/mural-mpi or mpirun is missing"; exit 1; fi
   echo "SKIP: mpi: not an MPI build (make test MPI=1 BUILD=build-mpi runs it; doc/mpi.md)"
-  exit 0
+  exit 77
 fi
 BIN=$(cd "$BUILD/bin" && pwd)
 TBIN=$(cd "$BUILD/tests/tools" && pwd)

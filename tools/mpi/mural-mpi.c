@@ -50,8 +50,7 @@ static int test_fault(const char *v, run_params *p)
  * taken out first, the rest goes to the shared parser. */
 static int parse(int argc, char **argv, int size, render_opts *o)
 {
-    memset(o, 0, sizeof *o);
-    run_params_default(&o->p);
+    render_opts_init(o);
     char **av = mem_calloc((size_t)argc + 1, sizeof *av);
     if (!av) { fprintf(stderr, "mural-mpi: out of memory\n"); return 1; }
     int ac = 0, status = -1;
@@ -87,6 +86,22 @@ static int parse(int argc, char **argv, int size, render_opts *o)
     return -1;
 }
 
+/* The summary's load-balance line: the in-run figure, and for an on-demand sort-first
+ * balancer the same tasks replayed on dedicated nodes (ranks may share cores: mpirun
+ * --oversubscribe, several ranks a host). */
+static void print_balance(void *ud, const run_params *p, const run_result *res, int nodes)
+{
+    (void)ud;
+    (void)nodes;
+    if (p->mode == RUN_SORT_FIRST && strcmp(p->balance, "static") != 0)
+        fprintf(stderr, "mural: load balance mean %.3f min %.3f in-run (fastest node's CPU time "
+                        "over the slowest's), %.3f replayed on dedicated nodes\n",
+                res->lb_mean, res->lb_min, res->lb_dedicated);
+    else
+        fprintf(stderr, "mural: load balance mean %.3f min %.3f (in-run: fastest node's CPU time "
+                        "over the slowest's)\n", res->lb_mean, res->lb_min);
+}
+
 /* Rank 0: the scene, the run, the goodbye.  The exit status. */
 static int master(const render_opts *o, comm *c)
 {
@@ -97,7 +112,7 @@ static int master(const render_opts *o, comm *c)
     if (opt_scene_source(o->scene, &src, &text, &e) != 0)
         fprintf(stderr, "mural-mpi: %s\n", e.msg);        /* the workers see our goodbye */
     else
-        status = render_drive(o, c, &src);
+        status = render_drive(o, c, &src, print_balance, NULL);
     mem_free(text);
     int rc = comm_mpi_goodbye(c, GOODBYE_LIMIT);
     if (rc) {
