@@ -162,6 +162,12 @@ for f in $(seq 0 $((n - 1))); do
     fail "sort-last before the failure: frame $f differs"
 done
 echo "sort-last: node 4 stopped at frame $dead; run failed naming it, $n right frames before it"
+# a rank that hangs (alive, silent for 3 x --timeout): the master gives up after --timeout,
+# the job still ends by itself once the rank carries on and sees the stop
+t0=$(date +%s)
+rc=0; MPI 5 "$WORK/k.scene" --mode sort-last --timeout 2 --test-fault 3:2:3 -o "$WORK/kh/%04d.png" 2> "$WORK/klog" || rc=$?
+[ $rc = 1 ] && grep -q "no progress for 2 s" "$WORK/klog" || { cat "$WORK/klog" >&2; fail "hung rank 3: exit $rc, no timeout reported"; }
+echo "sort-last: rank 3 hung; the run failed after --timeout 2 ($(( $(date +%s) - t0 )) s in all)"
 
 # kill -9 of a render rank mid-orbit: mpirun ends the job; what was written is whole and right
 sed 's/^orbit .*/orbit y 0 360 400/' "$WORK/k.scene" > "$WORK/kk.scene"

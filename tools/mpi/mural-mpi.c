@@ -32,8 +32,9 @@ static void usage(FILE *f)
         "--nodes):\n");
     render_options_help(f);
     fprintf(f,
-        "  --test-fault RANK:NTH:MODE   for tests: rank RANK fails at its NTH task (mode 0 stops,\n"
-        "                          1 sends a truncated piece), as the run layer's fault knob\n"
+        "  --test-fault RANK:NTH:MODE   for tests: the run layer's fault knob (run_params.fail_*):\n"
+        "                          rank RANK at its NTH task stops (mode 0), sends a truncated\n"
+        "                          piece (1), hangs for 3 x --timeout (3); 2 and 4 as in run.h\n"
         "exit status: 0 all frames written, 1 the run failed, 2 bad usage (doc/mpi.md)\n");
 }
 
@@ -42,7 +43,8 @@ static int test_fault(const char *v, run_params *p)
 {
     int used = 0;
     if (sscanf(v, "%d:%d:%d%n", &p->fail_rank, &p->fail_after, &p->fail_mode, &used) != 3 ||
-        v[used] || p->fail_after < 1 || p->fail_mode < 0 || p->fail_mode > 1) return -1;
+        v[used] || p->fail_after < 1 || p->fail_mode < RUN_FAULT_STOP ||
+        p->fail_mode > RUN_FAULT_TRUNC_ALL) return -1;
     return 0;
 }
 
