@@ -107,10 +107,12 @@ grep -q "programs in $NODEDIR\$" "$WORK/path.log" ||
 echo "untrusted program directory refused; default is $NODEDIR"
 
 # --- make install: the user's programs in bin/, the node program alone in libexec/mural/ ---
-make -s -C "$here" install BUILD="$BUILD" DESTDIR="$WORK/dest" PREFIX=/opt/mural > "$WORK/install.out" 2>&1 ||
-  { cat "$WORK/install.out"; fail "make install failed"; }
+# (an MPI=1 build, make test MPI=1, also installs mural-mpi: doc/mpi.md)
+mpi_prog=""; [ "${MURAL_MPI:-}" = 1 ] && mpi_prog="mural-mpi "
+make -s -C "$here" install BUILD="$BUILD" MPI="${MURAL_MPI:-}" DESTDIR="$WORK/dest" PREFIX=/opt/mural \
+  > "$WORK/install.out" 2>&1 || { cat "$WORK/install.out"; fail "make install failed"; }
 inst=$WORK/dest/opt/mural
-[ "$(ls "$inst/bin" | tr '\n' ' ')" = "mural mural-imgdiff mural-render murald " ] ||
+[ "$(ls "$inst/bin" | tr '\n' ' ')" = "mural mural-imgdiff ${mpi_prog}mural-render murald " ] ||
   fail "bin/ holds: $(ls "$inst/bin" | tr '\n' ' ')"
 [ "$(ls "$inst/libexec/mural" | tr '\n' ' ')" = "mural-node " ] ||
   fail "libexec/mural/ holds: $(ls "$inst/libexec/mural" | tr '\n' ' ')"
@@ -120,5 +122,5 @@ DPIDS+=($!)
 for _ in $(seq 50); do grep -q 'programs in' "$WORK/inst.log" 2>/dev/null && break; sleep 0.05; done
 grep -q "programs in $inst/libexec/mural\$" "$WORK/inst.log" ||
   fail "installed murald serves $(sed -n 's/.*programs in //p' "$WORK/inst.log")"
-echo "make install: 4 programs in bin/, mural-node alone in libexec/mural/, the installed murald spawns from it"
+echo "make install: $(ls "$inst/bin" | wc -l) programs in bin/, mural-node alone in libexec/mural/, the installed murald spawns from it"
 echo "daemon_files: ok"
