@@ -468,8 +468,9 @@ static double replay_lb(const char *text, const char *balance)
  * replayed on dedicated nodes (render/run/sf_master.c says why; noise on a shared machine
  * only ever lowers a measured balance); static's and adaptive's are their plans replayed
  * on one thread (replay_lb).  The runs' own measured LB swings with the machine's load, so
- * it is judged only where no load can blur the answer: every figure is in (0, 1], min <=
- * mean, and dynamic's best and adaptive's in-run means beat static's (static leaves nodes
+ * it is judged only where no load can blur the answer: every mean is in (0, 1], min in
+ * [0, mean] (an on-demand balancer may leave a node without a tile in a frame when the OS
+ * deschedules it: min 0 seen once in ~20 runs under load), and dynamic's best and adaptive's in-run means beat static's (static leaves nodes
  * idle on these scenes: in-run 0.07-0.11 at load 12, dynamic 0.49-0.76, adaptive 0.80-0.89). */
 static void balance_case(const char *text, const char *name, double lb[3])
 {
@@ -491,7 +492,7 @@ static void balance_case(const char *text, const char *name, double lb[3])
             int rc = run_cluster(4, &p, &src, &cap, &res, err, sizeof err);
             if (rc) fail_msg("%s %s: run failed: %s", name, bal[b], err);
             if (b == 1 && res.lb_dedicated > lb[b]) lb[b] = res.lb_dedicated;
-            if (!(res.lb_mean > 0 && res.lb_mean <= 1 && res.lb_min > 0 &&
+            if (!(res.lb_mean > 0 && res.lb_mean <= 1 && res.lb_min >= 0 &&
                   res.lb_min <= res.lb_mean + 1e-12 && res.lb_dedicated > 0 &&
                   res.lb_dedicated <= 1))
                 fail_msg("%s %s: LB figures out of range: mean %g min %g dedicated %g", name,
