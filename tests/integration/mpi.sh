@@ -120,11 +120,20 @@ run "sltv-4-2" 8 v --mode sort-last --compose tree --compositors 2
 check v "$WORK/sltv-4-2" 1 "sort-last volume tree P=4 --compositors 2"
 echo "sort-last tree --compositors: meshes bit-identical (P = 2, 3, 4), volume within 1/255 (P = 4)"
 
+# the volume knob options reach the nodes as with mural render
+for f in 0 1; do
+  "$BIN/mural-render" "$WORK/v.scene" --frame $f --ert 1 --skip off -o "$WORK/vk-ref$f.png" >/dev/null ||
+    fail "mural-render --ert 1 --skip off frame $f"
+done
+run "slv-knobs" 5 v --mode sort-last --compose bswap --ert 1 --skip off
+check vk "$WORK/slv-knobs" 1 "sort-last volume --ert 1 --skip off"
+echo "volume knobs: --ert 1 --skip off within 1/255 of mural-render"
+
 # layouts refused before anything runs, by every rank alike (exit 2)
 rc=0; MPI 3 "$WORK/s.scene" --compose tree --mode sort-last --compositors 1 -o "$WORK/x/%04d.png" 2> "$WORK/log" || rc=$?
 [ $rc = 2 ] && grep -q "need at least 4" "$WORK/log" || { cat "$WORK/log" >&2; fail "too few ranks for a compositor not refused ($rc)"; }
-rc=0; MPI 4 "$WORK/s.scene" --nodes 2 -o "$WORK/x/%04d.png" 2> "$WORK/log" || rc=$?
-[ $rc = 2 ] && grep -q "MPI launcher places the ranks" "$WORK/log" || { cat "$WORK/log" >&2; fail "--nodes not refused ($rc)"; }
+rc=0; MPI 4 "$WORK/s.scene" --min-nodes 2 -o "$WORK/x/%04d.png" 2> "$WORK/log" || rc=$?
+[ $rc = 2 ] && grep -q "MPI launcher places the ranks" "$WORK/log" || { cat "$WORK/log" >&2; fail "--min-nodes not refused ($rc)"; }
 [ ! -e "$WORK/x" ] || fail "a refused run wrote frames"
 echo "bad layouts and options refused (exit 2)"
 

@@ -32,7 +32,7 @@ static void usage(FILE *f)
         "N - 2 - C render nodes and then the C compositors (--compositors C).  SCENE is a scene\n"
         "file (readable at the same path on every host) or a built-in scene.  The options are\n"
         "mural render's, but the ranks come from the MPI launcher (no --hostfile, --secret,\n"
-        "--nodes):\n");
+        "--nodes, --min-nodes):\n");
     render_options_help(f);
     fprintf(f,
         "  --test-fault RANK:NTH:MODE   for tests: the run layer's fault knob (run_params.fail_*):\n"
