@@ -470,6 +470,8 @@ static int owes_cb(void *xv, int r)
     }
     return 0;
 }
+
+/* The sort-first loop's callbacks for run_master_turn (render/run/common.h). */
 static const run_mode_ops sf_mode = { node_died, handle, owes_cb };
 
 int run_master_sf(run_master_ctx *m)

@@ -345,6 +345,8 @@ static int owes_cb(void *xv, int r)
     }
     return 0;
 }
+
+/* The sort-last loop's callbacks for run_master_turn (render/run/common.h). */
 static const run_mode_ops sl_mode = { node_died, handle, owes_cb };
 
 int run_master_sl(run_master_ctx *m)
