@@ -484,7 +484,11 @@ static void balance_case(const char *text, const char *name, double lb[3])
             run_params p;
             run_params_default(&p);
             snprintf(p.balance, sizeof p.balance, "%s", bal[b]);
-            if (b == 1) p.granularity = 16;
+            /* 48 tiles a node: since the rasterizer culls by Morton groups an empty tile costs
+             * almost nothing, so on the skewed scene 16 tiles a node left a few costly tiles
+             * that no on-demand order balances (dedicated 0.77-0.84 on a quiet machine);
+             * with 48 dedicated is 0.97-0.998 */
+            if (b == 1) p.granularity = 48;
             capture cap;
             memset(&cap, 0, sizeof cap);
             run_result res;
