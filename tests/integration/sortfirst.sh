@@ -124,7 +124,9 @@ killrun() {   # killrun WHAT RANKPATTERN COUNT MESSAGE: a 3-node run, SIGKILL th
   [ $n -lt 60 ] || fail "$what: all 60 frames written although the run failed"
   echo "kill -9 of the $what mid-orbit: exit 1 ('$4'), the $n frames written bit-identical"
 }
-killrun collector 1 1 "collector (rank 1) died"
+# the master hears of the collector's death itself, or first from a node that could not send
+# to it: either way the error names the collector
+killrun collector 1 1 "collector (rank 1) died\|cannot reach the collector"
 killrun "render nodes" "[2-9]" 3 "every render node died"
 no_leftovers /dev/null
 echo "sortfirst: ok"
