@@ -5,9 +5,6 @@
 #include <stdio.h>
 #include <string.h>
 #include <unistd.h>
-#ifdef __GLIBC__
-#include <malloc.h>
-#endif
 
 #include "core/log.h"
 #include "net/comm_vm.h"
@@ -18,12 +15,7 @@
 
 int main(int argc, char **argv)
 {
-#ifdef __GLIBC__
-    /* platform tuning: keep freed frame and tile buffers in the heap rather than unmapping
-     * them, so each render does not pay fresh page faults (expensive on VMs) */
-    mallopt(M_MMAP_THRESHOLD, 256 << 20);
-    mallopt(M_TRIM_THRESHOLD, 512 << 20);
-#endif
+    opt_keep_heap();   /* freed frame and message buffers stay in the heap */
     if (argc > 1 && (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h"))) {
         printf("usage: mural-node [-v]\n"
                "Started by murald for `mural render`; not meant to be run by hand.\n"

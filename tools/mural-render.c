@@ -17,9 +17,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
-#ifdef __GLIBC__
-#include <malloc.h>
-#endif
 
 static void usage(FILE *f)
 {
@@ -76,12 +73,7 @@ static void json_str(FILE *f, const char *s)
 
 int main(int argc, char **argv)
 {
-#ifdef __GLIBC__
-    /* platform tuning: keep freed frame and tile buffers in the heap rather than unmapping
-     * them, so each render does not pay fresh page faults (expensive on VMs) */
-    mallopt(M_MMAP_THRESHOLD, 256 << 20);
-    mallopt(M_TRIM_THRESHOLD, 512 << 20);
-#endif
+    opt_keep_heap();   /* freed frame and message buffers stay in the heap */
     const char *scene_arg = NULL, *out_path = NULL, *rname = NULL, *stats_path = NULL;
     const char *depth_path = NULL;
     long frame = 0, threads = 0, sw = 0, sh = 0, count = 0, png_level = -1;

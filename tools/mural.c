@@ -9,9 +9,6 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
-#ifdef __GLIBC__
-#include <malloc.h>
-#endif
 
 #include "core/mem.h"
 #include "net/comm_vm.h"
@@ -284,12 +281,7 @@ static int cmd_render(int argc, char **argv)
 
 int main(int argc, char **argv)
 {
-#ifdef __GLIBC__
-    /* as in mural-node: keep freed frame buffers in the heap, so each frame the master
-     * decodes does not pay fresh page faults (expensive on VMs) */
-    mallopt(M_MMAP_THRESHOLD, 256 << 20);
-    mallopt(M_TRIM_THRESHOLD, 512 << 20);
-#endif
+    opt_keep_heap();   /* freed frame and message buffers stay in the heap */
     for (int i = 1; i < argc; i++)
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { usage(stdout); return 0; }
     if (argc < 2) {

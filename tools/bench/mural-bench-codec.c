@@ -26,12 +26,6 @@
 static int reps = 7;
 static volatile uint8_t sink;
 
-static uint32_t rng = 2463534242u;
-static uint32_t rnd(void)
-{
-    rng ^= rng << 13; rng ^= rng >> 17; rng ^= rng << 5;
-    return rng;
-}
 
 static void put(image *im, int x, int y, double r, double g, double b)
 {
@@ -69,7 +63,7 @@ static void make_sparse(image *im)
 static void make_dense(image *im)
 {
     for (size_t i = 0; i < (size_t)W * H; i++) {
-        uint32_t v = rnd();
+        uint32_t v = bench_rand();
         uint8_t *p = im->rgba8 + 4 * i;
         p[0] = (uint8_t)v; p[1] = (uint8_t)(v >> 8); p[2] = (uint8_t)(v >> 16); p[3] = 255;
     }

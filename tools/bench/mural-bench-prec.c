@@ -44,12 +44,6 @@
 static int reps = 7;
 static volatile uint8_t sink;
 
-static uint32_t rng = 2463534242u;
-static uint32_t rnd(void)
-{
-    rng ^= rng << 13; rng ^= rng >> 17; rng ^= rng << 5;
-    return rng;
-}
 
 typedef struct ctx { int prec; float *src, *back; uint8_t *wire, *copy; } ctx;
 
@@ -78,8 +72,8 @@ static int converters(void)
     uint8_t *copy = mem_alloc(RAW), *wire[3];
     if (!src || !back || !copy) { fprintf(stderr, "out of memory\n"); return 1; }
     for (size_t i = 0; i < NPIX; i++) {
-        float a = (float)(rnd() % 65536) / 65535.0f;
-        for (int k = 0; k < 3; k++) src[4 * i + k] = a * (float)(rnd() % 65536) / 65535.0f;
+        float a = (float)(bench_rand() % 65536) / 65535.0f;
+        for (int k = 0; k < 3; k++) src[4 * i + k] = a * (float)(bench_rand() % 65536) / 65535.0f;
         src[4 * i + 3] = a;
     }
     ctx cs[3];

@@ -10,6 +10,7 @@
  * the best of R repeats.  Printed ratios are against the full frame measured in the same run:
  * tile / full, and the 4x4 grid's summed time over one full frame (the sort-first overhead of
  * splitting the screen into 16 tasks: 1.00 would be free). */
+#include "tools/lib/opts.h"
 #include "render/renderer.h"
 #include "render/scene/scenes.h"
 #include "render/scene/load.h"
@@ -18,9 +19,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#ifdef __GLIBC__
-#include <malloc.h>
-#endif
 
 static const char corner_scene[] =
     "image 320 240\n"
@@ -169,13 +167,7 @@ int main(int argc, char **argv)
         usage(stderr);
         return 2;
     }
-#ifdef __GLIBC__
-    /* --mallopt: as mural-node, keep freed buffers in the heap instead of unmapping them */
-    if (tune) {
-        mallopt(M_MMAP_THRESHOLD, 256 << 20);
-        mallopt(M_TRIM_THRESHOLD, 512 << 20);
-    }
-#endif
+    if (tune) opt_keep_heap();   /* --mallopt: as mural-node */
     printf("rasterizer per-call cost, calling thread only, best of %d calls, malloc %s\n", reps,
            tune ? "tuned (--mallopt)" : "default");
     scene s;

@@ -13,3 +13,12 @@ void bench_best_times(bench_job *jobs, int njobs, int rounds)
             if (t / calls < jobs[j].best) jobs[j].best = t / calls;
         }
 }
+
+unsigned bench_rand(void)
+{
+    static unsigned long x = 2463534242u;
+    x ^= (x << 13) & 0xffffffffu;
+    x ^= x >> 17;
+    x ^= (x << 5) & 0xffffffffu;
+    return (unsigned)x;
+}

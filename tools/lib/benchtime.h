@@ -14,4 +14,7 @@ typedef struct bench_job {
  * (the job called as often as that takes), and keeps each job's best seconds per call. */
 void bench_best_times(bench_job *jobs, int njobs, int rounds);
 
+/* A xorshift32 stream (one per process, fixed seed) for repeatable benchmark inputs. */
+unsigned bench_rand(void);
+
 #endif

@@ -12,6 +12,10 @@
  * (net/comm_vm.h comm_vm_share / comm_vm_accept): the launcher and mural-node agree on it. */
 #define MURAL_RANKS_TAG 100
 
+/* Keeps freed memory in the heap instead of returning it to the system (glibc's mmap and trim
+ * thresholds raised), so a program that allocates a frame's buffers anew every frame does not
+ * pay fresh page faults each time (expensive on VMs).  Does nothing elsewhere. */
+void opt_keep_heap(void);
 /* Decimal integer s, all of it, in [lo, hi]: 0 with *out, else -1 (*out unchanged). */
 int opt_int(const char *s, long lo, long hi, long *out);
 /* "AXIS:START:END:FRAMES" (axis x, y or z; 1..100000 frames): 0 with *p filled, else -1. */

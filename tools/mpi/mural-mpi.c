@@ -7,9 +7,6 @@
  * 2 bad usage; the other ranks exit 0 after printing any error of their own. */
 #include <fcntl.h>
 #include <mpi.h>
-#ifdef __GLIBC__
-#include <malloc.h>
-#endif
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -173,12 +170,7 @@ static int quietly(int quiet, int argc, char **argv, int size, render_opts *o)
 
 int main(int argc, char **argv)
 {
-#ifdef __GLIBC__
-    /* as in mural-node: keep freed frame, tile and message buffers in the heap rather than
-     * unmapping them, so each frame does not pay fresh page faults (expensive on VMs) */
-    mallopt(M_MMAP_THRESHOLD, 256 << 20);
-    mallopt(M_TRIM_THRESHOLD, 512 << 20);
-#endif
+    opt_keep_heap();   /* freed frame and message buffers stay in the heap */
     int provided = 0, rank = 0, size = 0;
     if (MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided) != MPI_SUCCESS) {
         fprintf(stderr, "mural-mpi: MPI_Init_thread failed\n");

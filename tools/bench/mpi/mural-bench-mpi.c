@@ -6,12 +6,10 @@
  * Usage: mpirun -n 2 mural-bench-mpi [--quick] [--kv]   (--kv: "KEY VALUE" lines for scripts) */
 #include <mpi.h>
 #include <stdio.h>
-#ifdef __GLIBC__
-#include <malloc.h>
-#endif
 #include <stdlib.h>
 #include <string.h>
 
+#include "tools/lib/opts.h"
 #include "core/clock.h"
 #include "core/mem.h"
 #include "net/mpi/comm_mpi.h"
@@ -106,12 +104,7 @@ static int comm_round(comm *c, int me, char *buf, double *res)
 
 int main(int argc, char **argv)
 {
-#ifdef __GLIBC__
-    /* as mural-mpi does (and mural-node): freed message buffers stay in the heap, so
-     * comm_mpi's copies and receive buffers do not pay fresh page faults each time */
-    mallopt(M_MMAP_THRESHOLD, 256 << 20);
-    mallopt(M_TRIM_THRESHOLD, 512 << 20);
-#endif
+    opt_keep_heap();   /* freed frame and message buffers stay in the heap */
     int provided, me = 0, p = 0, kv = 0;
     MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
     MPI_Comm_rank(MPI_COMM_WORLD, &me);
