@@ -12,11 +12,11 @@
 #include <stdio.h>
 #include <string.h>
 
+#if MURAL_HAVE_OSMESA
 /* The driver string of the last context that rendered in this process, for osmesa_driver(NULL) */
 static pthread_mutex_t driver_lock = PTHREAD_MUTEX_INITIALIZER;
 static char last_driver[256];
 
-#if MURAL_HAVE_OSMESA
 #include <GL/osmesa.h>
 #include <GL/gl.h>
 
