@@ -24,7 +24,7 @@
 #include "core/mem.h"
 
 #define LINE_CAP        2048
-#define MAX_TOK         16
+#define MAX_TOK         64          /* a `tf` line of 12 points fits */
 
 #define MAX_FRAMES      100000
 #define MAX_TF_POINTS   64
@@ -46,6 +46,8 @@ typedef struct ps {
     int          ntok;
     char        *tok[MAX_TOK];
     int          vol_index;           /* scene_volume_set: the volume a line applies to */
+    int          keep_tf;             /* scene_apply: the open volume is the scene's own, its
+                                         table stays unless tf points are given */
 } ps;
 
 static int fail(ps *p, int code, const char *expected, const char *got)
@@ -147,6 +149,7 @@ static int close_volume(ps *p)
     if (p->cur != CUR_VOLUME) return 0;
     p->cur = CUR_NONE;
     scene_volume *v = &p->s->vol[p->s->nvolumes - 1];
+    if (p->keep_tf && p->npts == 0) return 0;
     if (p->npts < 2)
         return err_set(p->e, MURAL_EFORMAT, "%s:%d: expected at least 2 'tf' points for this "
                        "volume, got %d", p->name, p->vol_line, p->npts);
@@ -197,6 +200,7 @@ static int kw_volume(ps *p)
     p->vol_line = p->line;
     p->npts = 0;
     p->tf_unit = 1.0f;
+    p->keep_tf = 0;
     return 0;
 }
 
@@ -253,16 +257,23 @@ static int volume_prop(ps *p, const char *kw)
     scene_volume *v = &p->s->vol[p->vol_index > 0 ? p->vol_index - 1 : p->s->nvolumes - 1];
     int r;
     if (!strcmp(kw, "tf")) {
-        if (p->npts >= MAX_TF_POINTS)
-            return err_set(p->e, MURAL_ERANGE, "%s:%d: expected at most %d 'tf' points, got "
-                           "more", p->name, p->line, MAX_TF_POINTS);
-        tf_point *t = &p->pts[p->npts];
-        if ((r = nargs(p, 5, "value r g b a")) || (r = num(p, 1, &t->value)) ||
-            (r = color(p, 2, 4, &t->r)))
-            return r;
-        if (p->npts > 0 && t->value < p->pts[p->npts - 1].value)
-            return fail(p, MURAL_EINVAL, "'tf' values in increasing order", p->tok[1]);
-        p->npts++;
+        /* one point adds to the volume's points; a line of several is a whole transfer
+         * function and replaces the points before it */
+        int n = (p->ntok - 1) / 5;
+        if (n < 1 || (p->ntok - 1) % 5)
+            return fail(p, MURAL_EFORMAT, "value r g b a, once or repeated", "end of line");
+        if (n > 1) p->npts = 0;
+        for (int k = 0; k < n; k++) {
+            int i = 1 + 5 * k;
+            if (p->npts >= MAX_TF_POINTS)
+                return err_set(p->e, MURAL_ERANGE, "%s:%d: expected at most %d 'tf' points, "
+                               "got more", p->name, p->line, MAX_TF_POINTS);
+            tf_point *t = &p->pts[p->npts];
+            if ((r = num(p, i, &t->value)) || (r = color(p, i + 1, 4, &t->r))) return r;
+            if (p->npts > 0 && t->value < p->pts[p->npts - 1].value)
+                return fail(p, MURAL_EINVAL, "'tf' values in increasing order", p->tok[i]);
+            p->npts++;
+        }
     } else if (!strcmp(kw, "step")) {
         if (p->ntok >= 2 && !strcmp(p->tok[1], "auto")) {
             if ((r = nargs(p, 2, "'auto' and a PSNR target in dB")) ||
@@ -473,15 +484,10 @@ void scene_default(scene *s)
     s->light[0].color = v3(1, 1, 1);
 }
 
-int scene_parse(const char *text, size_t len, const char *name, scene *out, mural_error *e)
+/* Every line of text through line(), then the closing checks. */
+static int parse_lines(ps *p, const char *text, size_t len)
 {
-    scene_default(out);
-    ps *p = mem_calloc(1, sizeof *p);
-    if (!p) return err_set(e, MURAL_ENOMEM, "%s: out of memory", name ? name : "scene");
-    p->name = name ? name : "scene";
-    p->s = out;
-    p->e = e;
-    p->default_lights = 1;
+    mural_error *e = p->e;
     char l[LINE_CAP];
     size_t pos = 0;
     int r = 0;
@@ -505,8 +511,37 @@ int scene_parse(const char *text, size_t len, const char *name, scene *out, mura
         r = line(p, l);
     }
     if (r == 0) r = finish(p);
+    return r;
+}
+
+int scene_parse(const char *text, size_t len, const char *name, scene *out, mural_error *e)
+{
+    scene_default(out);
+    ps *p = mem_calloc(1, sizeof *p);
+    if (!p) return err_set(e, MURAL_ENOMEM, "%s: out of memory", name ? name : "scene");
+    p->name = name ? name : "scene";
+    p->s = out;
+    p->e = e;
+    p->default_lights = 1;
+    int r = parse_lines(p, text, len);
     mem_free(p);
     if (r != 0) scene_default(out);
+    return r;
+}
+
+int scene_apply(scene *s, const char *text, size_t len, const char *name, mural_error *e)
+{
+    ps *p = mem_calloc(1, sizeof *p);
+    if (!p) return err_set(e, MURAL_ENOMEM, "%s: out of memory", name ? name : "option");
+    p->name = name ? name : "option";
+    p->s = s;
+    p->e = e;
+    p->cur = s->nvolumes > 0 ? CUR_VOLUME : s->nmeshes > 0 ? CUR_MESH : CUR_NONE;
+    p->keep_tf = p->cur == CUR_VOLUME;
+    p->tf_unit = 1.0f;
+    p->near_line = p->far_line = p->cam_line = p->vol_line = 1;
+    int r = parse_lines(p, text, len);
+    mem_free(p);
     return r;
 }
 

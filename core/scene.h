@@ -71,6 +71,12 @@ void scene_default(scene *s);
 /* Parses scene text; `name` is used in messages ("NAME:LINE: ...").  Errors:
  * MURAL_EFORMAT (with line and what was expected), MURAL_ERANGE, MURAL_EINVAL. */
 int  scene_parse(const char *text, size_t len, const char *name, scene *out, mural_error *e);
+/* Parses more lines into the finished scene *s as if they followed its last line: property
+ * lines apply to its last volume if it has one, else to its last mesh; `tf` points given
+ * for that volume replace its transfer function (it needs two or more: the scene's own
+ * points are not kept), without them its table stays.  The lines are numbered from 1 in
+ * messages ("NAME:LINE: ...").  Errors as scene_parse; on an error *s may be half changed. */
+int  scene_apply(scene *s, const char *text, size_t len, const char *name, mural_error *e);
 /* Applies one volume property line (a speed knob: "step S", "step auto DB", "ert T",
  * "brick N", "skip on|off", "reference on|off", "preint on|off", "shade on|off") to every volume of s, as if
  * written under each `volume` line; `name` is used in messages.  Errors as scene_parse; on

@@ -254,7 +254,15 @@ static void test_malformed(void **state)
           "t.scene:4:" },
         { "volume v.nrrd\ntf 0 0 0 0 0\ntf 9 1 1 1 1\ntf_unit 0\n", MURAL_EINVAL,
           "t.scene:4:" },
-        { "a b c d e f g h i j k l m n o p q r\n", MURAL_EFORMAT, "t.scene:1: expected end" },
+        { "tf " "0 0 0 0 0 1 1 1 1 1 2 1 1 1 1 3 1 1 1 1 4 1 1 1 1 5 1 1 1 1 6 1 1 1 1 "
+          "7 1 1 1 1 8 1 1 1 1 9 1 1 1 1 10 1 1 1 1 11 1 1 1 1 12 1 1 1 1\n", MURAL_EFORMAT,
+          "t.scene:1: expected end" },             /* 66 tokens: more than a line takes */
+        { "volume v.nrrd\ntf 0 0 0 0 0 1 1 1 1\n", MURAL_EFORMAT,
+          "t.scene:2: expected value r g b a, once or repeated, got end of line" },
+        { "volume v.nrrd\ntf 0 0 0 0 0 1 1 1 1 1 2\n", MURAL_EFORMAT,
+          "t.scene:2: expected value r g b a, once or repeated, got end of line" },
+        { "volume v.nrrd\ntf 0 0 0 0 0 9 1 1 1 1 5 1 1 1 1\n", MURAL_EINVAL,
+          "t.scene:2: expected 'tf' values in increasing order, got 5" },
         { longpath, MURAL_ERANGE, "t.scene:1: expected a path under 512 bytes" },
         { many_meshes, MURAL_ERANGE, "t.scene:17: expected at most 16 meshes" },
         { many_lights, MURAL_ERANGE, "t.scene:9: expected at most 8 lights" },
@@ -287,6 +295,62 @@ static void test_malformed(void **state)
     assert_int_equal(r, MURAL_ENOMEM);
 }
 
+/* A `tf` line of several points is a whole transfer function: it replaces the points before
+ * it; a line of one point adds to them. */
+static void test_tf_lines(void **state)
+{
+    (void)state;
+    scene a, b;
+    mural_error e = { 0 };
+    assert_int_equal(parse("volume v.nrrd\ntf 0 0 0 0 0\ntf 9 1 1 1 1\n"
+                           "tf 2 1 0 0 0.5 6 0 1 0 0.25 8 0 0 1 1\n", &a, &e), 0);
+    assert_int_equal(parse("volume v.nrrd\ntf 2 1 0 0 0.5\ntf 6 0 1 0 0.25\ntf 8 0 0 1 1\n",
+                           &b, &e), 0);
+    assert_memory_equal(&a.vol[0].tf, &b.vol[0].tf, sizeof a.vol[0].tf);
+    assert_int_equal(parse("volume v.nrrd\ntf 2 1 0 0 0.5 6 0 1 0 0.25\ntf 8 0 0 1 1\n", &a, &e), 0);
+    assert_memory_equal(&a.vol[0].tf, &b.vol[0].tf, sizeof a.vol[0].tf);
+}
+
+/* scene_apply: lines after a finished scene act as its last lines. */
+static void test_apply(void **state)
+{
+    (void)state;
+    static const char base[] = "image 64 48\nmesh m.ply\n  color 1 0 0\nvolume v.nrrd\n"
+                               "  tf 0 0 0 0 0\n  tf 9 1 1 1 1\n";
+    static const char more[] = "image 32 16\neye 1 2 3\nfov 30\nstep 0.5\ntf 1 1 0 0 0 5 0 1 1 1\n";
+    char joined[512];
+    snprintf(joined, sizeof joined, "%s%s", base, more);
+    scene a, b;
+    mural_error e = { 0 };
+    assert_int_equal(parse(joined, &b, &e), 0);
+    assert_int_equal(parse(base, &a, &e), 0);
+    assert_int_equal(scene_apply(&a, more, strlen(more), "option", &e), 0);
+    assert_int_equal(a.width, 32);
+    assert_int_equal(a.height, 16);
+    assert_true(near_f(a.cam.eye.z, 3) && near_f(a.cam.fovy_deg, 30));
+    assert_true(near_f(a.vol[0].step, 0.5f));
+    assert_memory_equal(&a.vol[0].tf, &b.vol[0].tf, sizeof a.vol[0].tf);
+    assert_memory_equal(&a.cam, &b.cam, sizeof a.cam);
+    /* no tf points: the volume keeps its table; mesh lines need a mesh last */
+    assert_int_equal(parse(base, &a, &e), 0);
+    tf1d own = a.vol[0].tf;
+    assert_int_equal(scene_apply(&a, "skip off\n", 9, "option", &e), 0);
+    assert_memory_equal(&a.vol[0].tf, &own, sizeof own);
+    assert_int_equal(a.vol[0].skip, 0);
+    assert_int_equal(scene_apply(&a, "color 1 1 1\n", 12, "option", &e), MURAL_EFORMAT);
+    assert_non_null(strstr(e.msg, "option:1: expected a 'mesh PATH' line before"));
+    /* one point is not a transfer function; errors name the line */
+    assert_int_equal(parse(base, &a, &e), 0);
+    assert_int_equal(scene_apply(&a, "fov 20\ntf 3 1 1 1 1\n", 20, "option", &e), MURAL_EFORMAT);
+    assert_non_null(strstr(e.msg, "expected at least 2 'tf' points"));
+    assert_int_equal(parse(base, &a, &e), 0);
+    assert_int_equal(scene_apply(&a, "fov 20\nfov 200\n", 15, "option", &e), MURAL_EINVAL);
+    assert_non_null(strstr(e.msg, "option:2: expected a field of view"));
+    assert_int_equal(parse(base, &a, &e), 0);
+    assert_int_equal(scene_apply(&a, "eye 0 0 0\ncenter 0 0 0\n", 22, "option", &e), MURAL_EINVAL);
+    assert_non_null(strstr(e.msg, "unusable camera"));
+}
+
 int main(int argc, char **argv)
 {
     const struct CMUnitTest tests[] = {
@@ -297,6 +361,8 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_resolve),
         cmocka_unit_test(test_malformed),
         cmocka_unit_test(test_volume_knobs),
+        cmocka_unit_test(test_tf_lines),
+        cmocka_unit_test(test_apply),
     };
     if (argc > 1) cmocka_set_test_filter(argv[1]);
     return cmocka_run_group_tests_name("scene", tests, NULL, NULL);

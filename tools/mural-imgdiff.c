@@ -2,6 +2,8 @@
  * exits by a threshold, for scripts and tests.  The numbers come from tools/lib/imgdiff.c. */
 #include "tools/lib/imgdiff.h"
 #include "tools/lib/imgfile.h"
+#include "tools/lib/exitcodes.h"
+#include "tools/lib/opts.h"
 
 #include <errno.h>
 #include <math.h>
@@ -20,7 +22,10 @@ static void usage(FILE *f)
             "  --heatmap FILE   write a heat map of the differences\n"
             "  --offset X,Y     compare B with the B-sized rectangle of A at X,Y (a tile\n"
             "                   against the full frame)\n"
-            "Exit status: 0 if max difference <= N, 1 if over, 2 on error.\n");
+            "  --version        print the version\n"
+            "Exit status: 0 if max difference <= N, 1 if over, 2 on error (an image missing,\n"
+            "unreadable or of another size).\n"
+            EXIT_CODES_HELP);
 }
 
 int main(int argc, char **argv)
@@ -31,8 +36,9 @@ int main(int argc, char **argv)
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) { usage(stdout); return 0; }
+        if (!strcmp(a, "--version")) { opt_version("mural-imgdiff"); return 0; }
         if (!strcmp(a, "--max-diff") || !strcmp(a, "--heatmap") || !strcmp(a, "--offset")) {
-            if (i + 1 >= argc) { fprintf(stderr, "mural-imgdiff: %s needs a value\n", a); return 2; }
+            if (i + 1 >= argc) { fprintf(stderr, "mural-imgdiff: %s needs a value (see --help)\n", a); return 2; }
             const char *v = argv[++i];
             if (!strcmp(a, "--heatmap")) { heat = v; continue; }
             if (!strcmp(a, "--offset")) {
@@ -56,7 +62,7 @@ int main(int argc, char **argv)
             return 2;
         } else if (!pa) pa = a;
         else if (!pb) pb = a;
-        else { fprintf(stderr, "mural-imgdiff: too many arguments\n"); return 2; }
+        else { fprintf(stderr, "mural-imgdiff: more than two images given ('%s')\n", a); return 2; }
     }
     if (!pa || !pb) { usage(stderr); return 2; }
     image a = { 0 }, b = { 0 }, h = { 0 };

@@ -10,21 +10,30 @@
 #include "net/comm_vm.h"
 #include "net/task.h"
 #include "render/run/run.h"
+#include "tools/lib/exitcodes.h"
 #include "tools/lib/opts.h"
 
 
 int main(int argc, char **argv)
 {
     opt_keep_heap();   /* freed frame and message buffers stay in the heap */
-    if (argc > 1 && (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h"))) {
-        printf("usage: mural-node [-v]\n"
-               "Started by murald for `mural render`; not meant to be run by hand.\n"
-               "It joins the session named by its MURAL_* environment, takes its rank, and\n"
-               "works as collector or render node until the launcher says stop.\n"
-               "  -v   say which rank and pid this task is (mural render --verbose)\n");
-        return 0;
+    int verbose = 0;
+    for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+            printf("usage: mural-node [-v]\n"
+                   "Started by murald for `mural render`; not meant to be run by hand.\n"
+                   "It joins the session named by its MURAL_* environment, takes its rank, and\n"
+                   "works as collector or render node until the launcher says stop.\n"
+                   "  -v          say which rank and pid this task is (mural render --verbose)\n"
+                   "  --version   print the version\n"
+                   EXIT_CODES_HELP);
+            return 0;
+        }
+        if (!strcmp(argv[i], "--version")) { opt_version("mural-node"); return 0; }
+        if (!strcmp(argv[i], "-v")) { verbose = 1; continue; }
+        fprintf(stderr, "mural-node: unknown option %s (see --help)\n", argv[i]);
+        return 2;
     }
-    int verbose = argc > 1 && !strcmp(argv[1], "-v");
     vm *ses;
     mural_error ae = { 0, "" };
     int rc = vm_attach(&ses, &ae);

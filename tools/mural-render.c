@@ -11,6 +11,11 @@
 #include "render/osmesa/osmesa.h"
 #include "core/ppm.h"
 #include "core/clock.h"
+#include "core/mem.h"
+#include "core/version.h"
+#include "tools/lib/exitcodes.h"
+#include "tools/lib/renderopts.h"
+#include "tools/lib/sceneopts.h"
 
 #include <errno.h>
 #include <stdio.h>
@@ -24,7 +29,7 @@ static void usage(FILE *f)
             "usage: mural-render SCENE -o OUT.png [options]\n"
             "       mural-render --list-scenes\n"
             "SCENE is a scene file or the name of a built-in scene.\n"
-            "  -o FILE              output image (.png or .ppm)\n"
+            "  -o FILE              output image (.png or .ppm); missing folders are made\n"
             "  --renderer NAME      raster (default for meshes), osmesa, volume\n"
             "  --frame N            frame of the scene's camera path (default 0)\n"
             "  --frames FIRST:COUNT render these frames in one process (-o then needs a frame\n"
@@ -34,11 +39,13 @@ static void usage(FILE *f)
             "  --discard            with --frames: write no files\n"
             "  --png-level N        zlib level of PNG output, 0-9 (default: zlib's)\n"
             "  --tile X,Y,W,H       render only this rectangle of the frame\n"
-            "  --size WxH           override the scene's image size\n"
             "  --threads N          threads (default: all CPUs)\n"
             "  --raw                write straight RGBA, do not flatten over the background\n"
             "  --depth FILE.pgm     also write the depth plane (0 = near, 255 = far)\n"
-            "  --stats FILE.json    write timings and counts\n"
+            "  --stats FILE.json    write timings and counts (doc/stats.md)\n"
+            "  --quiet              no progress line (it is shown only when stderr is a terminal)\n"
+            "Scene lines (after the scene's last line, in the order given):\n"
+            SCENEOPT_HELP
             "Volume speed knobs (override the scene's, every volume; doc/volume.md):\n"
             "  --step S|auto:DB     sample distance in world units (0 = half the smallest\n"
             "                       spacing), or the largest step estimated to keep DB dB PSNR\n"
@@ -48,8 +55,9 @@ static void usage(FILE *f)
             "  --reference          the double-precision reference mode (slow, exact)\n"
             "  --preint             pre-integrated transfer function (2D table per step)\n"
             "  --list-scenes        print the built-in scene names, one a line\n"
+            "  --version            print the version\n"
             "  --help               this text\n"
-            "Exit status: 0 done, 1 a scene file, rendering or I/O failed, 2 bad usage.\n");
+            EXIT_CODES_HELP);
 }
 
 static int die(int code, const char *fmt, const char *a, const char *b)
@@ -60,77 +68,84 @@ static int die(int code, const char *fmt, const char *a, const char *b)
     return code;
 }
 
-/* s as the inside of a JSON string */
-static void json_str(FILE *f, const char *s)
+/* The options that take a value (the scene options too: tools/lib/sceneopts.h). */
+static int takes_value(const char *a)
 {
-    for (; *s; s++) {
-        unsigned char c = (unsigned char)*s;
-        if (c == '"' || c == '\\') fprintf(f, "\\%c", c);
-        else if (c < 0x20) fprintf(f, "\\u%04x", c);
-        else fputc(c, f);
-    }
+    static const char *const names[] = { "-o", "--renderer", "--stats", "--depth", "--step",
+        "--ert", "--skip", "--brick", "--frame", "--frames", "--png-level", "--threads",
+        "--tile" };
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
+        if (!strcmp(a, names[i])) return 1;
+    return sceneopt_is(a);
 }
 
 int main(int argc, char **argv)
 {
     opt_keep_heap();   /* freed frame and message buffers stay in the heap */
+    double t_start = clock_now();
+    char started[40];
+    opt_utc_now(started, sizeof started);
     const char *scene_arg = NULL, *out_path = NULL, *rname = NULL, *stats_path = NULL;
     const char *depth_path = NULL;
-    long frame = 0, threads = 0, sw = 0, sh = 0, count = 0, png_level = -1;
-    int have_tile = 0, raw = 0, discard = 0, nknob = 0;
+    long frame = 0, threads = 0, count = 0, png_level = -1;
+    int have_tile = 0, raw = 0, discard = 0, nknob = 0, quiet = 0;
     img_rect tile = { 0, 0, 0, 0 };
     const char *knob[8];
     static char knobbuf[8][96];
+    static scene_opts so;
+    char why[160];
     for (int i = 1; i < argc; i++) {
         if (nknob >= 8) return die(2, "too many volume options%s%s", "", "");
         const char *a = argv[i];
-        int more = i + 1 < argc;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) { usage(stdout); return 0; }
+        if (!strcmp(a, "--version")) { opt_version("mural-render"); return 0; }
         if (!strcmp(a, "--list-scenes")) {
             for (const char *const *n = scenes_list(); *n; n++) printf("%s\n", *n);
             return 0;
         }
         if (!strcmp(a, "--raw")) { raw = 1; continue; }
         if (!strcmp(a, "--discard")) { discard = 1; continue; }
+        if (!strcmp(a, "--quiet")) { quiet = 1; continue; }
         if (!strcmp(a, "--reference")) { knob[nknob++] = "reference on"; continue; }
         if (!strcmp(a, "--preint")) { knob[nknob++] = "preint on"; continue; }
-        if (a[0] == '-' && a[1] && !more) return die(2, "%s needs a value (see --help)", a, "");
+        if (a[0] == '-' && a[1] && !takes_value(a)) return die(2, "unknown option %s (see --help)", a, "");
+        if (a[0] == '-' && a[1] && i + 1 >= argc) return die(2, "%s needs a value (see --help)", a, "");
         if (!strcmp(a, "-o")) out_path = argv[++i];
         else if (!strcmp(a, "--renderer")) rname = argv[++i];
         else if (!strcmp(a, "--stats")) stats_path = argv[++i];
         else if (!strcmp(a, "--depth")) depth_path = argv[++i];
-        else if (!strcmp(a, "--step") || !strcmp(a, "--ert") || !strcmp(a, "--skip") ||
-                 !strcmp(a, "--brick")) {
+        else if (sceneopt_is(a)) {
+            if (sceneopt_add(&so, a, argv[++i], why, sizeof why)) {
+                fprintf(stderr, "mural-render: bad value for %s '%s' (%s)\n", a, argv[i], why);
+                return 2;
+            }
+        } else if (!strcmp(a, "--step") || !strcmp(a, "--ert") || !strcmp(a, "--skip") ||
+                   !strcmp(a, "--brick")) {
             const char *v = argv[++i];
-            if (!strncmp(v, "auto:", 5)) snprintf(knobbuf[nknob], sizeof knobbuf[0], "%s auto %s", a + 2, v + 5);
-            else snprintf(knobbuf[nknob], sizeof knobbuf[0], "%s %s", a + 2, v);
+            if (!strncmp(v, "auto:", 5)) snprintf(knobbuf[nknob], sizeof knobbuf[0], "%s auto %.64s", a + 2, v + 5);
+            else snprintf(knobbuf[nknob], sizeof knobbuf[0], "%s %.64s", a + 2, v);
             knob[nknob] = knobbuf[nknob];
             nknob++;
         } else if (!strcmp(a, "--frame")) {
-            if (opt_int(argv[++i], 0, 1000000, &frame)) return die(2, "bad --frame '%s'", argv[i], "");
+            if (opt_int(argv[++i], 0, 1000000, &frame))
+                return die(2, "bad value for --frame '%s' (expected a frame number 0..1000000)", argv[i], "");
         } else if (!strcmp(a, "--frames")) {
             int f0, n0, used = 0;
             if (sscanf(argv[++i], "%d:%d%n", &f0, &n0, &used) != 2 || argv[i][used] || f0 < 0 || n0 < 1)
-                return die(2, "bad --frames '%s' (expected FIRST:COUNT)", argv[i], "");
+                return die(2, "bad value for --frames '%s' (expected FIRST:COUNT, COUNT >= 1)", argv[i], "");
             frame = f0;
             count = n0;
         } else if (!strcmp(a, "--png-level")) {
-            if (opt_int(argv[++i], 0, 9, &png_level)) return die(2, "bad --png-level '%s'", argv[i], "");
+            if (opt_int(argv[++i], 0, 9, &png_level))
+                return die(2, "bad value for --png-level '%s' (expected 0..9)", argv[i], "");
         } else if (!strcmp(a, "--threads")) {
-            if (opt_int(argv[++i], 0, 1024, &threads)) return die(2, "bad --threads '%s'", argv[i], "");
+            if (opt_int(argv[++i], 0, 1024, &threads))
+                return die(2, "bad value for --threads '%s' (expected 0..1024, 0 = all CPUs)", argv[i], "");
         } else if (!strcmp(a, "--tile")) {
             char extra;
             if (sscanf(argv[++i], "%d,%d,%d,%d%c", &tile.x, &tile.y, &tile.w, &tile.h, &extra) != 4)
-                return die(2, "bad --tile '%s' (expected X,Y,W,H)", argv[i], "");
+                return die(2, "bad value for --tile '%s' (expected X,Y,W,H)", argv[i], "");
             have_tile = 1;
-        } else if (!strcmp(a, "--size")) {
-            char extra;
-            int w, h;
-            if (sscanf(argv[++i], "%dx%d%c", &w, &h, &extra) != 2 || image_check_size(w, h))
-                return die(2, "bad --size '%s' (expected WxH)", argv[i], "");
-            sw = w; sh = h;
-        } else if (a[0] == '-' && a[1]) {
-            return die(2, "unknown option %s (see --help)", a, "");
         } else if (!scene_arg) {
             scene_arg = a;
         } else {
@@ -141,28 +156,27 @@ int main(int argc, char **argv)
     if (!out_path && !(discard && count)) return die(2, "no output given (-o OUT.png)%s%s", "", "");
     mural_error e0 = { 0 };
     int seq = count > 0;                     /* --frames: -o is a pattern */
-    if (seq && out_path && !discard && frameout_check(out_path, 0, &e0))
+    /* the output name, type and folder before any work (doc/exit-codes.md) */
+    if (out_path && !discard && frameout_check_output(out_path, !seq, &e0))
         return die(2, "%s%s", e0.msg, "");
     if (!count) count = 1;
     else if (depth_path) return die(2, "--depth takes one frame, not --frames%s%s", "", "");
 
     static scene s;
     mural_error e = { 0 };
-    if (scenes_get(scene_arg, &s) != 0) {
-        int src = scene_load(scene_arg, &s, &e);
-        if (src == MURAL_EIO && !strchr(scene_arg, '/') && !strchr(scene_arg, '.'))
-            return die(2, "no built-in scene or scene file '%s' (try --list-scenes)%s", scene_arg, "");
-        if (src) return die(1, "%s%s", err_text(&e, src), "");
-    }
-    if (sw) { s.width = (int)sw; s.height = (int)sh; }
+    int lrc = sceneopt_load(&so, scene_arg, &s, &e);
+    if (lrc && scenes_get(scene_arg, &s) != 0 && access(scene_arg, F_OK) != 0)
+        return die(2, "no built-in scene or scene file '%s' (try --list-scenes)%s", scene_arg, "");
+    if (lrc) return die(2, "%s%s", err_text(&e, lrc), "");
     for (int k = 0; k < nknob; k++) {
         int src = scene_volume_set(&s, knob[k], "option", &e);
         if (src) return die(2, "%s%s", err_text(&e, src), "");
     }
     if (frame + count > s.path.frames) {
-        char buf[32];
-        snprintf(buf, sizeof buf, "%d", s.path.frames);
-        return die(2, "--frame out of range: the scene has %s frame(s)%s", buf, "");
+        char buf[64];
+        snprintf(buf, sizeof buf, "%d frame%s, 0..%d", s.path.frames, s.path.frames == 1 ? "" : "s",
+                 s.path.frames - 1);
+        return die(2, "--frame out of range: the scene has %s%s", buf, "");
     }
     if (!have_tile) { tile.x = 0; tile.y = 0; tile.w = s.width; tile.h = s.height; }
     if (!rname) rname = scenes_is_volume(&s) ? "volume" : "raster";
@@ -177,9 +191,13 @@ int main(int argc, char **argv)
     memset(&jo, 0, sizeof jo);
     jo.renderer = rname;
     jo.threads = (int)threads;
-    double t0 = clock_now(), t_open = 0, t_render = 0;
+    double t0 = clock_now(), t_open = 0, t_render = 0, t_setup = t0 - t_start;
+    double *walls = mem_calloc((size_t)count, sizeof *walls);
+    int progress = !quiet && isatty(2);
+    if (!walls) { rc = err_set(&e, MURAL_ENOMEM, "out of memory"); goto done; }
     if ((rc = job_open(&s, &jo, &jb, &e)) != 0) goto done;
     t_open = clock_now() - t0;
+    double t_frames = clock_now();
     /* --frames: every frame rendered, finished and written in turn; the steady state is the
      * time of frames 2.. over their count (the first pays for caches and buffers) */
     double t_loop = 0, t_first = 0, cpu_first = 0, cpu_loop = 0;
@@ -197,9 +215,12 @@ int main(int argc, char **argv)
             } else {
                 snprintf(path, sizeof path, "%s", out_path);
             }
-            if ((rc = imgfile_write_level(path, &out8, (int)png_level, &e)) != 0) goto done;
+            if ((rc = frameout_mkdirs(path, &e)) != 0 ||
+                (rc = imgfile_write_level(path, &out8, (int)png_level, &e)) != 0) goto done;
         }
         double dt = clock_now() - t0, dc = clock_process_cpu() - c0;
+        walls[k] = dt;
+        if (progress) render_progress((int)k + 1, (int)count, t_frames);
         if (k == 0) { t_first = dt; cpu_first = dc; }
         else { t_loop += dt; cpu_loop += dc; }
     }
@@ -213,8 +234,17 @@ int main(int argc, char **argv)
         char drv[256] = "";
         if (!strcmp(r->name, "osmesa")) osmesa_driver(NULL, drv, sizeof drv);
         long nthr = threads ? threads : sysconf(_SC_NPROCESSORS_ONLN);
-        fputs("{\"scene\": \"", f);
-        json_str(f, scene_arg);
+        char host[256] = "", ended[40];
+        gethostname(host, sizeof host - 1);
+        opt_utc_now(ended, sizeof ended);
+        fprintf(f, "{\"stats_format\": %d, \"version\": \"%s\", \"program\": \"mural-render\", "
+                   "\"host\": \"", MURAL_STATS_FORMAT, MURAL_VERSION);
+        opt_json_str(f, host);
+        fprintf(f, "\", \"started\": \"%s\", \"ended\": \"%s\", \"setup_s\": %.6f, "
+                   "\"load_s\": %.6f, \"frame_wall_s\": [", started, ended, t_setup, t_open);
+        for (long k = 0; k < count; k++) fprintf(f, "%s%.6f", k ? ", " : "", walls[k]);
+        fputs("], \"scene\": \"", f);
+        opt_json_str(f, scene_arg);
         fprintf(f, "\", \"renderer\": \"%s\", \"width\": %d, \"height\": %d, "
                    "\"tile\": [%d, %d, %d, %d], \"frame\": %ld, \"threads\": %ld, "
                    "\"triangles\": %zu, \"data_bytes\": %zu, \"open_s\": %.6f, "
@@ -225,7 +255,7 @@ int main(int argc, char **argv)
                 job_triangles(jb), job_data_bytes(jb), t_open, t_render, count, t_first,
                 cpu_first, count > 1 ? t_loop / (double)(count - 1) : t_first,
                 count > 1 ? cpu_loop / (double)(count - 1) : cpu_first);
-        json_str(f, drv);
+        opt_json_str(f, drv);
         fputs("\"}\n", f);
         if (fclose(f) != 0) { rc = err_set(&e, MURAL_EIO, "%s: write failed", stats_path); goto done; }
     }
@@ -235,5 +265,6 @@ done:
     image_fini(&im);
     image_fini(&out8);
     job_close(jb);
+    mem_free(walls);
     return status;
 }

@@ -1,12 +1,12 @@
 /* mural: the launcher.  `mural render` opens a session on the hosts of a hostfile, spawns a
  * collector and render nodes (mural-node), drives the frame loop as the run's master
  * (render/run/run.h) and writes the frames; `mural hosts` says who is up.  Thin: the table of
- * commands; each command is a file of tools/lib (cmds.h).  Exit codes: 0 done, 1 the run
- * failed, 2 usage, 3 no cluster. */
+ * commands; each command is a file of tools/lib (cmds.h).  Exit codes: tools/lib/exitcodes.h. */
 #include <stdio.h>
 #include <string.h>
 
 #include "tools/lib/cmds.h"
+#include "tools/lib/exitcodes.h"
 #include "tools/lib/opts.h"
 #include "tools/lib/renderopts.h"
 
@@ -16,6 +16,7 @@ void mural_usage(FILE *f)
         "usage: mural render SCENE [options]    render frames across the cluster\n"
         "       mural hosts [--hostfile F] [--secret F]   list the hosts and whether they are up\n"
         "       mural halt [--hostfile F] [--secret F]    stop the daemons of the hostfile\n"
+        "       mural --version\n"
         "SCENE is a scene file or a built-in scene (mural-render --list-scenes).\n"
         "render options:\n"
         "  --hostfile FILE         hosts, one 'name[:port] [slots=N]' a line\n"
@@ -28,8 +29,7 @@ void mural_usage(FILE *f)
         "  --min-nodes N           run only if the hosts that are up offer N slots (default:\n"
         "                          one live host is enough; hosts that are down are named)\n");
     render_options_help(f);
-    fprintf(f,
-        "exit status: 0 all frames written, 1 the run failed, 2 bad usage, 3 cannot reach the cluster\n");
+    fputs(EXIT_CODES_HELP, f);
 }
 
 static const struct {
@@ -46,12 +46,17 @@ int main(int argc, char **argv)
     opt_keep_heap();   /* freed frame and message buffers stay in the heap */
     for (int i = 1; i < argc; i++)
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { mural_usage(stdout); return 0; }
+    for (int i = 1; i < argc; i++)
+        if (!strcmp(argv[i], "--version")) { opt_version("mural"); return 0; }
     if (argc < 2) {
         mural_usage(stderr);
         return 2;
     }
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
         if (!strcmp(argv[1], commands[i].name)) return commands[i].run(argc, argv);
-    fprintf(stderr, "mural: unknown command '%s' (render, hosts, halt; see --help)\n", argv[1]);
+    if (argv[1][0] == '-')
+        fprintf(stderr, "mural: unknown option %s (commands: render, hosts, halt; see --help)\n", argv[1]);
+    else
+        fprintf(stderr, "mural: unknown command '%s' (render, hosts, halt; see --help)\n", argv[1]);
     return 2;
 }

@@ -17,6 +17,8 @@
 #include "net/auth.h"
 #include "net/daemon.h"
 #include "net/sock.h"
+#include "tools/lib/exitcodes.h"
+#include "tools/lib/opts.h"
 
 static volatile sig_atomic_t stop_flag, child_flag;
 
@@ -32,7 +34,9 @@ static void usage(FILE *f)
                "       murald --stop --pidfile FILE\n"
                "default port %d, secret $HOME/.mural/secret, programs: ../%s next to\n"
                "murald's own directory; at most %d connections authenticating at once, %d from\n"
-               "one address.  See doc/murald.md.\n",
+               "one address.  See doc/murald.md.\n"
+               "       murald --version\n"
+               EXIT_CODES_HELP,
             DAEMON_PORT, DAEMON_LIBEXEC, DAEMON_MAX_PREAUTH, DAEMON_PREAUTH_ADDR);
 }
 
@@ -136,6 +140,16 @@ static int daemonize(void)
     return 0;
 }
 
+static int is_value_option(const char *a)
+{
+    static const char *const names[] = { "--port", "--bind", "--secret", "--programs", "--log",
+        "--pidfile", "--log-level", "--max-sessions", "--handshake-timeout", "--max-preauth",
+        "--preauth-per-addr" };
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
+        if (!strcmp(a, names[i])) return 1;
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     int port = DAEMON_PORT, fg = 0, do_stop = 0, max_sessions = DAEMON_MAX_SESSIONS;
@@ -163,7 +177,12 @@ int main(int argc, char **argv)
             if (!strcmp(a, "--foreground")) fg = 1;
             else if (!strcmp(a, "--stop")) do_stop = 1;
             else if (!strcmp(a, "--help") || !strcmp(a, "-h")) { usage(stdout); return 0; }
-            else { usage(stderr); return 2; }
+            else if (!strcmp(a, "--version")) { opt_version("murald"); return 0; }
+            else if (!v && is_value_option(a)) {
+                fprintf(stderr, "murald: %s needs a value (see --help)\n", a);
+                return 2;
+            }
+            else { fprintf(stderr, "murald: unknown option %s (see --help)\n", a); return 2; }
         }
         i += takes;
     }
@@ -173,7 +192,8 @@ int main(int argc, char **argv)
     }
     if (port <= 0 || port > 65535 || max_sessions <= 0 || hs_timeout <= 0 || max_pre <= 0 ||
         pre_addr <= 0) {
-        usage(stderr);
+        fprintf(stderr, "murald: bad value: expected --port 1..65535 and positive --max-sessions, "
+                        "--handshake-timeout, --max-preauth, --preauth-per-addr (see --help)\n");
         return 2;
     }
     if (!secret) {

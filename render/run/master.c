@@ -230,6 +230,8 @@ int run_master_ex(comm *c, const run_params *p, const run_source *src, const run
     if (!rc && p->mode == RUN_SORT_LAST) rc = run_master_sl_setup(&m);
     double t_part = clock_now();
     if (!rc) rc = wait_ready(&m);
+    res->partition_s = t_part - t0;
+    res->load_s = clock_now() - t_part;
     /* start-up on the timeline: the sort-last partition, then the workers loading */
     rtrace_add(&m.tr, RUN_MASTER, -1, "partition", t0, t_part);
     rtrace_add(&m.tr, RUN_MASTER, -1, "wait", t_part, clock_now());

@@ -73,6 +73,9 @@ int run_load_scene(const run_source *src, const run_params *p, scene *s, mural_e
     if (src->builtin[0]) {
         if (scenes_get(src->builtin, s) != 0)
             return err_set(e, MURAL_ENOENT, "no built-in scene '%s'", src->builtin);
+        /* with a built-in, text is the launcher's scene lines (--set, --eye, ...) */
+        int rc = src->text && src->len ? scene_apply(s, src->text, src->len, "option", e) : 0;
+        if (rc) return rc;
     } else {
         int rc = scene_parse(src->text ? src->text : "", src->text ? src->len : 0, src->name, s, e);
         if (rc) return rc;

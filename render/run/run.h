@@ -83,8 +83,9 @@ typedef struct run_params {
  * data paths resolve against `dir`; data files must be readable at the same paths on every
  * host). */
 typedef struct run_source {
-    char        builtin[64];       /* "" when text is used */
-    const char *text;
+    char        builtin[64];       /* "" when text is the scene file's */
+    const char *text;              /* with a built-in: NULL, or scene lines applied to it
+                                      (core/scene.h scene_apply) */
     size_t      len;
     char        name[256];         /* for messages (the file name) */
     char        dir[512];
@@ -135,6 +136,9 @@ typedef struct run_result {
     double lb_min;
     double lb_dedicated;  /* mean LB the plans would have on dedicated nodes (sort-first) */
     double seconds;       /* wall time of the frame loop */
+    double partition_s;   /* start-up: the sort-last partition (0 in sort-first) */
+    double load_s;        /* start-up: the setup sent to every worker ready (scene loaded);
+                             both are set before the first frame reaches the sink */
     unsigned long long bytes; /* bytes of pieces sent by the nodes */
 } run_result;
 

@@ -90,7 +90,7 @@ expect 0 "$bin/mural-render" "$tmp/sc/two.scene" -o "$tmp/two.$ext"
 expect 0 "$bin/mural-render" "$tmp/sc/two.scene" --tile 10,20,50,40 -o "$tmp/two_t.$ext"
 expect 0 "$bin/mural-imgdiff" "$tmp/two.$ext" "$tmp/two_t.$ext" --offset 10,20
 printf 'image 10 10\nfov 190\n' > "$tmp/sc/bad.scene"
-expect 1 "$bin/mural-render" "$tmp/sc/bad.scene" -o "$tmp/x.$ext"
+expect 2 "$bin/mural-render" "$tmp/sc/bad.scene" -o "$tmp/x.$ext"   # bad input (doc/exit-codes.md)
 grep -q "bad.scene:2" "$tmp/err" || fail "scene error does not name file and line: $(cat "$tmp/err")"
 
 # mural-render usage errors
@@ -100,7 +100,7 @@ expect 2 "$bin/mural-render" mesh -o "$tmp/x.$ext" --renderer nope
 expect 2 "$bin/mural-render" mesh -o "$tmp/x.$ext" --frame 99
 expect 2 "$bin/mural-render" mesh -o "$tmp/x.$ext" --tile 1,2,3
 expect 1 "$bin/mural-render" mesh --size 64x64 -o "$tmp/x.$ext" --tile 60,0,10,10
-expect 1 "$bin/mural-render" mesh --size 64x64 -o "$tmp/x.tif"
+expect 2 "$bin/mural-render" mesh --size 64x64 -o "$tmp/x.tif"   # refused before rendering
 
 # OSMesa, when built: same tile property, close to the rasterizer
 if "$bin/mural-render" sphere --size 128x128 --renderer osmesa -o "$tmp/o.$ext" 2>/dev/null; then

@@ -8,7 +8,10 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "net/auth.h"
 #include "net/comm_vm.h"
+#include "net/hostfile.h"
+#include "tools/lib/exitcodes.h"
 #include "tools/lib/cluster.h"
 #include "tools/lib/opts.h"
 
@@ -69,25 +72,59 @@ const char *cluster_default_path(const char *env, const char *name, char *buf, s
     return buf;
 }
 
+int cluster_launch(const char *prog, const char *hosts_path, const char *secret, double timeout,
+                   int min_up, vm **ses)
+{
+    mural_error e = { 0, "" };
+    hostfile hf = { 0 };
+    int rc = hostfile_load(hosts_path, &hf, &e);
+    hostfile_free(&hf);
+    if (rc) {
+        fprintf(stderr, "%s: hostfile %s: %s\n", prog, hosts_path, err_text(&e, rc));
+        return EXIT_USAGE;
+    }
+    uint8_t key[AUTH_SECRET_MAX + 1];
+    size_t klen;
+    rc = auth_load_secret(secret, key, sizeof key, &klen, &e);
+    memset(key, 0, sizeof key);
+    if (rc) {
+        fprintf(stderr, "%s: secret %s: %s\n", prog, secret, err_text(&e, rc));
+        return EXIT_USAGE;
+    }
+    if (vm_launch_some(hosts_path, secret, timeout, min_up, ses, &e) != 0) {
+        fprintf(stderr, "%s: cannot reach the cluster of %s: %s\n", prog, hosts_path, e.msg);
+        return EXIT_CLUSTER;
+    }
+    return 0;
+}
+
 /* The options of the commands that only talk to the daemons: --hostfile, --secret.  Opens
  * the session.  Returns 0, or the exit status to end with. */
 int cluster_open(const char *cmd, int argc, char **argv, vm **ses)
 {
     char hb[1024], sb[1024];
-    const char *hostfile = cluster_default_path("MURAL_HOSTS", "hosts", hb, sizeof hb);
+    const char *hosts_path = cluster_default_path("MURAL_HOSTS", "hosts", hb, sizeof hb);
     const char *secret = cluster_default_path("MURAL_SECRET", "secret", sb, sizeof sb);
     for (int i = 2; i < argc; i++) {
-        if (!strcmp(argv[i], "--hostfile") && i + 1 < argc) hostfile = argv[++i];
-        else if (!strcmp(argv[i], "--secret") && i + 1 < argc) secret = argv[++i];
-        else { fprintf(stderr, "mural %s: unknown option %s (see --help)\n", cmd, argv[i]); return 2; }
+        int known = !strcmp(argv[i], "--hostfile") || !strcmp(argv[i], "--secret");
+        if (known && i + 1 >= argc) {
+            fprintf(stderr, "mural %s: %s needs a value (see --help)\n", cmd, argv[i]);
+            return 2;
+        }
+        if (!strcmp(argv[i], "--hostfile")) hosts_path = argv[++i];
+        else if (!strcmp(argv[i], "--secret")) secret = argv[++i];
+        else if (argv[i][0] == '-') {
+            fprintf(stderr, "mural %s: unknown option %s (see --help)\n", cmd, argv[i]);
+            return 2;
+        } else {
+            fprintf(stderr, "mural %s: takes no argument '%s' (see --help)\n", cmd, argv[i]);
+            return 2;
+        }
     }
-    mural_error e = { 0, "" };
     /* one live daemon is enough: hosts lists the others as down, halt stops the live ones */
-    if (vm_launch_some(hostfile, secret, 5.0, 1, ses, &e) != 0) {
-        fprintf(stderr, "mural: cannot open a session on %s: %s\n", hostfile, e.msg);
-        return 3;
-    }
-    return 0;
+    char prog[32];
+    snprintf(prog, sizeof prog, "mural %s", cmd);
+    return cluster_launch(prog, hosts_path, secret, 5.0, 1, ses);
 }
 
 /* Spawns the run's n - 1 tasks (collector, nodes, compositors) and makes the communicator;
@@ -127,3 +164,22 @@ long cluster_live_slots(vm *ses, int quiet)
     return slots;
 }
 
+
+void cluster_hosts_json(vm *ses, char *buf, size_t n)
+{
+    const vm_host *h;
+    int nh = 0;
+    vm_config(ses, &h, &nh);
+    size_t k = (size_t)snprintf(buf, n, "[");
+    for (int i = 0; i < nh && k + 340 < n; i++) {
+        char name[256];
+        snprintf(name, sizeof name, "%s", h[i].name ? h[i].name : "");
+        for (char *c = name; *c; c++)
+            if (*c == '"' || *c == '\\' || (unsigned char)*c < 0x20) *c = '_';
+        k += (size_t)snprintf(buf + k, n - k, "%s{\"host\": \"%s\", \"port\": %d, \"slots\": %d, "
+                              "\"up\": %s}", i ? ", " : "", name, h[i].port, h[i].slots,
+                              h[i].alive ? "true" : "false");
+    }
+    if (k + 2 <= n) snprintf(buf + k, n - k, "]");
+    else snprintf(buf, n, "[]");
+}

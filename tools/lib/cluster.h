@@ -19,12 +19,21 @@ const char *cluster_home_dir(void);
 int cluster_run_dir(char *buf, size_t n);
 /* $env, else RUN/name, else ~/.mural/name (the secret also falls back to ~/.mural/secret). */
 const char *cluster_default_path(const char *env, const char *name, char *buf, size_t n);
+/* vm_launch_some after reading the hostfile and the secret, so that their errors are told
+ * apart from the cluster's: 0 with *ses; EXIT_USAGE (2) when the hostfile or the secret is
+ * missing, unreadable or malformed; EXIT_CLUSTER (3) when too few daemons answer.  The
+ * reason is printed after "prog: ". */
+int cluster_launch(const char *prog, const char *hosts_path, const char *secret, double timeout,
+                   int min_up, vm **ses);
 /* Parses --hostfile/--secret from argv[2..] and opens a session on the hosts that are up.
  * 0, or the exit status to end with (2 usage, 3 no cluster), the reason printed. */
 int cluster_open(const char *cmd, int argc, char **argv, vm **ses);
 /* Spawns the run's n - 1 tasks (collector, nodes, compositors) and makes the communicator;
  * tids[0] is this launcher.  0, or 1 with the reason printed. */
 int cluster_start_tasks(vm *ses, const render_opts *o, int n, int *tids, comm **c);
+/* The hosts of the session as a JSON array for the stats lines:
+ * [{"host": NAME, "port": P, "slots": N, "up": true|false}, ...] (cut short to fit n). */
+void cluster_hosts_json(vm *ses, char *buf, size_t n);
 /* The slots of the hosts that are up; names each host that is down (unless quiet). */
 long cluster_live_slots(vm *ses, int quiet);
 

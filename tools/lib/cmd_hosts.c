@@ -19,7 +19,7 @@ int cmd_hosts(int argc, char **argv)
         else printf("%s:%d slots=%d down (%s)\n", h[i].name, h[i].port, h[i].slots, h[i].why);
         if (h[i].alive) { up++; slots += h[i].slots; }
     }
-    printf("%d of %d hosts up, %d slots\n", up, n, slots);
+    printf("%d of %d host%s up, %d slot%s\n", up, n, n == 1 ? "" : "s", slots, slots == 1 ? "" : "s");
     vm_exit(ses);
     return 0;
 }
@@ -35,7 +35,8 @@ int cmd_halt(int argc, char **argv)
     int up = 0;
     for (int i = 0; i < n; i++) up += h[i].alive;
     if (vm_halt(ses) != 0) { fprintf(stderr, "mural halt: %s\n", vm_error(ses)); vm_exit(ses); return 1; }
-    printf("asked %d daemon%s to stop (%d of %d hosts were up)\n", up, up == 1 ? "" : "s", up, n);
+    printf("asked %d daemon%s to stop (%d of %d host%s %s up)\n", up, up == 1 ? "" : "s", up, n,
+           n == 1 ? "" : "s", up == 1 ? "was" : "were");
     return 0;
 }
 

@@ -63,7 +63,11 @@ int cmd_render(int argc, char **argv)
     char *text;
     mural_error e = { 0, "" };
     if (opt_scene_source(o.scene, &src, &text, &e) != 0) {
-        fprintf(stderr, "mural render: %s\n", e.msg);
+        if (access(o.scene, F_OK) != 0)
+            fprintf(stderr, "mural render: no built-in scene or scene file '%s' (try "
+                            "mural-render --list-scenes)\n", o.scene);
+        else
+            fprintf(stderr, "mural render: %s\n", e.msg);
         return 2;
     }
     if (render_scene_knobs(&o, &src, &text, "mural render") != 0) {
@@ -71,16 +75,15 @@ int cmd_render(int argc, char **argv)
         return 2;
     }
     vm *ses;
-    if (vm_launch_some(o.hostfile, o.secret, 10.0, 1, &ses, &e) != 0) {
-        fprintf(stderr, "mural: cannot open a session on the hosts of %s: %s\n", o.hostfile, e.msg);
+    if ((status = cluster_launch("mural render", o.hostfile, o.secret, 10.0, 1, &ses)) != 0) {
         mem_free(text);
-        return 3;
+        return status;
     }
     vm_set_output(ses, cluster_show_output, NULL);
     long up_slots = cluster_live_slots(ses, o.quiet);
     if (o.min_nodes > up_slots) {
-        fprintf(stderr, "mural: the hosts that are up offer %ld slots, --min-nodes asks for %ld\n",
-                up_slots, o.min_nodes);
+        fprintf(stderr, "mural: the hosts that are up offer %ld slot%s, --min-nodes asks for %ld\n",
+                up_slots, up_slots == 1 ? "" : "s", o.min_nodes);
         vm_exit(ses);
         mem_free(text);
         return 3;
@@ -96,6 +99,8 @@ int cmd_render(int argc, char **argv)
     } else if (!(tids = mem_calloc((size_t)n, sizeof *tids))) {
         fprintf(stderr, "mural: out of memory\n");
     } else if (cluster_start_tasks(ses, &o, n, tids, &c) == 0) {
+        o.program = "mural";
+        cluster_hosts_json(ses, o.hosts_json, sizeof o.hosts_json);
         status = render_drive(&o, c, &src, print_balance, ses);
     }
     comm_destroy(c);

@@ -1,11 +1,13 @@
 /* Frame file names.  The pattern is scanned by hand: literal text, %%, and one conversion
  * of the form %[0][width]d with width < 20. */
 #include "tools/lib/frameout.h"
+#include "tools/lib/imgfile.h"
 
 #include <errno.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 /* Finds the conversion: OUT *at (index of '%'), *end (index after 'd'), *zero, *width.
  * Returns the number of conversions, or -1 for a bad one. */
@@ -44,6 +46,40 @@ int frameout_check(const char *pattern, int single, mural_error *e)
     if (n == 0 && !single)
         return err_set(e, MURAL_EINVAL, "output name '%s' needs a frame number such as %%04d", pattern);
     return 0;
+}
+
+int frameout_check_output(const char *pattern, int single, mural_error *e)
+{
+    int rc = frameout_check(pattern, single, e);
+    if (!rc) rc = imgfile_check_name(pattern, e);
+    if (rc) return rc;
+    char dir[4096];
+    size_t n = strlen(pattern);
+    if (n >= sizeof dir) return err_set(e, MURAL_EINVAL, "output name too long");
+    memcpy(dir, pattern, n + 1);
+    char *cut = strchr(dir, '%');          /* the folders before the frame number's part */
+    if (cut) *cut = '\0';
+    char *slash = strrchr(dir, '/');
+    if (!slash) snprintf(dir, sizeof dir, ".");
+    else if (slash == dir) dir[1] = '\0';
+    else *slash = '\0';
+    for (;;) {
+        struct stat st;
+        if (stat(dir, &st) == 0) {
+            if (!S_ISDIR(st.st_mode))
+                return err_set(e, MURAL_EIO, "output '%s': %s is not a folder", pattern, dir);
+            if (access(dir, W_OK | X_OK) != 0)
+                return err_set(e, MURAL_EIO, "output '%s': cannot write in folder %s: %s",
+                               pattern, dir, strerror(errno));
+            return 0;
+        }
+        if (errno != ENOENT || !strcmp(dir, ".") || !strcmp(dir, "/"))
+            return err_set(e, MURAL_EIO, "output '%s': %s: %s", pattern, dir, strerror(errno));
+        char *up = strrchr(dir, '/');
+        if (!up) snprintf(dir, sizeof dir, ".");
+        else if (up == dir) dir[1] = '\0';
+        else *up = '\0';
+    }
 }
 
 int frameout_path(const char *pattern, int frame, char *buf, size_t size, mural_error *e)

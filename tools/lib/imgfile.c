@@ -22,12 +22,20 @@ static int write_as(int png, const char *path, const image *im, int png_level, m
     return png ? png_write_level(path, im, png_level, e) : ppm_write(path, im, e);
 }
 
+int imgfile_check_name(const char *path, mural_error *e)
+{
+    if (!file_has_suffix(path, ".png") && !file_has_suffix(path, ".ppm") &&
+        !file_has_suffix(path, ".pnm"))
+        return err_set(e, MURAL_EUNSUP, "%s: unknown image type (expected .png or .ppm)", path);
+    return 0;
+}
+
 int imgfile_write_level(const char *path, const image *im, int png_level, mural_error *e)
 {
     if (!im || !im->rgba8) return err_set(e, MURAL_EINVAL, "%s: image has no RGBA8 plane", path);
     int png = file_has_suffix(path, ".png");
-    if (!png && !file_has_suffix(path, ".ppm") && !file_has_suffix(path, ".pnm"))
-        return err_set(e, MURAL_EUNSUP, "%s: unknown image type (expected .png or .ppm)", path);
+    int rc0 = imgfile_check_name(path, e);
+    if (rc0) return rc0;
     struct stat st;
     if (lstat(path, &st) == 0 && !S_ISREG(st.st_mode)) return write_as(png, path, im, png_level, e);
     const char *slash = strrchr(path, '/');

@@ -6,6 +6,9 @@
 #include "core/err.h"
 #include "core/image.h"
 
+/* 0 if path names an image type imgfile_write writes (.png, .ppm, .pnm), else MURAL_EUNSUP
+ * with the path and the types in e. */
+int imgfile_check_name(const char *path, mural_error *e);
 /* Writes im's RGBA8 plane to path.  Errors: MURAL_EUNSUP (unknown extension), MURAL_EIO,
  * MURAL_EINVAL (no RGBA8 plane). */
 int imgfile_write(const char *path, const image *im, mural_error *e);

@@ -4,6 +4,9 @@
 #ifndef MURAL_TOOLS_LIB_OPTS_H
 #define MURAL_TOOLS_LIB_OPTS_H
 
+#include <stddef.h>
+#include <stdio.h>
+
 #include "core/err.h"
 #include "core/scene.h"
 #include "render/run/run.h"
@@ -16,6 +19,16 @@
  * thresholds raised), so a program that allocates a frame's buffers anew every frame does not
  * pay fresh page faults each time (expensive on VMs).  Does nothing elsewhere. */
 void opt_keep_heap(void);
+/* Prints "PROG VERSION" (core/version.h) on stdout: every program's --version. */
+void opt_version(const char *prog);
+/* 1 if argv[1..argc) holds --version before any "--" (a value that happens to be --version is
+ * taken for the option too, which is harmless). */
+int  opt_has_version(int argc, char **argv);
+/* The wall-clock time now, UTC, ISO 8601 with milliseconds ("2026-12-23T21:50:01.123Z"),
+ * for stats lines. */
+void opt_utc_now(char *buf, size_t n);
+/* s as the inside of a JSON string (quotes, backslashes and control characters escaped). */
+void opt_json_str(FILE *f, const char *s);
 /* Decimal integer s, all of it, in [lo, hi]: 0 with *out, else -1 (*out unchanged). */
 int opt_int(const char *s, long lo, long hi, long *out);
 /* "AXIS:START:END:FRAMES" (axis x, y or z; 1..100000 frames): 0 with *p filled, else -1. */

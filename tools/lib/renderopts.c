@@ -5,6 +5,7 @@
 #include "core/clock.h"
 #include "core/mem.h"
 #include "core/prec.h"
+#include "core/version.h"
 #include "tools/lib/frameout.h"
 #include "tools/lib/framewriter.h"
 #include "tools/lib/opts.h"
@@ -56,6 +57,15 @@ void render_options_help(FILE *f)
         "  --verbose               node tasks say their rank and pid\n");
 }
 
+void render_progress(int done, int total, double t0)
+{
+    double dt = clock_now() - t0;
+    double fps = dt > 0 ? done / dt : 0;
+    fprintf(stderr, "\rframe %d/%d  %.1f fps  ETA %.0f s   ", done, total, fps,
+            fps > 0 ? (total - done) / fps : 0.0);
+    if (done == total) fputc('\n', stderr);
+}
+
 /* A frame between the run handing it over and its file written: its stats line waits for
  * the write so the line can say what writing took. */
 typedef struct pend {
@@ -73,6 +83,8 @@ typedef struct out_ctx {
     pthread_mutex_t mu;               /* the writer threads report here too */
     pend           *pending;
     mural_trace    *trace;
+    char            run_json[2600];   /* the stats lines' "run" object (doc/stats.md) */
+    const run_result *res;            /* its start-up times, set before the first frame */
 } out_ctx;
 
 static pend *find_pend(out_ctx *o, int frame)
@@ -96,8 +108,14 @@ static void flush_pend(out_ctx *o, pend *p, int force)
         const char *lat = strstr(p->js, "\"latency_s\": ");
         double latency = lat ? strtod(lat + 13, NULL) : 0;
         if (n > 0 && p->js[n - 1] == '}') n--;
-        fprintf(o->stats, "%.*s, \"write_s\": %.6f, \"written_latency_s\": %.6f}\n", (int)n,
-                p->js, p->w1 - p->w0, p->written ? latency + (p->w1 - p->handed) : 0.0);
+        char now[40];
+        opt_utc_now(now, sizeof now);
+        fprintf(o->stats, "%.*s, \"write_s\": %.6f, \"written_latency_s\": %.6f, "
+                          "\"stats_format\": %d, \"version\": \"%s\", \"time\": \"%s\", "
+                          "\"run\": {%s, \"partition_s\": %.6f, \"load_s\": %.6f}}\n", (int)n,
+                p->js, p->w1 - p->w0, p->written ? latency + (p->w1 - p->handed) : 0.0,
+                MURAL_STATS_FORMAT, MURAL_VERSION, now, o->run_json,
+                o->res ? o->res->partition_s : 0.0, o->res ? o->res->load_s : 0.0);
     }
     for (pend **q = &o->pending; *q; q = &(*q)->next)
         if (*q == p) { *q = p->next; break; }
@@ -112,13 +130,7 @@ static void frame_written(void *ud, int frame, double t0, double t1, int thread)
     if (o->t_first_written == 0) o->t_first_written = t1;
     mural_trace_add(o->trace, 1000 + thread, frame, "write", t0, t1);
     o->done++;
-    if (o->progress) {
-        double dt = clock_now() - o->t0;
-        double fps = dt > 0 ? o->done / dt : 0;
-        fprintf(stderr, "\rframe %d/%d  %.1f fps  ETA %.0f s   ", o->done, o->total, fps,
-                fps > 0 ? (o->total - o->done) / fps : 0.0);
-        if (o->done == o->total) fputc('\n', stderr);
-    }
+    if (o->progress) render_progress(o->done, o->total, o->t0);
     pend *p = o->stats ? find_pend(o, frame) : NULL;
     if (p) {
         p->written = 1;
@@ -178,6 +190,19 @@ static void show_event(void *ud, const char *text)
     fprintf(stderr, "%smural: %s\n", o->progress ? "\n" : "", text);
 }
 
+/* The options render_option takes, each with a value. */
+static int takes_value(const char *a)
+{
+    static const char *const names[] = {
+        "--hostfile", "--secret", "-o", "--stats", "--trace", "--png-level", "--mode",
+        "--balance", "--compose", "--renderer", "--precision", "--tiles", "--granularity",
+        "--nodes", "--min-nodes", "--compositors", "--threads", "--frames-in-flight", "--zlib",
+        "--timeout", "--orbit", "--step", "--ert", "--skip", "--brick", "--frames" };
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
+        if (!strcmp(a, names[i])) return 1;
+    return sceneopt_is(a);
+}
+
 int render_option(render_opts *o, const char *a, const char *val)
 {
     run_params *p = &o->p;
@@ -192,12 +217,16 @@ int render_option(render_opts *o, const char *a, const char *val)
     else if (!strcmp(a, "--mode")) {
         if (!strcmp(val, "sort-first")) p->mode = RUN_SORT_FIRST;
         else if (!strcmp(val, "sort-last")) p->mode = RUN_SORT_LAST;
-        else bad = 1;
+        else { bad = 1; snprintf(o->why, sizeof o->why, "expected sort-first or sort-last"); }
     }
+    else if (sceneopt_is(a)) bad = sceneopt_add(&o->so, a, val, o->why, sizeof o->why) != 0;
     else if (!strcmp(a, "--balance")) snprintf(p->balance, sizeof p->balance, "%s", val);
     else if (!strcmp(a, "--compose")) snprintf(p->compose, sizeof p->compose, "%s", val);
     else if (!strcmp(a, "--renderer")) snprintf(p->renderer, sizeof p->renderer, "%s", val);
-    else if (!strcmp(a, "--precision")) bad = (p->precision = prec_parse(val)) < 0;
+    else if (!strcmp(a, "--precision")) {
+        if ((bad = (p->precision = prec_parse(val)) < 0))
+            snprintf(o->why, sizeof o->why, "expected float, half or u8");
+    }
     else if (!strcmp(a, "--tiles")) {
         int used = 0;
         if (sscanf(val, "%dx%d%n", &p->tile_w, &p->tile_h, &used) != 2 || val[used] ||
@@ -218,12 +247,11 @@ int render_option(render_opts *o, const char *a, const char *val)
     else if (!strcmp(a, "--orbit")) { bad = opt_orbit(val, &p->orbit); p->orbit_set = 1; }
     else if (!strcmp(a, "--step") || !strcmp(a, "--ert") || !strcmp(a, "--skip") ||
              !strcmp(a, "--brick")) {
-        size_t n = strlen(o->knobs);
+        char line[96], from[96];
         const char *kv = strncmp(val, "auto:", 5) ? val : val + 5;
-        if (strchr(val, '\n') || strlen(val) > 64 ||
-            snprintf(o->knobs + n, sizeof o->knobs - n, "%s %s%s\n", a + 2,
-                     kv == val ? "" : "auto ", kv) >= (int)(sizeof o->knobs - n))
-            bad = 1;
+        snprintf(line, sizeof line, "%s %s%s", a + 2, kv == val ? "" : "auto ", kv);
+        snprintf(from, sizeof from, "%s %s", a, val);
+        bad = strlen(val) > 64 || sceneopt_line(&o->so, line, from) != 0;
     }
     else if (!strcmp(a, "--frames")) {
         int used = 0;
@@ -238,6 +266,7 @@ void render_opts_init(render_opts *o)
 {
     memset(o, 0, sizeof *o);
     o->t_launch = clock_now();
+    opt_utc_now(o->started, sizeof o->started);
     o->png_level = 1;
     run_params_default(&o->p);
 }
@@ -253,23 +282,42 @@ int render_parse(render_opts *o, int argc, char **argv, int first, const char *p
         else if (!strcmp(a, "--verbose")) o->verbose = 1;
         else if (!strcmp(a, "--discard")) o->discard = 1;
         else if (!strcmp(a, "--reference") || !strcmp(a, "--preint")) {
-            size_t n = strlen(o->knobs);
-            snprintf(o->knobs + n, sizeof o->knobs - n, "%s on\n", a + 2);
+            char line[32];
+            snprintf(line, sizeof line, "%s on", a + 2);
+            bad = sceneopt_line(&o->so, line, a) != 0;
         }
-        else if (a[0] != '-') { bad = o->scene != NULL; o->scene = a; }
-        else if (i + 1 >= argc) bad = 1;
+        else if (!strcmp(a, "--version")) { opt_version(prog); return 0; }
+        else if (a[0] != '-' || !a[1]) {
+            if (o->scene) {
+                fprintf(stderr, "%s: more than one scene given ('%s', '%s')\n", prog, o->scene, a);
+                return 2;
+            }
+            o->scene = a;
+        }
+        else if (!takes_value(a)) {
+            fprintf(stderr, "%s: unknown option %s (see --help)\n", prog, a);
+            return 2;
+        }
+        else if (i + 1 >= argc) {
+            fprintf(stderr, "%s: %s needs a value (see --help)\n", prog, a);
+            return 2;
+        }
         else if ((bad = render_option(o, a, argv[++i])) == 2) {
             fprintf(stderr, "%s: unknown option %s (see --help)\n", prog, a);
             return 2;
         }
-        if (bad) { fprintf(stderr, "%s: bad value for %s (see --help)\n", prog, a); return 2; }
+        if (bad) {
+            fprintf(stderr, "%s: bad value for %s '%s' (%s)\n", prog, a, i < argc ? argv[i] : "",
+                    o->why[0] ? o->why : "see --help");
+            return 2;
+        }
     }
     if (!o->scene || !o->out == !o->discard) {
         fprintf(stderr, "%s: need a SCENE and either -o PATTERN or --discard (see --help)\n", prog);
         return 2;
     }
     mural_error e = { 0, "" };
-    if (run_check_params(&o->p, &e) || (o->out && frameout_check(o->out, 0, &e))) {
+    if (run_check_params(&o->p, &e) || (o->out && frameout_check_output(o->out, 0, &e))) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         return 2;
     }
@@ -304,6 +352,18 @@ int render_drive(const render_opts *o, comm *c, const run_source *src, render_ba
     run_sink sink = { &oc, NULL, write_stats, show_event };
     run_hooks hooks = { &oc, o->trace ? trace_event : NULL, take_frame };
     run_result res;
+    memset(&res, 0, sizeof res);
+    oc.res = &res;
+    {
+        char host[256] = "";
+        gethostname(host, sizeof host - 1);
+        for (char *h = host; *h; h++)
+            if (*h == '"' || *h == '\\' || (unsigned char)*h < 0x20) *h = '_';
+        snprintf(oc.run_json, sizeof oc.run_json, "\"program\": \"%s\", \"launcher_host\": \"%s\", "
+                 "\"hosts\": %s, \"started\": \"%s\", \"setup_s\": %.6f",
+                 o->program ? o->program : "mural", host, o->hosts_json[0] ? o->hosts_json : "[]",
+                 o->started, clock_now() - o->t_launch);
+    }
     int rc = run_master_ex(c, p, src, &sink, &hooks, &res, &e);
     mural_error we = { 0, "" };
     int wrc = fw_close(oc.fw, &we);           /* the frames still queued are written first */
@@ -316,9 +376,10 @@ int render_drive(const render_opts *o, comm *c, const run_source *src, render_ba
     }
     char ctext[48] = "";
     if (p->compositors) snprintf(ctext, sizeof ctext, " + %d compositors", p->compositors);
-    fprintf(stderr, "mural: %d frames in %.2f s (%.1f fps) on %ld nodes%s; first frame %s %.2f s "
-                    "after start%s\n", res.frames, res.seconds, res.seconds > 0 ? res.frames / res.seconds : 0,
-            o->nodes, ctext, o->discard ? "done" : "written",
+    fprintf(stderr, "mural: %d frame%s in %.2f s (%.1f fps) on %ld node%s%s; first frame %s %.2f s "
+                    "after start%s\n", res.frames, res.frames == 1 ? "" : "s", res.seconds,
+            res.seconds > 0 ? res.frames / res.seconds : 0,
+            o->nodes, o->nodes == 1 ? "" : "s", ctext, o->discard ? "done" : "written",
             oc.t_first_written > 0 ? oc.t_first_written - o->t_launch : t_end - o->t_launch,
             res.nodes_lost ? ", nodes lost" : "");
     if (balance) balance(balance_ud, p, &res, (int)o->nodes);
@@ -339,27 +400,10 @@ out:
 
 int render_scene_knobs(const render_opts *o, run_source *src, char **text, const char *prog)
 {
-    if (!o->knobs[0]) return 0;
-    /* the knob lines go after the scene's last line: they apply to its last volume */
-    if (src->builtin[0]) {
-        fprintf(stderr, "%s: the volume options need a scene file, not the built-in '%s'\n",
-                prog, src->builtin);
-        return 2;
-    }
-    size_t kl = strlen(o->knobs);
-    char *t = mem_alloc(src->len + kl + 2);
-    if (!t) { fprintf(stderr, "%s: out of memory\n", prog); return 1; }
-    memcpy(t, src->text, src->len);
-    t[src->len] = '\n';
-    memcpy(t + src->len + 1, o->knobs, kl + 1);
-    mem_free(*text);
-    *text = t;
-    src->text = t;
-    src->len = src->len + 1 + kl;
-    static scene check;
     mural_error e = { 0, "" };
-    if (scene_parse(src->text, src->len, src->name, &check, &e) != 0) {
-        fprintf(stderr, "%s: %s\n", prog, e.msg);
+    int rc = sceneopt_source(&o->so, src, text, &e);
+    if (rc) {
+        fprintf(stderr, "%s: %s\n", prog, err_text(&e, rc));
         return 2;
     }
     return 0;

@@ -10,23 +10,30 @@
 
 #include "net/comm.h"
 #include "render/run/run.h"
+#include "tools/lib/sceneopts.h"
 
 /* What a render launcher was asked for. */
 typedef struct render_opts {
     run_params  p;
     const char *hostfile, *secret, *scene, *out, *stats, *trace;
+    const char *program;            /* "mural" or "mural-mpi", for the stats lines */
     long        nodes;              /* 0: the slots of the hosts that are up */
     long        min_nodes;          /* mural: 0, any one host up is enough */
     int         quiet, verbose, discard, png_level;
     double      t_launch;           /* clock_now() at start, for the start-up time */
+    char        started[40];        /* UTC time at start (stats lines) */
+    char        hosts_json[2048];   /* the run's hosts as a JSON array for the stats lines,
+                                       set by the launcher ("" : unknown) */
     char        hb[1024], sb[1024];
-    char        knobs[512];         /* volume knob lines to add to the scene text */
+    scene_opts  so;                 /* scene lines: --size, --eye, ..., --set, volume knobs */
+    char        why[160];           /* render_option: what a bad value should have been */
 } render_opts;
 
 /* Fills *o with the defaults (run_params_default, PNG level 1, t_launch now). */
 void render_opts_init(render_opts *o);
 
-/* One option with its value; 0, or 1 when the value is bad, 2 when the option is unknown. */
+/* One option with its value; 0, or 1 when the value is bad (what was expected in o->why, or
+ * ""), 2 when the option is unknown. */
 int  render_option(render_opts *o, const char *a, const char *val);
 
 /* Parses argv[first..] into *o (filled by render_opts_init and the launcher's own defaults)
@@ -39,6 +46,11 @@ int  render_parse(render_opts *o, int argc, char **argv, int first, const char *
  * (each launcher says how it places its tasks). */
 void render_options_help(FILE *f);
 
+/* The progress line on stderr ("\rframe 3/36  4.2 fps  ETA 8 s", a newline after the last
+ * frame); t0 is clock_now() when the frames started.  Callers print it only when stderr is
+ * a terminal and --quiet was not given. */
+void render_progress(int done, int total, double t0);
+
 /* The summary's load-balance line, which depends on where the tasks run (the launcher's). */
 typedef void (*render_balance_fn)(void *ud, const run_params *p, const run_result *res, int nodes);
 
@@ -47,9 +59,12 @@ typedef void (*render_balance_fn)(void *ud, const run_params *p, const run_resul
 int  render_drive(const render_opts *o, comm *c, const run_source *src, render_balance_fn balance,
                   void *balance_ud);
 
-/* Appends the volume knob lines of --step/--ert/--skip/--brick/--reference/--preint to the
- * scene text of *src (they apply to its last volume; *text, what to mem_free, is replaced)
- * and checks the result parses.  0; else the exit status, the reason printed after prog. */
+/* Applies the scene lines of the options (--size, --eye, --center, --up, --fov, --set and the
+ * volume knobs --step/--ert/--skip/--brick/--reference/--preint, in the order given) to the
+ * scene of *src: appended to a scene file's text (the knobs then apply to its last volume),
+ * or carried with a built-in's name (tools/lib/sceneopts.h; *text, what to mem_free, is
+ * replaced) and checks the result parses.  0; else the exit status (2), the reason printed
+ * after prog. */
 int  render_scene_knobs(const render_opts *o, run_source *src, char **text, const char *prog);
 
 #endif

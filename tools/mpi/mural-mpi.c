@@ -3,8 +3,9 @@
  * and C compositors (--compositors) as MPI ranks over net/mpi/comm_mpi.h, with the same run
  * layer, options and output as `mural render` (tools/lib/renderopts.h).  Thin: arguments and
  * wiring only.  Every rank parses the same argv, so a usage error ends every rank alike.
- * Exit status (rank 0's, which mpirun reports): 0 all frames written, 1 the run failed,
- * 2 bad usage; the other ranks exit 0 after printing any error of their own. */
+ * Exit status (rank 0's, which mpirun reports): tools/lib/exitcodes.h (0 all frames written,
+ * 1 the run failed, 2 bad usage or input); the other ranks exit 0 after printing any error of
+ * their own. */
 #include <fcntl.h>
 #include <mpi.h>
 #include <stdio.h>
@@ -15,6 +16,7 @@
 #include "core/mem.h"
 #include "net/mpi/comm_mpi.h"
 #include "render/run/run.h"
+#include "tools/lib/exitcodes.h"
 #include "tools/lib/opts.h"
 #include "tools/lib/renderopts.h"
 
@@ -35,7 +37,8 @@ static void usage(FILE *f)
         "  --test-fault RANK:NTH:MODE   for tests: the run layer's fault knob (run_params.fail_*):\n"
         "                          rank RANK at its NTH task stops (mode 0), sends a truncated\n"
         "                          piece (1), hangs for 3 x --timeout (3); 2 and 4 as in run.h\n"
-        "exit status: 0 all frames written, 1 the run failed, 2 bad usage (doc/mpi.md)\n");
+        "  --version               print the version\n"
+        EXIT_CODES_HELP);
 }
 
 /* --test-fault's value into p: 0, or -1 when bad. */
