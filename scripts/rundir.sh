@@ -26,7 +26,11 @@ mural_rundir_ok() {
 # mural_rundir [create]: prints the run directory; with "create" makes it if missing.
 mural_rundir() {
   local create=${1:-} d="" rec home
-  home=${HOME:-$(cd ~ && pwd)}
+  # the home directory as mural finds it (tools/lib/cluster.c): $HOME unless empty, else the
+  # password database's, else "."; never `~`, which is the current directory when HOME=""
+  home=${HOME:-}
+  [ -n "$home" ] || home=$(getent passwd "$(id -u)" 2> /dev/null | cut -d: -f6)
+  [ -n "$home" ] || home=.
   rec=$home/.mural/rundir
   if [ -n "${MURAL_RUN:-}" ]; then d=$MURAL_RUN
   elif [ -n "${XDG_RUNTIME_DIR:-}" ]; then d=$XDG_RUNTIME_DIR/mural
