@@ -342,8 +342,8 @@ static int launch(vm *v, const char *hostfile_path, const char *secret_file, dou
     if (rc) return rc;
     int need = min_up > 0 && min_up < n ? min_up : n;
     if (up < need)
-        return vm_set_err(v, first_rc, "%d of %d hosts up, %d needed; first down: %s", up, n, need,
-                          L->why[first_down]);
+        return vm_set_err(v, first_rc, "%d of %d host%s up, %d needed; first down: %s", up, n,
+                          n == 1 ? "" : "s", need, L->why[first_down]);
     for (int h = 0; h < n; h++)
         if (!v->hosts[h].alive) vms_host_lost(v, h);
     /* One listener for the tasks: on the address the daemons see, or on all addresses when

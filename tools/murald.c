@@ -205,7 +205,7 @@ int main(int argc, char **argv)
     size_t klen = 0;
     mural_error e = { 0 };
     int rc = auth_load_secret(secret, key, sizeof key, &klen, &e);
-    if (rc) { fprintf(stderr, "murald: %s\n", err_text(&e, rc)); return 1; }
+    if (rc) { fprintf(stderr, "murald: %s\n", err_text(&e, rc)); return 2; }   /* bad input */
     char progdir[PATH_MAX], given[PATH_MAX];
     if (programs) snprintf(given, sizeof given, "%s", programs);
     else if ((rc = daemon_progdir_default(given, sizeof given, &e)) != 0) {

@@ -152,7 +152,8 @@ static int wait_ready(run_master_ctx *m)
         rc = run_recv(m->c, COMM_ANY, &buf, &len, &from);
         if (rc == MURAL_ETIMEDOUT) {
             rc = clock_now() - t0 > m->p->timeout
-                     ? err_set(m->e, MURAL_ETIMEDOUT, "%d workers not ready after %.0f s", need, m->p->timeout)
+                     ? err_set(m->e, MURAL_ETIMEDOUT, "%d worker%s not ready after %.0f s", need,
+                               need == 1 ? "" : "s", m->p->timeout)
                      : 0;
             continue;
         }

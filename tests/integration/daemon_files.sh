@@ -63,7 +63,7 @@ grep -q 'symbolic link' "$WORK/err" || fail "symlinked secret: $(cat "$WORK/err"
 mkfifo -m 600 "$WORK/fifo"
 t0=$(date +%s)
 md --secret "$WORK/fifo" 2> "$WORK/err"; rc=$?
-[ "$rc" = 1 ] || fail "FIFO secret: status $rc (124 = hung)"
+[ "$rc" = 2 ] || fail "FIFO secret: status $rc, expected 2 (bad input; 124 = hung)"
 grep -q 'not a regular file' "$WORK/err" || fail "FIFO secret: $(cat "$WORK/err")"
 cp "$WORK/target" "$WORK/victim"; chmod 644 "$WORK/victim"
 ln -s "$WORK/victim" "$WORK/pid-link"

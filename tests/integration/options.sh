@@ -194,6 +194,20 @@ assert m["setup_s"] >= 0 and m["load_s"] > 0 and m["load_s"] == m["open_s"]
 assert len(m["frame_wall_s"]) == 3 and all(t > 0 for t in m["frame_wall_s"]), m["frame_wall_s"]
 assert m["frames"] == 3 and m["width"] == 48 and m["renderer"] == "raster"
 PY
+if [ -x "$BIN/mural-mpi" ] && command -v mpirun > /dev/null; then
+  (cd "$T" && env OMPI_MCA_btl_vader_single_copy_mechanism=none TMPDIR="$WORK" timeout 120 mpirun \
+     --oversubscribe --mca btl self,vader,tcp --mca btl_tcp_if_include lo --mca oob_tcp_if_include lo \
+     $([ "$(id -u)" = 0 ] && echo --allow-run-as-root) -n 3 "$BIN/mural-mpi" mesh --size 48x32 \
+     --frames 0:1 --discard --stats "$T/mpi.jsonl" --quiet) > "$T/out" 2>&1 || fail "mural-mpi: $(cat "$T/out")"
+  python3 - "$T/mpi.jsonl" "$version" <<'PY' || fail "mural-mpi stats fields"
+import json, sys
+d = json.loads(open(sys.argv[1]).readline())
+assert d["stats_format"] == 2 and d["version"] == sys.argv[2] and d["wall_s"] > 0, d
+r = d["run"]
+assert r["program"] == "mural-mpi" and sum(h["ranks"] for h in r["hosts"]) == 3, r
+assert r["load_s"] > 0, r
+PY
+fi
 echo "stats: format, version, times, hosts and names in both modes and in mural-render"
 
 # ---- item 8: mural-render's progress, on a terminal only ---------------------------------------

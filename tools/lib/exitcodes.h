@@ -17,7 +17,11 @@ enum {
 
 #define EXIT_CODES_HELP \
     "exit status (the same in every mural program, doc/exit-codes.md):\n" \
-    "  0 done   1 the work failed (mural-imgdiff: the images differ)\n" \
-    "  2 bad usage or bad input (options, scene, hostfile, output)   3 cannot reach the cluster\n"
+    "  0 done\n" \
+    "  1 the work failed: loading data, rendering, writing, a node lost (mural-imgdiff:\n" \
+    "    the images differ; murald: cannot start)\n" \
+    "  2 bad usage or bad input, found before any work: an option or value, a scene,\n" \
+    "    hostfile or secret missing or malformed, an output name that cannot be used\n" \
+    "  3 cannot reach the cluster: no daemon of the hostfile answers, too few slots\n"
 
 #endif

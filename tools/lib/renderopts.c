@@ -36,10 +36,11 @@ void render_options_help(FILE *f)
         "  --threads N             render threads per node (default 1)\n"
         "  --orbit AXIS:START:END:FRAMES   camera path instead of the scene's (e.g. y:0:360:36)\n"
         "  --frames FIRST:COUNT    render only these frames of the path\n"
+        SCENEOPT_HELP
         "  --step S, --ert T, --skip on|off, --brick N, --reference, --preint\n"
-        "                          volume speed knobs, as in mural-render (a scene file only;\n"
-        "                          written after its last volume; 'step auto' is refused in\n"
-        "                          sort-last)\n"
+        "                          volume speed knobs, as in mural-render (scene lines too:\n"
+        "                          they apply to the scene's last volume; 'step auto' is\n"
+        "                          refused in sort-last)\n"
         "  --frames-in-flight N    frames in flight (default 2): sort-first; sort-last with\n"
         "                          --compositors: through the tree; else how many frames\n"
         "                          a node may run ahead of the compositing root (at most 3)\n"
@@ -47,14 +48,16 @@ void render_options_help(FILE *f)
         "                          compresses the sort-last compositing pieces between nodes\n"
         "  --timeout S             give up after S seconds without progress (default 60)\n"
         "  -o PATTERN              output frames, e.g. 'frames/%%04d.png' (.png or .ppm), written\n"
-        "                          by writer threads while the next frames render\n"
+        "                          by writer threads while the next frames render; the name\n"
+        "                          is checked before the run, missing folders are made\n"
         "  --png-level N           zlib level of PNG output, 0-9 (default 1: fast)\n"
         "  --discard               write no frames (instead of -o): to measure the pipeline\n"
-        "  --stats FILE            per-frame statistics as JSON lines (doc/tracing.md)\n"
+        "  --stats FILE            per-frame statistics as JSON lines (doc/stats.md)\n"
         "  --trace FILE            timeline of every task's stages as Chrome trace-event JSON\n"
         "                          (open in Perfetto or chrome://tracing; doc/tracing.md)\n"
-        "  --quiet                 no progress line\n"
-        "  --verbose               node tasks say their rank and pid\n");
+        "  --quiet                 no progress line (shown only when stderr is a terminal)\n"
+        "  --verbose               node tasks say their rank and pid\n"
+        "  --version               print the version\n");
 }
 
 void render_progress(int done, int total, double t0)

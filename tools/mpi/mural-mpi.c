@@ -171,6 +171,46 @@ static int quietly(int quiet, int argc, char **argv, int size, render_opts *o)
     return status;
 }
 
+/* Every rank's processor name to rank 0, which lists the distinct ones with their rank
+ * counts in o->hosts_json for the stats lines (doc/stats.md).  Collective. */
+static void gather_hosts(int rank, int size, render_opts *o)
+{
+    char me[MPI_MAX_PROCESSOR_NAME] = "";
+    int len = 0;
+    MPI_Get_processor_name(me, &len);
+    char *all = rank == 0 ? mem_calloc((size_t)size, MPI_MAX_PROCESSOR_NAME) : NULL;
+    int *count = rank == 0 ? mem_calloc((size_t)size, sizeof *count) : NULL;
+    if (rank == 0 && (!all || !count)) {   /* out of memory (a few KiB): MPI then fails the job */
+        mem_free(all);
+        mem_free(count);
+        all = NULL;
+    }
+    MPI_Gather(me, MPI_MAX_PROCESSOR_NAME, MPI_CHAR, all, all ? MPI_MAX_PROCESSOR_NAME : 0,
+               MPI_CHAR, 0, MPI_COMM_WORLD);
+    if (rank != 0 || !all) return;
+    for (int i = 0; i < size; i++) {
+        char *n = all + (size_t)i * MPI_MAX_PROCESSOR_NAME;
+        n[MPI_MAX_PROCESSOR_NAME - 1] = '\0';
+        for (char *c = n; *c; c++)
+            if (*c == '"' || *c == '\\' || (unsigned char)*c < 0x20) *c = '_';
+        int j = 0;
+        while (j < i && strcmp(all + (size_t)j * MPI_MAX_PROCESSOR_NAME, n)) j++;
+        count[j]++;
+    }
+    size_t k = (size_t)snprintf(o->hosts_json, sizeof o->hosts_json, "[");
+    for (int i = 0, first = 1; i < size && k + 300 < sizeof o->hosts_json; i++) {
+        if (!count[i]) continue;
+        k += (size_t)snprintf(o->hosts_json + k, sizeof o->hosts_json - k,
+                              "%s{\"host\": \"%.200s\", \"ranks\": %d}", first ? "" : ", ",
+                              all + (size_t)i * MPI_MAX_PROCESSOR_NAME, count[i]);
+        first = 0;
+    }
+    snprintf(o->hosts_json + k, sizeof o->hosts_json - k, "]");
+    o->program = "mural-mpi";
+    mem_free(all);
+    mem_free(count);
+}
+
 int main(int argc, char **argv)
 {
     opt_keep_heap();   /* freed frame and message buffers stay in the heap */
@@ -187,6 +227,7 @@ int main(int argc, char **argv)
         MPI_Finalize();
         return rank == 0 ? status : 0;
     }
+    gather_hosts(rank, size, &o);
     comm *c = NULL;
     int rc = comm_mpi_create(MPI_COMM_WORLD, 1.0, &c);
     if (rc) {
