@@ -263,6 +263,7 @@ static int volume_prop(ps *p, const char *kw)
         if (n < 1 || (p->ntok - 1) % 5)
             return fail(p, MURAL_EFORMAT, "value r g b a, once or repeated", "end of line");
         if (n > 1) p->npts = 0;
+        if (p->keep_tf && p->npts == 0) p->vol_line = p->line;   /* scene_apply: name this line */
         for (int k = 0; k < n; k++) {
             int i = 1 + 5 * k;
             if (p->npts >= MAX_TF_POINTS)

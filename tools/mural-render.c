@@ -68,7 +68,8 @@ static int die(int code, const char *fmt, const char *a, const char *b)
     return code;
 }
 
-/* The options that take a value (the scene options too: tools/lib/sceneopts.h). */
+/* The options that take a value (the scene options too: tools/lib/sceneopts.h): only to say
+ * "needs a value" rather than "unknown option" for one given last. */
 static int takes_value(const char *a)
 {
     static const char *const names[] = { "-o", "--renderer", "--stats", "--depth", "--step",
@@ -108,8 +109,9 @@ int main(int argc, char **argv)
         if (!strcmp(a, "--quiet")) { quiet = 1; continue; }
         if (!strcmp(a, "--reference")) { knob[nknob++] = "reference on"; continue; }
         if (!strcmp(a, "--preint")) { knob[nknob++] = "preint on"; continue; }
-        if (a[0] == '-' && a[1] && !takes_value(a)) return die(2, "unknown option %s (see --help)", a, "");
-        if (a[0] == '-' && a[1] && i + 1 >= argc) return die(2, "%s needs a value (see --help)", a, "");
+        if (a[0] == '-' && a[1] && i + 1 >= argc)
+            return die(2, takes_value(a) ? "%s needs a value (see --help)" : "unknown option %s (see --help)",
+                       a, "");
         if (!strcmp(a, "-o")) out_path = argv[++i];
         else if (!strcmp(a, "--renderer")) rname = argv[++i];
         else if (!strcmp(a, "--stats")) stats_path = argv[++i];
@@ -146,6 +148,8 @@ int main(int argc, char **argv)
             if (sscanf(argv[++i], "%d,%d,%d,%d%c", &tile.x, &tile.y, &tile.w, &tile.h, &extra) != 4)
                 return die(2, "bad value for --tile '%s' (expected X,Y,W,H)", argv[i], "");
             have_tile = 1;
+        } else if (a[0] == '-' && a[1]) {
+            return die(2, "unknown option %s (see --help)", a, "");
         } else if (!scene_arg) {
             scene_arg = a;
         } else {
@@ -181,7 +185,7 @@ int main(int argc, char **argv)
     if (!have_tile) { tile.x = 0; tile.y = 0; tile.w = s.width; tile.h = s.height; }
     if (!rname) rname = scenes_is_volume(&s) ? "volume" : "raster";
     const renderer *r = renderer_find(rname);
-    if (!r) return die(2, "unknown or unavailable renderer '%s'%s", rname, "");
+    if (!r) return die(2, "bad value for --renderer '%s' (expected raster, osmesa or volume)%s", rname, "");
     if (!r->available) return die(1, "renderer '%s' was not built%s", rname, "");
 
     int rc = 0, status = 1;

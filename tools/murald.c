@@ -186,6 +186,11 @@ int main(int argc, char **argv)
         }
         i += takes;
     }
+    if (log_level_parse(level) < 0) {
+        fprintf(stderr, "murald: bad value for --log-level '%s' (expected debug, info, warn, "
+                        "error or off)\n", level);
+        return 2;
+    }
     if (do_stop) {
         if (!pidfile) { fprintf(stderr, "murald: --stop needs --pidfile\n"); return 2; }
         return stop_daemon(pidfile);

@@ -135,6 +135,8 @@ done
 expect 2 "$BIN/mural" render mesh --discard --balance bogus; has "static, dynamic, adaptive, reactive"
 expect 2 "$BIN/mural" render mesh --discard --mode sort-last --compose bogus; has "direct, bswap, tree"
 expect 2 "$BIN/mural" render mesh --discard --renderer bogus; has "raster, osmesa, volume"
+expect 2 "$R" mesh -o "$T/x.png" --renderer bogus; has "raster, osmesa or volume"
+expect 2 "$BIN/murald" --foreground --log-level loud; has "debug, info, warn, error or off"
 expect 2 "$R" "$T/vol.scene" -o "$T/x.png" --skip maybe; has "'on' or 'off'"
 expect 2 "$R" "$T/vol.scene" -o "$T/x.png" --brick 12; has "4, 8, 16 or 32"
 echo "exit codes: hostfile and secret errors 2, unreachable 3, missing and bad scenes 2 in both"

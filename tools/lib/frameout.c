@@ -73,7 +73,7 @@ int frameout_check_output(const char *pattern, int single, mural_error *e)
                                pattern, dir, strerror(errno));
             return 0;
         }
-        if (errno != ENOENT || !strcmp(dir, ".") || !strcmp(dir, "/"))
+        if ((errno != ENOENT && errno != ENOTDIR) || !strcmp(dir, ".") || !strcmp(dir, "/"))
             return err_set(e, MURAL_EIO, "output '%s': %s: %s", pattern, dir, strerror(errno));
         char *up = strrchr(dir, '/');
         if (!up) snprintf(dir, sizeof dir, ".");

@@ -193,19 +193,6 @@ static void show_event(void *ud, const char *text)
     fprintf(stderr, "%smural: %s\n", o->progress ? "\n" : "", text);
 }
 
-/* The options render_option takes, each with a value. */
-static int takes_value(const char *a)
-{
-    static const char *const names[] = {
-        "--hostfile", "--secret", "-o", "--stats", "--trace", "--png-level", "--mode",
-        "--balance", "--compose", "--renderer", "--precision", "--tiles", "--granularity",
-        "--nodes", "--min-nodes", "--compositors", "--threads", "--frames-in-flight", "--zlib",
-        "--timeout", "--orbit", "--step", "--ert", "--skip", "--brick", "--frames" };
-    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
-        if (!strcmp(a, names[i])) return 1;
-    return sceneopt_is(a);
-}
-
 int render_option(render_opts *o, const char *a, const char *val)
 {
     run_params *p = &o->p;
@@ -297,12 +284,13 @@ int render_parse(render_opts *o, int argc, char **argv, int first, const char *p
             }
             o->scene = a;
         }
-        else if (!takes_value(a)) {
-            fprintf(stderr, "%s: unknown option %s (see --help)\n", prog, a);
-            return 2;
-        }
         else if (i + 1 >= argc) {
-            fprintf(stderr, "%s: %s needs a value (see --help)\n", prog, a);
+            static render_opts scratch;           /* is it an option, given no value? */
+            render_opts_init(&scratch);
+            if (render_option(&scratch, a, "") == 2)
+                fprintf(stderr, "%s: unknown option %s (see --help)\n", prog, a);
+            else
+                fprintf(stderr, "%s: %s needs a value (see --help)\n", prog, a);
             return 2;
         }
         else if ((bad = render_option(o, a, argv[++i])) == 2) {
