@@ -539,7 +539,9 @@ int scene_apply(scene *s, const char *text, size_t len, const char *name, mural_
     p->e = e;
     p->cur = s->nvolumes > 0 ? CUR_VOLUME : s->nmeshes > 0 ? CUR_MESH : CUR_NONE;
     p->keep_tf = p->cur == CUR_VOLUME;
-    p->tf_unit = 1.0f;
+    /* new points keep the volume's tf_unit (its table's reference step) */
+    p->tf_unit = p->keep_tf && s->vol[s->nvolumes - 1].tf.ref_step > 0
+                     ? s->vol[s->nvolumes - 1].tf.ref_step : 1.0f;
     p->near_line = p->far_line = p->cam_line = p->vol_line = 1;
     int r = parse_lines(p, text, len);
     mem_free(p);

@@ -316,7 +316,7 @@ static void test_apply(void **state)
 {
     (void)state;
     static const char base[] = "image 64 48\nmesh m.ply\n  color 1 0 0\nvolume v.nrrd\n"
-                               "  tf 0 0 0 0 0\n  tf 9 1 1 1 1\n";
+                               "  tf 0 0 0 0 0\n  tf 9 1 1 1 1\n  tf_unit 2\n";
     static const char more[] = "image 32 16\neye 1 2 3\nfov 30\nstep 0.5\ntf 1 1 0 0 0 5 0 1 1 1\n";
     char joined[512];
     snprintf(joined, sizeof joined, "%s%s", base, more);

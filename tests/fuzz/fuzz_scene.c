@@ -12,6 +12,22 @@
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
+/* The documented invariants of a parsed scene; abort() when one fails. */
+static void check(const scene *s)
+{
+    if (image_check_size(s->width, s->height) != 0 || camera_check(&s->cam) != 0) abort();
+    if (s->nmeshes < 0 || s->nmeshes > SCENE_MAX_MESHES || s->nvolumes < 0 ||
+        s->nvolumes > SCENE_MAX_VOLUMES || s->nlights < 0 || s->nlights > SCENE_MAX_LIGHTS)
+        abort();
+    if (s->path.frames < 1) abort();
+    for (int i = 0; i < s->nlights; i++)
+        if (fabsf(v3_len(s->light[i].dir) - 1.0f) > 1e-3f) abort();
+    for (int i = 0; i < s->nvolumes; i++)
+        if (s->vol[i].tf.n < 2 || !(s->vol[i].tf.hi > s->vol[i].tf.lo)) abort();
+    camera c = scene_camera(s, s->path.frames - 1);
+    (void)c;
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     static scene s;
@@ -22,16 +38,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (strncmp(e.msg, "fuzz.scene", 10) != 0) abort();
         return 0;
     }
-    if (image_check_size(s.width, s.height) != 0 || camera_check(&s.cam) != 0) abort();
-    if (s.nmeshes < 0 || s.nmeshes > SCENE_MAX_MESHES || s.nvolumes < 0 ||
-        s.nvolumes > SCENE_MAX_VOLUMES || s.nlights < 0 || s.nlights > SCENE_MAX_LIGHTS)
-        abort();
-    if (s.path.frames < 1) abort();
-    for (int i = 0; i < s.nlights; i++)
-        if (fabsf(v3_len(s.light[i].dir) - 1.0f) > 1e-3f) abort();
-    for (int i = 0; i < s.nvolumes; i++)
-        if (s.vol[i].tf.n < 2 || !(s.vol[i].tf.hi > s.vol[i].tf.lo)) abort();
-    camera c = scene_camera(&s, s.path.frames - 1);
-    (void)c;
+    check(&s);
+    /* the same lines again after the scene, as the command line's scene lines are applied */
+    r = scene_apply(&s, (const char *)data, size, "opt", &e);
+    if (r > 0 || r < -MURAL_ECODES) abort();
+    if (r == 0) check(&s);
+    else if (strncmp(e.msg, "opt", 3) != 0) abort();
     return 0;
 }
