@@ -132,6 +132,8 @@ for v in "--mode|sort-first or sort-last" "--precision|float, half or u8"
 do
   expect 2 "$BIN/mural" render mesh --discard "${v%%|*}" bogus; has "${v#*|}"
 done
+expect 2 "$BIN/mural" render mesh --discard --zlib 12; has "expected 0..9"
+expect 2 "$BIN/mural" render mesh --discard --orbit q:0:1:2; has "AXIS x, y or z"
 expect 2 "$BIN/mural" render mesh --discard --balance bogus; has "static, dynamic, adaptive, reactive"
 expect 2 "$BIN/mural" render mesh --discard --mode sort-last --compose bogus; has "direct, bswap, tree"
 expect 2 "$BIN/mural" render mesh --discard --renderer bogus; has "raster, osmesa, volume"

@@ -249,6 +249,19 @@ int render_option(render_opts *o, const char *a, const char *val)
             p->first < 0 || p->count < 1) bad = 1;
     }
     else return 2;
+    if (bad && !o->why[0]) {
+        static const char *const expected[][2] = {
+            { "--png-level", "expected 0..9" }, { "--tiles", "expected WxH, both >= 1" },
+            { "--granularity", "expected a number > 0" }, { "--nodes", "expected 1..4096" },
+            { "--min-nodes", "expected 1..4096" }, { "--compositors", "expected 1..4096" },
+            { "--threads", "expected 0..256" }, { "--frames-in-flight", "expected 1..64" },
+            { "--zlib", "expected 0..9" }, { "--timeout", "expected whole seconds 1..86400" },
+            { "--orbit", "expected AXIS:START:END:FRAMES, AXIS x, y or z, FRAMES 1..100000" },
+            { "--frames", "expected FIRST:COUNT, FIRST >= 0, COUNT >= 1" },
+            { "--step", "expected a value under 64 characters" } };
+        for (size_t i = 0; i < sizeof expected / sizeof expected[0]; i++)
+            if (!strcmp(a, expected[i][0])) snprintf(o->why, sizeof o->why, "%s", expected[i][1]);
+    }
     return bad ? 1 : 0;
 }
 
