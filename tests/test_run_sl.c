@@ -5,9 +5,8 @@
  * volume and exactly on a cut plane; volume nodes hold their need and ghost layer only, mesh
  * nodes their share, nodes without content nothing (content in one brick, an all-clear
  * transfer function); depth ties give the single-node frame too; the wire precision knob
- * stays within its documented error; a node that dies stops the run with an error naming
- * it and no later frame is written.  The pipelined
- * tree with compositors: tests/test_run_sl_pipe.c. */
+ * stays within its documented error.  A node lost mid-run: tests/test_run_sl_recover.c.
+ * The pipelined tree with compositors: tests/test_run_sl_pipe.c. */
 #include "tests/sl_harness.h"
 #include "render/run/proto.h"
 #include "core/nrrd.h"
@@ -564,45 +563,6 @@ static void test_sl_depth_ties(void **state)
     rmdir(dir);
 }
 
-/* A node stops dead in its second frame: the run fails with MURAL_EPEER naming it and the
- * frame, frame 0 is written and no later one; every worker stops (the threads are joined). */
-static void test_sl_node_dies(void **state)
-{
-    (void)state;
-    image ref[MAXF];
-    int nf = reference(mesh_scene, ref);
-    assert_int_equal(nf, 3);
-    run_source src;
-    text_source(&src, mesh_scene);
-    char vtext[1024];
-    vol_text(&vcases[0], vtext, sizeof vtext);
-    run_source vsrc;
-    text_source(&vsrc, vtext);
-    for (int k = 0; k < 4; k++) {
-        run_params p;
-        sl_params(&p, strategies[k % 3]);
-        p.fail_rank = 3;
-        p.fail_after = 2;
-        capture cap;
-        memset(&cap, 0, sizeof cap);
-        run_result res;
-        char err[400];
-        int rcs[8];
-        int rc = run_cluster(k == 3 ? 4 : 3, &p, k == 3 ? &vsrc : &src, &cap, &res, err, sizeof err, rcs);
-        if (rc != MURAL_EPEER) fail_msg("%s: rc %d: %s", strategies[k % 3], rc, err);
-        if (!strstr(err, "node 3 died during frame 1")) fail_msg("%s: '%s'", strategies[k % 3], err);
-        if (!cap.got[0] || cap.got[1] || cap.got[2])
-            fail_msg("%s (%s): frames written %d %d %d, expected only frame 0 (run: %s; rank "
-                     "codes %d %d %d %d %d)", strategies[k % 3], k == 3 ? "volume" : "mesh",
-                     cap.got[0], cap.got[1], cap.got[2], err, rcs[0], rcs[1], rcs[2], rcs[3],
-                     k == 3 ? rcs[4] : 0);
-        if (k < 3) assert_memory_equal(cap.frames[0].rgba8, ref[0].rgba8, (size_t)80 * 60 * 4);
-        assert_int_equal(rcs[1], 0);                        /* the collector was stopped */
-        cap_free(&cap);
-    }
-    for (int f = 0; f < nf; f++) image_fini(&ref[f]);
-}
-
 /* ---- a node whose frame reports carry an absurd CPU time ---------------------------------- */
 
 /* A comm that forwards to the rank's own, rewriting the render CPU of every M_SLDONE it
@@ -700,7 +660,6 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_sl_mesh_share),
         cmocka_unit_test(test_sl_mesh_bad_file),
         cmocka_unit_test(test_sl_precision),
-        cmocka_unit_test(test_sl_node_dies),
         cmocka_unit_test(test_sl_bad_report),
     };
     if (argc > 1) cmocka_set_test_filter(argv[1]);

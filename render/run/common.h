@@ -69,6 +69,43 @@ void run_sl_frame_failed(comm *c, const run_params *p, int nth, int rc, mural_er
  * (the run is over: stop cleanly).  Errors: as comm_sub_create, MURAL_ENOMEM. */
 int  run_sl_sub_create(comm *c, int ranks, const run_params *p, int *stopped, comm **sub,
                        mural_error *e);
+/* run_sl_sub_create over the parent ranks map[0..ranks) with tags shifted by tag_offset;
+ * with a stash (may be NULL) a receive that waits also keeps the master's M_SLREPART there
+ * and then fails with MURAL_ECLOSED, *stopped left alone (this epoch is over). */
+struct run_sl_stash;
+int  run_sl_sub_create_map(comm *c, const int *map, int ranks, int tag_offset,
+                           const run_params *p, int *stopped, struct run_sl_stash *stash,
+                           comm **sub, mural_error *e);
+
+/* Sort-last recovery on a render node (sl_epoch.c, doc/sort-last.md "Losing a node").  A
+ * lost render node makes the master re-partition over the survivors: M_SLREPART (int32
+ * epoch, int32 frame to redo from, int32 n, n x int32 rank: leaf i is rank[i]; then the
+ * partition as in M_SLPART); each survivor loads its new share, reports M_READY with the
+ * epoch appended, and on M_SLGO renders again from that frame. */
+typedef struct run_sl_stash { void *buf; size_t len; } run_sl_stash;
+typedef struct run_sl_repart {
+    int epoch, resume, n;
+    int rank[PART_MAX_PARTS];
+} run_sl_repart;
+/* Reads the master's messages without waiting: QUIT (or the master gone) returns 1; an
+ * M_SLREPART is kept in *st (the newest; it replaces an older one) and 2 returned while one is
+ * held; others are dropped; 0 otherwise. */
+int  run_sl_poll_master(comm *c, run_sl_stash *st);
+/* Waits up to timeout s for the master: 0 with *buf of type `want` (mem_free it; want 0:
+ * none wanted), 1 QUIT or the master gone, 2 an M_SLREPART (in *st); or an error. */
+int  run_sl_await_master(comm *c, double timeout, int want, void **buf, size_t *len,
+                         run_sl_stash *st, mural_error *e);
+/* M_READY of epoch `epoch`, then waits for M_SLGO: 0 go, 1 stop, 2 re-partitioned again. */
+int  run_sl_ready_epoch(comm *c, const run_params *p, wire_buf *b, int epoch, int64_t bytes,
+                        int64_t tris, run_sl_stash *st, mural_error *e);
+/* Reads the header of the M_SLREPART held in *st into *h; *r is left at its partition (it
+ * points into st->buf).  Errors: MURAL_EPROTO. */
+int  run_sl_repart_open(const run_sl_stash *st, run_sl_repart *h, wire_reader *r,
+                        mural_error *e);
+void run_sl_stash_clear(run_sl_stash *st);
+/* The tag offset of epoch `epoch`'s nodes' communicator for a run that began with P0 render
+ * nodes: each epoch its own tags, so nothing left over from the last one is taken. */
+int  run_sl_epoch_tag(int P0, int epoch);
 
 /* The master's shared state for one run. */
 typedef struct run_master_ctx {
@@ -101,6 +138,8 @@ int  run_master_sf(run_master_ctx *m);
  * volume scene from the brick grid (read slab by slab), for a mesh scene from the vertex
  * histogram on a cell grid (render/scene/meshshare.h, streamed). */
 int  run_master_sl_setup(run_master_ctx *m);
+/* Appends the sort-last partition for P render nodes (M_SLPART's payload) to w. */
+int  run_master_sl_part(run_master_ctx *m, int P, wire_buf *w);
 int  run_master_sl(run_master_ctx *m);
 
 /* Sort-last kd trees on the wire (sl_part.c): packs t after the type byte already in b;

@@ -22,7 +22,8 @@ enum {
     M_SLDONE = 12, /* sort-last node -> master: frame, render cpu, compose cpu, bytes sent,
                     * data bytes held, pixels rendered */
     M_SLPART = 13, /* master -> sort-last volume node: the kd tree (render/run/sl_part.c) */
-    M_SLGO = 14    /* master -> sort-last nodes: every worker is ready, start the frames */
+    M_SLGO = 14,   /* master -> sort-last nodes: every worker is ready, start the frames */
+    M_SLREPART = 15 /* master -> surviving sort-last nodes: epoch, frame, ranks, partition */
 };
 
 /* Starts a message of `type` in b (reset first). */

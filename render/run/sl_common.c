@@ -108,6 +108,7 @@ typedef struct stop_comm {
     comm  base;
     comm *inner, *parent;
     int  *stopped;
+    run_sl_stash *stash;   /* NULL, or where the master's M_SLREPART is kept */
 } stop_comm;
 
 static int sc_send(comm *c, int dest, int tag, const void *buf, size_t len)
@@ -125,10 +126,12 @@ static int sc_recv(comm *c, int src, int tag, double timeout, void **buf, size_t
         comm_set_timeout(s->inner, left < STOP_SLICE ? (left > 0 ? left : 0) : STOP_SLICE);
         int rc = comm_recv(s->inner, src, tag, buf, len, from);
         if (rc != MURAL_ETIMEDOUT) return rc;
-        if (*s->stopped || run_sl_master_quit(s->parent)) {
+        int v = s->stash ? run_sl_poll_master(s->parent, s->stash) : run_sl_master_quit(s->parent);
+        if (*s->stopped || v == 1) {
             *s->stopped = 1;
             return MURAL_ECLOSED;
         }
+        if (v == 2) return MURAL_ECLOSED;     /* re-partitioned: this epoch is over */
         if (timeout >= 0 && clock_now() - t0 >= timeout) return MURAL_ETIMEDOUT;
     }
 }
@@ -150,9 +153,18 @@ int run_sl_sub_create(comm *c, int ranks, const run_params *p, int *stopped, com
     int *map = mem_alloc_array((size_t)ranks, sizeof *map);
     if (!map) return err_set(e, MURAL_ENOMEM, "out of memory");
     for (int i = 0; i < ranks; i++) map[i] = RUN_FIRST_NODE + i;
-    comm *inner;
-    int rc = comm_sub_create(c, map, ranks, RUN_SL_TAG_BASE, &inner);
+    int rc = run_sl_sub_create_map(c, map, ranks, RUN_SL_TAG_BASE, p, stopped, NULL, sub, e);
     mem_free(map);
+    return rc;
+}
+
+int run_sl_sub_create_map(comm *c, const int *map, int ranks, int tag_offset,
+                          const run_params *p, int *stopped, run_sl_stash *stash, comm **sub,
+                          mural_error *e)
+{
+    *sub = NULL;
+    comm *inner;
+    int rc = comm_sub_create(c, map, ranks, tag_offset, &inner);
     if (rc) return err_set(e, rc, "cannot make the nodes' communicator");
     stop_comm *s = mem_calloc(1, sizeof *s);
     if (!s) {
@@ -165,6 +177,7 @@ int run_sl_sub_create(comm *c, int ranks, const run_params *p, int *stopped, com
     s->inner = inner;
     s->parent = c;
     s->stopped = stopped;
+    s->stash = stash;
     *sub = &s->base;
     comm_set_timeout(*sub, p->timeout);
     return 0;

@@ -21,7 +21,7 @@
  * symptoms, so after any node error the master waits a moment (SL_GRACE) for the death
  * notice of a node that reported nothing, and names that one; if none comes it reports
  * the first error. */
-#include "render/run/common.h"
+#include "render/run/sl_master.h"
 #include "core/clock.h"
 #include "core/mem.h"
 #include "core/prec.h"
@@ -48,10 +48,9 @@ static int mesh_tree(run_master_ctx *m, int P, ms_grid *g, part_tree *t)
     return rc;
 }
 
-int run_master_sl_setup(run_master_ctx *m)
+int run_master_sl_part(run_master_ctx *m, int P, wire_buf *w)
 {
     const scene *s = &m->s;
-    int P = m->P;                    /* render nodes; volume compositors get the tree too */
     int is_mesh = run_piece_planes(m->p, s) != IMG_RGBAF;
     part_tree t;
     memset(&t, 0, sizeof t);
@@ -59,7 +58,7 @@ int run_master_sl_setup(run_master_ctx *m)
     int rc = 0;
     if (is_mesh) {
         rc = mesh_tree(m, P, &g, &t);
-        goto send;
+        goto pack;
     }
     volume info;
     if ((rc = load_volume_info(s, 0, &info, m->e)) != 0) return rc;
@@ -82,48 +81,29 @@ int run_master_sl_setup(run_master_ctx *m)
     }
     if (!rc) rc = part_kd_volume_budget(&b, &s->vol[0].tf, P, SL_BUDGET_SLACK, &t, m->e);
     part_bricks_fini(&b);
-send:;
-    wire_buf w;
-    wire_buf_init(&w);
+pack:
     if (!rc) {
-        proto_begin(&w, M_SLPART);
-        rc = is_mesh ? run_sl_pack_mesh_part(&w, &g, &t) : run_sl_pack_tree(&w, &t);
+        rc = is_mesh ? run_sl_pack_mesh_part(w, &g, &t) : run_sl_pack_tree(w, &t);
         if (rc) err_set(m->e, rc, "cannot pack the kd tree");
     }
-    /* mesh compositors order nothing (depth): only the render nodes need the partition */
-    int upto = is_mesh ? RUN_FIRST_NODE + P : m->nranks;
-    for (int r = RUN_FIRST_NODE; !rc && r < upto; r++)
-        if ((rc = proto_send(m->c, r, &w)) != 0) err_set(m->e, rc, "cannot reach node %d", r);
-    wire_buf_fini(&w);
     part_tree_fini(&t);
     return rc;
 }
 
-typedef struct sl_done {             /* one node's report of one frame */
-    int    have;
-    double t[7];                     /* its stamps (sl_node.c frame()), the node's clock */
-    double render_cpu, compose_cpu;
-    long long bytes, data_bytes, pixels;
-} sl_done;
-
-typedef struct sl {
-    run_master_ctx *m;
-    int             P, W;        /* render nodes; workers reporting frames (P + compositors) */
-    sl_done       **rec;         /* per frame of the range: W reports, NULL until one comes */
-    int            *ndone;       /* per frame: reports in */
-    unsigned char  *written;     /* per frame */
-    run_frame_times *ft;         /* per frame, once written */
-    int            *last_done;   /* per rank: last frame reported done, -1 none */
-    unsigned char  *complained;  /* per rank: reported a MURAL_EPEER of its own */
-    int             declared, nwritten, emitted;
-    int             fail_frame;  /* >= 0: a node died during this frame */
-    double          fail_until;  /* then: frames before it may still come until this time */
-    char            fail_text[200];
-    double          grace_until; /* > 0: a peer error is pending */
-    int             grace_code;
-    char            grace_text[400];
-    wire_buf        b;
-} sl;
+int run_master_sl_setup(run_master_ctx *m)
+{
+    int is_mesh = run_piece_planes(m->p, &m->s) != IMG_RGBAF;
+    wire_buf w;
+    wire_buf_init(&w);
+    proto_begin(&w, M_SLPART);
+    int rc = run_master_sl_part(m, m->P, &w);   /* volume compositors get the tree too */
+    /* mesh compositors order nothing (depth): only the render nodes need the partition */
+    int upto = is_mesh ? RUN_FIRST_NODE + m->P : m->nranks;
+    for (int r = RUN_FIRST_NODE; !rc && r < upto; r++)
+        if ((rc = proto_send(m->c, r, &w)) != 0) err_set(m->e, rc, "cannot reach node %d", r);
+    wire_buf_fini(&w);
+    return rc;
+}
 
 static int declare(sl *x)
 {
@@ -147,6 +127,7 @@ static void emit(sl *x, int i)
     sl_done *d = x->rec[i];
     double rmax = 0, rmin = -1;
     for (int k = 0; k < x->P; k++) {
+        if (!d[k].have) continue;            /* a node lost before it reported */
         if (d[k].render_cpu > rmax) rmax = d[k].render_cpu;
         if (rmin < 0 || d[k].render_cpu < rmin) rmin = d[k].render_cpu;
     }
@@ -172,14 +153,18 @@ static void emit(sl *x, int i)
         k = (int)kk;
         if (k < (int)sizeof js - 16) k += snprintf(js + k, sizeof js - (size_t)k, ", \"nodes\": [");
         /* an entry is at most ~450 characters with on_done's limits */
+        int sep = 0;
         for (int r = 0; r < x->W && k < (int)sizeof js - 500; r++) {
             const double *t = d[r].t;
+            if (!d[r].have) continue;
+            int first_entry = !sep;
+            sep = 1;
             k += snprintf(js + k, sizeof js - (size_t)k,
                           "%s{\"rank\": %d, %s\"render_cpu_s\": %.6f, \"compose_cpu_s\": %.6f, "
                           "\"bytes_sent\": %lld, \"data_bytes\": %lld, \"pixels\": %lld, "
                           "\"stages\": {\"wait\": %.6f, \"render\": %.6f, \"composite\": %.6f, "
                           "\"encode\": %.6f, \"send\": %.6f}}",
-                          r ? ", " : "", RUN_FIRST_NODE + r,
+                          first_entry ? "" : ", ", RUN_FIRST_NODE + r,
                           r >= x->P ? "\"role\": \"compositor\", " : "", d[r].render_cpu,
                           d[r].compose_cpu, d[r].bytes, d[r].data_bytes, d[r].pixels,
                           t[1] - t[0], t[2] - t[1], t[3] - t[2], t[4] - t[3], t[5] - t[4]);
@@ -193,9 +178,10 @@ static void emit(sl *x, int i)
     x->emitted++;
 }
 
-static void try_emit(sl *x)
+void run_sl_try_emit(sl *x)
 {
-    while (x->emitted < x->m->count && x->written[x->emitted] && x->ndone[x->emitted] == x->W)
+    while (x->emitted < x->m->count && x->written[x->emitted] &&
+           x->ndone[x->emitted] >= x->expect[x->emitted])
         emit(x, x->emitted);
 }
 
@@ -219,9 +205,11 @@ static int on_done(sl *x, wire_reader *r, int from)
     if (i < 0 || i >= m->count) return err_set(m->e, MURAL_EPROTO, "node %d reported frame %d", from, f);
     if (from - RUN_FIRST_NODE >= x->W)
         return err_set(m->e, MURAL_EPROTO, "rank %d is no node of this run", from);
+    if (!run_sl_report_counts(x, from, i)) return 0;   /* of a frame being redone */
     if (!x->rec[i] && !(x->rec[i] = mem_calloc((size_t)x->W, sizeof(sl_done))))
         return err_set(m->e, MURAL_ENOMEM, "out of memory");
     sl_done *slot = &x->rec[i][from - RUN_FIRST_NODE];
+    if (slot->have && x->epoch > 0) return 0;     /* a frame redone after a loss */
     if (slot->have) return err_set(m->e, MURAL_EPROTO, "node %d reported frame %d twice", from, f);
     double ts[7];
     if (proto_get_times(r, ts, 7) == 7) {
@@ -246,7 +234,7 @@ static int on_done(sl *x, wire_reader *r, int from)
     if (f > x->last_done[from]) x->last_done[from] = f;
     m->res->bytes += (unsigned long long)bytes;
     m->last_progress = clock_now();
-    try_emit(x);
+    run_sl_try_emit(x);
     return 0;
 }
 
@@ -256,6 +244,7 @@ static int node_died(void *xv, int r)
     run_master_ctx *m = x->m;
     m->alive[r] = 0;
     m->res->nodes_lost++;
+    if (x->fail_frame < 0 && run_sl_can_recover(x, r)) return run_sl_recover_begin(x, r);
     if (x->complained[r]) return 0;        /* it gave up after a peer died: a symptom */
     if (x->fail_frame >= 0) return 0;        /* the first death is the one reported */
     int f = x->last_done[r] >= 0 ? x->last_done[r] + 1 : m->first;
@@ -282,7 +271,12 @@ static int handle(void *xv, int type, wire_reader *r, int from)
 {
     sl *x = xv;
     run_master_ctx *m = x->m;
+    if (type == M_READY && from >= RUN_FIRST_NODE) return run_sl_recover_ready(x, r, from);
     if (type == M_ERROR) {
+        /* a node that was not yet ready in this epoch failed in the one before (a symptom
+         * of the loss being recovered from): it is part of the new epoch already */
+        if (from >= RUN_FIRST_NODE && x->epoch > 0 && x->ready_epoch[from] < x->epoch)
+            return 0;
         if (from >= RUN_FIRST_NODE) {
             /* A node's error may only be the symptom of a partner's death (over TCP a send
              * to a dead node can fail before its death notice arrives here): note it and
@@ -306,6 +300,8 @@ static int handle(void *xv, int type, wire_reader *r, int from)
         int32_t fno = -1;
         wire_get_i32(&peek, &fno, NULL);
         if (x->fail_frame >= 0 && fno >= x->fail_frame) return 0;   /* never after a death */
+        /* (after a recovered loss a frame may come twice: any copy is whole and right, as a
+         * frame is composited only when every node of its epoch gave its part) */
         int frame;
         run_frame_times ft;
         int rc = run_master_frame(m, r, &frame, &ft);
@@ -316,7 +312,7 @@ static int handle(void *xv, int type, wire_reader *r, int from)
             x->written[i] = 1;
             x->nwritten++;
         }
-        try_emit(x);
+        run_sl_try_emit(x);
         return declare(x);
     }
     if (type == M_SLDONE && from >= RUN_FIRST_NODE) return on_done(x, r, from);
@@ -360,15 +356,21 @@ int run_master_sl(run_master_ctx *m)
     int rc = 0;
     x.rec = mem_calloc((size_t)m->count, sizeof *x.rec);
     x.ndone = mem_calloc((size_t)m->count, sizeof *x.ndone);
+    x.expect = mem_alloc_array((size_t)m->count, sizeof *x.expect);
+    x.ready_epoch = mem_calloc((size_t)m->nranks, sizeof *x.ready_epoch);
+    x.member = mem_alloc((size_t)m->nranks);
     x.written = mem_calloc((size_t)m->count, 1);
     x.ft = mem_calloc((size_t)m->count, sizeof *x.ft);
     x.last_done = mem_alloc_array((size_t)m->nranks, sizeof *x.last_done);
     x.complained = mem_calloc((size_t)m->nranks, 1);
-    if (!x.rec || !x.ndone || !x.written || !x.ft || !x.last_done || !x.complained) {
+    if (!x.rec || !x.ndone || !x.written || !x.ft || !x.last_done || !x.complained ||
+        !x.expect || !x.ready_epoch || !x.member) {
         rc = err_set(m->e, MURAL_ENOMEM, "out of memory");
         goto done;
     }
     for (int r = 0; r < m->nranks; r++) x.last_done[r] = -1;
+    for (int i = 0; i < m->count; i++) x.expect[i] = x.W;
+    for (int r = 0; r < m->nranks; r++) x.member[r] = r >= RUN_FIRST_NODE;
     rc = declare(&x);
     /* the nodes start together, so no report can come while the master still waits for
      * the others' M_READY */
@@ -395,6 +397,9 @@ done:
     mem_free(x.ft);
     mem_free(x.last_done);
     mem_free(x.complained);
+    mem_free(x.expect);
+    mem_free(x.ready_epoch);
+    mem_free(x.member);
     wire_buf_fini(&x.b);
     return rc;
 }

@@ -48,6 +48,9 @@ typedef struct node {
     job              *j;
     comp_pipe        *pipe;          /* run_params.compositors > 0: the pipelined tree */
     int               stopped;       /* the master said stop while this node waited */
+    int               P0, epoch;     /* render nodes at the start; re-partitions so far */
+    int               resume_i;      /* this epoch renders the range from this index */
+    run_sl_stash      st;            /* the master's M_SLREPART, once it came */
     mural_error      *e;
 } node;
 
@@ -61,18 +64,10 @@ static int wait_master(node *n, int want, void **buf, size_t *len)
  * triangles whose first vertex lies in this node's cells (render/scene/meshshare.h): the node
  * never holds more than bit sets over the vertices plus its share.  OUT: *out, ready
  * meshes for job_open. */
-static int mesh_share(node *n, mesh **out)
+static int mesh_share(node *n, wire_reader *part, mesh **out)
 {
-    void *buf;
-    size_t len;
-    int rc = wait_master(n, M_SLPART, &buf, &len);
-    if (rc) return rc;
-    wire_reader r;
-    int type;
-    proto_open(buf, len, &r, &type);
     ms_grid g;
-    rc = run_sl_unpack_mesh_part(&r, n->P, &g, &n->tree, n->e);
-    mem_free(buf);
+    int rc = run_sl_unpack_mesh_part(part, n->P, &g, &n->tree, n->e);
     if (rc) return rc;
     ms_stats st;
     if ((rc = ms_load_share(n->s, &g, n->tree.box[n->leaf], out, &st, n->e)) != 0) {
@@ -86,7 +81,8 @@ static int mesh_share(node *n, mesh **out)
     return 0;
 }
 
-static int open_share(node *n)
+/* Opens this node's share of the partition `part` (M_SLPART's payload). */
+static int open_share(node *n, wire_reader *part)
 {
     job_opts o;
     memset(&o, 0, sizeof o);
@@ -95,15 +91,7 @@ static int open_share(node *n)
     int rc;
     if (n->is_volume) {
         if ((rc = load_volume_info(n->s, 0, &n->info, n->e)) != 0) return rc;
-        void *buf;
-        size_t len;
-        if ((rc = wait_master(n, M_SLPART, &buf, &len)) != 0) return rc;
-        wire_reader r;
-        int type;
-        proto_open(buf, len, &r, &type);
-        rc = run_sl_unpack_tree(&r, n->P, n->info.dim, &n->tree, n->e);
-        mem_free(buf);
-        if (rc) return rc;
+        if ((rc = run_sl_unpack_tree(part, n->P, n->info.dim, &n->tree, n->e)) != 0) return rc;
         /* load and render only the part of the box with content: the rest is transparent
          * under the transfer function, so leaving it out changes no pixel */
         const int *need = n->tree.need[n->leaf];
@@ -116,7 +104,7 @@ static int open_share(node *n)
             o.box_lo[a] = need[a];
             o.box_hi[a] = need[3 + a];
         }
-    } else if ((rc = mesh_share(n, &o.meshes)) != 0) {
+    } else if ((rc = mesh_share(n, part, &o.meshes)) != 0) {
         return rc;
     }
     return job_open(n->s, &o, &n->j, n->e);   /* takes o.meshes over */
@@ -163,8 +151,11 @@ static img_rect share_rect(node *n, int f)
     return rect_empty(r) ? none : r;
 }
 
-/* 1 if the master said stop (checked without waiting). */
-static int master_quit(node *n) { return run_sl_master_quit(n->c); }
+/* 1 if the master said stop, 2 if it re-partitioned (checked without waiting). */
+static int master_quit(node *n)
+{
+    return n->pipe ? run_sl_master_quit(n->c) : run_sl_poll_master(n->c, &n->st);
+}
 
 /* M_SLDONE for frame f. */
 static int report(node *n, wire_buf *b, int f, double render_cpu, double compose_cpu,
@@ -279,7 +270,7 @@ static int lead_tag(const node *n) { return RUN_SL_TAG_RANGES * COMP_TAG_SPAN(n-
 static int lead_wait(node *n, int i)
 {
     int w = lead_window(n);
-    if (n->pipe || comm_rank(n->sub) == 0 || i < w) return 0;
+    if (n->pipe || comm_rank(n->sub) == 0 || i - n->resume_i < w) return 0;
     uint8_t t[4];
     int rc = comm_recv_exact(n->sub, 0, lead_tag(n), t, 4, NULL);
     int got = (int)((uint32_t)t[0] << 24 | (uint32_t)t[1] << 16 | (uint32_t)t[2] << 8 | t[3]);
@@ -304,12 +295,84 @@ static int lead_release(node *n, int i)
     return 0;
 }
 
+/* Frames resume_i.. of the range in this epoch, then the wait for the master's stop.  0:
+ * stopped cleanly; 2: the master re-partitioned (n->st holds it); else an error. */
+static int epoch_frames(node *n, wire_buf *b)
+{
+    const run_params *p = n->p;
+    int first, count, rc = 0;
+    run_frame_range(p, n->s, &first, &count);
+    for (int i = n->resume_i; i < count; i++) {
+        int q = master_quit(n);
+        if (q) return q == 2 ? 2 : 0;
+        double t[7] = { clock_now(), 0, 0, 0, 0, 0, 0 };
+        rc = lead_wait(n, i);
+        t[1] = clock_now();
+        if (!rc) rc = frame(n, first + i, i + 1, b, t);
+        if (!rc) rc = lead_release(n, i);
+        if (!rc) continue;
+        if (n->stopped) return 0;                       /* the run stopped elsewhere */
+        if (n->st.buf) return 2;                        /* a node was lost: start over */
+        run_sl_frame_failed(n->c, p, i + 1, rc, n->e);
+        if (n->pipe || (run_fail_here(p, comm_rank(n->c), i + 1) && p->fail_mode != 1))
+            return rc;                                  /* no recovery; an injected death */
+        /* the master re-partitions if a node was lost, else stops the run */
+        mural_error tmp = { 0, "" };
+        void *buf;
+        size_t len;
+        return run_sl_await_master(n->c, p->timeout, 0, &buf, &len, &n->st, &tmp) == 2 ? 2 : rc;
+    }
+    void *buf;
+    size_t len;
+    if (n->pipe) rc = wait_master(n, M_QUIT, &buf, &len);
+    else rc = run_sl_await_master(n->c, p->timeout, 0, &buf, &len, &n->st, n->e);
+    return rc == 1 ? 0 : rc;
+}
+
+/* The next epoch from the M_SLREPART in n->st: the new share, the survivors' communicator,
+ * ready, then its frames (epoch_frames' codes). */
+static int next_epoch(node *n, wire_buf *b)
+{
+    run_sl_repart h;
+    wire_reader r;
+    int rc = run_sl_repart_open(&n->st, &h, &r, n->e), k = -1;
+    for (int i = 0; !rc && i < h.n; i++)
+        if (h.rank[i] == comm_rank(n->c)) k = i;
+    int first, count;
+    run_frame_range(n->p, n->s, &first, &count);
+    if (!rc && (h.resume < first || h.resume > first + count))
+        rc = err_set(n->e, MURAL_EPROTO, "re-partition from the master: frame %d", h.resume);
+    comm_destroy(n->sub);
+    n->sub = NULL;
+    job_close(n->j);
+    n->j = NULL;
+    part_tree_fini(&n->tree);
+    n->empty = 0;
+    if (!rc && k >= 0) {
+        n->P = h.n;
+        n->leaf = k;
+        n->epoch = h.epoch;
+        n->resume_i = h.resume - first;
+        rc = open_share(n, &r);
+    }
+    run_sl_stash_clear(&n->st);                     /* r pointed into it */
+    if (rc || k < 0) return rc;                     /* k < 0: taken for lost, nothing to do */
+    rc = run_sl_sub_create_map(n->c, h.rank, h.n, run_sl_epoch_tag(n->P0, h.epoch), n->p,
+                               &n->stopped, &n->st, &n->sub, n->e);
+    if (!rc)
+        rc = run_sl_ready_epoch(n->c, n->p, b, h.epoch, (int64_t)job_data_bytes(n->j),
+                                (int64_t)job_triangles(n->j), &n->st, n->e);
+    if (rc == 1) return 0;
+    return rc ? rc : epoch_frames(n, b);
+}
+
 int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
 {
     node n;
     memset(&n, 0, sizeof n);
     n.c = c; n.p = p; n.s = s; n.e = e;
     n.P = comm_size(c) - RUN_FIRST_NODE - p->compositors;
+    n.P0 = n.P;
     n.leaf = comm_rank(c) - RUN_FIRST_NODE;
     if (n.leaf >= n.P) return run_comp_sl(c, p, s, e);   /* a compositing task */
     n.is_volume = run_piece_planes(p, s) == IMG_RGBAF;
@@ -318,11 +381,24 @@ int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
         proto_send_error(c, RUN_MASTER, rc, e);
         return rc;
     }
-    rc = open_share(&n);
+    void *pbuf;
+    size_t plen;
+    if ((rc = wait_master(&n, M_SLPART, &pbuf, &plen)) == 0) {
+        wire_reader pr;
+        int type;
+        proto_open(pbuf, plen, &pr, &type);
+        rc = open_share(&n, &pr);
+        mem_free(pbuf);
+    }
     if (rc == 1) goto done;                            /* stopped before it began */
     wire_buf b;
     wire_buf_init(&b);
-    if (!rc) rc = run_sl_sub_create(c, n.P + p->compositors, p, &n.stopped, &n.sub, e);
+    int map[PART_MAX_PARTS];
+    for (int i = 0; i < n.P && i < PART_MAX_PARTS; i++) map[i] = RUN_FIRST_NODE + i;
+    if (!rc && p->compositors > 0)
+        rc = run_sl_sub_create(c, n.P + p->compositors, p, &n.stopped, &n.sub, e);
+    else if (!rc)          /* without compositors a lost node is recovered from (sl_epoch.c) */
+        rc = run_sl_sub_create_map(c, map, n.P, RUN_SL_TAG_BASE, p, &n.stopped, &n.st, &n.sub, e);
     if (!rc && p->compositors > 0) {
         comp_params cp;
         run_sl_pipe_params(p, s, n.P, n.is_volume, &cp);
@@ -331,29 +407,14 @@ int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
     if (rc) proto_send_error(c, RUN_MASTER, rc, e);
     else if ((rc = run_sl_ready_go(c, p, &b, (int64_t)job_data_bytes(n.j),
                                    (int64_t)job_triangles(n.j), e)) == 1) goto stopped;
-    int first, count;
-    run_frame_range(p, s, &first, &count);
-    for (int i = 0; !rc && i < count; i++) {
-        if (master_quit(&n)) goto stopped;
-        double t[7] = { clock_now(), 0, 0, 0, 0, 0, 0 };
-        rc = lead_wait(&n, i);
-        t[1] = clock_now();
-        if (!rc) rc = frame(&n, first + i, i + 1, &b, t);
-        if (!rc) rc = lead_release(&n, i);
-        if (rc && n.stopped) goto stopped;              /* the run stopped elsewhere */
-        if (rc) run_sl_frame_failed(c, p, i + 1, rc, e);
-    }
-    if (!rc) {                                          /* wait for the master's stop */
-        void *buf;
-        size_t len;
-        rc = wait_master(&n, M_QUIT, &buf, &len);
-        if (rc == 1) rc = 0;
-    }
+    if (!rc) rc = epoch_frames(&n, &b);
+    while (rc == 2) rc = next_epoch(&n, &b);
 stopped:
     if (n.stopped) rc = 0;
     wire_buf_fini(&b);
     comp_pipe_destroy(n.pipe);
     comm_destroy(n.sub);
+    run_sl_stash_clear(&n.st);
 done:
     job_close(n.j);
     part_tree_fini(&n.tree);

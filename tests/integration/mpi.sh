@@ -4,8 +4,8 @@
 # (and the pipelined tree on --compositors) for P = 2, 3, 4 render nodes: meshes bit-identical
 # to mural-render's frames, the volume within 1/255, as tests/integration/sortfirst.sh and
 # sortlast.sh check over the virtual machine.  Then failures: a render rank that stops
-# (the run layer's fault knob) is survived in sort-first and named in sort-last with no frame
-# written from the failed one on; a rank killed with SIGKILL ends the job (mpirun aborts it)
+# (the run layer's fault knob) is survived in both modes (sort-last re-partitions over the
+# survivors), every frame bit-identical; a rank killed with SIGKILL ends the job (mpirun aborts it)
 # and every frame it wrote is whole and right.
 # Runs only in an MPI=1 build (make test MPI=1); otherwise skipped: exit 77 with a SKIP: line,
 # which scripts/run-tests.sh counts as skipped.  MPI=1 without mural-mpi or mpirun fails.
@@ -159,18 +159,17 @@ for f in $(seq 0 5); do
     fail "sort-first after rank 3 stopped: frame $f differs"
 done
 echo "sort-first: rank 3 stopped at its 2nd task; reported, 6 frames bit-identical"
-# sort-last: the run stops and names the node; no frame from the failed one on
-rc=0; MPI 6 "$WORK/k.scene" --mode sort-last --test-fault 4:3:0 -o "$WORK/kl/%04d.png" 2> "$WORK/klog" || rc=$?
-[ $rc = 1 ] || { cat "$WORK/klog" >&2; fail "sort-last: exit $rc after node 4 stopped (want 1)"; }
-grep -q "node 4 died during frame" "$WORK/klog" || { cat "$WORK/klog" >&2; fail "sort-last: node 4 not named"; }
-dead=$(sed -n 's/.*node 4 died during frame \([0-9]*\).*/\1/p' "$WORK/klog" | head -1)
-n=$(ls "$WORK/kl" 2>/dev/null | wc -l)
-[ "$n" -le "$dead" ] || fail "sort-last: frames written from the failed frame $dead on ($n files)"
-for f in $(seq 0 $((n - 1))); do
+# sort-last: the survivors take over the stopped node's share (re-partitioned), every frame
+# bit-identical
+MPI 6 "$WORK/k.scene" --mode sort-last --test-fault 4:3:0 -o "$WORK/kl/%04d.png" 2> "$WORK/klog" ||
+  { cat "$WORK/klog" >&2; fail "sort-last: the run failed after node 4 stopped"; }
+grep -q "node 4 died during frame [0-9]*; its share re-partitioned over 3 nodes" "$WORK/klog" ||
+  { cat "$WORK/klog" >&2; fail "sort-last: node 4's loss not reported"; }
+for f in $(seq 0 5); do
   "$BIN/mural-imgdiff" "$WORK/kl/$(printf %04d $f).png" "$WORK/kref$f.png" >/dev/null ||
-    fail "sort-last before the failure: frame $f differs"
+    fail "sort-last after node 4 stopped: frame $f differs"
 done
-echo "sort-last: node 4 stopped at frame $dead; run failed naming it, $n right frames before it"
+echo "sort-last: node 4 stopped at its 3rd frame; re-partitioned over 3, 6 frames bit-identical"
 # a rank that hangs (alive, silent for 3 x --timeout): the master gives up after --timeout,
 # the job still ends by itself once the rank carries on and sees the stop
 t0=$(date +%s)

@@ -5,8 +5,8 @@
 # half and u8 wire precision within their bounds; the same with --compose tree
 # --compositors 2 (PVR's pipelined tree on separate compositing tasks), and with --zlib 6
 # (compressed pieces: same frames, fewer bytes).  Then a compositing
-# task and a render node are killed with SIGKILL mid-orbit: the run must fail naming it,
-# write no frame from the failed one on, and leave no process behind.
+# task is killed with SIGKILL mid-orbit: the run must fail naming it and leave no process
+# behind (a render node killed is recovered from: sl_faults.sh).
 . "$(dirname "$0")/vm_common.inc"
 for a in 127.0.0.1 127.0.0.2 127.0.0.3; do start_daemon "$a"; done
 cat > "$WORK/m.scene" <<'SCENE'
@@ -183,27 +183,5 @@ grep -q "compositor 6 died during frame" "$WORK/kclog" || { cat "$WORK/kclog" >&
 echo "kill -9 of compositor 6 (pid $2): run stopped and named it"
 no_leftovers /dev/null
 
-# kill -9 of a render node mid-orbit: the run stops and names it
-M "$WORK/v.scene" --nodes 4 --orbit y:0:360:200 --verbose --timeout 60 -o "$WORK/k/%04d.png" \
-  2> "$WORK/klog" &
-mpid=$!
-victim=""
-for _ in $(seq 400); do
-  victim=$(sed -n 's/.*mural-node: rank \([3-5]\) pid \([0-9]*\) render.*/\1 \2/p' "$WORK/klog" | head -1)
-  [ -n "$victim" ] && [ -f "$WORK/k/0002.png" ] && break
-  sleep 0.05
-done
-[ -n "$victim" ] || { cat "$WORK/klog" >&2; fail "no render node announced itself"; }
-set -- $victim
-kill -KILL "$2" 2>/dev/null || fail "could not kill node pid $2"
-if wait $mpid; then cat "$WORK/klog" >&2; fail "the run succeeded after a node was killed"; fi
-grep -q "node $1 died during frame" "$WORK/klog" || { cat "$WORK/klog" >&2; fail "the run did not name node $1"; }
-dead=$(sed -n "s/.*node $1 died during frame \([0-9]*\).*/\1/p" "$WORK/klog" | head -1)
-n=$(ls "$WORK/k" | wc -l)
-[ "$n" -le "$dead" ] || fail "frames written from the failed frame $dead on ($n files)"
-for f in $(seq 0 $((n - 1))); do
-  [ -f "$WORK/k/$(printf %04d $f).png" ] || fail "frame $f missing before the failure"
-done
-echo "kill -9 of node $1 (pid $2): run stopped at frame $dead, $n frames written before it"
-no_leftovers /dev/null
+# a render node killed mid-orbit is recovered from: tests/integration/sl_faults.sh
 echo "sortlast: ok"

@@ -1,0 +1,62 @@
+/* The sort-last master's frame-loop state (sl_master.c), shared with its recovery from a
+ * lost render node (sl_recover.c).  Internal to render/run/. */
+#ifndef MURAL_RENDER_RUN_SL_MASTER_H
+#define MURAL_RENDER_RUN_SL_MASTER_H
+
+#include "render/run/common.h"
+
+typedef struct sl_done {             /* one node's report of one frame */
+    int    have;
+    double t[7];                     /* its stamps (sl_node.c frame()), the node's clock */
+    double render_cpu, compose_cpu;
+    long long bytes, data_bytes, pixels;
+} sl_done;
+
+typedef struct sl {
+    run_master_ctx *m;
+    int             P, W;        /* render nodes; workers reporting frames (P + compositors) */
+    sl_done       **rec;         /* per frame of the range: W reports (slot = rank - 2), NULL
+                                  * until one comes */
+    int            *ndone;       /* per frame: reports in */
+    int            *expect;      /* per frame: reports to wait for (W, fewer after a loss) */
+    unsigned char  *written;     /* per frame */
+    run_frame_times *ft;         /* per frame, once written */
+    int            *last_done;   /* per rank: last frame reported done, -1 none */
+    unsigned char  *complained;  /* per rank: reported a MURAL_EPEER of its own */
+    int             declared, nwritten, emitted;
+    int             fail_frame;  /* >= 0: a node died during this frame */
+    double          fail_until;  /* then: frames before it may still come until this time */
+    char            fail_text[200];
+    double          grace_until; /* > 0: a peer error is pending */
+    int             grace_code;
+    char            grace_text[400];
+    wire_buf        b;
+    /* recovery (sl_recover.c): epoch 0 is the start; each lost render node begins the next,
+     * over the survivors, redoing frames from `resume` (an index into the range) */
+    int             epoch, resume;
+    int             nready;      /* survivors still to report M_READY for this epoch */
+    int            *ready_epoch; /* per rank: the last epoch it reported ready for */
+    unsigned char  *member;      /* per rank: renders in this epoch */
+} sl;
+
+/* Emits the stats lines of every frame, in order, that is written and fully reported. */
+void run_sl_try_emit(sl *x);
+
+/* Recovery from a lost render node (sl_recover.c). */
+/* 1 if the run can go on without render node `dead`: no compositing tasks, some render node
+ * left. */
+int  run_sl_can_recover(const sl *x, int dead);
+/* Begins the next epoch after render node `dead` (already marked dead) was lost: a new
+ * partition over the survivors, sent to each as M_SLREPART with the frame to redo from (the
+ * first frame not written); their reports from then on count only once they are ready again.
+ * Errors: the partition's; a survivor that cannot be reached shows up as lost later. */
+int  run_sl_recover_begin(sl *x, int dead);
+/* An M_READY of the current epoch from `from` (reader after the type); once every survivor
+ * is ready: M_SLGO to each, and the frames before the redone ones stop waiting for the lost
+ * nodes' reports.  Stale ones are ignored.  0 or an error. */
+int  run_sl_recover_ready(sl *x, wire_reader *r, int from);
+/* 1 if rank `from`'s report of range index i counts: before the redone frames always (it is
+ * true), from there on only once `from` is ready in the current epoch. */
+int  run_sl_report_counts(const sl *x, int from, int i);
+
+#endif
