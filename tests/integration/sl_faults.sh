@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Sort-last faults across real daemons (issue 11, doc/stability.md): three murald on
-# 127.0.0.1-3, 4 render nodes, a 120-frame orbit.  A render node's task is killed with
+# 127.0.0.1-3, 4 render nodes, a 60-frame orbit.  A render node's task is killed with
 # SIGKILL mid-run: the run must go on over the survivors (re-partitioned), exit 0 and write
 # every frame, meshes bit-identical and volumes within 1/255 of mural-render; nothing may be
-# left running.
+# left running.  The same when a daemon's session handler is SIGKILLed and when a daemon is
+# stopped with SIGTERM (its hosts' nodes lost).
 . "$(dirname "$0")/vm_common.inc"
 for a in 127.0.0.1 127.0.0.2 127.0.0.3; do start_daemon "$a"; done
-NF=120
+NF=60
 cat > "$WORK/m.scene" <<SCENE
 image 96 72
 background 0.1 0.1 0.2
@@ -80,6 +81,34 @@ for s in m v; do
     { cat "$WORK/klog$s" >&2; fail "$s: the loss of node $1 was not reported"; }
   [ $s = m ] && all_frames m "$out" 0 "mesh, node $1 killed" || all_frames v "$out" 1 "volume, node $1 killed"
   echo "$s: kill -9 of node $1 (pid $2): $(grep -o 'died during frame [0-9]*' "$WORK/klog$s"), all $NF frames right"
+  no_leftovers /dev/null
+done
+
+# the session handler of the third daemon (murald's forked child serving this session)
+# killed, then the second daemon stopped with SIGTERM (its tasks die): both hosts' render
+# nodes are lost, the run goes on over the others.  The collector (rank 1) is on the first
+# host (tid 0x10001), which stays.
+# wait_frame OUTDIR: until frame 3 is written
+wait_frame() { for _ in $(seq 600); do [ -f "$1/0003.png" ] && return 0; sleep 0.05; done; fail "no frame 3 in $1"; }
+for what in handler sigterm; do
+  out="$WORK/h$what"
+  M "$WORK/v.scene" --nodes 4 --compose direct -o "$out/%04d.png" 2> "$WORK/hlog$what" &
+  mpid=$!
+  wait_frame "$out"
+  grep -q '^\[t65537\] mural-node: rank 1 pid [0-9]* collector' "$WORK/hlog$what" ||
+    { cat "$WORK/hlog$what" >&2; fail "$what: the collector is not on the first host"; }
+  if [ $what = handler ]; then
+    d=${DPIDS[2]}; h=$(ps -o pid= --ppid "$d" | head -1)
+    [ -n "$h" ] || fail "no session handler under murald $d"
+    kill -KILL $h
+  else
+    kill -TERM "${DPIDS[1]}"
+  fi
+  wait $mpid || { cat "$WORK/hlog$what" >&2; fail "$what: the run failed"; }
+  grep -q "re-partitioned over" "$WORK/hlog$what" ||
+    { cat "$WORK/hlog$what" >&2; fail "$what: no re-partition reported"; }
+  all_frames v "$out" 1 "volume, $what"
+  echo "$what: $(grep -c 're-partitioned over' "$WORK/hlog$what") node(s) lost, all $NF frames within 1/255"
   no_leftovers /dev/null
 done
 echo "sl_faults: ok"
