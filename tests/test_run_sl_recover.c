@@ -8,6 +8,8 @@
 #include "tests/sl_harness.h"
 #include "render/run/proto.h"
 
+#include <time.h>
+
 static const char *strategies[] = { "direct", "bswap", "tree" };
 
 /* Runs `nodes` nodes losing rank `dead` at its `after`-th frame; checks every frame against
@@ -186,12 +188,170 @@ static void test_sl_recover_twice(void **state)
     for (int f = 0; f < nf; f++) image_fini(&ref[f]);
 }
 
+/* ---- a node that stops answering (as under SIGSTOP) without dying ------------------------- */
+
+typedef struct frozen {
+    comm   base;
+    comm  *inner;
+    int    reports_left;   /* M_SLDONE sends before it freezes */
+    double seconds;        /* how long it stays frozen, once */
+} frozen;
+
+static int fr_send(comm *c, int dest, int tag, const void *buf, size_t len)
+{
+    frozen *z = (frozen *)c;
+    if (dest == RUN_MASTER && len > 0 && ((const unsigned char *)buf)[0] == M_SLDONE &&
+        --z->reports_left == 0) {
+        struct timespec ts = { (time_t)z->seconds, 0 };
+        nanosleep(&ts, NULL);                      /* silent, alive */
+    }
+    return comm_send(z->inner, dest, tag, buf, len);
+}
+
+static int fr_recv(comm *c, int src, int tag, double timeout, void **buf, size_t *len, int *from)
+{
+    frozen *z = (frozen *)c;
+    comm_set_timeout(z->inner, timeout);
+    return comm_recv(z->inner, src, tag, buf, len, from);
+}
+
+static int fr_alive(comm *c, int rank) { return comm_peer_alive(((frozen *)c)->inner, rank); }
+
+static const comm_ops frozen_ops = { "frozen", fr_send, fr_recv, mo_destroy, fr_alive };
+
+static int freeze_rank, freeze_after;
+
+static int frozen_body(comm *c, void *arg)
+{
+    harness_args *a = arg;
+    if (comm_rank(c) == RUN_MASTER) return run_master(c, a->p, a->src, a->sink, a->res, &a->e);
+    if (comm_rank(c) != freeze_rank) return run_worker(c, &a->e);
+    frozen z;
+    memset(&z, 0, sizeof z);
+    z.base.ops = &frozen_ops;
+    z.base.rank = comm_rank(c);
+    z.base.size = comm_size(c);
+    z.base.timeout = c->timeout;
+    z.inner = c;
+    z.reports_left = freeze_after;
+    z.seconds = 7;
+    return run_worker(&z.base, &a->e);
+}
+
+#define HF 8
+typedef struct hcap { image f[HF]; int got[HF]; int nstats; char events[2048]; } hcap;
+
+static int h_frame(void *ud, int frame, const image *im, mural_error *e)
+{
+    hcap *c = ud;
+    (void)e;
+    if (frame < 0 || frame >= HF || c->got[frame]) return MURAL_EINVAL;
+    if (image_init(&c->f[frame], im->width, im->height, IMG_RGBA8)) return MURAL_ENOMEM;
+    memcpy(c->f[frame].rgba8, im->rgba8, (size_t)im->width * im->height * 4);
+    c->got[frame] = 1;
+    return 0;
+}
+
+static void h_stats(void *ud, const char *js) { (void)js; ((hcap *)ud)->nstats++; }
+
+static void h_event(void *ud, const char *text)
+{
+    hcap *c = ud;
+    size_t n = strlen(c->events);
+    snprintf(c->events + n, sizeof c->events - n, "%s\n", text);
+}
+
+static const char scene8[] =
+    "image 48 36\nbackground 0.1 0.2 0.3\neye 0 0.3 3.2\nfov 40\nnear 0.5\nfar 10\n"
+    "orbit y 0 120 8\n"
+    "mesh builtin:sphere\n  scale 0.5\n  translate -0.6 0 0\n  color 0.9 0.3 0.2\n"
+    "mesh builtin:torus\n  scale 0.45\n  translate 0.6 0.1 0\n";
+
+static void refs8(image *ref)
+{
+    scene s;
+    mural_error e = { 0, "" };
+    assert_int_equal(scene_parse(scene8, strlen(scene8), "ref", &s, &e), 0);
+    job_opts o;
+    memset(&o, 0, sizeof o);
+    o.threads = 1;
+    job *j;
+    assert_int_equal(job_open(&s, &o, &j, &e), 0);
+    img_rect all = { 0, 0, s.width, s.height };
+    assert_int_equal(s.path.frames, HF);
+    for (int f = 0; f < HF; f++) {
+        image im;
+        assert_int_equal(job_render(j, f, all, &im, &e), 0);
+        assert_int_equal(job_finish(&s, &im, 0, &ref[f], &e), 0);
+        image_fini(&im);
+    }
+    job_close(j);
+}
+
+/* Node 3 freezes for 7 s after its 4th frame report: with tiny frames the deadline is the
+ * 2 s floor; the master pings, node 3 does not answer within another deadline and is taken
+ * for lost; the others redo the frame and finish, every frame bit-identical, well before
+ * node 3 wakes (which then finds itself left out and ends).  A straggler (every frame 0.25 s
+ * late) answers and is not taken for lost. */
+static void test_sl_hung_node(void **state)
+{
+    (void)state;
+    image ref[HF];
+    refs8(ref);
+    for (int k = 0; k < 2; k++) {
+        run_source src;
+        text_source(&src, scene8);
+        run_params p;
+        sl_params(&p, k ? "direct" : "bswap");
+        if (k) {                                   /* the straggler */
+            p.fail_rank = 3;
+            p.fail_mode = RUN_FAULT_SLOW;
+            p.fail_after = 250;
+        }
+        freeze_rank = k ? -1 : 3;
+        freeze_after = 4;
+        hcap cap;
+        memset(&cap, 0, sizeof cap);
+        run_sink sink = { &cap, h_frame, h_stats, h_event };
+        run_result res;
+        const int n = 5;
+        comm_local_world *w;
+        assert_int_equal(comm_local_create(n, 30.0, &w), 0);
+        harness_args args[8];
+        void *argv[8];
+        int rcs[8];
+        memset(args, 0, sizeof args);
+        for (int i = 0; i < n; i++) {
+            args[i].p = &p; args[i].src = &src; args[i].sink = &sink; args[i].res = &res;
+            argv[i] = &args[i];
+        }
+        double t0 = clock_now();
+        assert_int_equal(comm_local_run(w, frozen_body, argv, rcs), 0);
+        comm_local_destroy(w);
+        print_message("%s: %.2f s, run %.2f s, %d lost; %s", k ? "straggler" : "frozen",
+                      clock_now() - t0, res.seconds, res.nodes_lost, cap.events);
+        if (rcs[0]) fail_msg("%s: %s", k ? "straggler" : "frozen", args[0].e.msg);
+        assert_int_equal(res.nodes_lost, k ? 0 : 1);
+        if (!k && !strstr(cap.events, "node 3 did not answer within 2.0 s"))
+            fail_msg("frozen node not reported: %s", cap.events);
+        if (!k) assert_true(res.seconds < 6.5);    /* done before node 3 woke */
+        assert_int_equal(cap.nstats, HF);
+        for (int f = 0; f < HF; f++) {
+            assert_true(cap.got[f]);
+            assert_memory_equal(cap.f[f].rgba8, ref[f].rgba8, (size_t)48 * 36 * 4);
+            image_fini(&cap.f[f]);
+        }
+    }
+    for (int f = 0; f < HF; f++) image_fini(&ref[f]);
+}
+
 int main(int argc, char **argv)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sl_recover_mesh),
         cmocka_unit_test(test_sl_recover_volume),
         cmocka_unit_test(test_sl_recover_twice),
+        cmocka_unit_test(test_sl_hung_node),
     };
     if (argc > 1) cmocka_set_test_filter(argv[1]);
     return cmocka_run_group_tests_name("run_sl_recover", tests, NULL, NULL);

@@ -23,7 +23,9 @@ enum {
                     * data bytes held, pixels rendered */
     M_SLPART = 13, /* master -> sort-last volume node: the kd tree (render/run/sl_part.c) */
     M_SLGO = 14,   /* master -> sort-last nodes: every worker is ready, start the frames */
-    M_SLREPART = 15 /* master -> surviving sort-last nodes: epoch, frame, ranks, partition */
+    M_SLREPART = 15, /* master -> surviving sort-last nodes: epoch, frame, ranks, partition */
+    M_SLPING = 16, /* master -> sort-last node: id; a stalled run asks who still answers */
+    M_SLPONG = 17  /* sort-last node -> master: the id of the M_SLPING it answers */
 };
 
 /* Starts a message of `type` in b (reset first). */

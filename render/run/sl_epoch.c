@@ -17,12 +17,21 @@ void run_sl_stash_clear(run_sl_stash *st)
 }
 
 /* One master message in buf: 1 QUIT, 2 kept as the newest M_SLREPART (buf taken), 3 of type
- * `want` (buf left to the caller), 0 dropped. */
-static int sort(void *buf, size_t len, int want, run_sl_stash *st)
+ * `want` (buf left to the caller), 0 dropped (an M_SLPING answered first). */
+static int sort(comm *c, void *buf, size_t len, int want, run_sl_stash *st)
 {
     wire_reader r;
     int type = 0;
     if (proto_open(buf, len, &r, &type) != 0) type = 0;
+    int32_t id;
+    if (type == M_SLPING && wire_get_i32(&r, &id, NULL) == 0) {
+        wire_buf b;
+        wire_buf_init(&b);
+        proto_begin(&b, M_SLPONG);
+        wire_put_i32(&b, id);
+        proto_send(c, RUN_MASTER, &b);             /* a lost master shows elsewhere */
+        wire_buf_fini(&b);
+    }
     if (type == M_QUIT) {
         mem_free(buf);
         return 1;
@@ -45,7 +54,7 @@ int run_sl_poll_master(comm *c, run_sl_stash *st)
     void *buf;
     size_t len;
     int quit = 0;
-    while (!quit && run_recv(c, RUN_MASTER, &buf, &len, NULL) == 0) quit = sort(buf, len, 0, st) == 1;
+    while (!quit && run_recv(c, RUN_MASTER, &buf, &len, NULL) == 0) quit = sort(c, buf, len, 0, st) == 1;
     comm_set_timeout(c, saved);
     if (quit || !comm_peer_alive(c, RUN_MASTER)) return 1;
     return st->buf ? 2 : 0;
@@ -64,7 +73,7 @@ int run_sl_await_master(comm *c, double timeout, int want, void **buf, size_t *l
         }
         if (rc == MURAL_EPEER) return 1;                  /* the master is gone */
         if (rc) return err_set(e, rc, "waiting for the master: %s", err_str(rc));
-        int v = sort(*buf, *len, want, st);
+        int v = sort(c, *buf, *len, want, st);
         if (v == 1) return 1;
         if (v == 3) return 0;
     }

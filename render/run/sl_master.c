@@ -272,6 +272,10 @@ static int handle(void *xv, int type, wire_reader *r, int from)
     sl *x = xv;
     run_master_ctx *m = x->m;
     if (type == M_READY && from >= RUN_FIRST_NODE) return run_sl_recover_ready(x, r, from);
+    if (type == M_SLPONG && from >= RUN_FIRST_NODE) {
+        run_sl_pong(x, r, from);
+        return 0;
+    }
     if (type == M_ERROR) {
         /* a node that was not yet ready in this epoch failed in the one before (a symptom
          * of the loss being recovered from): it is part of the new epoch already */
@@ -311,6 +315,7 @@ static int handle(void *xv, int type, wire_reader *r, int from)
             x->ft[i] = ft;
             x->written[i] = 1;
             x->nwritten++;
+            run_sl_frame_written(x, ft.interval);
         }
         run_sl_try_emit(x);
         return declare(x);
@@ -359,12 +364,14 @@ int run_master_sl(run_master_ctx *m)
     x.expect = mem_alloc_array((size_t)m->count, sizeof *x.expect);
     x.ready_epoch = mem_calloc((size_t)m->nranks, sizeof *x.ready_epoch);
     x.member = mem_alloc((size_t)m->nranks);
+    x.intervals = mem_alloc_array((size_t)m->count, sizeof *x.intervals);
+    x.ponged = mem_calloc((size_t)m->nranks, 1);
     x.written = mem_calloc((size_t)m->count, 1);
     x.ft = mem_calloc((size_t)m->count, sizeof *x.ft);
     x.last_done = mem_alloc_array((size_t)m->nranks, sizeof *x.last_done);
     x.complained = mem_calloc((size_t)m->nranks, 1);
     if (!x.rec || !x.ndone || !x.written || !x.ft || !x.last_done || !x.complained ||
-        !x.expect || !x.ready_epoch || !x.member) {
+        !x.expect || !x.ready_epoch || !x.member || !x.intervals || !x.ponged) {
         rc = err_set(m->e, MURAL_ENOMEM, "out of memory");
         goto done;
     }
@@ -377,6 +384,7 @@ int run_master_sl(run_master_ctx *m)
     for (int r = RUN_FIRST_NODE; !rc && r < m->nranks; r++)
         if ((rc = proto_send_type(m->c, r, M_SLGO)) != 0) err_set(m->e, rc, "cannot reach node %d", r);
     x.fail_frame = -1;
+    x.last_written = clock_now();
     while (!rc && x.emitted < m->count) {
         if (x.fail_frame >= 0 && failure_settled(&x)) {
             rc = err_set(m->e, MURAL_EPEER, "%s", x.fail_text);
@@ -386,7 +394,8 @@ int run_master_sl(run_master_ctx *m)
             rc = err_set(m->e, x.grace_code, "%s", x.grace_text);
             break;
         }
-        rc = run_master_turn(m, x.nwritten, &sl_mode, &x);
+        rc = run_sl_hang_check(&x);
+        if (!rc) rc = run_master_turn(m, x.nwritten, &sl_mode, &x);
     }
     if (x.emitted > 0) m->res->lb_mean /= x.emitted;
 done:
@@ -400,6 +409,8 @@ done:
     mem_free(x.expect);
     mem_free(x.ready_epoch);
     mem_free(x.member);
+    mem_free(x.intervals);
+    mem_free(x.ponged);
     wire_buf_fini(&x.b);
     return rc;
 }

@@ -37,6 +37,13 @@ typedef struct sl {
     int             nready;      /* survivors still to report M_READY for this epoch */
     int            *ready_epoch; /* per rank: the last epoch it reported ready for */
     unsigned char  *member;      /* per rank: renders in this epoch */
+    /* hung nodes (sl_recover.c): the intervals between written frames, and a ping out */
+    double         *intervals;   /* per written frame */
+    int             nint;
+    double          last_written; /* clock_now() of the last frame written (or loss) */
+    double          ping_until;  /* > 0: the M_SLPING's answers are due by then */
+    int             ping_id;
+    unsigned char  *ponged;      /* per rank: answered the ping out */
 } sl;
 
 /* Emits the stats lines of every frame, in order, that is written and fully reported. */
@@ -58,5 +65,19 @@ int  run_sl_recover_ready(sl *x, wire_reader *r, int from);
 /* 1 if rank `from`'s report of range index i counts: before the redone frames always (it is
  * true), from there on only once `from` is ready in the current epoch. */
 int  run_sl_report_counts(const sl *x, int from, int i);
+/* A frame was written `interval` s after the one before. */
+void run_sl_frame_written(sl *x, double interval);
+/* The deadline for a stalled run, from measured frame times: max(SL_HANG_FACTOR x the median
+ * interval between written frames, SL_HANG_FLOOR) seconds; < 0 before SL_HANG_SAMPLES. */
+#define SL_HANG_FACTOR  10.0
+#define SL_HANG_FLOOR   2.0
+#define SL_HANG_SAMPLES 3
+double run_sl_hang_deadline(const sl *x);
+/* Called every turn of the frame loop: when no frame was written for the deadline, pings
+ * every render node of the epoch (M_SLPING); those that have not answered one deadline
+ * later (stopped, hung) are taken for lost and recovered from as if dead.  0 or an error. */
+int  run_sl_hang_check(sl *x);
+/* An M_SLPONG from `from`. */
+void run_sl_pong(sl *x, wire_reader *r, int from);
 
 #endif

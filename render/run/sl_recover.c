@@ -17,6 +17,7 @@
 #include "core/clock.h"
 #include "core/mem.h"
 
+#include <stdlib.h>
 #include <string.h>
 
 int run_sl_can_recover(const sl *x, int dead)
@@ -98,4 +99,79 @@ int run_sl_report_counts(const sl *x, int from, int i)
 {
     if (x->epoch == 0 || i < x->resume) return 1;
     return x->member[from] && x->ready_epoch[from] == x->epoch;
+}
+
+/* ---- hung nodes: a deadline from measured frame times, then a ping ------------------------ */
+
+void run_sl_frame_written(sl *x, double interval)
+{
+    x->last_written = clock_now();
+    if (interval > 0 && x->nint < x->m->count) x->intervals[x->nint++] = interval;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double u = *(const double *)a, v = *(const double *)b;
+    return (u > v) - (u < v);
+}
+
+double run_sl_hang_deadline(const sl *x)
+{
+    if (x->nint < SL_HANG_SAMPLES) return -1;
+    double *t = mem_alloc_array((size_t)x->nint, sizeof *t);
+    if (!t) return -1;
+    memcpy(t, x->intervals, (size_t)x->nint * sizeof *t);
+    qsort(t, (size_t)x->nint, sizeof *t, cmp_double);
+    double med = t[x->nint / 2];
+    mem_free(t);
+    return SL_HANG_FACTOR * med > SL_HANG_FLOOR ? SL_HANG_FACTOR * med : SL_HANG_FLOOR;
+}
+
+void run_sl_pong(sl *x, wire_reader *r, int from)
+{
+    int32_t id;
+    if (wire_get_i32(r, &id, NULL) == 0 && id == x->ping_id && x->ping_until > 0)
+        x->ponged[from] = 1;
+}
+
+int run_sl_hang_check(sl *x)
+{
+    run_master_ctx *m = x->m;
+    /* not while survivors load their shares (they answer nothing then), nor once every
+     * frame is written, nor with compositing tasks (no recovery there) */
+    if (m->C > 0 || x->nready > 0 || x->fail_frame >= 0 || x->nwritten >= m->count) return 0;
+    double now = clock_now();
+    if (x->ping_until > 0) {
+        if (now < x->ping_until) return 0;
+        x->ping_until = 0;
+        x->last_written = now;
+        int first = -1;
+        for (int r = RUN_FIRST_NODE; r < RUN_FIRST_NODE + x->P; r++) {
+            if (!m->alive[r] || !x->member[r] || x->ponged[r]) continue;
+            m->alive[r] = 0;
+            m->res->nodes_lost++;
+            proto_send_type(m->c, r, M_QUIT);      /* if it ever wakes: it is out */
+            run_event(m, "node %d did not answer within %.1f s (no frame for as long: %g x "
+                      "the median frame time, at least %g s): taken for lost", r,
+                      run_sl_hang_deadline(x), SL_HANG_FACTOR, SL_HANG_FLOOR);
+            if (first < 0) first = r;
+        }
+        if (first < 0) return 0;                  /* all answered: the stall is elsewhere */
+        for (int r = RUN_FIRST_NODE; r < RUN_FIRST_NODE + x->P; r++)
+            if (m->alive[r]) return run_sl_recover_begin(x, first);
+        return err_set(m->e, MURAL_ETIMEDOUT, "no render node answers any more");
+    }
+    double d = run_sl_hang_deadline(x);
+    if (d < 0 || now - x->last_written < d) return 0;
+    x->ping_id++;
+    memset(x->ponged, 0, (size_t)m->nranks);
+    wire_buf w;
+    wire_buf_init(&w);
+    proto_begin(&w, M_SLPING);
+    wire_put_i32(&w, x->ping_id);
+    for (int r = RUN_FIRST_NODE; r < RUN_FIRST_NODE + x->P; r++)
+        if (m->alive[r] && x->member[r]) proto_send(m->c, r, &w);
+    wire_buf_fini(&w);
+    x->ping_until = now + d;
+    return 0;
 }

@@ -4,7 +4,8 @@
 # SIGKILL mid-run: the run must go on over the survivors (re-partitioned), exit 0 and write
 # every frame, meshes bit-identical and volumes within 1/255 of mural-render; nothing may be
 # left running.  The same when a daemon's session handler is SIGKILLed and when a daemon is
-# stopped with SIGTERM (its hosts' nodes lost).
+# stopped with SIGTERM (its hosts' nodes lost), and when a node is SIGSTOPped (taken for lost
+# after a deadline from the measured frame times, SIGCONTed at the end).
 . "$(dirname "$0")/vm_common.inc"
 for a in 127.0.0.1 127.0.0.2 127.0.0.3; do start_daemon "$a"; done
 NF=60
@@ -83,6 +84,24 @@ for s in m v; do
   echo "$s: kill -9 of node $1 (pid $2): $(grep -o 'died during frame [0-9]*' "$WORK/klog$s"), all $NF frames right"
   no_leftovers /dev/null
 done
+
+# SIGSTOP of a render node (hung, not dead): after a deadline from the measured frame times
+# (10 x the median, at least 2 s) it is pinged, does not answer and is taken for lost; the run
+# finishes on the others long before the 20 s the node stays stopped
+out="$WORK/stop"
+M "$WORK/v.scene" --nodes 4 --compose tree -o "$out/%04d.png" 2> "$WORK/slog" &
+mpid=$!
+set -- $(victim "$WORK/slog" '[2-5]' "$out")
+kill -STOP "$2"
+t0=$(date +%s.%N)
+wait $mpid || { kill -CONT "$2"; cat "$WORK/slog" >&2; fail "SIGSTOP: the run failed"; }
+t=$(awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }')
+kill -CONT "$2" 2>/dev/null || true
+grep -q "node $1 did not answer within" "$WORK/slog" || { cat "$WORK/slog" >&2; fail "SIGSTOP: node $1 not taken for lost"; }
+all_frames v "$out" 1 "volume, node $1 stopped"
+awk -v t="$t" 'BEGIN { exit !(t < 20) }' || fail "SIGSTOP: the run took $t s after the stop"
+echo "SIGSTOP of node $1: $(grep -o 'did not answer within [0-9.]* s' "$WORK/slog"), run done $t s after the stop, all $NF frames right"
+no_leftovers /dev/null
 
 # the session handler of the third daemon (murald's forked child serving this session)
 # killed, then the second daemon stopped with SIGTERM (its tasks die): both hosts' render
