@@ -88,14 +88,16 @@ static void test_sl_recover_volume(void **state)
 typedef struct mortal {
     comm  base;
     comm *inner;
-    int   reports_left;   /* M_SLDONE sends before it dies; then every call fails */
+    int   reports_left;   /* sends of `type` to the master before it dies; then every call
+                           * fails */
+    int   type;           /* M_SLDONE (a node), M_FRAME (the collector) */
 } mortal;
 
 static int mo_send(comm *c, int dest, int tag, const void *buf, size_t len)
 {
     mortal *m = (mortal *)c;
     if (m->reports_left <= 0) return MURAL_EPEER;
-    if (dest == RUN_MASTER && len > 0 && ((const unsigned char *)buf)[0] == M_SLDONE &&
+    if (dest == RUN_MASTER && len > 0 && ((const unsigned char *)buf)[0] == m->type &&
         --m->reports_left == 0)
         return MURAL_EPEER;                        /* dies instead of this report */
     return comm_send(m->inner, dest, tag, buf, len);
@@ -135,56 +137,88 @@ static int mortal_body(comm *c, void *arg)
     m.base.timeout = c->timeout;
     m.inner = c;
     m.reports_left = k;
+    m.type = comm_rank(c) == RUN_COLLECTOR ? M_FRAME : M_SLDONE;
     run_worker(&m.base, &a->e);
     return MURAL_EPEER;
+}
+
+static const char scene4[] =
+    "image 64 48\nbackground 0.1 0.2 0.3\neye 0 0.3 3.2\nfov 40\nnear 0.5\nfar 10\n"
+    "orbit y 0 90 4\n"
+    "mesh builtin:sphere\n  scale 0.5\n  translate -0.6 0 0\n  color 0.9 0.3 0.2\n"
+    "mesh builtin:torus\n  scale 0.45\n  translate 0.6 0.1 0\n";
+
+/* A run of `nodes` nodes over scene `text` (its frames in ref, within tol) where rank r
+ * dies after deaths[r] sends of its kind (0: never); every frame must be written. */
+static void run_mortal(const char *what, const char *text, const image *ref, int nf, int nodes,
+                       const char *compose, const int *deaths, int lost, int tol)
+{
+    const int n = nodes + 2;
+    memcpy(reports_before_death, deaths, sizeof reports_before_death);
+    run_source src;
+    text_source(&src, text);
+    run_params p;
+    sl_params(&p, compose);
+    capture cap;
+    memset(&cap, 0, sizeof cap);
+    run_sink sink = { &cap, cap_frame, cap_stats, cap_event };
+    run_result res;
+    comm_local_world *w;
+    assert_int_equal(comm_local_create(n, 30.0, &w), 0);
+    harness_args args[MAXN];
+    void *argv[MAXN];
+    int rcs[MAXN];
+    memset(args, 0, sizeof args);
+    for (int i = 0; i < n; i++) {
+        args[i].p = &p; args[i].src = &src; args[i].sink = &sink; args[i].res = &res;
+        argv[i] = &args[i];
+    }
+    assert_int_equal(comm_local_run(w, mortal_body, argv, rcs), 0);
+    comm_local_destroy(w);
+    if (rcs[0]) fail_msg("%s %s: %s", what, compose, args[0].e.msg);
+    assert_int_equal(res.nodes_lost, lost);
+    assert_int_equal(res.frames, nf);
+    assert_int_equal(cap.nstats, nf);
+    for (int f = 0; f < nf; f++) {
+        if (!cap.got[f]) fail_msg("%s %s: frame %d missing", what, compose, f);
+        int d = max_diff(&cap.frames[f], &ref[f]);
+        if (d > tol) fail_msg("%s %s: frame %d differs by %d", what, compose, f, d);
+    }
+    cap_free(&cap);
 }
 
 static void test_sl_recover_twice(void **state)
 {
     (void)state;
-    static const char scene4[] =
-        "image 64 48\nbackground 0.1 0.2 0.3\neye 0 0.3 3.2\nfov 40\nnear 0.5\nfar 10\n"
-        "orbit y 0 90 4\n"
-        "mesh builtin:sphere\n  scale 0.5\n  translate -0.6 0 0\n  color 0.9 0.3 0.2\n"
-        "mesh builtin:torus\n  scale 0.45\n  translate 0.6 0.1 0\n";
     image ref[MAXF];
     int nf = reference(scene4, ref);
     assert_int_equal(nf, 4);
-    const int nodes = 5, n = nodes + 2;
-    for (int k = 0; k < 3; k++) {
-        memset(reports_before_death, 0, sizeof reports_before_death);
-        reports_before_death[3] = 1;              /* lost in frame 0 */
-        reports_before_death[5] = 3;              /* lost later, in frame 2 or so */
-        run_source src;
-        text_source(&src, scene4);
-        run_params p;
-        sl_params(&p, strategies[k]);
-        capture cap;
-        memset(&cap, 0, sizeof cap);
-        run_sink sink = { &cap, cap_frame, cap_stats, cap_event };
-        run_result res;
-        comm_local_world *w;
-        assert_int_equal(comm_local_create(n, 30.0, &w), 0);
-        harness_args args[MAXN];
-        void *argv[MAXN];
-        int rcs[MAXN];
-        memset(args, 0, sizeof args);
-        for (int i = 0; i < n; i++) {
-            args[i].p = &p; args[i].src = &src; args[i].sink = &sink; args[i].res = &res;
-            argv[i] = &args[i];
-        }
-        assert_int_equal(comm_local_run(w, mortal_body, argv, rcs), 0);
-        comm_local_destroy(w);
-        if (rcs[0]) fail_msg("%s: two lost: %s", strategies[k], args[0].e.msg);
-        assert_int_equal(res.nodes_lost, 2);
-        assert_int_equal(cap.nstats, nf);
-        for (int f = 0; f < nf; f++) {
-            assert_true(cap.got[f]);
-            if (memcmp(cap.frames[f].rgba8, ref[f].rgba8, (size_t)64 * 48 * 4) != 0)
-                fail_msg("%s: frame %d differs by %d", strategies[k], f, max_diff(&cap.frames[f], &ref[f]));
-        }
-        cap_free(&cap);
-    }
+    int deaths[MAXN] = { 0 };
+    deaths[3] = 1;                                /* lost in frame 0 */
+    deaths[5] = 3;                                /* lost later, in frame 2 or so */
+    for (int k = 0; k < 3; k++) run_mortal("two lost", scene4, ref, nf, 5, strategies[k], deaths, 2, 0);
+    for (int f = 0; f < nf; f++) image_fini(&ref[f]);
+}
+
+/* The collector dies after delivering 1 frame: the master collects the rest itself, meshes
+ * bit-identical, volumes within 1/255; also with a node lost as well. */
+static void test_sl_collector_lost(void **state)
+{
+    (void)state;
+    image ref[MAXF];
+    int nf = reference(scene4, ref);
+    int deaths[MAXN] = { 0 };
+    deaths[RUN_COLLECTOR] = 2;                    /* dies instead of sending frame 1 */
+    for (int k = 0; k < 3; k++) run_mortal("collector lost", scene4, ref, nf, 3, strategies[k], deaths, 0, 0);
+    deaths[4] = 3;
+    run_mortal("collector and node 4 lost", scene4, ref, nf, 4, "bswap", deaths, 1, 0);
+    for (int f = 0; f < nf; f++) image_fini(&ref[f]);
+    char text[1024];
+    vol_text(&vcases[0], text, sizeof text);
+    nf = reference(text, ref);
+    deaths[4] = 0;
+    deaths[RUN_COLLECTOR] = 1;                    /* before any frame */
+    run_mortal("volume, collector lost", text, ref, nf, 3, "tree", deaths, 0, 1);
     for (int f = 0; f < nf; f++) image_fini(&ref[f]);
 }
 
@@ -352,6 +386,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_sl_recover_volume),
         cmocka_unit_test(test_sl_recover_twice),
         cmocka_unit_test(test_sl_hung_node),
+        cmocka_unit_test(test_sl_collector_lost),
     };
     if (argc > 1) cmocka_set_test_filter(argv[1]);
     return cmocka_run_group_tests_name("run_sl_recover", tests, NULL, NULL);

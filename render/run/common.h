@@ -79,12 +79,12 @@ int  run_sl_sub_create_map(comm *c, const int *map, int ranks, int tag_offset,
 
 /* Sort-last recovery on a render node (sl_epoch.c, doc/sort-last.md "Losing a node").  A
  * lost render node makes the master re-partition over the survivors: M_SLREPART (int32
- * epoch, int32 frame to redo from, int32 n, n x int32 rank: leaf i is rank[i]; then the
- * partition as in M_SLPART); each survivor loads its new share, reports M_READY with the
+ * epoch, int32 frame to redo from, int32 collector rank, int32 n, n x int32 rank: leaf i is
+ * rank[i]; then the partition as in M_SLPART); each survivor loads its new share, reports M_READY with the
  * epoch appended, and on M_SLGO renders again from that frame. */
 typedef struct run_sl_stash { void *buf; size_t len; } run_sl_stash;
 typedef struct run_sl_repart {
-    int epoch, resume, n;
+    int epoch, resume, collector, n;   /* collector: where the frames go (1, or 0 the master) */
     int rank[PART_MAX_PARTS];
 } run_sl_repart;
 /* Reads the master's messages without waiting: QUIT (or the master gone) returns 1; an
@@ -122,6 +122,8 @@ typedef struct run_master_ctx {
     double            last_progress;  /* clock_now() of the last useful message */
     run_trace         tr;             /* clock offsets; events when tracing */
     double            last_delivered; /* clock_now() the last frame reached the sink */
+    int               collector_lost_ok; /* the mode goes on without the collector: its
+                                        * death is passed to the mode's died() */
     mural_error      *e;
 } run_master_ctx;
 

@@ -99,8 +99,9 @@ int run_master_poll(run_master_ctx *m, int written, void **buf, wire_reader *r, 
         return 0;
     }
     if (rc == MURAL_EPEER) {
-        if (*from == RUN_COLLECTOR) return err_set(m->e, MURAL_EPEER, "the collector (rank 1) died");
-        if (*from >= RUN_FIRST_NODE) *dead = *from;
+        if (*from == RUN_COLLECTOR && !m->collector_lost_ok)
+            return err_set(m->e, MURAL_EPEER, "the collector (rank 1) died");
+        if (*from >= RUN_COLLECTOR) *dead = *from;
         return 0;
     }
     if (rc) return err_set(m->e, rc, "receiving: %s", err_str(rc));

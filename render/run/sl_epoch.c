@@ -101,14 +101,16 @@ int run_sl_repart_open(const run_sl_stash *st, run_sl_repart *h, wire_reader *r,
                        mural_error *e)
 {
     int type = 0;
-    int32_t ep, resume, n;
+    int32_t ep, resume, coll, n;
     memset(h, 0, sizeof *h);
     if (!st->buf || proto_open(st->buf, st->len, r, &type) != 0 || type != M_SLREPART ||
         wire_get_i32(r, &ep, NULL) || wire_get_i32(r, &resume, NULL) ||
-        wire_get_i32(r, &n, NULL) || ep < 1 || resume < 0 || n < 1 || n > PART_MAX_PARTS)
+        wire_get_i32(r, &coll, NULL) || wire_get_i32(r, &n, NULL) || ep < 1 || resume < 0 ||
+        (coll != RUN_MASTER && coll != RUN_COLLECTOR) || n < 1 || n > PART_MAX_PARTS)
         return err_set(e, MURAL_EPROTO, "bad re-partition from the master");
     h->epoch = ep;
     h->resume = resume;
+    h->collector = coll;
     h->n = n;
     for (int i = 0; i < n; i++) {
         int32_t rk;

@@ -108,6 +108,7 @@ int run_master_sl_setup(run_master_ctx *m)
 static int declare(sl *x)
 {
     run_master_ctx *m = x->m;
+    if (x->own) return 0;          /* collecting itself: frames are begun as they come */
     while (x->declared < m->count && x->declared - x->nwritten < m->p->in_flight + 1) {
         proto_begin(&x->b, M_LAYOUT);
         wire_put_i32(&x->b, m->first + x->declared);
@@ -243,6 +244,7 @@ static int node_died(void *xv, int r)
     sl *x = xv;
     run_master_ctx *m = x->m;
     m->alive[r] = 0;
+    if (r == RUN_COLLECTOR) return run_sl_collector_lost(x);
     m->res->nodes_lost++;
     if (x->fail_frame < 0 && run_sl_can_recover(x, r)) return run_sl_recover_begin(x, r);
     if (x->complained[r]) return 0;        /* it gave up after a peer died: a symptom */
@@ -304,6 +306,8 @@ static int handle(void *xv, int type, wire_reader *r, int from)
         int32_t fno = -1;
         wire_get_i32(&peek, &fno, NULL);
         if (x->fail_frame >= 0 && fno >= x->fail_frame) return 0;   /* never after a death */
+        if (fno >= m->first && fno - m->first < m->count && x->written[fno - m->first])
+            return 0;                                 /* taken already */
         /* (after a recovered loss a frame may come twice: any copy is whole and right, as a
          * frame is composited only when every node of its epoch gave its part) */
         int frame;
@@ -321,6 +325,7 @@ static int handle(void *xv, int type, wire_reader *r, int from)
         return declare(x);
     }
     if (type == M_SLDONE && from >= RUN_FIRST_NODE) return on_done(x, r, from);
+    if (type == M_PIECE && from >= RUN_FIRST_NODE && x->own) return run_sl_own_piece(x, r, from);
     if (type == M_BAD && from == RUN_COLLECTOR) {
         int32_t f = -1, pc = -1, sender = -1;
         char why[300] = "";
@@ -385,6 +390,7 @@ int run_master_sl(run_master_ctx *m)
         if ((rc = proto_send_type(m->c, r, M_SLGO)) != 0) err_set(m->e, rc, "cannot reach node %d", r);
     x.fail_frame = -1;
     x.last_written = clock_now();
+    m->collector_lost_ok = m->C == 0;
     while (!rc && x.emitted < m->count) {
         if (x.fail_frame >= 0 && failure_settled(&x)) {
             rc = err_set(m->e, MURAL_EPEER, "%s", x.fail_text);
@@ -411,6 +417,7 @@ done:
     mem_free(x.member);
     mem_free(x.intervals);
     mem_free(x.ponged);
+    run_sl_own_fini(&x);
     wire_buf_fini(&x.b);
     return rc;
 }

@@ -44,6 +44,8 @@ typedef struct sl {
     double          ping_until;  /* > 0: the M_SLPING's answers are due by then */
     int             ping_id;
     unsigned char  *ponged;      /* per rank: answered the ping out */
+    /* the collector lost (sl_collect.c): the master assembles the frames itself */
+    struct collector *own;       /* non-NULL from then on */
 } sl;
 
 /* Emits the stats lines of every frame, in order, that is written and fully reported. */
@@ -65,6 +67,14 @@ int  run_sl_recover_ready(sl *x, wire_reader *r, int from);
 /* 1 if rank `from`'s report of range index i counts: before the redone frames always (it is
  * true), from there on only once `from` is ready in the current epoch. */
 int  run_sl_report_counts(const sl *x, int from, int i);
+/* The collector died: without compositing tasks the master takes its place (the nodes are
+ * told in a new epoch, with the same nodes, to send it their frames) and the frames it had
+ * not delivered are redone; with them the run stops ("the collector (rank 1) died"). */
+int  run_sl_collector_lost(sl *x);
+/* An M_PIECE sent to the master after it took the collector's place; the frame is assembled
+ * and finished as the collector would (render/run/assemble.h, job_finish_move) and written. */
+int  run_sl_own_piece(sl *x, wire_reader *r, int from);
+void run_sl_own_fini(sl *x);
 /* A frame was written `interval` s after the one before. */
 void run_sl_frame_written(sl *x, double interval);
 /* The deadline for a stalled run, from measured frame times: max(SL_HANG_FACTOR x the median

@@ -51,6 +51,8 @@ typedef struct node {
     int               P0, epoch;     /* render nodes at the start; re-partitions so far */
     int               resume_i;      /* this epoch renders the range from this index */
     run_sl_stash      st;            /* the master's M_SLREPART, once it came */
+    int               collector;     /* where finished frames go: RUN_COLLECTOR, or the
+                                      * master once the collector was lost */
     mural_error      *e;
 } node;
 
@@ -245,7 +247,7 @@ static int frame(node *n, int f, int nth, wire_buf *b, double *t)
         rc = proto_put_image(b, &out, p->zlib, n->e);
         t[4] = clock_now();
         if (!rc && inject) b->len -= (b->len - 9) / 2;  /* fail_mode 1: truncated */
-        if (!rc && (rc = proto_send(n->c, RUN_COLLECTOR, b)) != 0)
+        if (!rc && (rc = proto_send(n->c, n->collector, b)) != 0)
             err_set(n->e, rc, "cannot reach the collector");
         t[5] = clock_now();
     }
@@ -353,6 +355,7 @@ static int next_epoch(node *n, wire_buf *b)
         n->leaf = k;
         n->epoch = h.epoch;
         n->resume_i = h.resume - first;
+        n->collector = h.collector;
         rc = open_share(n, &r);
     }
     run_sl_stash_clear(&n->st);                     /* r pointed into it */
@@ -373,6 +376,7 @@ int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
     n.c = c; n.p = p; n.s = s; n.e = e;
     n.P = comm_size(c) - RUN_FIRST_NODE - p->compositors;
     n.P0 = n.P;
+    n.collector = RUN_COLLECTOR;
     n.leaf = comm_rank(c) - RUN_FIRST_NODE;
     if (n.leaf >= n.P) return run_comp_sl(c, p, s, e);   /* a compositing task */
     n.is_volume = run_piece_planes(p, s) == IMG_RGBAF;

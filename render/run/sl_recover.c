@@ -43,13 +43,18 @@ int run_sl_recover_begin(sl *x, int dead)
     if (f >= m->first + m->count) f = m->first + m->count - 1;
     x->epoch++;
     x->resume = resume;
-    run_event(m, "node %d died during frame %d; its share re-partitioned over %d node%s, "
-              "frames redone from %d", dead, f, n, n == 1 ? "" : "s", m->first + resume);
+    if (dead == RUN_COLLECTOR)
+        run_event(m, "the collector (rank 1) died; the master collects the frames itself, "
+                  "frames redone from %d", m->first + resume);
+    else
+        run_event(m, "node %d died during frame %d; its share re-partitioned over %d node%s, "
+                  "frames redone from %d", dead, f, n, n == 1 ? "" : "s", m->first + resume);
     wire_buf w;
     wire_buf_init(&w);
     proto_begin(&w, M_SLREPART);
     wire_put_i32(&w, x->epoch);
     wire_put_i32(&w, m->first + resume);
+    wire_put_i32(&w, x->own ? RUN_MASTER : RUN_COLLECTOR);
     wire_put_i32(&w, n);
     for (int i = 0; i < n; i++) wire_put_i32(&w, ranks[i]);
     int rc = run_master_sl_part(m, n, &w);

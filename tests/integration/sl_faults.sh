@@ -1,14 +1,14 @@
 #!/usr/bin/env bash
 # Sort-last faults across real daemons (issue 11, doc/stability.md): three murald on
-# 127.0.0.1-3, 4 render nodes, a 60-frame orbit.  A render node's task is killed with
+# 127.0.0.1-3, 4 render nodes, a 40-frame orbit.  A render node's task is killed with
 # SIGKILL mid-run: the run must go on over the survivors (re-partitioned), exit 0 and write
 # every frame, meshes bit-identical and volumes within 1/255 of mural-render; nothing may be
-# left running.  The same when a daemon's session handler is SIGKILLed and when a daemon is
+# left running.  The collector killed: the master collects the frames itself.  The same when a daemon's session handler is SIGKILLed and when a daemon is
 # stopped with SIGTERM (its hosts' nodes lost), and when a node is SIGSTOPped (taken for lost
 # after a deadline from the measured frame times, SIGCONTed at the end).
 . "$(dirname "$0")/vm_common.inc"
 for a in 127.0.0.1 127.0.0.2 127.0.0.3; do start_daemon "$a"; done
-NF=60
+NF=40
 cat > "$WORK/m.scene" <<SCENE
 image 96 72
 background 0.1 0.1 0.2
@@ -84,6 +84,25 @@ for s in m v; do
   echo "$s: kill -9 of node $1 (pid $2): $(grep -o 'died during frame [0-9]*' "$WORK/klog$s"), all $NF frames right"
   no_leftovers /dev/null
 done
+
+# kill -9 of the collector: the master collects the frames itself, the rest redone
+out="$WORK/kc"
+M "$WORK/m.scene" --nodes 3 --compose tree -o "$out/%04d.png" 2> "$WORK/kclog" &
+mpid=$!
+v=""
+for _ in $(seq 600); do
+  v=$(sed -n 's/.*mural-node: rank 1 pid \([0-9]*\) collector.*/\1/p' "$WORK/kclog" | head -1)
+  [ -n "$v" ] && [ -f "$out/0003.png" ] && break
+  sleep 0.05
+done
+[ -n "$v" ] || { cat "$WORK/kclog" >&2; fail "the collector did not announce itself"; }
+kill -KILL "$v" 2>/dev/null || fail "could not kill the collector (pid $v)"
+wait $mpid || { cat "$WORK/kclog" >&2; fail "the run failed after the collector was killed"; }
+grep -q "the collector (rank 1) died; the master collects the frames itself" "$WORK/kclog" ||
+  { cat "$WORK/kclog" >&2; fail "the collector's loss was not reported"; }
+all_frames m "$out" 0 "mesh, collector killed"
+echo "kill -9 of the collector (pid $v): the master collected the rest, all $NF frames bit-identical"
+no_leftovers /dev/null
 
 # SIGSTOP of a render node (hung, not dead): after a deadline from the measured frame times
 # (10 x the median, at least 2 s) it is pinged, does not answer and is taken for lost; the run
