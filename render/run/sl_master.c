@@ -244,6 +244,8 @@ static int node_died(void *xv, int r)
     sl *x = xv;
     run_master_ctx *m = x->m;
     m->alive[r] = 0;
+    /* taken for dead (its host lost, say) while it may still run cut off: out it goes */
+    proto_send_type(m->c, r, M_QUIT);
     if (r == RUN_COLLECTOR) return run_sl_collector_lost(x);
     m->res->nodes_lost++;
     if (x->fail_frame < 0 && run_sl_can_recover(x, r)) return run_sl_recover_begin(x, r);
