@@ -22,6 +22,12 @@
 #include "net/sock.h"
 
 #define VM_AUTH_TIMEOUT 10.0   /* seconds an accepted peer has to send its PAUTH */
+/* Accepted peers still to authenticate, at most (as murald's pre-auth limits, but room for a
+ * burst of tasks starting at once on one host: a session holds up to 256 a host): the oldest
+ * is dropped for a new one, so idle connections can neither pile up nor lock tasks out (a
+ * real peer authenticates within milliseconds of connecting, so it is the newest). */
+#define VM_MAX_PREAUTH      512
+#define VM_PREAUTH_PER_ADDR 256
 
 static void on_accept(ev_loop *l, int fd, void *ud, int mask);
 static void on_event(ev_loop *l, int fd, void *ud, int mask);
@@ -156,9 +162,35 @@ vm_msg *vmc_take(vm *v, vm_match_fn *match, const void *arg, int remove)
     return m;
 }
 
+/* 1 if slot i can take a new connection: closed in an earlier pass (every waiter on it has
+ * looked since) and named by no pending reply or launcher connection. */
+static int reusable(const vm *v, int i)
+{
+    const vconn *c = &v->conns[i];
+    if (!c->closed || c->closed_pass >= v->pass || i == v->launcher_conn) return 0;
+    for (const vreply *r = v->replies; r; r = r->next)
+        if (r->ci == i) return 0;
+    return 1;
+}
+
+/* Drops reusable slots at the end of conns[] and gives memory back when it is mostly free,
+ * so conns[] follows the connections open, not every connection ever made. */
+static void trim(vm *v)
+{
+    while (v->nconn > 0 && reusable(v, v->nconn - 1)) v->nconn--;
+    if (v->cconn > 64 && v->nconn < v->cconn / 4) {
+        int cap = v->cconn / 2;
+        vconn *n = mem_realloc(v->conns, (size_t)cap * sizeof *n);
+        if (n) { v->conns = n; v->cconn = cap; }
+    }
+}
+
 int vmc_add(vm *v, int fd, int kind, int state, uint32_t peer)
 {
-    if (!GROW(v->conns, v->nconn, v->cconn)) return MURAL_ENOMEM;
+    int slot = -1;
+    for (int i = 0; i < v->nconn && slot < 0; i++)
+        if (reusable(v, i)) slot = i;
+    if (slot < 0 && !GROW(v->conns, v->nconn, v->cconn)) return MURAL_ENOMEM;
     if (fd >= v->nfdci) {
         int n = v->nfdci ? v->nfdci : 64;
         while (n <= fd) n *= 2;
@@ -170,15 +202,16 @@ int vmc_add(vm *v, int fd, int kind, int state, uint32_t peer)
     }
     int rc = ev_add_file(v->loop, fd, EV_READABLE, on_event, v);
     if (rc) return rc;
-    vconn *c = &v->conns[v->nconn];
+    if (slot < 0) slot = v->nconn++;
+    vconn *c = &v->conns[slot];
     memset(c, 0, sizeof *c);
     c->fd = fd;
     c->kind = kind;
     c->state = state;
     c->peer = peer;
     sock_set_nonblock(fd, 1);
-    v->fdci[fd] = v->nconn;
-    return v->nconn++;
+    v->fdci[fd] = slot;
+    return slot;
 }
 
 static int is_handshake(int type)
@@ -262,6 +295,7 @@ static void conn_close(vm *v, int ci, const char *why)
     close(c->fd);
     c->fd = -1;
     c->closed = 1;
+    c->closed_pass = v->pass;
     vm_buf_put(v, c->pay, c->paycap);
     c->pay = NULL;
     for (outitem *it = c->qhead, *nx; it; it = nx) {
@@ -503,16 +537,48 @@ static int on_auth_timer(ev_loop *l, long long id, void *ud)
     return (int)(next * 1000) + 1;
 }
 
+/* The address part of an ip:port. */
+static size_t addr_len(const char *from)
+{
+    const char *colon = strrchr(from, ':');
+    return colon ? (size_t)(colon - from) : strlen(from);
+}
+
+/* Makes room for one more unauthenticated connection from `from`: the oldest of its address
+ * goes beyond VM_PREAUTH_PER_ADDR, the oldest of all beyond VM_MAX_PREAUTH. */
+static void preauth_room(vm *v, const char *from)
+{
+    size_t al = addr_len(from);
+    for (int pass = 0; pass < 2; pass++) {
+        int n = 0, oldest = -1;
+        for (int i = 0; i < v->nconn; i++) {
+            vconn *c = &v->conns[i];
+            if (c->closed || c->state != CS_WAIT_AUTH) continue;
+            if (pass == 0 && (addr_len(c->from) != al || strncmp(c->from, from, al) != 0)) continue;
+            n++;
+            if (oldest < 0 || c->since < v->conns[oldest].since) oldest = i;
+        }
+        int cap = pass == 0 ? (v->preauth_per_addr > 0 ? v->preauth_per_addr : VM_PREAUTH_PER_ADDR)
+                            : (v->max_preauth > 0 ? v->max_preauth : VM_MAX_PREAUTH);
+        if (n >= cap)
+            conn_close(v, oldest, pass == 0 ? "too many unauthenticated connections from its address"
+                                            : "too many unauthenticated connections");
+    }
+}
+
 static void on_accept(ev_loop *l, int lfd, void *ud, int mask)
 {
     (void)l; (void)lfd; (void)mask;
     vm *v = ud;
     int fd;
-    if (sock_accept(v->lfd, &fd, NULL, 0, NULL) != 0) return;
+    char from[48];
+    if (sock_accept(v->lfd, &fd, from, sizeof from, NULL) != 0) return;
+    preauth_room(v, from);
     int ci = vmc_add(v, fd, CK_PEER, CS_WAIT_AUTH, 0);
     if (ci < 0) { close(fd); return; }
     vconn *c = &v->conns[ci];
     c->since = clock_now();
+    snprintf(c->from, sizeof c->from, "%s", from);
     if (v->auth_timer < 0)
         v->auth_timer = ev_add_timer(v->loop, (long long)(VM_AUTH_TIMEOUT * 1000), on_auth_timer, v);
     if (auth_random(c->na, sizeof c->na, NULL) != 0 ||
@@ -533,6 +599,8 @@ static void on_event(ev_loop *l, int fd, void *ud, int mask)
 int vmc_pump(vm *v, double timeout)
 {
     int ms = timeout < 0 ? -1 : (int)(timeout * 1000 + 0.999);
+    v->pass++;
+    trim(v);
     int rc = ev_run_once(v->loop, ms);
     if (rc == MURAL_EINVAL)
         return vm_set_err(v, MURAL_EINVAL, "the task library was called from its own callback");

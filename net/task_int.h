@@ -56,6 +56,9 @@ typedef struct vconn {
     int fd, kind, state, closed;
     int paused;                   /* not read while the receive queue is full */
     double since;                 /* clock_now() when accepted (drop if never authenticated) */
+    long long closed_pass;        /* v->pass when it closed: the slot is reused only in a
+                                   * later pass, once every waiter has seen it closed */
+    char from[48];                /* accepted: the peer's ip:port */
     uint32_t peer;                /* tid (CK_PEER) or host index (CK_DAEMON) */
     uint8_t na[AUTH_PEER_NONCE];  /* the acceptor's nonce (PCHAL) */
     uint8_t nc[AUTH_PEER_NONCE];  /* the connector's nonce (PAUTH) */
@@ -135,6 +138,8 @@ struct vm {
     int *fdci;                    /* fd -> conn index (-1 none), nfdci entries */
     int nfdci;
     long long auth_timer;         /* ev timer dropping unauthenticated peers, or -1 */
+    long long pass;               /* vmc_pump calls so far */
+    int max_preauth, preauth_per_addr;   /* 0: VM_MAX_PREAUTH, VM_PREAUTH_PER_ADDR */
     int draining;                 /* connections close_all still waits to see closed */
     /* task_msg.c */
     wire_buf sbuf;                /* the send buffer */

@@ -1083,6 +1083,60 @@ static void test_connector_checks_answerer(void **state)
     ses = NULL;
 }
 
+/* Issue 11, item 5 (task side): the launcher's conns[] follows the connections open, not
+ * every connection ever made: 2000 connect/close cycles leave it a few slots long (it was
+ * 2000 + before); and unauthenticated connections are capped per address, the oldest
+ * dropped: 40 idle ones under a cap of 4 leave 4 waiting, and a real task still attaches
+ * and echoes. */
+static void test_conns_bounded(void **state)
+{
+    (void)state;
+    launch();
+    int port = ses->myport;
+    for (int i = 0; i < 2000; i++) {
+        int fd;
+        assert_int_equal(sock_connect("127.0.0.1", port, 5, &fd, NULL), 0);
+        close(fd);
+        vmc_pump(ses, 0.05);                  /* accepts it (or sees it closed) */
+        vmc_pump(ses, 0);
+    }
+    for (int k = 0; k < 40; k++) vmc_pump(ses, 0.01);
+    print_message("after 2000 connect/close cycles: %d slots in use, %d allocated\n",
+                  ses->nconn, ses->cconn);
+    assert_true(ses->nconn <= 16);
+    assert_true(ses->cconn <= 128);
+    ses->preauth_per_addr = 4;
+    int idle[40];
+    for (int i = 0; i < 40; i++) {
+        assert_int_equal(sock_connect("127.0.0.1", port, 5, &idle[i], NULL), 0);
+        vmc_pump(ses, 0.01);
+    }
+    for (int k = 0; k < 20; k++) vmc_pump(ses, 0.01);
+    int waiting = 0;
+    for (int i = 0; i < ses->nconn; i++)
+        waiting += !ses->conns[i].closed && ses->conns[i].state == CS_WAIT_AUTH;
+    assert_int_equal(waiting, 4);
+    int dropped = 0;                      /* the launcher closed the oldest 36 */
+    for (int i = 0; i < 40; i++) {
+        char b[256];
+        sock_set_nonblock(idle[i], 1);
+        ssize_t r;
+        while ((r = read(idle[i], b, sizeof b)) > 0) {}
+        dropped += r == 0;
+    }
+    assert_int_equal(dropped, 36);
+    int tid;
+    spawn("echo", NULL, 1, &tid);
+    send_i32(tid, T_ECHO, 5);
+    vm_msg *m;
+    assert_int_equal(vm_recv(ses, tid, T_ECHO + T_ECHOED, 30, &m), 0);
+    vm_msg_free(ses, m);
+    send_i32(tid, T_QUIT, 0);
+    for (int i = 0; i < 40; i++) close(idle[i]);
+    vm_exit(ses);
+    ses = NULL;
+}
+
 /* A failed assertion leaves its session open: end it so the next test can launch. */
 /* A host down at the start (issue 11): vm_launch refuses the session, vm_launch_some starts
  * it on the hosts that are up, marks the down one with its reason, places every task on the
@@ -1158,6 +1212,7 @@ int main(int argc, char **argv)
         cmocka_unit_test_teardown(test_forgeries_refused, end_session),
         cmocka_unit_test_teardown(test_connector_checks_answerer, end_session),
         cmocka_unit_test_teardown(test_host_down_at_start, end_session),
+        cmocka_unit_test_teardown(test_conns_bounded, end_session),
     };
     return cmocka_run_group_tests_name("task", tests, start_daemon, stop_daemon);
 }
