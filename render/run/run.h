@@ -18,8 +18,11 @@
  *
  * Sort-last: each node holds only its kd-tree share of the data and renders the sub-image
  * of its screen bounding rectangle; the nodes composite (render/compose/) in visibility
- * order; the result goes to the collector.  A node that dies stops the run with an error
- * naming it: no frame is written wrong (doc/sort-last.md). */
+ * order; the result goes to the collector.  A render node lost mid-run (dead, or silent past
+ * a deadline from the measured frame times) has its share re-partitioned over the survivors
+ * and the frame redone; a lost collector is replaced by the master; with compositing tasks a
+ * death stops the run with an error naming it.  No frame is written wrong
+ * (doc/sort-last.md, "Losing a node"). */
 #ifndef MURAL_RENDER_RUN_RUN_H
 #define MURAL_RENDER_RUN_RUN_H
 
@@ -142,8 +145,8 @@ void run_params_default(run_params *p);
 
 /* Runs the whole job as the master (rank 0 of c; c must have at least 3 ranks).  Returns 0
  * when every frame was written.  Errors: MURAL_EINVAL (params), MURAL_EPEER (the collector
- * or, in sort-last, a node died; e names it), MURAL_ETIMEDOUT, the nodes' errors (e has
- * their text), the sink's.  On error the workers are told to stop. */
+ * or, in sort-last, a node died that could not be recovered from; e names it),
+ * MURAL_ETIMEDOUT, the nodes' errors (e has their text), the sink's.  On error the workers are told to stop. */
 int  run_master(comm *c, const run_params *p, const run_source *src, const run_sink *sink,
                 run_result *res, mural_error *e);
 

@@ -15,8 +15,11 @@
  * frames ahead, writes the frames the collector finishes, and writes one stats line per
  * frame once every node's M_SLDONE for it is in.
  *
- * Failure: a node that dies stops the run with "node R died during frame F" (F: the frame
- * after the last one it reported done).  Nodes that lose a compositing partner report
+ * Losing a render node, a hung one or the collector, without compositing tasks: recovered
+ * (sl_recover.c, sl_collect.c: a new partition over the survivors, the frames redone).
+ *
+ * Failure otherwise: a node that dies stops the run with "node R died during frame F" (F:
+ * the frame after the last one it reported done).  Nodes that lose a compositing partner report
  * errors of their own (MURAL_EPEER, or a closed connection over TCP); those may be only
  * symptoms, so after any node error the master waits a moment (SL_GRACE) for the death
  * notice of a node that reported nothing, and names that one; if none comes it reports

@@ -21,7 +21,12 @@
  * without bound.
  *
  * With run_params.compositors (sl_comp.c) the node instead hands each frame's sub-image to
- * the pipelined tree (comp_pipe_submit) and goes on; the compositing tasks do the rest. */
+ * the pipelined tree (comp_pipe_submit) and goes on; the compositing tasks do the rest.
+ *
+ * Without them a lost node is recovered from (sl_epoch.c, doc/sort-last.md "Losing a
+ * node"): the master's M_SLREPART ends the epoch wherever the node waits; it loads its new
+ * share, joins the survivors' communicator (the epoch's own tags) and redoes the frames from
+ * the one the master names.  It answers the master's M_SLPING while it waits. */
 #include "render/run/common.h"
 #include "core/clock.h"
 #include "core/log.h"
