@@ -186,7 +186,7 @@ int main(int argc, char **argv)
     if (!rname) rname = scenes_is_volume(&s) ? "volume" : "raster";
     const renderer *r = renderer_find(rname);
     if (!r) return die(2, "bad value for --renderer '%s' (expected raster, osmesa or volume)%s", rname, "");
-    if (!r->available) return die(1, "renderer '%s' was not built%s", rname, "");
+    if (!r->available) return die(2, "renderer '%s' was not built (make OSMESA=1; doc/renderers.md)%s", rname, "");
 
     int rc = 0, status = 1;
     job *jb = NULL;
