@@ -119,6 +119,7 @@ static int declare(sl *x)
         img_rect all = { 0, 0, m->s.width, m->s.height };
         proto_put_rect(&x->b, all);
         int rc = proto_send(m->c, RUN_COLLECTOR, &x->b);
+        if (rc == MURAL_EPEER && m->collector_lost_ok) return 0;   /* its death notice follows */
         if (rc) return err_set(m->e, rc, "cannot reach the collector");
         x->declared++;
     }
@@ -387,6 +388,7 @@ int run_master_sl(run_master_ctx *m)
     }
     for (int r = 0; r < m->nranks; r++) x.last_done[r] = -1;
     for (int i = 0; i < m->count; i++) x.expect[i] = x.W;
+    m->collector_lost_ok = m->C == 0;
     for (int r = 0; r < m->nranks; r++) x.member[r] = r >= RUN_FIRST_NODE;
     rc = declare(&x);
     /* the nodes start together, so no report can come while the master still waits for
@@ -395,7 +397,6 @@ int run_master_sl(run_master_ctx *m)
         if ((rc = proto_send_type(m->c, r, M_SLGO)) != 0) err_set(m->e, rc, "cannot reach node %d", r);
     x.fail_frame = -1;
     x.last_written = clock_now();
-    m->collector_lost_ok = m->C == 0;
     while (!rc && x.emitted < m->count) {
         if (x.fail_frame >= 0 && failure_settled(&x)) {
             rc = err_set(m->e, MURAL_EPEER, "%s", x.fail_text);
