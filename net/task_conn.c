@@ -561,8 +561,9 @@ static void preauth_room(vm *v, const char *from)
         int cap = pass == 0 ? (v->preauth_per_addr > 0 ? v->preauth_per_addr : VM_PREAUTH_PER_ADDR)
                             : (v->max_preauth > 0 ? v->max_preauth : VM_MAX_PREAUTH);
         if (n >= cap)
-            conn_close(v, oldest, pass == 0 ? "too many unauthenticated connections from its address"
-                                            : "too many unauthenticated connections");
+            conn_close(v, oldest, pass == 0
+                                      ? "too many unauthenticated connections from its address"
+                                      : "too many unauthenticated connections");
     }
 }
 

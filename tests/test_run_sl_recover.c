@@ -38,7 +38,8 @@ static void lose_one(const char *what, const char *text, const image *ref, int n
     if (!strstr(cap.last_event, "re-partitioned over"))
         fail_msg("%s: the loss was not reported: '%s'", what, cap.last_event);
     for (int f = 0; f < nf; f++) {
-        if (!cap.got[f]) fail_msg("%s %s P=%d dead %d: frame %d missing", what, compose, nodes, dead, f);
+        if (!cap.got[f])
+            fail_msg("%s %s P=%d dead %d: frame %d missing", what, compose, nodes, dead, f);
         int d = max_diff(&cap.frames[f], &ref[f]);
         if (d > tol)
             fail_msg("%s %s P=%d, node %d lost at frame %d: frame %d differs by %d/255", what,
@@ -196,7 +197,8 @@ static void test_sl_recover_twice(void **state)
     int deaths[MAXN] = { 0 };
     deaths[3] = 1;                                /* lost in frame 0 */
     deaths[5] = 3;                                /* lost later, in frame 2 or so */
-    for (int k = 0; k < 3; k++) run_mortal("two lost", scene4, ref, nf, 5, strategies[k], deaths, 2, 0);
+    for (int k = 0; k < 3; k++)
+        run_mortal("two lost", scene4, ref, nf, 5, strategies[k], deaths, 2, 0);
     for (int f = 0; f < nf; f++) image_fini(&ref[f]);
 }
 
@@ -209,7 +211,8 @@ static void test_sl_collector_lost(void **state)
     int nf = reference(scene4, ref);
     int deaths[MAXN] = { 0 };
     deaths[RUN_COLLECTOR] = 2;                    /* dies instead of sending frame 1 */
-    for (int k = 0; k < 3; k++) run_mortal("collector lost", scene4, ref, nf, 3, strategies[k], deaths, 0, 0);
+    for (int k = 0; k < 3; k++)
+        run_mortal("collector lost", scene4, ref, nf, 3, strategies[k], deaths, 0, 0);
     deaths[4] = 3;
     run_mortal("collector and node 4 lost", scene4, ref, nf, 4, "bswap", deaths, 1, 0);
     for (int f = 0; f < nf; f++) image_fini(&ref[f]);

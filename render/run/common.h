@@ -80,8 +80,8 @@ int  run_sl_sub_create_map(comm *c, const int *map, int ranks, int tag_offset,
 /* Sort-last recovery on a render node (sl_epoch.c, doc/sort-last.md "Losing a node").  A
  * lost render node makes the master re-partition over the survivors: M_SLREPART (int32
  * epoch, int32 frame to redo from, int32 collector rank, int32 n, n x int32 rank: leaf i is
- * rank[i]; then the partition as in M_SLPART); each survivor loads its new share, reports M_READY with the
- * epoch appended, and on M_SLGO renders again from that frame. */
+ * rank[i]; then the partition as in M_SLPART); each survivor loads its new share, reports
+ * M_READY with the epoch appended, and on M_SLGO renders again from that frame. */
 typedef struct run_sl_stash { void *buf; size_t len; } run_sl_stash;
 typedef struct run_sl_repart {
     int epoch, resume, collector, n;   /* collector: where the frames go (1, or 0 the master) */

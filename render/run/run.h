@@ -150,7 +150,8 @@ void run_params_default(run_params *p);
 /* Runs the whole job as the master (rank 0 of c; c must have at least 3 ranks).  Returns 0
  * when every frame was written.  Errors: MURAL_EINVAL (params), MURAL_EPEER (the collector
  * or, in sort-last, a node died that could not be recovered from; e names it),
- * MURAL_ETIMEDOUT, the nodes' errors (e has their text), the sink's.  On error the workers are told to stop. */
+ * MURAL_ETIMEDOUT, the nodes' errors (e has their text), the sink's.  On error the workers
+ * are told to stop. */
 int  run_master(comm *c, const run_params *p, const run_source *src, const run_sink *sink,
                 run_result *res, mural_error *e);
 

@@ -62,7 +62,8 @@ int run_sl_own_piece(sl *x, wire_reader *r, int from)
     if (wire_get_i32(r, &f, NULL) || wire_get_i32(r, &pc, NULL) || pc != 0)
         return err_set(m->e, MURAL_EPROTO, "node %d sent a bad frame", from);
     int i = f - m->first;
-    if (i < 0 || i >= m->count) return err_set(m->e, MURAL_EPROTO, "node %d sent frame %d", from, f);
+    if (i < 0 || i >= m->count)
+        return err_set(m->e, MURAL_EPROTO, "node %d sent frame %d", from, f);
     if (x->written[i]) return 0;                       /* a copy: taken already */
     image im, full, out;
     int rc = proto_get_image(r, (long)m->s.width * m->s.height, &im, m->e);
@@ -82,7 +83,8 @@ int run_sl_own_piece(sl *x, wire_reader *r, int from)
         return rc;
     }
     if (collect_complete(x->own, f) != 1) return 0;
-    if ((rc = collect_take(x->own, f, &full)) != 0) return err_set(m->e, rc, "frame %d: cannot take it", f);
+    if ((rc = collect_take(x->own, f, &full)) != 0)
+        return err_set(m->e, rc, "frame %d: cannot take it", f);
     if ((rc = job_finish_move(&m->s, &full, 0, &out, m->e)) != 0) return rc;
     rc = deliver(x, f, &out, &ft);
     image_fini(&out);

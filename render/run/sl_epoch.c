@@ -54,7 +54,8 @@ int run_sl_poll_master(comm *c, run_sl_stash *st)
     void *buf;
     size_t len;
     int quit = 0;
-    while (!quit && run_recv(c, RUN_MASTER, &buf, &len, NULL) == 0) quit = sort(c, buf, len, 0, st) == 1;
+    while (!quit && run_recv(c, RUN_MASTER, &buf, &len, NULL) == 0)
+        quit = sort(c, buf, len, 0, st) == 1;
     comm_set_timeout(c, saved);
     if (quit || !comm_peer_alive(c, RUN_MASTER)) return 1;
     return st->buf ? 2 : 0;
