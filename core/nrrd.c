@@ -112,24 +112,34 @@ static int need_dim(hdr *h, const char *field)
 
 static int field_type(hdr *h, const char *v)
 {
-    static const char *const u8[] = { "uint8", "uchar", "unsigned char", "uint8_t", NULL };
-    static const char *const u16[] = { "uint16", "ushort", "unsigned short", "uint16_t",
-                                       "unsigned short int", NULL };
+    /* the spellings of the NRRD specification */
+    static const struct { const char *name; sample_type t; } types[] = {
+        { "uint8", SMP_U8 }, { "uchar", SMP_U8 }, { "unsigned char", SMP_U8 },
+        { "uint8_t", SMP_U8 }, { "int8", SMP_I8 }, { "signed char", SMP_I8 },
+        { "int8_t", SMP_I8 }, { "uint16", SMP_U16 }, { "ushort", SMP_U16 },
+        { "unsigned short", SMP_U16 }, { "unsigned short int", SMP_U16 },
+        { "uint16_t", SMP_U16 }, { "int16", SMP_I16 }, { "short", SMP_I16 },
+        { "short int", SMP_I16 }, { "signed short", SMP_I16 }, { "signed short int", SMP_I16 },
+        { "int16_t", SMP_I16 }, { "uint32", SMP_U32 }, { "uint", SMP_U32 },
+        { "unsigned int", SMP_U32 }, { "uint32_t", SMP_U32 }, { "int32", SMP_I32 },
+        { "int", SMP_I32 }, { "signed int", SMP_I32 }, { "int32_t", SMP_I32 },
+        { "float", SMP_F32 }, { "double", SMP_F64 },
+    };
     static const char *const other[] = {
-        "int8", "signed char", "int8_t", "int16", "short", "short int", "signed short",
-        "signed short int", "int16_t", "int32", "int", "signed int", "int32_t", "uint32",
-        "uint", "unsigned int", "uint32_t", "int64", "longlong", "long long", "long long int",
-        "signed long long", "signed long long int", "int64_t", "uint64", "ulonglong",
-        "unsigned long long", "unsigned long long int", "uint64_t", "double", "block", NULL };
-    for (int i = 0; u8[i]; i++)
-        if (!strcmp(v, u8[i])) { h->out->type = VOL_U8; return 0; }
-    for (int i = 0; u16[i]; i++)
-        if (!strcmp(v, u16[i])) { h->out->type = VOL_U16; return 0; }
-    if (!strcmp(v, "float")) { h->out->type = VOL_F32; return 0; }
+        "int64", "longlong", "long long", "long long int", "signed long long",
+        "signed long long int", "int64_t", "uint64", "ulonglong", "unsigned long long",
+        "unsigned long long int", "uint64_t", "block", NULL };
+    for (size_t k = 0; k < sizeof types / sizeof types[0]; k++)
+        if (!strcmp(v, types[k].name)) {
+            h->out->stored = types[k].t;
+            h->out->type = sample_vol_type(types[k].t);
+            return 0;
+        }
     for (int i = 0; other[i]; i++)
         if (!strcmp(v, other[i]))
-            return bad(h, MURAL_EUNSUP, "type uint8, uint16 or float (others unsupported)", v);
-    return bad(h, MURAL_EFORMAT, "a NRRD type (uint8, uint16, float, ...)", v);
+            return bad(h, MURAL_EUNSUP, "type int8, uint8, int16, uint16, int32, uint32, float "
+                       "or double (64-bit integers and block unsupported)", v);
+    return bad(h, MURAL_EFORMAT, "a NRRD type (uint8, int16, float, double, ...)", v);
 }
 
 static int field_dimension(hdr *h, const char *v)
@@ -305,10 +315,13 @@ static int finish(hdr *h)
             return err_set(h->e, MURAL_EFORMAT, "%s:%d: expected a '%s' field, got end of "
                            "header", h->name, h->line, req[i].name);
     nrrd_info *o = h->out;
-    size_t es = volume_type_size(o->type);
+    size_t es = sample_size(o->stored);
     if (es > 1 && !h->have_endian)
         return err_set(h->e, MURAL_EFORMAT, "%s:%d: expected an 'endian' field for %zu-byte "
                        "samples, got end of header", h->name, h->line, es);
+    /* the larger of the stored and the loaded sample: a load briefly needs both widths */
+    size_t ls = volume_type_size(o->type);
+    if (ls > es) es = ls;
     long long n = (long long)es * o->dim[0] * o->dim[1];
     if (n > VOLUME_MAX_BYTES || n * o->dim[2] > VOLUME_MAX_BYTES)
         return err_set(h->e, MURAL_ERANGE, "%s:%d: expected at most %lld bytes of samples, "

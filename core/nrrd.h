@@ -1,7 +1,9 @@
 /* NRRD volume files: header parsing, whole and sub-box loading, writing.
  *
  * Reads the subset of NRRD (teem's "nearly raw raster data", magic NRRD0001..NRRD0005) that
- * Mural's volumes need: 3-D grids of uint8, uint16 or float samples, raw or gzip encoding,
+ * Mural's volumes need: 3-D grids of int8, uint8, int16, uint16, int32, uint32, float or
+ * double samples (core/sample.h: the signed, 32-bit and double ones become float at load),
+ * raw or gzip encoding,
  * either endianness, attached (.nrrd: data after the header's blank line) or detached
  * (.nhdr: "data file:" names the data, relative to the header's folder), with "byte skip"
  * and "line skip".  Spacing comes from "spacings" or from the lengths of the "space
@@ -23,6 +25,7 @@
 #include <stddef.h>
 
 #include "core/err.h"
+#include "core/sample.h"
 #include "core/volume.h"
 
 #define NRRD_HEADER_MAX (256 * 1024)   /* longest header accepted, bytes */
@@ -30,7 +33,8 @@
 
 typedef struct nrrd_info {
     int       dim[3];           /* samples per axis, x fastest */
-    vol_type  type;             /* VOL_U8, VOL_U16, VOL_F32 */
+    vol_type  type;             /* what a load holds: VOL_U8, VOL_U16 or VOL_F32 */
+    sample_type stored;         /* what the file stores (core/sample.h: converted at load) */
     double    spacing[3];       /* > 0; 1.0 when the header gives none */
     double    origin[3];        /* "space origin", else 0 */
     int       big_endian;       /* 1: samples stored big-endian (only matters for > 1 byte) */
@@ -49,7 +53,7 @@ typedef struct nrrd_info {
  * the offset just after the empty line, or len if there was none).
  * Errors: MURAL_EFORMAT (bad magic, syntax, missing type/dimension/sizes/encoding/endian,
  * unknown field), MURAL_EUNSUP (valid NRRD this loader does not read: other sample types,
- * dimension other than 3, ascii/hex/bzip2 encodings, multi-file data), MURAL_ERANGE (a size
+ * dimension other than 3, 64-bit integers, ascii/hex/bzip2 encodings, multi-file data), MURAL_ERANGE (a size
  * over VOLUME_MAX_DIM or a grid over VOLUME_MAX_BYTES). */
 int nrrd_parse_header(const char *buf, size_t len, const char *name, nrrd_info *out,
                       mural_error *e);
@@ -67,6 +71,13 @@ int nrrd_read_header(const char *path, nrrd_info *out, mural_error *e);
  * MURAL_EFORMAT (corrupt gzip stream), MURAL_ENOMEM, MURAL_EIO. */
 int nrrd_load_box(const char *path, const int lo[3], const int hi[3], volume *out,
                   mural_error *e);
+
+/* nrrd_load_box for a file whose layout *in already describes (from nrrd_read_header, or
+ * filled in by another format's reader whose data is NRRD-like raw or gzip samples at a
+ * byte offset: core/vtk.h).  path is the file holding the header (data_file relative to
+ * it) and names messages. */
+int nrrd_load_info_box(const char *path, const nrrd_info *in, const int lo[3],
+                       const int hi[3], volume *out, mural_error *e);
 
 /* nrrd_load_box over the whole grid. */
 int nrrd_load(const char *path, volume *out, mural_error *e);

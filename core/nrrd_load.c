@@ -12,6 +12,7 @@
 #include "core/mem.h"
 #include "core/volume.h"
 #include "core/nrrd_int.h"
+#include "core/sample.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -155,7 +156,7 @@ static int load_gzip(int fd, off_t start, const nrrd_info *in, volume *v, const 
         mem_free(s);
         return err_set(e, MURAL_ENOMEM, "%s: inflateInit2 failed", name);
     }
-    const unsigned long long es = volume_type_size(v->type);
+    const unsigned long long es = sample_size(in->stored);
     const unsigned long long nx = (unsigned long long)in->dim[0], ny = (unsigned long long)in->dim[1];
     const unsigned long long row = nx * es, slab = ny * row;
     const int full_x = v->lo[0] == 0 && v->hi[0] == in->dim[0];
@@ -197,7 +198,7 @@ static int check_size(int fd, off_t start, const nrrd_info *in, const int lo[3],
     struct stat st;
     if (fstat(fd, &st) != 0)
         return err_set(e, MURAL_EIO, "%s: fstat failed: %s", name, strerror(errno));
-    const long long es = (long long)volume_type_size(in->type);
+    const long long es = (long long)sample_size(in->stored);
     const long long nx = in->dim[0], ny = in->dim[1];
     const long long total = es * nx * ny * in->dim[2], size = (long long)st.st_size;
     if (in->gzip) {
@@ -225,15 +226,15 @@ static int check_size(int fd, off_t start, const nrrd_info *in, const int lo[3],
 static int load_raw(int fd, long long base, const nrrd_info *in, volume *v, const char *name,
                     mural_error *e)
 {
-    const long long es = (long long)volume_type_size(v->type);
+    const long long es = (long long)sample_size(in->stored);
     const long long nx = in->dim[0], ny = in->dim[1];
     unsigned char *dst = v->data;
     const long long bx = (v->hi[0] - v->lo[0]) * es, by = v->hi[1] - v->lo[1];
     const int full_x = v->lo[0] == 0 && v->hi[0] == in->dim[0];
     const int full_y = v->lo[1] == 0 && v->hi[1] == in->dim[1];
     if (full_x && full_y)
-        return pread_full(fd, dst, volume_bytes(v), (off_t)(base + v->lo[2] * ny * nx * es),
-                          name, e);
+        return pread_full(fd, dst, (size_t)(by * bx * (v->hi[2] - v->lo[2])),
+                          (off_t)(base + v->lo[2] * ny * nx * es), name, e);
     if (full_x) {
         for (long long k = v->lo[2]; k < v->hi[2]; k++, dst += by * bx) {
             int r = pread_full(fd, dst, (size_t)(by * bx),
@@ -314,6 +315,13 @@ static int load_box(const char *path, const nrrd_info *in, const int lo[3], cons
     if ((r = skip_lines(fd, &start, in->line_skip, name, e)) != 0 ||
         (r = check_size(fd, start, in, lo, hi, &base, name, e)) != 0) goto fail;
     r = volume_init(out, in->dim, lo, hi, in->type);
+    const size_t es = sample_size(in->stored), n = r ? 0 : volume_bytes(out) /
+                                                            volume_type_size(out->type);
+    if (r == 0 && es > volume_type_size(out->type)) {   /* double: room to read, then narrow */
+        void *wide = mem_realloc(out->data, n * es);
+        if (wide) out->data = wide;
+        else r = MURAL_ENOMEM;
+    }
     if (r != 0) {
         err_set(e, r, "%s: cannot hold box of %d x %d x %d samples (%s)", path, hi[0] - lo[0],
                 hi[1] - lo[1], hi[2] - lo[2], err_str(r));
@@ -325,15 +333,24 @@ static int load_box(const char *path, const nrrd_info *in, const int lo[3], cons
     }
     r = in->gzip ? load_gzip(fd, start, in, out, name, e) : load_raw(fd, base, in, out, name, e);
     if (r != 0) goto fail;
-    size_t es = volume_type_size(in->type);
-    if (es > 1 && in->big_endian != nrrd_host_big_endian())
-        nrrd_swap_bytes(out->data, volume_bytes(out) / es, es);
+    sample_convert(out->data, n, in->stored, in->big_endian);
+    if (es > volume_type_size(out->type)) {
+        void *narrow = mem_realloc(out->data, volume_bytes(out));
+        if (narrow) out->data = narrow;   /* else the wider block still holds the samples */
+    }
     close(fd);
     return 0;
 fail:
     volume_fini(out);
     close(fd);
     return r;
+}
+
+int nrrd_load_info_box(const char *path, const nrrd_info *in, const int lo[3],
+                       const int hi[3], volume *out, mural_error *e)
+{
+    memset(out, 0, sizeof *out);
+    return load_box(path, in, lo, hi, out, e);
 }
 
 int nrrd_load_box(const char *path, const int lo[3], const int hi[3], volume *out,
