@@ -40,7 +40,8 @@ typedef struct ps {
     int          default_lights;      /* 1 until the first `light` line */
     int          vol_line;            /* line of the open volume */
     int          npts;
-    tf_point     pts[MAX_TF_POINTS];
+    int          labels;              /* the points are `label` lines (a categorical tf) */
+    tf_point     pts[TF_MAX];         /* MAX_TF_POINTS `tf` points or TF_MAX - 2 labels */
     float        tf_unit;
     int          near_line, far_line, cam_line;
     int          ntok;
@@ -150,6 +151,16 @@ static int close_volume(ps *p)
     p->cur = CUR_NONE;
     scene_volume *v = &p->s->vol[p->s->nvolumes - 1];
     if (p->keep_tf && p->npts == 0) return 0;
+    if (p->labels) {
+        int r = tf_from_labels(&v->tf, p->pts, p->npts, p->tf_unit);
+        if (r == MURAL_ERANGE)
+            return err_set(p->e, r, "%s:%d: expected visible 'label' values (opacity > 0) "
+                           "spanning at most %d consecutive integers", p->name, p->vol_line, TF_MAX - 2);
+        if (r)
+            return err_set(p->e, MURAL_EINVAL, "%s:%d: expected a valid label table",
+                           p->name, p->vol_line);
+        return 0;
+    }
     if (p->npts < 2)
         return err_set(p->e, MURAL_EFORMAT, "%s:%d: expected at least 2 'tf' points for this "
                        "volume, got %d", p->name, p->vol_line, p->npts);
@@ -199,6 +210,7 @@ static int kw_volume(ps *p)
     p->cur = CUR_VOLUME;
     p->vol_line = p->line;
     p->npts = 0;
+    p->labels = 0;
     p->tf_unit = 1.0f;
     p->keep_tf = 0;
     return 0;
@@ -256,23 +268,35 @@ static int volume_prop(ps *p, const char *kw)
     if (p->cur != CUR_VOLUME) return fail(p, MURAL_EFORMAT, "a 'volume PATH' line before", kw);
     scene_volume *v = &p->s->vol[p->vol_index > 0 ? p->vol_index - 1 : p->s->nvolumes - 1];
     int r;
-    if (!strcmp(kw, "tf")) {
-        /* one point adds to the volume's points; a line of several is a whole transfer
-         * function and replaces the points before it */
-        int n = (p->ntok - 1) / 5;
+    if (!strcmp(kw, "tf") || !strcmp(kw, "label")) {
+        int lab = !strcmp(kw, "label");
+        if (p->npts > 0 && lab != p->labels)
+            return fail(p, MURAL_EFORMAT, lab ? "'tf' lines (not 'label') in this volume"
+                                              : "'label' lines (not 'tf') in this volume", kw);
+        /* one point adds to the volume's points; a tf line of several is a whole transfer
+         * function and replaces the points before it (label lines always add) */
+        int n = (p->ntok - 1) / 5, cap = lab ? TF_MAX - 2 : MAX_TF_POINTS;
         if (n < 1 || (p->ntok - 1) % 5)
             return fail(p, MURAL_EFORMAT, "value r g b a, once or repeated", "end of line");
-        if (n > 1) p->npts = 0;
+        if (n > 1 && !lab) p->npts = 0;
+        p->labels = lab;
         if (p->keep_tf && p->npts == 0) p->vol_line = p->line;   /* scene_apply: name this line */
         for (int k = 0; k < n; k++) {
             int i = 1 + 5 * k;
-            if (p->npts >= MAX_TF_POINTS)
-                return err_set(p->e, MURAL_ERANGE, "%s:%d: expected at most %d 'tf' points, "
-                               "got more", p->name, p->line, MAX_TF_POINTS);
+            if (p->npts >= cap)
+                return err_set(p->e, MURAL_ERANGE, "%s:%d: expected at most %d '%s' points, "
+                               "got more", p->name, p->line, cap, kw);
             tf_point *t = &p->pts[p->npts];
             if ((r = num(p, i, &t->value)) || (r = color(p, i + 1, 4, &t->r))) return r;
-            if (p->npts > 0 && t->value < p->pts[p->npts - 1].value)
+            if (lab) {
+                if (!(t->value == floorf(t->value)) || fabsf(t->value) > 16777216.0f)
+                    return fail(p, MURAL_EINVAL, "an integer label value", p->tok[i]);
+                for (int q = 0; q < p->npts; q++)
+                    if (p->pts[q].value == t->value)
+                        return fail(p, MURAL_EINVAL, "each label value once", p->tok[i]);
+            } else if (p->npts > 0 && t->value < p->pts[p->npts - 1].value) {
                 return fail(p, MURAL_EINVAL, "'tf' values in increasing order", p->tok[i]);
+            }
             p->npts++;
         }
     } else if (!strcmp(kw, "step")) {
@@ -306,6 +330,8 @@ static int volume_prop(ps *p, const char *kw)
         if ((r = on_off(p, "on", "off", &v->reference))) return r;
     } else if (!strcmp(kw, "preint")) {
         if ((r = on_off(p, "on", "off", &v->preint))) return r;
+    } else if (!strcmp(kw, "sample")) {
+        if ((r = on_off(p, "nearest", "linear", &v->nearest))) return r;
     } else if (!strcmp(kw, "tf_unit")) {
         if ((r = nargs(p, 1, "a length")) ||
             (r = num_in(p, 1, 0, 1e30f, 1, "a length > 0", &p->tf_unit)))
@@ -448,7 +474,8 @@ static int line(ps *p, char *l)
         return mesh_prop(p, kw);
     if (!strcmp(kw, "tf") || !strcmp(kw, "step") || !strcmp(kw, "shade") ||
         !strcmp(kw, "tf_unit") || !strcmp(kw, "ert") || !strcmp(kw, "brick") ||
-        !strcmp(kw, "skip") || !strcmp(kw, "reference") || !strcmp(kw, "preint"))
+        !strcmp(kw, "skip") || !strcmp(kw, "reference") || !strcmp(kw, "preint") ||
+        !strcmp(kw, "label") || !strcmp(kw, "sample"))
         return volume_prop(p, kw);
     r = top_level(p, kw);
     if (r == 1) return fail(p, MURAL_EFORMAT, "a scene keyword (doc/scene-format.md)", kw);
@@ -551,7 +578,7 @@ int scene_apply(scene *s, const char *text, size_t len, const char *name, mural_
 int scene_volume_set(scene *s, const char *text, const char *name, mural_error *e)
 {
     static const char *const knobs[] = { "step", "ert", "brick", "skip", "reference", "preint",
-                                          "shade" };
+                                          "shade", "sample" };
     ps *p = mem_calloc(1, sizeof *p);
     if (!p) return err_set(e, MURAL_ENOMEM, "%s: out of memory", name ? name : "option");
     p->name = name ? name : "option";
@@ -570,7 +597,7 @@ int scene_volume_set(scene *s, const char *text, const char *name, mural_error *
     for (size_t i = 0; !r && p->ntok > 0 && i < sizeof knobs / sizeof knobs[0]; i++)
         known |= !strcmp(p->tok[0], knobs[i]);
     if (!r && !known)
-        r = fail(p, MURAL_EFORMAT, "step, ert, brick, skip, reference, preint or shade",
+        r = fail(p, MURAL_EFORMAT, "step, ert, brick, skip, reference, preint, shade or sample",
                  p->ntok ? p->tok[0] : "nothing");
     for (int i = 0; !r && i < s->nvolumes; i++) {
         p->vol_index = i + 1;

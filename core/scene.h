@@ -48,6 +48,8 @@ typedef struct scene_volume {
     int   brick;                  /* brick side of the skipping grid: 4, 8, 16, 32; 0 = 16 */
     int   reference;              /* 1: the double-precision reference mode */
     int   preint;                 /* 1: pre-integrated transfer function */
+    int   nearest;                /* 1 ("sample nearest"): nearest-neighbour sampling;
+                                     0 ("sample linear", the default): trilinear */
 } scene_volume;
 
 typedef struct scene {
@@ -78,7 +80,8 @@ int  scene_parse(const char *text, size_t len, const char *name, scene *out, mur
  * messages ("NAME:LINE: ...").  Errors as scene_parse; on an error *s may be half changed. */
 int  scene_apply(scene *s, const char *text, size_t len, const char *name, mural_error *e);
 /* Applies one volume property line (a speed knob: "step S", "step auto DB", "ert T",
- * "brick N", "skip on|off", "reference on|off", "preint on|off", "shade on|off") to every volume of s, as if
+ * "brick N", "skip on|off", "reference on|off", "preint on|off", "shade on|off",
+ * "sample nearest|linear") to every volume of s, as if
  * written under each `volume` line; `name` is used in messages.  Errors as scene_parse; on
  * an error the volumes before the failing one are already changed. */
 int  scene_volume_set(scene *s, const char *line, const char *name, mural_error *e);

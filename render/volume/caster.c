@@ -114,9 +114,13 @@ static float *make_table(const tf1d *tf, double dt)
     if (!tab) return NULL;
     double ex = dt / tf->ref_step;
     for (int i = 0; i < VR_TAB_N; i++) {
-        float rgba[4];
+        float rgba[4] = { 0, 0, 0, 0 };
         float v = tf->lo + (tf->hi - tf->lo) * (float)i / (float)(VR_TAB_N - 1);
-        tf_lookup(tf, v, rgba);
+        if (tf->label) {   /* one entry per integer (tab_scale 1): exact at integer values */
+            if (i < tf->n) memcpy(rgba, tf->rgba[i], sizeof rgba);
+        } else {
+            tf_lookup(tf, v, rgba);
+        }
         double a = rgba[3] <= 0 ? 0.0 : 1.0 - pow(1.0 - (double)rgba[3], ex);
         for (int c = 0; c < 3; c++) tab[4 * i + c] = (float)(rgba[c] * a);
         tab[4 * i + 3] = (float)a;
@@ -166,7 +170,7 @@ static int setup_fast(vr_job *j, const volume *v, const tf1d *tf, const vr_optio
     *tab = make_table(tf, j->dt);
     if (!*tab) return err_set(e, MURAL_ENOMEM, "volume: out of memory");
     j->tab = *tab;
-    j->tab_scale = (float)(VR_TAB_N - 1) / (tf->hi - tf->lo);
+    j->tab_scale = tf->label ? 1.0f : (float)(VR_TAB_N - 1) / (tf->hi - tf->lo);
     if (j->preint) {
         *ptab = vr_preint_table(tf, j->dt);
         if (!*ptab) return err_set(e, MURAL_ENOMEM, "volume: out of memory");
@@ -184,8 +188,12 @@ static int setup_fast(vr_job *j, const volume *v, const tf1d *tf, const vr_optio
         if (rc) return rc;
         bricks = *own;
     }
-    /* a cell and a half of the table the loop interpolates */
+    /* a cell and a half of the table the loop interpolates; none for a label table under
+     * nearest sampling: every value looked up is a sample value, exactly in its brick's
+     * range, and the table is exact there (so a brick of transparent labels is empty even
+     * next to a visible label value) */
     float slop = 1.5f * (tf->hi - tf->lo) / (float)((j->preint ? VR_PI_N : VR_TAB_N) - 1);
+    if (tf->label && opt->nearest) slop = 0.0f;
     if (vr_bricks_empty(bricks, tf, slop, em))
         return err_set(e, MURAL_ENOMEM, "volume: out of memory");
     j->br = bricks;
@@ -266,8 +274,8 @@ int vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
     float *tab = NULL, *ptab = NULL;
     if (!j) return err_set(e, MURAL_ENOMEM, "volume: out of memory");
     vr_grid_init(&j->g, v);
-    j->sf = vr_sampler_f(v->type);
-    j->sd = vr_sampler_d(v->type);
+    j->sf = opt->nearest ? vr_nearest_f(v->type) : vr_sampler_f(v->type);
+    j->sd = opt->nearest ? vr_nearest_d(v->type) : vr_sampler_d(v->type);
     j->gf = vr_gradient_f(v->type);
     j->tf = tf;
     j->view = view;
@@ -281,8 +289,8 @@ int vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
     j->ert = (opt->reference || !(opt->ert > 0) || opt->ert >= 1.0f) ? 2.0f : opt->ert;
     j->shade = opt->shade != 0;
     j->ambient = view->ambient;
-    j->generic = opt->generic != 0;
-    j->preint = opt->preint != 0 && !opt->reference;
+    j->generic = opt->generic != 0 || opt->nearest != 0;
+    j->preint = opt->preint != 0 && !opt->reference && !tf->label;
 
     img_rect full = { 0, 0, view->width, view->height };
     img_rect rect = vr_box_rect(v, l, h, view);

@@ -25,6 +25,7 @@ static void scene_options(const scene *scn, vr_options *o)
     o->skip = sv->skip;
     o->reference = sv->reference;
     o->preint = sv->preint;
+    o->nearest = sv->nearest;
     /* Early termination at 1 - 1/1024 unless the scene says otherwise.  A sort-last box stops
      * on its own alpha; the composite of the boxes then differs from the exact image by at
      * most (1 - ert) / ert per channel (doc/volume.md), and so does this single-node image:

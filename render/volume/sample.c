@@ -52,6 +52,42 @@ vr_sample_d vr_sampler_d(vol_type t)
     return t == VOL_U8 ? tri_u8_d : t == VOL_U16 ? tri_u16_d : t == VOL_F32 ? tri_f32_d : NULL;
 }
 
+/* Nearest neighbour: round each coordinate (clamped to [0, dim-1]) half up, clamp the index
+ * to the held box.  A box's owned region [face(lo), face(hi)) rounds to [lo, hi-1]. */
+#define VR_DEF_NEAREST(NAME, T, R)                                                        \
+    static R NAME(const vr_grid *g, R u, R v, R w)                                        \
+    {                                                                                     \
+        const R x[3] = { u, v, w };                                                       \
+        long off = 0;                                                                     \
+        for (int a = 0; a < 3; a++) {                                                     \
+            R t = x[a], top = (R)(g->dim[a] - 1);                                         \
+            if (!(t > 0)) t = 0;                                                          \
+            if (t > top) t = top;                                                         \
+            int c = (int)(t + (R)0.5);                                                    \
+            if (c > g->hhi[a] - 1) c = g->hhi[a] - 1;                                     \
+            if (c < g->hlo[a]) c = g->hlo[a];                                             \
+            off += (long)(c - g->hlo[a]) * g->stride[a];                                  \
+        }                                                                                 \
+        return (R)((const T *)g->data)[off];                                              \
+    }
+
+VR_DEF_NEAREST(near_u8_f, uint8_t, float)
+VR_DEF_NEAREST(near_u16_f, uint16_t, float)
+VR_DEF_NEAREST(near_f32_f, float, float)
+VR_DEF_NEAREST(near_u8_d, uint8_t, double)
+VR_DEF_NEAREST(near_u16_d, uint16_t, double)
+VR_DEF_NEAREST(near_f32_d, float, double)
+
+vr_sample_f vr_nearest_f(vol_type t)
+{
+    return t == VOL_U8 ? near_u8_f : t == VOL_U16 ? near_u16_f : t == VOL_F32 ? near_f32_f : NULL;
+}
+
+vr_sample_d vr_nearest_d(vol_type t)
+{
+    return t == VOL_U8 ? near_u8_d : t == VOL_U16 ? near_u16_d : t == VOL_F32 ? near_f32_d : NULL;
+}
+
 static void grad_u8_f(const vr_grid *g, const float u[3], float out[3]) { vr_grad_u8(g, u, out); }
 static void grad_u16_f(const vr_grid *g, const float u[3], float out[3]) { vr_grad_u16(g, u, out); }
 static void grad_f32_f(const vr_grid *g, const float u[3], float out[3]) { vr_grad_f32(g, u, out); }

@@ -17,7 +17,10 @@
  *  - Interpolating inside the region [face(lo), face(hi)) reads samples lo-1 .. hi (clipped
  *    to the grid), and so do the gradients (central differences half a voxel apart): the
  *    volume passed in must hold at least [max(lo-1,0), min(hi+1,dim)) - one ghost layer.
- *  - Transfer function: core/tf.h; the opacity of each sample is corrected for the step,
+ *  - Sampling: trilinear by default; opt->nearest takes the nearest sample instead (round
+ *    to nearest voxel, ties up), which a box never needs a ghost layer for.
+ *  - Transfer function: core/tf.h (a label table, tf->label, is looked up exactly at
+ *    integer values, and turns pre-integration off); the opacity of each sample is corrected for the step,
  *    a' = 1 - (1 - a)^(step / ref_step); colour is premultiplied, compositing is front to
  *    back with the over operator: C += (1 - A) a' c, A += (1 - A) a'.
  *  - Early ray termination stops a ray once A >= ert (the alpha it misses is at most 1-ert).
@@ -68,6 +71,9 @@ typedef struct vr_options {
                               4, 8, 16 or 32; 0 = 16 */
     int       preint;      /* 1: pre-integrated transfer function (a 2D table over the values
                               at both ends of each step; doc/volume.md) */
+    int       nearest;     /* 1: nearest-neighbour sampling (the sample whose cell of the
+                              box model contains the point; shading still uses the
+                              trilinear gradient); runs the generic loop */
     int       generic;     /* 1: the generic loop (samplers through function pointers)
                               instead of the one specialised for the sample type; the same
                               pixels bit for bit, for tests */

@@ -39,6 +39,10 @@ typedef double (*vr_sample_d)(const vr_grid *g, double u, double v, double w);
 VR_HIDDEN void        vr_grid_init(vr_grid *g, const volume *v);
 VR_HIDDEN vr_sample_f vr_sampler_f(vol_type t);
 VR_HIDDEN vr_sample_d vr_sampler_d(vol_type t);
+/* The nearest sample to (u,v,w) (coordinates clamped to the grid, rounded half up, the
+ * index clamped to the held box), per sample type. */
+VR_HIDDEN vr_sample_f vr_nearest_f(vol_type t);
+VR_HIDDEN vr_sample_d vr_nearest_d(vol_type t);
 /* World-space gradient by central differences half a voxel apart (a fused float version
  * per sample type, falling back to six lookups with s near the held box's edges). */
 typedef void (*vr_gradient_fn)(const vr_grid *g, const float u[3], float out[3]);
