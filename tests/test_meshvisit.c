@@ -18,6 +18,7 @@
 #include "core/mesh.h"
 #include "core/obj.h"
 #include "core/ply.h"
+#include "core/stl.h"
 #include "core/scene.h"
 #include "render/scene/genmesh.h"
 #include "render/scene/load.h"
@@ -527,6 +528,41 @@ static void test_shares_bunny(void **state)
     }
 }
 
+/* An STL (no vertex list: mv_open holds the merged mesh) gives the same shares as its
+ * whole-mesh loader, and a pass visits exactly that mesh. */
+static void test_shares_stl(void **state)
+{
+    (void)state;
+    mesh bunny;
+    mural_error e = { 0, "" };
+    assert_int_equal(ply_load("tests/data/bunny.ply", &bunny, &e), 0);
+    char path[128];
+    tmp_path(path, sizeof path, "bunny.stl");
+    assert_int_equal(stl_write(path, &bunny, 1, &e), 0);
+    mesh_fini(&bunny);
+    scene s;
+    one_mesh(&s, path, SHADE_GOURAUD);
+    for (int P = 2; P <= 5; P += 3) check_shares(&s, P, NULL);
+    mesh whole;
+    assert_int_equal(load_mesh(&s, 0, &whole, &e), 0);
+    mv_src *src;
+    assert_int_equal(mv_open(&s, 0, &src, &e), 0);
+    assert_int_equal(mv_get_info(src)->nverts, whole.nverts);
+    assert_int_equal(mv_get_info(src)->ntris, whole.ntris);
+    size_t most_i = 0;
+    mv_visitor vt = { &most_i, NULL, NULL, max_index };
+    assert_int_equal(mv_pass(src, &vt, &e), 0);
+    assert_int_equal(most_i, whole.nverts);   /* merged vertices are all used */
+    mv_close(src);
+    mesh_fini(&whole);
+    /* a bad STL fails mv_open with the loader's message */
+    const char *cut = "solid x\n facet normal 0 0 1\n outer loop\n";
+    write_text(path, cut, strlen(cut));
+    assert_int_not_equal(mv_open(&s, 0, &src, &e), 0);
+    assert_non_null(strstr(e.msg, "bunny.stl:"));
+    unlink(path);
+}
+
 static void test_shares_builtins_and_obj(void **state)
 {
     (void)state;
@@ -714,6 +750,7 @@ int main(int argc, char **argv)
     cmocka_unit_test(test_stream_truncated_file),
         cmocka_unit_test(test_shares_bunny),
         cmocka_unit_test(test_shares_builtins_and_obj),
+        cmocka_unit_test(test_shares_stl),
         cmocka_unit_test(test_share_changed_file),
         cmocka_unit_test(test_share_errors),
         cmocka_unit_test(test_alloc_failures),

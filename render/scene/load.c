@@ -5,6 +5,7 @@
 #include "core/mem.h"
 #include "core/obj.h"
 #include "core/ply.h"
+#include "core/stl.h"
 
 
 #include <string.h>
@@ -35,8 +36,9 @@ static int load_any(const scene *s, int index, mesh *out, mural_error *e)
         return err_set(e, MURAL_ERANGE, "%s: path too long", path);
     if (file_has_suffix(path, ".ply")) return ply_load(full, out, e);
     if (file_has_suffix(path, ".obj")) return obj_load(full, out, e);
-    return err_set(e, MURAL_EUNSUP, "%s: unknown mesh type (expected .ply, .obj or builtin:)",
-                   path);
+    if (file_has_suffix(path, ".stl")) return stl_load(full, out, e);
+    return err_set(e, MURAL_EUNSUP, "%s: unknown mesh type (expected .ply, .obj, .stl or "
+                   "builtin:)", path);
 }
 
 int load_meshes(const scene *s, mesh **out, mural_error *e)

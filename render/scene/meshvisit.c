@@ -15,6 +15,7 @@
 #include "core/mesh.h"
 #include "core/obj.h"
 #include "core/ply.h"
+#include "core/stl.h"
 #include "render/scene/genmesh.h"
 
 #include <errno.h>
@@ -25,7 +26,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-enum { K_BUILTIN, K_PLY, K_OBJ };
+enum { K_BUILTIN, K_PLY, K_OBJ, K_STL };
 
 struct mv_src {
     int            kind;
@@ -33,6 +34,7 @@ struct mv_src {
     const uint8_t *map;
     size_t         len;
     int            fd;           /* the mapped file, kept open to check its size (with map) */
+    mesh           held;         /* STL: the merged mesh, held from mv_open to mv_close */
     mv_info        info;
 };
 
@@ -197,6 +199,40 @@ static int gen_vertex(void *ud, size_t i, const float pos[3], const float *nrm,
     return p->v->vertex(p->v->ud, i, pos, nrm, col);
 }
 
+/* ---- STL -------------------------------------------------------------------------------- */
+
+/* An STL has no vertex list to stream: mv_open merges the corners into a held mesh (the
+ * vertex records are its merged vertices), and each pass walks that mesh. */
+static int stl_pass(const mv_src *m, const mv_visitor *v)
+{
+    const mesh *h = &m->held;
+    for (size_t i = 0; v->vertex && i < h->nverts; i++) {
+        int rc = v->vertex(v->ud, i, h->pos + 3 * i, NULL, NULL);
+        if (rc) return rc;
+    }
+    for (size_t t = 0; v->tri && t < h->ntris; t++) {
+        int rc = v->tri(v->ud, t, h->tri + 3 * t, NULL);
+        if (rc) return rc;
+    }
+    return 0;
+}
+
+static int stl_open(mv_src *m, mural_error *e)
+{
+    int rc = map_file(m, e);
+    if (rc) return rc;
+    rc = stl_parse(m->map, m->len, m->path, &m->held, e);
+    if (m->map) {   /* parsed: the mapping is not needed any more */
+        munmap((void *)(uintptr_t)m->map, m->len);
+        close(m->fd);
+        m->map = NULL;
+    }
+    if (rc) return rc;
+    m->info.nverts = m->held.nverts;
+    m->info.ntris = m->held.ntris;
+    return 0;
+}
+
 /* ---- sources ---------------------------------------------------------------------------- */
 
 static int run(mv_src *m, pass *p, mural_error *e)
@@ -230,9 +266,12 @@ int mv_open(const scene *s, int index, mv_src **out, mural_error *e)
         }
     } else if (scene_resolve(s, path, m->path, sizeof m->path)) {
         rc = err_set(e, MURAL_ERANGE, "%s: path too long", path);
+    } else if (file_has_suffix(path, ".stl")) {
+        m->kind = K_STL;
+        rc = stl_open(m, e);
     } else if (!file_has_suffix(path, ".ply") && !file_has_suffix(path, ".obj")) {
-        rc = err_set(e, MURAL_EUNSUP, "%s: unknown mesh type (expected .ply, .obj or builtin:)",
-                     path);
+        rc = err_set(e, MURAL_EUNSUP, "%s: unknown mesh type (expected .ply, .obj, .stl or "
+                     "builtin:)", path);
     } else {
         m->kind = file_has_suffix(path, ".ply") ? K_PLY : K_OBJ;
         if ((rc = map_file(m, e)) == 0) {
@@ -262,6 +301,7 @@ void mv_close(mv_src *m)
         munmap((void *)(uintptr_t)m->map, m->len);
         close(m->fd);
     }
+    mesh_fini(&m->held);
     mem_free(m);
 }
 
@@ -271,6 +311,7 @@ int mv_pass(mv_src *m, const mv_visitor *v, mural_error *e)
 {
     if (!m || !v) return err_set(e, MURAL_EINVAL, "mv_pass: NULL argument");
     pass p = { m, v, 0, 0, 1, 0, e };
+    if (m->kind == K_STL) return stl_pass(m, v);
     if (m->kind != K_BUILTIN) {
         int rc = still_whole(m, e);
         return rc ? rc : run(m, &p, e);

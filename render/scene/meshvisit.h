@@ -4,7 +4,9 @@
  * a few passes (render/scene/meshshare.h); the master histograms the vertices.
  *
  * Sources: "builtin:NAME" (render/scene/genmesh.h generates on demand), .ply (core/ply.h) and .obj
- * (core/obj.h), both parsed from a read-only mmap of the file: clean file-backed pages are
+ * (core/obj.h), both parsed from a read-only mmap of the file (.stl, core/stl.h, has no
+ * vertex list to stream: mv_open merges its corners into a mesh held until mv_close, so an
+ * STL costs a node the whole merged mesh while its share is built): clean file-backed pages are
  * shared with the page cache and evictable, so a pass costs no private memory and a second
  * pass re-reads the file from the cache (doc/sort-last.md).  Parser errors (file, line or
  * byte offset, what was expected) are the loaders'.
