@@ -2,6 +2,7 @@
 #include "core/sample.h"
 
 #include <float.h>
+#include <math.h>
 #include <stdint.h>
 #include <string.h>
 
@@ -44,8 +45,8 @@ static float to_float(sample_type t, const unsigned char *b)
     case SMP_F64: {
         double x;
         memcpy(&x, b, 8);
-        if (x > FLT_MAX) return (float)(FLT_MAX * 2.0);     /* +inf, without UB */
-        if (x < -FLT_MAX) return (float)(-FLT_MAX * 2.0);
+        if (x > FLT_MAX) return INFINITY;     /* a C cast would be undefined */
+        if (x < -FLT_MAX) return -INFINITY;
         return (float)x;                                      /* NaN stays NaN */
     }
     default: return 0.0f;

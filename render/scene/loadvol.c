@@ -1,8 +1,10 @@
-/* Volume loading by scene path: dispatch on the "builtin:" prefix or the file extension. */
+/* Volume loading by scene path: dispatch on the "builtin:" prefix or the file extension
+ * (.nrrd/.nhdr: core/nrrd.h; .vtk/.vti: core/vtk.h). */
 #include "render/scene/loadvol.h"
 #include "core/fileio.h"
 #include "render/scene/genvol.h"
 #include "core/nrrd.h"
+#include "core/vtk.h"
 
 #include <string.h>
 
@@ -16,11 +18,18 @@ static int check_index(const scene *s, int index, mural_error *e)
     return 0;
 }
 
-/* Resolves the scene path of a NRRD volume into buf; MURAL_EUNSUP for other extensions. */
+/* 1 for a VTK volume (.vtk legacy, .vti XML), 0 for NRRD. */
+static int is_vtk(const char *path)
+{
+    return file_has_suffix(path, ".vtk") || file_has_suffix(path, ".vti");
+}
+
+/* Resolves the scene path of a volume file into buf; MURAL_EUNSUP for other extensions. */
 static int nrrd_path(const scene *s, const char *path, char *buf, size_t n, mural_error *e)
 {
-    if (!file_has_suffix(path, ".nrrd") && !file_has_suffix(path, ".nhdr"))
-        return err_set(e, MURAL_EUNSUP, "%s: not a builtin:NAME, .nrrd or .nhdr volume", path);
+    if (!file_has_suffix(path, ".nrrd") && !file_has_suffix(path, ".nhdr") && !is_vtk(path))
+        return err_set(e, MURAL_EUNSUP, "%s: not a builtin:NAME, .nrrd, .nhdr, .vtk or .vti "
+                       "volume", path);
     if (scene_resolve(s, path, buf, n))
         return err_set(e, MURAL_ERANGE, "%s: path too long with the scene folder", path);
     return 0;
@@ -36,7 +45,19 @@ int load_volume_info(const scene *s, int index, volume *out, mural_error *e)
         char full[SCENE_PATH_MAX * 2];
         nrrd_info ni;
         rc = nrrd_path(s, path, full, sizeof full, e);
-        if (!rc) rc = nrrd_read_header(full, &ni, e);
+        if (!rc && is_vtk(path)) {
+            vtk_info vi;
+            if ((rc = vtk_read_info(full, &vi, e))) return rc;
+            memset(&ni, 0, sizeof ni);
+            for (int a = 0; a < 3; a++) {
+                ni.dim[a] = vi.dim[a];
+                ni.spacing[a] = vi.spacing[a];
+                ni.origin[a] = vi.origin[a];
+            }
+            ni.type = vi.type;
+        } else if (!rc) {
+            rc = nrrd_read_header(full, &ni, e);
+        }
         if (rc) return rc;
         for (int a = 0; a < 3; a++) {
             out->dim[a] = ni.dim[a];
@@ -74,5 +95,6 @@ int load_volume(const scene *s, int index, const int lo[3], const int hi[3], vol
     if (rc) return rc;
     if ((lo == NULL) != (hi == NULL))
         return err_set(e, MURAL_EINVAL, "%s: give both box corners or neither", path);
+    if (is_vtk(path)) return lo ? vtk_load_box(full, lo, hi, out, e) : vtk_load(full, out, e);
     return lo ? nrrd_load_box(full, lo, hi, out, e) : nrrd_load(full, out, e);
 }
