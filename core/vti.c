@@ -79,6 +79,7 @@ static int next_tag(xs *x)
 static int attr(const xs *x, const char *key, char *out, size_t cap)
 {
     size_t kl = strlen(key), i = x->attr;
+    out[0] = 0;
     while (i < x->attr_end) {
         while (i < x->attr_end && isspace((unsigned char)x->b[i])) i++;
         size_t k0 = i;
@@ -137,7 +138,7 @@ int vtk_parse_xml(const char *buf, size_t len, const char *name, vtk_info *o, mu
 {
     memset(o, 0, sizeof *o);
     xs x = { buf, len, 0, name ? name : "vti", e, { 0 }, 0, 0, 0 };
-    char v[256], want[256] = "";
+    char v[256] = "", want[256] = "";
     int rc, compressed = 0, in_point = 0, found = 0, appended = 0;
     long long ext[6], aoff = 0;
     unsigned long grid_line = 1;

@@ -215,7 +215,7 @@ static int z_open(zsrc *z, rd *in, int hb, int big, unsigned long long total,
     z->last = word(h + 2 * hb, hb, big);
     if (z->last == 0) z->last = z->bs;
     if (z->nb == 0 || z->bs == 0 || z->bs > BLOCK_MAX || z->last > z->bs ||
-        z->nb > avail / (unsigned long long)hb ||
+        z->nb > total || z->nb > avail / (unsigned long long)hb ||
         (z->nb - 1) * z->bs + z->last != total)
         return err_set(e, MURAL_EFORMAT, "%s: expected zlib blocks holding the grid's %llu "
                        "bytes, got %llu blocks of %llu (last %llu)", name, total, z->nb,

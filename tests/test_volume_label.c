@@ -8,6 +8,7 @@
 #include "core/scene.h"
 #include "core/tf.h"
 #include "core/volume.h"
+#include "render/partition/partition.h"
 
 #include <stdlib.h>
 
@@ -233,6 +234,43 @@ static void test_nearest_boxes(void **state)
     volume_fini(&v);
 }
 
+/* The sort-last partition's bricks: a brick of label 0 only is empty under the label table
+ * (it would not be under a piecewise-linear tf through the same colours), and a brick with a
+ * visible label is not. */
+static void test_partition_bricks(void **state)
+{
+    (void)state;
+    volume v;
+    make_labels(&v);
+    tf1d tf;
+    label_tf(&tf, 0.2f);
+    part_bricks b;
+    assert_int_equal(part_bricks_init(&b, v.dim, 4), 0);
+    assert_int_equal(part_bricks_add_volume(&b, &v), 0);
+    int empty = 0, full = 0;
+    for (int bk = 0; bk < b.n[2]; bk++)
+        for (int bj = 0; bj < b.n[1]; bj++)
+            for (int bi = 0; bi < b.n[0]; bi++) {
+                /* does the brick hold a non-zero label? (cells bi*4 .. bi*4+4 inclusive) */
+                int any = 0;
+                for (int j = bj * 4; j <= bj * 4 + 4 && j < NY; j++)
+                    for (int i = bi * 4; i <= bi * 4 + 4 && i < NX; i++) any |= label_at(i, j) != 0;
+                int ne = part_brick_nonempty(&b, &tf, bi, bj, bk);
+                assert_int_equal(ne, any);
+                empty += !ne;
+                full += ne;
+            }
+    assert_true(empty > 0 && full > 0);
+    /* the same colours as a piecewise-linear tf: label 0's bricks touch label 1's ramp */
+    tf_point p[] = { { 0, 0, 0, 0, 0 }, { 1, 1, 0, 0, 0.2f }, { 3, 0, 0, 1, 0.2f } };
+    tf1d lin;
+    assert_int_equal(tf_from_points(&lin, p, 3, 256, 1.0f), 0);
+    assert_true(tf_max_opacity(&lin, 0.0f, 0.0f) == 0.0f);
+    assert_true(tf_max_opacity(&lin, 0.0f, 0.01f) > 0.0f);
+    part_bricks_fini(&b);
+    volume_fini(&v);
+}
+
 static void test_scene(void **state)
 {
     (void)state;
@@ -285,6 +323,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_nearest_palette),
         cmocka_unit_test(test_nearest_skip),
         cmocka_unit_test(test_nearest_boxes),
+        cmocka_unit_test(test_partition_bricks),
         cmocka_unit_test(test_scene),
     };
     if (argc > 1) cmocka_set_test_filter(argv[1]);
