@@ -310,6 +310,13 @@ static void test_scene(void **state)
         assert_int_not_equal(rc, 0);
         assert_non_null(strstr(e.msg, bad[i].msg));
     }
+    /* the example scene */
+    assert_int_equal(scene_load("scenes/liver-labels.scene", &s, &e), 0);
+    assert_true(s.vol[0].nearest && s.vol[0].tf.label);
+    tf_lookup(&s.vol[0].tf, 127.0f, o);
+    assert_true(o[2] == 0.95f && o[3] == 0.5f);
+    tf_lookup(&s.vol[0].tf, 126.0f, o);
+    assert_true(o[3] == 0.0f);
     /* the knob applies to every volume */
     assert_int_equal(scene_parse(lin, strlen(lin), "t.scene", &s, &e), 0);
     assert_int_equal(scene_volume_set(&s, "sample nearest", "--set", &e), 0);
