@@ -253,10 +253,10 @@ static void test_inline(void **state)
         hdr[3 + b] = cl;
         zp += cl;
     }
-    char *e1 = malloc(16 * (nb + 3) + 8), *e2 = malloc(4 * (size_t)(zp - zb) / 3 + 64);
+    char *e1 = malloc(16 * (nb + 3) + 8), *e2 = malloc(2 * (size_t)(zp - zb) + 64);
     b64((unsigned char *)hdr, 8 * (nb + 3), e1);
     b64(zb, (size_t)(zp - zb), e2);
-    char *both = malloc(strlen(e1) + strlen(e2) + 4);
+    char *both = malloc(strlen(e1) + strlen(e2) + 8);
     sprintf(both, "\n  %s%s\n", e1, e2);
     write_inline("z64.vti", "header_type=\"UInt64\" compressor=\"vtkZLibDataCompressor\"",
                  "binary", both);
