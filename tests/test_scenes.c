@@ -135,9 +135,9 @@ static void test_load_errors(void **state)
     assert_int_equal(load_mesh(&s, -1, &m, &e), MURAL_EINVAL);
     snprintf(s.mesh[0].path, sizeof s.mesh[0].path, "builtin:teapot");
     assert_int_equal(load_mesh(&s, 0, &m, &e), MURAL_ENOENT);
-    snprintf(s.mesh[0].path, sizeof s.mesh[0].path, "model.stl");
+    snprintf(s.mesh[0].path, sizeof s.mesh[0].path, "model.off");
     assert_int_equal(load_mesh(&s, 0, &m, &e), MURAL_EUNSUP);
-    assert_non_null(strstr(e.msg, "model.stl"));
+    assert_non_null(strstr(e.msg, "model.off"));
     mesh *all;
     assert_int_equal(load_meshes(&s, &all, &e), MURAL_EUNSUP);
     assert_null(all);
