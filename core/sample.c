@@ -27,57 +27,64 @@ static int host_big(void)
     return b[0] == 0;
 }
 
-/* Sample i of the packed stored array, as its bytes in host order. */
-static void get(const unsigned char *buf, size_t i, size_t es, int swap, unsigned char *out)
+static void swap_bytes(unsigned char *p, size_t es)
 {
-    const unsigned char *p = buf + i * es;
-    for (size_t b = 0; b < es; b++) out[b] = swap ? p[es - 1 - b] : p[b];
+    for (size_t a = 0, b = es - 1; a < b; a++, b--) {
+        unsigned char t = p[a];
+        p[a] = p[b];
+        p[b] = t;
+    }
 }
 
-static float to_float(sample_type t, const unsigned char *b)
+static float f64_to_float(double x)
 {
-    switch (t) {
-    case SMP_I8: { int8_t x; memcpy(&x, b, 1); return (float)x; }
-    case SMP_I16: { int16_t x; memcpy(&x, b, 2); return (float)x; }
-    case SMP_U32: { uint32_t x; memcpy(&x, b, 4); return (float)x; }
-    case SMP_I32: { int32_t x; memcpy(&x, b, 4); return (float)x; }
-    case SMP_F32: { float x; memcpy(&x, b, 4); return x; }
-    case SMP_F64: {
-        double x;
-        memcpy(&x, b, 8);
-        if (x > FLT_MAX) return INFINITY;     /* a C cast would be undefined */
-        if (x < -FLT_MAX) return -INFINITY;
-        return (float)x;                                      /* NaN stays NaN */
-    }
-    default: return 0.0f;
-    }
+    if (x > FLT_MAX) return INFINITY;     /* a C cast would be undefined */
+    if (x < -FLT_MAX) return -INFINITY;
+    return (float)x;                      /* NaN stays NaN */
 }
+
+/* One loop per type, so the conversion runs at memory speed (int16 CT volumes are common).
+ * Widening types go back to front, so no stored sample is overwritten before it is read;
+ * double narrows front to back. */
+#define WIDEN(T)                                                                          \
+    for (size_t i = n; i-- > 0;) {                                                        \
+        unsigned char b[sizeof(T)];                                                       \
+        memcpy(b, p + i * sizeof(T), sizeof(T));                                          \
+        if (swap) swap_bytes(b, sizeof(T));                                               \
+        T x;                                                                              \
+        memcpy(&x, b, sizeof(T));                                                         \
+        float f = (float)x;                                                               \
+        memcpy(p + i * 4, &f, 4);                                                         \
+    }
 
 void sample_convert(void *buf, size_t n, sample_type t, int big_endian)
 {
     if (!valid(t) || n == 0) return;
-    unsigned char *p = buf, tmp[8];
+    unsigned char *p = buf;
     const size_t es = info[t].size;
     const int swap = es > 1 && (big_endian != 0) != host_big();
-    if (info[t].vt != VOL_F32 || t == SMP_F32) {   /* kept as stored: byte order only */
-        if (!swap) return;
-        for (size_t i = 0; i < n; i++) {
-            get(p, i, es, 1, tmp);
-            memcpy(p + i * es, tmp, es);
-        }
+    switch (t) {
+    case SMP_U8: return;
+    case SMP_U16:
+    case SMP_F32:   /* kept as stored: byte order only */
+        if (swap)
+            for (size_t i = 0; i < n; i++) swap_bytes(p + i * es, es);
         return;
-    }
-    if (es <= 4) {   /* widening (or same size): back to front so no unread input is overwritten */
-        for (size_t i = n; i-- > 0;) {
-            get(p, i, es, swap, tmp);
-            float f = to_float(t, tmp);
+    case SMP_I8: WIDEN(int8_t) return;
+    case SMP_I16: WIDEN(int16_t) return;
+    case SMP_U32: WIDEN(uint32_t) return;
+    case SMP_I32: WIDEN(int32_t) return;
+    case SMP_F64:
+        for (size_t i = 0; i < n; i++) {
+            unsigned char b[8];
+            memcpy(b, p + i * 8, 8);
+            if (swap) swap_bytes(b, 8);
+            double x;
+            memcpy(&x, b, 8);
+            float f = f64_to_float(x);
             memcpy(p + i * 4, &f, 4);
         }
         return;
-    }
-    for (size_t i = 0; i < n; i++) {   /* narrowing (double): front to back */
-        get(p, i, es, swap, tmp);
-        float f = to_float(t, tmp);
-        memcpy(p + i * 4, &f, 4);
+    default: return;
     }
 }
