@@ -247,9 +247,11 @@ int vtk_parse_xml(const char *buf, size_t len, const char *name, vtk_info *o, mu
         if (strcmp(x.tag, "AppendedData"))
             return err_set(e, MURAL_ETRUNC, "%s:%lu: expected <AppendedData>, got end of file",
                            x.name, line_at(&x, x.pos));
-        if (attr(&x, "encoding", v, sizeof v) <= 0 || strcmp(v, "raw"))
-            return bad(&x, MURAL_EUNSUP, "AppendedData encoding=\"raw\" (base64 appended "
-                       "data unsupported)", v);
+        if (attr(&x, "encoding", v, sizeof v) <= 0 ||
+            (strcmp(v, "raw") && strcmp(v, "base64")))
+            return bad(&x, MURAL_EUNSUP, "AppendedData encoding=\"raw\" or \"base64\"", v);
+        if (!strcmp(v, "base64"))   /* the offset counts base64 characters after the '_' */
+            o->layout = compressed ? VTK_B64_ZLIB : VTK_B64;
         size_t i = x.pos;
         while (i < len && isspace((unsigned char)buf[i])) i++;
         if (i >= len) return err_set(e, MURAL_ETRUNC, "%s: expected '_' starting the appended "

@@ -9,8 +9,8 @@
  * [compressor="vtkZLibDataCompressor"]> <ImageData WholeExtent Origin Spacing> with one
  * <Piece> covering the whole extent, and the point-data array named by PointData's Scalars
  * attribute (else its first DataArray), one component, stored appended (raw or zlib
- * blocks after the "_" of <AppendedData encoding="raw">), inline base64 ("binary", raw or
- * zlib), or inline ascii.
+ * blocks after the "_" of <AppendedData encoding="raw">, or their base64 with
+ * encoding="base64"), inline base64 ("binary", raw or zlib), or inline ascii.
  * Types: char/Int8, unsigned_char/UInt8, short/Int16, unsigned_short/UInt16, int/Int32,
  * unsigned_int/UInt32, float/Float32, double/Float64 (core/sample.h: the signed, 32-bit and
  * double ones become float at load).  World space as for NRRD: sample (i,j,k) sits at

@@ -1,7 +1,8 @@
 /* Tests for core/vtk.h: volumes of every sample type written as legacy ASCII and BINARY
  * .vtk and as .vti with appended raw and zlib-block data (UInt32 and UInt64 headers, small
  * blocks so boxes skip whole blocks) read back whole and as sub-boxes with every value
- * exact; inline base64 (raw and zlib) and inline ascii .vti built here byte by byte; world
+ * exact; inline base64 (raw and zlib), appended base64 (zlib) and inline ascii .vti built
+ * here byte by byte; world
  * space (origin, spacing, a non-zero extent start); malformed headers and data rejected
  * with the line or byte offset and what was expected; size checks before allocating. */
 #include "core/err.h"
@@ -261,6 +262,27 @@ static void test_inline(void **state)
     write_inline("z64.vti", "header_type=\"UInt64\" compressor=\"vtkZLibDataCompressor\"",
                  "binary", both);
     check_all("z64.vti", SMP_I16);
+    /* the same two chunks as appended base64 data, after another array's 8 characters */
+    char *app = malloc(strlen(both) + 2048);
+    sprintf(app, "<VTKFile type=\"ImageData\" header_type=\"UInt64\" compressor=\""
+            "vtkZLibDataCompressor\">\n<ImageData WholeExtent=\"0 %d 0 %d 0 %d\" Origin=\"-3 "
+            "10.5 0.125\" Spacing=\"0.5 2 1.25\">\n<Piece Extent=\"0 %d 0 %d 0 %d\">\n"
+            "<PointData><DataArray type=\"Int16\" Name=\"v\" format=\"appended\" offset=\"8\"/>"
+            "</PointData></Piece></ImageData>\n<AppendedData encoding=\"base64\">\n  _AAAAAAAA%s"
+            "</AppendedData></VTKFile>\n", NX - 1, NY - 1, NZ - 1, NX - 1, NY - 1, NZ - 1, e1);
+    {
+        /* header chunk then data chunk directly after it */
+        char *tail = strstr(app, "</AppendedData>");
+        size_t keep = strlen(tail);
+        char *t2 = malloc(keep + 1);
+        memcpy(t2, tail, keep + 1);
+        strcpy(tail, e2);
+        strcat(app, t2);
+        free(t2);
+    }
+    put_text(path("app64.vti"), app);
+    check_all("app64.vti", SMP_I16);
+    free(app);
     /* a bad character in the base64 text: the byte offset */
     both[40] = '*';
     write_inline("bad64.vti", "header_type=\"UInt64\" compressor=\"vtkZLibDataCompressor\"",
@@ -345,7 +367,7 @@ static void test_malformed(void **state)
           "one component" },
         { "<VTKFile type=\"ImageData\"><ImageData WholeExtent=\"0 1 0 1 0 1\"><Piece Extent=\"0 1 0 1 0 1\">"
           "<PointData><DataArray type=\"Int16\" format=\"appended\" offset=\"0\"/></PointData></Piece>"
-          "</ImageData><AppendedData encoding=\"base64\">_AAAA", MURAL_EUNSUP, "encoding=\"raw\"" },
+          "</ImageData><AppendedData encoding=\"ascii85\">_AAAA", MURAL_EUNSUP, "encoding=\"raw\"" },
         { "<VTKFile type=\"ImageData\"><ImageData WholeExtent=\"0 1 0 1 0 1\"><Piece Extent=\"0 1 0 1 0 1\">"
           "<PointData><DataArray type=\"Int16\" format=\"appended\" offset=\"0\"/></PointData></Piece>"
           "</ImageData><AppendedData encoding=\"raw\">\n _\x10\0\0\0abcdefgh", MURAL_ETRUNC, "" },
