@@ -1,7 +1,7 @@
 /* VTK sample loading (core/vtk.h): raw data through core/nrrd.h's box loader, everything
- * else through a forward-only byte reader stack - the file, base64 text over it, zlib
- * blocks over either - from which only the box's rows are copied; ASCII numbers are read
- * one by one up to the box's last sample. */
+ * else through a forward-only byte reader stack (core/vtk_stream.c: the file, base64 text
+ * over it, zlib blocks over either) from which only the box's rows are copied; ASCII
+ * numbers are read one by one up to the box's last sample. */
 #include "core/vtk.h"
 #include "core/vtk_int.h"
 #include "core/mem.h"
@@ -16,236 +16,6 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <zlib.h>
-
-#define BLOCK_MAX (1ULL << 30)   /* largest zlib block accepted, bytes */
-
-/* ---- byte readers ---- */
-
-typedef struct rd rd;
-struct rd {
-    int (*read)(rd *r, unsigned char *dst, size_t n);
-    int (*skip)(rd *r, unsigned long long n);
-};
-
-typedef struct fsrc {   /* the file from an offset, or base64 text there (b64) */
-    rd            r;
-    FILE         *f;
-    long long     off, size;
-    int           b64, npend, ipend;
-    unsigned char pend[3];
-    unsigned long long out;   /* decoded bytes so far (b64) */
-    const char   *name;
-    mural_error  *e;
-} fsrc;
-
-static int f_read(rd *r, unsigned char *dst, size_t n)
-{
-    fsrc *s = (fsrc *)r;
-    if (fread(dst, 1, n, s->f) != n)
-        return err_set(s->e, ferror(s->f) ? MURAL_EIO : MURAL_ETRUNC, "%s: expected %zu more "
-                       "bytes at byte %lld, got end of file", s->name, n, s->off);
-    s->off += (long long)n;
-    return 0;
-}
-
-static int f_skip(rd *r, unsigned long long n)
-{
-    fsrc *s = (fsrc *)r;
-    if (n > (unsigned long long)(s->size - s->off))
-        return err_set(s->e, MURAL_ETRUNC, "%s: expected %llu more bytes at byte %lld, got end "
-                       "of file", s->name, n, s->off);
-    s->off += (long long)n;
-    if (fseeko(s->f, (off_t)s->off, SEEK_SET) != 0)
-        return err_set(s->e, MURAL_EIO, "%s: seek failed", s->name);
-    return 0;
-}
-
-static int b64_value(int c)
-{
-    if (c >= 'A' && c <= 'Z') return c - 'A';
-    if (c >= 'a' && c <= 'z') return c - 'a' + 26;
-    if (c >= '0' && c <= '9') return c - '0' + 52;
-    if (c == '+') return 62;
-    if (c == '/') return 63;
-    return c == '=' ? 64 : -1;
-}
-
-/* Decodes the next group of 4 characters (whitespace skipped) into s->pend. */
-static int b64_quad(fsrc *s)
-{
-    int v[4], k = 0;
-    while (k < 4) {
-        int c = getc(s->f);
-        if (c == EOF || c == '<')
-            return err_set(s->e, MURAL_ETRUNC, "%s: expected more base64 data after %llu "
-                           "decoded bytes, got %s at byte %lld", s->name, s->out,
-                           c == EOF ? "end of file" : "'<'", s->off);
-        s->off++;
-        if (c == ' ' || c == '\n' || c == '\r' || c == '\t') continue;
-        v[k] = b64_value(c);
-        if (v[k] < 0 || (v[k] == 64 && k < 2) || (k == 3 && v[2] == 64 && v[3] != 64))
-            return err_set(s->e, MURAL_EFORMAT, "%s: byte %lld: expected base64 data, got "
-                           "0x%02x", s->name, s->off - 1, (unsigned)c);
-        k++;
-    }
-    unsigned u = (unsigned)(v[0] << 18 | v[1] << 12 | (v[2] & 63) << 6 | (v[3] & 63));
-    s->pend[0] = (unsigned char)(u >> 16);
-    s->pend[1] = (unsigned char)(u >> 8);
-    s->pend[2] = (unsigned char)u;
-    s->npend = v[2] == 64 ? 1 : v[3] == 64 ? 2 : 3;
-    s->ipend = 0;
-    return 0;
-}
-
-static int b_read(rd *r, unsigned char *dst, size_t n)
-{
-    fsrc *s = (fsrc *)r;
-    while (n > 0) {
-        if (s->ipend == s->npend) {
-            int rc = b64_quad(s);
-            if (rc) return rc;
-        }
-        *dst++ = s->pend[s->ipend++];
-        s->out++;
-        n--;
-    }
-    return 0;
-}
-
-static int b_skip(rd *r, unsigned long long n)
-{
-    unsigned char tmp[256];
-    while (n > 0) {
-        size_t k = n > sizeof tmp ? sizeof tmp : (size_t)n;
-        int rc = b_read(r, tmp, k);
-        if (rc) return rc;
-        n -= k;
-    }
-    return 0;
-}
-
-/* Starts a new base64 chunk (VTK encodes a compressed array's header and its blocks as two
- * chunks, each padded on its own): drops what is left of a padded quad. */
-static void b64_chunk(fsrc *s)
-{
-    if (s->npend < 3) s->ipend = s->npend;
-}
-
-static unsigned long long word(const unsigned char *p, int nb, int big)
-{
-    unsigned long long u = 0;
-    for (int i = 0; i < nb; i++) u |= (unsigned long long)p[big ? nb - 1 - i : i] << (8 * i);
-    return u;
-}
-
-typedef struct zsrc {   /* VTK zlib blocks over another reader */
-    rd                  r;
-    rd                 *in;
-    unsigned long long  nb, bs, last, *cs;
-    unsigned long long  pos;          /* decoded position of the next byte to hand out */
-    unsigned long long  have;         /* block held in `block`, or nb if none */
-    unsigned long long  next_in;      /* block whose compressed bytes come next from `in` */
-    unsigned char      *block, *cbuf;
-    size_t              cmax;
-    const char         *name;
-    mural_error        *e;
-} zsrc;
-
-static int z_load(zsrc *z, unsigned long long b)
-{
-    int rc;
-    for (; z->next_in < b; z->next_in++)   /* blocks wholly before: never inflated */
-        if ((rc = z->in->skip(z->in, z->cs[z->next_in]))) return rc;
-    if ((rc = z->in->read(z->in, z->cbuf, (size_t)z->cs[b]))) return rc;
-    z->next_in = b + 1;
-    unsigned long long want = b + 1 == z->nb ? z->last : z->bs;
-    uLongf got = (uLongf)want;
-    int zr = uncompress(z->block, &got, z->cbuf, (uLong)z->cs[b]);
-    if (zr != Z_OK || got != want)
-        return err_set(z->e, zr == Z_MEM_ERROR ? MURAL_ENOMEM : MURAL_EFORMAT, "%s: expected "
-                       "zlib block %llu to inflate to %llu bytes, got %s", z->name, b, want,
-                       zr == Z_OK ? "another size" : zr == Z_MEM_ERROR ? "out of memory"
-                                                                       : "corrupt data");
-    z->have = b;
-    return 0;
-}
-
-static int z_read(rd *r, unsigned char *dst, size_t n)
-{
-    zsrc *z = (zsrc *)r;
-    while (n > 0) {
-        unsigned long long b = z->pos / z->bs, in = z->pos % z->bs;
-        if (b >= z->nb) return err_set(z->e, MURAL_ETRUNC, "%s: expected more data than the "
-                                       "zlib blocks hold", z->name);
-        int rc;
-        if (z->have != b && (rc = z_load(z, b))) return rc;
-        unsigned long long len = (b + 1 == z->nb ? z->last : z->bs) - in;
-        size_t k = len < n ? (size_t)len : n;
-        memcpy(dst, z->block + in, k);
-        dst += k;
-        n -= k;
-        z->pos += k;
-    }
-    return 0;
-}
-
-static int z_skip(rd *r, unsigned long long n)
-{
-    ((zsrc *)r)->pos += n;
-    return 0;
-}
-
-/* Reads the block header ([count][size][last size][compressed sizes]) and checks it
- * against the grid's bytes and the bytes left (avail, in the reader's units) before
- * allocating the block buffers. */
-static int z_open(zsrc *z, rd *in, int hb, int big, unsigned long long total,
-                  unsigned long long avail, const char *name, mural_error *e)
-{
-    memset(z, 0, sizeof *z);
-    z->r.read = z_read;
-    z->r.skip = z_skip;
-    z->in = in;
-    z->name = name;
-    z->e = e;
-    unsigned char h[24];
-    int rc = in->read(in, h, (size_t)(3 * hb));
-    if (rc) return rc;
-    z->nb = word(h, hb, big);
-    z->bs = word(h + hb, hb, big);
-    z->last = word(h + 2 * hb, hb, big);
-    if (z->last == 0) z->last = z->bs;
-    if (z->nb == 0 || z->bs == 0 || z->bs > BLOCK_MAX || z->last > z->bs ||
-        z->nb > total || z->nb > avail / (unsigned long long)hb ||
-        (z->nb - 1) * z->bs + z->last != total)
-        return err_set(e, MURAL_EFORMAT, "%s: expected zlib blocks holding the grid's %llu "
-                       "bytes, got %llu blocks of %llu (last %llu)", name, total, z->nb,
-                       z->bs, z->last);
-    z->cs = mem_alloc_array((size_t)z->nb, sizeof *z->cs);
-    if (!z->cs) return err_set(e, MURAL_ENOMEM, "%s: out of memory", name);
-    unsigned long long sum = 0;
-    for (unsigned long long b = 0; b < z->nb; b++) {
-        if ((rc = in->read(in, h, (size_t)hb))) return rc;
-        z->cs[b] = word(h, hb, big);
-        sum += z->cs[b];
-        if (z->cs[b] == 0 || z->cs[b] > compressBound((uLong)z->bs) || sum > avail)
-            return err_set(e, z->cs[b] == 0 || sum <= avail ? MURAL_EFORMAT : MURAL_ETRUNC,
-                           "%s: expected compressed block sizes that fit the data, got %llu "
-                           "for block %llu", name, z->cs[b], b);
-        if (z->cs[b] > z->cmax) z->cmax = (size_t)z->cs[b];
-    }
-    z->have = z->nb;
-    z->block = mem_alloc((size_t)z->bs);
-    z->cbuf = mem_alloc(z->cmax);
-    if (!z->block || !z->cbuf) return err_set(e, MURAL_ENOMEM, "%s: out of memory", name);
-    return 0;
-}
-
-static void z_close(zsrc *z)
-{
-    mem_free(z->cs);
-    mem_free(z->block);
-    mem_free(z->cbuf);
-}
 
 /* ---- boxes ---- */
 
@@ -375,7 +145,7 @@ static int load_raw(const char *path, const vtk_info *in, const int lo[3], const
             fread(h, 1, (size_t)in->header_bytes, f) != (size_t)in->header_bytes)
             return err_set(e, MURAL_ETRUNC, "%s: expected the appended data's byte count at "
                            "byte %lld, got end of file", path, off);
-        unsigned long long got = word(h, in->header_bytes, in->big_endian);
+        unsigned long long got = vtk_word(h, in->header_bytes, in->big_endian);
         if (got != total)
             return err_set(e, MURAL_EFORMAT, "%s: byte %lld: expected the array's %llu bytes, "
                            "got a count of %llu", path, off, total, got);
@@ -438,22 +208,22 @@ static int load_box(const char *path, const vtk_info *inp, const int lo[3], cons
     s.name = path;
     s.e = e;
     s.b64 = in.layout == VTK_B64 || in.layout == VTK_B64_ZLIB;
-    s.r.read = s.b64 ? b_read : f_read;
-    s.r.skip = s.b64 ? b_skip : f_skip;
+    s.r.read = s.b64 ? vtk_b_read : vtk_f_read;
+    s.r.skip = s.b64 ? vtk_b_skip : vtk_f_skip;
     zsrc z;
     memset(&z, 0, sizeof z);
     const unsigned long long total = (unsigned long long)(es * nx * ny * in.dim[2]);
     if (in.layout == VTK_ZLIB || in.layout == VTK_B64_ZLIB) {
-        rc = z_open(&z, &s.r, in.header_bytes, in.big_endian, total,
+        rc = vtk_z_open(&z, &s.r, in.header_bytes, in.big_endian, total,
                     (unsigned long long)(s.b64 ? avail / 4 * 3 : avail), path, e);
-        if (s.b64) b64_chunk(&s);
+        if (s.b64) vtk_b64_chunk(&s);
     } else if (in.layout == VTK_B64) {
         unsigned char h[8];
         rc = s.r.read(&s.r, h, (size_t)in.header_bytes);
-        if (!rc && word(h, in.header_bytes, in.big_endian) != total)
+        if (!rc && vtk_word(h, in.header_bytes, in.big_endian) != total)
             rc = err_set(e, MURAL_EFORMAT, "%s: expected a byte count of %llu starting the "
                          "base64 data, got %llu", path, total,
-                         word(h, in.header_bytes, in.big_endian));
+                         vtk_word(h, in.header_bytes, in.big_endian));
     }
     if (!rc) rc = box_alloc(out, &in, lo, hi, in.layout != VTK_ASCII, path, e);
     if (!rc) {
@@ -462,7 +232,7 @@ static int load_box(const char *path, const vtk_info *inp, const int lo[3], cons
         if (!rc && in.layout != VTK_ASCII) box_finish(out, &in);
         if (rc) volume_fini(out);
     }
-    z_close(&z);
+    vtk_z_close(&z);
     fclose(f);
     return rc;
 }
