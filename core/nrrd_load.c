@@ -350,6 +350,9 @@ int nrrd_load_info_box(const char *path, const nrrd_info *in, const int lo[3],
                        const int hi[3], volume *out, mural_error *e)
 {
     memset(out, 0, sizeof *out);
+    if (!in || !sample_size(in->stored) || sample_vol_type(in->stored) != in->type)
+        return err_set(e, MURAL_EINVAL, "%s: expected a sample layout (stored and loaded "
+                       "types that agree)", path);
     return load_box(path, in, lo, hi, out, e);
 }
 
