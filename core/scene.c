@@ -270,15 +270,14 @@ static int volume_prop(ps *p, const char *kw)
     int r;
     if (!strcmp(kw, "tf") || !strcmp(kw, "label")) {
         int lab = !strcmp(kw, "label");
-        if (p->npts > 0 && lab != p->labels)
-            return fail(p, MURAL_EFORMAT, lab ? "'tf' lines (not 'label') in this volume"
-                                              : "'label' lines (not 'tf') in this volume", kw);
         /* one point adds to the volume's points; a tf line of several is a whole transfer
-         * function and replaces the points before it (label lines always add) */
+         * function and replaces the points before it (label lines add to labels); switching
+         * between tf and label lines replaces the other kind, so --set 'label ...' turns a
+         * scene's volume into a label volume */
         int n = (p->ntok - 1) / 5, cap = lab ? TF_MAX - 2 : MAX_TF_POINTS;
         if (n < 1 || (p->ntok - 1) % 5)
             return fail(p, MURAL_EFORMAT, "value r g b a, once or repeated", "end of line");
-        if (n > 1 && !lab) p->npts = 0;
+        if ((n > 1 && !lab) || lab != p->labels) p->npts = 0;
         p->labels = lab;
         if (p->keep_tf && p->npts == 0) p->vol_line = p->line;   /* scene_apply: name this line */
         for (int k = 0; k < n; k++) {

@@ -293,8 +293,7 @@ static void test_scene(void **state)
     assert_int_equal(s.vol[0].nearest, 0);
     assert_false(s.vol[0].tf.label);
     static const struct { const char *text, *msg; } bad[] = {
-        { "volume x.nrrd\n  tf 0 0 0 0 0\n  label 1 1 1 1 1\n", "t.scene:3:" },
-        { "volume x.nrrd\n  label 1 1 1 1 1\n  tf 0 0 0 0 0\n", "t.scene:3:" },
+        { "volume x.nrrd\n  label 1 1 1 1 1\n  tf 0 0 0 0 0\n", "t.scene:1: expected at least 2 'tf'" },
         { "volume x.nrrd\n  label 1.5 1 1 1 1\n", "t.scene:2: expected an integer label" },
         { "volume x.nrrd\n  label 1 1 1 1 1\n  label 1 0 1 1 1\n", "t.scene:3:" },
         { "volume x.nrrd\n  label 1 1 1 1 2\n", "t.scene:2:" },
@@ -310,6 +309,18 @@ static void test_scene(void **state)
         assert_int_not_equal(rc, 0);
         assert_non_null(strstr(e.msg, bad[i].msg));
     }
+    /* label lines after tf points replace them (what --set 'label ...' does), a whole tf
+     * line replaces labels */
+    const char *sw = "volume x.nrrd\n  tf 0 0 0 0 0\n  tf 300 1 1 1 1\n  label 7 1 0 0 1\n";
+    assert_int_equal(scene_parse(sw, strlen(sw), "t.scene", &s, &e), 0);
+    assert_true(s.vol[0].tf.label);
+    tf_lookup(&s.vol[0].tf, 7.0f, o);
+    assert_true(o[0] == 1.0f && o[1] == 0.0f && o[3] == 1.0f);
+    tf_lookup(&s.vol[0].tf, 150.0f, o);
+    assert_true(o[3] == 0.0f);
+    const char *sw2 = "volume x.nrrd\n  label 7 1 0 0 1\n  tf 0 0 0 0 0 300 1 1 1 1\n";
+    assert_int_equal(scene_parse(sw2, strlen(sw2), "t.scene", &s, &e), 0);
+    assert_false(s.vol[0].tf.label);
     /* the example scene */
     assert_int_equal(scene_load("scenes/liver-labels.scene", &s, &e), 0);
     assert_true(s.vol[0].nearest && s.vol[0].tf.label);
