@@ -3,12 +3,15 @@
 # otherwise prints the exact apt command and fails.  Idempotent: does nothing when all is there.
 #   zlib (zlib1g-dev), cmocka (libcmocka-dev), OSMesa (libosmesa6-dev, optional backend),
 #   gnuplot (gnuplot-nox, charts), pkg-config, clang + libFuzzer (fuzz targets),
-#   iproute2 (network-namespace testbed).  With MPI=1 in the environment (make ... MPI=1 passes
-#   it) also Open MPI: libopenmpi-dev (mpicc, mpi.h) and openmpi-bin (mpirun), doc/mpi.md.
+#   iproute2 (network-namespace testbed), openssh-server + openssh-client (mural up/down are
+#   tested against an sshd the test starts itself on 127.0.0.1; the package's own service is
+#   not used), man-db + groff-base (man -l checks the man pages).  With MPI=1 in the
+#   environment (make ... MPI=1 passes it) also Open MPI: libopenmpi-dev (mpicc, mpi.h) and openmpi-bin (mpirun), doc/mpi.md.
 set -u
 missing=()
 have_pkg() { dpkg-query -W -f='${Status}' "$1" 2>/dev/null | grep -q 'install ok installed'; }
-want=(zlib1g-dev libcmocka-dev libosmesa6-dev gnuplot-nox pkg-config clang libclang-rt-14-dev iproute2 procps)
+want=(zlib1g-dev libcmocka-dev libosmesa6-dev gnuplot-nox pkg-config clang libclang-rt-14-dev iproute2 procps
+      openssh-server openssh-client man-db groff-base)
 [ "${MPI:-}" = 1 ] && want+=(libopenmpi-dev openmpi-bin)
 for p in "${want[@]}"; do
   have_pkg "$p" || missing+=("$p")

@@ -16,6 +16,8 @@ void mural_usage(FILE *f)
         "usage: mural render SCENE [options]    render frames across the cluster\n"
         "       mural hosts [--hostfile F] [--secret F]   list the hosts and whether they are up\n"
         "       mural halt [--hostfile F] [--secret F]    stop the daemons of the hostfile\n"
+        "       mural up HOSTFILE [up options]    start murald on every host over ssh\n"
+        "       mural down [HOSTFILE] [up options]    stop the daemons mural up started\n"
         "       mural --version\n"
         "SCENE is a scene file or a built-in scene (mural-render --list-scenes).\n"
         "render options:\n"
@@ -29,6 +31,19 @@ void mural_usage(FILE *f)
         "  --min-nodes N           run only if the hosts that are up offer N slots (default:\n"
         "                          one live host is enough; hosts that are down are named)\n");
     render_options_help(f);
+    fprintf(f,
+        "up and down options (doc/murald.md, \"Starting daemons over ssh\"):\n"
+        "  --ssh CMD               the ssh command, split as by sh (default\n"
+        "                          'ssh -T -o BatchMode=yes'), e.g. 'ssh -p 2222 -i KEY'\n"
+        "  --prefix DIR            install prefix on the hosts: DIR/bin/murald (default:\n"
+        "                          this mural's own prefix)\n"
+        "  --run-dir DIR           private run directory on the hosts for the secret,\n"
+        "                          pidfiles and logs (default: $MURAL_RUN there, else the\n"
+        "                          directory named in ~/.mural/rundir, made on first use)\n"
+        "  --bind ADDR             up: murald --bind on every host (default 0.0.0.0)\n"
+        "  --timeout S             give up on hosts that have not answered (default 60)\n"
+        "  up also takes --secret (copied to each host over the ssh channel, never on a\n"
+        "  command line) and --hostfile; up and down exit 1 if any host failed\n");
     fputs(EXIT_CODES_HELP, f);
 }
 
@@ -39,6 +54,8 @@ static const struct {
     { "render", cmd_render },
     { "hosts", cmd_hosts },
     { "halt", cmd_halt },
+    { "up", cmd_up },
+    { "down", cmd_down },
 };
 
 int main(int argc, char **argv)
@@ -55,8 +72,8 @@ int main(int argc, char **argv)
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
         if (!strcmp(argv[1], commands[i].name)) return commands[i].run(argc, argv);
     if (argv[1][0] == '-')
-        fprintf(stderr, "mural: unknown option %s (commands: render, hosts, halt; see --help)\n", argv[1]);
+        fprintf(stderr, "mural: unknown option %s (commands: render, hosts, halt, up, down; see --help)\n", argv[1]);
     else
-        fprintf(stderr, "mural: unknown command '%s' (render, hosts, halt; see --help)\n", argv[1]);
+        fprintf(stderr, "mural: unknown command '%s' (render, hosts, halt, up, down; see --help)\n", argv[1]);
     return 2;
 }
