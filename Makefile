@@ -219,13 +219,31 @@ demo: deps all
 	@bash scripts/demo.sh $(BUILD)
 
 # bin/ gets the user's programs, libexec/mural/ the node programs (the only directory an
-# installed murald spawns from); benchmarks and test drivers are never installed.
+# installed murald spawns from), share/man/ the man pages (doc/man/), share/mural/ the example
+# scenes with their data and the user scripts, share/doc/mural/ README and doc/*.md;
+# benchmarks, test drivers and the static libraries are never installed (doc/install.md).
+# The scenes name their data as ../tests/data/ in the source tree and ../data/ installed.
+INSTALL_SCRIPTS := scripts/local-cluster.sh scripts/render-orbit.sh
+INSTALL_DATA    := tests/data/README.md tests/data/bunny.ply tests/data/liver.nhdr \
+                   tests/data/cgal_liver_labels_438x353x165_uint8.raw.gz
+MAN1 := $(sort $(wildcard doc/man/*.1))
+MAN5 := $(sort $(wildcard doc/man/*.5))
+INST := $(DESTDIR)$(PREFIX)
 install: all
-	install -d -m 755 $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/libexec/mural $(DESTDIR)$(PREFIX)/lib $(DESTDIR)$(PREFIX)/share/mural
-	install -m 755 $(USER_PROGS:%=$(BUILD)/bin/%) $(DESTDIR)$(PREFIX)/bin/
-	install -m 755 $(NODES) $(DESTDIR)$(PREFIX)/libexec/mural/
-	install -m 644 $(LIBS) $(DESTDIR)$(PREFIX)/lib/
-	cp -r doc $(DESTDIR)$(PREFIX)/share/mural/
+	install -d -m 755 $(INST)/bin $(INST)/libexec $(INST)/libexec/mural $(INST)/share/man/man1 \
+	  $(INST)/share/man/man5 $(INST)/share/mural $(INST)/share/mural/scenes $(INST)/share/mural/data \
+	  $(INST)/share/mural/scripts $(INST)/share/doc/mural
+	install -m 755 $(USER_PROGS:%=$(BUILD)/bin/%) $(INST)/bin/
+	install -m 755 $(NODES) $(INST)/libexec/mural/
+	install -m 644 $(MAN1) $(INST)/share/man/man1/
+	install -m 644 $(MAN5) $(INST)/share/man/man5/
+	for f in scenes/*.scene; do \
+	  sed 's|\.\./tests/data/|../data/|' "$$f" > $(INST)/share/mural/scenes/$${f#scenes/} && \
+	  chmod 644 $(INST)/share/mural/scenes/$${f#scenes/} || exit 1; done
+	install -m 644 $(INSTALL_DATA) $(INST)/share/mural/data/
+	install -m 755 $(INSTALL_SCRIPTS) $(INST)/share/mural/scripts/
+	install -m 644 scripts/rundir.sh $(INST)/share/mural/scripts/
+	install -m 644 README.md doc/*.md $(INST)/share/doc/mural/
 
 clean:
 	rm -rf build build-*/

@@ -11,7 +11,7 @@
 set -eu
 here=$(cd "$(dirname "$0")/.." && pwd)
 . "$here/scripts/rundir.sh"
-bin=${MURAL_BIN:-$here/build/bin}
+bin=$(mural_bindir "$here")
 cmd=${1:-}; shift || true
 case "$cmd" in
 up)

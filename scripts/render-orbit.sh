@@ -7,12 +7,12 @@
 # HOSTFILE defaults to $MURAL_RUN/hosts (what scripts/local-cluster.sh up writes), OUTDIR to
 # ./orbit-out, FRAMES to 36 (one every 10 degrees about the y axis).  Environment: BALANCE
 # [dynamic], NODES [the hostfile's slots], ZLIB [off], SECRET [$MURAL_RUN/secret], MURAL_BIN
-# [build/bin].  The frames go to OUTDIR/NNNN.png, per-frame statistics to OUTDIR/stats.jsonl.
+# [build/bin, or PREFIX/bin when installed].  The frames go to OUTDIR/NNNN.png, per-frame statistics to OUTDIR/stats.jsonl.
 # Exit status: mural's (0 all frames written, 1 the run failed, 2 bad usage, 3 no cluster).
 set -u
 here=$(cd "$(dirname "$0")/.." && pwd)
-bin=${MURAL_BIN:-$here/build/bin}
 . "$here/scripts/rundir.sh"
+bin=$(mural_bindir "$here")   # build/bin in the source tree, PREFIX/bin installed
 run=$(mural_rundir 2>/dev/null) || run=/nonexistent   # HOSTFILE and SECRET given, then
 scene=${1:?usage: render-orbit.sh SCENE [HOSTFILE] [OUTDIR] [FRAMES]}
 hosts=${2:-$run/hosts}

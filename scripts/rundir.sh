@@ -50,3 +50,14 @@ mural_rundir() {
   mural_rundir_ok "$d" || return 1
   printf '%s\n' "$d"
 }
+
+# mural_bindir TREE: where the programs are for a script of TREE (the parent of its scripts/
+# folder): $MURAL_BIN if set; TREE/build/bin in a source tree; PREFIX/bin when the script is
+# installed as PREFIX/share/mural/scripts/ (make install).
+mural_bindir() {
+  if [ -n "${MURAL_BIN:-}" ]; then printf '%s\n' "$MURAL_BIN"
+  elif [ -f "$1/Makefile" ] && [ -d "$1/core" ]; then printf '%s\n' "$1/build/bin"
+  elif [ -x "$1/../../bin/murald" ]; then (cd "$1/../../bin" && pwd)
+  else printf '%s\n' "$1/build/bin"
+  fi
+}
