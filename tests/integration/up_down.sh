@@ -13,6 +13,26 @@ BIN=$(cd "$BUILD/bin" && pwd)
 PREFIX=$(cd "$BUILD" && pwd)
 skip() { echo "SKIP: $*"; exit 77; }
 fail() { echo "FAIL: $*" >&2; exit 1; }
+# usage errors first (no ssh needed): exit 2 and the reason
+expect2() { # what-to-find, args...
+  local want=$1 out rc=0; shift
+  out=$("$BIN/mural" "$@" 2>&1) || rc=$?
+  [ "$rc" = 2 ] || fail "mural $* exited $rc, expected 2: $out"
+  echo "$out" | grep -q -- "$want" || fail "mural $*: no '$want' in: $out"
+}
+E=$(mktemp -d /tmp/mural-updown-e.XXXXXX)
+printf '127.0.0.1:7\n' > "$E/hosts"
+(umask 022; echo 0123456789abcdef0123456789abcdef > "$E/open-secret")
+printf -- '-oProxyCommand=x\n' > "$E/dash-hosts"
+(umask 077; echo 0123456789abcdef0123456789abcdef > "$E/secret")
+expect2 "usage: mural up HOSTFILE" up
+expect2 "$E/none" up "$E/none" --secret "$E/secret"
+expect2 "chmod 600" up "$E/hosts" --secret "$E/open-secret"
+expect2 "unknown option --frob" up "$E/hosts" --frob 1
+expect2 "bad value for --timeout" down "$E/hosts" --timeout 0
+expect2 "starts with '-'" up "$E/dash-hosts" --secret "$E/secret"
+rm -rf "$E"
+T0=$(( $(date +%s%N) / 1000000 ))
 SSHD=/usr/sbin/sshd
 [ -x "$SSHD" ] || skip "no $SSHD (Debian's openssh-server; scripts/deps.sh installs it)"
 command -v ssh >/dev/null && command -v ssh-keygen >/dev/null || skip "no ssh / ssh-keygen"
@@ -85,12 +105,12 @@ sample() {
   for _ in $(seq 400); do
     [ -e "$WORK/stop-sampling" ] && break
     ps -eo pid,args >> "$WORK/ps.txt" 2>/dev/null
-    for f in /proc/[0-9]*/cmdline /proc/[0-9]*/environ; do
-      tr '\0' ' ' < "$f"; echo
-    done >> "$WORK/proc.txt" 2>/dev/null
-    sleep 0.05
+    cat /proc/[0-9]*/cmdline /proc/[0-9]*/environ 2>/dev/null | tr '\0' ' ' >> "$WORK/proc.txt"
+    echo >> "$WORK/proc.txt"
+    sleep 0.02
   done
 }
+echo "[$(( $(date +%s%N) / 1000000 - T0 )) ms] up"
 sample & SAMPLER=$!
 out=$(M up "$WORK/hosts" "${UPOPTS[@]}" --bind 127.0.0.1 --secret "$WORK/secret" 2>&1) ||
   fail "mural up failed: $out"
@@ -103,14 +123,13 @@ echo "$out" | grep -q "2 of 2 daemons running (2 started, 0 already running, 0 f
 [ "$(stat -c %a "$RRUN")" = 700 ] || fail "remote run directory has mode $(stat -c %a "$RRUN")"
 [ "$(stat -c %a "$RRUN/secret")" = 600 ] || fail "remote secret has mode $(stat -c %a "$RRUN/secret")"
 [ "$(cat "$RRUN/secret")" = "$SECRET" ] || fail "the remote secret differs from ours"
-for f in /proc/[0-9]*/cmdline /proc/[0-9]*/environ; do
-  tr '\0' ' ' < "$f"; echo
-done >> "$WORK/proc.txt" 2>/dev/null
+cat /proc/[0-9]*/cmdline /proc/[0-9]*/environ 2>/dev/null | tr '\0' ' ' >> "$WORK/proc.txt"
 [ -s "$WORK/ps.txt" ] && [ -s "$WORK/proc.txt" ] || fail "the process sampler saw nothing"
 grep -q "murald --port $P1" "$WORK/ps.txt" "$WORK/proc.txt" || fail "the sampler never saw the murald it must check"
 grep -qF "$SECRET" "$WORK/ps.txt" "$WORK/proc.txt" && fail "the secret appeared in a command line or environment"
-echo "secret: not in $(wc -l < "$WORK/ps.txt") ps lines nor $(wc -l < "$WORK/proc.txt") cmdline/environ reads"
+echo "secret: not in $(wc -l < "$WORK/ps.txt") ps lines nor $(grep -c '^ *PID ' "$WORK/ps.txt") passes over every /proc/*/cmdline and environ"
 
+echo "[$(( $(date +%s%N) / 1000000 - T0 )) ms] hosts"
 out=$(M hosts --hostfile "$WORK/hosts" --secret "$WORK/secret") || fail "mural hosts failed: $out"
 echo "$out" | grep -q "2 of 2 hosts up, 4 slots" || fail "mural hosts said: $out"
 
@@ -118,6 +137,7 @@ out=$(M up "$WORK/hosts" "${UPOPTS[@]}" --bind 127.0.0.1 --secret "$WORK/secret"
 echo "$out" | grep -q "^127.0.0.1:$P1 already running (pid" || fail "second up: $out"
 echo "$out" | grep -q "0 started, 2 already running, 0 failed" || fail "second up: $out"
 
+echo "[$(( $(date +%s%N) / 1000000 - T0 )) ms] unreachable"
 # a host ssh cannot reach: failed with ssh's reason, the others already running, exit 1
 cp "$WORK/hosts" "$WORK/hosts3"; echo "127.0.0.3:$P3" >> "$WORK/hosts3"
 out=$(M up "$WORK/hosts3" "${UPOPTS[@]}" --bind 127.0.0.1 --secret "$WORK/secret" 2>&1) &&
@@ -125,11 +145,13 @@ out=$(M up "$WORK/hosts3" "${UPOPTS[@]}" --bind 127.0.0.1 --secret "$WORK/secret
 echo "$out" | grep -q "^127.0.0.3:$P3 failed (.*refused" || fail "no reason for the unreachable host: $out"
 echo "$out" | grep -q "2 of 3 daemons running" || fail "up with an unreachable host: $out"
 
+echo "[$(( $(date +%s%N) / 1000000 - T0 )) ms] render"
 M render mesh --hostfile "$WORK/hosts" --secret "$WORK/secret" --quiet -o "$WORK/f%04d.png" \
   --frames 0:1 > "$WORK/render.log" 2>&1 || { cat "$WORK/render.log"; fail "mural render failed"; }
 "$BIN/mural-render" mesh -o "$WORK/ref.png" > /dev/null || fail "mural-render failed"
 "$BIN/mural-imgdiff" "$WORK/f0000.png" "$WORK/ref.png" || fail "the frame differs from mural-render's"
 
+echo "[$(( $(date +%s%N) / 1000000 - T0 )) ms] down"
 # a pidfile naming a process that is no murald (our sshd): removed, the process untouched
 printf '127.0.0.1:%d\n' "$P3" >> "$WORK/hosts"
 echo "$SSHD_PID" > "$RRUN/murald-$(uname -n)-$P3.pid"
@@ -150,6 +172,7 @@ echo "$out" | grep -q "127.0.0.1:$P1.*\(down\|refused\)" || fail "mural hosts af
 out=$(M down "$WORK/hosts" "${UPOPTS[@]}" 2>&1) || fail "second down failed: $out"
 echo "$out" | grep -q "^127.0.0.1:$P1 not running (no pidfile" || fail "second down: $out"
 
+echo "[$(( $(date +%s%N) / 1000000 - T0 )) ms] refusal"
 # a remote run directory open to others is refused, not repaired
 chmod 755 "$RRUN"
 out=$(M up "$WORK/hosts" "${UPOPTS[@]}" --bind 127.0.0.1 --secret "$WORK/secret" 2>&1) &&
