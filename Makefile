@@ -226,7 +226,7 @@ demo: deps all
 INSTALL_SCRIPTS := scripts/local-cluster.sh scripts/render-orbit.sh
 INSTALL_DATA    := tests/data/README.md tests/data/bunny.ply tests/data/liver.nhdr \
                    tests/data/cgal_liver_labels_438x353x165_uint8.raw.gz
-MAN1 := $(sort $(wildcard doc/man/*.1))
+MAN1 := $(filter-out $(if $(filter 1,$(MPI)),,doc/man/mural-mpi.1),$(sort $(wildcard doc/man/*.1)))
 MAN5 := $(sort $(wildcard doc/man/*.5))
 INST := $(DESTDIR)$(PREFIX)
 install: all

@@ -27,8 +27,8 @@ mk install PREFIX=/opt/mural DESTDIR="$T/stage" > "$T/make2.log" 2>&1 || { cat "
 
 # --- the layout, exactly
 progs="murald mural mural-render mural-imgdiff"
-[ -x "$BUILD/bin/mural-mpi" ] && [ "${MURAL_MPI:-}" = 1 ] && progs="$progs mural-mpi"
-man1="murald.1 mural.1 mural-render.1 mural-imgdiff.1"
+[ "${MURAL_MPI:-}" = 1 ] && progs="$progs mural-mpi"   # an MPI=1 build (make test MPI=1)
+man1=$(for p in $progs; do echo "$p.1"; done)
 man5="mural-scene.5 mural-hostfile.5"
 {
   for d in bin libexec libexec/mural share share/man share/man/man1 share/man/man5 share/mural \
@@ -74,9 +74,9 @@ opts() { grep -o -- '--[a-z][a-z0-9-]*' | sort -u; }
 # options of the OPTIONS section (up to the next heading at column 0) of a rendered page
 man_opts() { MANWIDTH=1000 man -l "$1" 2>/dev/null | col -b | awk '/^[A-Z]/ { on = ($0 ~ /^OPTIONS/) } on' | opts; }
 bad=0
-for p in murald mural mural-render mural-imgdiff; do
+for p in $progs; do
   # a help text naming another program's option ("mural-render --list-scenes") refers to it
-  others=$(echo murald mural-render mural-imgdiff | tr ' ' '\n' | grep -vx -- "$p" | paste -sd'|')
+  others=$(echo murald mural-render mural-imgdiff mural-mpi | tr ' ' '\n' | grep -vx -- "$p" | paste -sd'|')
   "$P/bin/$p" --help | sed -E "s/(^|[^a-z-])($others) --[a-z-]+/\1/g" | opts > "$T/help.opts"
   [ -s "$T/help.opts" ] || fail "$p --help printed no option"
   man_opts "$P/share/man/man1/$p.1" > "$T/man.opts"
