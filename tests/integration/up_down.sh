@@ -80,7 +80,7 @@ AllowUsers $(id -un)
 EOF
   "$SSHD" -D -e -f "$WORK/sshd_config" 2> "$WORK/sshd.log" &
   SSHD_PID=$!
-  for _ in $(seq 40); do
+  for _ in $(seq 200); do   # up to 10 s: a loaded machine
     grep -q "Server listening" "$WORK/sshd.log" && break
     kill -0 "$SSHD_PID" 2>/dev/null || break
     sleep 0.05
