@@ -51,13 +51,15 @@ static void test_parse_lines(void **state)
     (void)state;
     int ports[] = { 7421, 7422, 7423 };
     remote_result r[3];
-    remote_parse("motd line\nmural-remote: 7422 running 77\nmural-remote: 7421 started 1234\r\n"
+    remote_parse("motd line\nmural-remote: 7422 running 77\nmural-remote: 7421 started 1234 /r/m.log\r\n"
                  "mural-remote: 7423 failed murald: port 7423: Address already in use\n",
                  1, 0, ports, 3, r);
     assert_int_equal(r[0].state, REMOTE_STARTED);
     assert_int_equal(r[0].pid, 1234);
+    assert_string_equal(r[0].why, "/r/m.log");
     assert_int_equal(r[1].state, REMOTE_RUNNING);
     assert_int_equal(r[1].pid, 77);
+    assert_string_equal(r[1].why, "");
     assert_int_equal(r[2].state, REMOTE_FAILED);
     assert_string_equal(r[2].why, "murald: port 7423: Address already in use");
     assert_string_equal(remote_state_name(r[1].state), "already running");

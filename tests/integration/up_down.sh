@@ -117,7 +117,8 @@ out=$(M up "$WORK/hosts" "${UPOPTS[@]}" --bind 127.0.0.1 --secret "$WORK/secret"
 touch "$WORK/stop-sampling"; wait "$SAMPLER"; SAMPLER=""
 echo "$out"
 for p in $P1 $P2; do
-  echo "$out" | grep -q "^127.0.0.1:$p started (pid [0-9]*)$" || fail "no 'started' for port $p: $out"
+  echo "$out" | grep -q "^127.0.0.1:$p started (pid [0-9]*, log $RRUN/murald-$(uname -n)-$p.log)$" ||
+    fail "no 'started' for port $p: $out"
 done
 echo "$out" | grep -q "2 of 2 daemons running (2 started, 0 already running, 0 failed)" || fail "summary: $out"
 [ "$(stat -c %a "$RRUN")" = 700 ] || fail "remote run directory has mode $(stat -c %a "$RRUN")"

@@ -96,9 +96,13 @@ static void take_line(const char *l, size_t n, const int *ports, int np, remote_
         res[i].state = st;
         res[i].pid = 0;
         res[i].why[0] = 0;
-        if (st == REMOTE_STARTED || st == REMOTE_RUNNING || st == REMOTE_STOPPED)
-            res[i].pid = strtol(detail, NULL, 10);
-        else snprintf(res[i].why, sizeof res[i].why, "%.*s", dlen, detail);
+        if (st == REMOTE_STARTED || st == REMOTE_RUNNING || st == REMOTE_STOPPED) {
+            char *end;
+            res[i].pid = strtol(detail, &end, 10);
+            while (*end == ' ' && end < detail + dlen) end++;
+            int rest = (int)(detail + dlen - end);
+            if (rest > 0) snprintf(res[i].why, sizeof res[i].why, "%.*s", rest, end);
+        } else snprintf(res[i].why, sizeof res[i].why, "%.*s", dlen, detail);
     }
 }
 

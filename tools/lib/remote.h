@@ -31,7 +31,7 @@ enum { REMOTE_STARTED, REMOTE_RUNNING, REMOTE_STOPPED, REMOTE_NOT_RUNNING, REMOT
 typedef struct remote_result {
     int state;        /* REMOTE_* */
     long pid;         /* the daemon's pid (started, running, stopped), else 0 */
-    char why[320];    /* detail for not running and failed */
+    char why[320];    /* the reason (not running, failed); the daemon's log (started, running) */
 } remote_result;
 
 /* The text a state is reported with ("started", "already running", ...). */

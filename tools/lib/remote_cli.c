@@ -104,8 +104,10 @@ int remote_cli(remote_action a, int argc, char **argv)
     for (int i = 0; i < hf.n; i++) {
         const remote_result *r = &res[i];
         count[r->state]++;
-        if (r->pid) printf("%s:%d %s (pid %ld)\n", hf.hosts[i].name, hf.hosts[i].port,
-                           remote_state_name(r->state), r->pid);
+        if (r->pid && r->why[0]) printf("%s:%d %s (pid %ld, log %s)\n", hf.hosts[i].name,
+                                        hf.hosts[i].port, remote_state_name(r->state), r->pid, r->why);
+        else if (r->pid) printf("%s:%d %s (pid %ld)\n", hf.hosts[i].name, hf.hosts[i].port,
+                                remote_state_name(r->state), r->pid);
         else printf("%s:%d %s (%s)\n", hf.hosts[i].name, hf.hosts[i].port,
                     remote_state_name(r->state), r->why);
     }

@@ -7,7 +7,8 @@
  * else is refused, never repaired.  `up` reads the secret from stdin into RUN/secret (mode
  * 0600, replaced atomically) and starts PREFIX/bin/murald daemonized per port; `down` runs
  * murald --stop on the pidfiles of its ports (murald checks that the pid is a murald of ours).
- * Output: one "mural-remote: PORT STATE DETAIL" line a port ("*" for all of them). */
+ * Output: one "mural-remote: PORT STATE DETAIL" line a port ("*" for all of them); DETAIL is
+ * "PID LOG" for started and running, "PID" for stopped, the reason otherwise. */
 #include "tools/lib/remote.h"
 
 const char remote_script[] =
@@ -59,7 +60,7 @@ const char remote_script[] =
     "  pf=$run/murald-$host-$p.pid\n"
     "  pid=; [ -f \"$pf\" ] && [ ! -L \"$pf\" ] && pid=$(head -n1 \"$pf\")\n"
     "  if [ \"$act\" = up ]; then\n"
-    "    if ours \"$pid\"; then say \"$p running $pid\"; continue; fi\n"
+    "    if ours \"$pid\"; then say \"$p running $pid $run/murald-$host-$p.log\"; continue; fi\n"
     "    rm -f \"$pf\"\n"
     "    set -- --port \"$p\" --secret \"$s\" --pidfile \"$pf\" --log \"$run/murald-$host-$p.log\"\n"
     "    [ -z \"$bind\" ] || set -- \"$@\" --bind \"$bind\"\n"
@@ -67,12 +68,12 @@ const char remote_script[] =
     "      say \"$p failed $(echo \"$err\" | tail -n1)\"; rc=1; continue\n"
     "    fi\n"
     "    i=0; while [ ! -s \"$pf\" ] && [ $i -lt 100 ]; do sleep 0.05; i=$((i + 1)); done\n"
-    "    if [ -s \"$pf\" ]; then say \"$p started $(head -n1 \"$pf\")\"\n"
+    "    if [ -s \"$pf\" ]; then say \"$p started $(head -n1 \"$pf\") $run/murald-$host-$p.log\"\n"
     "    else say \"$p failed murald wrote no pidfile $pf (see $run/murald-$host-$p.log)\"; rc=1; fi\n"
     "  else\n"
     "    if [ ! -e \"$pf\" ]; then say \"$p not-running no pidfile $pf\"; continue; fi\n"
     "    if ! ours \"$pid\"; then\n"
-    "      rm -f \"$pf\"; say \"$p not-running stale pidfile removed (pid ${pid:-none} is no murald of ours)\"; continue\n"
+    "      rm -f \"$pf\"; say \"$p not-running stale pidfile removed: pid ${pid:-none} is no murald of ours\"; continue\n"
     "    fi\n"
     "    (  # the ports of a host stop in parallel: murald --stop waits for its daemon's exit\n"
     "      if err=$(\"$d\" --stop --pidfile \"$pf\" 2>&1 </dev/null); then say \"$p stopped $pid\"\n"
