@@ -9,7 +9,8 @@
 #   environment (make ... MPI=1 passes it) also Open MPI: libopenmpi-dev (mpicc, mpi.h) and openmpi-bin (mpirun), doc/mpi.md.
 set -u
 missing=()
-have_pkg() { dpkg-query -W -f='${Status}' "$1" 2>/dev/null | grep -q 'install ok installed'; }
+# installed, or installed with its triggers still to run (man-db's, while apt installs anything)
+have_pkg() { dpkg-query -W -f='${Status}' "$1" 2>/dev/null | grep -Eq 'install ok (installed|triggers-(pending|awaited))'; }
 want=(zlib1g-dev libcmocka-dev libosmesa6-dev gnuplot-nox pkg-config clang libclang-rt-14-dev iproute2 procps
       openssh-server openssh-client man-db groff-base)
 [ "${MPI:-}" = 1 ] && want+=(libopenmpi-dev openmpi-bin)
