@@ -11,6 +11,7 @@
 #include "net/auth.h"
 #include "net/hostfile.h"
 #include "tools/lib/cluster.h"
+#include "tools/lib/exitcodes.h"
 #include "tools/lib/remote.h"
 
 #define REMOTE_SSH_DEFAULT "ssh -T -o BatchMode=yes"
@@ -50,43 +51,43 @@ int remote_cli(remote_action a, int argc, char **argv)
             o.timeout = strtod(argv[++i], &end);
             if (*end || !(o.timeout > 0 && o.timeout <= 86400)) {
                 fprintf(stderr, "mural %s: bad value for --timeout: '%s' (seconds, > 0)\n", cmd, argv[i]);
-                return 2;
+                return EXIT_USAGE;
             }
         } else if (argv[i][0] != '-' && !hosts) hosts = argv[i];
         else {
             fprintf(stderr, "mural %s: %s %s (see mural --help)\n", cmd,
                     argv[i][0] == '-' && !v ? "missing value or unknown option" : "unknown option",
                     argv[i]);
-            return 2;
+            return EXIT_USAGE;
         }
     }
     if (!hosts && a == REMOTE_UP) {
         fprintf(stderr, "mural up: which hosts? usage: mural up HOSTFILE [options]\n");
-        return 2;
+        return EXIT_USAGE;
     }
     if (!hosts) hosts = cluster_default_path("MURAL_HOSTS", "hosts", hb, sizeof hb);
-    if (!o.ssh[0]) { fprintf(stderr, "mural %s: --ssh is empty\n", cmd); return 2; }
+    if (!o.ssh[0]) { fprintf(stderr, "mural %s: --ssh is empty\n", cmd); return EXIT_USAGE; }
     if (!o.prefix) {
         if (own_prefix(pb, sizeof pb) != 0) {
             fprintf(stderr, "mural %s: cannot find my own install prefix; give --prefix\n", cmd);
-            return 2;
+            return EXIT_USAGE;
         }
         o.prefix = pb;
     }
     hostfile hf = { 0 };
     mural_error e = { 0, "" };
     int rc = hostfile_load(hosts, &hf, &e);
-    if (rc) { fprintf(stderr, "mural %s: %s\n", cmd, err_text(&e, rc)); return 2; }
+    if (rc) { fprintf(stderr, "mural %s: %s\n", cmd, err_text(&e, rc)); return EXIT_USAGE; }
     uint8_t key[AUTH_SECRET_MAX];
     size_t klen = 0;
     if (a == REMOTE_UP && (rc = auth_load_secret(secret, key, sizeof key, &klen, &e)) != 0) {
         fprintf(stderr, "mural up: cluster secret: %s (make one: umask 077; head -c 32 "
                         "/dev/urandom | od -An -tx1 | tr -d ' \\n' > FILE)\n", err_text(&e, rc));
         hostfile_free(&hf);
-        return 2;
+        return EXIT_USAGE;
     }
     remote_result *res = mem_calloc((size_t)hf.n, sizeof *res);
-    if (!res) { fprintf(stderr, "mural %s: out of memory\n", cmd); hostfile_free(&hf); return 1; }
+    if (!res) { fprintf(stderr, "mural %s: out of memory\n", cmd); hostfile_free(&hf); return EXIT_FAILED; }
     struct sigaction sa, old;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = SIG_IGN;
@@ -98,7 +99,7 @@ int remote_cli(remote_action a, int argc, char **argv)
         fprintf(stderr, "mural %s: %s\n", cmd, err_text(&e, rc));
         mem_free(res);
         hostfile_free(&hf);
-        return rc == MURAL_EINVAL ? 2 : 1;
+        return rc == MURAL_EINVAL ? EXIT_USAGE : EXIT_FAILED;
     }
     int count[REMOTE_FAILED + 1] = { 0 };
     for (int i = 0; i < hf.n; i++) {
@@ -121,5 +122,5 @@ int remote_cli(remote_action a, int argc, char **argv)
                count[REMOTE_NOT_RUNNING], failed);
     mem_free(res);
     hostfile_free(&hf);
-    return failed ? 1 : 0;
+    return failed ? EXIT_FAILED : EXIT_DONE;
 }
