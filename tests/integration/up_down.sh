@@ -139,12 +139,15 @@ echo "$out" | grep -q "^127.0.0.1:$P1 already running (pid" || fail "second up: 
 echo "$out" | grep -q "0 started, 2 already running, 0 failed" || fail "second up: $out"
 
 echo "[$(( $(date +%s%N) / 1000000 - T0 )) ms] unreachable"
-# a host ssh cannot reach: failed with ssh's reason, the others already running, exit 1
-cp "$WORK/hosts" "$WORK/hosts3"; echo "127.0.0.3:$P3" >> "$WORK/hosts3"
+# a host ssh cannot reach: failed with ssh's reason; a port taken (the sshd's): failed with
+# murald's; the others already running; exit 1
+cp "$WORK/hosts" "$WORK/hosts3"; printf '127.0.0.3:%d\n127.0.0.1:%d\n' "$P3" "$SP" >> "$WORK/hosts3"
 out=$(M up "$WORK/hosts3" "${UPOPTS[@]}" --bind 127.0.0.1 --secret "$WORK/secret" 2>&1) &&
   fail "up with an unreachable host exited 0: $out"
 echo "$out" | grep -q "^127.0.0.3:$P3 failed (.*refused" || fail "no reason for the unreachable host: $out"
-echo "$out" | grep -q "2 of 3 daemons running" || fail "up with an unreachable host: $out"
+echo "$out" | grep -q "^127.0.0.1:$SP failed (murald: .*in use" || fail "no murald reason for a taken port: $out"
+echo "$out" | grep -q "2 of 4 daemons running (0 started, 2 already running, 2 failed)" ||
+  fail "up with an unreachable host: $out"
 
 echo "[$(( $(date +%s%N) / 1000000 - T0 )) ms] render"
 M render mesh --hostfile "$WORK/hosts" --secret "$WORK/secret" --quiet -o "$WORK/f%04d.png" \
