@@ -119,7 +119,8 @@ static void test_soak_sessions(void **state)
             dh_descendants(daemon_pid, &z);
             if (z > maxz) maxz = z;
         }
-        if (clock_now() - t0 > 60) fail_msg("soak: only %d sessions in 60 s", i + 1);
+        /* a bound, not a speed goal: a quiet machine takes about 10 s, a loaded one several times that */
+        if (clock_now() - t0 > 240) fail_msg("soak: only %d sessions in 240 s", i + 1);
     }
     double dt = clock_now() - t0;
     assert_int_equal(settled_descendants(&z), 0);
