@@ -24,7 +24,7 @@
  *    Uncovered pixels are exactly the clear pixel of core/image.h (rgba 0, depth 1.0).
  *  - Mesh renderers (planes IMG_RGBA8 | IMG_DEPTH) write straight RGBA8 (alpha 255 where a
  *    surface was drawn) and window depth in [0,1] (core/vmath.h convention); the volume
- *    renderer writes premultiplied RGBA float (IMG_RGBAF).
+ *    and mixed renderers write premultiplied RGBA float (IMG_RGBAF).
  *  - destroy() accepts NULL.
  * The output of render() depends only on its arguments and the prepared input, never on the
  * number of threads in the pool. */
@@ -48,13 +48,15 @@ typedef struct renderer_input {
     const volume *vols;       /* scn->nvolumes volumes, vols[i] is scn->vol[i]; NULL if none */
     pool         *pool;       /* threads to use inside render(); NULL = the calling thread */
     /* Sort-last share of volume 0: render only samples [box_lo, box_hi) of its full grid
-     * (vols[0] holds that box plus the ghost layer).  has_box 0 = the whole volume. */
+     * (vols[0] holds that box plus the ghost layer).  has_box 0 = the whole volume.  The
+     * mixed renderer also keeps only the mesh fragments inside the box's region
+     * (render/volume/mixed.c). */
     int           has_box;
     int           box_lo[3], box_hi[3];
 } renderer_input;
 
 typedef struct renderer {
-    const char *name;         /* "raster", "osmesa", "volume" */
+    const char *name;         /* "raster", "osmesa", "volume", "mixed" */
     unsigned    planes;       /* IMG_* planes render() fills */
     int         available;    /* 0 when not compiled in (prepare gives MURAL_EUNSUP) */
     const char *about;        /* one line for --help */
@@ -85,5 +87,6 @@ int renderer_check_args(const camera *cam, int width, int height, img_rect tile,
 extern const renderer renderer_raster;
 extern const renderer renderer_osmesa;
 extern const renderer renderer_volume;     /* render/volume/entry.c */
+extern const renderer renderer_mixed;      /* render/volume/mixed.c: meshes + a volume */
 
 #endif

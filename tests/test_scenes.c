@@ -79,7 +79,7 @@ static void test_big_mesh(void **state)
 static void test_scenes(void **state)
 {
     (void)state;
-    int n = 0, have_mesh = 0, have_vol = 0, have_skewed = 0;
+    int n = 0, have_mesh = 0, have_vol = 0, have_skewed = 0, have_mixed = 0;
     for (const char *const *p = scenes_list(); *p; p++, n++) {
         scene s;
         assert_int_equal(scenes_get(*p, &s), 0);
@@ -108,6 +108,11 @@ static void test_scenes(void **state)
         } else {
             assert_false(scenes_is_volume(&s));
         }
+        if (!strcmp(*p, "mixed")) {             /* meshes inside a volume */
+            have_mixed = 1;
+            assert_int_equal(s.nvolumes, 1);
+            assert_true(s.nmeshes >= 1);
+        }
         if (!strcmp(*p, "mesh") || !strcmp(*p, "skewed") || !strcmp(*p, "sphere")) {
             mesh *m;
             mural_error e = { 0 };
@@ -118,7 +123,7 @@ static void test_scenes(void **state)
             load_free_meshes(m, s.nmeshes);
         }
     }
-    assert_true(n >= 3 && have_mesh && have_vol && have_skewed);
+    assert_true(n >= 3 && have_mesh && have_vol && have_skewed && have_mixed);
     scene s;
     assert_int_equal(scenes_get("no-such-scene", &s), MURAL_ENOENT);
     assert_int_equal(scenes_get(NULL, &s), MURAL_ENOENT);

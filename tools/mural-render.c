@@ -30,7 +30,8 @@ static void usage(FILE *f)
             "       mural-render --list-scenes\n"
             "SCENE is a scene file or the name of a built-in scene.\n"
             "  -o FILE              output image (.png or .ppm); missing folders are made\n"
-            "  --renderer NAME      raster (default for meshes), osmesa, volume\n"
+            "  --renderer NAME      raster (default for meshes), osmesa, volume (default for\n"
+            "                       volumes), mixed (default for meshes and a volume)\n"
             "  --frame N            frame of the scene's camera path (default 0)\n"
             "  --frames FIRST:COUNT render these frames in one process (-o then needs a frame\n"
             "                       number such as out/%%04d.png, or is --discard); --stats\n"
@@ -183,9 +184,9 @@ int main(int argc, char **argv)
         return die(2, "--frame out of range: the scene has %s%s", buf, "");
     }
     if (!have_tile) { tile.x = 0; tile.y = 0; tile.w = s.width; tile.h = s.height; }
-    if (!rname) rname = scenes_is_volume(&s) ? "volume" : "raster";
+    if (!rname) rname = job_default_renderer(&s);
     const renderer *r = renderer_find(rname);
-    if (!r) return die(2, "bad value for --renderer '%s' (expected raster, osmesa or volume)%s", rname, "");
+    if (!r) return die(2, "bad value for --renderer '%s' (expected raster, osmesa, volume or mixed)%s", rname, "");
     if (!r->available) return die(2, "renderer '%s' was not built (make OSMESA=1; doc/renderers.md)%s", rname, "");
 
     int rc = 0, status = 1;

@@ -23,7 +23,8 @@ static uint8_t to_u8(float v)
     return (uint8_t)(v * 255.0f + 0.5f);
 }
 
-long raster_fill(const rtri *t, img_rect r, image *im, int count_hits)
+long raster_fill(const rtri *t, img_rect r, image *im, int count_hits,
+                 int (*keep)(const void *ctx, int px, int py, float z), const void *keep_ctx)
 {
     int x0 = t->bx0 > r.x ? t->bx0 : r.x, x1 = t->bx1 < r.x + r.w - 1 ? t->bx1 : r.x + r.w - 1;
     int y0 = t->by0 > r.y ? t->by0 : r.y, y1 = t->by1 < r.y + r.h - 1 ? t->by1 : r.y + r.h - 1;
@@ -64,7 +65,7 @@ long raster_fill(const rtri *t, img_rect r, image *im, int count_hits)
                     float z = l0 * t->z[0] + l1 * t->z[1] + l2 * t->z[2];
                     if (z > 1.0f) z = 1.0f;
                     if (z < 0.0f) z = 0.0f;
-                    if (z <= im->depth[i]) {   /* ties: img_depth_wins compares colours */
+                    if (z <= im->depth[i] && (!keep || keep(keep_ctx, px, py, z))) {   /* ties: img_depth_wins compares colours */
                         uint8_t c8[4];
                         if (t->flat) {
                             memcpy(c8, flat, 4);

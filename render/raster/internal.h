@@ -62,8 +62,11 @@ RASTER_HIDDEN int raster_setup_tri(const rsetup *su, const unsigned oc[3],
                                    const pvert *const pv[3], const rvert *v,
                                    const float *flatc, rtri_emit emit, void *ctx);
 /* Fills the pixels of t inside frame rectangle r (within the tile) of image im (placed at the
- * tile); count_hits selects the debug mode.  Returns the number of fragments. */
-RASTER_HIDDEN long raster_fill(const rtri *t, img_rect r, image *im, int count_hits);
+ * tile); count_hits selects the debug mode; keep (NULL: none) filters fragments
+ * (raster_set_keep).  Returns the number of fragments. */
+RASTER_HIDDEN long raster_fill(const rtri *t, img_rect r, image *im, int count_hits,
+                               int (*keep)(const void *ctx, int px, int py, float z),
+                               const void *keep_ctx);
 
 #define RASTER_GROUP_TRIS 256    /* triangles per culling group */
 #define RASTER_VBLOCK     64     /* vertex blocks per shading block */

@@ -62,6 +62,8 @@ struct raster {
     long          *frag;            /* per bin */
     int            frag_cap;
     raster_stats   st;
+    raster_keep_fn keep;            /* fragment filter (raster_set_keep) and its context */
+    const void    *keep_ctx;
 };
 
 typedef struct job {
@@ -208,7 +210,8 @@ static void fill_job(void *arg, int index, int worker)
     for (int c = 0; c < j->nch; c++) {
         const rchunk *ch = &r->ch[c];
         for (int k = ch->binoff[index]; k < ch->binoff[index + 1]; k++)
-            frags += raster_fill(&ch->t[ch->idx[k]], br, j->out, r->o.count_hits);
+            frags += raster_fill(&ch->t[ch->idx[k]], br, j->out, r->o.count_hits, r->keep,
+                                 r->keep_ctx);
     }
     r->frag[index] += frags;
 }
@@ -407,6 +410,12 @@ int raster_render(raster *r, const camera *cam, int width, int height, img_rect 
     }
     for (int b = 0; b < j.nbins; b++) r->st.fragments += (double)r->frag[b];
     return 0;
+}
+
+void raster_set_keep(raster *r, raster_keep_fn fn, const void *ctx)
+{
+    r->keep = fn;
+    r->keep_ctx = ctx;
 }
 
 /* renderer_raster: the table entry with default options */

@@ -51,6 +51,14 @@ int  raster_create(const renderer_input *in, const raster_opts *opts, raster **o
  * IMG_DEPTH).  Errors: renderer_check_args codes, MURAL_ENOMEM. */
 int  raster_render(raster *r, const camera *cam, int width, int height, img_rect tile,
                    image *out, mural_error *e);
+/* A fragment filter (sort-last of mixed scenes, render/volume/mixed.c): called for every
+ * covered pixel (frame px, py) with its window depth z before the depth test; a fragment
+ * it answers 0 for is dropped as if the triangle did not cover the pixel.  Called from the
+ * pool's threads at once: ctx must be read-only during raster_render.  fn NULL: none.
+ * The filter sees only (px, py, z), which are the same bits in every tile and every node
+ * that draws the triangle. */
+typedef int (*raster_keep_fn)(const void *ctx, int px, int py, float z);
+void raster_set_keep(raster *r, raster_keep_fn fn, const void *ctx);
 /* Counters of the last raster_render. */
 void raster_get_stats(const raster *r, raster_stats *out);
 void raster_destroy(raster *r);       /* accepts NULL */

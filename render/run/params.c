@@ -33,7 +33,7 @@ int run_check_params(const run_params *p, mural_error *e)
     if (p->mode != RUN_SORT_FIRST && p->mode != RUN_SORT_LAST)
         return err_set(e, MURAL_EINVAL, "mode must be sort-first or sort-last");
     if (p->renderer[0] && !renderer_find(p->renderer))
-        return err_set(e, MURAL_EINVAL, "unknown renderer '%s' (raster, osmesa, volume)", p->renderer);
+        return err_set(e, MURAL_EINVAL, "unknown renderer '%s' (raster, osmesa, volume, mixed)", p->renderer);
     if (p->mode == RUN_SORT_FIRST && !lb_strategy_find(p->balance))
         return err_set(e, MURAL_EINVAL, "unknown balance '%s' (static, dynamic, adaptive, reactive)", p->balance);
     if (p->mode == RUN_SORT_LAST && !comp_strategy_find(p->compose))

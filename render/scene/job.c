@@ -23,8 +23,13 @@ struct job {
 
 const char *job_default_renderer(const scene *s)
 {
-    return s->nvolumes > 0 && s->nmeshes == 0 ? "volume" : "raster";
+    if (s->nvolumes > 0) return s->nmeshes > 0 ? "mixed" : "volume";
+    return "raster";
 }
+
+/* What renderer r draws: meshes (the mesh renderers, mixed), volumes (volume, mixed). */
+static int draws_meshes(const renderer *r) { return (r->planes & IMG_RGBA8) || r == &renderer_mixed; }
+static int draws_volumes(const renderer *r) { return !(r->planes & IMG_RGBA8); }
 
 int job_open(const scene *s, const job_opts *o, job **out, mural_error *e)
 {
@@ -50,11 +55,12 @@ int job_open(const scene *s, const job_opts *o, job **out, mural_error *e)
         j->meshes = o->meshes;
         j->nmeshes = s->nmeshes;
     }
-    if (r->planes & IMG_RGBA8) {
+    if (draws_meshes(r)) {
         if (j->scn.nmeshes < 1) { rc = err_set(e, MURAL_EUNSUP, "renderer '%s' draws meshes; the scene has none", name); goto fail; }
         if (!j->meshes && (rc = load_meshes(&j->scn, &j->meshes, e)) != 0) goto fail;
         j->nmeshes = j->scn.nmeshes;
-    } else {
+    }
+    if (draws_volumes(r)) {
         if (j->scn.nvolumes < 1) { rc = err_set(e, MURAL_EUNSUP, "renderer '%s' draws volumes; the scene has none", name); goto fail; }
         j->vols = mem_calloc((size_t)j->scn.nvolumes, sizeof *j->vols);
         if (!j->vols) { rc = err_set(e, MURAL_ENOMEM, "out of memory"); goto fail; }

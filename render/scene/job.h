@@ -19,8 +19,9 @@
 typedef struct job job;
 
 typedef struct job_opts {
-    const char *renderer;  /* "raster", "osmesa", "volume"; NULL: volume for scenes with a
-                            * volume and no mesh, raster otherwise */
+    const char *renderer;  /* "raster", "osmesa", "volume", "mixed"; NULL: volume for
+                            * scenes with a volume and no mesh, mixed for scenes with both,
+                            * raster otherwise */
     int         threads;   /* threads inside the node; 0 = one per core */
     /* Sort-last share of a volume scene: sample box [box_lo, box_hi) of volume 0 (the node
      * loads it plus the ghost layer, and renders only it).  has_box 0 = whole volume. */

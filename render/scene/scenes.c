@@ -73,14 +73,38 @@ static void scene_vol_demo(scene *s)
     v->shade = 1;
 }
 
+/* A lit sphere and a torus inside the blobs volume (the volume scene's transfer function,
+ * a little thinner so the surfaces show through): the mixed renderer's demo. */
+static void scene_mixed(scene *s)
+{
+    scene_vol_demo(s);
+    s->path.frames = 36;
+    s->path.end_deg = 350.0f;
+    scene_volume *v = &s->vol[0];
+    tf_point pts[5] = { { 0.00f, 0.0f, 0.0f, 0.0f, 0.00f },
+                        { 0.20f, 0.3f, 0.5f, 1.0f, 0.00f },
+                        { 0.40f, 0.4f, 0.6f, 1.0f, 0.03f },
+                        { 0.70f, 1.0f, 0.8f, 0.5f, 0.20f },
+                        { 1.00f, 1.0f, 1.0f, 1.0f, 0.60f } };
+    tf_from_points(&v->tf, pts, 5, 256, 0.02f);
+    add_mesh(s, "builtin:sphere", mat4_mul(mat4_translate(v3(-0.35f, -0.1f, 0.2f)),
+                                           mat4_scale(v3(0.35f, 0.35f, 0.35f))),
+             0.9f, 0.3f, 0.25f, SHADE_GOURAUD, 1);
+    add_mesh(s, "builtin:torus", mat4_mul(mat4_translate(v3(0.4f, 0.3f, -0.1f)),
+                                          mat4_mul(mat4_rotate(60.0f, v3(1, 0, 0.3f)),
+                                                   mat4_scale(v3(0.45f, 0.45f, 0.45f)))),
+             0.95f, 0.8f, 0.25f, SHADE_GOURAUD, 0);
+}
+
 typedef struct entry { const char *name; void (*fill)(scene *s); } entry;
 
 static const entry table[] = {
     { "mesh", scene_mesh_demo }, { "skewed", scene_skewed }, { "sphere", scene_sphere },
-    { "big", scene_big },        { "volume", scene_vol_demo },
+    { "big", scene_big },        { "volume", scene_vol_demo }, { "mixed", scene_mixed },
 };
 
-static const char *const names[] = { "mesh", "skewed", "sphere", "big", "volume", NULL };
+static const char *const names[] = { "mesh", "skewed", "sphere", "big", "volume", "mixed",
+                                     NULL };
 
 const char *const *scenes_list(void) { return names; }
 

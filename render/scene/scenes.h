@@ -7,6 +7,8 @@
  *   big      the 4-million-triangle sphere at 1024 x 1024 (benchmarks)
  *   volume   the "builtin:blobs" volume (render/scene/genvol.c) with an orange-to-white transfer
  *            function
+ *   mixed    a sphere and a torus inside the blobs volume (the mixed renderer,
+ *            render/volume/mixed.c), 36-frame orbit
  * Mesh scenes name meshes "builtin:NAME" (render/scene/genmesh.h); volumes "builtin:NAME"
  * (render/scene/genvol.h). */
 #ifndef MURAL_RENDER_SCENE_SCENES_H
@@ -21,7 +23,7 @@
 int scenes_get(const char *name, scene *out);
 /* NULL-terminated list of the built-in scene names, in a fixed order. */
 const char *const *scenes_list(void);
-/* 1 if the built-in scene draws volumes (so wants the volume renderer), else 0. */
+/* 1 if the scene draws volumes and no mesh (so wants the volume renderer), else 0. */
 int scenes_is_volume(const scene *s);
 
 #endif

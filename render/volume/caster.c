@@ -58,7 +58,17 @@ static void run_tile(void *arg, int index, int worker)
     for (int y = y0; y < y1; y++)
         for (int x = x0; x < x1; x++) {
             vr_ray r;
-            vr_cam_ray(&t->j->cam, t->rect.x + x, t->rect.y + y, &r);
+            int fx = t->rect.x + x, fy = t->rect.y + y;
+            vr_cam_ray(&t->j->cam, fx, fy, &r);
+            const img_rect *zr = &t->j->zrect;
+            if (t->j->zlim && fx >= zr->x && fy >= zr->y && fx < zr->x + zr->w &&
+                fy < zr->y + zr->h) {
+                float d = t->j->zlim[(size_t)(fy - zr->y) * (size_t)zr->w + (size_t)(fx - zr->x)];
+                if (d < 1.0f) {
+                    double tl = vr_depth_t(&t->j->cam, &r, d);
+                    if (tl < r.tfar) r.tfar = tl;
+                }
+            }
             float *px = t->out->rgbaf + 4 * ((size_t)y * (size_t)t->rect.w + (size_t)x);
             t->march(t->j, &r, px, &st);
         }
@@ -291,6 +301,8 @@ int vr_render(const volume *v, const int lo[3], const int hi[3], const tf1d *tf,
     j->ambient = view->ambient;
     j->generic = opt->generic != 0 || opt->nearest != 0;
     j->preint = opt->preint != 0 && !opt->reference && !tf->label;
+    j->zlim = opt->zlim;
+    j->zrect = opt->zrect;
 
     img_rect full = { 0, 0, view->width, view->height };
     img_rect rect = vr_box_rect(v, l, h, view);

@@ -4,7 +4,7 @@
  * threshold, default VR_ENTRY_ERT; skipping; brick side; reference mode) and returns it as
  * a tile-sized premultiplied RGBA float image. */
 #include "render/renderer.h"
-#include "render/volume/volume.h"
+#include "render/volume/vr_internal.h"
 #include "core/log.h"
 #include "core/mem.h"
 
@@ -82,8 +82,8 @@ static int vprepare(const renderer_input *in, void **state, mural_error *e)
     return 0;
 }
 
-static int vrender(void *state, const camera *cam, int width, int height, img_rect tile,
-                   image *out, mural_error *e)
+int vr_entry_render(void *state, const camera *cam, int width, int height, img_rect tile,
+                    const float *zlim, image *out, mural_error *e)
 {
     memset(out, 0, sizeof *out);
     int rc;   /* arguments checked by renderer_render */
@@ -103,6 +103,8 @@ static int vrender(void *state, const camera *cam, int width, int height, img_re
     scene_options(scn, &o);
     o.step = s->step;
     o.pool = s->in->pool;
+    o.zlim = zlim;
+    o.zrect = tile;
     image part;
     rc = vr_render(&s->in->vols[0], s->in->has_box ? s->in->box_lo : NULL,
                    s->in->has_box ? s->in->box_hi : NULL, &scn->vol[0].tf, &view, &o, s->bricks, &part, e);
@@ -117,6 +119,12 @@ static int vrender(void *state, const camera *cam, int width, int height, img_re
     if (part.width > 0) image_blit(out, &part);
     image_fini(&part);
     return 0;
+}
+
+static int vrender(void *state, const camera *cam, int width, int height, img_rect tile,
+                   image *out, mural_error *e)
+{
+    return vr_entry_render(state, cam, width, height, tile, NULL, out, e);
 }
 
 static void vdestroy(void *state)

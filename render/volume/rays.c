@@ -76,6 +76,15 @@ void vr_cam_ray(const vr_cam *c, int px, int py, vr_ray *r)
     r->tfar = c->zfar * l;
 }
 
+double vr_depth_t(const vr_cam *c, const vr_ray *r, float depth)
+{
+    double n = c->znear, f = c->zfar, d = depth, ze;
+    if (c->ortho) ze = n + d * (f - n);
+    else ze = 2.0 * f * n / ((f + n) - (2.0 * d - 1.0) * (f - n));
+    double cosv = r->d[0] * c->f[0] + r->d[1] * c->f[1] + r->d[2] * c->f[2];
+    return ze / cosv;
+}
+
 int vr_ray_box(const vr_ray *r, const double lo[3], const double hi[3], double *t0, double *t1)
 {
     double a = -INFINITY, b = INFINITY;

@@ -78,6 +78,12 @@ typedef struct vr_options {
                               instead of the one specialised for the sample type; the same
                               pixels bit for bit, for tests */
     vr_stats *stats;       /* OUT, optional: counters of the call */
+    /* Opaque surfaces (mixed scenes, render/volume/mixed.c): window depth (core/vmath.h,
+     * 1.0 = no surface) per pixel of the frame rectangle zrect, rows top-down.  The ray of a
+     * pixel inside zrect with depth d < 1 takes only the samples in front of the surface,
+     * t_k < vr_depth_t(d) (see there).  NULL: no limit. */
+    const float *zlim;
+    img_rect     zrect;
 } vr_options;
 
 /* What is seen: the camera, the full frame, the part of it to render, the lights. */

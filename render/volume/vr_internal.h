@@ -10,6 +10,11 @@
 #define VR_HIDDEN __attribute__((visibility("hidden")))
 #else
 #define VR_HIDDEN
+/* entry.c: renderer_volume's render() for a state from its prepare(), with the opaque
+ * depth zlim (tile-sized window depth, NULL: none) limiting every ray (mixed.c). */
+VR_HIDDEN int vr_entry_render(void *state, const camera *cam, int width, int height,
+                              img_rect tile, const float *zlim, image *out, mural_error *e);
+
 #endif
 
 #define VR_TAB_N 4096            /* entries of the step-corrected transfer table */
@@ -83,6 +88,12 @@ typedef struct vr_ray {
 
 VR_HIDDEN void vr_cam_init(vr_cam *c, const vr_view *view);
 VR_HIDDEN void vr_cam_ray(const vr_cam *c, int px, int py, vr_ray *r);
+/* Ray parameter of window depth `depth` (in [0,1), core/vmath.h) on ray r of camera c: the
+ * view depth ze of the projection camera_proj uses (perspective: 2fn / ((f+n) - (2d-1)(f-n));
+ * orthographic: n + d (f-n)), over the cosine between the ray and the view direction.  The
+ * one conversion the depth limit (vr_options.zlim) and the sort-last fragment clip
+ * (mixed.c) share. */
+VR_HIDDEN double vr_depth_t(const vr_cam *c, const vr_ray *r, float depth);
 /* Ray-box slab test in double: [*t0, *t1] inside box [lo,hi]; 0 if missed. */
 VR_HIDDEN int  vr_ray_box(const vr_ray *r, const double lo[3], const double hi[3], double *t0,
                           double *t1);
@@ -111,6 +122,8 @@ typedef struct vr_job {
     int                  preint;             /* 1: pre-integrated segments */
     const float         *ptab;               /* VR_PI_N^2 x 4: [front][back] premultiplied */
     float                ptab_scale;         /* (VR_PI_N - 1) / (tf->hi - tf->lo) */
+    const float         *zlim;               /* vr_options.zlim, zrect */
+    img_rect             zrect;
 } vr_job;
 
 /* One pixel's premultiplied RGBA. */
@@ -147,5 +160,10 @@ VR_HIDDEN int  vr_seg_begin(const vr_job *j, const vr_ray *r, vr_seg *s);
 VR_HIDDEN int  vr_seg_next(const vr_job *j, vr_seg *s, long k, long *kb);
 /* Lambert factor per channel for unit-or-zero normal n (shared by both loops). */
 VR_HIDDEN void vr_light(const vr_job *j, const double n[3], double out[3]);
+
+/* entry.c: renderer_volume's render() for a state from its prepare(), with the opaque
+ * depth zlim (tile-sized window depth, NULL: none) limiting every ray (mixed.c). */
+VR_HIDDEN int vr_entry_render(void *state, const camera *cam, int width, int height,
+                              img_rect tile, const float *zlim, image *out, mural_error *e);
 
 #endif
