@@ -1,7 +1,8 @@
 /* Whole runs in one process: the master, the collector and P render nodes as threads over
  * net/comm_local, checked against the single-node reference (render/scene/job.h) frame by frame.
  * Sort-first frames must be bit-identical for every balancer and P, also when a node dies
- * mid-run; bad pieces are rejected without harming a frame. */
+ * mid-run, and for meshes inside a volume (the mixed renderer); bad pieces are rejected
+ * without harming a frame. */
 #include "net/comm_local.h"
 #include "render/scene/job.h"
 #include "render/run/run.h"
@@ -155,6 +156,54 @@ static void test_sort_first_exact(void **state)
             cap_free(&cap);
         }
     for (int f = 0; f < nf; f++) image_fini(&ref[f]);
+}
+
+/* Meshes inside a volume (the mixed renderer, render/volume/mixed.c): every tile is what the
+ * one node renders, so frames are bit-identical to it, for every balancer; the eye outside
+ * the volume, then (frame 2) inside it. */
+static const char mixed_scene[] =
+    "image 80 60\n"
+    "background 0.1 0.2 0.3\n"
+    "eye 0.8 0.9 3.0\nfov 40\nnear 0.1\nfar 10\n"
+    "orbit y 0 60 2\n"
+    "mesh builtin:sphere\n  scale 0.4\n  translate -0.3 0 0\n  color 0.9 0.3 0.2\n"
+    "mesh builtin:cube\n  scale 0.4\n  translate 0.5 0.2 0.3\n  shading flat\n"
+    "volume builtin:blobs\n  tf 0 0 0 0 0\n  tf 0.2 0.3 0.5 1 0\n  tf 0.4 0.4 0.6 1 0.05\n"
+    "  tf 1 1 1 1 0.7\n";
+
+static void test_sort_first_mixed(void **state)
+{
+    (void)state;
+    char inside[sizeof mixed_scene + 64];
+    snprintf(inside, sizeof inside, "%s", mixed_scene);
+    memcpy(strstr(inside, "eye 0.8 0.9 3.0"), "eye 0.2 0.1 0.9", 15);   /* in the volume */
+    const char *texts[2] = { mixed_scene, inside };
+    const char *bal[] = { "static", "dynamic" };
+    int ps[] = { 2, 3 };
+    for (int t = 0; t < 2; t++) {
+        image ref[MAXF];
+        int nf;
+        reference(texts[t], NULL, ref, &nf);
+        run_source src;
+        text_source(&src, texts[t]);
+        for (int b = 0; b < 2; b++) {
+            run_params p;
+            run_params_default(&p);
+            snprintf(p.balance, sizeof p.balance, "%s", bal[b]);
+            capture cap;
+            memset(&cap, 0, sizeof cap);
+            run_result res;
+            char err[400], what[64];
+            snprintf(what, sizeof what, "mixed %s %s P=%d", t ? "eye inside" : "eye outside",
+                     bal[b], ps[b]);
+            if (run_cluster(ps[b], &p, &src, &cap, &res, err, sizeof err))
+                fail_msg("%s: run failed: %s", what, err);
+            assert_int_equal(res.frames, nf);
+            assert_frames_equal(&cap, ref, nf, what);
+            cap_free(&cap);
+        }
+        for (int f = 0; f < nf; f++) image_fini(&ref[f]);
+    }
 }
 
 /* A node stops dead after two tasks: its unfinished work moves, every frame is still
@@ -564,6 +613,7 @@ int main(int argc, char **argv)
 #endif
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sort_first_exact),
+        cmocka_unit_test(test_sort_first_mixed),
         cmocka_unit_test(test_sort_first_node_dies),
         cmocka_unit_test(test_sort_first_straggler),
         cmocka_unit_test(test_sort_first_edges),
