@@ -261,6 +261,57 @@ static void test_kd_volume_tiles_and_balances(void **state)
     part_bricks_fini(&b);
 }
 
+/* Mixed scenes: extra weight per brick (triangles) joins the non-empty counts.  Zero extra
+ * gives part_kd_volume's tree; a heavy extra weight in the far corner from the ball pulls
+ * the cuts there (the leaf holding it gets less volume content), each leaf's node weight is
+ * its non-empty count plus its extra, and a negative weight is refused. */
+static void test_kd_volume_weighted(void **state)
+{
+    (void)state;
+    tf1d tf;
+    make_tf(&tf);
+    part_bricks b;
+    make_bricks(&b, 0);
+    size_t nb = (size_t)b.n[0] * b.n[1] * b.n[2];
+    double *w = calloc(nb, sizeof *w);
+    assert_non_null(w);
+    mural_error e = { 0 };
+    part_tree t0, t1;
+    assert_int_equal(part_kd_volume(&b, &tf, 4, &t0, &e), 0);
+    assert_int_equal(part_kd_volume_weighted(&b, &tf, w, 4, &t1, &e), 0);
+    for (int l = 0; l < 4; l++) {
+        assert_memory_equal(t0.box[l], t1.box[l], sizeof t0.box[l]);
+        assert_memory_equal(t0.need[l], t1.need[l], sizeof t0.need[l]);
+    }
+    part_tree_fini(&t1);
+    int total = 0;
+    for (int k = 0; k < b.n[2]; k++)
+        for (int j = 0; j < b.n[1]; j++)
+            for (int i = 0; i < b.n[0]; i++) total += part_brick_nonempty(&b, &tf, i, j, k);
+    /* the brick farthest from the origin corner carries as much as all the volume */
+    size_t far = nb - 1;
+    w[far] = total;
+    assert_int_equal(part_kd_volume_weighted(&b, &tf, w, 4, &t1, &e), 0);
+    double sum = 0, heavy = -1;
+    for (int l = 0; l < 4; l++) {
+        const int *bx = t1.box[l];
+        double nw = t1.nodes[t1.leaf_node[l]].weight;
+        int in = bx[3] == b.dim[0] && bx[4] == b.dim[1] && bx[5] == b.dim[2];
+        assert_true(fabs(nw - (count_in_box(&b, &tf, bx) + (in ? total : 0))) < 1e-9);
+        if (in) heavy = count_in_box(&b, &tf, bx);
+        sum += nw;
+    }
+    assert_true(fabs(sum - 2.0 * total) < 1e-9);
+    /* the leaf with the heavy brick holds less of the volume than a quarter */
+    assert_true(heavy >= 0 && heavy < total / 4.0);
+    part_tree_fini(&t1);
+    w[far] = -1;
+    assert_int_equal(part_kd_volume_weighted(&b, &tf, w, 4, &t1, &e), MURAL_EINVAL);
+    part_tree_fini(&t0);
+    free(w);
+    part_bricks_fini(&b);
+}
+
 /* The published 16-slab example as a volume: a 16-brick-long grid whose slabs hold the
  * given numbers of non-empty bricks.  The binary kd split over 4 parts must find the
  * optimal contiguous split, not the equal-volume one (max 552). */
@@ -704,6 +755,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_brick_counts),
     cmocka_unit_test(test_kd_volume_tiles_and_balances),
     cmocka_unit_test(test_kd_volume_budget),
+    cmocka_unit_test(test_kd_volume_weighted),
     cmocka_unit_test(test_kd_volume_slab_example),
     cmocka_unit_test(test_liver_partition),
     cmocka_unit_test(test_ghost_box),

@@ -45,6 +45,67 @@ static void test_sl_mesh_exact(void **state)
     for (int f = 0; f < nf; f++) image_fini(&ref[f]);
 }
 
+/* Meshes inside a volume (the mixed renderer; doc/sort-last.md "Mixed scenes"): one kd tree
+ * over the bricks weighted by content and triangles, each node its box's samples and the
+ * fragments in its box's region (outer faces at infinity: the floor plate reaches beyond the
+ * volume), composited over in visibility order: within 1/255 of the one-node frame for
+ * P = 2, 3, 4 and every strategy, the eye outside (a two-frame orbit) and inside. */
+static const char mixed_fmt[] =
+    "image 48 36\n"
+    "background 0.05 0.05 0.1\n"
+    "eye %s\ncenter %s\nfov 50\nnear 0.05\nfar 10\n"
+    "orbit y %s\n"
+    "mesh builtin:sphere\n  scale 0.35\n  translate -0.05 0.05 0.1\n  color 0.9 0.3 0.2\n"
+    "mesh builtin:torus\n  scale 0.4\n  translate 0.45 0.35 -0.2\n  shading flat\n"
+    "mesh builtin:cube\n  scale 3 0.05 3\n  translate 0 -0.8 0\n  color 0.4 0.8 0.4\n"
+    "volume builtin:blobs\n"
+    "  tf 0 0 0 0 0\n  tf 0.2 0.3 0.5 1 0\n  tf 0.4 0.4 0.6 1 0.05\n"
+    "  tf 0.7 1 0.8 0.5 0.3\n  tf 1 1 1 1 0.8\n"
+    "  tf_unit 0.02\n  shade on\n";
+
+static void test_sl_mixed_close(void **state)
+{
+    (void)state;
+    const struct vcase mc[] = {
+        { "outside", "0.8 0.9 3.6", "0 0 0", "0 120 2" },
+        { "inside", "0.15 -0.1 0.55", "0.9 0.4 -0.6", "0 0 1" },
+    };
+    const int ps[] = { 2, 3, 4 };
+    int worst = 0;
+    for (size_t vc = 0; vc < sizeof mc / sizeof *mc; vc++) {
+        char text[2048];
+        snprintf(text, sizeof text, mixed_fmt, mc[vc].eye, mc[vc].center, mc[vc].orbit);
+        image ref[MAXF];
+        int nf = reference(text, ref);
+        run_source src;
+        text_source(&src, text);
+        for (int k = 0; k < 3; k++)
+            for (int pi = 0; pi < 3; pi++) {
+                run_params p;
+                sl_params(&p, strategies[k]);
+                capture cap;
+                memset(&cap, 0, sizeof cap);
+                run_result res;
+                char err[400];
+                if (run_cluster(ps[pi], &p, &src, &cap, &res, err, sizeof err, NULL))
+                    fail_msg("mixed %s %s P=%d: run failed: %s", mc[vc].name, strategies[k],
+                             ps[pi], err);
+                assert_int_equal(res.frames, nf);
+                for (int f = 0; f < nf; f++) {
+                    assert_true(cap.got[f]);
+                    int d = max_diff(&cap.frames[f], &ref[f]);
+                    if (d > worst) worst = d;
+                    if (d > 1)
+                        fail_msg("mixed %s %s P=%d frame %d: max difference %d/255",
+                                 mc[vc].name, strategies[k], ps[pi], f, d);
+                }
+                cap_free(&cap);
+            }
+        for (int f = 0; f < nf; f++) image_fini(&ref[f]);
+    }
+    print_message("mixed: largest channel difference %d/255\n", worst);
+}
+
 static void test_sl_volume_close(void **state)
 {
     (void)state;
@@ -656,6 +717,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_sl_empty_nodes),
         cmocka_unit_test(test_sl_straggler),
         cmocka_unit_test(test_sl_volume_close),
+        cmocka_unit_test(test_sl_mixed_close),
         cmocka_unit_test(test_sl_volume_data_bytes),
         cmocka_unit_test(test_sl_mesh_share),
         cmocka_unit_test(test_sl_mesh_bad_file),

@@ -142,6 +142,56 @@ done:
     return rc;
 }
 
+int part_kd_volume_weighted(const part_bricks *b, const tf1d *tf, const double *extra,
+                            int parts, part_tree *out, mural_error *e)
+{
+    memset(out, 0, sizeof *out);
+    if (!b || !b->vmin || !tf || !extra || parts < 1 || parts > PART_MAX_PARTS)
+        return err_set(e, MURAL_EINVAL, "kd volume: bad arguments (parts %d)", parts);
+    size_t nb = (size_t)b->n[0] * (size_t)b->n[1] * (size_t)b->n[2];
+    if ((size_t)parts > nb)
+        return err_set(e, MURAL_ERANGE, "kd volume: %d parts but only %zu bricks", parts, nb);
+    int maxn = b->n[0] > b->n[1] ? b->n[0] : b->n[1];
+    if (b->n[2] > maxn) maxn = b->n[2];
+    part_grid c;
+    memset(&c, 0, sizeof c);
+    c.b = b;
+    c.t = out;
+    c.e = e;
+    uint8_t *full = mem_alloc(nb);
+    double *w = mem_alloc_array(nb, sizeof *w);
+    int rc = part_grid_scratch(&c, maxn, parts, out);
+    if (!full || !w || rc) {
+        rc = err_set(e, MURAL_ENOMEM, "kd volume: out of memory");
+        goto done;
+    }
+    for (int k = 0; k < b->n[2]; k++)
+        for (int j = 0; j < b->n[1]; j++)
+            for (int i = 0; i < b->n[0]; i++) {
+                size_t x = ((size_t)k * (size_t)b->n[1] + (size_t)j) * (size_t)b->n[0] + (size_t)i;
+                if (!(extra[x] >= 0) || !isfinite(extra[x])) {
+                    rc = err_set(e, MURAL_EINVAL, "kd volume: weight of brick %zu is %g", x,
+                                 extra[x]);
+                    goto done;
+                }
+                full[x] = (uint8_t)part_brick_nonempty(b, tf, i, j, k);
+                w[x] = full[x] + extra[x];
+            }
+    c.full = full;
+    c.w = w;
+    int lo[3] = { 0, 0, 0 }, root;
+    rc = part_grid_node(&c, lo, b->n, parts, &root);
+    if (!rc && !(out->need = mem_calloc((size_t)parts, sizeof *out->need)))
+        rc = err_set(e, MURAL_ENOMEM, "kd volume: out of memory");
+    for (int l = 0; !rc && l < parts; l++) part_tight_box(b, tf, out->box[l], out->need[l]);
+done:
+    mem_free(full);
+    mem_free(w);
+    part_grid_scratch_free(&c);
+    if (rc) part_tree_fini(out);
+    return rc;
+}
+
 long part_tight_box(const part_bricks *b, const tf1d *tf, const int box[6], int out[6])
 {
     int B = b->brick, lo[3], hi[3], t[6] = { 0, 0, 0, 0, 0, 0 };

@@ -110,6 +110,14 @@ int  part_kd_volume(const part_bricks *b, const tf1d *tf, int parts, part_tree *
 int  part_kd_volume_budget(const part_bricks *b, const tf1d *tf, int parts, double slack,
                            part_tree *out, mural_error *e);
 
+/* Mixed scenes (meshes inside a volume, doc/sort-last.md "Mixed scenes"): part_kd_volume
+ * (no budget) balancing per brick the weight nonempty(brick) + extra[brick] instead of the
+ * non-empty count alone; extra[] (b->n[0]*n[1]*n[2], x fastest, >= 0, finite) is the
+ * brick's share of the meshes' cost in units of one non-empty brick.  Boxes and needs as
+ * part_kd_volume.  Errors: as part_kd_volume, MURAL_EINVAL for a bad weight. */
+int  part_kd_volume_weighted(const part_bricks *b, const tf1d *tf, const double *extra,
+                             int parts, part_tree *out, mural_error *e);
+
 /* Content-balanced kd tree over a grid of n[0] x n[1] x n[2] cells (x fastest) with weight
  * w[cell] >= 0 each (a mesh's vertex counts, render/scene/meshshare.h): the cuts of
  * part_kd_volume (same axis choice, balance and tie rules, no budget) on cell boundaries.

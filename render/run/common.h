@@ -24,6 +24,8 @@ int  run_fail_here(const run_params *p, int rank, int nth);
 void run_straggle(const run_params *p, int rank, int nth);
 /* Image planes of the pieces nodes send for params/scene: IMG_RGBA8 or IMG_RGBAF. */
 unsigned run_piece_planes(const run_params *p, const scene *s);
+/* 1 if the nodes draw meshes inside a volume (the mixed renderer, render/volume/mixed.c). */
+int  run_is_mixed(const run_params *p, const scene *s);
 /* Receives one run message from src (or COMM_ANY) into *buf; like comm_recv. */
 int  run_recv(comm *c, int src, void **buf, size_t *len, int *from);
 /* The CPU seconds a node charges its work to: with one render thread the calling thread's

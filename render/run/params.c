@@ -124,6 +124,11 @@ unsigned run_piece_planes(const run_params *p, const scene *s)
     return r && (r->planes & IMG_RGBAF) ? IMG_RGBAF : IMG_RGBA8;
 }
 
+int run_is_mixed(const run_params *p, const scene *s)
+{
+    return renderer_find(p->renderer[0] ? p->renderer : job_default_renderer(s)) == &renderer_mixed;
+}
+
 int run_recv(comm *c, int src, void **buf, size_t *len, int *from)
 {
     return comm_recv(c, src, RUN_TAG, buf, len, from);

@@ -4,7 +4,10 @@
  * slab by slab (each slab freed before the next is read, so it never holds more than a
  * slab), marks the bricks the transfer function makes non-empty, builds the content-
  * balanced kd tree under a memory budget (render/partition/) and sends the tree to every
- * node (M_SLPART); node rank 2 + i renders leaf i.  For a mesh scene it streams the meshes
+ * node (M_SLPART); node rank 2 + i renders leaf i.  Meshes inside a volume (the mixed
+ * renderer) use the volume's tree with each brick weighted by its content and the
+ * triangles whose centroids it holds (mixed_weights; doc/sort-last.md "Mixed scenes").
+ * For a mesh scene it streams the meshes
  * (render/scene/meshshare.h: one vertex at a time, never a whole mesh) into a histogram of vertex
  * counts on a cell grid over the world bounding box, builds the kd tree over the cells
  * balancing those counts (part_kd_cells) and sends grid and tree (M_SLPART).
@@ -28,6 +31,7 @@
 #include "core/clock.h"
 #include "core/mem.h"
 #include "core/prec.h"
+#include "render/scene/load.h"
 #include "render/scene/loadvol.h"
 
 #include <math.h>
@@ -39,6 +43,50 @@
 #define SL_GRACE 2.0         /* seconds to wait for the death behind a peer error */
 #define SL_FAIL_WAIT 10.0    /* at most this long for the frames before a failed one */
 #define SL_CPU_MAX 1e9       /* seconds: a frame report's CPU times beyond are refused */
+/* Mixed scenes: one triangle costs about 1/64 of a non-empty brick (8^3 cells: about a
+ * thousand samples when a voxel covers a pixel, against a triangle's set-up and few
+ * fragments); doc/sort-last.md, "Mixed scenes" */
+#define SL_MIXED_TRI_WEIGHT (1.0 / 64)
+
+/* Mixed scene: the triangles of every mesh counted in the brick holding their centroid
+ * (world point in the volume's index space, clamped to the grid: triangles outside the
+ * volume count in the nearest edge brick, whose box reaches to infinity for fragments),
+ * times SL_MIXED_TRI_WEIGHT.  The master loads the meshes whole for this (and frees them).
+ * OUT: *out, one weight per brick (mem_free it). */
+static int mixed_weights(run_master_ctx *m, const volume *info, const part_bricks *b,
+                         double **out)
+{
+    const scene *s = &m->s;
+    size_t nb = (size_t)b->n[0] * (size_t)b->n[1] * (size_t)b->n[2];
+    double *w = mem_calloc(nb, sizeof *w);
+    if (!w) return err_set(m->e, MURAL_ENOMEM, "out of memory");
+    mesh *ms;
+    int rc = load_meshes(s, &ms, m->e);
+    if (rc) {
+        mem_free(w);
+        return rc;
+    }
+    for (int i = 0; i < s->nmeshes; i++)
+        for (size_t t = 0; t < ms[i].ntris; t++) {
+            vec3 c = v3(0, 0, 0);
+            for (int k = 0; k < 3; k++) {
+                const float *p = ms[i].pos + 3 * (size_t)ms[i].tri[3 * t + (size_t)k];
+                c = v3_add(c, mat4_mul_point(s->mesh[i].xform, v3(p[0], p[1], p[2])));
+            }
+            double idx[3];
+            part_world_to_index(info->origin, info->spacing, v3_scale(c, 1.0f / 3.0f), idx);
+            size_t x = 0;
+            for (int a = 2; a >= 0; a--) {
+                double q = floor(idx[a] / b->brick);
+                int bi = !(q > 0) ? 0 : q >= b->n[a] - 1 ? b->n[a] - 1 : (int)q;
+                x = x * (size_t)b->n[a] + (size_t)bi;
+            }
+            w[x] += SL_MIXED_TRI_WEIGHT;
+        }
+    load_free_meshes(ms, s->nmeshes);
+    *out = w;
+    return 0;
+}
 
 /* Mesh scene: the vertex histogram on the cell grid, streamed (the master holds no mesh),
  * and the kd tree over it.  OUT: *g, *t. */
@@ -82,7 +130,14 @@ int run_master_sl_part(run_master_ctx *m, int P, wire_buf *w)
         volume_fini(&v);
         if (rc) err_set(m->e, rc, "brick grid: slab %d..%d", lo[2], hi[2]);
     }
-    if (!rc) rc = part_kd_volume_budget(&b, &s->vol[0].tf, P, SL_BUDGET_SLACK, &t, m->e);
+    if (!rc && run_is_mixed(m->p, s)) {
+        double *tw = NULL;
+        if ((rc = mixed_weights(m, &info, &b, &tw)) == 0)
+            rc = part_kd_volume_weighted(&b, &s->vol[0].tf, tw, P, &t, m->e);
+        mem_free(tw);
+    } else if (!rc) {
+        rc = part_kd_volume_budget(&b, &s->vol[0].tf, P, SL_BUDGET_SLACK, &t, m->e);
+    }
     part_bricks_fini(&b);
 pack:
     if (!rc) {

@@ -7,7 +7,10 @@
  * grid and kd tree (M_SLPART) and streams the meshes keeping only the triangles whose first
  * vertex lies in its leaf's cells (render/scene/meshshare.h: bit sets over the vertices plus the
  * share, never the whole mesh), then opens its job on those meshes; what it holds from then
- * on is its share (M_READY reports the bytes).
+ * on is its share (M_READY reports the bytes).  Meshes inside a volume: the volume's tree;
+ * the node loads its whole leaf box (with the ghost layer) and the meshes cut down to the
+ * triangles meeting the box's region, and its mixed renderer clips fragments to that region
+ * (open_mixed; doc/sort-last.md "Mixed scenes").
  *
  * Frames: the node goes through every frame of the range by itself: it renders only the
  * screen rectangle its share can cover (vr_box_rect for a box; the projected bounds of its
@@ -36,6 +39,7 @@
 #include "render/compose/compose.h"
 #include "render/scene/job.h"
 #include "render/scene/load.h"
+#include "render/volume/mixed.h"
 #include "render/volume/volume.h"
 
 #include <math.h>
@@ -47,6 +51,8 @@ typedef struct node {
     const run_params *p;
     const scene      *s;
     int               P, leaf, is_volume;
+    int               is_mixed;      /* meshes inside the volume (is_volume is set too) */
+    box3              mesh_bounds;   /* mixed: world bounds of the kept triangles in the box */
     int               empty;         /* volumes: the leaf has no content; j is NULL */
     part_tree         tree;          /* volumes: the master's tree */
     volume            info;          /* volumes: the grid (no samples) */
@@ -88,6 +94,67 @@ static int mesh_share(node *n, wire_reader *part, mesh **out)
     return 0;
 }
 
+/* Mixed share (doc/sort-last.md, "Mixed scenes"): the whole leaf box of the volume (its
+ * faces are where the fragments are clipped, so not the tight need), and the triangles
+ * whose bounds meet the box's region (mixed_keep_region; the meshes are loaded whole first,
+ * then cut down). */
+static int open_mixed(node *n, job_opts *o)
+{
+    const int *box = n->tree.box[n->leaf];
+    o->has_box = 1;
+    for (int a = 0; a < 3; a++) {
+        o->box_lo[a] = box[a];
+        o->box_hi[a] = box[3 + a];
+    }
+    int rc = load_meshes(n->s, &o->meshes, n->e);
+    if (rc) return rc;
+    double rlo[3], rhi[3];
+    mixed_box_region(&n->info, o->box_lo, o->box_hi, rlo, rhi);
+    mixed_keep_region(n->s, o->meshes, n->s->nmeshes, rlo, rhi, &n->mesh_bounds);
+    return job_open(n->s, o, &n->j, n->e);     /* takes o->meshes over */
+}
+
+/* The frame rectangle of world box b in frame f: its corners projected, widened by two
+ * pixels; the whole frame when a corner is at or behind the eye; empty if b is. */
+static img_rect world_rect(const scene *s, int f, box3 b)
+{
+    img_rect none = { 0, 0, 0, 0 }, all = { 0, 0, s->width, s->height };
+    if (!(b.lo.x <= b.hi.x && b.lo.y <= b.hi.y && b.lo.z <= b.hi.z)) return none;
+    camera cam = scene_camera(s, f);
+    mat4 vp = mat4_mul(camera_proj(&cam, s->width, s->height), camera_view(&cam));
+    float x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
+    for (int i = 0; i < 8; i++) {
+        vec4 c = mat4_mul_v4(vp, v4(i & 1 ? b.hi.x : b.lo.x, i & 2 ? b.hi.y : b.lo.y,
+                                    i & 4 ? b.hi.z : b.lo.z, 1.0f));
+        if (!(c.w > 1e-6f)) return all;
+        float sx = (c.x / c.w + 1.0f) * 0.5f * (float)s->width;
+        float sy = (1.0f - c.y / c.w) * 0.5f * (float)s->height;
+        x0 = fminf(x0, sx); x1 = fmaxf(x1, sx);
+        y0 = fminf(y0, sy); y1 = fmaxf(y1, sy);
+    }
+    if (!(x1 >= -2.0f && y1 >= -2.0f && x0 <= (float)s->width + 2 && y0 <= (float)s->height + 2))
+        return none;
+    float fx0 = floorf(x0) - 2, fy0 = floorf(y0) - 2, fx1 = floorf(x1) + 3, fy1 = floorf(y1) + 3;
+    img_rect r;
+    r.x = fx0 < 0 ? 0 : (int)fx0;
+    r.y = fy0 < 0 ? 0 : (int)fy0;
+    r.w = (fx1 > (float)s->width ? s->width : (int)fx1) - r.x;
+    r.h = (fy1 > (float)s->height ? s->height : (int)fy1) - r.y;
+    return rect_empty(r) ? none : r;
+}
+
+/* The bounding rectangle of a and b (either may be empty). */
+static img_rect rect_union(img_rect a, img_rect b)
+{
+    if (rect_empty(a)) return b;
+    if (rect_empty(b)) return a;
+    int x0 = a.x < b.x ? a.x : b.x, y0 = a.y < b.y ? a.y : b.y;
+    int x1 = a.x + a.w > b.x + b.w ? a.x + a.w : b.x + b.w;
+    int y1 = a.y + a.h > b.y + b.h ? a.y + a.h : b.y + b.h;
+    img_rect r = { x0, y0, x1 - x0, y1 - y0 };
+    return r;
+}
+
 /* Opens this node's share of the partition `part` (M_SLPART's payload). */
 static int open_share(node *n, wire_reader *part)
 {
@@ -99,6 +166,7 @@ static int open_share(node *n, wire_reader *part)
     if (n->is_volume) {
         if ((rc = load_volume_info(n->s, 0, &n->info, n->e)) != 0) return rc;
         if ((rc = run_sl_unpack_tree(part, n->P, n->info.dim, &n->tree, n->e)) != 0) return rc;
+        if (n->is_mixed) return open_mixed(n, &o);
         /* load and render only the part of the box with content: the rest is transparent
          * under the transfer function, so leaving it out changes no pixel */
         const int *need = n->tree.need[n->leaf];
@@ -126,7 +194,11 @@ static img_rect share_rect(node *n, int f)
         vr_view view;
         vr_view_from_scene(s, f, &view);
         if (n->empty) return none;
-        return vr_box_rect(&n->info, n->tree.need[n->leaf], n->tree.need[n->leaf] + 3, &view);
+        const int *need = n->tree.need[n->leaf];
+        img_rect r = none;
+        if (need[3] > 0) r = vr_box_rect(&n->info, need, need + 3, &view);
+        if (n->is_mixed) r = rect_union(r, world_rect(s, f, n->mesh_bounds));
+        return r;
     }
     camera cam = scene_camera(s, f);
     mat4 vp = mat4_mul(camera_proj(&cam, s->width, s->height), camera_view(&cam));
@@ -385,6 +457,7 @@ int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
     n.leaf = comm_rank(c) - RUN_FIRST_NODE;
     if (n.leaf >= n.P) return run_comp_sl(c, p, s, e);   /* a compositing task */
     n.is_volume = run_piece_planes(p, s) == IMG_RGBAF;
+    n.is_mixed = run_is_mixed(p, s);
     int rc = run_sl_compositors_check(p, n.P, e);
     if (rc) {
         proto_send_error(c, RUN_MASTER, rc, e);

@@ -17,6 +17,7 @@
  * is then its own volume samples in front of its nearest kept surface, over that surface;
  * composited over in the kd tree's visibility order it gives the one-node image
  * (doc/sort-last.md, "Mixed scenes"). */
+#include "render/volume/mixed.h"
 #include "render/volume/vr_internal.h"
 #include "render/raster/raster.h"
 #include "core/mem.h"
@@ -75,12 +76,8 @@ static int mprepare(const renderer_input *in, void **state, mural_error *e)
         return rc;
     }
     if (in->has_box) {
-        const volume *v = &in->vols[0];
         s->clip = 1;
-        for (int a = 0; a < 3; a++) {
-            s->lo[a] = in->box_lo[a] <= 0 ? -INFINITY : vr_face(v, a, in->box_lo[a]);
-            s->hi[a] = in->box_hi[a] >= v->dim[a] ? INFINITY : vr_face(v, a, in->box_hi[a]);
-        }
+        mixed_box_region(&in->vols[0], in->box_lo, in->box_hi, s->lo, s->hi);
     }
     *state = s;
     return 0;
@@ -121,6 +118,58 @@ static int mrender(void *state, const camera *cam, int width, int height, img_re
     }
     image_fini(&surf);
     return 0;
+}
+
+void mixed_box_region(const volume *v, const int lo[3], const int hi[3], double rlo[3],
+                      double rhi[3])
+{
+    for (int a = 0; a < 3; a++) {
+        rlo[a] = lo[a] <= 0 ? -INFINITY : vr_face(v, a, lo[a]);
+        rhi[a] = hi[a] >= v->dim[a] ? INFINITY : vr_face(v, a, hi[a]);
+    }
+}
+
+void mixed_keep_region(const scene *s, mesh *meshes, int n, const double rlo[3],
+                       const double rhi[3], box3 *bounds)
+{
+    double blo[3] = { INFINITY, INFINITY, INFINITY }, bhi[3] = { -INFINITY, -INFINITY, -INFINITY };
+    for (int i = 0; i < n; i++) {
+        mesh *m = &meshes[i];
+        mat4 x = s->mesh[i].xform;
+        size_t kept = 0;
+        for (size_t t = 0; t < m->ntris; t++) {
+            const uint32_t *v = m->tri + 3 * t;
+            double lo[3] = { INFINITY, INFINITY, INFINITY }, hi[3] = { -INFINITY, -INFINITY, -INFINITY };
+            for (int c = 0; c < 3; c++) {
+                const float *p = m->pos + 3 * (size_t)v[c];
+                vec3 w = mat4_mul_point(x, v3(p[0], p[1], p[2]));
+                double q[3] = { w.x, w.y, w.z };
+                for (int a = 0; a < 3; a++) {
+                    if (q[a] < lo[a]) lo[a] = q[a];
+                    if (q[a] > hi[a]) hi[a] = q[a];
+                }
+            }
+            int keep = 1;
+            for (int a = 0; a < 3; a++) {
+                /* float transforms and the renderer's depth-to-point conversion differ
+                 * from these bounds by rounding: a margin keeps every triangle that could
+                 * put a fragment inside (keeping one more is harmless) */
+                double mg = 1e-4 * (fabs(lo[a]) + fabs(hi[a]) + (hi[a] - lo[a])) + 1e-6;
+                if (!(hi[a] + mg >= rlo[a] && lo[a] - mg < rhi[a])) keep = 0;
+            }
+            if (!keep) continue;
+            memmove(m->tri + 3 * kept, v, 3 * sizeof *v);
+            kept++;
+            for (int a = 0; a < 3; a++) {
+                double l = lo[a] > rlo[a] ? lo[a] : rlo[a], h = hi[a] < rhi[a] ? hi[a] : rhi[a];
+                if (l < blo[a]) blo[a] = l;
+                if (h > bhi[a]) bhi[a] = h;
+            }
+        }
+        m->ntris = kept;
+    }
+    bounds->lo = v3((float)blo[0], (float)blo[1], (float)blo[2]);
+    bounds->hi = v3((float)bhi[0], (float)bhi[1], (float)bhi[2]);
 }
 
 const renderer renderer_mixed = {
