@@ -26,7 +26,7 @@ scenes=$(cat "$tmp/out")
 # every built-in mesh scene, small, with stats: the PNG decodes at the asked size, the depth
 # image shows geometry over 1-99% of the frame, and 1 and 2 threads give the same frame
 for s in $scenes; do
-  [ "$s" = volume ] && continue
+  case $s in volume|mixed) continue ;; esac      # no depth plane (premultiplied float)
   expect 0 "$bin/mural-render" "$s" --size 160x120 -o "$tmp/$s.$ext" --stats "$tmp/$s.json" \
     --depth "$tmp/$s.pgm" --threads 2
   grep -q '"render_s"' "$tmp/$s.json" || fail "$s: no stats"
