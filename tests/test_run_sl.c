@@ -49,7 +49,8 @@ static void test_sl_mesh_exact(void **state)
  * over the bricks weighted by content and triangles, each node its box's samples and the
  * fragments in its box's region (outer faces at infinity: the floor plate reaches beyond the
  * volume), composited over in visibility order: within 1/255 of the one-node frame for
- * P = 2, 3, 4 and every strategy, the eye outside (a two-frame orbit) and inside. */
+ * P = 2, 3, 4 and every strategy, the eye outside (a two-frame orbit) and inside; and the
+ * pipelined tree with 1 and 2 compositing tasks (P = 4, eye outside). */
 static const char mixed_fmt[] =
     "image 48 36\n"
     "background 0.05 0.05 0.1\n"
@@ -101,6 +102,27 @@ static void test_sl_mixed_close(void **state)
                 }
                 cap_free(&cap);
             }
+        /* the pipelined tree with compositing tasks: the same frames (eye outside) */
+        for (int c = 1; c <= 2 && vc == 0; c++) {
+            run_params p;
+            sl_params(&p, "tree");
+            p.compositors = c;
+            capture cap;
+            memset(&cap, 0, sizeof cap);
+            run_result res;
+            char err[400];
+            if (run_cluster(4 + c, &p, &src, &cap, &res, err, sizeof err, NULL))
+                fail_msg("mixed %s tree P=4 C=%d: run failed: %s", mc[vc].name, c, err);
+            for (int f = 0; f < nf; f++) {
+                assert_true(cap.got[f]);
+                int d = max_diff(&cap.frames[f], &ref[f]);
+                if (d > worst) worst = d;
+                if (d > 1)
+                    fail_msg("mixed %s tree P=4 C=%d frame %d: max difference %d/255",
+                             mc[vc].name, c, f, d);
+            }
+            cap_free(&cap);
+        }
         for (int f = 0; f < nf; f++) image_fini(&ref[f]);
     }
     print_message("mixed: largest channel difference %d/255\n", worst);
