@@ -48,11 +48,15 @@ typedef struct renderer_input {
     const volume *vols;       /* scn->nvolumes volumes, vols[i] is scn->vol[i]; NULL if none */
     pool         *pool;       /* threads to use inside render(); NULL = the calling thread */
     /* Sort-last share of volume 0: render only samples [box_lo, box_hi) of its full grid
-     * (vols[0] holds that box plus the ghost layer).  has_box 0 = the whole volume.  The
-     * mixed renderer also keeps only the mesh fragments inside the box's region
-     * (render/volume/mixed.c). */
+     * (vols[0] holds that box plus the ghost layer).  has_box 0 = the whole volume. */
     int           has_box;
     int           box_lo[3], box_hi[3];
+    /* Sort-last share of a mixed scene (render/volume/mixed.c): keep only the mesh
+     * fragments whose world point lies in [clip_lo, clip_hi) (infinite bounds allowed).
+     * The mixed renderer then also accepts vols == NULL: a share with no volume content
+     * draws its surfaces alone.  has_clip 0 = every fragment, and a volume is needed. */
+    int           has_clip;
+    double        clip_lo[3], clip_hi[3];
 } renderer_input;
 
 typedef struct renderer {

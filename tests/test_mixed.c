@@ -10,11 +10,13 @@
  * length over the cosine.  Then: pixels without a surface are the volume renderer's bit for
  * bit, pixels without volume the rasterizer's; tiles and thread counts change no bit; a
  * sort-last split of the scene into kd boxes (fragments clipped to each box) composited over
- * in visibility order gives the whole image; a scene with a mesh and a volume defaults to
- * this renderer. */
+ * in visibility order gives the whole image; a share without volume content draws its
+ * clipped surfaces alone; a scene with a mesh and a volume defaults to this renderer. */
 #include "tests/test_main.h"
 #include "render/scene/job.h"
 #include "render/scene/scenes.h"
+#include "render/scene/loadvol.h"
+#include "render/volume/mixed.h"
 #include "render/volume/volume.h"
 #include "render/partition/partition.h"
 #include "core/mem.h"
@@ -272,8 +274,12 @@ static void test_boxes_compose(void **state)
             o.has_box = 1;
             memcpy(o.box_lo, b, 3 * sizeof *b);
             memcpy(o.box_hi, b + 3, 3 * sizeof *b);
-            job *j;
+            volume info;
             mural_error e = { 0 };
+            assert_int_equal(load_volume_info(&s, 0, &info, &e), 0);
+            o.has_clip = 1;
+            mixed_box_region(&info, b, b + 3, o.clip_lo, o.clip_hi);
+            job *j;
             if (job_open(&s, &o, &j, &e)) fail_msg("job_open: %s", e.msg);
             img_rect all = { 0, 0, 64, 48 };
             image im;
@@ -294,6 +300,60 @@ static void test_boxes_compose(void **state)
         if (worst > 1.0 / 1000) fail_msg("%d boxes: max difference %g", nbox[c], worst);
     }
     image_fini(&full);
+}
+
+/* A share without volume content (job_opts.no_volume): the surfaces alone, clipped; with
+ * an unbounded region exactly the rasterizer's pixels as premultiplied float; with a
+ * half-space region only the fragments on its side (where the nearest one is dropped a
+ * farther one on the kept side shows, as it should). */
+static void test_share_without_volume(void **state)
+{
+    (void)state;
+    scene s;
+    blob_scene(&s);
+    image ras;
+    render_job(&s, "raster", 1, FULL, &ras);
+    for (int half = 0; half < 2; half++) {
+        job_opts o;
+        memset(&o, 0, sizeof o);
+        o.renderer = "mixed";
+        o.threads = 1;
+        o.no_volume = 1;
+        o.has_clip = 1;
+        for (int a = 0; a < 3; a++) {
+            o.clip_lo[a] = -INFINITY;
+            o.clip_hi[a] = INFINITY;
+        }
+        if (half) o.clip_hi[0] = 0.0;              /* x < 0 only */
+        job *j;
+        mural_error e = { 0 };
+        if (job_open(&s, &o, &j, &e)) fail_msg("job_open: %s", e.msg);
+        assert_int_equal(job_data_bytes(j) > 0, 1);
+        img_rect all = { 0, 0, 64, 48 };
+        image im;
+        if (job_render(j, 0, all, &im, &e)) fail_msg("job_render: %s", e.msg);
+        int kept = 0, dropped = 0;
+        for (size_t i = 0; i < (size_t)64 * 48; i++) {
+            const uint8_t *c = ras.rgba8 + 4 * i;
+            const float *m = im.rgbaf + 4 * i;
+            if (m[3] == 0) {
+                assert_true(m[0] == 0 && m[1] == 0 && m[2] == 0);
+                dropped += c[3] != 0;
+                continue;
+            }
+            assert_true(m[3] == 1.0f);
+            kept++;
+            if (half) continue;     /* a farther fragment on the kept side may show */
+            assert_int_equal(c[3], 255);
+            for (int q = 0; q < 3; q++) assert_true(m[q] == (float)c[q] / 255.0f);
+        }
+        assert_true(kept > 100);
+        if (!half) assert_int_equal(dropped, 0);
+        else assert_true(dropped > 100);           /* the cube and part of the sphere */
+        image_fini(&im);
+        job_close(j);
+    }
+    image_fini(&ras);
 }
 
 static void test_default_and_errors(void **state)
@@ -326,6 +386,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_parts_match_renderers),
         cmocka_unit_test(test_tiles_threads_exact),
         cmocka_unit_test(test_boxes_compose),
+        cmocka_unit_test(test_share_without_volume),
         cmocka_unit_test(test_default_and_errors),
     };
     if (argc > 1) cmocka_set_test_filter(argv[1]);

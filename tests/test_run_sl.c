@@ -128,6 +128,38 @@ static void test_sl_mixed_close(void **state)
     print_message("mixed: largest channel difference %d/255\n", worst);
 }
 
+/* Mixed, with volume content only in the blobs' cores (values above 0.98): the triangles
+ * dominate the weights and some leaves get no volume content (leaves 1 and 3 of 4 when
+ * written), so they load no volume and draw their surfaces alone (job_opts.no_volume);
+ * the frame stays within 1/255. */
+static void test_sl_mixed_sparse(void **state)
+{
+    (void)state;
+    char text[2048];
+    snprintf(text, sizeof text, mixed_fmt, "0.8 0.9 3.6", "0 0 0", "0 0 1");
+    char *tf = strstr(text, "  tf 0 0 0 0 0");
+    assert_non_null(tf);
+    snprintf(tf, sizeof text - (size_t)(tf - text),
+             "  tf 0 0 0 0 0\n  tf 0.98 1 1 1 0\n  tf 1 1 1 1 0.8\n  tf_unit 0.02\n");
+    image ref[MAXF];
+    int nf = reference(text, ref);
+    run_source src;
+    text_source(&src, text);
+    run_params p;
+    sl_params(&p, "bswap");
+    capture cap;
+    memset(&cap, 0, sizeof cap);
+    run_result res;
+    char err[400];
+    if (run_cluster(4, &p, &src, &cap, &res, err, sizeof err, NULL))
+        fail_msg("mixed sparse: run failed: %s", err);
+    assert_true(cap.got[0] && nf == 1);
+    int d = max_diff(&cap.frames[0], &ref[0]);
+    if (d > 1) fail_msg("mixed sparse: max difference %d/255", d);
+    cap_free(&cap);
+    image_fini(&ref[0]);
+}
+
 static void test_sl_volume_close(void **state)
 {
     (void)state;
@@ -740,6 +772,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_sl_straggler),
         cmocka_unit_test(test_sl_volume_close),
         cmocka_unit_test(test_sl_mixed_close),
+        cmocka_unit_test(test_sl_mixed_sparse),
         cmocka_unit_test(test_sl_volume_data_bytes),
         cmocka_unit_test(test_sl_mesh_share),
         cmocka_unit_test(test_sl_mesh_bad_file),

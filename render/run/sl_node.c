@@ -8,9 +8,9 @@
  * vertex lies in its leaf's cells (render/scene/meshshare.h: bit sets over the vertices plus the
  * share, never the whole mesh), then opens its job on those meshes; what it holds from then
  * on is its share (M_READY reports the bytes).  Meshes inside a volume: the volume's tree;
- * the node loads its whole leaf box (with the ghost layer) and the meshes cut down to the
- * triangles meeting the box's region, and its mixed renderer clips fragments to that region
- * (open_mixed; doc/sort-last.md "Mixed scenes").
+ * the node loads its leaf's need as for a volume (none without content) and the meshes cut
+ * down to the triangles meeting the leaf box's region, and its mixed renderer clips
+ * fragments to that region (open_mixed; doc/sort-last.md "Mixed scenes").
  *
  * Frames: the node goes through every frame of the range by itself: it renders only the
  * screen rectangle its share can cover (vr_box_rect for a box; the projected bounds of its
@@ -94,23 +94,27 @@ static int mesh_share(node *n, wire_reader *part, mesh **out)
     return 0;
 }
 
-/* Mixed share (doc/sort-last.md, "Mixed scenes"): the whole leaf box of the volume (its
- * faces are where the fragments are clipped, so not the tight need), and the triangles
- * whose bounds meet the box's region (mixed_keep_region; the meshes are loaded whole first,
- * then cut down). */
+/* Mixed share (doc/sort-last.md, "Mixed scenes"): the volume's need as for a volume scene
+ * (none when the leaf has no content), the leaf box's region for clipping fragments, and
+ * the triangles whose bounds meet that region (mixed_keep_region; the meshes are loaded
+ * whole first, then cut down). */
 static int open_mixed(node *n, job_opts *o)
 {
-    const int *box = n->tree.box[n->leaf];
-    o->has_box = 1;
-    for (int a = 0; a < 3; a++) {
-        o->box_lo[a] = box[a];
-        o->box_hi[a] = box[3 + a];
+    const int *box = n->tree.box[n->leaf], *need = n->tree.need[n->leaf];
+    if (need[3] == 0) {
+        o->no_volume = 1;
+    } else {
+        o->has_box = 1;
+        for (int a = 0; a < 3; a++) {
+            o->box_lo[a] = need[a];
+            o->box_hi[a] = need[3 + a];
+        }
     }
     int rc = load_meshes(n->s, &o->meshes, n->e);
     if (rc) return rc;
-    double rlo[3], rhi[3];
-    mixed_box_region(&n->info, o->box_lo, o->box_hi, rlo, rhi);
-    mixed_keep_region(n->s, o->meshes, n->s->nmeshes, rlo, rhi, &n->mesh_bounds);
+    o->has_clip = 1;
+    mixed_box_region(&n->info, box, box + 3, o->clip_lo, o->clip_hi);
+    mixed_keep_region(n->s, o->meshes, n->s->nmeshes, o->clip_lo, o->clip_hi, &n->mesh_bounds);
     return job_open(n->s, o, &n->j, n->e);     /* takes o->meshes over */
 }
 

@@ -60,7 +60,7 @@ int job_open(const scene *s, const job_opts *o, job **out, mural_error *e)
         if (!j->meshes && (rc = load_meshes(&j->scn, &j->meshes, e)) != 0) goto fail;
         j->nmeshes = j->scn.nmeshes;
     }
-    if (draws_volumes(r)) {
+    if (draws_volumes(r) && !(o->no_volume && r == &renderer_mixed && o->has_clip)) {
         if (j->scn.nvolumes < 1) { rc = err_set(e, MURAL_EUNSUP, "renderer '%s' draws volumes; the scene has none", name); goto fail; }
         j->vols = mem_calloc((size_t)j->scn.nvolumes, sizeof *j->vols);
         if (!j->vols) { rc = err_set(e, MURAL_ENOMEM, "out of memory"); goto fail; }
@@ -92,6 +92,11 @@ int job_open(const scene *s, const job_opts *o, job **out, mural_error *e)
         j->in.has_box = 1;
         memcpy(j->in.box_lo, o->box_lo, sizeof j->in.box_lo);
         memcpy(j->in.box_hi, o->box_hi, sizeof j->in.box_hi);
+    }
+    if (o->has_clip) {
+        j->in.has_clip = 1;
+        memcpy(j->in.clip_lo, o->clip_lo, sizeof j->in.clip_lo);
+        memcpy(j->in.clip_hi, o->clip_hi, sizeof j->in.clip_hi);
     }
     if ((rc = r->prepare(&j->in, &j->state, e)) != 0) goto fail;
     *out = j;

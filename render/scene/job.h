@@ -31,6 +31,13 @@ typedef struct job_opts {
      * meshes in an array from mem_alloc; job_open takes them over (frees them with the job,
      * or at once when it fails).  NULL = load the scene's meshes whole. */
     mesh       *meshes;
+    /* Sort-last share of a mixed scene (renderer "mixed", doc/sort-last.md "Mixed scenes"):
+     * the world region mesh fragments are clipped to (renderer_input.has_clip), and
+     * no_volume = 1 when the share has no volume content (no volume is loaded; the surfaces
+     * are drawn alone). */
+    int         has_clip;
+    double      clip_lo[3], clip_hi[3];
+    int         no_volume;
 } job_opts;
 
 /* Loads and prepares.  s is copied.  Errors: MURAL_ENOENT (unknown renderer), MURAL_EUNSUP

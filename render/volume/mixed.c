@@ -7,10 +7,12 @@
  * result is premultiplied RGBA float, like the volume renderer's (doc/volume.md, "Mixed
  * scenes").
  *
- * Sort-last share (renderer_input.has_box): the volume part renders only its box, and the
- * rasterizer keeps only the fragments whose world point lies in the box's region, with the
- * region's faces on the volume's outer boundary moved to infinity (so the boxes of a kd
- * tree tile all of space, not only the volume's domain).  A fragment's world point is the
+ * Sort-last share: the volume part renders only its box (renderer_input.has_box: the
+ * tight box of the leaf's content; no volume at all when it has none), and the rasterizer
+ * keeps only the fragments whose world point lies in the leaf box's region
+ * (renderer_input.has_clip, mixed_box_region: the faces on the volume's outer boundary
+ * moved to infinity, so the boxes of a kd tree tile all of space, not only the volume's
+ * domain).  A fragment's world point is the
  * point at its window depth on its pixel's ray (vr_depth_t, the same conversion the depth
  * limit uses), computed from the fragment's (px, py, z) alone: every node that draws a
  * triangle computes the same point and exactly one box keeps the fragment.  A box's image
@@ -64,20 +66,21 @@ static int mprepare(const renderer_input *in, void **state, mural_error *e)
 {
     *state = NULL;
     if (!in || !in->scn || in->scn->nmeshes < 1 || !in->meshes || in->scn->nvolumes < 1 ||
-        !in->vols)
+        (!in->vols && !in->has_clip))
         return err_set(e, MURAL_EUNSUP, "mixed renderer: the scene needs meshes and a volume");
     mstate *s = mem_calloc(1, sizeof *s);
     if (!s) return err_set(e, MURAL_ENOMEM, "mixed renderer: out of memory");
     s->in = in;
     int rc = raster_create(in, NULL, &s->ras, e);
-    if (!rc) rc = renderer_volume.prepare(in, &s->vol, e);
+    if (!rc && in->vols) rc = renderer_volume.prepare(in, &s->vol, e);
     if (rc) {
         mdestroy(s);
         return rc;
     }
-    if (in->has_box) {
+    if (in->has_clip) {
         s->clip = 1;
-        mixed_box_region(&in->vols[0], in->box_lo, in->box_hi, s->lo, s->hi);
+        memcpy(s->lo, in->clip_lo, sizeof s->lo);
+        memcpy(s->hi, in->clip_hi, sizeof s->hi);
     }
     *state = s;
     return 0;
@@ -103,7 +106,15 @@ static int mrender(void *state, const camera *cam, int width, int height, img_re
     int rc = raster_render(s->ras, cam, width, height, tile, &surf, e);
     raster_set_keep(s->ras, NULL, NULL);
     if (rc) return rc;
-    rc = vr_entry_render(s->vol, cam, width, height, tile, surf.depth, out, e);
+    if (s->vol) {
+        rc = vr_entry_render(s->vol, cam, width, height, tile, surf.depth, out, e);
+    } else if ((rc = image_init(out, tile.w, tile.h, IMG_RGBAF)) != 0) {
+        err_set(e, rc, "mixed renderer: cannot allocate a %dx%d tile", tile.w, tile.h);
+    } else {
+        image_clear(out);                         /* the clear pixel: no volume */
+        out->x = tile.x;
+        out->y = tile.y;
+    }
     if (rc) {
         image_fini(&surf);
         return rc;
