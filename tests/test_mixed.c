@@ -298,6 +298,7 @@ static void test_boxes_compose(void **state)
         }
         free(acc);
         if (worst > 1.0 / 1000) fail_msg("%d boxes: max difference %g", nbox[c], worst);
+        print_message("%d boxes: largest difference %.3g\n", nbox[c], worst);
     }
     image_fini(&full);
 }
