@@ -4,7 +4,8 @@
  * on.  Every frame must be written, meshes bit-identical and volumes within 1/255 of the
  * single-node render, whichever node is lost (the compositing root included), at any frame,
  * with every compositing strategy, down to one survivor; two nodes lost one after the other;
- * with compositing tasks (no recovery there) the run still stops naming the lost one. */
+ * with compositing tasks (no recovery there) the run still stops naming the lost one; and
+ * meshes inside a volume (the mixed renderer). */
 #include "tests/sl_harness.h"
 #include "render/run/proto.h"
 
@@ -82,6 +83,25 @@ static void test_sl_recover_volume(void **state)
         if (vc) lose_one("volume", text, ref, nf, 4, "tree", 4, 1, 1);   /* eye inside */
         for (int f = 0; f < nf; f++) image_fini(&ref[f]);
     }
+}
+
+/* Meshes inside a volume (the mixed renderer): the survivors' new shares are boxes of the
+ * re-partitioned tree with their own fragment clip regions; frames within 1/255. */
+static void test_sl_recover_mixed(void **state)
+{
+    (void)state;
+    static const char text[] =
+        "image 40 32\nbackground 0.05 0.05 0.1\neye 0.8 0.9 3.6\nfov 50\nnear 0.05\nfar 10\n"
+        "orbit y 0 90 3\n"
+        "mesh builtin:sphere\n  scale 0.35\n  translate -0.05 0.05 0.1\n  color 0.9 0.3 0.2\n"
+        "mesh builtin:cube\n  scale 3 0.05 3\n  translate 0 -0.8 0\n"
+        "volume builtin:blobs\n  tf 0 0 0 0 0\n  tf 0.2 0.3 0.5 1 0\n  tf 0.4 0.4 0.6 1 0.05\n"
+        "  tf 1 1 1 1 0.8\n  tf_unit 0.02\n";
+    image ref[MAXF];
+    int nf = reference(text, ref);
+    lose_one("mixed", text, ref, nf, 4, "bswap", 3, 2, 1);
+    lose_one("mixed", text, ref, nf, 3, "direct", 2, 1, 1);         /* the root, first */
+    for (int f = 0; f < nf; f++) image_fini(&ref[f]);
 }
 
 /* ---- two nodes lost: a rank whose communicator dies after a number of frame reports ---- */
@@ -387,6 +407,7 @@ int main(int argc, char **argv)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sl_recover_mesh),
         cmocka_unit_test(test_sl_recover_volume),
+        cmocka_unit_test(test_sl_recover_mixed),
         cmocka_unit_test(test_sl_recover_twice),
         cmocka_unit_test(test_sl_hung_node),
         cmocka_unit_test(test_sl_collector_lost),
