@@ -33,7 +33,7 @@ int run_check_params(const run_params *p, mural_error *e)
     if (p->mode != RUN_SORT_FIRST && p->mode != RUN_SORT_LAST)
         return err_set(e, MURAL_EINVAL, "mode must be sort-first or sort-last");
     if (p->renderer[0] && !renderer_find(p->renderer))
-        return err_set(e, MURAL_EINVAL, "unknown renderer '%s' (raster, osmesa, volume)", p->renderer);
+        return err_set(e, MURAL_EINVAL, "unknown renderer '%s' (raster, osmesa, volume, mixed)", p->renderer);
     if (p->mode == RUN_SORT_FIRST && !lb_strategy_find(p->balance))
         return err_set(e, MURAL_EINVAL, "unknown balance '%s' (static, dynamic, adaptive, reactive)", p->balance);
     if (p->mode == RUN_SORT_LAST && !comp_strategy_find(p->compose))
@@ -122,6 +122,11 @@ unsigned run_piece_planes(const run_params *p, const scene *s)
 {
     const renderer *r = renderer_find(p->renderer[0] ? p->renderer : job_default_renderer(s));
     return r && (r->planes & IMG_RGBAF) ? IMG_RGBAF : IMG_RGBA8;
+}
+
+int run_is_mixed(const run_params *p, const scene *s)
+{
+    return renderer_find(p->renderer[0] ? p->renderer : job_default_renderer(s)) == &renderer_mixed;
 }
 
 int run_recv(comm *c, int src, void **buf, size_t *len, int *from)
