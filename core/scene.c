@@ -44,6 +44,8 @@ typedef struct ps {
     tf_point     pts[TF_MAX];         /* MAX_TF_POINTS `tf` points or TF_MAX - 2 labels */
     float        tf_unit;
     int          near_line, far_line, cam_line;
+    int          seen;                /* SCENE_FIT_* bits of the camera lines read */
+    int          applying;            /* scene_apply: lines on top of a finished scene */
     int          ntok;
     char        *tok[MAX_TOK];
     int          vol_index;           /* scene_volume_set: the volume a line applies to */
@@ -404,6 +406,13 @@ static int top_level(ps *p, const char *kw)
         vec3 *v = kw[0] == 'e' ? &c->eye : kw[0] == 'c' ? &c->center : &c->up;
         if ((r = nargs(p, 3, "x y z")) || (r = vec(p, 1, v))) return r;
         p->cam_line = p->line;
+        p->seen |= kw[0] == 'e' ? SCENE_FIT_EYE : kw[0] == 'c' ? SCENE_FIT_CENTER : 0;
+    } else if (!strcmp(kw, "view")) {
+        vec3 v;
+        if ((r = nargs(p, 3, "x y z")) || (r = vec(p, 1, &v))) return r;
+        if (!(v3_len(v) > 0)) return fail(p, MURAL_EINVAL, "a non-zero view direction", "0 0 0");
+        s->view_dir = v3_norm(v);
+        p->cam_line = p->line;
     } else if (!strcmp(kw, "fov")) {
         if ((r = nargs(p, 1, "an angle")) ||
             (r = num_in(p, 1, 0, 180, 1, "a field of view in (0, 180) degrees", &c->fovy_deg)))
@@ -419,11 +428,13 @@ static int top_level(ps *p, const char *kw)
             (r = num_in(p, 1, 0, 1e30f, 1, "a near distance > 0", &c->znear)))
             return r;
         p->near_line = p->line;
+        p->seen |= SCENE_FIT_NEAR;
     } else if (!strcmp(kw, "far")) {
         if ((r = nargs(p, 1, "a distance")) ||
             (r = num_in(p, 1, 0, 1e30f, 1, "a far distance > 0", &c->zfar)))
             return r;
         p->far_line = p->line;
+        p->seen |= SCENE_FIT_FAR;
     } else if (!strcmp(kw, "orbit")) {
         return kw_orbit(p);
     } else if (!strcmp(kw, "ambient")) {
@@ -494,6 +505,23 @@ static int finish(ps *p)
     if (camera_check(c) != 0)
         return err_set(p->e, MURAL_EINVAL, "%s:%d: expected eye != center and up not parallel "
                        "to the view direction, got an unusable camera", p->name, p->cam_line);
+    if (p->applying) {
+        /* lines on top of a scene (scene_apply): an eye line ends the fit, center / near /
+         * far lines keep what they set; a built-in scene (fit 0) stays as it is */
+        if (p->seen & SCENE_FIT_EYE) p->s->fit = 0;
+        else if (p->s->fit) p->s->fit &= ~p->seen;
+    } else if (!(p->seen & SCENE_FIT_EYE)) {
+        /* no eye: render/scene/fit.h places it */
+        p->s->fit = SCENE_FIT_EYE | (~p->seen & (SCENE_FIT_CENTER | SCENE_FIT_NEAR | SCENE_FIT_FAR));
+    }
+    if (p->s->fit & SCENE_FIT_EYE) {
+        /* `view` and `up` must make a camera */
+        vec3 d = p->s->view_dir, u = v3_norm(c->up);
+        if (fabsf(v3_dot(d, u)) > 0.9999f)
+            return err_set(p->e, MURAL_EINVAL, "%s:%d: expected an up direction not parallel to "
+                           "the view direction (%g %g %g), got an unusable camera", p->name,
+                           p->cam_line, (double)d.x, (double)d.y, (double)d.z);
+    }
     return 0;
 }
 
@@ -509,6 +537,8 @@ void scene_default(scene *s)
     s->nlights = 1;
     s->light[0].dir = v3_norm(v3(-1, 1, 1));
     s->light[0].color = v3(1, 1, 1);
+    s->view_dir = v3(0, 0, -1);
+    s->aa = 1;
 }
 
 /* Every line of text through line(), then the closing checks. */
@@ -569,6 +599,7 @@ int scene_apply(scene *s, const char *text, size_t len, const char *name, mural_
     p->tf_unit = p->keep_tf && s->vol[s->nvolumes - 1].tf.ref_step > 0
                      ? s->vol[s->nvolumes - 1].tf.ref_step : 1.0f;
     p->near_line = p->far_line = p->cam_line = p->vol_line = 1;
+    p->applying = 1;
     int r = parse_lines(p, text, len);
     mem_free(p);
     return r;

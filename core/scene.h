@@ -22,6 +22,11 @@
 
 enum { SHADE_FLAT = 0, SHADE_GOURAUD = 1 };
 
+/* scene.fit: what a scene file left to render/scene/fit.h (bits set by scene_parse for the
+ * lines it did NOT have).  Without an `eye` line the camera is fitted to the data; the other
+ * bits say which of center / near / far it may change too. */
+enum { SCENE_FIT_EYE = 1, SCENE_FIT_CENTER = 2, SCENE_FIT_NEAR = 4, SCENE_FIT_FAR = 8 };
+
 typedef struct scene_light {
     vec3  dir;        /* direction TOWARDS the light, world space, unit length */
     vec3  color;      /* intensity per channel */
@@ -65,10 +70,18 @@ typedef struct scene {
     int          nvolumes;
     scene_volume vol[SCENE_MAX_VOLUMES];
     char         dir[SCENE_PATH_MAX];   /* folder of the scene file ("" for built-in) */
+    int          fit;                   /* SCENE_FIT_* bits; 0 (scene_default, built-in
+                                           scenes, a file with an `eye` line): the camera is
+                                           used as it is */
+    vec3         view_dir;              /* `view DX DY DZ`: direction a fitted camera looks
+                                           along, unit length; default (0, 0, -1) */
+    int          aa;                    /* supersampling: aa x aa samples per pixel, box
+                                           filtered (render/scene/job.h); 0 or 1 = off */
 } scene;
 
 /* Fills defaults: 512x512, black opaque background, default camera, one frame, ambient 0.2,
- * one white light from the viewer's upper left, no meshes or volumes. */
+ * one white light from the viewer's upper left, no meshes or volumes, fit 0, view_dir
+ * (0,0,-1), aa 1. */
 void scene_default(scene *s);
 /* Parses scene text; `name` is used in messages ("NAME:LINE: ...").  Errors:
  * MURAL_EFORMAT (with line and what was expected), MURAL_ERANGE, MURAL_EINVAL. */

@@ -4,7 +4,9 @@
  * same render/scene/job.c path the cluster nodes use, so the bytes match theirs). */
 #include "render/renderer.h"
 #include "render/scene/scenes.h"
+#include "render/scene/fit.h"
 #include "render/scene/job.h"
+#include "core/aa.h"
 #include "tools/lib/opts.h"
 #include "tools/lib/imgfile.h"
 #include "tools/lib/frameout.h"
@@ -28,7 +30,9 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: mural-render SCENE -o OUT.png [options]\n"
             "       mural-render --list-scenes\n"
-            "SCENE is a scene file or the name of a built-in scene.\n"
+            "SCENE is a scene file or the name of a built-in scene; a scene file with no eye\n"
+            "line gets a camera fitted to its data (`mural info SCENE` shows it and the data).\n"
+            "An empty frame (every pixel the background) is warned about at the end.\n"
             "  -o FILE              output image (.png or .ppm); missing folders are made\n"
             "  --renderer NAME      raster (default for meshes), osmesa, volume\n"
             "  --frame N            frame of the scene's camera path (default 0)\n"
@@ -40,6 +44,8 @@ static void usage(FILE *f)
             "  --png-level N        zlib level of PNG output, 0-9 (default: zlib's)\n"
             "  --tile X,Y,W,H       render only this rectangle of the frame\n"
             "  --threads N          threads (default: all CPUs)\n"
+            "  --aa N               anti-aliasing: N x N samples per pixel, box filtered\n"
+            "                       (1..16, default 1 = off; doc/antialiasing.md)\n"
             "  --raw                write straight RGBA, do not flatten over the background\n"
             "  --depth FILE.pgm     also write the depth plane (0 = near, 255 = far)\n"
             "  --stats FILE.json    write timings and counts (doc/stats.md)\n"
@@ -74,7 +80,7 @@ static int takes_value(const char *a)
 {
     static const char *const names[] = { "-o", "--renderer", "--stats", "--depth", "--step",
         "--ert", "--skip", "--brick", "--frame", "--frames", "--png-level", "--threads",
-        "--tile" };
+        "--tile", "--aa" };
     for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
         if (!strcmp(a, names[i])) return 1;
     return sceneopt_is(a);
@@ -88,7 +94,7 @@ int main(int argc, char **argv)
     opt_utc_now(started, sizeof started);
     const char *scene_arg = NULL, *out_path = NULL, *rname = NULL, *stats_path = NULL;
     const char *depth_path = NULL;
-    long frame = 0, threads = 0, count = 0, png_level = -1;
+    long frame = 0, threads = 0, count = 0, png_level = -1, aa = 1;
     int have_tile = 0, raw = 0, discard = 0, nknob = 0, quiet = 0;
     img_rect tile = { 0, 0, 0, 0 };
     const char *knob[8];
@@ -143,6 +149,9 @@ int main(int argc, char **argv)
         } else if (!strcmp(a, "--threads")) {
             if (opt_int(argv[++i], 0, 1024, &threads))
                 return die(2, "bad value for --threads '%s' (expected 0..1024, 0 = all CPUs)", argv[i], "");
+        } else if (!strcmp(a, "--aa")) {
+            if (opt_int(argv[++i], 1, AA_MAX, &aa))
+                return die(2, "bad value for --aa '%s' (expected 1..16 samples per pixel side)", argv[i], "");
         } else if (!strcmp(a, "--tile")) {
             char extra;
             if (sscanf(argv[++i], "%d,%d,%d,%d%c", &tile.x, &tile.y, &tile.w, &tile.h, &extra) != 4)
@@ -182,6 +191,8 @@ int main(int argc, char **argv)
                  s.path.frames - 1);
         return die(2, "--frame out of range: the scene has %s%s", buf, "");
     }
+    if ((lrc = fit_scene_camera(&s, &e)) != 0) return die(1, "%s%s", err_text(&e, lrc), "");
+    s.aa = (int)aa;
     if (!have_tile) { tile.x = 0; tile.y = 0; tile.w = s.width; tile.h = s.height; }
     if (!rname) rname = scenes_is_volume(&s) ? "volume" : "raster";
     const renderer *r = renderer_find(rname);
@@ -205,6 +216,7 @@ int main(int argc, char **argv)
     /* --frames: every frame rendered, finished and written in turn; the steady state is the
      * time of frames 2.. over their count (the first pays for caches and buffers) */
     double t_loop = 0, t_first = 0, cpu_first = 0, cpu_loop = 0;
+    int empty[RUN_EMPTY_LIST], nempty = 0;
     for (long k = 0; k < count; k++) {
         if (k) { image_fini(&im); image_fini(&out8); }
         double c0 = clock_process_cpu();
@@ -212,6 +224,10 @@ int main(int argc, char **argv)
         if ((rc = job_render(jb, (int)(frame + k), tile, &im, &e)) != 0) goto done;
         if (k == 0) t_render = clock_now() - t0;
         if ((rc = job_finish(&s, &im, raw, &out8, &e)) != 0) goto done;
+        if (job_frame_empty(&s, raw, &out8)) {
+            if (nempty < RUN_EMPTY_LIST) empty[nempty] = (int)(frame + k);
+            nempty++;
+        }
         if (!discard) {
             char path[4096];
             if (seq) {
@@ -262,6 +278,14 @@ int main(int argc, char **argv)
         opt_json_str(f, drv);
         fputs("\"}\n", f);
         if (fclose(f) != 0) { rc = err_set(&e, MURAL_EIO, "%s: write failed", stats_path); goto done; }
+    }
+    if (nempty) {
+        char list[200];
+        render_empty_list(empty, nempty, list, sizeof list);
+        fprintf(stderr, "mural-render: warning: %d of %ld frame%s came out empty (every pixel "
+                        "the background): %s; `mural info %s` shows where the data sits, its "
+                        "value range and the camera\n", nempty, count,
+                count == 1 ? "" : "s", list, scene_arg);
     }
     status = 0;
 done:

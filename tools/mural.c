@@ -18,6 +18,8 @@ void mural_usage(FILE *f)
         "       mural halt [--hostfile F] [--secret F]    stop the daemons of the hostfile\n"
         "       mural up HOSTFILE [up options]    start murald on every host over ssh\n"
         "       mural down [HOSTFILE] [up options]    stop the daemons mural up started\n"
+        "       mural info SCENE|FILE              what a scene or data file holds, where it sits\n"
+        "                                          in world space, and the camera a render uses\n"
         "       mural --version\n"
         "SCENE is a scene file or a built-in scene (mural-render --list-scenes).\n"
         "render options:\n"
@@ -56,6 +58,7 @@ static const struct {
     { "halt", cmd_halt },
     { "up", cmd_up },
     { "down", cmd_down },
+    { "info", cmd_info },
 };
 
 int main(int argc, char **argv)
@@ -72,8 +75,8 @@ int main(int argc, char **argv)
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
         if (!strcmp(argv[1], commands[i].name)) return commands[i].run(argc, argv);
     if (argv[1][0] == '-')
-        fprintf(stderr, "mural: unknown option %s (commands: render, hosts, halt, up, down; see --help)\n", argv[1]);
+        fprintf(stderr, "mural: unknown option %s (commands: render, hosts, halt, up, down, info; see --help)\n", argv[1]);
     else
-        fprintf(stderr, "mural: unknown command '%s' (render, hosts, halt, up, down; see --help)\n", argv[1]);
+        fprintf(stderr, "mural: unknown command '%s' (render, hosts, halt, up, down, info; see --help)\n", argv[1]);
     return 2;
 }

@@ -12,8 +12,14 @@
 #include "render/run/trace.h"
 
 /* The scene a source names (built-in or parsed text), with the params' camera path
- * override applied.  Errors: MURAL_ENOENT, the parser's, MURAL_EINVAL (bad orbit). */
+ * override applied, the camera fitted when the scene has no eye (render/scene/fit.h), and
+ * the params' supersampling: sort-first sets scene.aa (the nodes' jobs filter each tile);
+ * sort-last multiplies the image size by aa (the whole run works at n x and the collector
+ * filters).  Errors: MURAL_ENOENT, the parser's, MURAL_EINVAL (bad orbit), MURAL_ERANGE
+ * (supersampled frame too large), those of fit_scene_camera. */
 int  run_load_scene(const run_source *src, const run_params *p, scene *s, mural_error *e);
+/* The size of the frames the master receives: the scene's, divided by aa in sort-last. */
+void run_out_size(const run_params *p, const scene *s, int *width, int *height);
 /* Frames [first, first + count) the params select from the scene's path, clamped; OUT. */
 void run_frame_range(const run_params *p, const scene *s, int *first, int *count);
 /* 1 if the test knob (run_params.fail_rank, fail_after) injects a failure into the nth

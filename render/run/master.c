@@ -46,13 +46,19 @@ int run_master_frame(run_master_ctx *m, wire_reader *r, int *frame, run_frame_ti
     *frame = f;
     if (proto_get_times(r, ft->coll, 4) == 4) rtrace_clock(&m->tr, RUN_COLLECTOR, ft->coll[3], ft->recvd);
     image im;
-    int rc = proto_get_image(r, (long)m->s.width * m->s.height, &im, m->e);
+    int ow, oh;
+    run_out_size(m->p, &m->s, &ow, &oh);
+    int rc = proto_get_image(r, (long)ow * oh, &im, m->e);
     if (rc) { err_prefix(m->e, "collector sent a bad frame"); return rc; }
-    if (im.width != m->s.width || im.height != m->s.height || im.x || im.y || !im.rgba8) {
+    if (im.width != ow || im.height != oh || im.x || im.y || !im.rgba8) {
         image_fini(&im);
         return err_set(m->e, MURAL_EPROTO, "collector sent frame %d of the wrong size", f);
     }
     ft->decoded = clock_now();
+    if (job_frame_empty(&m->s, 0, &im)) {
+        if (m->res->empty_frames < RUN_EMPTY_LIST) m->res->empty_first[m->res->empty_frames] = f;
+        m->res->empty_frames++;
+    }
     if (m->hooks && m->hooks->take_frame) rc = m->hooks->take_frame(m->hooks->ud, f, &im, m->e);
     else if (m->sink && m->sink->frame) rc = m->sink->frame(m->sink->ud, f, &im, m->e);
     image_fini(&im);

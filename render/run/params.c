@@ -3,10 +3,12 @@
  * setup names, the frame range, the fault-injection knob, the plane set of pieces, the
  * receive of run messages and the CPU clock a node charges its work to. */
 #include "render/run/common.h"
+#include "core/aa.h"
 #include "core/clock.h"
 #include "core/prec.h"
 #include "render/balance/balance.h"
 #include "render/compose/compose.h"
+#include "render/scene/fit.h"
 #include "render/scene/job.h"
 #include "render/scene/scenes.h"
 
@@ -49,6 +51,8 @@ int run_check_params(const run_params *p, mural_error *e)
     if (p->zlib < -1 || p->zlib > 9) return err_set(e, MURAL_EINVAL, "zlib level must be -1..9");
     if (p->threads < 0 || p->threads > 256) return err_set(e, MURAL_EINVAL, "threads must be 0..256");
     if (p->first < 0 || p->count < 0) return err_set(e, MURAL_EINVAL, "bad frame range");
+    if (p->aa < 0 || p->aa > AA_MAX)
+        return err_set(e, MURAL_EINVAL, "supersampling --aa must be 1..%d", AA_MAX);
     if (!(p->timeout > 0)) return err_set(e, MURAL_EINVAL, "timeout must be > 0");
     if (p->compositors < 0 || p->compositors > 4096)
         return err_set(e, MURAL_EINVAL, "compositors must be 0..4096");
@@ -86,7 +90,23 @@ int run_load_scene(const run_source *src, const run_params *p, scene *s, mural_e
             return err_set(e, MURAL_EINVAL, "orbit: axis must be x, y or z and frames 1..100000");
         s->path = p->orbit;
     }
+    int rc = fit_scene_camera(s, e);   /* no `eye`: every rank fits the same camera */
+    if (rc) return rc;
+    if (p->aa > 1) {
+        if (image_check_size((long)s->width * p->aa, (long)s->height * p->aa) != 0)
+            return err_set(e, MURAL_ERANGE, "--aa %d: a %dx%d frame supersampled is over the "
+                           "image limits", p->aa, s->width, s->height);
+        if (p->mode == RUN_SORT_LAST) { s->width *= p->aa; s->height *= p->aa; }
+        else s->aa = p->aa;
+    }
     return 0;
+}
+
+void run_out_size(const run_params *p, const scene *s, int *width, int *height)
+{
+    int n = p->mode == RUN_SORT_LAST && p->aa > 1 ? p->aa : 1;
+    *width = s->width / n;
+    *height = s->height / n;
 }
 
 void run_frame_range(const run_params *p, const scene *s, int *first, int *count)

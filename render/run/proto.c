@@ -99,6 +99,7 @@ int proto_pack_setup(wire_buf *b, const run_params *p, const run_source *s)
     wire_put_float(b, p->orbit.start_deg);
     wire_put_float(b, p->orbit.end_deg);
     wire_put_i32(b, p->orbit.frames);
+    wire_put_i32(b, p->aa);
     put_name(b, s->builtin);
     put_name(b, s->name);
     put_name(b, s->dir);
@@ -151,6 +152,7 @@ int proto_unpack_setup(wire_reader *r, run_params *p, run_source *s, mural_error
     rc |= wire_get_float(r, &p->orbit.start_deg, e);
     rc |= wire_get_float(r, &p->orbit.end_deg, e);
     rc |= get_int(r, &p->orbit.frames, e);
+    rc |= get_int(r, &p->aa, e);
     rc |= get_name(r, s->builtin, sizeof s->builtin, e);
     rc |= get_name(r, s->name, sizeof s->name, e);
     rc |= get_name(r, s->dir, sizeof s->dir, e);

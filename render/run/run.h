@@ -38,6 +38,7 @@
 #define RUN_FIRST_NODE 2
 #define RUN_TAG        1          /* every run-layer message; its first byte says which */
 #define RUN_NAME_MAX   32
+#define RUN_EMPTY_LIST 16         /* empty frames a run_result names */
 
 enum { RUN_SORT_FIRST = 1, RUN_SORT_LAST = 2 };
 enum { RUN_FAULT_STOP = 0, RUN_FAULT_TRUNC = 1, RUN_FAULT_SLOW = 2, RUN_FAULT_HANG = 3,
@@ -61,6 +62,12 @@ typedef struct run_params {
                                     * with in_flight frames in flight; 0 = none */
     double timeout;                /* seconds without any progress before the run fails */
     int    orbit_set;              /* 1: use `orbit` instead of the scene's camera path */
+    int    aa;                     /* supersampling n x n per pixel (core/aa.h), 0 or 1 = off.
+                                    * Sort-first: each node renders its tiles at n x and
+                                    * box-filters them before sending (render/scene/job.h).
+                                    * Sort-last: the whole run works at n x (nodes render,
+                                    * compositing, collecting) and the collector box-filters
+                                    * the composited frame (doc/antialiasing.md) */
     camera_path orbit;
     /* Fault injection for tests: node rank `fail_rank`, at its `fail_after`-th task
      * (0 = never), stops dead (fail_mode 0) or sends that piece truncated (fail_mode 1).
@@ -143,6 +150,8 @@ typedef struct run_result {
     double load_s;        /* start-up: the setup sent to every worker ready (scene loaded);
                              both are set before the first frame reaches the sink */
     unsigned long long bytes; /* bytes of pieces sent by the nodes */
+    int    empty_frames;  /* frames whose every pixel is the background (job_frame_empty) */
+    int    empty_first[RUN_EMPTY_LIST];  /* the first of them, in the order written */
 } run_result;
 
 void run_params_default(run_params *p);

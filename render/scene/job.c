@@ -2,6 +2,7 @@
  * scene, the meshes, the volume, the pool), because renderer_input's contract says they must
  * outlive the prepared state. */
 #include "render/scene/job.h"
+#include "core/aa.h"
 #include "core/mem.h"
 #include "core/pool.h"
 #include "render/scene/load.h"
@@ -31,6 +32,11 @@ int job_open(const scene *s, const job_opts *o, job **out, mural_error *e)
     *out = NULL;
     job_opts none;
     if (!o) { memset(&none, 0, sizeof none); o = &none; }
+    if (s->aa < 0 || s->aa > AA_MAX) {
+        load_free_meshes(o->meshes, s->nmeshes);
+        return err_set(e, MURAL_EINVAL, "supersampling %d x %d: expected 1..%d", s->aa, s->aa,
+                       AA_MAX);
+    }
     const char *name = o->renderer ? o->renderer : job_default_renderer(s);
     const renderer *r = renderer_find(name);
     if (!r || !r->available) {
@@ -106,9 +112,52 @@ void job_close(job *j)
     mem_free(j);
 }
 
+/* Supersampled: the tile at n x n times the resolution, in bands of rows so that at most
+ * AA_BAND samples are held at once (pixels of a tile equal those of the full frame, so the
+ * bands change nothing), each band box-filtered (core/aa.h) into *out. */
+#define AA_BAND (1L << 22)
+
+static int render_aa(job *j, const camera *cam, int n, img_rect tile, image *out, mural_error *e)
+{
+    const scene *s = &j->scn;
+    int rc = renderer_check_args(cam, s->width, s->height, tile, e);
+    if (rc) return rc;
+    if ((rc = image_check_size((long)s->width * n, (long)s->height * n)) != 0)
+        return err_set(e, rc, "--aa %d: a %dx%d frame supersampled is over the image limits",
+                       n, s->width, s->height);
+    long rows = AA_BAND / ((long)tile.w * n * n);
+    if (rows < 1) rows = 1;
+    image band = { 0 }, small = { 0 };
+    for (int y = 0; y < tile.h; y += (int)rows) {
+        int h = tile.h - y < rows ? tile.h - y : (int)rows;
+        img_rect big = { tile.x * n, (tile.y + y) * n, tile.w * n, h * n };
+        if ((rc = renderer_render(j->r, j->state, cam, s->width * n, s->height * n, big, &band,
+                                  e)) != 0)
+            break;
+        rc = aa_downsample(&band, n, &small);
+        image_fini(&band);
+        if (rc) { err_set(e, rc, "cannot box-filter a %dx%d band", big.w, big.h); break; }
+        if (y == 0 && (rc = image_init(out, tile.w, tile.h, small.planes)) != 0) {
+            err_set(e, rc, "cannot allocate a %dx%d tile", tile.w, tile.h);
+            break;
+        }
+        out->x = tile.x;
+        out->y = tile.y;
+        image_blit(out, &small);
+        image_fini(&small);
+    }
+    image_fini(&small);
+    if (rc) image_fini(out);
+    return rc;
+}
+
 int job_render(job *j, int frame, img_rect tile, image *out, mural_error *e)
 {
     camera cam = camera_at(&j->scn.cam, &j->scn.path, frame);
+    if (j->scn.aa > 1) {
+        memset(out, 0, sizeof *out);
+        return render_aa(j, &cam, j->scn.aa, tile, out, e);
+    }
     return renderer_render(j->r, j->state, &cam, j->scn.width, j->scn.height, tile, out, e);
 }
 
@@ -173,4 +222,26 @@ int job_finish_move(const scene *s, image *in, int raw, image *out, mural_error 
     out->planes = IMG_RGBA8;
     if (!raw) image_flatten(out, s->background);
     return 0;
+}
+
+int job_frame_empty(const scene *s, int raw, const image *im)
+{
+    if (!(im->planes & IMG_RGBA8) || !im->rgba8) return 0;
+    /* the background both kinds of renderer planes finish to (they may round differently) */
+    uint8_t bg[2][4];
+    for (int k = 0; k < 2; k++) {
+        image clear, out;
+        if (image_init(&clear, 1, 1, k ? IMG_RGBAF : IMG_RGBA8) != 0) return 0;
+        int rc = job_finish(s, &clear, raw, &out, NULL);
+        image_fini(&clear);
+        if (rc) return 0;
+        memcpy(bg[k], out.rgba8, 4);
+        image_fini(&out);
+    }
+    size_t n = (size_t)im->width * (size_t)im->height;
+    for (size_t i = 0; i < n; i++) {
+        const uint8_t *p = im->rgba8 + 4 * i;
+        if (memcmp(p, bg[0], 4) && memcmp(p, bg[1], 4)) return 0;
+    }
+    return 1;
 }

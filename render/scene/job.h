@@ -39,7 +39,11 @@ int  job_open(const scene *s, const job_opts *o, job **out, mural_error *e);
 void job_close(job *j);                      /* accepts NULL */
 
 /* Renders `tile` (frame coordinates) of frame `frame` of the scene's camera path into *out
- * (caller image_fini()s it), planes job_planes(j).  Errors: the renderer's. */
+ * (caller image_fini()s it), planes job_planes(j).  With scene.aa = n > 1 the tile is rendered
+ * at n x n times the resolution (a frame of n width x n height, in bands of rows) and
+ * box-filtered (core/aa.h), so a tile's pixels still equal those of the whole frame; aa 1 is
+ * the plain render, bit for bit.  Errors: the renderer's; MURAL_ERANGE when the supersampled
+ * frame is over the core/image.h limits. */
 int  job_render(job *j, int frame, img_rect tile, image *out, mural_error *e);
 
 const scene    *job_scene(const job *j);
@@ -59,6 +63,12 @@ int  job_finish(const scene *s, const image *in, int raw, image *out, mural_erro
 /* job_finish that may take over in's pixels instead of copying them (RGBA8 frames: the plane
  * is flattened in place and moved to *out); *in is finalised either way. */
 int  job_finish_move(const scene *s, image *in, int raw, image *out, mural_error *e);
+
+/* 1 if every pixel of the finished RGBA8 frame im (job_finish's output with the same raw)
+ * is the background an uncovered pixel becomes: an empty frame (nothing of the data in view,
+ * or a transfer function that makes all of it transparent).  0 otherwise, or if im has no
+ * RGBA8 plane. */
+int  job_frame_empty(const scene *s, int raw, const image *im);
 
 /* The default renderer name for a scene (see job_opts.renderer). */
 const char *job_default_renderer(const scene *s);

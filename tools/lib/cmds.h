@@ -10,6 +10,7 @@ int cmd_hosts(int argc, char **argv);
 int cmd_halt(int argc, char **argv);
 int cmd_up(int argc, char **argv);
 int cmd_down(int argc, char **argv);
+int cmd_info(int argc, char **argv);
 /* mural's whole help text (tools/mural.c); cmd_render prints it for --help. */
 void mural_usage(FILE *f);
 

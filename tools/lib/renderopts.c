@@ -2,6 +2,7 @@
  * tools/mural.c so that mural and mural-mpi share them. */
 #include "tools/lib/renderopts.h"
 #include "core/scene.h"
+#include "core/aa.h"
 #include "core/clock.h"
 #include "core/mem.h"
 #include "core/prec.h"
@@ -35,6 +36,8 @@ void render_options_help(FILE *f)
         "  --renderer raster|osmesa|volume   (default: volume for volume scenes, else raster)\n"
         "  --threads N             render threads per node (default 1)\n"
         "  --orbit AXIS:START:END:FRAMES   camera path instead of the scene's (e.g. y:0:360:36)\n"
+        "  --aa N                  anti-aliasing: N x N samples per pixel, box filtered (1..16,\n"
+        "                          default 1 = off; doc/antialiasing.md)\n"
         "  --frames FIRST:COUNT    render only these frames of the path\n"
         SCENEOPT_HELP
         "  --step S, --ert T, --skip on|off, --brick N, --reference, --preint\n"
@@ -235,6 +238,7 @@ int render_option(render_opts *o, const char *a, const char *val)
     else if (!strcmp(a, "--zlib")) { bad = opt_int(val, 0, 9, &v); p->zlib = (int)v; }
     else if (!strcmp(a, "--timeout")) { bad = opt_int(val, 1, 86400, &v); p->timeout = (double)v; }
     else if (!strcmp(a, "--orbit")) { bad = opt_orbit(val, &p->orbit); p->orbit_set = 1; }
+    else if (!strcmp(a, "--aa")) { bad = opt_int(val, 1, AA_MAX, &v); p->aa = (int)v; }
     else if (!strcmp(a, "--step") || !strcmp(a, "--ert") || !strcmp(a, "--skip") ||
              !strcmp(a, "--brick")) {
         char line[96], from[96];
@@ -258,7 +262,8 @@ int render_option(render_opts *o, const char *a, const char *val)
             { "--zlib", "expected 0..9" }, { "--timeout", "expected whole seconds 1..86400" },
             { "--orbit", "expected AXIS:START:END:FRAMES, AXIS x, y or z, FRAMES 1..100000" },
             { "--frames", "expected FIRST:COUNT, FIRST >= 0, COUNT >= 1" },
-            { "--step", "expected a value under 64 characters" } };
+            { "--step", "expected a value under 64 characters" },
+            { "--aa", "expected 1..16 samples per pixel side" } };
         for (size_t i = 0; i < sizeof expected / sizeof expected[0]; i++)
             if (!strcmp(a, expected[i][0])) snprintf(o->why, sizeof o->why, "%s", expected[i][1]);
     }
@@ -387,6 +392,13 @@ int render_drive(const render_opts *o, comm *c, const run_source *src, render_ba
             oc.t_first_written > 0 ? oc.t_first_written - o->t_launch : t_end - o->t_launch,
             res.nodes_lost ? ", nodes lost" : "");
     if (balance) balance(balance_ud, p, &res, (int)o->nodes);
+    if (res.empty_frames) {
+        char list[200];
+        render_empty_list(res.empty_first, res.empty_frames, list, sizeof list);
+        fprintf(stderr, "mural: warning: %d of %d frames came out empty (every pixel the "
+                        "background): %s; `mural info %s` shows where the data sits, its value "
+                        "range and the camera\n", res.empty_frames, res.frames, list, o->scene);
+    }
     status = 0;
 out:
     if (oc.fw) fw_close(oc.fw, NULL);
@@ -400,6 +412,15 @@ out:
     }
     pthread_mutex_destroy(&oc.mu);
     return status;
+}
+
+void render_empty_list(const int *frames, int n, char *buf, size_t cap)
+{
+    size_t k = (size_t)snprintf(buf, cap, "frame%s", n == 1 ? "" : "s");
+    int shown = n < RUN_EMPTY_LIST ? n : RUN_EMPTY_LIST;
+    for (int i = 0; i < shown && k < cap; i++)
+        k += (size_t)snprintf(buf + k, cap - k, "%s %d", i ? "," : "", frames[i]);
+    if (n > shown && k < cap) snprintf(buf + k, cap - k, ", ...");
 }
 
 int render_scene_knobs(const render_opts *o, run_source *src, char **text, const char *prog)

@@ -59,6 +59,10 @@ typedef void (*render_balance_fn)(void *ud, const run_params *p, const run_resul
 int  render_drive(const render_opts *o, comm *c, const run_source *src, render_balance_fn balance,
                   void *balance_ud);
 
+/* "frames 3, 4, 7" (at most RUN_EMPTY_LIST numbers, then ", ...") into buf, for the warning
+ * about empty frames every render program prints. */
+void render_empty_list(const int *frames, int n, char *buf, size_t cap);
+
 /* Applies the scene lines of the options (--size, --eye, --center, --up, --fov, --set and the
  * volume knobs --step/--ert/--skip/--brick/--reference/--preint, in the order given) to the
  * scene of *src: appended to a scene file's text (the knobs then apply to its last volume),
