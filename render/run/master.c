@@ -55,9 +55,15 @@ int run_master_frame(run_master_ctx *m, wire_reader *r, int *frame, run_frame_ti
         return err_set(m->e, MURAL_EPROTO, "collector sent frame %d of the wrong size", f);
     }
     ft->decoded = clock_now();
-    if (job_frame_empty(&m->s, 0, &im)) {
-        if (m->res->empty_frames < RUN_EMPTY_LIST) m->res->empty_first[m->res->empty_frames] = f;
-        m->res->empty_frames++;
+    if (job_frame_empty(&m->s, 0, &im)) {     /* keep the lowest RUN_EMPTY_LIST, sorted */
+        run_result *res = m->res;
+        int n = res->empty_frames < RUN_EMPTY_LIST ? res->empty_frames : RUN_EMPTY_LIST, k = n;
+        while (k > 0 && res->empty_first[k - 1] > f) {
+            if (k < RUN_EMPTY_LIST) res->empty_first[k] = res->empty_first[k - 1];
+            k--;
+        }
+        if (k < RUN_EMPTY_LIST) res->empty_first[k] = f;
+        res->empty_frames++;
     }
     if (m->hooks && m->hooks->take_frame) rc = m->hooks->take_frame(m->hooks->ud, f, &im, m->e);
     else if (m->sink && m->sink->frame) rc = m->sink->frame(m->sink->ud, f, &im, m->e);

@@ -151,7 +151,7 @@ typedef struct run_result {
                              both are set before the first frame reaches the sink */
     unsigned long long bytes; /* bytes of pieces sent by the nodes */
     int    empty_frames;  /* frames whose every pixel is the background (job_frame_empty) */
-    int    empty_first[RUN_EMPTY_LIST];  /* the first of them, in the order written */
+    int    empty_first[RUN_EMPTY_LIST];  /* the lowest of their numbers, ascending */
 } run_result;
 
 void run_params_default(run_params *p);
