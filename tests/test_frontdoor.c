@@ -227,11 +227,22 @@ static void test_info_volume(void **state)
     assert_int_equal(v.hist[1], 8);
     for (int b = 2; b < INFO_BINS; b++) assert_int_equal(v.hist[b], 0);
     assert_int_equal(v.mem_bytes, 24);
+    assert_int_equal(v.ndistinct, 24);
     assert_int_equal(v.disk_bytes, fsize(FIX "ramp.nrrd"));
     /* opacity > 0 for values above 11.5: 12..23 */
     assert_true(fabs(v.visible - 12.0 / 24.0) < 1e-12);
     assert_true(v.tf_lo == 0 && v.tf_hi == 30);
     assert_true(v.world.hi.x == 1.5f && v.world.hi.z == 2.0f);
+    /* the liver's labels (tests/data/README.md): 0, 84, 85, 127, 255 */
+    scene l;
+    parse(liver_tf, &l);
+    assert_int_equal(info_volume_get(&l, 0, &v, &e), 0);
+    assert_int_equal(v.ndistinct, 5);
+    int labels[5] = { 0, 84, 85, 127, 255 };
+    unsigned long long sum = 0;
+    for (int k = 0; k < 5; k++) { assert_int_equal(v.distinct[k], labels[k]); sum += v.distinct_count[k]; }
+    assert_int_equal(sum, 438ULL * 353 * 165);
+    assert_int_equal(v.hist[0], v.distinct_count[0]);  /* bin [0, 16) holds only the zeros */
     /* be16: 1000 (1 + i + 2j + 4k), each of 1000..8000 once; 16 bins of 437.5 */
     assert_int_equal(info_volume_get(&s, 1, &v, &e), 0);
     assert_true(v.vmin == 1000 && v.vmax == 8000 && fabs(v.mean - 4500) < 1e-9);
@@ -244,6 +255,7 @@ static void test_info_volume(void **state)
     for (int b = 0; b < INFO_BINS; b++) assert_int_equal(v.hist[b], want[b]);
     assert_int_equal(v.hist[15], 1);
     assert_int_equal(v.mem_bytes, 16);
+    assert_int_equal(v.ndistinct, 0);                  /* counted for uint8 only */
     assert_int_equal(v.disk_bytes, fsize(FIX "be16.nhdr") + fsize(FIX "be16.raw"));
     assert_true(v.grid.origin[0] == 10 && v.grid.spacing[1] == 4);
     assert_true(v.visible == 1.0);

@@ -90,6 +90,19 @@ int info_volume_get(const scene *s, int i, info_volume *out, mural_error *e)
                 }
             }
     out->visible = n ? (double)vis / (double)n : 0;
+    if (v.type == VOL_U8) {           /* label volumes: which values occur */
+        unsigned long long cnt[256] = { 0 };
+        const uint8_t *d = v.data;
+        for (unsigned long long k = 0; k < n; k++) cnt[d[k]]++;
+        for (int b = 0; b < 256; b++) {
+            if (!cnt[b]) continue;
+            if (out->ndistinct < INFO_BINS) {
+                out->distinct[out->ndistinct] = b;
+                out->distinct_count[out->ndistinct] = cnt[b];
+            }
+            out->ndistinct++;
+        }
+    }
     out->mem_bytes = volume_bytes(&v);
     out->disk_bytes = disk_bytes(s, s->vol[i].path, 1);
     volume_fini(&v);

@@ -23,6 +23,9 @@ typedef struct info_volume {
                                              [0, 256) for uint8, else [vmin, vmax] */
     unsigned long long hist[INFO_BINS];   /* samples per bin; the last bin holds hist_hi */
     unsigned long long nsamples;
+    int       ndistinct;       /* uint8 only: distinct values (0 for other types) */
+    int       distinct[INFO_BINS];        /* ascending, when ndistinct <= INFO_BINS */
+    unsigned long long distinct_count[INFO_BINS];
     double    tf_lo, tf_hi;    /* the scene's transfer-function value range (raw values) */
     double    visible;         /* fraction of samples where the tf opacity is > 0 */
     size_t    mem_bytes;       /* samples held when loaded whole */

@@ -21,10 +21,12 @@ has "spacing     0.617188 0.617188 1.33333" liver
 has "world box   (0, 0, 0) .. (269.711, 217.25, 218.666)" liver   # (dim - 1) * spacing
 has "min 0, max 255" liver
 has "25511310 bytes" liver                                         # 438 * 353 * 165
-has "fitted to the data" liver
+has "what a scene naming this file with no eye line gets" liver
+has "distinct    5: 0 (86.31%) 84 (" liver             # the labels of tests/data/README.md
 has "8 of 8 corners of the world box in view" liver
 expect 0 "$BIN/mural" info "$D/fixtures/nrrd/ramp.nrrd"
 has "min 0, max 23, mean 11.5" ramp
+has "distinct    24 values" ramp
 grep -qE '^ +\[ +0, +16\) +16 ' "$WORK/out" || { cat "$WORK/out" >&2; fail "ramp: histogram bin 0"; }
 grep -qE '^ +\[ +16, +32\) +8 ' "$WORK/out" || { cat "$WORK/out" >&2; fail "ramp: histogram bin 1"; }
 expect 0 "$BIN/mural" info "$D/bunny.ply"
@@ -50,6 +52,7 @@ volume $D/liver.nhdr
   tf 255  1   1   0.9 0.9
 SCENE
 expect 0 "$BIN/mural" info "$WORK/liver.scene"
+has "fitted to the data: the scene has no eye line" scene
 grep -qE "opacity > 0 on 13\.[0-9]+% of the samples" "$WORK/out" || { cat "$WORK/out" >&2; fail "liver: visible share"; }
 
 # the liver with no eye renders something, without a warning

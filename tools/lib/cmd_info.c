@@ -51,8 +51,9 @@ static int show_volume(const scene *s, int i, int with_tf)
            v.grid.origin[1], v.grid.origin[2]);
     box_line("world box", v.world);
     printf("  %-11s min %g, max %g, mean %g (raw sample values)\n", "values", v.vmin, v.vmax, v.mean);
-    printf("  %-11s %d bins of %g over [%g, %g]\n", "histogram", INFO_BINS,
-           (v.hist_hi - v.hist_lo) / INFO_BINS, v.hist_lo, v.hist_hi);
+    printf("  %-11s %d bins of %g over [%g, %g%c\n", "histogram", INFO_BINS,
+           (v.hist_hi - v.hist_lo) / INFO_BINS, v.hist_lo, v.hist_hi,
+           v.grid.type == VOL_U8 ? ')' : ']');
     unsigned long long most = 1;
     for (int b = 0; b < INFO_BINS; b++) if (v.hist[b] > most) most = v.hist[b];
     for (int b = 0; b < INFO_BINS; b++) {
@@ -63,8 +64,16 @@ static int show_volume(const scene *s, int i, int with_tf)
         memset(bar, '#', (size_t)len);
         bar[len] = '\0';
         printf("    [%10.4g, %10.4g%c %12llu %6.2f%% %s\n", v.hist_lo + b * w, v.hist_lo + (b + 1) * w,
-               b == INFO_BINS - 1 ? ']' : ')', v.hist[b],
+               b == INFO_BINS - 1 && v.grid.type != VOL_U8 ? ']' : ')', v.hist[b],
                v.nsamples ? 100.0 * (double)v.hist[b] / (double)v.nsamples : 0.0, bar);
+    }
+    if (v.ndistinct > 0 && v.ndistinct <= INFO_BINS) {
+        printf("  %-11s %d:", "distinct", v.ndistinct);
+        for (int k = 0; k < v.ndistinct; k++)
+            printf(" %d (%.2f%%)", v.distinct[k], 100.0 * (double)v.distinct_count[k] / (double)v.nsamples);
+        printf("\n");
+    } else if (v.ndistinct > 0) {
+        printf("  %-11s %d values\n", "distinct", v.ndistinct);
     }
     if (with_tf) {
         printf("  %-11s values %g .. %g (raw sample values); opacity > 0 on %.2f%% of the samples\n",
@@ -92,7 +101,7 @@ static int show_mesh(const scene *s, int i)
     return 0;
 }
 
-static int show_camera(const scene *s)
+static int show_camera(const scene *s, int data)
 {
     camera c;
     int fitted;
@@ -101,7 +110,8 @@ static int show_camera(const scene *s)
     int rc = info_camera(s, &c, &fitted, &all, &e);
     if (rc) { fprintf(stderr, "mural info: %s\n", err_text(&e, rc)); return 1; }
     printf("camera (frame 0 of %d, %dx%d pixels, %s):\n", s->path.frames, s->width, s->height,
-           fitted ? "fitted to the data: the scene has no eye line" : "as the scene gives it");
+           data ? "what a scene naming this file with no eye line gets"
+                : fitted ? "fitted to the data: the scene has no eye line" : "as the scene gives it");
     printf("  eye %g %g %g, center %g %g %g, up %g %g %g\n", (double)c.eye.x, (double)c.eye.y,
            (double)c.eye.z, (double)c.center.x, (double)c.center.y, (double)c.center.z,
            (double)c.up.x, (double)c.up.y, (double)c.up.z);
@@ -182,12 +192,15 @@ int cmd_info(int argc, char **argv)
     }
     /* a data file alone is shown with the camera a scene naming it without an eye gets */
     if (data) s.fit = SCENE_FIT_EYE | SCENE_FIT_CENTER | SCENE_FIT_NEAR | SCENE_FIT_FAR;
-    printf("%s %s: %dx%d pixels, %d frame%s, %d mesh%s, %d volume%s\n", kind, t, s.width,
-           s.height, s.path.frames, s.path.frames == 1 ? "" : "s", s.nmeshes,
-           s.nmeshes == 1 ? "" : "es", s.nvolumes, s.nvolumes == 1 ? "" : "s");
+    if (data)
+        printf("%s %s\n", kind, t);
+    else
+        printf("%s %s: %dx%d pixels, %d frame%s, %d mesh%s, %d volume%s\n", kind, t, s.width,
+               s.height, s.path.frames, s.path.frames == 1 ? "" : "s", s.nmeshes,
+               s.nmeshes == 1 ? "" : "es", s.nvolumes, s.nvolumes == 1 ? "" : "s");
     int status = 0;
     for (int i = 0; i < s.nmeshes && !status; i++) status = show_mesh(&s, i);
     for (int i = 0; i < s.nvolumes && !status; i++) status = show_volume(&s, i, !data);
-    if (!status) status = show_camera(&s);
+    if (!status) status = show_camera(&s, data);
     return status;
 }
