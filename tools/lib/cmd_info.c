@@ -155,7 +155,8 @@ static void info_usage(FILE *f)
     fprintf(f, "usage: mural info SCENE|FILE\n"
                "  SCENE: a scene file or a built-in scene; FILE: one .nrrd/.nhdr volume or\n"
                "  .ply/.obj mesh, or builtin:NAME.  Prints grids, world boxes, value ranges\n"
-               "  and histograms, triangle counts, bytes, and the camera a render would use.\n");
+               "  and histograms, triangle counts, bytes, and the camera a render would use.\n"
+               "  Volumes and meshes are loaded whole to count them.\n");
 }
 
 int cmd_info(int argc, char **argv)
