@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # Anti-aliasing as a speed/accuracy knob: renders the built-in `mesh` scene (software
-# rasterizer) and `volume` scene (ray caster) with mural-render --aa N for N in NS, one
-# thread, and writes doc/bench/aa.csv and the chart doc/bench/aa.png: CPU time per frame
+# rasterizer), the built-in `volume` scene and scenes/liver.scene (the liver's label volume,
+# ray caster) with mural-render --aa N for N in NS, one thread, and writes doc/bench/aa.csv and the chart doc/bench/aa.png: CPU time per frame
 # against PSNR versus the 8 x 8 supersampled frame (doc/antialiasing.md).  Times are also
 # printed as ratios to N = 1 of the same run.
 #
 #   scripts/bench-aa.sh [BUILD]          (BUILD defaults to build; run `make` first)
 #   env: SIZE (256), NS ("1 2 3 4 6 8"), REPS (2: the least CPU time of REPS renders)
-# About a minute on a 2-core machine.
+# About five minutes on a 2-core machine.
 set -eu
 build=${1:-build}
 mr="$build/bin/mural-render"
@@ -24,7 +24,7 @@ trap 'rm -rf "$tmp"' EXIT
 field() { sed -n "s/.*\"$2\": \([0-9.e+-]*\).*/\1/p" "$1"; }
 
 echo "renderer,scene,size,aa,samples_per_pixel,cpu_s,render_s,cpu_ratio,psnr_db" > "$csv"
-for case in raster:mesh volume:volume; do
+for case in raster:mesh volume:volume volume:scenes/liver.scene; do
   r=${case%%:*} s=${case#*:}
   "$mr" "$s" --renderer "$r" --size "${size}x${size}" --threads 1 --aa 8 -o "$tmp/ref.png" >/dev/null
   base=""
@@ -41,15 +41,15 @@ for case in raster:mesh volume:volume; do
     else p=$("$diff" "$tmp/$n.png" "$tmp/ref.png" | sed -n 's/.*psnr \([0-9.inf]*\).*/\1/p') || true; fi
     ratio=$(awk -v a="$best" -v b="$base" 'BEGIN { printf "%.2f", a / b }')
     echo "$r,$s,$size,$n,$((n * n)),$best,$bestw,$ratio,$p" >> "$csv"
-    printf 'bench-aa: %-6s %-6s --aa %d: %.3f s CPU (%s x of --aa 1), PSNR %s dB vs 8x8\n' \
+    printf 'bench-aa: %-6s %-20s --aa %d: %.3f s CPU (%s x of --aa 1), PSNR %s dB vs 8x8\n' \
       "$r" "$s" "$n" "$best" "$ratio" "$p"
   done
 done
 echo "bench-aa: wrote $csv"
 
 command -v gnuplot >/dev/null || { echo "bench-aa: no gnuplot, chart skipped" >&2; exit 0; }
-for r in raster volume; do
-  awk -F, -v r="$r" 'NR > 1 && $1 == r && $9 != "inf" { print $6 * 1000, $9, $4 }' "$csv" > "$tmp/$r.dat"
+for s in mesh volume scenes/liver.scene; do
+  awk -F, -v s="$s" 'NR > 1 && $2 == s && $9 != "inf" { print $6 * 1000, $9, $4 }' "$csv" > "$tmp/$(basename "$s").dat"
 done
 gnuplot <<GP
 set terminal pngcairo size 900,520 font ",10"
@@ -60,9 +60,11 @@ set logscale x
 set key bottom right
 set xlabel 'CPU time per frame (ms, log scale)'
 set ylabel 'PSNR vs --aa 8 (dB)'
-plot '$tmp/raster.dat' using 1:2 with linespoints lw 2 pt 7 title 'raster: built-in mesh scene', \
+plot '$tmp/mesh.dat' using 1:2 with linespoints lw 2 pt 7 title 'raster: built-in mesh scene', \
      '' using 1:2:(sprintf("%d", \$3)) with labels offset 0,1 notitle, \
-     '$tmp/volume.dat' using 1:2 with linespoints lw 2 pt 5 title 'volume: built-in volume scene', \
+     '$tmp/volume.dat' using 1:2 with linespoints lw 2 pt 5 title 'volume: built-in volume scene (blobs)', \
+     '' using 1:2:(sprintf("%d", \$3)) with labels offset 0,1 notitle, \
+     '$tmp/liver.scene.dat' using 1:2 with linespoints lw 2 pt 9 title 'volume: scenes/liver.scene (uint8 labels)', \
      '' using 1:2:(sprintf("%d", \$3)) with labels offset 0,1 notitle
 GP
 echo "bench-aa: wrote $png"
