@@ -4,6 +4,7 @@
  * (job_frame_empty), and anti-aliasing by supersampling (core/aa.c, job_render with scene.aa,
  * and both parallel modes against the single-node render). */
 #include "core/aa.h"
+#include "core/mem.h"
 #include "core/ply.h"
 #include "render/scene/fit.h"
 #include "render/scene/info.h"
@@ -675,6 +676,52 @@ static void test_runs_fit_and_empty(void **state)
     assert_int_equal(run_case(away, RUN_SORT_LAST, "direct", 2, 2, 0), 3);
 }
 
+/* Allocation failure anywhere in a supersampled render, a downsample or mural info's loads:
+ * an error, never a crash or a leak (make asan-test). */
+static void test_alloc_failures(void **state)
+{
+    (void)state;
+    char text[2048];
+    snprintf(text, sizeof text, aa_mesh_fmt, 20, 16);
+    scene s;
+    parse(text, &s);
+    s.aa = 2;
+    job *j;
+    mural_error e = { 0, "" };
+    assert_int_equal(job_open(&s, NULL, &j, &e), 0);
+    img_rect all = { 0, 0, 20, 16 };
+    int ok = 0;
+    for (long k = 0; k < 5000 && !ok; k += k < 64 ? 1 : 7) {
+        image im;
+        mem_fail_after(k);
+        int rc = job_render(j, 0, all, &im, &e);
+        mem_fail_after(-1);
+        if (rc == 0) { ok = 1; image_fini(&im); }
+        else { assert_int_equal(rc, MURAL_ENOMEM); assert_null(im.rgba8); }
+    }
+    assert_true(ok);
+    job_close(j);
+    image in, out;
+    assert_int_equal(image_init(&in, 4, 4, IMG_RGBAF), 0);
+    mem_fail_after(0);
+    assert_int_equal(aa_downsample(&in, 2, &out), MURAL_ENOMEM);
+    mem_fail_after(-1);
+    assert_null(out.rgbaf);
+    image_fini(&in);
+    parse("volume " FIX "ramp.nrrd\ntf 0 0 0 0 0\ntf 1 1 1 1 1\nmesh builtin:cube\n", &s);
+    for (long k = 0; k < 20; k++) {
+        info_volume v;
+        info_mesh m;
+        mem_fail_after(k);
+        int a = info_volume_get(&s, 0, &v, &e), b = info_mesh_get(&s, 0, &m, &e);
+        int c = fit_scene_camera(&s, &e);
+        mem_fail_after(-1);
+        assert_true(a == 0 || a == MURAL_ENOMEM);
+        assert_true(b == 0 || b == MURAL_ENOMEM);
+        assert_true(c == 0 || c == MURAL_ENOMEM);
+    }
+}
+
 int main(int argc, char **argv)
 {
     const struct CMUnitTest tests[] = {
@@ -691,6 +738,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_aa_tiles),
         cmocka_unit_test(test_runs_aa),
         cmocka_unit_test(test_runs_fit_and_empty),
+        cmocka_unit_test(test_alloc_failures),
     };
     if (argc > 1) cmocka_set_test_filter(argv[1]);
     return cmocka_run_group_tests_name("frontdoor", tests, NULL, NULL);
