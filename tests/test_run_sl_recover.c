@@ -151,6 +151,8 @@ static const char scene4[] =
 
 /* A run of `nodes` nodes over scene `text` (its frames in ref, within tol) where rank r
  * dies after deaths[r] sends of its kind (0: never); every frame must be written. */
+static int mortal_aa;   /* run_params.aa of run_mortal's runs */
+
 static void run_mortal(const char *what, const char *text, const image *ref, int nf, int nodes,
                        const char *compose, const int *deaths, int lost, int tol)
 {
@@ -160,6 +162,7 @@ static void run_mortal(const char *what, const char *text, const image *ref, int
     text_source(&src, text);
     run_params p;
     sl_params(&p, compose);
+    p.aa = mortal_aa;
     capture cap;
     memset(&cap, 0, sizeof cap);
     run_sink sink = { &cap, cap_frame, cap_stats, cap_event };
@@ -222,6 +225,36 @@ static void test_sl_collector_lost(void **state)
     deaths[4] = 0;
     deaths[RUN_COLLECTOR] = 1;                    /* before any frame */
     run_mortal("volume, collector lost", text, ref, nf, 3, "tree", deaths, 0, 1);
+    for (int f = 0; f < nf; f++) image_fini(&ref[f]);
+}
+
+/* The master standing in for the collector box-filters a supersampled run's frames as the
+ * collector does (render/run/params.c run_finish_frame): the frames equal mural-render's
+ * --aa 2 frames. */
+static void test_sl_collector_lost_aa(void **state)
+{
+    (void)state;
+    image ref[MAXF];
+    scene s;
+    mural_error e = { 0, "" };
+    assert_int_equal(scene_parse(scene4, strlen(scene4), "ref", &s, &e), 0);
+    s.aa = 2;
+    job *j;
+    assert_int_equal(job_open(&s, NULL, &j, &e), 0);
+    img_rect all = { 0, 0, s.width, s.height };
+    int nf = s.path.frames;
+    for (int f = 0; f < nf; f++) {
+        image im;
+        assert_int_equal(job_render(j, f, all, &im, &e), 0);
+        assert_int_equal(job_finish(&s, &im, 0, &ref[f], &e), 0);
+        image_fini(&im);
+    }
+    job_close(j);
+    int deaths[MAXN] = { 0 };
+    deaths[RUN_COLLECTOR] = 2;
+    mortal_aa = 2;
+    run_mortal("collector lost, --aa 2", scene4, ref, nf, 3, "bswap", deaths, 0, 0);
+    mortal_aa = 0;
     for (int f = 0; f < nf; f++) image_fini(&ref[f]);
 }
 
@@ -390,6 +423,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_sl_recover_twice),
         cmocka_unit_test(test_sl_hung_node),
         cmocka_unit_test(test_sl_collector_lost),
+        cmocka_unit_test(test_sl_collector_lost_aa),
     };
     if (argc > 1) cmocka_set_test_filter(argv[1]);
     return cmocka_run_group_tests_name("run_sl_recover", tests, NULL, NULL);

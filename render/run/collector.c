@@ -4,7 +4,6 @@
  * (M_BAD) so the master has it rendered again; a complete frame is finished into output
  * pixels (render/scene/job.h job_finish, the same code as mural-render) and sent to the master. */
 #include "render/run/common.h"
-#include "core/aa.h"
 #include "core/clock.h"
 #include "core/mem.h"
 #include "render/run/assemble.h"
@@ -43,15 +42,7 @@ static int finish_frame(coll *k, int frame, mural_error *e)
     image full, out;
     int rc = collect_take(k->col, frame, &full);
     if (rc) return err_set(e, rc, "frame %d: cannot take it", frame);
-    if (k->p->mode == RUN_SORT_LAST && k->p->aa > 1) {
-        /* sort-last composited at aa x: the box filter now, as mural-render's job does */
-        image small;
-        rc = aa_downsample(&full, k->p->aa, &small);
-        image_fini(&full);
-        if (rc) return err_set(e, rc, "frame %d: cannot box-filter it", frame);
-        full = small;
-    }
-    rc = job_finish_move(k->s, &full, 0, &out, e);
+    rc = run_finish_frame(k->p, k->s, &full, &out, e);
     if (rc) return rc;
     t[1] = clock_now();
     /* zlib only when asked (--zlib): on a fast link deflating the frame costs more than it

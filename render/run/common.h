@@ -20,6 +20,11 @@
 int  run_load_scene(const run_source *src, const run_params *p, scene *s, mural_error *e);
 /* The size of the frames the master receives: the scene's, divided by aa in sort-last. */
 void run_out_size(const run_params *p, const scene *s, int *width, int *height);
+/* A complete frame in renderer planes into output pixels, the one way the collector and a
+ * master standing in for it finish frames: in sort-last with aa > 1 the composited N x frame
+ * is box-filtered first (core/aa.h), then job_finish_move.  *full is finalised either way. */
+int  run_finish_frame(const run_params *p, const scene *s, image *full, image *out,
+                      mural_error *e);
 /* Frames [first, first + count) the params select from the scene's path, clamped; OUT. */
 void run_frame_range(const run_params *p, const scene *s, int *first, int *count);
 /* 1 if the test knob (run_params.fail_rank, fail_after) injects a failure into the nth
@@ -188,6 +193,9 @@ typedef struct run_mode_ops {
  * dead or ops->handle for a message (freed after).  0, or the poll's or the callback's
  * error. */
 int  run_master_turn(run_master_ctx *m, int written, const run_mode_ops *ops, void *x);
+/* Notes frame f in m's result (run_result.empty_frames, empty_first) when every pixel of the
+ * finished RGBA8 frame is the background (job_frame_empty). */
+void run_master_note_empty(run_master_ctx *m, int f, const image *rgba8);
 /* Decodes an M_FRAME payload (after the type) and hands it to the sink.  OUT: *frame, *ft
  * (may be NULL). */
 int  run_master_frame(run_master_ctx *m, wire_reader *r, int *frame, run_frame_times *ft);

@@ -35,6 +35,19 @@ int run_master_node_error(run_master_ctx *m, wire_reader *r, int from)
                    text[0] ? text : err_str(code));
 }
 
+void run_master_note_empty(run_master_ctx *m, int f, const image *rgba8)
+{
+    if (!job_frame_empty(&m->s, 0, rgba8)) return;
+    run_result *res = m->res;           /* keep the lowest RUN_EMPTY_LIST, sorted */
+    int n = res->empty_frames < RUN_EMPTY_LIST ? res->empty_frames : RUN_EMPTY_LIST, k = n;
+    while (k > 0 && res->empty_first[k - 1] > f) {
+        if (k < RUN_EMPTY_LIST) res->empty_first[k] = res->empty_first[k - 1];
+        k--;
+    }
+    if (k < RUN_EMPTY_LIST) res->empty_first[k] = f;
+    res->empty_frames++;
+}
+
 int run_master_frame(run_master_ctx *m, wire_reader *r, int *frame, run_frame_times *ft)
 {
     run_frame_times tmp;
@@ -55,16 +68,7 @@ int run_master_frame(run_master_ctx *m, wire_reader *r, int *frame, run_frame_ti
         return err_set(m->e, MURAL_EPROTO, "collector sent frame %d of the wrong size", f);
     }
     ft->decoded = clock_now();
-    if (job_frame_empty(&m->s, 0, &im)) {     /* keep the lowest RUN_EMPTY_LIST, sorted */
-        run_result *res = m->res;
-        int n = res->empty_frames < RUN_EMPTY_LIST ? res->empty_frames : RUN_EMPTY_LIST, k = n;
-        while (k > 0 && res->empty_first[k - 1] > f) {
-            if (k < RUN_EMPTY_LIST) res->empty_first[k] = res->empty_first[k - 1];
-            k--;
-        }
-        if (k < RUN_EMPTY_LIST) res->empty_first[k] = f;
-        res->empty_frames++;
-    }
+    run_master_note_empty(m, f, &im);
     if (m->hooks && m->hooks->take_frame) rc = m->hooks->take_frame(m->hooks->ud, f, &im, m->e);
     else if (m->sink && m->sink->frame) rc = m->sink->frame(m->sink->ud, f, &im, m->e);
     image_fini(&im);

@@ -102,6 +102,22 @@ int run_load_scene(const run_source *src, const run_params *p, scene *s, mural_e
     return 0;
 }
 
+int run_finish_frame(const run_params *p, const scene *s, image *full, image *out,
+                     mural_error *e)
+{
+    if (p->mode == RUN_SORT_LAST && p->aa > 1) {
+        image small;
+        int rc = aa_downsample(full, p->aa, &small);
+        image_fini(full);
+        if (rc) {
+            memset(out, 0, sizeof *out);
+            return err_set(e, rc, "cannot box-filter a supersampled frame");
+        }
+        *full = small;
+    }
+    return job_finish_move(s, full, 0, out, e);
+}
+
 void run_out_size(const run_params *p, const scene *s, int *width, int *height)
 {
     int n = p->mode == RUN_SORT_LAST && p->aa > 1 ? p->aa : 1;

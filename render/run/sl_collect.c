@@ -40,6 +40,7 @@ static int deliver(sl *x, int f, image *out, run_frame_times *ft)
     run_master_ctx *m = x->m;
     int rc;
     ft->decoded = clock_now();
+    run_master_note_empty(m, f, out);
     if (m->hooks && m->hooks->take_frame) rc = m->hooks->take_frame(m->hooks->ud, f, out, m->e);
     else if (m->sink && m->sink->frame) rc = m->sink->frame(m->sink->ud, f, out, m->e);
     else rc = 0;
@@ -85,7 +86,7 @@ int run_sl_own_piece(sl *x, wire_reader *r, int from)
     if (collect_complete(x->own, f) != 1) return 0;
     if ((rc = collect_take(x->own, f, &full)) != 0)
         return err_set(m->e, rc, "frame %d: cannot take it", f);
-    if ((rc = job_finish_move(&m->s, &full, 0, &out, m->e)) != 0) return rc;
+    if ((rc = run_finish_frame(m->p, &m->s, &full, &out, m->e)) != 0) return rc;
     rc = deliver(x, f, &out, &ft);
     image_fini(&out);
     if (rc) return rc;

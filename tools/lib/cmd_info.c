@@ -10,6 +10,7 @@
 #include "render/scene/info.h"
 #include "render/scene/scenes.h"
 #include "tools/lib/cmds.h"
+#include "tools/lib/exitcodes.h"
 
 static void size_text(char *buf, size_t n, double bytes)
 {
@@ -41,7 +42,7 @@ static int show_volume(const scene *s, int i, int with_tf)
     info_volume v;
     mural_error e = { 0, "" };
     int rc = info_volume_get(s, i, &v, &e);
-    if (rc) { fprintf(stderr, "mural info: %s\n", err_text(&e, rc)); return 1; }
+    if (rc) { fprintf(stderr, "mural info: %s\n", err_text(&e, rc)); return EXIT_FAILED; }
     printf("volume %d: %s\n", i, s->vol[i].path);
     printf("  %-11s %d x %d x %d samples of %s (%llu)\n", "grid", v.grid.dim[0], v.grid.dim[1],
            v.grid.dim[2], info_type_name(v.grid.type), v.nsamples);
@@ -91,7 +92,7 @@ static int show_mesh(const scene *s, int i)
     info_mesh m;
     mural_error e = { 0, "" };
     int rc = info_mesh_get(s, i, &m, &e);
-    if (rc) { fprintf(stderr, "mural info: %s\n", err_text(&e, rc)); return 1; }
+    if (rc) { fprintf(stderr, "mural info: %s\n", err_text(&e, rc)); return EXIT_FAILED; }
     printf("mesh %d: %s\n", i, s->mesh[i].path);
     printf("  %-11s %zu vertices, %zu triangles; normals %s, vertex colours %s\n", "counts",
            m.nverts, m.ntris, m.has_nrm ? "yes" : "no (computed)", m.has_col ? "yes" : "no");
@@ -108,7 +109,7 @@ static int show_camera(const scene *s, int data)
     box3 all;
     mural_error e = { 0, "" };
     int rc = info_camera(s, &c, &fitted, &all, &e);
-    if (rc) { fprintf(stderr, "mural info: %s\n", err_text(&e, rc)); return 1; }
+    if (rc) { fprintf(stderr, "mural info: %s\n", err_text(&e, rc)); return EXIT_FAILED; }
     printf("camera (frame 0 of %d, %dx%d pixels, %s):\n", s->path.frames, s->width, s->height,
            data ? "what a scene naming this file with no eye line gets"
                 : fitted ? "fitted to the data: the scene has no eye line" : "as the scene gives it");
@@ -161,13 +162,13 @@ static void info_usage(FILE *f)
 
 int cmd_info(int argc, char **argv)
 {
-    if (argc != 3) { info_usage(stderr); return 2; }
+    if (argc != 3) { info_usage(stderr); return EXIT_USAGE; }
     const char *t = argv[2];
     static scene s;
     scene_default(&s);
     const char *kind = "scene";
     int data = 0;
-    if (strlen(t) >= SCENE_PATH_MAX) { fprintf(stderr, "mural info: path too long\n"); return 2; }
+    if (strlen(t) >= SCENE_PATH_MAX) { fprintf(stderr, "mural info: path too long\n"); return EXIT_USAGE; }
     if (ends_with(t, ".nrrd") || ends_with(t, ".nhdr") ||
         (!strncmp(t, "builtin:", 8) && is_builtin_volume(t + 8))) {
         s.nvolumes = 1;
@@ -188,7 +189,7 @@ int cmd_info(int argc, char **argv)
         int rc = scene_load(t, &s, &e);
         if (rc) {
             fprintf(stderr, "mural info: %s\n", err_text(&e, rc));
-            return rc == MURAL_EIO ? 2 : 1;
+            return EXIT_USAGE;          /* a scene missing or malformed (doc/exit-codes.md) */
         }
     }
     /* a data file alone is shown with the camera a scene naming it without an eye gets */
