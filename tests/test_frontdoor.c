@@ -10,6 +10,7 @@
 #include "render/scene/info.h"
 #include "render/scene/job.h"
 #include "render/scene/load.h"
+#include "render/scene/scenes.h"
 #include "render/renderer.h"
 
 #include <math.h>
@@ -52,6 +53,16 @@ static void test_parse_fit_bits(void **state)
     scene d;
     scene_default(&d);
     assert_int_equal(d.fit, 0);
+    /* lines on top (scene_apply, the command line's --fov/--eye/--set): a built-in is never
+     * fitted; an eye line ends a file's fit; near/far lines keep their values */
+    assert_int_equal(scenes_get("mesh", &d), 0);
+    assert_int_equal(scene_apply(&d, "fov 30\nnear 0.2\n", 16, "option", &e), 0);
+    assert_int_equal(d.fit, 0);
+    parse("mesh builtin:cube\n", &s);
+    assert_int_equal(scene_apply(&s, "near 2\n", 7, "option", &e), 0);
+    assert_int_equal(s.fit, SCENE_FIT_EYE | SCENE_FIT_CENTER | SCENE_FIT_FAR);
+    assert_int_equal(scene_apply(&s, "eye 0 0 9\n", 10, "option", &e), 0);
+    assert_int_equal(s.fit, 0);
 }
 
 static void test_volume_box(void **state)
