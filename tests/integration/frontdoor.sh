@@ -78,7 +78,7 @@ rc=0; "$BIN/mural-imgdiff" "$WORK/a0.png" "$WORK/a3.png" > "$WORK/out" || rc=$?
 [ $rc = 1 ] || fail "--aa 3 changed nothing"
 for bad in 0 17 -1 x 2.5; do
   expect 2 "$BIN/mural-render" sphere -o "$WORK/bad.png" --aa "$bad"
-  grep -q "bad --aa" "$WORK/err" || fail "mural-render --aa $bad: $(cat "$WORK/err")"
+  grep -q "bad value for --aa .* (expected 1..16" "$WORK/err" || fail "mural-render --aa $bad: $(cat "$WORK/err")"
   expect 2 "$BIN/mural" render sphere --discard --aa "$bad"
   grep -q "bad value for --aa" "$WORK/err" || fail "mural --aa $bad: $(cat "$WORK/err")"
 done
