@@ -31,6 +31,14 @@ grep -qE '^ +\[ +0, +16\) +16 ' "$WORK/out" || { cat "$WORK/out" >&2; fail "ramp
 grep -qE '^ +\[ +16, +32\) +8 ' "$WORK/out" || { cat "$WORK/out" >&2; fail "ramp: histogram bin 1"; }
 expect 0 "$BIN/mural" info "$D/bunny.ply"
 has "75408 triangles" bunny
+printf 'solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 2 0 0\nvertex 0 3 0\nendloop\nendfacet\nendsolid t\n' > "$WORK/t.stl"
+expect 0 "$BIN/mural" info "$WORK/t.stl"
+has "3 vertices, 1 triangles" stl
+has "world box   (0, 0, 0) .. (2, 3, 0)" stl
+printf '# vtk DataFile Version 3.0\nx\nASCII\nDATASET STRUCTURED_POINTS\nDIMENSIONS 2 2 2\nSPACING 1 2 3\nORIGIN 5 0 0\nPOINT_DATA 8\nSCALARS s unsigned_char 1\nLOOKUP_TABLE default\n0 1 2 3 4 5 6 7\n' > "$WORK/t.vtk"
+expect 0 "$BIN/mural" info "$WORK/t.vtk"
+has "world box   (5, 0, 0) .. (6, 2, 3)" vtk                        # origin + (dim - 1) * spacing
+has "min 0, max 7, mean 3.5" vtk
 expect 0 "$BIN/mural" info builtin:cube
 has "24 vertices, 12 triangles" cube   # 4 corners a face: flat normals
 expect 0 "$BIN/mural" info volume

@@ -154,8 +154,8 @@ static int is_builtin_volume(const char *name)
 static void info_usage(FILE *f)
 {
     fprintf(f, "usage: mural info SCENE|FILE\n"
-               "  SCENE: a scene file or a built-in scene; FILE: one .nrrd/.nhdr volume or\n"
-               "  .ply/.obj mesh, or builtin:NAME.  Prints grids, world boxes, value ranges\n"
+               "  SCENE: a scene file or a built-in scene; FILE: one .nrrd/.nhdr/.vtk/.vti\n"
+               "  volume or .ply/.obj/.stl mesh, or builtin:NAME.  Prints grids, world boxes, value ranges\n"
                "  and histograms, triangle counts, bytes, and the camera a render would use.\n"
                "  Volumes and meshes are loaded whole to count them.\n");
 }
@@ -169,13 +169,13 @@ int cmd_info(int argc, char **argv)
     const char *kind = "scene";
     int data = 0;
     if (strlen(t) >= SCENE_PATH_MAX) { fprintf(stderr, "mural info: path too long\n"); return EXIT_USAGE; }
-    if (ends_with(t, ".nrrd") || ends_with(t, ".nhdr") ||
+    if (ends_with(t, ".nrrd") || ends_with(t, ".nhdr") || ends_with(t, ".vtk") || ends_with(t, ".vti") ||
         (!strncmp(t, "builtin:", 8) && is_builtin_volume(t + 8))) {
         s.nvolumes = 1;
         snprintf(s.vol[0].path, sizeof s.vol[0].path, "%s", t);
         kind = "volume file";
         data = 1;
-    } else if (ends_with(t, ".ply") || ends_with(t, ".obj") ||
+    } else if (ends_with(t, ".ply") || ends_with(t, ".obj") || ends_with(t, ".stl") ||
                (!strncmp(t, "builtin:", 8) && is_builtin_mesh(t + 8))) {
         s.nmeshes = 1;
         snprintf(s.mesh[0].path, sizeof s.mesh[0].path, "%s", t);
