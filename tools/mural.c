@@ -18,8 +18,11 @@ void mural_usage(FILE *f)
         "       mural halt [--hostfile F] [--secret F]    stop the daemons of the hostfile\n"
         "       mural up HOSTFILE [up options]    start murald on every host over ssh\n"
         "       mural down [HOSTFILE] [up options]    stop the daemons mural up started\n"
+        "       mural info SCENE|FILE              what a scene or data file holds, where it sits\n"
+        "                                          in world space, and the camera a render uses\n"
         "       mural --version\n"
-        "SCENE is a scene file or a built-in scene (mural-render --list-scenes).\n"
+        "SCENE is a scene file or a built-in scene (mural-render --list-scenes); a scene file\n"
+        "with no eye line gets a camera fitted to its data (doc/scene-format.md).\n"
         "render options:\n"
         "  --hostfile FILE         hosts, one 'name[:port] [slots=N]' a line\n"
         "                          (default $MURAL_HOSTS, else RUN/hosts, else ~/.mural/hosts; RUN is\n"
@@ -56,6 +59,7 @@ static const struct {
     { "halt", cmd_halt },
     { "up", cmd_up },
     { "down", cmd_down },
+    { "info", cmd_info },
 };
 
 int main(int argc, char **argv)
@@ -72,8 +76,8 @@ int main(int argc, char **argv)
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
         if (!strcmp(argv[1], commands[i].name)) return commands[i].run(argc, argv);
     if (argv[1][0] == '-')
-        fprintf(stderr, "mural: unknown option %s (commands: render, hosts, halt, up, down; see --help)\n", argv[1]);
+        fprintf(stderr, "mural: unknown option %s (commands: render, hosts, halt, up, down, info; see --help)\n", argv[1]);
     else
-        fprintf(stderr, "mural: unknown command '%s' (render, hosts, halt, up, down; see --help)\n", argv[1]);
+        fprintf(stderr, "mural: unknown command '%s' (render, hosts, halt, up, down, info; see --help)\n", argv[1]);
     return 2;
 }

@@ -42,7 +42,7 @@ static int finish_frame(coll *k, int frame, mural_error *e)
     image full, out;
     int rc = collect_take(k->col, frame, &full);
     if (rc) return err_set(e, rc, "frame %d: cannot take it", frame);
-    rc = job_finish_move(k->s, &full, 0, &out, e);
+    rc = run_finish_frame(k->p, k->s, &full, &out, e);
     if (rc) return rc;
     t[1] = clock_now();
     /* zlib only when asked (--zlib): on a fast link deflating the frame costs more than it
