@@ -361,6 +361,7 @@ static int header(vp *p, int *major)
     double ver;
     int rc = tmrd_num(r, &ver, "a version number");
     if (rc) return rc;
+    if (!(ver >= 1 && ver < 100)) return tmrd_fail(r, MURAL_EFORMAT, "a version number 1 to 99", "another");
     *major = (int)ver;
     tmrd_eol(r);   /* rest of line 1 */
     tmrd_eol(r);   /* the title line */

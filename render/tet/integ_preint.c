@@ -10,13 +10,17 @@
  * which is why pieces can be bounded by `step`).  Pieces whose value span is below one table
  * interval use the transfer function at their midpoint.  T and K are summed in double by
  * the trapezoid rule, TR_PI_M intervals over [lo, hi], 4 sub-steps each; outside [lo, hi]
- * the function is constant, so T and K continue linearly. */
+ * the function is constant, so T and K continue linearly.  A piece of optical depth over
+ * TAU_MAX is cut into equal parts of at most that depth, which bounds the colour's error
+ * where the function is nearly opaque (a narrow spike) at little cost elsewhere. */
 #include "render/tet/tr_int.h"
 #include "core/mem.h"
 
 #include <math.h>
 
 #define SUB 4
+#define TAU_MAX 0.25     /* optical depth of a piece before it is cut further */
+#define MAX_SPLIT 256
 
 static void tau_c(const tf1d *tf, double v, double o[4])
 {
@@ -69,10 +73,25 @@ static double integral(const tr_ictx *c, double v, int k)
     return t[4 * i + k] * (1 - f) + t[4 * (i + 1) + k] * f;
 }
 
-void tr_integ_preint(const tr_ictx *c, const tr_seg *seg, int n, float out[4])
+/* One piece from value a to b over length dl: opacity and opacity-weighted mean colour. */
+static double piece(const tr_ictx *c, double a, double b, double dl, double col[3])
 {
     const tf1d *tf = c->tf;
-    double C[3] = { 0, 0, 0 }, A = 0, w = ((double)tf->hi - tf->lo) / TR_PI_M;
+    double w = ((double)tf->hi - tf->lo) / TR_PI_M;
+    if (fabs(b - a) < w) {
+        double p[4];
+        tau_c(tf, 0.5 * (a + b), p);
+        for (int x = 0; x < 3; x++) col[x] = p[3] > 0 ? p[x] / p[3] : 0;
+        return p[3] * dl / tf->ref_step;
+    }
+    double dT = integral(c, b, 3) - integral(c, a, 3);
+    for (int x = 0; x < 3; x++) col[x] = dT != 0 ? (integral(c, b, x) - integral(c, a, x)) / dT : 0;
+    return (dl / tf->ref_step) * dT / (b - a);
+}
+
+void tr_integ_preint(const tr_ictx *c, const tr_seg *seg, int n, float out[4])
+{
+    double C[3] = { 0, 0, 0 }, A = 0;
     for (int i = 0; i < n && A < c->ert; i++) {
         const tr_seg *s = &seg[i];
         double len = s->t1 - s->t0, ds = s->s1 - s->s0;
@@ -84,22 +103,17 @@ void tr_integ_preint(const tr_ictx *c, const tr_seg *seg, int n, float out[4])
         double dl = len / m;
         for (int k = 0; k < m && A < c->ert; k++) {
             double a = s->s0 + ds * ((double)k / m), b = s->s0 + ds * ((double)(k + 1) / m);
-            double al, col[3];
-            if (fabs(b - a) < w) {
-                double p[4];
-                tau_c(tf, 0.5 * (a + b), p);
-                al = -expm1(-p[3] * dl / tf->ref_step);
-                for (int x = 0; x < 3; x++) col[x] = p[3] > 0 ? p[x] / p[3] : 0;
-            } else {
-                double dT = integral(c, b, 3) - integral(c, a, 3);
-                al = -expm1(-(dl / tf->ref_step) * dT / (b - a));
-                for (int x = 0; x < 3; x++)
-                    col[x] = dT != 0 ? (integral(c, b, x) - integral(c, a, x)) / dT : 0;
+            double col[3], depth = piece(c, a, b, dl, col);
+            if (!(depth > 0)) continue;
+            /* an optically thick piece is cut further, so the colour's neglect of the order
+             * inside a piece stays small (the opacity is exact either way) */
+            int q = depth > TAU_MAX ? (int)fmin(ceil(depth / TAU_MAX), MAX_SPLIT) : 1;
+            for (int u = 0; u < q; u++) {
+                if (q > 1) depth = piece(c, a + (b - a) * u / q, a + (b - a) * (u + 1) / q, dl / q, col);
+                double wt = (1.0 - A) * -expm1(-depth);
+                for (int x = 0; x < 3; x++) C[x] += wt * col[x];
+                A += wt;
             }
-            if (!(al > 0)) continue;
-            double wt = (1.0 - A) * al;
-            for (int x = 0; x < 3; x++) C[x] += wt * col[x];
-            A += wt;
         }
     }
     out[0] = (float)C[0];

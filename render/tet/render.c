@@ -49,7 +49,7 @@ int tr_render(const tr_mesh *pm, const tf1d *tf, const vr_view *view, const tr_o
     j.ic.step = opt->step > 0 ? opt->step : opt->integ == TR_PREINT ? 0.0 : 0.5 * me;
     j.ic.ert = opt->ert > 0 && opt->ert < 1 && opt->integ != TR_REFERENCE ? opt->ert : 2.0;
     j.ic.ref_h = me / 128;
-    j.ic.ref_dv = ((double)tf->hi - tf->lo) / (4.0 * (tf->n > 1 ? tf->n - 1 : 1));
+    j.ic.ref_dv = ((double)tf->hi - tf->lo) / (8.0 * (tf->n > 1 ? tf->n - 1 : 1));
     double *tab = NULL;
     if (opt->integ == TR_PREINT) {
         tab = tr_preint_tables(tf);
