@@ -216,6 +216,15 @@ static int kw_volume(ps *p)
     return 0;
 }
 
+/* `tetmesh PATH`: a volume whose data is a tetrahedral mesh; the volume property lines
+ * (tf, tf_unit, step, preint, reference, ert) apply to it. */
+static int kw_tetmesh(ps *p)
+{
+    int r = kw_volume(p);
+    if (!r) p->s->vol[p->s->nvolumes - 1].tet = 1;
+    return r;
+}
+
 /* Mesh property lines: the open object must be a mesh. */
 static int mesh_prop(ps *p, const char *kw)
 {
@@ -468,6 +477,7 @@ static int line(ps *p, char *l)
     const char *kw = p->tok[0];
     if (!strcmp(kw, "mesh")) return kw_mesh(p);
     if (!strcmp(kw, "volume")) return kw_volume(p);
+    if (!strcmp(kw, "tetmesh")) return kw_tetmesh(p);
     if (!strcmp(kw, "translate") || !strcmp(kw, "scale") || !strcmp(kw, "rotate") ||
         !strcmp(kw, "color") || !strcmp(kw, "shading") || !strcmp(kw, "cull"))
         return mesh_prop(p, kw);

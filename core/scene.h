@@ -50,6 +50,8 @@ typedef struct scene_volume {
     int   preint;                 /* 1: pre-integrated transfer function */
     int   nearest;                /* 1 ("sample nearest"): nearest-neighbour sampling;
                                      0 ("sample linear", the default): trilinear */
+    int   tet;                    /* 1: a tetrahedral mesh (`tetmesh PATH`: .vtk, .node or
+                                     .ele; core/tetmesh.h), not a regular grid */
 } scene_volume;
 
 typedef struct scene {

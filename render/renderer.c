@@ -9,6 +9,7 @@ static const renderer *const table[] = {
     &renderer_raster,
     &renderer_osmesa,
     &renderer_volume,
+    &renderer_tet,
 };
 
 #define NTABLE ((int)(sizeof table / sizeof table[0]))

@@ -37,6 +37,7 @@
 #include "core/err.h"
 #include "core/image.h"
 #include "core/mesh.h"
+#include "core/tetmesh.h"
 #include "core/pool.h"
 #include "core/scene.h"
 #include "core/volume.h"
@@ -51,6 +52,12 @@ typedef struct renderer_input {
      * (vols[0] holds that box plus the ghost layer).  has_box 0 = the whole volume. */
     int           has_box;
     int           box_lo[3], box_hi[3];
+    /* Tetrahedral meshes: tets[i] is the data of scn->vol[i] where scn->vol[i].tet (other
+     * entries zeroed); NULL if the scene has none.  Sort-last share of a tetrahedral mesh:
+     * has_clip = 1 keeps only the part of each ray inside world box [clip_lo, clip_hi). */
+    const tetmesh *tets;
+    int           has_clip;
+    double        clip_lo[3], clip_hi[3];
 } renderer_input;
 
 typedef struct renderer {
@@ -85,5 +92,6 @@ int renderer_check_args(const camera *cam, int width, int height, img_rect tile,
 extern const renderer renderer_raster;
 extern const renderer renderer_osmesa;
 extern const renderer renderer_volume;     /* render/volume/entry.c */
+extern const renderer renderer_tet;        /* render/tet/entry.c */
 
 #endif

@@ -30,7 +30,7 @@ static void run_open(run *x, const char *rname, const char *scn, int w, int h)
     assert_int_equal(load_meshes(&x->s, &x->m, &e), 0);
     x->r = renderer_find(rname);
     assert_non_null(x->r);
-    renderer_input in = { &x->s, x->m, NULL, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
+    renderer_input in = { &x->s, x->m, NULL, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 }, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
     assert_int_equal(x->r->prepare(&in, &x->st, &e), 0);
 }
 
@@ -64,7 +64,7 @@ static void test_unavailable_or_driver(void **state)
     if (!r->available) {
         scene s;
         assert_int_equal(scenes_get("sphere", &s), 0);
-        renderer_input in = { &s, NULL, NULL, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
+        renderer_input in = { &s, NULL, NULL, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 }, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
         void *st;
         mural_error e = { 0 };
         assert_int_equal(r->prepare(&in, &st, &e), MURAL_EUNSUP);
@@ -190,7 +190,7 @@ static int draw_tris(const char *rname, const float *pos, int ntris, image *im)
     for (int i = 0; i < 3 * ntris; i++) m.tri[i] = (uint32_t)i;
     assert_int_equal(mesh_compute_normals(&m), 0);
     const renderer *r = renderer_find(rname);
-    renderer_input in = { &s, &m, NULL, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
+    renderer_input in = { &s, &m, NULL, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 }, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
     void *st;
     mural_error e = { 0 };
     assert_int_equal(r->prepare(&in, &st, &e), 0);

@@ -28,7 +28,7 @@ static double frand(void)          /* deterministic, [0,1) */
 
 static raster *make(const scene *s, const mesh *m, pool *p)
 {
-    renderer_input in = { s, m, NULL, p, 0, { 0, 0, 0 }, { 0, 0, 0 } };
+    renderer_input in = { s, m, NULL, p, 0, { 0, 0, 0 }, { 0, 0, 0 }, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
     raster *r;
     mural_error e = { 0 };
     assert_int_equal(raster_create(&in, NULL, &r, &e), 0);

@@ -52,7 +52,7 @@ static raster_stats last_stats;
 static int draw(const scene *s, const mesh *m, const raster_opts *o, pool *p, img_rect tile,
                 image *out)
 {
-    renderer_input in = { s, m, NULL, p, 0, { 0, 0, 0 }, { 0, 0, 0 } };
+    renderer_input in = { s, m, NULL, p, 0, { 0, 0, 0 }, { 0, 0, 0 }, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
     raster *r;
     mural_error e = { 0 };
     int rc = raster_create(&in, o, &r, &e);

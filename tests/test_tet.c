@@ -8,6 +8,8 @@
 #include "core/mem.h"
 #include "core/tetmesh.h"
 #include "render/tet/tet.h"
+#include "render/scene/job.h"
+#include "core/scene.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -141,12 +143,76 @@ static void test_lsrc_matches_brute(void **state)
     tetmesh_fini(&m);
 }
 
+/* `tetmesh PATH` in a scene file, through the job layer (what mural-render and the nodes
+ * use): the default renderer is "tet", its pixels are tr_render's with the scene's knobs,
+ * the same for 1 and 2 threads; the volume renderer refuses the scene clearly. */
+static void test_scene_job(void **state)
+{
+    (void)state;
+    const char *text = "image 48 40\neye 0.3 0.2 2\nfov 35\ntetmesh bunny.node\n"
+                       "  tf 0 1 1 1 0.05\n  tf 0.2 1 0 0 0.9\n  tf_unit 0.05\n  preint on\n";
+    scene s;
+    mural_error e = { 0 };
+    assert_int_equal(scene_parse(text, strlen(text), "t.scene", &s, &e), 0);
+    strcpy(s.dir, "tests/data/tet");
+    assert_int_equal(s.nvolumes, 1);
+    assert_true(s.vol[0].tet && s.vol[0].preint);
+    assert_string_equal(job_default_renderer(&s), "tet");
+    image img[2];
+    for (int th = 1; th <= 2; th++) {
+        job *j;
+        job_opts o;
+        memset(&o, 0, sizeof o);
+        o.threads = th;
+        assert_int_equal(job_open(&s, &o, &j, &e), 0);
+        assert_true(job_data_bytes(j) > 100000);
+        assert_int_equal(job_render(j, 0, (img_rect){ 0, 0, 48, 40 }, &img[th - 1], &e), 0);
+        job_close(j);
+    }
+    assert_memory_equal(img[0].rgbaf, img[1].rgbaf, 4 * sizeof(float) * 48 * 40);
+    /* the same as tr_render with TR_PREINT and the entry's termination threshold */
+    tetmesh m;
+    load("tests/data/tet/bunny.node", &m);
+    tr_mesh *pm;
+    assert_int_equal(tr_mesh_create(&m, &pm, &e), 0);
+    vr_view v;
+    memset(&v, 0, sizeof v);
+    v.cam = s.cam;
+    v.width = 48;
+    v.height = 40;
+    tr_options o;
+    tr_options_default(&o);
+    o.integ = TR_PREINT;
+    o.ert = VR_ENTRY_ERT;
+    image d;
+    assert_int_equal(tr_render(pm, &s.vol[0].tf, &v, &o, &d, &e), 0);
+    assert_memory_equal(d.rgbaf, img[0].rgbaf, 4 * sizeof(float) * 48 * 40);
+    assert_true(fx_sum_alpha(&d) > 50);
+    image_fini(&d);
+    image_fini(&img[0]);
+    image_fini(&img[1]);
+    tr_mesh_destroy(pm);
+    tetmesh_fini(&m);
+    job *j;
+    job_opts jo;
+    memset(&jo, 0, sizeof jo);
+    jo.renderer = "volume";
+    assert_int_equal(job_open(&s, &jo, &j, &e), MURAL_EUNSUP);
+    assert_non_null(strstr(e.msg, "tet renderer"));
+    /* a missing file is named */
+    strcpy(s.vol[0].path, "nope.vtk");
+    memset(&jo, 0, sizeof jo);
+    assert_int_equal(job_open(&s, &jo, &j, &e), MURAL_ENOENT);
+    assert_non_null(strstr(e.msg, "nope.vtk"));
+}
+
 int main(int argc, char **argv)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_cube_closed_form),
         cmocka_unit_test(test_components),
         cmocka_unit_test(test_lsrc_matches_brute),
+        cmocka_unit_test(test_scene_job),
     };
     if (argc > 1) cmocka_set_test_filter(argv[1]);
     return cmocka_run_group_tests_name("tet", tests, NULL, NULL);

@@ -360,7 +360,7 @@ static void test_renderer_entry(void **state)
     volume v;
     mural_error e = { 0 };
     assert_int_equal(load_volume(&s, 0, NULL, NULL, &v, &e), 0);
-    renderer_input in = { &s, NULL, &v, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
+    renderer_input in = { &s, NULL, &v, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 }, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
     void *st;
     assert_int_equal(r->prepare(&in, &st, &e), 0);
     img_rect full = { 0, 0, 64, 48 }, tile = { 20, 9, 30, 17 };
@@ -385,7 +385,7 @@ static void test_renderer_entry(void **state)
     image_fini(&a);
     r->destroy(st);
     volume_fini(&v);
-    renderer_input none = { &s, NULL, NULL, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
+    renderer_input none = { &s, NULL, NULL, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 }, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
     assert_int_equal(r->prepare(&none, &st, &e), MURAL_EUNSUP);
 }
 
@@ -403,7 +403,7 @@ static void entry_boxes(scene *sp, double *worst, double *diff_off)
     img_rect full = { 0, 0, 48, 40 };
     volume whole;
     assert_int_equal(load_volume(&s, 0, NULL, NULL, &whole, &e), 0);
-    renderer_input in = { &s, NULL, &whole, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
+    renderer_input in = { &s, NULL, &whole, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 }, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
     void *st;
     image ref, off;
     assert_int_equal(r->prepare(&in, &st, &e), 0);
@@ -429,7 +429,7 @@ static void entry_boxes(scene *sp, double *worst, double *diff_off)
         volume part;
         assert_int_equal(load_volume(&s, 0, glo, ghi, &part, &e), 0);
         renderer_input bin = { &s, NULL, &part, NULL, 1, { los[b][0], los[b][1], los[b][2] },
-                               { his[b][0], his[b][1], his[b][2] } };
+                               { his[b][0], his[b][1], his[b][2] }, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
         image im;
         assert_int_equal(r->prepare(&bin, &st, &e), 0);
         assert_int_equal(renderer_render(r, st, &s.cam, 48, 40, full, &im, &e), 0);

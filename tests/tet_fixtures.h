@@ -11,7 +11,7 @@
 
 /* Appends the unit cube [o, o + side]^3 as 6 tetrahedra around its main diagonal, scalar
  * value `val` at every vertex (capacity is the caller's). */
-static void fx_cube(tetmesh *m, const double o[3], double side, float val)
+static inline void fx_cube(tetmesh *m, const double o[3], double side, float val)
 {
     static const int perm[6][3] = { { 0, 1, 2 }, { 0, 2, 1 }, { 1, 0, 2 },
                                     { 1, 2, 0 }, { 2, 0, 1 }, { 2, 1, 0 } };
@@ -33,19 +33,19 @@ static void fx_cube(tetmesh *m, const double o[3], double side, float val)
 }
 
 /* A mesh with room for nv vertices and nc cells, counts zero (to be appended to). */
-static void fx_alloc(tetmesh *m, size_t nv, size_t nc)
+static inline void fx_alloc(tetmesh *m, size_t nv, size_t nc)
 {
     if (tetmesh_init(m, nv, nc) != 0) abort();
     m->nverts = m->ncells = 0;
 }
 
-static void fx_tf(tf1d *tf, float lo, float hi, float alpha, float ref)
+static inline void fx_tf(tf1d *tf, float lo, float hi, float alpha, float ref)
 {
     tf_point p[2] = { { lo, 1, 0.5f, 0.25f, alpha }, { hi, 0.25f, 0.5f, 1, alpha } };
     if (tf_from_points(tf, p, 2, TF_MAX, ref) != 0) abort();
 }
 
-static void fx_view(vr_view *v, int w, int h, vec3 eye, vec3 center, vec3 up, int ortho,
+static inline void fx_view(vr_view *v, int w, int h, vec3 eye, vec3 center, vec3 up, int ortho,
                     float size)
 {
     memset(v, 0, sizeof *v);
@@ -62,7 +62,7 @@ static void fx_view(vr_view *v, int w, int h, vec3 eye, vec3 center, vec3 up, in
 }
 
 /* Renders m with method and integrator; aborts on error. */
-static void fx_render(const tetmesh *m, const tf1d *tf, const vr_view *v, int method,
+static inline void fx_render(const tetmesh *m, const tf1d *tf, const vr_view *v, int method,
                       int integ, double step, image *out, tr_stats *st)
 {
     tr_mesh *pm;
@@ -82,7 +82,7 @@ static void fx_render(const tetmesh *m, const tf1d *tf, const vr_view *v, int me
 }
 
 /* Largest channel difference between two images of the same size. */
-static double fx_maxdiff(const image *a, const image *b)
+static inline double fx_maxdiff(const image *a, const image *b)
 {
     double d = 0;
     size_t n = 4 * (size_t)a->width * (size_t)a->height;
@@ -90,7 +90,7 @@ static double fx_maxdiff(const image *a, const image *b)
     return d;
 }
 
-static double fx_sum_alpha(const image *a)
+static inline double fx_sum_alpha(const image *a)
 {
     double s = 0;
     for (size_t i = 0; i < (size_t)a->width * (size_t)a->height; i++) s += a->rgbaf[4 * i + 3];

@@ -30,7 +30,8 @@ static void usage(FILE *f)
             "       mural-render --list-scenes\n"
             "SCENE is a scene file or the name of a built-in scene.\n"
             "  -o FILE              output image (.png or .ppm); missing folders are made\n"
-            "  --renderer NAME      raster (default for meshes), osmesa, volume\n"
+            "  --renderer NAME      raster (default for meshes), osmesa, volume, tet (default for\n"
+            "                       a tetmesh; doc/irregular.md)\n"
             "  --frame N            frame of the scene's camera path (default 0)\n"
             "  --frames FIRST:COUNT render these frames in one process (-o then needs a frame\n"
             "                       number such as out/%%04d.png, or is --discard); --stats\n"
@@ -46,7 +47,8 @@ static void usage(FILE *f)
             "  --quiet              no progress line (it is shown only when stderr is a terminal)\n"
             "Scene lines (after the scene's last line, in the order given):\n"
             SCENEOPT_HELP
-            "Volume speed knobs (override the scene's, every volume; doc/volume.md):\n"
+            "Volume speed knobs (override the scene's, every volume; doc/volume.md; step,\n"
+            "ert, reference and preint also for tetrahedral meshes, doc/irregular.md):\n"
             "  --step S|auto:DB     sample distance in world units (0 = half the smallest\n"
             "                       spacing), or the largest step estimated to keep DB dB PSNR\n"
             "  --ert T              stop a ray at alpha T, 0 < T <= 1 (1 = off; default 1-1/1024)\n"
@@ -183,7 +185,7 @@ int main(int argc, char **argv)
         return die(2, "--frame out of range: the scene has %s%s", buf, "");
     }
     if (!have_tile) { tile.x = 0; tile.y = 0; tile.w = s.width; tile.h = s.height; }
-    if (!rname) rname = scenes_is_volume(&s) ? "volume" : "raster";
+    if (!rname) rname = job_default_renderer(&s);
     const renderer *r = renderer_find(rname);
     if (!r) return die(2, "bad value for --renderer '%s' (expected raster, osmesa or volume)%s", rname, "");
     if (!r->available) return die(2, "renderer '%s' was not built (make OSMESA=1; doc/renderers.md)%s", rname, "");

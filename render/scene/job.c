@@ -16,6 +16,7 @@ struct job {
     int             nmeshes;
     volume         *vols;
     int             nvols;
+    tetmesh        *tets;         /* nvols entries, loaded where scn.vol[i].tet */
     pool           *pool;
     renderer_input  in;
     void           *state;
@@ -23,7 +24,17 @@ struct job {
 
 const char *job_default_renderer(const scene *s)
 {
-    return s->nvolumes > 0 && s->nmeshes == 0 ? "volume" : "raster";
+    if (s->nvolumes > 0 && s->nmeshes == 0) return s->vol[0].tet ? "tet" : "volume";
+    return "raster";
+}
+
+/* A tetrahedral mesh named by the scene (tetmesh PATH). */
+static int load_tet(const scene *s, int i, tetmesh *out, mural_error *e)
+{
+    char path[SCENE_PATH_MAX * 2];
+    if (scene_resolve(s, s->vol[i].path, path, sizeof path) != 0)
+        return err_set(e, MURAL_ERANGE, "tetmesh path too long: %s", s->vol[i].path);
+    return tetmesh_load(path, 0, out, e);
 }
 
 int job_open(const scene *s, const job_opts *o, job **out, mural_error *e)
@@ -59,7 +70,13 @@ int job_open(const scene *s, const job_opts *o, job **out, mural_error *e)
         j->vols = mem_calloc((size_t)j->scn.nvolumes, sizeof *j->vols);
         if (!j->vols) { rc = err_set(e, MURAL_ENOMEM, "out of memory"); goto fail; }
         j->nvols = j->scn.nvolumes;
+        j->tets = mem_calloc((size_t)j->scn.nvolumes, sizeof *j->tets);
+        if (!j->tets) { rc = err_set(e, MURAL_ENOMEM, "out of memory"); goto fail; }
         for (int i = 0; i < j->nvols; i++) {
+            if (j->scn.vol[i].tet) {
+                if ((rc = load_tet(&j->scn, i, &j->tets[i], e)) != 0) goto fail;
+                continue;
+            }
             const int *lo = NULL, *hi = NULL;
             int glo[3], ghi[3];
             if (o->has_box && i == 0) {
@@ -81,6 +98,7 @@ int job_open(const scene *s, const job_opts *o, job **out, mural_error *e)
     j->in.scn = &j->scn;
     j->in.meshes = j->meshes;
     j->in.vols = j->vols;
+    j->in.tets = j->tets;
     j->in.pool = j->pool;
     if (o->has_box) {
         j->in.has_box = 1;
@@ -103,6 +121,8 @@ void job_close(job *j)
     load_free_meshes(j->meshes, j->nmeshes);
     for (int i = 0; j->vols && i < j->nvols; i++) volume_fini(&j->vols[i]);
     mem_free(j->vols);
+    for (int i = 0; j->tets && i < j->nvols; i++) tetmesh_fini(&j->tets[i]);
+    mem_free(j->tets);
     mem_free(j);
 }
 
@@ -124,6 +144,7 @@ size_t job_data_bytes(const job *j)
     if (!j) return 0;
     for (int i = 0; i < j->nmeshes; i++) n += mesh_bytes(&j->meshes[i]);
     for (int i = 0; i < j->nvols; i++) n += volume_bytes(&j->vols[i]);
+    for (int i = 0; j->tets && i < j->nvols; i++) n += tetmesh_bytes(&j->tets[i]);
     return n;
 }
 

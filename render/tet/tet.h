@@ -37,6 +37,7 @@
 #include "core/image.h"
 #include "core/tetmesh.h"
 #include "core/tf.h"
+#include "render/partition/partition.h"
 #include "render/volume/volume.h"
 
 #define TR_JX 0.000123   /* ray offsets in pixels (see above) */
@@ -81,5 +82,21 @@ double tr_mesh_mean_edge(const tr_mesh *pm);
  * options), MURAL_ERANGE, MURAL_ENOMEM. */
 int  tr_render(const tr_mesh *pm, const tf1d *tf, const vr_view *view, const tr_options *o,
                image *out, mural_error *e);
+
+/* ---- sort-last (render/tet/split.c) ---- */
+/* kd tree of `parts` leaves over m's vertices: each node cut on the longest axis of its
+ * vertices' bounds so the low side (coordinate < cut) holds floor(k/2)/k of them (k = the
+ * node's parts); leaves numbered low side first.  box[leaf] = lo[3], hi[3] of its half-open
+ * region (outer faces infinite).  Errors: MURAL_EINVAL, MURAL_ENOMEM. */
+int  tr_partition(const tetmesh *m, int parts, part_tree *out, double (*box)[6], mural_error *e);
+/* The leaf whose region holds point p. */
+int  tr_leaf_of(const part_tree *t, const float p[3]);
+/* The leaf cell c belongs to: the one holding most of its vertices, ties the lowest. */
+int  tr_owner(const part_tree *t, const tetmesh *m, size_t c);
+/* What leaf `leaf` (region box) renders: its own cells plus the cells of others whose
+ * bounds meet its region (ghosts: rays clipped to the region take only their part), as a
+ * new mesh *out; *owned (optional) = its own cells.  Errors: MURAL_ENOMEM. */
+int  tr_share(const tetmesh *m, const part_tree *t, const double box[6], int leaf,
+              tetmesh *out, size_t *owned, mural_error *e);
 
 #endif

@@ -64,6 +64,9 @@ static int vprepare(const renderer_input *in, void **state, mural_error *e)
     *state = NULL;
     if (!in || !in->scn || in->scn->nvolumes < 1 || !in->vols)
         return err_set(e, MURAL_EUNSUP, "volume renderer: the scene has no volume");
+    if (in->scn->vol[0].tet)
+        return err_set(e, MURAL_EUNSUP, "volume renderer: '%s' is a tetrahedral mesh; use "
+                       "the tet renderer", in->scn->vol[0].path);
     if (in->scn->nvolumes > 1)
         return err_set(e, MURAL_EUNSUP, "volume renderer: %d volumes, only one is supported",
                        in->scn->nvolumes);

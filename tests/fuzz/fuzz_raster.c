@@ -34,7 +34,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         m.tri[i] = (uint32_t)i;
     }
     for (size_t i = 0; i < 3 * m.nverts; i++) m.nrm[i] = (i % 3 == 2) ? 1.0f : 0.0f;
-    renderer_input in = { &s, &m, NULL, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
+    renderer_input in = { &s, &m, NULL, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 }, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
     raster_opts o = { 8, 64, 0 };
     raster *r;
     mural_error e = { 0 };

@@ -25,7 +25,7 @@ static void usage(FILE *f)
 static double time_renderer(const renderer *r, const scene *s, const mesh *m, pool *p, int reps,
                             char *driver, size_t dlen)
 {
-    renderer_input in = { s, m, NULL, p, 0, { 0, 0, 0 }, { 0, 0, 0 } };
+    renderer_input in = { s, m, NULL, p, 0, { 0, 0, 0 }, { 0, 0, 0 }, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
     mural_error e = { 0 };
     void *st;
     if (r->prepare(&in, &st, &e)) {

@@ -99,7 +99,7 @@ static int bench_scene(const char *label, const scene *s, int reps)
     for (int i = 0; i < s->nmeshes; i++) tris += m[i].ntris;
     bench b = { renderer_find("raster"), NULL, s, s->cam, reps };
     b.other.eye.x += 0.01f;
-    renderer_input in = { s, m, NULL, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
+    renderer_input in = { s, m, NULL, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 }, NULL, 0, { 0, 0, 0 }, { 0, 0, 0 } };
     int status = 1;
     if (b.r->prepare(&in, &b.st, &e)) {
         fprintf(stderr, "mural-bench-tiles: %s\n", e.msg);
