@@ -59,6 +59,10 @@ int run_master_sl_part(run_master_ctx *m, int P, wire_buf *w)
     memset(&t, 0, sizeof t);
     ms_grid g;
     int rc = 0;
+    if (s->nvolumes > 0 && s->vol[0].tet)   /* doc/irregular.md, "Sort-last" */
+        return err_set(m->e, MURAL_EUNSUP, "sort-last of tetrahedral meshes is not driven by "
+                       "the run layer yet ('%s'); use sort-first or mural-render",
+                       s->vol[0].path);
     if (is_mesh) {
         rc = mesh_tree(m, P, &g, &t);
         goto pack;
