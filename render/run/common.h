@@ -46,7 +46,8 @@ int  run_sl_wait_master(comm *c, double timeout, int want, void **buf, size_t *l
                         mural_error *e);
 /* 1 if the master said stop or is gone (checked without waiting). */
 int  run_sl_master_quit(comm *c);
-/* The visibility order of the kd tree's leaves for frame f of s (volume grid info). */
+/* The visibility order of the kd tree's leaves for frame f of s (volume grid info; NULL:
+ * the tree is in world coordinates, a tetrahedral scene's). */
 void run_sl_frame_order(const part_tree *t, const volume *info, const scene *s, int f,
                         int *order);
 /* Checks run_params.compositors against P render nodes: 0, or sort-last tree with
@@ -145,7 +146,8 @@ int  run_master_sl_part(run_master_ctx *m, int P, wire_buf *w);
 int  run_master_sl(run_master_ctx *m);
 
 /* Sort-last kd trees on the wire (sl_part.c): packs t after the type byte already in b;
- * unpacks and checks a tree of exactly `parts` leaves with volume boxes inside dim (a
+ * unpacks and checks a tree of exactly `parts` leaves with volume boxes inside dim (dim
+ * NULL: a world-space tree of a tetrahedral scene, boxes and needs all zero) (a
  * well-formed binary tree whose children follow their parent, leaves 0..parts-1 once
  * each).  OUT: *t (part_tree_fini).  Errors: MURAL_EPROTO, MURAL_ENOMEM. */
 int  run_sl_pack_tree(wire_buf *b, const part_tree *t);

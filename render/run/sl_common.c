@@ -58,9 +58,11 @@ void run_sl_frame_order(const part_tree *t, const volume *info, const scene *s, 
     /* the eye in index space, shifted half a voxel: a cut at sample c is the boundary
      * face(c) = c - 1/2 between the boxes (render/volume/volume.h) */
     camera cam = scene_camera(s, f);
-    double eye[3];
-    part_world_to_index(info->origin, info->spacing, cam.eye, eye);
-    for (int a = 0; a < 3; a++) eye[a] += 0.5;
+    double eye[3] = { cam.eye.x, cam.eye.y, cam.eye.z };
+    if (info) {
+        part_world_to_index(info->origin, info->spacing, cam.eye, eye);
+        for (int a = 0; a < 3; a++) eye[a] += 0.5;
+    }
     part_order(t, eye, order);
 }
 

@@ -50,7 +50,7 @@ static int comp_frame(compositor *k, int f, int nth, wire_buf *b)
         return err_set(k->e, MURAL_EPROTO, "compositor %d: injected error in frame %d", me, f);
     int order[PART_MAX_PARTS], *op = NULL;
     if (k->is_volume) {
-        run_sl_frame_order(&k->tree, &k->info, k->s, f, order);
+        run_sl_frame_order(&k->tree, k->s->vol[0].tet ? NULL : &k->info, k->s, f, order);
         op = order;
     }
     uint64_t sent0 = comm_bytes_sent(k->c);
@@ -106,7 +106,8 @@ int run_comp_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
     wire_buf b;
     wire_buf_init(&b);
     int rc = run_sl_compositors_check(p, k.P, e);
-    if (!rc && k.is_volume && (rc = load_volume_info(s, 0, &k.info, e)) == 0) {
+    int tet = s->nvolumes > 0 && s->vol[0].tet;   /* world-space tree, no grid */
+    if (!rc && k.is_volume && (tet || (rc = load_volume_info(s, 0, &k.info, e)) == 0)) {
         void *buf;
         size_t len;
         rc = run_sl_wait_master(c, p->timeout, M_SLPART, &buf, &len, e);
@@ -114,7 +115,7 @@ int run_comp_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
             wire_reader r;
             int type;
             proto_open(buf, len, &r, &type);
-            rc = run_sl_unpack_tree(&r, k.P, k.info.dim, &k.tree, e);
+            rc = run_sl_unpack_tree(&r, k.P, tet ? NULL : k.info.dim, &k.tree, e);
             mem_free(buf);
         }
     }

@@ -28,7 +28,9 @@
 #include "core/clock.h"
 #include "core/mem.h"
 #include "core/prec.h"
+#include "render/scene/job.h"
 #include "render/scene/loadvol.h"
+#include "render/tet/tet.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -51,6 +53,20 @@ static int mesh_tree(run_master_ctx *m, int P, ms_grid *g, part_tree *t)
     return rc;
 }
 
+/* Tetrahedral scene: the seed's partition over the mesh's vertices (render/tet/split.c),
+ * world-space cuts; the master holds the mesh only while it cuts. */
+static int tet_tree(run_master_ctx *m, int P, part_tree *t)
+{
+    tetmesh tm;
+    int rc = job_load_tet(&m->s, 0, &tm, m->e);
+    if (rc) return rc;
+    double (*box)[6] = mem_alloc_array((size_t)P, sizeof *box);
+    rc = box ? tr_partition(&tm, P, t, box, m->e) : err_set(m->e, MURAL_ENOMEM, "out of memory");
+    mem_free(box);
+    tetmesh_fini(&tm);
+    return rc;
+}
+
 int run_master_sl_part(run_master_ctx *m, int P, wire_buf *w)
 {
     const scene *s = &m->s;
@@ -59,10 +75,10 @@ int run_master_sl_part(run_master_ctx *m, int P, wire_buf *w)
     memset(&t, 0, sizeof t);
     ms_grid g;
     int rc = 0;
-    if (s->nvolumes > 0 && s->vol[0].tet)   /* doc/irregular.md, "Sort-last" */
-        return err_set(m->e, MURAL_EUNSUP, "sort-last of tetrahedral meshes is not driven by "
-                       "the run layer yet ('%s'); use sort-first or mural-render",
-                       s->vol[0].path);
+    if (s->nvolumes > 0 && s->vol[0].tet) {   /* doc/irregular.md, "Sort-last" */
+        rc = tet_tree(m, P, &t);
+        goto pack;
+    }
     if (is_mesh) {
         rc = mesh_tree(m, P, &g, &t);
         goto pack;

@@ -7,7 +7,10 @@
  * grid and kd tree (M_SLPART) and streams the meshes keeping only the triangles whose first
  * vertex lies in its leaf's cells (render/scene/meshshare.h: bit sets over the vertices plus the
  * share, never the whole mesh), then opens its job on those meshes; what it holds from then
- * on is its share (M_READY reports the bytes).
+ * on is its share (M_READY reports the bytes).  For a tetrahedral scene it waits for the
+ * master's world-space tree and opens its job with it: the job loads the mesh, keeps the
+ * leaf's cells plus the ghosts reaching into its region and renders rays clipped to the
+ * region (doc/irregular.md, "Sort-last").
  *
  * Frames: the node goes through every frame of the range by itself: it renders only the
  * screen rectangle its share can cover (vr_box_rect for a box; the projected bounds of its
@@ -46,7 +49,7 @@ typedef struct node {
     comm             *c, *sub;
     const run_params *p;
     const scene      *s;
-    int               P, leaf, is_volume;
+    int               P, leaf, is_volume, is_tet;
     int               empty;         /* volumes: the leaf has no content; j is NULL */
     part_tree         tree;          /* volumes: the master's tree */
     volume            info;          /* volumes: the grid (no samples) */
@@ -96,7 +99,19 @@ static int open_share(node *n, wire_reader *part)
     o.renderer = n->p->renderer[0] ? n->p->renderer : NULL;
     o.threads = n->p->threads;
     int rc;
-    if (n->is_volume) {
+    if (n->is_tet) {   /* the master's world-space tree; the job takes the share */
+        void *buf;
+        size_t len;
+        if ((rc = wait_master(n, M_SLPART, &buf, &len)) != 0) return rc;
+        wire_reader r;
+        int type;
+        proto_open(buf, len, &r, &type);
+        rc = run_sl_unpack_tree(&r, n->P, NULL, &n->tree, n->e);
+        mem_free(buf);
+        if (rc) return rc;
+        o.tet_tree = &n->tree;
+        o.tet_leaf = n->leaf;
+    } else if (n->is_volume) {
         if ((rc = load_volume_info(n->s, 0, &n->info, n->e)) != 0) return rc;
         if ((rc = run_sl_unpack_tree(part, n->P, n->info.dim, &n->tree, n->e)) != 0) return rc;
         /* load and render only the part of the box with content: the rest is transparent
@@ -122,6 +137,7 @@ static img_rect share_rect(node *n, int f)
 {
     const scene *s = n->s;
     img_rect none = { 0, 0, 0, 0 }, all = { 0, 0, s->width, s->height };
+    if (n->is_tet) return all;   /* a share's rays can cover any pixel (ghost cells) */
     if (n->is_volume) {
         vr_view view;
         vr_view_from_scene(s, f, &view);
@@ -231,7 +247,7 @@ static int frame(node *n, int f, int nth, wire_buf *b, double *t)
     cp.precision = p->precision ? p->precision : PREC_FLOAT;
     cp.zlib = p->zlib > 0 ? p->zlib : 0;   /* --zlib 1..9 on the pieces too (0: stored, off) */
     if (n->is_volume) {
-        run_sl_frame_order(&n->tree, &n->info, n->s, f, order);
+        run_sl_frame_order(&n->tree, n->is_tet ? NULL : &n->info, n->s, f, order);
         cp.order = order;
     }
     comp_stats st;
@@ -385,6 +401,7 @@ int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
     n.leaf = comm_rank(c) - RUN_FIRST_NODE;
     if (n.leaf >= n.P) return run_comp_sl(c, p, s, e);   /* a compositing task */
     n.is_volume = run_piece_planes(p, s) == IMG_RGBAF;
+    n.is_tet = s->nvolumes > 0 && s->vol[0].tet;
     int rc = run_sl_compositors_check(p, n.P, e);
     if (rc) {
         proto_send_error(c, RUN_MASTER, rc, e);

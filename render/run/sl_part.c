@@ -7,6 +7,8 @@
  * root, every child index is larger than its parent's and used once, inner nodes have an
  * axis 0..2 and two children, leaves are numbered 0..parts-1 once each, boxes are
  * non-empty and inside the grid, a need is all zero or a non-empty box inside its box.  A
+ * tetrahedral scene's tree is in world coordinates and carries all-zero boxes and needs
+ * (the leaves' regions follow from the cuts, render/tet/tet.h tr_tree_boxes).  A
  * mesh scene's partition puts its cell grid first: f64 lo[3], f64 hi[3], i32 n[3], then the
  * tree over the n cells (its needs all zero). */
 #include "render/run/common.h"
@@ -96,9 +98,11 @@ int run_sl_unpack_tree(wire_reader *r, int parts, const int dim[3], part_tree *t
             if (wire_get_i32(r, &v, NULL)) why = "truncated boxes";
             else t->box[l][k] = v;
         }
-        for (int a = 0; !why && a < 3; a++)
+        for (int a = 0; !why && dim && a < 3; a++)
             if (t->box[l][a] < 0 || t->box[l][a] >= t->box[l][3 + a] || t->box[l][3 + a] > dim[a])
                 why = "box outside the grid";
+        for (int k = 0; !why && !dim && k < 6; k++)   /* world-space trees carry no boxes */
+            if (t->box[l][k] != 0) why = "box in a world-space tree";
     }
     for (int l = 0; !why && l < parts; l++) {
         int any = 0;

@@ -6,6 +6,7 @@
 #include "core/pool.h"
 #include "render/scene/load.h"
 #include "render/scene/loadvol.h"
+#include "render/tet/tet.h"
 
 #include <string.h>
 
@@ -28,8 +29,32 @@ const char *job_default_renderer(const scene *s)
     return "raster";
 }
 
-/* A tetrahedral mesh named by the scene (tetmesh PATH). */
-static int load_tet(const scene *s, int i, tetmesh *out, mural_error *e)
+/* Sort-last: keeps only leaf o->tet_leaf's share of the loaded mesh tets[0] and sets the
+ * clip box (job_opts.tet_tree). */
+static int tet_share(job *j, const job_opts *o, mural_error *e)
+{
+    const part_tree *t = o->tet_tree;
+    if (o->tet_leaf < 0 || o->tet_leaf >= t->nleaves)
+        return err_set(e, MURAL_EINVAL, "tetmesh share: leaf %d of %d", o->tet_leaf, t->nleaves);
+    double (*box)[6] = mem_alloc_array((size_t)t->nleaves, sizeof *box);
+    if (!box) return err_set(e, MURAL_ENOMEM, "out of memory");
+    tr_tree_boxes(t, box);
+    scene_volume *sv = &j->scn.vol[0];
+    if (!(sv->step > 0) && !sv->preint) sv->step = (float)(0.5 * tetmesh_mean_edge(&j->tets[0]));
+    tetmesh share;
+    int rc = tr_share(&j->tets[0], t, box[o->tet_leaf], o->tet_leaf, &share, NULL, e);
+    if (!rc) {
+        tetmesh_fini(&j->tets[0]);
+        j->tets[0] = share;
+        j->in.has_clip = 1;
+        memcpy(j->in.clip_lo, box[o->tet_leaf], sizeof j->in.clip_lo);
+        memcpy(j->in.clip_hi, box[o->tet_leaf] + 3, sizeof j->in.clip_hi);
+    }
+    mem_free(box);
+    return rc;
+}
+
+int job_load_tet(const scene *s, int i, tetmesh *out, mural_error *e)
 {
     char path[SCENE_PATH_MAX * 2];
     if (scene_resolve(s, s->vol[i].path, path, sizeof path) != 0)
@@ -74,7 +99,8 @@ int job_open(const scene *s, const job_opts *o, job **out, mural_error *e)
         if (!j->tets) { rc = err_set(e, MURAL_ENOMEM, "out of memory"); goto fail; }
         for (int i = 0; i < j->nvols; i++) {
             if (j->scn.vol[i].tet) {
-                if ((rc = load_tet(&j->scn, i, &j->tets[i], e)) != 0) goto fail;
+                if ((rc = job_load_tet(&j->scn, i, &j->tets[i], e)) != 0) goto fail;
+                if (i == 0 && o->tet_tree && (rc = tet_share(j, o, e)) != 0) goto fail;
                 continue;
             }
             const int *lo = NULL, *hi = NULL;

@@ -14,6 +14,7 @@
 #include "core/image.h"
 #include "core/mesh.h"
 #include "core/scene.h"
+#include "render/partition/partition.h"
 #include "render/renderer.h"
 
 typedef struct job job;
@@ -30,6 +31,13 @@ typedef struct job_opts {
      * meshes in an array from mem_alloc; job_open takes them over (frees them with the job,
      * or at once when it fails).  NULL = load the scene's meshes whole. */
     mesh       *meshes;
+    /* Sort-last share of a tetrahedral scene (doc/irregular.md): the kd tree of
+     * tr_partition over the whole mesh and this node's leaf.  The job loads the mesh, keeps
+     * the leaf's share (tr_share: own cells and ghosts), frees the rest, and renders rays
+     * clipped to the leaf's region; a sampled scene with `step 0` gets the whole mesh's
+     * automatic step, so every box samples the same lattice.  NULL = the whole mesh. */
+    const part_tree *tet_tree;
+    int         tet_leaf;
 } job_opts;
 
 /* Loads and prepares.  s is copied.  Errors: MURAL_ENOENT (unknown renderer), MURAL_EUNSUP
@@ -59,6 +67,10 @@ int  job_finish(const scene *s, const image *in, int raw, image *out, mural_erro
 /* job_finish that may take over in's pixels instead of copying them (RGBA8 frames: the plane
  * is flattened in place and moved to *out); *in is finalised either way. */
 int  job_finish_move(const scene *s, image *in, int raw, image *out, mural_error *e);
+
+/* Loads the tetrahedral mesh of s->vol[i] (a `tetmesh PATH` line), the path resolved
+ * against the scene's folder.  Errors: tetmesh_load's. */
+int  job_load_tet(const scene *s, int i, tetmesh *out, mural_error *e);
 
 /* The default renderer name for a scene (see job_opts.renderer). */
 const char *job_default_renderer(const scene *s);

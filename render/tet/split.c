@@ -114,6 +114,31 @@ int tr_partition(const tetmesh *m, int parts, part_tree *out, double (*box)[6], 
     return rc;
 }
 
+static void boxes_at(const part_tree *t, int n, double lo[3], double hi[3], double (*box)[6])
+{
+    const part_node *nd = &t->nodes[n];
+    if (nd->axis < 0) {
+        for (int a = 0; a < 3; a++) {
+            box[nd->leaf][a] = lo[a];
+            box[nd->leaf][3 + a] = hi[a];
+        }
+        return;
+    }
+    double h[3], l[3];
+    memcpy(h, hi, sizeof h);
+    memcpy(l, lo, sizeof l);
+    h[nd->axis] = nd->cut;
+    l[nd->axis] = nd->cut;
+    boxes_at(t, nd->child[0], lo, h, box);
+    boxes_at(t, nd->child[1], l, hi, box);
+}
+
+void tr_tree_boxes(const part_tree *t, double (*box)[6])
+{
+    double lo[3] = { -INFINITY, -INFINITY, -INFINITY }, hi[3] = { INFINITY, INFINITY, INFINITY };
+    if (t->nnodes > 0) boxes_at(t, 0, lo, hi, box);
+}
+
 int tr_leaf_of(const part_tree *t, const float p[3])
 {
     int n = 0;

@@ -89,6 +89,9 @@ int  tr_render(const tr_mesh *pm, const tf1d *tf, const vr_view *view, const tr_
  * node's parts); leaves numbered low side first.  box[leaf] = lo[3], hi[3] of its half-open
  * region (outer faces infinite).  Errors: MURAL_EINVAL, MURAL_ENOMEM. */
 int  tr_partition(const tetmesh *m, int parts, part_tree *out, double (*box)[6], mural_error *e);
+/* box[leaf] of every leaf of a tree made by tr_partition (or received over the wire: the
+ * regions follow from the cuts alone). */
+void tr_tree_boxes(const part_tree *t, double (*box)[6]);
 /* The leaf whose region holds point p. */
 int  tr_leaf_of(const part_tree *t, const float p[3]);
 /* The leaf cell c belongs to: the one holding most of its vertices, ties the lowest. */
