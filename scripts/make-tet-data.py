@@ -10,7 +10,12 @@
          outside), `tetgen -pqa0.004Q box.poly`; scalar = distance to the cube's centre.
          Written as ASCII VTK.
 
-Usage: scripts/make-tet-data.py OUTDIR  (needs tetgen on PATH; takes about a minute)."""
+  large: (--large OUT.vtk) the full-resolution bunny, `tetgen -pqQ` (about 470,000 cells),
+         scalar = distance to the nearest vertex of the bunny's surface, binary VTK: the
+         benchmark grid of scripts/bench-tet-peer.sh (not shipped).
+
+Usage: scripts/make-tet-data.py OUTDIR          (needs tetgen on PATH; a few seconds)
+       scripts/make-tet-data.py --large OUT.vtk (about a minute)"""
 import math, os, struct, subprocess, sys, tempfile
 
 def read_ply(path):
@@ -129,7 +134,48 @@ def box_poly(path):
             for q in quads: o.write('1\n4 %d %d %d %d\n' % tuple(x + off for x in q))
         o.write('1\n0 0.5 0.5 0.5\n')
 
+def nearest_vertex_dist(P, Q):
+    """Distance from each point of Q to the nearest point of P (uniform grid, ring search)."""
+    lo = [min(p[a] for p in P) for a in range(3)]
+    hi = [max(p[a] for p in P) for a in range(3)]
+    h = max(hi[a] - lo[a] for a in range(3)) / 64.0
+    grid = {}
+    for p in P:
+        grid.setdefault(tuple(int((p[a] - lo[a]) / h) for a in range(3)), []).append(p)
+    out = []
+    for q in Q:
+        c = [int((q[a] - lo[a]) / h) for a in range(3)]
+        best, r = float('inf'), 0
+        while True:
+            for i in range(c[0] - r, c[0] + r + 1):
+                for j in range(c[1] - r, c[1] + r + 1):
+                    for k in range(c[2] - r, c[2] + r + 1):
+                        if max(abs(i - c[0]), abs(j - c[1]), abs(k - c[2])) != r: continue
+                        for p in grid.get((i, j, k), ()):
+                            d = (p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2 + (p[2] - q[2]) ** 2
+                            if d < best: best = d
+            if best < float('inf') and math.sqrt(best) <= r * h: break
+            r += 1
+        out.append(math.sqrt(best))
+    return out
+
+def large(path):
+    here = os.path.dirname(os.path.abspath(__file__))
+    tmp = tempfile.mkdtemp()
+    V, F = read_ply(os.path.join(here, '..', 'tests', 'data', 'bunny.ply'))
+    off = os.path.join(tmp, 'bunny.off')
+    with open(off, 'w') as o:
+        o.write('OFF\n%d %d 0\n' % (len(V), len(F)))
+        for p in V: o.write('%.9g %.9g %.9g\n' % p)
+        for t in F: o.write('3 %d %d %d\n' % t)
+    N, C = run_tetgen(['-pqQ'], off)
+    S = nearest_vertex_dist(V, N)
+    write_vtk(path, N, S, C, True, 'bunny, full resolution, distance to the nearest surface vertex')
+    print('large bunny: %d points, %d cells' % (len(N), len(C)))
+
 def main():
+    if sys.argv[1] == '--large':
+        return large(sys.argv[2])
     out = sys.argv[1]
     here = os.path.dirname(os.path.abspath(__file__))
     tmp = tempfile.mkdtemp()

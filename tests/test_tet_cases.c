@@ -283,6 +283,8 @@ static void test_step_and_tiles(void **state)
     o.integ = TR_SAMPLE;
     o.step = NAN;
     assert_int_equal(tr_render(pm, &tf, &v, &o, &t, &e), MURAL_EINVAL);
+    o.step = 1e-14;
+    assert_int_equal(tr_render(pm, &tf, &v, &o, &t, &e), MURAL_ERANGE);
     o.step = 0;
     for (long k = 0; k < 12; k++) {   /* allocation failures fail cleanly */
         mem_fail_after(k);

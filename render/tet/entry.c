@@ -1,8 +1,8 @@
 /* The tetrahedral renderer as an entry of the renderer table (render/renderer.h), "tet":
  * prepare() builds the prepared mesh (face planes, gradients, vertex-to-cell lists) once;
  * render() casts one tile with LSRC and the scene's transfer function and knobs: `step`,
- * `preint on` (pre-integration per cell segment), `reference on` (the brute force with the
- * double reference integrator), `ert` (default VR_ENTRY_ERT as the volume caster's).  With
+ * `preint on` (pre-integration per cell segment), `reference on` (the double reference
+ * integrator; LSRC gives each ray the brute force's segments, so the traversal stays LSRC), `ert` (default VR_ENTRY_ERT as the volume caster's).  With
  * a pool the tile is cut into two bands of rows per thread, one sweep each; pixels do not depend on
  * the bands, so the image is the same for any thread count. */
 #include "render/renderer.h"
@@ -46,7 +46,7 @@ static void scene_options(const renderer_input *in, tr_options *o)
     tr_options_default(o);
     o->step = sv->step;
     o->integ = sv->reference ? TR_REFERENCE : sv->preint ? TR_PREINT : TR_SAMPLE;
-    o->method = sv->reference ? TR_BRUTE : TR_LSRC;
+    o->method = TR_LSRC;   /* the same segments as the brute force (test_tet) */
     o->ert = sv->reference ? 1.0f : sv->ert > 0 ? sv->ert : VR_ENTRY_ERT;
     if (in->has_clip) {
         o->has_clip = 1;

@@ -11,9 +11,10 @@ void tr_integ_sample(const tr_ictx *c, const tr_seg *seg, int n, float out[4])
     double C[3] = { 0, 0, 0 }, A = 0, dt = c->step, ex = dt / c->tf->ref_step;
     for (int i = 0; i < n && A < c->ert; i++) {
         const tr_seg *s = &seg[i];
-        double k = ceil(s->t0 / dt);
-        while (k * dt < s->t0) k += 1;
-        while ((k - 1) * dt >= s->t0) k -= 1;
+        double k = ceil(s->t0 / dt);   /* the first lattice point >= t0 (tr_render keeps
+                                          t / step below 2^50, so k is exact) */
+        if (k * dt < s->t0) k += 1;
+        else if ((k - 1) * dt >= s->t0) k -= 1;
         double span = s->t1 - s->t0, ds = s->s1 - s->s0;
         for (; k * dt < s->t1; k += 1) {
             double t = k * dt, v = s->s0 + ds * ((t - s->t0) / span);

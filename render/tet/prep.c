@@ -117,6 +117,8 @@ int tr_mesh_create(const tetmesh *m, tr_mesh **out, mural_error *e)
         }
     mem_free(fill);
     pm->mean_edge = tetmesh_mean_edge(m);
+    for (size_t i = 0; i < 3 * m->nverts; i++)
+        if (fabs(m->pos[i]) > pm->reach) pm->reach = fabs(m->pos[i]);
     *out = pm;
     return 0;
 }

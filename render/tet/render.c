@@ -50,6 +50,15 @@ int tr_render(const tr_mesh *pm, const tf1d *tf, const vr_view *view, const tr_o
     j.ic.ert = opt->ert > 0 && opt->ert < 1 && opt->integ != TR_REFERENCE ? opt->ert : 2.0;
     j.ic.ref_h = me / 128;
     j.ic.ref_dv = ((double)tf->hi - tf->lo) / (8.0 * (tf->n > 1 ? tf->n - 1 : 1));
+    /* lattice indices t / step must stay exact and no ray may take absurdly many samples:
+     * at most 2^40 steps from the eye to the far side of the mesh */
+    if (opt->integ == TR_SAMPLE || (opt->integ == TR_PREINT && j.ic.step > 0)) {
+        double far = pm->reach * 1.7320508 + fabs(view->cam.eye.x) + fabs(view->cam.eye.y) +
+                     fabs(view->cam.eye.z);
+        if (!(far / j.ic.step < 1099511627776.0))
+            return err_set(e, MURAL_ERANGE, "tet renderer: step %g too small for a mesh reaching "
+                           "%g from the eye (at most 2^40 steps)", j.ic.step, far);
+    }
     double *tab = NULL;
     if (opt->integ == TR_PREINT) {
         tab = tr_preint_tables(tf);

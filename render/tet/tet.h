@@ -79,7 +79,8 @@ double tr_mesh_mean_edge(const tr_mesh *pm);
 
 /* Renders view->tile (w or h <= 0: the whole frame) into *out: IMG_RGBAF, premultiplied,
  * tile-sized, out->x, y its place in the frame.  Errors: MURAL_EINVAL (camera, frame, tile,
- * options), MURAL_ERANGE, MURAL_ENOMEM. */
+ * options), MURAL_ERANGE (frame size; a step so small that over 2^40 steps lie between the
+ * eye and the far side of the mesh), MURAL_ENOMEM. */
 int  tr_render(const tr_mesh *pm, const tf1d *tf, const vr_view *view, const tr_options *o,
                image *out, mural_error *e);
 

@@ -22,6 +22,7 @@ struct tr_mesh {
     uint32_t      *vc_off;    /* nverts + 1 offsets into vc */
     uint32_t      *vc;        /* cells around each vertex */
     double         mean_edge;
+    double         reach;     /* largest |coordinate| of any vertex */
 };
 
 typedef struct tr_ray {
