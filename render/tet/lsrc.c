@@ -302,7 +302,7 @@ static int row(ls *s, int py, image *out, tr_stats *st)
         if (grow((void **)&s->it, &s->capit, s->nit + 1, sizeof *s->it)) return MURAL_ENOMEM;
         s->it[s->nit++] = (item){ n->x0, n->x1, n->cell, 0 };
     }
-    qsort(s->it, s->nit, sizeof *s->it, cmp_item);
+    if (s->nit > 1) qsort(s->it, s->nit, sizeof *s->it, cmp_item);
     size_t capc = s->capcur;
     if (grow((void **)&s->cur, &s->capcur, s->nit + 1, sizeof *s->cur)) return MURAL_ENOMEM;
     if (grow((void **)&s->tmp, &capc, s->nit + 1, sizeof *s->tmp)) return MURAL_ENOMEM;
