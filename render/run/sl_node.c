@@ -100,15 +100,7 @@ static int open_share(node *n, wire_reader *part)
     o.threads = n->p->threads;
     int rc;
     if (n->is_tet) {   /* the master's world-space tree; the job takes the share */
-        void *buf;
-        size_t len;
-        if ((rc = wait_master(n, M_SLPART, &buf, &len)) != 0) return rc;
-        wire_reader r;
-        int type;
-        proto_open(buf, len, &r, &type);
-        rc = run_sl_unpack_tree(&r, n->P, NULL, &n->tree, n->e);
-        mem_free(buf);
-        if (rc) return rc;
+        if ((rc = run_sl_unpack_tree(part, n->P, NULL, &n->tree, n->e)) != 0) return rc;
         o.tet_tree = &n->tree;
         o.tet_leaf = n->leaf;
     } else if (n->is_volume) {
