@@ -7,30 +7,14 @@
 
 int tr_ray_at(const tr_job *j, double wx, double wy, tr_ray *r)
 {
-    const vr_cam *c = &j->cam;
-    double nx = 2.0 * wx / c->width - 1.0, ny = 1.0 - 2.0 * wy / c->height;
-    double x = nx * c->sx, y = ny * c->sy;
-    if (c->ortho) {
-        for (int a = 0; a < 3; a++) {
-            r->o[a] = c->eye[a] + x * c->s[a] + y * c->u[a];
-            r->d[a] = c->f[a];
-        }
-        r->t0 = c->znear;
-        r->t1 = c->zfar;
-    } else {
-        double d[3], l2 = 0;
-        for (int a = 0; a < 3; a++) {
-            d[a] = x * c->s[a] + y * c->u[a] + c->f[a];
-            l2 += d[a] * d[a];
-        }
-        double l = sqrt(l2);
-        for (int a = 0; a < 3; a++) {
-            r->o[a] = c->eye[a];
-            r->d[a] = d[a] / l;
-        }
-        r->t0 = c->znear * l;
-        r->t1 = c->zfar * l;
+    vr_ray vr;
+    vr_cam_ray_at(&j->cam, wx, wy, &vr);
+    for (int a = 0; a < 3; a++) {
+        r->o[a] = vr.o[a];
+        r->d[a] = vr.d[a];
     }
+    r->t0 = vr.tnear;
+    r->t1 = vr.tfar;
     const tr_options *o = j->opt;
     if (o->has_clip) {
         for (int a = 0; a < 3; a++) {

@@ -49,8 +49,13 @@ void vr_cam_init(vr_cam *c, const vr_view *view)
 
 void vr_cam_ray(const vr_cam *c, int px, int py, vr_ray *r)
 {
-    double nx = 2.0 * (px + 0.5) / c->width - 1.0;
-    double ny = 1.0 - 2.0 * (py + 0.5) / c->height;
+    vr_cam_ray_at(c, px + 0.5, py + 0.5, r);
+}
+
+void vr_cam_ray_at(const vr_cam *c, double wx, double wy, vr_ray *r)
+{
+    double nx = 2.0 * wx / c->width - 1.0;
+    double ny = 1.0 - 2.0 * wy / c->height;
     double x = nx * c->sx, y = ny * c->sy;
     if (c->ortho) {
         for (int a = 0; a < 3; a++) {

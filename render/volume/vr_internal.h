@@ -83,6 +83,8 @@ typedef struct vr_ray {
 
 VR_HIDDEN void vr_cam_init(vr_cam *c, const vr_view *view);
 VR_HIDDEN void vr_cam_ray(const vr_cam *c, int px, int py, vr_ray *r);
+/* The ray through window point (wx, wy) (pixel px's centre is px + 0.5). */
+VR_HIDDEN void vr_cam_ray_at(const vr_cam *c, double wx, double wy, vr_ray *r);
 /* Ray-box slab test in double: [*t0, *t1] inside box [lo,hi]; 0 if missed. */
 VR_HIDDEN int  vr_ray_box(const vr_ray *r, const double lo[3], const double hi[3], double *t0,
                           double *t1);
