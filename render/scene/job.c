@@ -7,6 +7,7 @@
 #include "core/pool.h"
 #include "render/scene/load.h"
 #include "render/scene/loadvol.h"
+#include "render/tet/tet.h"
 
 #include <string.h>
 
@@ -17,6 +18,7 @@ struct job {
     int             nmeshes;
     volume         *vols;
     int             nvols;
+    tetmesh        *tets;         /* nvols entries, loaded where scn.vol[i].tet */
     pool           *pool;
     renderer_input  in;
     void           *state;
@@ -24,8 +26,42 @@ struct job {
 
 const char *job_default_renderer(const scene *s)
 {
+    if (s->nvolumes > 0 && s->vol[0].tet) return "tet";
     if (s->nvolumes > 0) return s->nmeshes > 0 ? "mixed" : "volume";
     return "raster";
+}
+
+/* Sort-last: keeps only leaf o->tet_leaf's share of the loaded mesh tets[0] and sets the
+ * clip box (job_opts.tet_tree). */
+static int tet_share(job *j, const job_opts *o, mural_error *e)
+{
+    const part_tree *t = o->tet_tree;
+    if (o->tet_leaf < 0 || o->tet_leaf >= t->nleaves)
+        return err_set(e, MURAL_EINVAL, "tetmesh share: leaf %d of %d", o->tet_leaf, t->nleaves);
+    double (*box)[6] = mem_alloc_array((size_t)t->nleaves, sizeof *box);
+    if (!box) return err_set(e, MURAL_ENOMEM, "out of memory");
+    tr_tree_boxes(t, box);
+    scene_volume *sv = &j->scn.vol[0];
+    if (!(sv->step > 0) && !sv->preint) sv->step = (float)(0.5 * tetmesh_mean_edge(&j->tets[0]));
+    tetmesh share;
+    int rc = tr_share(&j->tets[0], t, box[o->tet_leaf], o->tet_leaf, &share, NULL, e);
+    if (!rc) {
+        tetmesh_fini(&j->tets[0]);
+        j->tets[0] = share;
+        j->in.has_clip = 1;
+        memcpy(j->in.clip_lo, box[o->tet_leaf], sizeof j->in.clip_lo);
+        memcpy(j->in.clip_hi, box[o->tet_leaf] + 3, sizeof j->in.clip_hi);
+    }
+    mem_free(box);
+    return rc;
+}
+
+int job_load_tet(const scene *s, int i, tetmesh *out, mural_error *e)
+{
+    char path[SCENE_PATH_MAX * 2];
+    if (scene_resolve(s, s->vol[i].path, path, sizeof path) != 0)
+        return err_set(e, MURAL_ERANGE, "tetmesh path too long: %s", s->vol[i].path);
+    return tetmesh_load(path, 0, out, e);
 }
 
 /* What renderer r draws: meshes (the mesh renderers, mixed), volumes (volume, mixed). */
@@ -71,7 +107,14 @@ int job_open(const scene *s, const job_opts *o, job **out, mural_error *e)
         j->vols = mem_calloc((size_t)j->scn.nvolumes, sizeof *j->vols);
         if (!j->vols) { rc = err_set(e, MURAL_ENOMEM, "out of memory"); goto fail; }
         j->nvols = j->scn.nvolumes;
+        j->tets = mem_calloc((size_t)j->scn.nvolumes, sizeof *j->tets);
+        if (!j->tets) { rc = err_set(e, MURAL_ENOMEM, "out of memory"); goto fail; }
         for (int i = 0; i < j->nvols; i++) {
+            if (j->scn.vol[i].tet) {
+                if ((rc = job_load_tet(&j->scn, i, &j->tets[i], e)) != 0) goto fail;
+                if (i == 0 && o->tet_tree && (rc = tet_share(j, o, e)) != 0) goto fail;
+                continue;
+            }
             const int *lo = NULL, *hi = NULL;
             int glo[3], ghi[3];
             if (o->has_box && i == 0) {
@@ -93,6 +136,7 @@ int job_open(const scene *s, const job_opts *o, job **out, mural_error *e)
     j->in.scn = &j->scn;
     j->in.meshes = j->meshes;
     j->in.vols = j->vols;
+    j->in.tets = j->tets;
     j->in.pool = j->pool;
     if (o->has_box) {
         j->in.has_box = 1;
@@ -120,6 +164,8 @@ void job_close(job *j)
     load_free_meshes(j->meshes, j->nmeshes);
     for (int i = 0; j->vols && i < j->nvols; i++) volume_fini(&j->vols[i]);
     mem_free(j->vols);
+    for (int i = 0; j->tets && i < j->nvols; i++) tetmesh_fini(&j->tets[i]);
+    mem_free(j->tets);
     mem_free(j);
 }
 
@@ -184,6 +230,7 @@ size_t job_data_bytes(const job *j)
     if (!j) return 0;
     for (int i = 0; i < j->nmeshes; i++) n += mesh_bytes(&j->meshes[i]);
     for (int i = 0; i < j->nvols; i++) n += volume_bytes(&j->vols[i]);
+    for (int i = 0; j->tets && i < j->nvols; i++) n += tetmesh_bytes(&j->tets[i]);
     return n;
 }
 

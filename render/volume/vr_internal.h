@@ -94,6 +94,8 @@ VR_HIDDEN void vr_cam_ray(const vr_cam *c, int px, int py, vr_ray *r);
  * one conversion the depth limit (vr_options.zlim) and the sort-last fragment clip
  * (mixed.c) share. */
 VR_HIDDEN double vr_depth_t(const vr_cam *c, const vr_ray *r, float depth);
+/* The ray through window point (wx, wy) (pixel px's centre is px + 0.5). */
+VR_HIDDEN void vr_cam_ray_at(const vr_cam *c, double wx, double wy, vr_ray *r);
 /* Ray-box slab test in double: [*t0, *t1] inside box [lo,hi]; 0 if missed. */
 VR_HIDDEN int  vr_ray_box(const vr_ray *r, const double lo[3], const double hi[3], double *t0,
                           double *t1);
