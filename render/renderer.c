@@ -10,6 +10,7 @@ static const renderer *const table[] = {
     &renderer_osmesa,
     &renderer_volume,
     &renderer_mixed,
+    &renderer_tet,
 };
 
 #define NTABLE ((int)(sizeof table / sizeof table[0]))

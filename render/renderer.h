@@ -37,6 +37,7 @@
 #include "core/err.h"
 #include "core/image.h"
 #include "core/mesh.h"
+#include "core/tetmesh.h"
 #include "core/pool.h"
 #include "core/scene.h"
 #include "core/volume.h"
@@ -51,16 +52,20 @@ typedef struct renderer_input {
      * (vols[0] holds that box plus the ghost layer).  has_box 0 = the whole volume. */
     int           has_box;
     int           box_lo[3], box_hi[3];
-    /* Sort-last share of a mixed scene (render/volume/mixed.c): keep only the mesh
-     * fragments whose world point lies in [clip_lo, clip_hi) (infinite bounds allowed).
-     * The mixed renderer then also accepts vols == NULL: a share with no volume content
-     * draws its surfaces alone.  has_clip 0 = every fragment, and a volume is needed. */
+    /* Tetrahedral meshes: tets[i] is the data of scn->vol[i] where scn->vol[i].tet (other
+     * entries zeroed); NULL if the scene has none. */
+    const tetmesh *tets;
+    /* Sort-last share clipped to the world box [clip_lo, clip_hi) (infinite bounds allowed;
+     * has_clip 0 = no clip).  Mixed scenes (render/volume/mixed.c): keep only the mesh
+     * fragments whose world point lies in the box; the mixed renderer then also accepts
+     * vols == NULL (a share with no volume content draws its surfaces alone).  Tetrahedral
+     * meshes (render/tet/): keep only the part of each ray inside the box. */
     int           has_clip;
     double        clip_lo[3], clip_hi[3];
 } renderer_input;
 
 typedef struct renderer {
-    const char *name;         /* "raster", "osmesa", "volume", "mixed" */
+    const char *name;         /* "raster", "osmesa", "volume", "mixed", "tet" */
     unsigned    planes;       /* IMG_* planes render() fills */
     int         available;    /* 0 when not compiled in (prepare gives MURAL_EUNSUP) */
     const char *about;        /* one line for --help */
@@ -92,5 +97,6 @@ extern const renderer renderer_raster;
 extern const renderer renderer_osmesa;
 extern const renderer renderer_volume;     /* render/volume/entry.c */
 extern const renderer renderer_mixed;      /* render/volume/mixed.c: meshes + a volume */
+extern const renderer renderer_tet;        /* render/tet/entry.c */
 
 #endif

@@ -10,7 +10,10 @@
  * on is its share (M_READY reports the bytes).  Meshes inside a volume: the volume's tree;
  * the node loads its leaf's need as for a volume (none without content) and the meshes cut
  * down to the triangles meeting the leaf box's region, and its mixed renderer clips
- * fragments to that region (open_mixed; doc/sort-last.md "Mixed scenes").
+ * fragments to that region (open_mixed; doc/sort-last.md "Mixed scenes").  For a
+ * tetrahedral scene it waits for the master's world-space tree and opens its job with it: the
+ * job loads the mesh, keeps the leaf's cells plus the ghosts reaching into its region and
+ * renders rays clipped to the region (doc/irregular.md, "Sort-last").
  *
  * Frames: the node goes through every frame of the range by itself: it renders only the
  * screen rectangle its share can cover (vr_box_rect for a box; the projected bounds of its
@@ -50,7 +53,7 @@ typedef struct node {
     comm             *c, *sub;
     const run_params *p;
     const scene      *s;
-    int               P, leaf, is_volume;
+    int               P, leaf, is_volume, is_tet;
     int               is_mixed;      /* meshes inside the volume (is_volume is set too) */
     box3              mesh_bounds;   /* mixed: world bounds of the kept triangles in the box */
     int               empty;         /* volumes: the leaf has no content; j is NULL */
@@ -167,7 +170,11 @@ static int open_share(node *n, wire_reader *part)
     o.renderer = n->p->renderer[0] ? n->p->renderer : NULL;
     o.threads = n->p->threads;
     int rc;
-    if (n->is_volume) {
+    if (n->is_tet) {   /* the master's world-space tree; the job takes the share */
+        if ((rc = run_sl_unpack_tree(part, n->P, NULL, &n->tree, n->e)) != 0) return rc;
+        o.tet_tree = &n->tree;
+        o.tet_leaf = n->leaf;
+    } else if (n->is_volume) {
         if ((rc = load_volume_info(n->s, 0, &n->info, n->e)) != 0) return rc;
         if ((rc = run_sl_unpack_tree(part, n->P, n->info.dim, &n->tree, n->e)) != 0) return rc;
         if (n->is_mixed) return open_mixed(n, &o);
@@ -194,6 +201,7 @@ static img_rect share_rect(node *n, int f)
 {
     const scene *s = n->s;
     img_rect none = { 0, 0, 0, 0 }, all = { 0, 0, s->width, s->height };
+    if (n->is_tet) return all;   /* a share's rays can cover any pixel (ghost cells) */
     if (n->is_volume) {
         vr_view view;
         vr_view_from_scene(s, f, &view);
@@ -307,7 +315,7 @@ static int frame(node *n, int f, int nth, wire_buf *b, double *t)
     cp.precision = p->precision ? p->precision : PREC_FLOAT;
     cp.zlib = p->zlib > 0 ? p->zlib : 0;   /* --zlib 1..9 on the pieces too (0: stored, off) */
     if (n->is_volume) {
-        run_sl_frame_order(&n->tree, &n->info, n->s, f, order);
+        run_sl_frame_order(&n->tree, n->is_tet ? NULL : &n->info, n->s, f, order);
         cp.order = order;
     }
     comp_stats st;
@@ -462,6 +470,7 @@ int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
     if (n.leaf >= n.P) return run_comp_sl(c, p, s, e);   /* a compositing task */
     n.is_volume = run_piece_planes(p, s) == IMG_RGBAF;
     n.is_mixed = run_is_mixed(p, s);
+    n.is_tet = s->nvolumes > 0 && s->vol[0].tet;
     int rc = run_sl_compositors_check(p, n.P, e);
     if (rc) {
         proto_send_error(c, RUN_MASTER, rc, e);
