@@ -4,9 +4,28 @@
 #include "core/mem.h"
 
 #include <errno.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/stat.h>
+
+static pthread_mutex_t read_mu = PTHREAD_MUTEX_INITIALIZER;
+static uint64_t read_total;
+
+void file_count_read(size_t n)
+{
+    pthread_mutex_lock(&read_mu);
+    read_total += n;
+    pthread_mutex_unlock(&read_mu);
+}
+
+uint64_t file_bytes_read(void)
+{
+    pthread_mutex_lock(&read_mu);
+    uint64_t n = read_total;
+    pthread_mutex_unlock(&read_mu);
+    return n;
+}
 
 int file_read_all(const char *path, size_t max, uint8_t **out, size_t *len, mural_error *e)
 {
@@ -59,6 +78,7 @@ done:
     fclose(f);
     if (rc) { mem_free(b); return rc; }
     b[n] = '\0';
+    file_count_read(n);
     *out = b;
     *len = n;
     return 0;

@@ -20,4 +20,10 @@ int file_read_all(const char *path, size_t max, uint8_t **out, size_t *len, mura
  * ".ply"): how the loaders pick a file format. */
 int file_has_suffix(const char *path, const char *suffix);
 
+/* Bytes this process has read from data files (whole-file reads, NRRD data, mapped meshes),
+ * since it started: what a session node reports to show it did not reload its data.
+ * file_count_read adds n (thread-safe); the loaders call it. */
+void     file_count_read(size_t n);
+uint64_t file_bytes_read(void);
+
 #endif

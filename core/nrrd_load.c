@@ -9,6 +9,7 @@
  * allocates through core/mem.h so allocation-failure tests reach it too. */
 #include "core/nrrd.h"
 #include "core/err.h"
+#include "core/fileio.h"
 #include "core/mem.h"
 #include "core/volume.h"
 #include "core/nrrd_int.h"
@@ -37,6 +38,7 @@ static int pread_full(int fd, void *buf, size_t n, off_t off, const char *name, 
                                     (long long)off, strerror(errno));
         if (got == 0) return err_set(e, MURAL_ETRUNC, "%s: expected %zu more bytes at byte "
                                      "%lld, got end of file", name, n, (long long)off);
+        file_count_read((size_t)got);
         p += got;
         n -= (size_t)got;
         off += got;
@@ -54,6 +56,7 @@ static int skip_lines(int fd, off_t *off, long long lines, const char *name, mur
         if (got < 0) return err_set(e, MURAL_EIO, "%s: read failed: %s", name, strerror(errno));
         if (got == 0) return err_set(e, MURAL_ETRUNC, "%s: expected %lld more lines to skip "
                                      "(line skip), got end of file", name, lines);
+        file_count_read((size_t)got);
         ssize_t i = 0;
         for (; i < got && lines > 0; i++)
             if (buf[i] == '\n') lines--;
@@ -84,6 +87,7 @@ static int zin_refill(zin *s)
         if (got < 0) return err_set(s->e, MURAL_EIO, "%s: read failed: %s", s->name,
                                     strerror(errno));
         if (got == 0) s->eof = 1;
+        file_count_read((size_t)got);
         s->off += got;
         s->z.next_in = s->in;
         s->z.avail_in = (uInt)got;

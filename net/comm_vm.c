@@ -15,6 +15,7 @@ typedef struct vcomm {
     int           *tids;
     unsigned char *dead, *told, *drained;
     parked        *head, *tail;
+    int            tag_base;      /* epoch: tags on the wire are tag + base (0: no epoch) */
 } vcomm;
 
 static int rank_of(const vcomm *v, int tid)
@@ -29,7 +30,7 @@ static int vsend(comm *c, int dest, int tag, const void *buf, size_t len)
     vcomm *v = (vcomm *)c;
     if (v->dead[dest]) return MURAL_EPEER;
     vm_initsend(v->ses);
-    return vm_sendv(v->ses, v->tids[dest], tag, buf, len);
+    return vm_sendv(v->ses, v->tids[dest], tag + v->tag_base, buf, len);
 }
 
 /* Takes the oldest parked message matching (src, tag). */
@@ -97,6 +98,13 @@ static int take(vcomm *v, vm_msg *m)
     }
     int r = rank_of(v, m->src);
     if (r < 0) { vm_msg_free(v->ses, m); return 0; }            /* not one of ours */
+    if (v->tag_base) {                      /* an earlier epoch's (or no epoch's): stale */
+        if (m->tag < v->tag_base || m->tag - v->tag_base >= COMM_VM_EPOCH_SPAN) {
+            vm_msg_free(v->ses, m);
+            return 0;
+        }
+        m->tag -= v->tag_base;
+    }
     return park(v, m, r);
 }
 
@@ -163,8 +171,15 @@ static const comm_ops vm_ops = { "vm", vsend, vrecv, vdestroy, valive };
 
 int comm_vm_create(vm *ses, const int *tids, int n, int rank, double timeout, comm **out)
 {
+    return comm_vm_create_epoch(ses, tids, n, rank, timeout, 0, out);
+}
+
+int comm_vm_create_epoch(vm *ses, const int *tids, int n, int rank, double timeout, int epoch,
+                         comm **out)
+{
     *out = NULL;
-    if (!ses || n < 1 || rank < 0 || rank >= n || !tids) return MURAL_EINVAL;
+    if (!ses || n < 1 || rank < 0 || rank >= n || !tids || epoch < 0 || epoch > COMM_VM_EPOCH_MAX)
+        return MURAL_EINVAL;
     vcomm *v = mem_calloc(1, sizeof *v);
     if (!v) return MURAL_ENOMEM;
     v->ses = ses;
@@ -178,6 +193,7 @@ int comm_vm_create(vm *ses, const int *tids, int n, int rank, double timeout, co
     v->base.rank = rank;
     v->base.size = n;
     v->base.timeout = timeout;
+    v->tag_base = epoch * COMM_VM_EPOCH_SPAN;
     int rc = vm_notify(v->ses, VM_NOTIFY_EXIT, COMM_VM_NOTIFY_TAG, tids, n);
     if (rc) { vdestroy(&v->base); return rc; }
     *out = &v->base;

@@ -21,6 +21,16 @@
  * Errors: MURAL_EINVAL, MURAL_ENOMEM, the task library's (notify registration). */
 int comm_vm_create(vm *ses, const int *tids, int n, int rank, double timeout, comm **out);
 
+/* As comm_vm_create, for one of several communicators made one after another over the same
+ * tasks (a session's renders, render/session/): every tag travels as tag + epoch *
+ * COMM_VM_EPOCH_SPAN, and a message of any other epoch (a late one of an earlier
+ * communicator) is dropped on arrival instead of being taken for this one's.  Tags must
+ * then stay below COMM_VM_EPOCH_SPAN.  epoch 1..COMM_VM_EPOCH_MAX (0: comm_vm_create). */
+#define COMM_VM_EPOCH_SPAN (1 << 20)
+#define COMM_VM_EPOCH_MAX  1000
+int comm_vm_create_epoch(vm *ses, const int *tids, int n, int rank, double timeout, int epoch,
+                         comm **out);
+
 /* Launcher side of setting one up: sends the rank table (tag `tag`) to every tids[r], r >= 1;
  * each of them calls comm_vm_accept with the same tag.  rank 0 is the caller. */
 int comm_vm_share(vm *ses, const int *tids, int n, int tag);

@@ -18,6 +18,10 @@ void mural_usage(FILE *f)
         "       mural halt [--hostfile F] [--secret F]    stop the daemons of the hostfile\n"
         "       mural up HOSTFILE [up options]    start murald on every host over ssh\n"
         "       mural down [HOSTFILE] [up options]    stop the daemons mural up started\n"
+        "       mural session [SCRIPT] [--name N] [--nodes N] [--no-input] [--view PORT]\n"
+        "                     [--hostfile F] [--secret F]\n"
+        "                               a session that keeps its tasks and data (doc/session.md)\n"
+        "       mural send NAME COMMAND...    one command to the running session NAME\n"
         "       mural info SCENE|FILE              what a scene or data file holds, where it sits\n"
         "                                          in world space, and the camera a render uses\n"
         "       mural --version\n"
@@ -60,6 +64,8 @@ static const struct {
     { "up", cmd_up },
     { "down", cmd_down },
     { "info", cmd_info },
+    { "session", cmd_session },
+    { "send", cmd_send },
 };
 
 int main(int argc, char **argv)
@@ -76,8 +82,8 @@ int main(int argc, char **argv)
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
         if (!strcmp(argv[1], commands[i].name)) return commands[i].run(argc, argv);
     if (argv[1][0] == '-')
-        fprintf(stderr, "mural: unknown option %s (commands: render, hosts, halt, up, down, info; see --help)\n", argv[1]);
+        fprintf(stderr, "mural: unknown option %s (commands: render, hosts, halt, up, down, info, session, send; see --help)\n", argv[1]);
     else
-        fprintf(stderr, "mural: unknown command '%s' (render, hosts, halt, up, down, info; see --help)\n", argv[1]);
+        fprintf(stderr, "mural: unknown command '%s' (render, hosts, halt, up, down, info, session, send; see --help)\n", argv[1]);
     return 2;
 }

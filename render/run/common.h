@@ -8,6 +8,7 @@
 #include "core/volume.h"
 #include "render/scene/meshshare.h"
 #include "render/partition/partition.h"
+#include "render/run/cache.h"
 #include "render/run/proto.h"
 #include "render/run/trace.h"
 
@@ -46,8 +47,9 @@ double run_cpu_now(const run_params *p);
 
 /* Roles. */
 int  run_collector_main(comm *c, const run_params *p, const scene *s, mural_error *e);
-int  run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e);
-int  run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e);
+/* k: the data kept between runs (render/run/cache.h), or NULL. */
+int  run_node_sf(comm *c, const run_params *p, const scene *s, run_cache *k, mural_error *e);
+int  run_node_sl(comm *c, const run_params *p, const scene *s, run_cache *k, mural_error *e);
 /* A sort-last compositing task (ranks P+2 .. P+1+C with run_params.compositors = C). */
 int  run_comp_sl(comm *c, const run_params *p, const scene *s, mural_error *e);
 

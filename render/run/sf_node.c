@@ -11,21 +11,25 @@
 
 static pthread_mutex_t turn = PTHREAD_MUTEX_INITIALIZER;   /* run_params.exclusive */
 
-int run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e)
+int run_node_sf(comm *c, const run_params *p, const scene *s, run_cache *kc, mural_error *e)
 {
     job_opts o;
     memset(&o, 0, sizeof o);
     o.renderer = p->renderer[0] ? p->renderer : NULL;
     o.threads = p->threads;
     job *j;
-    int rc = job_open(s, &o, &j, e);
-    if (rc) { proto_send_error(c, RUN_MASTER, rc, e); return rc; }
+    int rc = run_cache_find(kc, s, &o, NULL, 0, &j, e);    /* kept from the last run? */
+    int kept = rc == 1;
+    if (rc == 0) rc = run_cache_open(kc, s, &o, NULL, 0, &j, e);
+    if (rc < 0) { proto_send_error(c, RUN_MASTER, rc, e); return rc; }
+    rc = 0;
     /* Warm up: one throwaway render of the first frame faults in the renderer's buffers and
      * fills its caches before any task is timed, so frame 0 is not charged for them (on this
-     * kind of VM a fresh 8 MB buffer costs milliseconds of page faults). */
+     * kind of VM a fresh 8 MB buffer costs milliseconds of page faults).  A kept job is
+     * warm already. */
     img_rect all = { 0, 0, s->width, s->height };
     image warm;
-    if (job_render(j, p->first, all, &warm, e) == 0) image_fini(&warm);
+    if (!kept && job_render(j, p->first, all, &warm, e) == 0) image_fini(&warm);
     err_clear(e);
     wire_buf b, piece;
     wire_buf_init(&b);
@@ -115,6 +119,6 @@ int run_node_sf(comm *c, const run_params *p, const scene *s, mural_error *e)
     }
     wire_buf_fini(&b);
     wire_buf_fini(&piece);
-    job_close(j);
+    run_cache_release(kc, j);
     return rc;
 }

@@ -57,6 +57,9 @@ typedef struct node {
     part_tree         tree;          /* volumes: the master's tree */
     volume            info;          /* volumes: the grid (no samples) */
     job              *j;
+    run_cache        *k;             /* data kept between runs (a session), or NULL */
+    void             *share;         /* meshes: the key of the share (leaf, parts, partition) */
+    size_t            share_len;
     comp_pipe        *pipe;          /* run_params.compositors > 0: the pipelined tree */
     int               stopped;       /* the master said stop while this node waited */
     int               P0, epoch;     /* render nodes at the start; re-partitions so far */
@@ -76,12 +79,23 @@ static int wait_master(node *n, int want, void **buf, size_t *len)
 /* Mesh share: the master's cell grid and kd tree, then the filtering load of the
  * triangles whose first vertex lies in this node's cells (render/scene/meshshare.h): the node
  * never holds more than bit sets over the vertices plus its share.  OUT: *out, ready
- * meshes for job_open. */
-static int mesh_share(node *n, wire_reader *part, mesh **out)
+ * meshes for job_open.  With a kept job of the same partition and leaf (n->k) nothing is
+ * loaded: *out stays NULL and n->j is that job. */
+static int mesh_share(node *n, wire_reader *part, const job_opts *o, mesh **out)
 {
     ms_grid g;
+    size_t plen = wire_remaining(part);
+    mem_free(n->share);                      /* the share's key: leaf, parts, partition */
+    n->share_len = 2 * sizeof(int) + plen;
+    n->share = mem_alloc(n->share_len);
+    if (!n->share) return err_set(n->e, MURAL_ENOMEM, "out of memory");
+    int head[2] = { n->leaf, n->P };
+    memcpy(n->share, head, sizeof head);
+    memcpy((char *)n->share + sizeof head, part->p, plen);
     int rc = run_sl_unpack_mesh_part(part, n->P, &g, &n->tree, n->e);
     if (rc) return rc;
+    rc = run_cache_find(n->k, n->s, o, n->share, n->share_len, &n->j, n->e);
+    if (rc) return rc < 0 ? rc : 0;
     ms_stats st;
     if ((rc = ms_load_share(n->s, &g, n->tree.box[n->leaf], out, &st, n->e)) != 0) {
         char pre[64];
@@ -168,7 +182,7 @@ static int open_share(node *n, wire_reader *part)
     o.threads = n->p->threads;
     int rc;
     if (n->is_volume) {
-        if ((rc = load_volume_info(n->s, 0, &n->info, n->e)) != 0) return rc;
+        if ((rc = run_cache_volume_info(n->k, n->s, &n->info, n->e)) != 0) return rc;
         if ((rc = run_sl_unpack_tree(part, n->P, n->info.dim, &n->tree, n->e)) != 0) return rc;
         if (n->is_mixed) return open_mixed(n, &o);
         /* load and render only the part of the box with content: the rest is transparent
@@ -183,10 +197,15 @@ static int open_share(node *n, wire_reader *part)
             o.box_lo[a] = need[a];
             o.box_hi[a] = need[3 + a];
         }
-    } else if ((rc = mesh_share(n, part, &o.meshes)) != 0) {
-        return rc;
+        rc = run_cache_find(n->k, n->s, &o, NULL, 0, &n->j, n->e);   /* kept: same box */
+        if (rc) return rc < 0 ? rc : 0;
+    } else {
+        if ((rc = mesh_share(n, part, &o, &o.meshes)) != 0) return rc;
+        if (n->j) return 0;                                  /* kept from the last run */
     }
-    return job_open(n->s, &o, &n->j, n->e);   /* takes o.meshes over */
+    /* takes o.meshes over */
+    return run_cache_open(n->k, n->s, &o, n->is_volume ? NULL : n->share,
+                          n->is_volume ? 0 : n->share_len, &n->j, n->e);
 }
 
 /* The frame rectangle this node's share can cover in frame f (empty: nothing). */
@@ -427,7 +446,7 @@ static int next_epoch(node *n, wire_buf *b)
         rc = err_set(n->e, MURAL_EPROTO, "re-partition from the master: frame %d", h.resume);
     comm_destroy(n->sub);
     n->sub = NULL;
-    job_close(n->j);
+    run_cache_release(n->k, n->j);        /* a kept job stays kept: open_share decides */
     n->j = NULL;
     part_tree_fini(&n->tree);
     n->empty = 0;
@@ -450,11 +469,11 @@ static int next_epoch(node *n, wire_buf *b)
     return rc ? rc : epoch_frames(n, b);
 }
 
-int run_node_sl(comm *c, const run_params *p, const scene *s, mural_error *e)
+int run_node_sl(comm *c, const run_params *p, const scene *s, run_cache *k, mural_error *e)
 {
     node n;
     memset(&n, 0, sizeof n);
-    n.c = c; n.p = p; n.s = s; n.e = e;
+    n.c = c; n.p = p; n.s = s; n.k = k; n.e = e;
     n.P = comm_size(c) - RUN_FIRST_NODE - p->compositors;
     n.P0 = n.P;
     n.collector = RUN_COLLECTOR;
@@ -502,7 +521,8 @@ stopped:
     comm_destroy(n.sub);
     run_sl_stash_clear(&n.st);
 done:
-    job_close(n.j);
+    run_cache_release(k, n.j);
+    mem_free(n.share);
     part_tree_fini(&n.tree);
     return rc == 1 ? 0 : rc;
 }

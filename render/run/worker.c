@@ -8,6 +8,11 @@
 
 int run_worker(comm *c, mural_error *e)
 {
+    return run_worker_ex(c, NULL, e);
+}
+
+int run_worker_ex(comm *c, run_cache *k, mural_error *e)
+{
     if (comm_rank(c) == RUN_MASTER) return err_set(e, MURAL_EINVAL, "rank 0 is the master");
     void *buf;
     size_t len;
@@ -35,6 +40,6 @@ int run_worker(comm *c, mural_error *e)
     }
     mem_free(buf);               /* src.text pointed into it: the scene is parsed already */
     if (comm_rank(c) == RUN_COLLECTOR) return run_collector_main(c, &p, &s, e);
-    if (p.mode == RUN_SORT_LAST) return run_node_sl(c, &p, &s, e);
-    return run_node_sf(c, &p, &s, e);
+    if (p.mode == RUN_SORT_LAST) return run_node_sl(c, &p, &s, k, e);
+    return run_node_sf(c, &p, &s, k, e);
 }

@@ -172,6 +172,49 @@ int job_render(job *j, int frame, img_rect tile, image *out, mural_error *e)
     return renderer_render(j->r, j->state, &cam, j->scn.width, j->scn.height, tile, out, e);
 }
 
+int job_same_data(const scene *a, const scene *b)
+{
+    if (a->nmeshes != b->nmeshes || a->nvolumes != b->nvolumes || strcmp(a->dir, b->dir)) return 0;
+    for (int i = 0; i < a->nmeshes; i++)
+        if (strcmp(a->mesh[i].path, b->mesh[i].path)) return 0;
+    for (int i = 0; i < a->nvolumes; i++)
+        if (strcmp(a->vol[i].path, b->vol[i].path)) return 0;
+    return 1;
+}
+
+/* The scene without what a render reads per frame (camera, path, size, background). */
+static void view_free(scene *s)
+{
+    memset(&s->cam, 0, sizeof s->cam);
+    memset(&s->path, 0, sizeof s->path);
+    s->width = s->height = 0;
+    memset(s->background, 0, sizeof s->background);
+}
+
+int job_retarget(job *j, const scene *s, int *reprepared, mural_error *e)
+{
+    if (reprepared) *reprepared = 0;
+    if (!job_same_data(&j->scn, s))
+        return err_set(e, MURAL_EINVAL, "the scene names other data than the job holds");
+    scene *ab = mem_alloc(2 * sizeof *ab);        /* large: not on the stack */
+    if (!ab) return err_set(e, MURAL_ENOMEM, "out of memory");
+    ab[0] = j->scn;
+    ab[1] = *s;
+    view_free(&ab[0]);
+    view_free(&ab[1]);
+    int same = j->state && memcmp(&ab[0], &ab[1], sizeof *ab) == 0;
+    mem_free(ab);
+    if (same) {
+        j->scn = *s;
+        return 0;
+    }
+    if (j->state) j->r->destroy(j->state);
+    j->state = NULL;
+    j->scn = *s;
+    if (reprepared) *reprepared = 1;
+    return j->r->prepare(&j->in, &j->state, e);
+}
+
 const scene *job_scene(const job *j) { return &j->scn; }
 const renderer *job_renderer(const job *j) { return j->r; }
 unsigned job_planes(const job *j) { return j->r->planes; }

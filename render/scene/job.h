@@ -54,6 +54,17 @@ void job_close(job *j);                      /* accepts NULL */
  * frame is over the core/image.h limits. */
 int  job_render(job *j, int frame, img_rect tile, image *out, mural_error *e);
 
+/* Points the job at scene s, which must name the same data (the same meshes and volumes, by
+ * path and folder, in the same order): what a session does between renders.  The loaded data
+ * is kept; s is copied; when anything but the camera, its path, the image size and the
+ * background changed (a transfer function, lights, volume knobs, mesh colours), the renderer
+ * is prepared again over the same data (bricks re-classified, nothing read from disk).
+ * OUT: *reprepared (may be NULL) 1 if it was.  Errors: MURAL_EINVAL (other data: use a new
+ * job), the renderer's prepare (the job is then unusable: close it). */
+int  job_retarget(job *j, const scene *s, int *reprepared, mural_error *e);
+/* 1 if scenes a and b name the same data (job_retarget's condition). */
+int  job_same_data(const scene *a, const scene *b);
+
 const scene    *job_scene(const job *j);
 const renderer *job_renderer(const job *j);
 unsigned        job_planes(const job *j);     /* IMG_RGBA8|IMG_DEPTH or IMG_RGBAF */

@@ -58,6 +58,7 @@ static int map_file(mv_src *m, mural_error *e)
         } else {
             m->map = p;
             m->len = (size_t)st.st_size;
+            file_count_read(m->len);          /* mapped to be read through once */
             posix_madvise(p, m->len, POSIX_MADV_SEQUENTIAL);
         }
     }

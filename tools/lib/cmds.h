@@ -11,6 +11,8 @@ int cmd_halt(int argc, char **argv);
 int cmd_up(int argc, char **argv);
 int cmd_down(int argc, char **argv);
 int cmd_info(int argc, char **argv);
+int cmd_session(int argc, char **argv);
+int cmd_send(int argc, char **argv);
 /* mural's whole help text (tools/mural.c); cmd_render prints it for --help. */
 void mural_usage(FILE *f);
 
