@@ -8,6 +8,7 @@
 
 #include <stdio.h>
 #include <string.h>
+#include <unistd.h>
 
 typedef struct snode {
     run_cache   *k;
@@ -25,6 +26,7 @@ void sess_put_figures(wire_buf *b, const sess_figures *f)
     wire_put_i32(b, f->loads);
     wire_put_i32(b, f->reuses);
     wire_put_i32(b, f->reprepares);
+    wire_put_i32(b, f->pid);
 }
 
 int sess_get_figures(wire_reader *r, sess_figures *f)
@@ -34,7 +36,7 @@ int sess_get_figures(wire_reader *r, sess_figures *f)
     if (wire_get_i32(r, &f->code, NULL) || wire_get_str(r, f->msg, sizeof f->msg, NULL) ||
         wire_get_i64(r, &br, NULL) || wire_get_i64(r, &db, NULL) ||
         wire_get_i32(r, &f->loads, NULL) || wire_get_i32(r, &f->reuses, NULL) ||
-        wire_get_i32(r, &f->reprepares, NULL) || br < 0 || db < 0)
+        wire_get_i32(r, &f->reprepares, NULL) || wire_get_i32(r, &f->pid, NULL) || br < 0 || db < 0)
         return MURAL_EPROTO;
     f->bytes_read = (uint64_t)br;
     f->data_bytes = (uint64_t)db;
@@ -53,6 +55,7 @@ static void figures(const snode *n, sess_figures *f)
     f->loads = st.loads;
     f->reuses = st.reuses;
     f->reprepares = st.reprepares;
+    f->pid = (int32_t)getpid();
 }
 
 static int from_launcher(const vm_msg *m) { return m->src == VM_LAUNCHER_TID; }

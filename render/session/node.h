@@ -17,7 +17,7 @@
  *
  * Figures (sess_figures on the wire): i32 code (0 or the worker's error), str message,
  * u64 bytes read from data files by this process so far (core/fileio.h), u64 bytes of scene
- * data held, i32 loads, i32 reuses, i32 re-prepares. */
+ * data held, i32 loads, i32 reuses, i32 re-prepares, i32 process id. */
 #ifndef MURAL_RENDER_SESSION_NODE_H
 #define MURAL_RENDER_SESSION_NODE_H
 
@@ -35,7 +35,7 @@ typedef struct sess_figures {
     int32_t  code;
     char     msg[256];
     uint64_t bytes_read, data_bytes;
-    int32_t  loads, reuses, reprepares;
+    int32_t  loads, reuses, reprepares, pid;
 } sess_figures;
 
 void sess_put_figures(wire_buf *b, const sess_figures *f);

@@ -221,10 +221,10 @@ static void fig_text(msess *s, const sess_figures *f, char *b, size_t cap)
             continue;
         }
         k += (size_t)snprintf(b + k, cap - k, "; t%d %s read %llu B holds %llu B loads %d reuses %d "
-                              "reprepares %d", tid, i == 0 ? "collector" : "node",
+                              "reprepares %d pid %d", tid, i == 0 ? "collector" : "node",
                               (unsigned long long)f[i].bytes_read,
                               (unsigned long long)f[i].data_bytes, f[i].loads, f[i].reuses,
-                              f[i].reprepares);
+                              f[i].reprepares, f[i].pid);
     }
 }
 
