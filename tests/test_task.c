@@ -24,6 +24,7 @@
 #include "core/clock.h"
 #include "core/mem.h"
 #include "net/auth.h"
+#include "net/comm_vm.h"
 #include "net/link.h"
 #include "net/sock.h"
 #include "net/task.h"
@@ -841,6 +842,51 @@ static void test_actions(void **state)
     ses = NULL;
 }
 
+/* Communicators of epochs (net/comm_vm.h), as a session's renders use them one after
+ * another over the same tasks: a late message of an earlier epoch is dropped, one of this
+ * epoch is received with its tag unshifted, and tags outside the span are refused. */
+static void test_comm_epochs(void **state)
+{
+    (void)state;
+    launch();
+    int tid;
+    spawn("echo", NULL, 1, &tid);
+    int tids[2] = { vm_mytid(ses), tid };
+    comm *c;
+    assert_int_equal(comm_vm_create_epoch(ses, tids, 2, 0, 5.0, COMM_VM_EPOCH_MAX + 1, &c),
+                     MURAL_EINVAL);
+    assert_int_equal(comm_vm_create_epoch(ses, tids, 2, 0, 5.0, 3, &c), 0);
+    /* the echo answers tag + T_ECHOED: a late answer of epoch 2, then one of epoch 3 */
+    send_i32(tid, 2 * COMM_VM_EPOCH_SPAN + 7 - T_ECHOED, 111);
+    send_i32(tid, 3 * COMM_VM_EPOCH_SPAN + 7 - T_ECHOED, 222);
+    void *buf;
+    size_t len;
+    int from = -1;
+    assert_int_equal(comm_recv(c, 1, 7, &buf, &len, &from), 0);
+    assert_int_equal(from, 1);
+    assert_int_equal(len, 4);
+    wire_reader r;
+    wire_reader_init(&r, buf, len);
+    int32_t x = 0;
+    assert_int_equal(wire_get_i32(&r, &x, NULL), 0);
+    assert_int_equal(x, 222);                           /* not the stale 111 */
+    mem_free(buf);
+    /* what this side sends travels shifted: the echo's answer comes back to this epoch */
+    int32_t v = 333;
+    unsigned char be[4] = { 0, 0, (unsigned char)(v >> 8), (unsigned char)v };
+    assert_int_equal(comm_send(c, 1, 9, be, 4), 0);
+    vm_msg *m;
+    assert_int_equal(vm_recv(ses, tid, 3 * COMM_VM_EPOCH_SPAN + 9 + T_ECHOED, 10, &m), 0);
+    vm_msg_free(ses, m);
+    comm_set_timeout(c, 0.2);
+    assert_int_equal(comm_recv(c, 1, 7, &buf, &len, &from), MURAL_ETIMEDOUT);   /* 111 gone */
+    comm_destroy(c);
+    vm_initsend(ses);
+    assert_int_equal(vm_send(ses, tid, T_QUIT), 0);
+    vm_exit(ses);
+    ses = NULL;
+}
+
 /* This process's resident set in KiB (from /proc/self/status), or -1. */
 static long rss_kib(void)
 {
@@ -1213,6 +1259,7 @@ int main(int argc, char **argv)
         cmocka_unit_test_teardown(test_connector_checks_answerer, end_session),
         cmocka_unit_test_teardown(test_host_down_at_start, end_session),
         cmocka_unit_test_teardown(test_conns_bounded, end_session),
+        cmocka_unit_test_teardown(test_comm_epochs, end_session),
     };
     return cmocka_run_group_tests_name("task", tests, start_daemon, stop_daemon);
 }
