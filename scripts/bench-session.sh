@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Benchmark (not a test): the time from a camera change to the new frame in a `mural session`
 # against a fresh `mural render` of the same frame (spawn, load, render, write), for the liver
-# volume (tests/data) and a large isosurface mesh of it (mural-bench-iso, marching
-# tetrahedra at step 1), P = 2 and 4 render nodes, on daemons of its own on 127.0.0.1.
+# volume (tests/data) and a 632k-triangle isosurface mesh of it (mural-bench-iso, marching
+# tetrahedra at step 2,2,1), P = 2 and 4 render nodes, on daemons of its own on 127.0.0.1.
 # Session: after a first render (the load), REPS camera changes, each followed by `render
 # frame` with the frame written as PNG; the figure is the render's time as the session's
 # answer reports it (task messages, render, collect, write).  Fresh: the wall time of `mural
@@ -50,7 +50,7 @@ H=(--hostfile "$work/hosts" --secret "$work/secret")
 gzip -dc "$here/tests/data/cgal_liver_labels_438x353x165_uint8.raw.gz" > "$work/liver.raw"
 sed -e 's/^encoding: gzip/encoding: raw/' -e 's/^data file: .*/data file: liver.raw/' \
   "$here/tests/data/liver.nhdr" > "$work/liver.nhdr"
-"$bench/mural-bench-iso" "$work/liver.nhdr" 80 1 "$work/iso.ply" > "$work/iso.txt"
+"$bench/mural-bench-iso" "$work/liver.nhdr" 80 2,2,1 "$work/iso.ply" > "$work/iso.txt"
 tris=$(sed -n 's/.* \([0-9]*\) triangles/\1/p' "$work/iso.txt")
 cam='eye 135 -420 160
 center 135 109 110
@@ -88,7 +88,8 @@ for sc in volume mesh; do
       timeout 600 "$bin/mural" render "$work/f.scene" --nodes "$P" -o "$work/f-%02d.png" --quiet "${H[@]}" 2> /dev/null
       t1=$(date +%s.%N)
       echo "$t1 - $t0" | bc
-      cmp -s "$work/f-00.png" "$work/s-$sc-$P-00.png" || [ "$sc" = volume ] ||
+      # the session's last frame (camera REPS) is the same as mural render's (meshes: exactly)
+      [ "$k" != "$REPS" ] || [ "$sc" = volume ] || cmp -s "$work/f-00.png" "$work/s-$sc-$P-00.png" ||
         { echo "bench-session: session frame differs from mural render's" >&2; exit 1; }
     done > "$work/fresh"
     f=$(median < "$work/fresh")

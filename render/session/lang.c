@@ -217,3 +217,27 @@ int sess_scene_text(const char *base, size_t len, int nvol, const int *ntf,
     *outlen = bl;
     return 0;
 }
+
+int sess_scene_tf_points(const char *text, size_t len, int vol, double *pts, int cap)
+{
+    int v = -1, in_vol = 0, n = 0;
+    const char *p = text, *end = text + len;
+    while (p < end) {
+        const char *nl = memchr(p, '\n', (size_t)(end - p));
+        const char *le = nl ? nl + 1 : end;
+        size_t wn;
+        const char *w = first_word(p, le, &wn);
+        if (wn == 6 && !strncmp(w, "volume", 6)) { v++; in_vol = 1; }
+        else if (wn == 4 && !strncmp(w, "mesh", 4)) in_vol = 0;
+        else if (wn == 2 && !strncmp(w, "tf", 2) && in_vol && v == vol && n < cap) {
+            char line[256];
+            size_t ll = (size_t)(le - w) < sizeof line - 1 ? (size_t)(le - w) : sizeof line - 1;
+            memcpy(line, w, ll);
+            line[ll] = 0;
+            double *q = pts + 5 * n;
+            if (sscanf(line, "tf %lf %lf %lf %lf %lf", q, q + 1, q + 2, q + 3, q + 4) == 5) n++;
+        }
+        p = le;
+    }
+    return n;
+}

@@ -48,4 +48,8 @@ int sess_scene_text(const char *base, size_t len, int nvol, const int *ntf,
                     const double *const *tf, const char *extra, char **out, size_t *outlen,
                     mural_error *e);
 
+/* The tf points of volume vol in scene text (its `tf VALUE R G B A` lines) into pts (cap
+ * points of five numbers).  Returns how many (0: none or no such volume). */
+int sess_scene_tf_points(const char *text, size_t len, int vol, double *pts, int cap);
+
 #endif

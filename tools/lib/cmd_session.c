@@ -2,7 +2,8 @@
  * (doc/session.md).  Commands come from SCRIPT, or standard input (a prompt on a terminal),
  * and from the control socket RUN/session-NAME.sock (mode 0600) that `mural send NAME ...`
  * writes to; each gets one reply line on standard output (socket clients get theirs back).
- * SIGINT/SIGTERM close the session, also in the middle of a render. */
+ * SIGINT/SIGTERM close the session, also in the middle of a render.  --view PORT serves the
+ * view page (tools/lib/session_view.h) on 127.0.0.1. */
 #include <errno.h>
 #include <fcntl.h>
 #include <poll.h>
@@ -22,6 +23,7 @@
 #include "tools/lib/cmds.h"
 #include "tools/lib/opts.h"
 #include "tools/lib/session_cmds.h"
+#include "tools/lib/session_view.h"
 
 static volatile sig_atomic_t stop_flag;
 static void on_signal(int sig) { (void)sig; stop_flag = 1; }
@@ -30,6 +32,7 @@ typedef struct ctl {
     int    lfd;                 /* listening control socket, -1 none */
     char   path[sizeof ((struct sockaddr_un *)0)->sun_path];
     msess *s;
+    sview *view;                /* --view PORT, or NULL */
     int    closing;             /* a client asked close/quit during a render */
 } ctl;
 
@@ -158,6 +161,10 @@ static int render_poll(void *ud)
         struct pollfd p = { c->lfd, POLLIN, 0 };
         while (!c->closing && poll(&p, 1, 0) > 0) serve_client(c, 1);
     }
+    if (c->view) {                         /* the page sees the frames as they arrive */
+        struct pollfd p = { sview_fd(c->view), POLLIN, 0 };
+        for (int k = 0; k < 16 && poll(&p, 1, 0) > 0; k++) sview_serve(c->view, 1);
+    }
     return stop_flag || c->closing;
 }
 
@@ -165,7 +172,7 @@ int cmd_session(int argc, char **argv)
 {
     const char *hostfile = NULL, *secret = NULL, *script = NULL, *name = "default";
     char hb[1024], sb[1024];
-    long nodes = 0;
+    long nodes = 0, view_port = -1;
     int no_input = 0, verbose = 0;
     for (int i = 2; i < argc; i++) {
         if (!strcmp(argv[i], "--hostfile") && i + 1 < argc) hostfile = argv[++i];
@@ -174,6 +181,11 @@ int cmd_session(int argc, char **argv)
         else if (!strcmp(argv[i], "--nodes") && i + 1 < argc) {
             if (opt_int(argv[++i], 1, 4096, &nodes)) {
                 fprintf(stderr, "mural session: expected --nodes 1..4096, got '%s'\n", argv[i]);
+                return 2;
+            }
+        } else if (!strcmp(argv[i], "--view") && i + 1 < argc) {
+            if (opt_int(argv[++i], 0, 65535, &view_port)) {
+                fprintf(stderr, "mural session: expected --view PORT (0..65535), got '%s'\n", argv[i]);
                 return 2;
             }
         } else if (!strcmp(argv[i], "--no-input")) no_input = 1;
@@ -217,6 +229,17 @@ int cmd_session(int argc, char **argv)
         return 1;
     }
     msess_set_poll(c.s, render_poll, &c);
+    if (view_port >= 0) {
+        char url[200];
+        if (sview_open((int)view_port, c.s, &c.view, url, sizeof url) != 0) {
+            msess_destroy(c.s);
+            close(c.lfd);
+            unlink(c.path);
+            if (in > 0) close(in);
+            return 2;
+        }
+        fprintf(stderr, "mural session '%s': view %s\n", name, url);
+    }
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
@@ -243,13 +266,15 @@ int cmd_session(int argc, char **argv)
             if (stop_flag || c.closing) break;
         }
         if (quit || stop_flag || c.closing) break;
-        struct pollfd p[2] = { { c.lfd, POLLIN, 0 }, { in, POLLIN, 0 } };
-        int np = in >= 0 ? 2 : 1;
+        struct pollfd p[3] = { { c.lfd, POLLIN, 0 }, { c.view ? sview_fd(c.view) : -1, POLLIN, 0 },
+                               { in, POLLIN, 0 } };
+        int np = in >= 0 ? 3 : 2;
         int k = poll(p, (nfds_t)np, 1000);
         if (k < 0 && errno != EINTR) break;
         if (k <= 0) { vm_serve(ses, 0); continue; }
         if (p[0].revents & POLLIN) quit = serve_client(&c, 0);
-        if (np == 2 && (p[1].revents & (POLLIN | POLLHUP))) {
+        if (!quit && c.view && (p[1].revents & POLLIN)) quit = sview_serve(c.view, 0);
+        if (np == 3 && (p[2].revents & (POLLIN | POLLHUP))) {
             ssize_t got = read(in, line + have, sizeof line - 1 - have);
             if (got <= 0) {                               /* end of the script or input */
                 if (have) { line[have++] = '\n'; continue; }
@@ -267,6 +292,7 @@ int cmd_session(int argc, char **argv)
     }
     if (stop_flag || c.closing) printf("ok closed%s\n", stop_flag ? " (signal)" : "");
     fflush(stdout);
+    sview_close(c.view);
     msess_destroy(c.s);                    /* tells the tasks to quit, ends the session */
     close(c.lfd);
     unlink(c.path);

@@ -3,6 +3,7 @@
 #include "core/clock.h"
 #include "core/fileio.h"
 #include "core/mem.h"
+#include "core/png.h"
 #include "core/scene.h"
 #include "render/session/lang.h"
 #include "render/session/master.h"
@@ -37,6 +38,14 @@ struct msess {
     frame_writer *fw;
     double       t_render;
     double       t_first;
+    camera       scam;               /* the loaded scene's camera */
+    int          stf_n;              /* the loaded scene's tf points of volume 0 */
+    double       stf[5 * SESS_TF_MAX];
+    image        last;               /* the last frame delivered (view page) */
+    int          seq;                /* frames delivered so far */
+    int          busy;
+    char        *stats[64];          /* the last frames' stats lines, a ring */
+    int          nstats;
 };
 
 static int reply(char *r, size_t cap, int ok, const char *fmt, ...)
@@ -78,6 +87,8 @@ void msess_destroy(msess *s)
     sess_master_close(s->m);
     vm_exit(s->ses);
     mem_free(s->base);
+    image_fini(&s->last);
+    for (int i = 0; i < 64; i++) mem_free(s->stats[i]);
     mem_free(s);
 }
 
@@ -129,6 +140,8 @@ static int do_load(msess *s, int argc, char **argv, char *r, size_t cap)
     snprintf(s->scene_dir, sizeof s->scene_dir, "%s", src.dir);
     s->nvol = sc->nvolumes;
     s->nmesh = sc->nmeshes;
+    s->scam = sc->cam;
+    s->stf_n = sess_scene_tf_points(text, src.len, 0, s->stf, SESS_TF_MAX);
     memset(s->ntf, 0, sizeof s->ntf);
     memset(&s->cam, 0, sizeof s->cam);
     s->img_w = s->img_h = 0;
@@ -198,9 +211,28 @@ static int take_frame(void *ud, int frame, image *im, mural_error *e)
 {
     msess *s = ud;
     if (s->t_first == 0) s->t_first = clock_now();
+    if (im->rgba8 && (s->last.width != im->width || s->last.height != im->height ||
+                      !s->last.rgba8)) {
+        image_fini(&s->last);
+        if (image_init(&s->last, im->width, im->height, IMG_RGBA8) != 0) memset(&s->last, 0, sizeof s->last);
+    }
+    if (im->rgba8 && s->last.rgba8)
+        memcpy(s->last.rgba8, im->rgba8, (size_t)im->width * (size_t)im->height * 4);
+    s->seq++;
     if (s->poll && s->poll(s->poll_ud)) return err_set(e, MURAL_ECLOSED, "the session was closed");
     if (!s->fw) return 0;
     return fw_put(s->fw, frame, im, e);
+}
+
+static void stats_line(void *ud, const char *json)
+{
+    msess *s = ud;
+    int i = s->nstats % 64;
+    mem_free(s->stats[i]);
+    size_t n = strlen(json);
+    s->stats[i] = mem_alloc(n + 1);
+    if (s->stats[i]) memcpy(s->stats[i], json, n + 1);
+    s->nstats++;
 }
 
 static int frame_sink(void *ud, int frame, const image *im, mural_error *e)
@@ -273,15 +305,17 @@ static int do_render(msess *s, int argc, char **argv, char *r, size_t cap)
         mem_free(text);
         return reply(r, cap, 0, "render: %s", e.msg);
     }
-    run_sink sink = { s, frame_sink, NULL, NULL };
+    run_sink sink = { s, frame_sink, stats_line, NULL };
     run_hooks hooks = { s, NULL, take_frame };
     run_result res;
     memset(&res, 0, sizeof res);
     sess_figures *figs = mem_calloc((size_t)sess_master_slots(s->m), sizeof *figs);
     s->t_first = 0;
     double t0 = clock_now();
+    s->busy = 1;
     int rc = figs ? sess_master_render(s->m, &p, &src, &sink, &hooks, &res, figs, &e)
                   : err_set(&e, MURAL_ENOMEM, "out of memory");
+    s->busy = 0;
     mural_error we = { 0, "" };
     int wrc = s->fw ? fw_close(s->fw, &we) : 0;
     s->fw = NULL;
@@ -383,5 +417,55 @@ int msess_exec(msess *s, const char *line, char *r, size_t cap)
         reply(r, cap, 0, "unknown command '%s' (open, load, set, camera, tf, render, output, "
               "stats, hosts, close, quit)", c);
     }
+    return 0;
+}
+
+int msess_state_json(msess *s, char *out, size_t cap)
+{
+    camera c = s->scam;
+    if (s->cam.have_eye) { c.eye.x = (float)s->cam.eye[0]; c.eye.y = (float)s->cam.eye[1]; c.eye.z = (float)s->cam.eye[2]; }
+    if (s->cam.have_center) { c.center.x = (float)s->cam.center[0]; c.center.y = (float)s->cam.center[1]; c.center.z = (float)s->cam.center[2]; }
+    if (s->cam.have_up) { c.up.x = (float)s->cam.up[0]; c.up.y = (float)s->cam.up[1]; c.up.z = (float)s->cam.up[2]; }
+    double fov = s->cam.have_fov ? s->cam.fov : c.fovy_deg;
+    const double *tf = s->ntf[0] ? s->tf[0] : s->stf;
+    int ntf = s->ntf[0] ? s->ntf[0] : s->stf_n;
+    size_t k = (size_t)snprintf(out, cap, "{\"seq\": %d, \"busy\": %d, \"loaded\": %d, \"open\": %d, "
+        "\"volumes\": %d, \"eye\": [%g, %g, %g], \"center\": [%g, %g, %g], \"up\": [%g, %g, %g], "
+        "\"fov\": %g, \"nodes\": %d, \"live\": %d, \"tf\": [", s->seq, s->busy, s->base != NULL,
+        s->m != NULL, s->base ? s->nvol : 0, c.eye.x, c.eye.y, c.eye.z, c.center.x, c.center.y,
+        c.center.z, c.up.x, c.up.y, c.up.z, fov, s->m ? sess_master_nodes(s->m) : 0,
+        s->m && !s->busy ? sess_master_living_nodes(s->m) : 0);
+    for (int i = 0; s->base && s->nvol > 0 && i < ntf && k < cap; i++)
+        k += (size_t)snprintf(out + k, cap - k, "%s[%g, %g, %g, %g, %g]", i ? ", " : "", tf[5 * i],
+                              tf[5 * i + 1], tf[5 * i + 2], tf[5 * i + 3], tf[5 * i + 4]);
+    if (k < cap) k += (size_t)snprintf(out + k, cap - k, "]}");
+    return k < cap ? 0 : MURAL_ERANGE;
+}
+
+int msess_last_png(msess *s, unsigned char **png, size_t *len)
+{
+    if (!s->last.rgba8) return MURAL_ENOENT;
+    return png_encode(&s->last, 1, 1, png, len, NULL);
+}
+
+int msess_stats_json(msess *s, char **out)
+{
+    size_t n = 3;
+    int first = s->nstats > 64 ? s->nstats - 64 : 0;
+    for (int i = first; i < s->nstats; i++) if (s->stats[i % 64]) n += strlen(s->stats[i % 64]) + 2;
+    char *b = mem_alloc(n);
+    if (!b) return MURAL_ENOMEM;
+    size_t k = 0;
+    b[k++] = '[';
+    for (int i = first; i < s->nstats; i++) {
+        const char *l = s->stats[i % 64];
+        if (!l) continue;
+        if (k > 1) b[k++] = ',';
+        memcpy(b + k, l, strlen(l));
+        k += strlen(l);
+    }
+    b[k++] = ']';
+    b[k] = 0;
+    *out = b;
     return 0;
 }

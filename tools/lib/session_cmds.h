@@ -20,4 +20,14 @@ int  msess_exec(msess *s, const char *line, char *reply, size_t cap);
  * closed).  The callback may answer control-socket clients. */
 void msess_set_poll(msess *s, int (*poll)(void *ud), void *ud);
 
+/* For the view page (tools/lib/session_view.c).  The state as one JSON object: frames
+ * delivered so far ("seq"), whether a render runs ("busy"), the current camera (eye, center,
+ * up, fov), volume 0's transfer-function points ("tf": [[value, r, g, b, a], ...]), nodes.
+ * 0, or MURAL_ERANGE when cap is too small. */
+int  msess_state_json(msess *s, char *out, size_t cap);
+/* The last frame delivered as PNG (new buffer, mem_free it).  MURAL_ENOENT before the first. */
+int  msess_last_png(msess *s, unsigned char **png, size_t *len);
+/* The stats lines of the last frames (at most 64) as a JSON array (new buffer, mem_free). */
+int  msess_stats_json(msess *s, char **out);
+
 #endif
