@@ -29,11 +29,11 @@ head -c 70000 /dev/zero | tr '\0' a > "$WORK/big"
 [ "$(code "$base/?t=$tok")" = 200 ] || fail "the page"
 curl -s --max-time 10 "$base/?t=$tok" | grep -q '<script>' || fail "the page has its script inline"
 curl -s --max-time 10 "$base/?t=$tok" | grep -Eq '(src|href)="https?:' && fail "the page must load no external assets"
-# an idle connection is dropped within the 5 s bound; a request after it is answered
+# an idle connection is dropped within the 3 s bound; a request after it is answered
 exec 3<>"/dev/tcp/127.0.0.1/${base##*:}"
 t0=$(date +%s)
 [ "$(code "$base/state?t=$tok")" = 200 ] || fail "a request behind an idle connection"
-[ $(( $(date +%s) - t0 )) -le 8 ] || fail "the idle connection held the server too long"
+[ $(( $(date +%s) - t0 )) -le 6 ] || fail "the idle connection held the server too long"
 exec 3>&-
 snd() { timeout 60 "$BIN/mural" send view "$@"; }
 snd set -nodes 2 >/dev/null && snd open >/dev/null && snd load "$WORK/liver.scene" >/dev/null &&
@@ -49,15 +49,17 @@ if [ -z "$CHROME" ] && [ "$(id -u)" = 0 ]; then
   CHROME=$(command -v chromium || true)
 fi
 [ -n "$CHROME" ] || { echo "SKIP: no chromium (apt-get install -y chromium failed)"; exit 77; }
+tc=$(date +%s.%N)
 n0=$(grep -c '^ok render' "$WORK/out")
 timeout 60 "$CHROME" --headless --no-sandbox --disable-gpu --user-data-dir="$WORK/chrome" \
-  --virtual-time-budget=30000 --dump-dom "$url#selftest" > "$WORK/dom" 2> "$WORK/chrome.log"
+  --virtual-time-budget=6000 --dump-dom "$url#selftest" > "$WORK/dom" 2> "$WORK/chrome.log"
 rc=$?
 if ! grep -q '<html' "$WORK/dom"; then
   echo "SKIP: chromium did not start (rc $rc): $(tail -3 "$WORK/chrome.log")"; exit 77
 fi
-grep -o 'selftest: [^<]*' "$WORK/dom" || fail "the page's selftest did not finish: $(grep -o '<div id="result">[^<]*' "$WORK/dom")"
+grep -o '<div id="result">selftest: [^<]*' "$WORK/dom" || fail "the page's selftest did not finish: $(grep -o '<div id="result">[^<]*' "$WORK/dom")"
 grep -q 'selftest: ok frames' "$WORK/dom" || fail "no new frame after the drag"
+echo "chromium part: $(echo "$(date +%s.%N) - $tc" | bc) s"
 n1=$(grep -c '^ok render' "$WORK/out")
 [ "$n1" -gt "$n0" ] || fail "the drag did not render through the session"
 grep -q '^ok camera' "$WORK/out" || fail "the drag did not send a camera command"

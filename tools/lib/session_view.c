@@ -1,5 +1,5 @@
 /* The view page's server (tools/lib/session_view.h).  Single-threaded, inside the session's
- * loop: one connection at a time, read within 5 s and at most HTTP_MAX bytes, answered and
+ * loop: one connection at a time, read within 3 s and at most HTTP_MAX bytes, answered and
  * closed.  Every request needs the token (?t=...): without it, 403. */
 #include "tools/lib/session_view.h"
 #include "core/clock.h"
@@ -16,6 +16,8 @@
 #include <string.h>
 #include <sys/socket.h>
 #include <unistd.h>
+
+#define SVIEW_READ_S 3.0   /* a request must arrive within this */
 
 struct sview {
     int    lfd;
@@ -125,7 +127,7 @@ int sview_serve(sview *v, int busy)
     http_req r;
     mural_error e = { 0, "" };
     int rc = 1, quit = 0;
-    double until = clock_now() + 5.0;
+    double until = clock_now() + SVIEW_READ_S;
     while (rc == 1) {
         struct pollfd q = { fd, POLLIN, 0 };
         int left = (int)((until - clock_now()) * 1000);
@@ -138,7 +140,7 @@ int sview_serve(sview *v, int busy)
         if (rc == 1 && n >= HTTP_MAX) rc = MURAL_ERANGE;
     }
     if (rc == 1) {
-        text(fd, 400, "expected a whole request within 5 s\n");
+        text(fd, 400, "expected a whole request within 3 s\n");
     } else if (rc < 0) {
         char m[300];
         snprintf(m, sizeof m, "%s\n", e.msg);

@@ -16,7 +16,7 @@ typedef struct sview sview;
  * page's address with the token in url.  -1 with the reason printed. */
 int  sview_open(int port, msess *s, sview **out, char *url, size_t cap);
 int  sview_fd(const sview *v);
-/* Serves one connection that is waiting (accept, read at most HTTP_MAX bytes within 5 s,
+/* Serves one connection that is waiting (accept, read at most HTTP_MAX bytes within 3 s,
  * answer, close).  busy: a render runs: commands are refused (409).  Returns 1 after a
  * `quit` command, else 0. */
 int  sview_serve(sview *v, int busy);
