@@ -105,10 +105,12 @@ int sess_master_can_render(sess_master *m, const run_params *p, mural_error *e)
     int P = sess_master_living_nodes(m);
     if (P < 1) return err_set(e, MURAL_EPEER, "every render node was lost; `open` again");
     if (p->mode == RUN_SORT_LAST) {
-        for (int i = 1; i < m->n; i++)
+        /* without compositors the master partitions anew for the living nodes at every
+         * render; the compositing tree's layout is fixed at open */
+        for (int i = 1; p->compositors > 0 && i < m->n; i++)
             if (!m->alive[i])
-                return err_set(e, MURAL_EPEER, "%s task t%d was lost and sort-last cannot "
-                               "re-partition here; `open` again",
+                return err_set(e, MURAL_EPEER, "%s task t%d was lost and sort-last with "
+                               "compositors cannot go on without it; `open` again",
                                i <= m->P ? "render node" : "compositor", m->tids[i]);
         if (p->compositors != m->C)
             return err_set(e, MURAL_EINVAL, "the session was opened with %d compositors, "

@@ -4,9 +4,10 @@
  * (net/comm_vm.h), the nodes' answers after it, and the tasks found dead on the way.
  *
  * Task slots: 0 is the collector, 1..P the render nodes, then the compositors.  A slot whose
- * task died stays dead: sort-first renders go on with the living nodes (their data does not
- * depend on their rank); sort-last and a dead collector refuse to render (MURAL_EPEER) until
- * the session is opened again. */
+ * task died stays dead: later renders go on with the living nodes (sort-first nodes keep
+ * their data whatever their rank; sort-last is partitioned anew for the living nodes, whose
+ * shares then load anew); sort-last with compositors and a dead collector refuse to render
+ * (MURAL_EPEER) until the session is opened again. */
 #ifndef MURAL_RENDER_SESSION_MASTER_H
 #define MURAL_RENDER_SESSION_MASTER_H
 
@@ -34,7 +35,8 @@ int  sess_master_compositors(const sess_master *m);
 int  sess_master_living_nodes(sess_master *m);
 /* Tid of slot i (0 collector, 1.. nodes) and whether it lives (after reading death notices). */
 int  sess_master_slot(sess_master *m, int i, int *tid);
-/* 1 if the session can run p (a dead collector, or a dead node in sort-last, say no: e). */
+/* 0 if the session can run p; MURAL_EPEER (a dead collector, a dead task in sort-last with
+ * compositors) or MURAL_EINVAL (compositors other than at open), with e. */
 int  sess_master_can_render(sess_master *m, const run_params *p, mural_error *e);
 
 /* One render: run_master_ex (p, src, sink, h, res as there) on the living tasks, then each

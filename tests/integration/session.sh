@@ -4,7 +4,7 @@
 # a session bit-identical (mesh) or within 1/255 (liver volume) to mural-render's of the same
 # parameters; nodes that read no data after the first load (a camera change and a transfer-
 # function change); two sessions at once driven by `mural send`, the control socket's mode;
-# a render node killed in a session (sort-first goes on, sort-last refuses until `open`);
+# a render node killed in a session (sort-first and sort-last go on with the survivor);
 # a session closed by `mural send ... close` in the middle of a render.
 . "$(dirname "$0")/vm_common.inc"
 start_daemon 127.0.0.1
@@ -140,7 +140,7 @@ snd nosuch hosts 2>/dev/null; [ $? -eq 3 ] || fail "send to a missing session mu
 "$BIN/mural-imgdiff" "$WORK/t1/00.png" "$WORK/ref0.png" >/dev/null || fail "session one's frame"
 "$BIN/mural-imgdiff" "$WORK/t2/00.png" "$WORK/lv0.png" --max-diff 1 >/dev/null || fail "session two's frame"
 
-# 4. a render node killed in session two: sort-first goes on, sort-last refuses until open
+# 4. a render node killed in session two: sort-first, then sort-last, go on with the survivor
 snd two stats > "$WORK/st"; nodes_tids=$(grep -o 't[0-9]* node' "$WORK/st" | wc -l)
 [ "$nodes_tids" -eq 2 ] || fail "session two should have 2 nodes: $(cat "$WORK/st")"
 victim=$(grep -o 'node read [0-9]* B holds [0-9]* B loads [0-9]* reuses [0-9]* reprepares [0-9]* pid [0-9]*' "$WORK/st" | tail -1 | awk '{print $NF}')
@@ -153,10 +153,13 @@ grep -q "^ok render 1 frames.* 1 nodes" "$WORK/k1" || fail "sort-first after a n
 "$BIN/mural-imgdiff" "$WORK/t3/00.png" "$WORK/lv0.png" --max-diff 1 >/dev/null || fail "frame with the survivor"
 snd two stats | grep -q "nodes 1 of 2 live" || fail "stats must say a node was lost"
 snd two set -mode sort-last >/dev/null || fail "set sort-last"
-snd two render frame > "$WORK/k2"; [ $? -eq 1 ] || fail "sort-last must refuse with a lost node"
-grep -q "^error: render: .*lost.*open" "$WORK/k2" || fail "sort-last refusal: $(cat "$WORK/k2")"
+snd two output -o "$WORK/t4/%02d.png" >/dev/null
+snd two render frame > "$WORK/k2"; cat "$WORK/k2"
+grep -q "^ok render 1 frames.* 1 nodes" "$WORK/k2" || fail "sort-last on the survivor: $(cat "$WORK/k2")"
+"$BIN/mural-imgdiff" "$WORK/t4/00.png" "$WORK/lv0.png" --max-diff 1 >/dev/null || fail "sort-last frame on the survivor"
+snd two set -mode sort-first >/dev/null
 snd two open >/dev/null && snd two render frame | grep -q "^ok render 1 frames.* 2 nodes" ||
-  fail "sort-last after open again"
+  fail "a render after open again"
 
 # 5. a session closed in the middle of a long render
 snd one output none >/dev/null
