@@ -5,14 +5,15 @@
 #   gnuplot (gnuplot-nox, charts), pkg-config, clang + libFuzzer (fuzz targets),
 #   iproute2 (network-namespace testbed), openssh-server + openssh-client (mural up/down are
 #   tested against an sshd the test starts itself on 127.0.0.1; the package's own service is
-#   not used), man-db + groff-base (man -l checks the man pages).  With MPI=1 in the
+#   not used), man-db + groff-base (man -l checks the man pages), chromium and curl
+#   (tests/integration/session_view.sh: the session's view page in a headless browser).  With MPI=1 in the
 #   environment (make ... MPI=1 passes it) also Open MPI: libopenmpi-dev (mpicc, mpi.h) and openmpi-bin (mpirun), doc/mpi.md.
 set -u
 missing=()
 # installed, or installed with its triggers still to run (man-db's, while apt installs anything)
 have_pkg() { dpkg-query -W -f='${Status}' "$1" 2>/dev/null | grep -Eq 'install ok (installed|triggers-(pending|awaited))'; }
 want=(zlib1g-dev libcmocka-dev libosmesa6-dev gnuplot-nox pkg-config clang libclang-rt-14-dev iproute2 procps
-      openssh-server openssh-client man-db groff-base)
+      openssh-server openssh-client man-db groff-base chromium curl)
 [ "${MPI:-}" = 1 ] && want+=(libopenmpi-dev openmpi-bin)
 for p in "${want[@]}"; do
   have_pkg "$p" || missing+=("$p")
