@@ -62,13 +62,14 @@ timeout 60 "$BIN/mural" render "$WORK/s.scene" --hostfile "$WORK/hosts-down" --s
 grep -q "offer 9 slots, --min-nodes asks for 10" "$WORK/log" || { cat "$WORK/log" >&2; fail "--min-nodes message"; }
 echo "one host down at start: ran on the live hosts, bit-identical; --min-nodes refused"
 
-# kill -9 of a render node mid-orbit
+# kill -9 of a render node mid-orbit (120 frames: a quiet machine renders 10 in 0.15 s, which
+# could end the run before the kill lands)
 cat > "$WORK/k.scene" <<'SCENE'
 image 200 150
 eye 0 0.3 3.2
 near 0.5
 far 10
-orbit y 0 120 10
+orbit y 0 120 120
 mesh builtin:sphere
   scale 0.6
 mesh builtin:torus
@@ -88,17 +89,19 @@ done
 kill -KILL "$victim" 2>/dev/null || fail "could not kill node pid $victim"
 wait $mpid || { cat "$WORK/klog" >&2; fail "the run failed after a node was killed"; }
 grep -q "died" "$WORK/klog" || { cat "$WORK/klog" >&2; fail "the run did not report the dead node"; }
-for f in $(seq 0 9); do
-  "$BIN/mural-render" "$WORK/k.scene" --frame $f -o "$WORK/kref.png" >/dev/null
-  "$BIN/mural-imgdiff" "$WORK/k/$(printf %04d $f).png" "$WORK/kref.png" >/dev/null ||
+"$BIN/mural-render" "$WORK/k.scene" --frames 0:120 -o "$WORK/kref/%04d.png" >/dev/null 2>&1 ||
+  fail "mural-render of the orbit failed"
+for f in $(seq 0 119); do
+  n=$(printf %04d $f)
+  "$BIN/mural-imgdiff" "$WORK/k/$n.png" "$WORK/kref/$n.png" >/dev/null ||
     fail "after the kill: frame $f differs"
 done
-echo "kill -9 of node pid $victim mid-orbit: 10 frames bit-identical"
+echo "kill -9 of node pid $victim mid-orbit: 120 frames bit-identical"
 no_leftovers /dev/null
 
 # kill -9 of the collector, then of every render node, mid-orbit (doc/sort-first.md "When a
 # node dies"): the run fails (exit 1) saying why, and every frame it wrote is bit-identical
-sed 's/^orbit y 0 120 10$/orbit y 0 120 60/' "$WORK/k.scene" > "$WORK/k60.scene"   # long: the kill lands mid-run
+sed 's/^orbit y 0 120 120$/orbit y 0 120 60/' "$WORK/k.scene" > "$WORK/k60.scene"   # long: the kill lands mid-run
 killrun() {   # killrun WHAT RANKPATTERN COUNT MESSAGE: a 3-node run, SIGKILL the ranks matching
   local what=$1 pat=$2 log="$WORK/log-$1" out="$WORK/o-$1" pids="" rc=0
   M "$WORK/k60.scene" --nodes 3 --balance dynamic --verbose --timeout 60 -o "$out/%04d.png" \
